@@ -1,0 +1,94 @@
+#include "quadsim/controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "quadsim/detmath.h"
+
+namespace quadsim {
+
+void ControllerOptions::Validate() const {
+  if (!(tilt_max_rad > 0) || !(tilt_max_rad < 1.5)) {
+    std::ostringstream os;
+    os << "controller.tilt_max_rad must lie in (0, 1.5) rad, got " << tilt_max_rad;
+    throw std::invalid_argument(os.str());
+  }
+  for (int c = 0; c < kNumChannels; ++c) {
+    if (std::isnan(integral_max[c]) || integral_max[c] < 0) {
+      std::ostringstream os;
+      os << "controller.integral_max[" << ChannelName(c) << "] must be >= 0, got "
+         << integral_max[c];
+      throw std::invalid_argument(os.str());
+    }
+  }
+  if (control_divider < 1) {
+    throw std::invalid_argument("controller.control_divider must be >= 1, got " +
+                                std::to_string(control_divider));
+  }
+}
+
+double NlpidTerm(double beta, double k1, double k2, double alpha, double mu) {
+  using namespace detmath;
+  const double gain = k1 + k2 / (1.0 + Exp(mu * beta * beta));
+  const double mag = alpha == 1.0 ? Abs(beta) : PowAbs(beta, alpha);
+  return gain * CopySign(mag, beta);
+}
+
+const char* CertificateName(Certificate c) {
+  switch (c) {
+    case Certificate::kCertified:
+      return "certified";
+    case Certificate::kNotCertified:
+      return "not certified";
+    case Certificate::kNotApplicable:
+      return "not applicable";
+  }
+  return "?";
+}
+
+ChannelCertificate CertifyChannel(const std::array<double, kNumParams>& p, int c) {
+  ChannelCertificate out;
+  bool applicable = true;
+  for (int j = 0; j < 3; ++j) {
+    if (std::abs(p[IndexAlpha(c, j)] - 1.0) > 1e-9) applicable = false;
+    if (p[IndexMu(c, j)] < 0 || p[IndexK1(c, j)] < 0 || p[IndexK2(c, j)] < 0) applicable = false;
+  }
+  // Sectors K_j in [K_j1, K_j1 + K_j2 / 2] (Theorem 1); j = 0 is P, 1 is D, 2 is I.
+  out.kp_min = p[IndexK1(c, 0)];
+  out.kp_max = out.kp_min + 0.5 * p[IndexK2(c, 0)];
+  out.kd_min = p[IndexK1(c, 1)];
+  out.kd_max = out.kd_min + 0.5 * p[IndexK2(c, 1)];
+  out.ki_min = p[IndexK1(c, 2)];
+  out.ki_max = out.ki_min + 0.5 * p[IndexK2(c, 2)];
+  if (!applicable) {
+    out.verdict = Certificate::kNotApplicable;
+    out.violation = 1.0;
+    return out;
+  }
+  // Eq. 37 with h = 1: lambda^3 + K_D lambda^2 + K_P lambda + K_I is Hurwitz over the whole box
+  // when K_D,min > 0, K_I,min > 0 and K_P,min K_D,min > K_I,max.
+  const double v = std::max(0.0, -out.kd_min) + std::max(0.0, -out.ki_min) +
+                   std::max(0.0, out.ki_max - out.kp_min * out.kd_min);
+  const bool ok = out.kd_min > 0 && out.ki_min > 0 && out.kp_min * out.kd_min > out.ki_max;
+  out.verdict = ok ? Certificate::kCertified : Certificate::kNotCertified;
+  // Boundary cases (a gain exactly 0, equality in the product) fail with v == 0: give them a
+  // small positive violation so that "not certified" is always infeasible.
+  out.violation = ok ? 0.0 : std::max(v, 1e-6);
+  return out;
+}
+
+std::array<ChannelCertificate, kNumChannels> Certify(const std::array<double, kNumParams>& p) {
+  std::array<ChannelCertificate, kNumChannels> out;
+  for (int c = 0; c < kNumChannels; ++c) out[c] = CertifyChannel(p, c);
+  return out;
+}
+
+double CertificateViolation(const std::array<ChannelCertificate, kNumChannels>& certs) {
+  double v = 0;
+  for (const auto& c : certs) v += c.violation;
+  return v;
+}
+
+}  // namespace quadsim

@@ -1,0 +1,229 @@
+// Deterministic elementary functions for the simulation kernel.
+//
+// Why not <cmath>: glibc selects exp/sin/cos/log implementations at load time by CPU (FMA and
+// AVX2 variants), and they are not guaranteed to round identically. A candidate's result must be
+// the same bits on every worker, so the kernel uses these instead: each function is a fixed
+// sequence of IEEE-754 additions, multiplications and divisions (no FMA: the project builds with
+// -ffp-contract=off), which round identically on every x86-64 CPU and in every lane width.
+//
+// Every function is a template over the lane type: `double` (one candidate) or `V4` (four
+// candidates in lockstep, GCC vector extensions). Both instantiations perform the same operations
+// lane by lane, so a candidate's result does not depend on which lane or which build computed it.
+// Accuracy is within a few ulp over the ranges the simulation uses (tested against <cmath>).
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+// Everything is force-inlined so that the kernel's AVX2 entry point (a target("avx2") function)
+// gets vector code for all of it, while nothing out of line is ever compiled for AVX2.
+#define QS_INLINE inline __attribute__((always_inline))
+
+namespace quadsim::detmath {
+
+typedef double V4 __attribute__((vector_size(32)));
+typedef std::int64_t V4i __attribute__((vector_size(32)));
+
+template <class T>
+struct Lane;
+template <>
+struct Lane<double> {
+  using Int = std::int64_t;
+  using Mask = bool;
+  static constexpr int kWidth = 1;
+};
+template <>
+struct Lane<V4> {
+  using Int = V4i;
+  using Mask = V4i;
+  static constexpr int kWidth = 4;
+};
+
+template <class T>
+QS_INLINE T Splat(double c) {
+  if constexpr (Lane<T>::kWidth == 1) {
+    return c;
+  } else {
+    return T{c, c, c, c};
+  }
+}
+
+template <class T>
+QS_INLINE typename Lane<T>::Int Bits(T x) {
+  typename Lane<T>::Int i;
+  std::memcpy(&i, &x, sizeof x);
+  return i;
+}
+
+template <class T>
+QS_INLINE T FromBits(typename Lane<T>::Int i) {
+  T x;
+  std::memcpy(&x, &i, sizeof x);
+  return x;
+}
+
+template <class T, class M>
+QS_INLINE T Select(M mask, T a, T b) {
+  return mask ? a : b;
+}
+
+template <class T>
+QS_INLINE T Min(T a, T b) {
+  return a < b ? a : b;
+}
+template <class T>
+QS_INLINE T Max(T a, T b) {
+  return a > b ? a : b;
+}
+template <class T>
+QS_INLINE T Clamp(T x, T lo, T hi) {
+  return Min(Max(x, lo), hi);
+}
+
+inline constexpr std::int64_t kSignBit = static_cast<std::int64_t>(0x8000000000000000ULL);
+inline constexpr std::int64_t kAbsMask = 0x7fffffffffffffffLL;
+
+template <class T>
+QS_INLINE T Abs(T x) {
+  return FromBits<T>(Bits(x) & kAbsMask);
+}
+
+// |mag| with the sign of `sign_of` (sign(0) contributes +0 or -0, both equal to zero).
+template <class T>
+QS_INLINE T CopySign(T mag, T sign_of) {
+  return FromBits<T>((Bits(mag) & kAbsMask) | (Bits(sign_of) & kSignBit));
+}
+
+// Adding 1.5 * 2^52 rounds to the nearest integer (ties to even) and leaves that integer in the
+// low mantissa bits, which the range reductions below read without a float-to-int conversion.
+inline constexpr double kRoundShift = 6755399441055744.0;
+
+template <class T>
+QS_INLINE T Sqrt(T x) {
+  if constexpr (Lane<T>::kWidth == 1) {
+    return __builtin_sqrt(x);  // IEEE correctly rounded (sqrtsd), identical on every CPU
+  } else {
+    return T{__builtin_sqrt(x[0]), __builtin_sqrt(x[1]), __builtin_sqrt(x[2]), __builtin_sqrt(x[3])};
+  }
+}
+
+// e^x. The argument is clamped to [-708, 709], so the result is always finite and normal.
+template <class T>
+QS_INLINE T Exp(T x) {
+  constexpr double kLog2e = 1.4426950408889634;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 32 significant bits: n * kLn2Hi is exact
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  x = Clamp(x, Splat<T>(-708.0), Splat<T>(709.0));
+  const T t = x * kLog2e + kRoundShift;
+  const T n = t - kRoundShift;
+  T r = x - n * kLn2Hi;
+  r = r - n * kLn2Lo;  // |r| <= ln2/2
+  // Taylor series to degree 13: truncation error below 5e-18 on |r| <= 0.347.
+  T p = Splat<T>(1.0 / 6227020800.0);
+  p = p * r + 1.0 / 479001600.0;
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  // 2^n: n + 1023 sits in the low bits of t; shifting it into the exponent field drops the rest.
+  const auto scale_bits = (Bits(t) + 1023) << 52;
+  return p * FromBits<T>(scale_bits);
+}
+
+// sin and cos of x by Cody-Waite reduction modulo pi/2 (accurate for |x| below about 1e5; larger
+// arguments still give a deterministic, bounded value).
+template <class T>
+QS_INLINE void SinCos(T x, T* sin_out, T* cos_out) {
+  constexpr double kTwoOverPi = 6.36619772367581382433e-01;
+  constexpr double kPio2_1 = 1.57079632673412561417e+00;  // 33 bits
+  constexpr double kPio2_2 = 6.07710050630396597660e-11;  // 33 bits
+  constexpr double kPio2_3 = 2.02226624871116645580e-21;
+  const T t = x * kTwoOverPi + kRoundShift;
+  const T k = t - kRoundShift;
+  T r = x - k * kPio2_1;
+  r = r - k * kPio2_2;
+  r = r - k * kPio2_3;  // |r| <= pi/4
+  const T z = r * r;
+  // sin r: Taylor to r^17; cos r: to r^16. Truncation error below 1e-17 on |r| <= pi/4.
+  T s = Splat<T>(1.0 / 355687428096000.0);
+  s = s * z - 1.0 / 1307674368000.0;
+  s = s * z + 1.0 / 6227020800.0;
+  s = s * z - 1.0 / 39916800.0;
+  s = s * z + 1.0 / 362880.0;
+  s = s * z - 1.0 / 5040.0;
+  s = s * z + 1.0 / 120.0;
+  s = s * z - 1.0 / 6.0;
+  s = r + r * z * s;
+  T c = Splat<T>(1.0 / 20922789888000.0);
+  c = c * z - 1.0 / 87178291200.0;
+  c = c * z + 1.0 / 479001600.0;
+  c = c * z - 1.0 / 3628800.0;
+  c = c * z + 1.0 / 40320.0;
+  c = c * z - 1.0 / 720.0;
+  c = c * z + 1.0 / 24.0;
+  c = c * z - 0.5;
+  c = 1.0 + z * c;
+  // Quadrant q = k mod 4: sin x = (s, c, -s, -c)[q], cos x = (c, -s, -c, s)[q].
+  const auto q = Bits(t);
+  const auto odd = (q & 1) != 0;
+  const T sin_base = Select(odd, c, s);
+  const T cos_base = Select(odd, s, c);
+  const auto sin_sign = (q & 2) << 62;
+  const auto cos_sign = ((q + 1) & 2) << 62;
+  *sin_out = FromBits<T>(Bits(sin_base) ^ sin_sign);
+  *cos_out = FromBits<T>(Bits(cos_base) ^ cos_sign);
+}
+
+// Natural logarithm for positive, normal x (the only use is |beta|^alpha with |beta| > 1e-300).
+template <class T>
+QS_INLINE T Log(T x) {
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kSqrt2 = 1.4142135623730951;
+  const auto b = Bits(x);
+  auto e = ((b >> 52) & 0x7ff) - 1023;
+  T m = FromBits<T>((b & 0x000fffffffffffffLL) | 0x3ff0000000000000LL);  // m in [1, 2)
+  const auto big = m > kSqrt2;
+  m = Select(big, m * 0.5, m);
+  if constexpr (Lane<T>::kWidth == 1) {
+    e += big ? 1 : 0;
+  } else {
+    e -= big;  // a true vector comparison is -1
+  }
+  const T ed = FromBits<T>(e + Bits(Splat<T>(kRoundShift))) - kRoundShift;
+  const T s = (m - 1.0) / (m + 1.0);  // |s| <= 0.1716
+  const T z = s * s;
+  // log m = 2 atanh s = 2 (s + s^3/3 + ...); terms to z^11 leave an error below 1e-17.
+  T p = Splat<T>(1.0 / 23.0);
+  p = p * z + 1.0 / 21.0;
+  p = p * z + 1.0 / 19.0;
+  p = p * z + 1.0 / 17.0;
+  p = p * z + 1.0 / 15.0;
+  p = p * z + 1.0 / 13.0;
+  p = p * z + 1.0 / 11.0;
+  p = p * z + 1.0 / 9.0;
+  p = p * z + 1.0 / 7.0;
+  p = p * z + 1.0 / 5.0;
+  p = p * z + 1.0 / 3.0;
+  const T log_m = 2.0 * s + 2.0 * s * z * p;
+  return ed * kLn2Hi + (log_m + ed * kLn2Lo);
+}
+
+// |x|^a for a > 0; exactly 0 for |x| <= 1e-300 (where the result is below any gain's resolution).
+template <class T>
+QS_INLINE T PowAbs(T x, T a) {
+  const T ax = Abs(x);
+  const auto tiny = ax <= 1e-300;
+  const T safe = Select(tiny, Splat<T>(1.0), ax);
+  return Select(tiny, Splat<T>(0.0), Exp(a * Log(safe)));
+}
+
+}  // namespace quadsim::detmath

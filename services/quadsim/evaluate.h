@@ -1,0 +1,88 @@
+// Closed-loop evaluation: simulate a scenario under the cascaded NLPID controller for one or
+// many parameter vectors, and score them (spec §6).
+//
+// EvaluateBatch is the unit a worker receives. It simulates candidates four at a time in
+// lockstep so that exp, sin and cos vectorise across them; every lane performs exactly the
+// operations a lone candidate would, so each result is bit-identical to EvaluateOne and does not
+// depend on the batch, the lane, the thread or the CPU (an AVX2 build of the kernel is chosen at
+// run time and computes the same bits as the baseline one).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "quadsim/controller.h"
+#include "quadsim/scenario.h"
+#include "quadsim/tuning_space.h"
+
+namespace quadsim {
+
+using Params = std::array<double, kNumParams>;
+
+enum class SimStatus { kOk = 0, kDiverged = 1 };
+const char* SimStatusName(SimStatus s);
+
+enum class DivergenceCause { kNone = 0, kNonFinite, kTilt, kPositionError };
+const char* DivergenceCauseName(DivergenceCause c);
+
+struct Metrics {
+  SimStatus status = SimStatus::kOk;
+  DivergenceCause cause = DivergenceCause::kNone;
+  double t_end_s = 0;   // t_f, or t_div when diverged
+  std::array<double, 6> itae{};     // x, y, z, phi, theta, psi (attitude against its setpoint)
+  double energy = 0;                // E = int sum_i (W_i^2 / W_hover^2 - 1)^2 dt
+  double opi = 0;                   // sum w_c ITAE_c + w_E E over [0, t_end]
+  double f = 0;                     // objective: opi, plus 1e6 (t_f - t_div) / t_f when diverged
+  double fitness = 0;               // eq. 30
+  std::array<double, 3> rms_error{};  // position, over [0, t_end]
+  std::array<double, 3> max_error{};
+  double saturation_fraction = 0;   // fraction of steps with a clamped rotor
+};
+
+// Table 3 metrics of one step segment of one axis.
+struct StepSegmentMetrics {
+  int axis = 0;
+  double t_start_s = 0, t_end_s = 0;
+  double from = 0, to = 0;
+  double rise_time_s = -1;      // 10 % -> 90 %; -1 when never reached
+  double settling_time_s = -1;  // after t_start, last exit from the 2 % band; -1 if never settled
+  double overshoot_pct = 0;
+  double max = 0, min = 0;
+};
+
+// One row per integration step, for plots and CSV.
+struct TraceRow {
+  double t;
+  double ref[4];        // x, y, z, yaw
+  double state[12];
+  double cmd[4];        // ft, tau_x, tau_y, tau_z applied (after saturation)
+  double rotor[4];      // Omega_i
+};
+
+struct DetailedResult {
+  Metrics metrics;
+  std::array<ChannelCertificate, kNumChannels> certificate{};
+  std::vector<StepSegmentMetrics> steps;
+  std::vector<TraceRow> trace;  // filled when requested
+};
+
+std::vector<Metrics> EvaluateBatch(const PreparedScenario& scenario, const std::vector<Params>& params);
+Metrics EvaluateOne(const PreparedScenario& scenario, const Params& params);
+DetailedResult EvaluateDetailed(const PreparedScenario& scenario, const Params& params,
+                                bool keep_trace);
+
+// The scalar build of the kernel (one candidate per pass), kept as the reference that the batch
+// kernel is tested and benchmarked against.
+Metrics EvaluateScalar(const PreparedScenario& scenario, const Params& params);
+// Which build of the lockstep kernel runs on this CPU: "avx2" or "baseline".
+const char* KernelVariant();
+// Runs the batch through a chosen build (for tests that compare builds bit by bit).
+std::vector<Metrics> EvaluateBatchWith(const char* variant, const PreparedScenario& scenario,
+                                       const std::vector<Params>& params);
+
+std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& scenario,
+                                            const std::vector<TraceRow>& trace);
+
+}  // namespace quadsim

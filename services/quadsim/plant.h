@@ -1,0 +1,59 @@
+// The 12-state 6-DoF quadcopter of spec §1-2 (paper eqs. 5-8, z up), its rotor mixer and the
+// fixed-step RK4 integrator. The functions here are the scalar entry points used by tests and
+// tools; the batch kernel instantiates the same templates (plant_impl.h) over four lanes.
+#pragma once
+
+#include <array>
+#include <string>
+
+namespace quadsim {
+
+// Default values: Luukkonen 2011 (spec §2). Every field is an option of the scenario.
+struct PlantParams {
+  double mass_kg = 0.468;
+  double arm_m = 0.225;
+  double thrust_coeff = 2.980e-6;  // b [N s^2]
+  double drag_coeff = 1.140e-7;    // d [N m s^2]
+  double ixx = 4.856e-3, iyy = 4.856e-3, izz = 8.801e-3;  // [kg m^2]
+  double rotor_inertia = 3.357e-5;                         // Jr [kg m^2]
+  double drag_x = 0.25, drag_y = 0.25, drag_z = 0.25;      // A [kg/s]
+  double gravity = 9.81;                                   // [m/s^2]
+  double rotor_speed_max = 1000.0;                         // Omega_max [rad/s]
+
+  // Throws std::invalid_argument naming the field and value when a parameter is not physical.
+  void Validate() const;
+  // Rotor speed at which four rotors carry the weight: sqrt(m g / (4 b)).
+  double HoverRotorSpeed() const;
+};
+
+// State layout (spec §1): p_W (0-2), v_W (3-5), eta = (phi, theta, psi) (6-8), w_B (9-11).
+using State = std::array<double, 12>;
+enum StateIndex { kX = 0, kY, kZ, kVx, kVy, kVz, kPhi, kTheta, kPsi, kP, kQ, kR };
+
+// What the plant receives for one integration step (zero-order hold).
+struct PlantInput {
+  double thrust_N = 0;                     // ft
+  std::array<double, 3> torque_B{};        // tau
+  double rotor_speed_sum = 0;              // Omega_r = -W1 + W2 - W3 + W4 (gyroscopic term)
+  std::array<double, 3> wind_force_W{};    // f_w
+  std::array<double, 3> wind_torque_B{};   // tau_w
+};
+
+// Rotor mixer (eq. 8 inverted). Requested (ft, tau) -> squared rotor speeds clamped to
+// [0, Omega_max^2] -> the (ft, tau) those clamped speeds really produce.
+struct MixerOutput {
+  std::array<double, 4> rotor_speed{};  // Omega_i [rad/s]
+  double thrust_N = 0;
+  std::array<double, 3> torque_B{};
+  double rotor_speed_sum = 0;
+  bool saturated = false;
+};
+MixerOutput Mix(const PlantParams& plant, double thrust_N, const std::array<double, 3>& torque_B);
+// Forward map of eq. 8 from rotor speeds.
+void RotorsToWrench(const PlantParams& plant, const std::array<double, 4>& rotor_speed,
+                    double* thrust_N, std::array<double, 3>* torque_B);
+
+State Derivative(const PlantParams& plant, const State& x, const PlantInput& u);
+State Rk4Step(const PlantParams& plant, const State& x, const PlantInput& u, double dt_s);
+
+}  // namespace quadsim

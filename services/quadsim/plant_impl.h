@@ -1,0 +1,106 @@
+// Lane-generic plant kernels shared by the scalar API and the lockstep batch kernel.
+#pragma once
+
+#include "quadsim/detmath.h"
+#include "quadsim/plant.h"
+
+namespace quadsim::impl {
+
+template <class T>
+struct LaneState {
+  T s[12];
+};
+
+template <class T>
+struct LaneInput {
+  T thrust, tau_x, tau_y, tau_z, rotor_sum;
+  double fw[3];  // wind is the same for every candidate of a scenario
+  double tw[3];
+};
+
+// Spec §2: m v' = R_WB e3 ft - m g e3 - A v + f_w; eta' = T(eta) w;
+// I w' = -w x (I w) - Jr (w x e3) Omega_r + tau + tau_w.
+template <class T>
+QS_INLINE void Deriv(const PlantParams& pp, const LaneState<T>& x, const LaneInput<T>& u,
+                  LaneState<T>* dx) {
+  using detmath::SinCos;
+  T sphi, cphi, sth, cth, spsi, cpsi;
+  SinCos(x.s[kPhi], &sphi, &cphi);
+  SinCos(x.s[kTheta], &sth, &cth);
+  SinCos(x.s[kPsi], &spsi, &cpsi);
+  const double inv_m = 1.0 / pp.mass_kg;
+  // R_WB e3, R = Rz(psi) Ry(theta) Rx(phi) (eq. 4 corrected).
+  const T r13 = cphi * sth * cpsi + sphi * spsi;
+  const T r23 = cphi * sth * spsi - sphi * cpsi;
+  const T r33 = cphi * cth;
+  dx->s[kX] = x.s[kVx];
+  dx->s[kY] = x.s[kVy];
+  dx->s[kZ] = x.s[kVz];
+  dx->s[kVx] = (r13 * u.thrust - pp.drag_x * x.s[kVx] + u.fw[0]) * inv_m;
+  dx->s[kVy] = (r23 * u.thrust - pp.drag_y * x.s[kVy] + u.fw[1]) * inv_m;
+  dx->s[kVz] = (r33 * u.thrust - pp.drag_z * x.s[kVz] + u.fw[2]) * inv_m - pp.gravity;
+  // ZYX Euler kinematics (eq. 3 corrected, spec §2).
+  const T p = x.s[kP], q = x.s[kQ], r = x.s[kR];
+  const T inv_cth = 1.0 / cth;
+  const T tth = sth * inv_cth;
+  dx->s[kPhi] = p + sphi * tth * q + cphi * tth * r;
+  dx->s[kTheta] = cphi * q - sphi * r;
+  dx->s[kPsi] = (sphi * q + cphi * r) * inv_cth;
+  // Euler's equations with the gyroscopic rotor term (eq. 7).
+  const double jr = pp.rotor_inertia;
+  dx->s[kP] = ((pp.iyy - pp.izz) * q * r - jr * q * u.rotor_sum + u.tau_x + u.tw[0]) / pp.ixx;
+  dx->s[kQ] = ((pp.izz - pp.ixx) * p * r + jr * p * u.rotor_sum + u.tau_y + u.tw[1]) / pp.iyy;
+  dx->s[kR] = ((pp.ixx - pp.iyy) * p * q + u.tau_z + u.tw[2]) / pp.izz;
+}
+
+// Classical RK4 with the input held over the step.
+template <class T>
+QS_INLINE void Rk4(const PlantParams& pp, LaneState<T>* x, const LaneInput<T>& u, double dt) {
+  LaneState<T> k1, k2, k3, k4, tmp;
+  Deriv(pp, *x, u, &k1);
+  const double h2 = 0.5 * dt;
+  for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + h2 * k1.s[i];
+  Deriv(pp, tmp, u, &k2);
+  for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + h2 * k2.s[i];
+  Deriv(pp, tmp, u, &k3);
+  for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + dt * k3.s[i];
+  Deriv(pp, tmp, u, &k4);
+  const double h6 = dt / 6.0;
+  for (int i = 0; i < 12; ++i) {
+    x->s[i] = x->s[i] + h6 * (k1.s[i] + 2.0 * k2.s[i] + 2.0 * k3.s[i] + k4.s[i]);
+  }
+}
+
+template <class T>
+struct LaneMix {
+  T w[4];  // Omega_i [rad/s]
+  T thrust, tau_x, tau_y, tau_z, rotor_sum;
+  typename detmath::Lane<T>::Mask saturated;
+};
+
+// Eq. 8 inverted for the squared rotor speeds, each clamped to [0, Omega_max^2]; the returned
+// wrench is what the clamped rotors produce, so saturation acts on the plant.
+template <class T>
+QS_INLINE void MixLanes(const PlantParams& pp, T thrust, T tau_x, T tau_y, T tau_z, LaneMix<T>* out) {
+  using detmath::Clamp;
+  using detmath::Splat;
+  const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
+  const T s = thrust / b, xr = tau_x / lb, yr = tau_y / lb, zr = tau_z / d;
+  const T s13 = 0.5 * (s - zr), s24 = 0.5 * (s + zr);
+  T sq[4] = {0.5 * (s13 - xr), 0.5 * (s24 - yr), 0.5 * (s13 + xr), 0.5 * (s24 + yr)};
+  const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;
+  auto sat = (sq[0] < 0.0) | (sq[0] > sq_max);
+  for (int i = 1; i < 4; ++i) sat = sat | (sq[i] < 0.0) | (sq[i] > sq_max);
+  out->saturated = sat;
+  for (int i = 0; i < 4; ++i) {
+    sq[i] = Clamp(sq[i], Splat<T>(0.0), Splat<T>(sq_max));
+    out->w[i] = detmath::Sqrt(sq[i]);
+  }
+  out->thrust = b * (sq[0] + sq[1] + sq[2] + sq[3]);
+  out->tau_x = lb * (sq[2] - sq[0]);
+  out->tau_y = lb * (sq[3] - sq[1]);
+  out->tau_z = d * (sq[1] + sq[3] - sq[0] - sq[2]);
+  out->rotor_sum = out->w[1] + out->w[3] - out->w[0] - out->w[2];
+}
+
+}  // namespace quadsim::impl

@@ -1,0 +1,140 @@
+#include "quadsim/scenario.h"
+
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "quadsim/detmath.h"
+
+namespace quadsim {
+namespace {
+
+[[noreturn]] void Fail(const std::string& field, const std::string& what, double value) {
+  std::ostringstream os;
+  os << field << " " << what << ", got " << value;
+  throw std::invalid_argument(os.str());
+}
+
+// A uniform double in (0, 1] from the top 53 bits: portable, unlike std::uniform_real_distribution.
+double Uniform01(std::mt19937_64& rng) {
+  return (static_cast<double>(rng() >> 11) + 1.0) * (1.0 / 9007199254740992.0);
+}
+
+}  // namespace
+
+int Scenario::NumSteps() const { return static_cast<int>(std::llround(t_final_s / dt_s)); }
+
+void Scenario::Validate() const {
+  if (!std::isfinite(dt_s) || !(dt_s > 0)) Fail("scenario.dt_s", "must be positive", dt_s);
+  if (!std::isfinite(t_final_s) || !(t_final_s > 0)) {
+    Fail("scenario.t_final_s", "must be positive", t_final_s);
+  }
+  if (t_final_s / dt_s > 5e7) {
+    Fail("scenario.t_final_s", "needs more than 5e7 steps at this dt_s; shorten it", t_final_s);
+  }
+  if (NumSteps() < 1) Fail("scenario.t_final_s", "must be at least one step dt_s", t_final_s);
+  trajectory.Validate();
+  plant.Validate();
+  controller.Validate();
+  for (size_t i = 0; i < wind.size(); ++i) {
+    const std::string f = "scenario.wind[" + std::to_string(i) + "]";
+    if (!std::isfinite(wind[i].start_s)) Fail(f + ".start_s", "must be finite", wind[i].start_s);
+    if (!std::isfinite(wind[i].duration_s) || wind[i].duration_s < 0) {
+      Fail(f + ".duration_s", "must be >= 0", wind[i].duration_s);
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(wind[i].force_W[k])) Fail(f + ".force_W", "must be finite", wind[i].force_W[k]);
+      if (!std::isfinite(wind[i].torque_B[k])) Fail(f + ".torque_B", "must be finite", wind[i].torque_B[k]);
+    }
+  }
+  if (wind.size() > 30000) Fail("scenario.wind", "has too many pulses", static_cast<double>(wind.size()));
+  const double sigmas[4] = {noise.position_m, noise.velocity_m_s, noise.angle_rad, noise.rate_rad_s};
+  const char* names[4] = {"position_m", "velocity_m_s", "angle_rad", "rate_rad_s"};
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(sigmas[i]) || sigmas[i] < 0) {
+      Fail(std::string("scenario.noise.") + names[i], "must be >= 0", sigmas[i]);
+    }
+  }
+  for (int i = 0; i < 6; ++i) {
+    if (!std::isfinite(weights.itae[i]) || weights.itae[i] < 0) {
+      Fail("scenario.weights.itae[" + std::to_string(i) + "]", "must be >= 0", weights.itae[i]);
+    }
+  }
+  if (!std::isfinite(weights.energy) || weights.energy < 0) {
+    Fail("scenario.weights.energy", "must be >= 0", weights.energy);
+  }
+}
+
+Scenario PresetScenario(const std::string& name) {
+  Scenario s;
+  s.name = name;
+  if (name == "null") {
+    s.t_final_s = s.dt_s;
+    return s;
+  }
+  s.trajectory = PresetTrajectory(name);  // throws for an unknown name
+  return s;
+}
+
+std::vector<WindPulse> PaperWindPulses() {
+  WindPulse a, b;
+  a.start_s = 30.0;
+  a.duration_s = 1.0;
+  a.force_W = {1.0, 0.0, 0.0};
+  b.start_s = 80.0;
+  b.duration_s = 1.0;
+  b.force_W = {0.0, 1.0, 0.0};
+  return {a, b};
+}
+
+NoiseSpec PaperNoise(std::uint64_t seed) {
+  NoiseSpec n;
+  n.position_m = 0.01;
+  n.velocity_m_s = 0.01;
+  n.angle_rad = 0.001;
+  n.rate_rad_s = 0.001;
+  n.seed = seed;
+  return n;
+}
+
+std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario) {
+  scenario.Validate();
+  auto out = std::make_shared<PreparedScenario>();
+  out->scenario = scenario;
+  const int n = scenario.NumSteps();
+  out->num_steps = n;
+  out->ref.resize(n);
+  out->wind_index.assign(n, -1);
+  for (int k = 0; k < n; ++k) {
+    const double t = k * scenario.dt_s;
+    PreparedScenario::RefRow& r = out->ref[k];
+    for (int a = 0; a < 3; ++a) scenario.trajectory.axis[a].Eval(t, &r.pos[a], &r.vel[a], &r.acc[a]);
+    double yv, ya;
+    scenario.trajectory.axis[kAxisYaw].Eval(t, &r.yaw, &yv, &ya);
+    // The last pulse that covers t wins where pulses overlap.
+    for (size_t i = 0; i < scenario.wind.size(); ++i) {
+      const WindPulse& w = scenario.wind[i];
+      if (t >= w.start_s && t < w.start_s + w.duration_s) out->wind_index[k] = static_cast<std::int16_t>(i);
+    }
+  }
+  if (scenario.noise.Enabled()) {
+    // Box-Muller on the deterministic log/sin/cos: the same sequence on every worker.
+    const int updates = (n + scenario.controller.control_divider - 1) / scenario.controller.control_divider;
+    out->noise.resize(static_cast<size_t>(updates) * 12);
+    std::mt19937_64 rng(scenario.noise.seed);
+    const double sigma[4] = {scenario.noise.position_m, scenario.noise.velocity_m_s,
+                             scenario.noise.angle_rad, scenario.noise.rate_rad_s};
+    for (size_t i = 0; i < out->noise.size(); i += 2) {
+      const double u1 = Uniform01(rng), u2 = Uniform01(rng);
+      const double rad = __builtin_sqrt(-2.0 * detmath::Log(u1));
+      double s, c;
+      detmath::SinCos(6.283185307179586 * u2, &s, &c);
+      out->noise[i] = rad * c * sigma[(i % 12) / 3];
+      out->noise[i + 1] = rad * s * sigma[((i + 1) % 12) / 3];
+    }
+  }
+  return out;
+}
+
+}  // namespace quadsim
