@@ -11,7 +11,7 @@ endif()
 # Results must be the same bits on every x86-64 worker: no fused multiply-add contraction, no
 # fast-math, and the baseline instruction set. The simulation kernel adds an AVX2 build of itself
 # that is selected at run time and computes the same operations in the same order.
-add_compile_options(-Wall -Wextra -Wno-psabi -ffp-contract=off -fno-fast-math)
+add_compile_options(-Wall -Wextra -Wno-psabi -ffp-contract=off -fno-fast-math -fno-math-errno)
 
 option(TUNER_BUILD_TESTS "Build the unit and integration tests" ON)
 option(TUNER_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
@@ -20,9 +20,12 @@ option(TUNER_BUILD_SERVICE "Build the DDS service (coordinator, worker, tunectl)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
+add_subdirectory(idl)
 add_subdirectory(services/quadsim)
 add_subdirectory(services/optim)
 add_subdirectory(services/tuning)
+add_subdirectory(services/jobspec)
+add_subdirectory(services/report)
 add_subdirectory(clients)
 
 if(TUNER_BUILD_TESTS)

@@ -1,0 +1,3 @@
+add_executable(quadsim_cli quadsim/main.cc)
+set_target_properties(quadsim_cli PROPERTIES OUTPUT_NAME quadsim)
+target_link_libraries(quadsim_cli PRIVATE jobspec report CLI11::CLI11)

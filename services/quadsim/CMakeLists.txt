@@ -7,4 +7,3 @@ add_library(quadsim
   scenario.cc
   evaluate.cc)
 target_include_directories(quadsim PUBLIC ${PROJECT_SOURCE_DIR}/services)
-target_compile_options(quadsim PRIVATE -fno-math-errno)

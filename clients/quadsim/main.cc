@@ -1,0 +1,89 @@
+// quadsim: evaluate one controller parameter vector on a scenario and print its metrics.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "jobspec/jobspec.h"
+#include "quadsim/evaluate.h"
+#include "report/report.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Simulate the quadcopter under the cascaded NLPID controller and score it (ITAE, "
+               "energy, Table 3 metrics, stability certificate)."};
+  std::string preset = "helical", scenario_file, tuning = "nlpid-gains", params_text, params_file;
+  std::string trace_file, wind, noise;
+  bool json = false;
+  int trace_every = 10;
+  double t_final = 0, dt = 0;
+  long long noise_seed = -1;
+  app.add_option("--preset", preset, "Scenario preset: helical, circular, square")
+      ->capture_default_str();
+  app.add_option("--scenario", scenario_file, "Scenario file (protobuf text format, tuner.v1.Scenario)");
+  app.add_option("--tuning", tuning, "Tuning space whose free vector --params gives: nlpid-gains, "
+                                     "nlpid-full, pid (72 values are always accepted)")
+      ->capture_default_str();
+  app.add_option("--params", params_text, "Parameter values, comma or space separated");
+  app.add_option("--params-file", params_file, "File of parameter values ('#' starts a comment)");
+  app.add_option("--wind", wind, "Add a wind preset: paper (1 N pulses at 30 s and 80 s)");
+  app.add_option("--noise", noise, "Add a noise preset: paper");
+  app.add_option("--noise-seed", noise_seed, "Seed of the measurement noise");
+  app.add_option("--t-final", t_final, "Override t_f [s]");
+  app.add_option("--dt", dt, "Override the integration step [s]");
+  app.add_flag("--json", json, "Print the result as JSON");
+  app.add_option("--trace", trace_file, "Write the time series to this CSV file");
+  app.add_option("--trace-every", trace_every, "Keep every N-th step in the trace")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    tuner::v1::Scenario pb;
+    if (!scenario_file.empty()) {
+      pb = jobspec::ParseScenarioText(jobspec::ReadFile(scenario_file), scenario_file);
+    } else {
+      pb.mutable_trajectory()->set_preset(preset);
+    }
+    if (!wind.empty()) pb.set_wind_preset(wind);
+    if (!noise.empty()) pb.mutable_noise()->set_preset(noise);
+    if (noise_seed >= 0) pb.mutable_noise()->set_seed(static_cast<uint64_t>(noise_seed));
+    if (t_final != 0) pb.set_t_final_s(t_final);
+    if (dt != 0) pb.set_dt_s(dt);
+    const quadsim::Scenario scenario = jobspec::ToScenario(pb, "scenario");
+
+    if (params_text.empty() == params_file.empty()) {
+      throw std::invalid_argument("give the parameters with exactly one of --params and --params-file");
+    }
+    const std::vector<double> values =
+        params_file.empty() ? report::ParseNumberList(params_text, "--params")
+                            : report::ParseNumberList(jobspec::ReadFile(params_file), params_file);
+    const quadsim::TuningSpace space = quadsim::TuningSpace::Preset(tuning);
+    const quadsim::Params params = quadsim::ParseParameterVector(space, values);
+
+    const auto prepared = quadsim::Prepare(scenario);
+    const auto t0 = std::chrono::steady_clock::now();
+    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*prepared, params, !trace_file.empty());
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every);
+    if (json) {
+      common::JsonWriter w;
+      w.BeginObject();
+      w.Field("scenario", scenario.name);
+      w.Field("t_final_s", scenario.t_final_s);
+      w.Field("dt_s", scenario.dt_s);
+      w.Key("result");
+      report::WriteDetailedJson(w, r);
+      w.EndObject();
+      std::cout << w.str() << "\n";
+    } else {
+      std::printf("scenario %s: t_f = %g s, dt = %g s, %d steps (%.1f ms)\n\n", scenario.name.c_str(),
+                  scenario.t_final_s, scenario.dt_s, scenario.NumSteps(), ms);
+      std::cout << report::DetailedTable(r);
+      if (!trace_file.empty()) std::printf("\ntrace written to %s\n", trace_file.c_str());
+    }
+    return r.metrics.status == quadsim::SimStatus::kOk ? 0 : 3;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "quadsim: %s\n", e.what());
+    return 2;
+  }
+}

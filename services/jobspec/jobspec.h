@@ -1,0 +1,23 @@
+// Reading and validating tuning jobs and scenarios written in protobuf text format
+// (idl/job.proto), and turning them into the pure libraries' types. Every error names the field
+// and the value (or the line and column of a syntax error).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "job.pb.h"
+#include "quadsim/scenario.h"
+
+namespace jobspec {
+
+// Parses text format; throws std::invalid_argument("<origin>:<line>:<col>: <message>") on a
+// syntax error or an unknown field.
+tuner::v1::JobSpec ParseJobText(const std::string& text, const std::string& origin);
+tuner::v1::Scenario ParseScenarioText(const std::string& text, const std::string& origin);
+std::string ReadFile(const std::string& path);
+
+// Applies the defaults of spec §2-6 and validates; `field` prefixes error messages.
+quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field);
+
+}  // namespace jobspec

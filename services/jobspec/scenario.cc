@@ -1,0 +1,195 @@
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "jobspec/jobspec.h"
+
+namespace jobspec {
+namespace {
+
+class Collector : public google::protobuf::io::ErrorCollector {
+ public:
+  explicit Collector(std::string origin) : origin_(std::move(origin)) {}
+  void AddError(int line, int column, const std::string& message) override {
+    if (first_.empty()) {
+      first_ = origin_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
+               message;
+    }
+  }
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string origin_;
+  std::string first_;
+};
+
+template <class Msg>
+Msg ParseText(const std::string& text, const std::string& origin) {
+  Msg msg;
+  google::protobuf::TextFormat::Parser parser;
+  Collector errors(origin);
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text, &msg)) {
+    throw std::invalid_argument(errors.first().empty() ? origin + ": cannot be parsed"
+                                                       : errors.first());
+  }
+  return msg;
+}
+
+quadsim::AxisReference ToAxis(const tuner::v1::AxisReference& pb, const std::string& field) {
+  using K = quadsim::TrajectoryTerm::Kind;
+  quadsim::AxisReference a;
+  for (int i = 0; i < pb.term_size(); ++i) {
+    const auto& t = pb.term(i);
+    quadsim::TrajectoryTerm q;
+    switch (t.kind_case()) {
+      case tuner::v1::TrajectoryTerm::kConstant:
+        q = {K::kConstant, t.constant(), 0, 0, 0};
+        break;
+      case tuner::v1::TrajectoryTerm::kStep:
+        q = {K::kStep, t.step().height(), t.step().t0_s(), 0, 0};
+        break;
+      case tuner::v1::TrajectoryTerm::kRamp:
+        q = {K::kRamp, t.ramp().slope(), t.ramp().t0_s(), 0, 0};
+        break;
+      case tuner::v1::TrajectoryTerm::kSine:
+        q = {K::kSine, t.sine().amplitude(), 0, t.sine().omega_rad_s(), t.sine().phase_rad()};
+        break;
+      case tuner::v1::TrajectoryTerm::kCosine:
+        q = {K::kCosine, t.cosine().amplitude(), 0, t.cosine().omega_rad_s(), t.cosine().phase_rad()};
+        break;
+      default:
+        throw std::invalid_argument(field + ".term[" + std::to_string(i) +
+                                    "] is empty; give constant, step, ramp, sine or cosine");
+    }
+    a.terms.push_back(q);
+  }
+  for (const auto& w : pb.waypoint()) a.waypoints.push_back({w.t_s(), w.value()});
+  return a;
+}
+
+bool AxisGiven(const tuner::v1::AxisReference& a) { return a.term_size() > 0 || a.waypoint_size() > 0; }
+
+}  // namespace
+
+tuner::v1::JobSpec ParseJobText(const std::string& text, const std::string& origin) {
+  return ParseText<tuner::v1::JobSpec>(text, origin);
+}
+
+tuner::v1::Scenario ParseScenarioText(const std::string& text, const std::string& origin) {
+  return ParseText<tuner::v1::Scenario>(text, origin);
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument("cannot open file '" + path + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field) {
+  quadsim::Scenario s;
+  s.name = pb.name().empty() ? (pb.trajectory().preset().empty() ? "custom" : pb.trajectory().preset())
+                             : pb.name();
+  try {
+    if (!pb.trajectory().preset().empty()) {
+      s.trajectory = quadsim::PresetTrajectory(pb.trajectory().preset());
+    }
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(field + ".trajectory.preset: " + e.what());
+  }
+  const tuner::v1::AxisReference* axes[4] = {&pb.trajectory().x(), &pb.trajectory().y(),
+                                             &pb.trajectory().z(), &pb.trajectory().yaw()};
+  const char* names[4] = {"x", "y", "z", "yaw"};
+  for (int i = 0; i < 4; ++i) {
+    if (AxisGiven(*axes[i])) {
+      s.trajectory.axis[i] = ToAxis(*axes[i], field + ".trajectory." + names[i]);
+    }
+  }
+  if (pb.has_t_final_s()) s.t_final_s = pb.t_final_s();
+  if (pb.has_dt_s()) s.dt_s = pb.dt_s();
+  if (pb.wind_preset() == "paper") {
+    s.wind = quadsim::PaperWindPulses();
+  } else if (!pb.wind_preset().empty() && pb.wind_preset() != "none") {
+    throw std::invalid_argument(field + ".wind_preset '" + pb.wind_preset() +
+                                "' is unknown; expected paper or none");
+  }
+  for (const auto& w : pb.wind()) {
+    quadsim::WindPulse p;
+    p.start_s = w.start_s();
+    p.duration_s = w.duration_s();
+    p.force_W = {w.force_w().x(), w.force_w().y(), w.force_w().z()};
+    p.torque_B = {w.torque_b().x(), w.torque_b().y(), w.torque_b().z()};
+    s.wind.push_back(p);
+  }
+  const auto& n = pb.noise();
+  if (n.preset() == "paper") {
+    s.noise = quadsim::PaperNoise(1);
+  } else if (!n.preset().empty() && n.preset() != "none") {
+    throw std::invalid_argument(field + ".noise.preset '" + n.preset() +
+                                "' is unknown; expected paper or none");
+  }
+  if (n.has_position_m()) s.noise.position_m = n.position_m();
+  if (n.has_velocity_m_s()) s.noise.velocity_m_s = n.velocity_m_s();
+  if (n.has_angle_rad()) s.noise.angle_rad = n.angle_rad();
+  if (n.has_rate_rad_s()) s.noise.rate_rad_s = n.rate_rad_s();
+  if (n.has_seed()) s.noise.seed = n.seed();
+
+  const auto& p = pb.plant();
+  quadsim::PlantParams& q = s.plant;
+#define TUNER_PLANT_FIELD(name) \
+  if (p.has_##name()) q.name = p.name();
+  TUNER_PLANT_FIELD(mass_kg)
+  TUNER_PLANT_FIELD(arm_m)
+  TUNER_PLANT_FIELD(thrust_coeff)
+  TUNER_PLANT_FIELD(drag_coeff)
+  TUNER_PLANT_FIELD(ixx)
+  TUNER_PLANT_FIELD(iyy)
+  TUNER_PLANT_FIELD(izz)
+  TUNER_PLANT_FIELD(rotor_inertia)
+  TUNER_PLANT_FIELD(drag_x)
+  TUNER_PLANT_FIELD(drag_y)
+  TUNER_PLANT_FIELD(drag_z)
+  TUNER_PLANT_FIELD(gravity)
+  TUNER_PLANT_FIELD(rotor_speed_max)
+#undef TUNER_PLANT_FIELD
+
+  const auto& c = pb.controller();
+  if (c.has_tilt_max_rad()) s.controller.tilt_max_rad = c.tilt_max_rad();
+  if (c.integral_max_size() == 1) {
+    s.controller.integral_max.fill(c.integral_max(0));
+  } else if (c.integral_max_size() == 6) {
+    for (int i = 0; i < 6; ++i) s.controller.integral_max[i] = c.integral_max(i);
+  } else if (c.integral_max_size() != 0) {
+    throw std::invalid_argument(field + ".controller.integral_max has " +
+                                std::to_string(c.integral_max_size()) +
+                                " values; give 1 (every channel) or 6");
+  }
+  if (c.has_control_divider()) s.controller.control_divider = static_cast<int>(c.control_divider());
+
+  const auto& w = pb.weights();
+  if (w.has_itae_x()) s.weights.itae[0] = w.itae_x();
+  if (w.has_itae_y()) s.weights.itae[1] = w.itae_y();
+  if (w.has_itae_z()) s.weights.itae[2] = w.itae_z();
+  if (w.has_itae_phi()) s.weights.itae[3] = w.itae_phi();
+  if (w.has_itae_theta()) s.weights.itae[4] = w.itae_theta();
+  if (w.has_itae_psi()) s.weights.itae[5] = w.itae_psi();
+  if (w.has_energy()) s.weights.energy = w.energy();
+
+  try {
+    s.Validate();
+  } catch (const std::invalid_argument& e) {
+    // The quadsim messages start with "scenario." / "plant." / "controller."; anchor them here.
+    std::string msg = e.what();
+    if (msg.rfind("scenario.", 0) == 0) msg = msg.substr(9);
+    throw std::invalid_argument(field + "." + msg);
+  }
+  return s;
+}
+
+}  // namespace jobspec

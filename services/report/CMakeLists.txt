@@ -1,0 +1,3 @@
+add_library(report report.cc)
+target_include_directories(report PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(report PUBLIC quadsim)

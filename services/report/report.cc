@@ -1,0 +1,178 @@
+#include "report/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace report {
+namespace {
+
+const char* kAxis[3] = {"x", "y", "z"};
+const char* kItae[6] = {"x", "y", "z", "phi", "theta", "psi"};
+
+std::string Fmt(const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+}  // namespace
+
+void WriteDetailedJson(common::JsonWriter& w, const quadsim::DetailedResult& r) {
+  const quadsim::Metrics& m = r.metrics;
+  w.BeginObject();
+  w.Field("status", quadsim::SimStatusName(m.status));
+  w.Field("divergence_cause", quadsim::DivergenceCauseName(m.cause));
+  w.Field("t_end_s", m.t_end_s);
+  w.Field("f", m.f);
+  w.Field("fitness", m.fitness);
+  w.Field("opi", m.opi);
+  w.Key("itae").BeginObject();
+  for (int i = 0; i < 6; ++i) w.Field(kItae[i], m.itae[i]);
+  w.EndObject();
+  w.Field("energy", m.energy);
+  w.Key("rms_error_m").BeginObject();
+  for (int i = 0; i < 3; ++i) w.Field(kAxis[i], m.rms_error[i]);
+  w.EndObject();
+  w.Key("max_error_m").BeginObject();
+  for (int i = 0; i < 3; ++i) w.Field(kAxis[i], m.max_error[i]);
+  w.EndObject();
+  w.Field("saturation_fraction", m.saturation_fraction);
+  w.Key("certificate").BeginObject();
+  for (int c = 0; c < quadsim::kNumChannels; ++c) {
+    const auto& cc = r.certificate[c];
+    w.Key(quadsim::ChannelName(c)).BeginObject();
+    w.Field("verdict", quadsim::CertificateName(cc.verdict));
+    w.ArrayField("kp", std::vector<double>{cc.kp_min, cc.kp_max});
+    w.ArrayField("kd", std::vector<double>{cc.kd_min, cc.kd_max});
+    w.ArrayField("ki", std::vector<double>{cc.ki_min, cc.ki_max});
+    w.EndObject();
+  }
+  w.EndObject();
+  w.Key("step_segments").BeginArray();
+  for (const auto& s : r.steps) {
+    w.BeginObject();
+    w.Field("axis", kAxis[s.axis]);
+    w.Field("t_start_s", s.t_start_s);
+    w.Field("t_end_s", s.t_end_s);
+    w.Field("from", s.from);
+    w.Field("to", s.to);
+    w.Field("rise_time_s", s.rise_time_s);
+    w.Field("settling_time_s", s.settling_time_s);
+    w.Field("overshoot_pct", s.overshoot_pct);
+    w.Field("max", s.max);
+    w.Field("min", s.min);
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+}
+
+std::string DetailedTable(const quadsim::DetailedResult& r) {
+  const quadsim::Metrics& m = r.metrics;
+  std::ostringstream os;
+  os << "status        " << quadsim::SimStatusName(m.status);
+  if (m.status != quadsim::SimStatus::kOk) {
+    os << " at t = " << m.t_end_s << " s (" << quadsim::DivergenceCauseName(m.cause) << ")";
+  }
+  os << "\nobjective f   " << Fmt("%.6g", m.f) << "   (fitness 1/(1+f) = " << Fmt("%.6g", m.fitness)
+     << ")\nenergy E      " << Fmt("%.6g", m.energy) << "\nsaturation    "
+     << Fmt("%.2f", 100 * m.saturation_fraction) << " % of steps\n\n";
+  os << "axis      ITAE       RMS err [m]  max err [m]\n";
+  for (int a = 0; a < 3; ++a) {
+    os << kAxis[a] << "    " << Fmt("%10.5g", m.itae[a]) << "   "
+       << Fmt("%10.5g", m.rms_error[a]) << "   " << Fmt("%10.5g", m.max_error[a]) << "\n";
+  }
+  os << "\nchannel  certificate       Kp sector          Kd sector          Ki sector\n";
+  for (int c = 0; c < quadsim::kNumChannels; ++c) {
+    const auto& cc = r.certificate[c];
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%-8s %-16s [%6.3f, %6.3f]   [%6.3f, %6.3f]   [%6.3f, %6.3f]\n",
+                  quadsim::ChannelName(c), quadsim::CertificateName(cc.verdict), cc.kp_min, cc.kp_max,
+                  cc.kd_min, cc.kd_max, cc.ki_min, cc.ki_max);
+    os << buf;
+  }
+  if (!r.steps.empty()) {
+    os << "\nstep segments (Table 3): axis  t0 [s]  from -> to   rise [s]  settle [s]  overshoot   max      min\n";
+    for (const auto& s : r.steps) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "                         %-4s %6.1f  %5.2f -> %5.2f  %8.3f  %9.3f  %8.2f %%  %7.4f  %7.4f\n",
+                    kAxis[s.axis], s.t_start_s, s.from, s.to, s.rise_time_s, s.settling_time_s,
+                    s.overshoot_pct, s.max, s.min);
+      os << buf;
+    }
+    os << "(-1: not reached within the segment)\n";
+  }
+  return os.str();
+}
+
+void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>& trace, int every) {
+  std::ofstream out(path);
+  if (!out) throw std::invalid_argument("cannot write trace file '" + path + "'");
+  out << "t,x_ref,y_ref,z_ref,yaw_ref,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,ft,tau_x,tau_y,tau_z,"
+         "omega1,omega2,omega3,omega4\n";
+  char buf[64];
+  for (size_t k = 0; k < trace.size(); k += static_cast<size_t>(every)) {
+    const auto& row = trace[k];
+    std::string line;
+    auto put = [&](double v) {
+      std::snprintf(buf, sizeof buf, "%.9g", v);
+      if (!line.empty()) line += ',';
+      line += buf;
+    };
+    put(row.t);
+    for (double v : row.ref) put(v);
+    for (double v : row.state) put(v);
+    for (double v : row.cmd) put(v);
+    for (double v : row.rotor) put(v);
+    out << line << '\n';
+  }
+}
+
+std::vector<double> ParseNumberList(const std::string& text, const std::string& origin) {
+  std::vector<double> out;
+  std::istringstream lines(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(lines, line)) {
+    ++line_no;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    for (char& c : line) {
+      if (c == ',' || c == ';' || c == '\t' || c == '[' || c == ']') c = ' ';
+    }
+    std::istringstream tokens(line);
+    std::string tok;
+    while (tokens >> tok) {
+      size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(tok, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != tok.size()) {
+        throw std::invalid_argument(origin + ":" + std::to_string(line_no) + ": '" + tok +
+                                    "' is not a number");
+      }
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
+std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free) {
+  std::ostringstream os;
+  os << "# tuning space " << space.preset() << ", " << free.size() << " free parameters\n";
+  const auto names = space.FreeNames();
+  char buf[64];
+  for (size_t i = 0; i < free.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%.17g", free[i]);
+    os << buf << "  # " << names[i] << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace report

@@ -1,0 +1,24 @@
+// Human and machine-readable renderings of simulation results, shared by quadsim and tunectl.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/json_writer.h"
+#include "quadsim/evaluate.h"
+
+namespace report {
+
+// The metrics, certificate and step segments as a JSON object (written into `w`).
+void WriteDetailedJson(common::JsonWriter& w, const quadsim::DetailedResult& r);
+// The same as aligned text tables.
+std::string DetailedTable(const quadsim::DetailedResult& r);
+// Time series as CSV: t, reference, 12 states, applied (ft, tau), rotor speeds. Every `every`-th row.
+void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>& trace, int every);
+// Numbers separated by commas, spaces or newlines; '#' starts a comment. Throws
+// std::invalid_argument naming the token that is not a number.
+std::vector<double> ParseNumberList(const std::string& text, const std::string& origin);
+// A parameter file in the form quadsim reads: a comment naming each value, then the values.
+std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free);
+
+}  // namespace report
