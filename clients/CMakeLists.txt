@@ -1,3 +1,6 @@
 add_executable(quadsim_cli quadsim/main.cc)
 set_target_properties(quadsim_cli PROPERTIES OUTPUT_NAME quadsim)
 target_link_libraries(quadsim_cli PRIVATE jobspec report CLI11::CLI11)
+
+add_executable(tunebench tunebench/main.cc)
+target_link_libraries(tunebench PRIVATE jobspec report parallel CLI11::CLI11)

@@ -21,3 +21,19 @@ std::string ReadFile(const std::string& path);
 quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field);
 
 }  // namespace jobspec
+
+#include "optim/optimizer.h"
+#include "store.pb.h"
+#include "tuning/tuning_problem.h"
+
+namespace jobspec {
+
+// The whole job: defaults of spec §8-9 and docs/job-spec.md applied, every field validated.
+// Throws std::invalid_argument naming the field and the value.
+tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb);
+
+// The optimiser state as bytes (tuner.v1.OptimizerState), for the job store and for tests.
+std::string EncodeState(const optim::OptimizerState& s);
+optim::OptimizerState DecodeState(const std::string& bytes);
+
+}  // namespace jobspec

@@ -107,79 +107,102 @@ QS_INLINE T Sqrt(T x) {
   }
 }
 
-// e^x. The argument is clamped to [-708, 709], so the result is always finite and normal.
-template <class T>
-QS_INLINE T Exp(T x) {
+// e^x for N independent arguments at once, in place. The arguments are clamped to [-708, 709],
+// so every result is finite and normal. Evaluating N together interleaves N independent
+// polynomial chains (throughput- rather than latency-bound); each value's operations are the
+// same as for N = 1, so the grouping never changes a result.
+template <int N, class T>
+QS_INLINE void ExpN(T* x) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 32 significant bits: n * kLn2Hi is exact
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  x = Clamp(x, Splat<T>(-708.0), Splat<T>(709.0));
-  const T t = x * kLog2e + kRoundShift;
-  const T n = t - kRoundShift;
-  T r = x - n * kLn2Hi;
-  r = r - n * kLn2Lo;  // |r| <= ln2/2
-  // Taylor series to degree 13: truncation error below 5e-18 on |r| <= 0.347.
-  T p = Splat<T>(1.0 / 6227020800.0);
-  p = p * r + 1.0 / 479001600.0;
-  p = p * r + 1.0 / 39916800.0;
-  p = p * r + 1.0 / 3628800.0;
-  p = p * r + 1.0 / 362880.0;
-  p = p * r + 1.0 / 40320.0;
-  p = p * r + 1.0 / 5040.0;
-  p = p * r + 1.0 / 720.0;
-  p = p * r + 1.0 / 120.0;
-  p = p * r + 1.0 / 24.0;
-  p = p * r + 1.0 / 6.0;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
-  // 2^n: n + 1023 sits in the low bits of t; shifting it into the exponent field drops the rest.
-  const auto scale_bits = (Bits(t) + 1023) << 52;
-  return p * FromBits<T>(scale_bits);
+  // Taylor coefficients 1/k!, k = 13 ... 0: truncation error below 5e-18 on |r| <= ln2 / 2.
+  constexpr double kC[14] = {1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0,
+                             1.0 / 3628800.0,    1.0 / 362880.0,    1.0 / 40320.0,
+                             1.0 / 5040.0,       1.0 / 720.0,       1.0 / 120.0,
+                             1.0 / 24.0,         1.0 / 6.0,         0.5,
+                             1.0,                1.0};
+  T t[N], r[N], p[N];
+#pragma GCC unroll 32
+  for (int i = 0; i < N; ++i) {
+    const T xi = Clamp(x[i], Splat<T>(-708.0), Splat<T>(709.0));
+    t[i] = xi * kLog2e + kRoundShift;
+    const T n = t[i] - kRoundShift;
+    r[i] = xi - n * kLn2Hi;
+    r[i] = r[i] - n * kLn2Lo;
+    p[i] = Splat<T>(kC[0]);
+  }
+#pragma GCC unroll 16
+  for (int k = 1; k < 14; ++k) {
+#pragma GCC unroll 32
+    for (int i = 0; i < N; ++i) p[i] = p[i] * r[i] + kC[k];
+  }
+#pragma GCC unroll 32
+  for (int i = 0; i < N; ++i) {
+    // 2^n: n + 1023 sits in the low bits of t; shifting it into the exponent field drops the rest.
+    x[i] = p[i] * FromBits<T>((Bits(t[i]) + 1023) << 52);
+  }
 }
 
-// sin and cos of x by Cody-Waite reduction modulo pi/2 (accurate for |x| below about 1e5; larger
-// arguments still give a deterministic, bounded value).
 template <class T>
-QS_INLINE void SinCos(T x, T* sin_out, T* cos_out) {
+QS_INLINE T Exp(T x) {
+  ExpN<1>(&x);
+  return x;
+}
+
+// sin and cos of N arguments by Cody-Waite reduction modulo pi/2 (accurate for |x| below about
+// 1e5; larger arguments still give a deterministic, bounded value). Grouped like ExpN.
+template <int N, class T>
+QS_INLINE void SinCosN(const T* x, T* sin_out, T* cos_out) {
   constexpr double kTwoOverPi = 6.36619772367581382433e-01;
   constexpr double kPio2_1 = 1.57079632673412561417e+00;  // 33 bits
   constexpr double kPio2_2 = 6.07710050630396597660e-11;  // 33 bits
   constexpr double kPio2_3 = 2.02226624871116645580e-21;
-  const T t = x * kTwoOverPi + kRoundShift;
-  const T k = t - kRoundShift;
-  T r = x - k * kPio2_1;
-  r = r - k * kPio2_2;
-  r = r - k * kPio2_3;  // |r| <= pi/4
-  const T z = r * r;
-  // sin r: Taylor to r^17; cos r: to r^16. Truncation error below 1e-17 on |r| <= pi/4.
-  T s = Splat<T>(1.0 / 355687428096000.0);
-  s = s * z - 1.0 / 1307674368000.0;
-  s = s * z + 1.0 / 6227020800.0;
-  s = s * z - 1.0 / 39916800.0;
-  s = s * z + 1.0 / 362880.0;
-  s = s * z - 1.0 / 5040.0;
-  s = s * z + 1.0 / 120.0;
-  s = s * z - 1.0 / 6.0;
-  s = r + r * z * s;
-  T c = Splat<T>(1.0 / 20922789888000.0);
-  c = c * z - 1.0 / 87178291200.0;
-  c = c * z + 1.0 / 479001600.0;
-  c = c * z - 1.0 / 3628800.0;
-  c = c * z + 1.0 / 40320.0;
-  c = c * z - 1.0 / 720.0;
-  c = c * z + 1.0 / 24.0;
-  c = c * z - 0.5;
-  c = 1.0 + z * c;
-  // Quadrant q = k mod 4: sin x = (s, c, -s, -c)[q], cos x = (c, -s, -c, s)[q].
-  const auto q = Bits(t);
-  const auto odd = (q & 1) != 0;
-  const T sin_base = Select(odd, c, s);
-  const T cos_base = Select(odd, s, c);
-  const auto sin_sign = (q & 2) << 62;
-  const auto cos_sign = ((q + 1) & 2) << 62;
-  *sin_out = FromBits<T>(Bits(sin_base) ^ sin_sign);
-  *cos_out = FromBits<T>(Bits(cos_base) ^ cos_sign);
+  // sin r = r + r z S(z), cos r = 1 + z C(z), z = r^2: Taylor to r^17 and r^16, truncation error
+  // below 1e-17 on |r| <= pi/4.
+  constexpr double kS[8] = {1.0 / 355687428096000.0, -1.0 / 1307674368000.0, 1.0 / 6227020800.0,
+                            -1.0 / 39916800.0,       1.0 / 362880.0,         -1.0 / 5040.0,
+                            1.0 / 120.0,             -1.0 / 6.0};
+  constexpr double kC[8] = {1.0 / 20922789888000.0, -1.0 / 87178291200.0, 1.0 / 479001600.0,
+                            -1.0 / 3628800.0,       1.0 / 40320.0,        -1.0 / 720.0,
+                            1.0 / 24.0,             -0.5};
+  T t[N], r[N], z[N], s[N], c[N];
+#pragma GCC unroll 32
+  for (int i = 0; i < N; ++i) {
+    t[i] = x[i] * kTwoOverPi + kRoundShift;
+    const T k = t[i] - kRoundShift;
+    r[i] = x[i] - k * kPio2_1;
+    r[i] = r[i] - k * kPio2_2;
+    r[i] = r[i] - k * kPio2_3;  // |r| <= pi/4
+    z[i] = r[i] * r[i];
+    s[i] = Splat<T>(kS[0]);
+    c[i] = Splat<T>(kC[0]);
+  }
+#pragma GCC unroll 16
+  for (int k = 1; k < 8; ++k) {
+#pragma GCC unroll 32
+    for (int i = 0; i < N; ++i) {
+      s[i] = s[i] * z[i] + kS[k];
+      c[i] = c[i] * z[i] + kC[k];
+    }
+  }
+#pragma GCC unroll 32
+  for (int i = 0; i < N; ++i) {
+    const T sr = r[i] + r[i] * z[i] * s[i];
+    const T cr = 1.0 + z[i] * c[i];
+    // Quadrant q = k mod 4: sin x = (s, c, -s, -c)[q], cos x = (c, -s, -c, s)[q].
+    const auto q = Bits(t[i]);
+    const auto odd = (q & 1) != 0;
+    const T sin_base = Select(odd, cr, sr);
+    const T cos_base = Select(odd, sr, cr);
+    sin_out[i] = FromBits<T>(Bits(sin_base) ^ ((q & 2) << 62));
+    cos_out[i] = FromBits<T>(Bits(cos_base) ^ (((q + 1) & 2) << 62));
+  }
+}
+
+template <class T>
+QS_INLINE void SinCos(T x, T* sin_out, T* cos_out) {
+  SinCosN<1>(&x, sin_out, cos_out);
 }
 
 // Natural logarithm for positive, normal x (the only use is |beta|^alpha with |beta| > 1e-300).

@@ -12,8 +12,10 @@ namespace {
 
 using detmath::V4;
 
+// Without AVX2, four-lane vectors of doubles split into SSE2 halves whose 64-bit compares and
+// blends are emulated; one candidate at a time is faster there. The lanes compute the same bits.
 void RunBaseline(const PreparedScenario& ps, const Params* const* p, Metrics* out) {
-  impl::SimulateLanes<V4>(ps, p, out, nullptr);
+  for (int l = 0; l < 4; ++l) impl::SimulateLanes<double>(ps, p + l, out + l, nullptr);
 }
 
 // The same kernel with AVX2 enabled and FMA not: the operations and their order are identical,

@@ -23,11 +23,9 @@ struct LaneInput {
 template <class T>
 QS_INLINE void Deriv(const PlantParams& pp, const LaneState<T>& x, const LaneInput<T>& u,
                   LaneState<T>* dx) {
-  using detmath::SinCos;
-  T sphi, cphi, sth, cth, spsi, cpsi;
-  SinCos(x.s[kPhi], &sphi, &cphi);
-  SinCos(x.s[kTheta], &sth, &cth);
-  SinCos(x.s[kPsi], &spsi, &cpsi);
+  T sn[3], cs[3];
+  detmath::SinCosN<3>(&x.s[kPhi], sn, cs);
+  const T sphi = sn[0], cphi = cs[0], sth = sn[1], cth = cs[1], spsi = sn[2], cpsi = cs[2];
   const double inv_m = 1.0 / pp.mass_kg;
   // R_WB e3, R = Rz(psi) Ry(theta) Rx(phi) (eq. 4 corrected).
   const T r13 = cphi * sth * cpsi + sphi * spsi;
@@ -48,9 +46,10 @@ QS_INLINE void Deriv(const PlantParams& pp, const LaneState<T>& x, const LaneInp
   dx->s[kPsi] = (sphi * q + cphi * r) * inv_cth;
   // Euler's equations with the gyroscopic rotor term (eq. 7).
   const double jr = pp.rotor_inertia;
-  dx->s[kP] = ((pp.iyy - pp.izz) * q * r - jr * q * u.rotor_sum + u.tau_x + u.tw[0]) / pp.ixx;
-  dx->s[kQ] = ((pp.izz - pp.ixx) * p * r + jr * p * u.rotor_sum + u.tau_y + u.tw[1]) / pp.iyy;
-  dx->s[kR] = ((pp.ixx - pp.iyy) * p * q + u.tau_z + u.tw[2]) / pp.izz;
+  // Multiplying by 1/I rather than dividing: the same on every path, and divisions are slow.
+  dx->s[kP] = ((pp.iyy - pp.izz) * q * r - jr * q * u.rotor_sum + u.tau_x + u.tw[0]) * (1.0 / pp.ixx);
+  dx->s[kQ] = ((pp.izz - pp.ixx) * p * r + jr * p * u.rotor_sum + u.tau_y + u.tw[1]) * (1.0 / pp.iyy);
+  dx->s[kR] = ((pp.ixx - pp.iyy) * p * q + u.tau_z + u.tw[2]) * (1.0 / pp.izz);
 }
 
 // Classical RK4 with the input held over the step.
@@ -85,7 +84,7 @@ QS_INLINE void MixLanes(const PlantParams& pp, T thrust, T tau_x, T tau_y, T tau
   using detmath::Clamp;
   using detmath::Splat;
   const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
-  const T s = thrust / b, xr = tau_x / lb, yr = tau_y / lb, zr = tau_z / d;
+  const T s = thrust * (1.0 / b), xr = tau_x * (1.0 / lb), yr = tau_y * (1.0 / lb), zr = tau_z * (1.0 / d);
   const T s13 = 0.5 * (s - zr), s24 = 0.5 * (s + zr);
   T sq[4] = {0.5 * (s13 - xr), 0.5 * (s24 - yr), 0.5 * (s13 + xr), 0.5 * (s24 + yr)};
   const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;

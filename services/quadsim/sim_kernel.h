@@ -70,21 +70,52 @@ struct Gains {
   bool k2_zero[6][3];    // K_j2 == 0 in every lane: K_j is K_j1, skip exp
 };
 
-// One NLPID term F_j(beta) of eq. 27. |beta|^alpha is defined as |beta| when alpha == 1 exactly,
-// so the fast path equals the per-lane selection below.
-template <class T>
-QS_INLINE T Term(const Gains<T>& g, int c, int j, T beta) {
+// The NLPID outputs of channels c0 .. c0 + N - 1 (eq. 27): U_c = F_1(e) + F_2(e-dot) + F_3(int e),
+// F_j(beta) = (K_j1 + K_j2 / (1 + exp(mu_j beta^2))) |beta|^alpha_j sign(beta). `beta` holds
+// (e, e-dot, int e) per channel. The 3N exponentials are evaluated together (see ExpN). A term
+// whose K_j2 is 0 in every lane gets K_j1 + 0 / (1 + exp(..)) = K_j1 either way, and
+// |beta|^alpha is defined as |beta| when alpha == 1 exactly, so the shortcuts below never change
+// a result: they only skip work that a whole chunk does not need.
+template <int N, class T>
+QS_INLINE void NlpidN(const Gains<T>& g, int c0, const T* beta, T* u) {
   using namespace detmath;
-  T gain = g.k1[c][j];
-  if (!g.k2_zero[c][j]) gain = gain + g.k2[c][j] / (1.0 + Exp(g.mu[c][j] * beta * beta));
-  T mag = Abs(beta);
-  if (!g.alpha_one[c][j]) mag = Select(g.alpha[c][j] == 1.0, mag, PowAbs(beta, g.alpha[c][j]));
-  return gain * CopySign(mag, beta);
-}
-
-template <class T>
-QS_INLINE T Nlpid(const Gains<T>& g, int c, T e, T e_dot, T integral) {
-  return Term(g, c, 0, e) + Term(g, c, 1, e_dot) + Term(g, c, 2, integral);
+  constexpr int M = 3 * N;
+  bool need_exp = false, need_pow = false;
+  for (int i = 0; i < M; ++i) {
+    need_exp = need_exp || !g.k2_zero[c0 + i / 3][i % 3];
+    need_pow = need_pow || !g.alpha_one[c0 + i / 3][i % 3];
+  }
+  T gain[M], mag[M];
+#pragma GCC unroll 32
+  for (int i = 0; i < M; ++i) {
+    const int c = c0 + i / 3, j = i % 3;
+    gain[i] = g.mu[c][j] * beta[i] * beta[i];
+    mag[i] = Abs(beta[i]);
+  }
+  if (need_exp) {
+    ExpN<M>(gain);
+#pragma GCC unroll 32
+    for (int i = 0; i < M; ++i) {
+      const int c = c0 + i / 3, j = i % 3;
+      gain[i] = g.k1[c][j] + g.k2[c][j] / (1.0 + gain[i]);
+    }
+  } else {
+#pragma GCC unroll 32
+    for (int i = 0; i < M; ++i) gain[i] = g.k1[c0 + i / 3][i % 3];
+  }
+  if (need_pow) {
+    for (int i = 0; i < M; ++i) {
+      const int c = c0 + i / 3, j = i % 3;
+      if (g.alpha_one[c][j]) continue;
+      mag[i] = Select(g.alpha[c][j] == 1.0, mag[i], PowAbs(beta[i], g.alpha[c][j]));
+    }
+  }
+#pragma GCC unroll 8
+  for (int k = 0; k < N; ++k) {
+    u[k] = gain[3 * k] * CopySign(mag[3 * k], beta[3 * k]) +
+           gain[3 * k + 1] * CopySign(mag[3 * k + 1], beta[3 * k + 1]) +
+           gain[3 * k + 2] * CopySign(mag[3 * k + 2], beta[3 * k + 2]);
+  }
 }
 
 // Simulates `ps` for W parameter vectors. `trace`, when not null, receives lane 0's time series.
@@ -120,6 +151,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   const int divider = co.control_divider;
   const double dt_ctrl = dt * divider;
   const double g0 = pp.gravity;
+  const double inv_g = 1.0 / g0;
   const double hover_sq = pp.mass_kg * pp.gravity / (4.0 * pp.thrust_coeff);
   const double inv_hover_sq = 1.0 / hover_sq;
   const double tilt = co.tilt_max_rad;
@@ -164,21 +196,23 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
         mw[a] = x.s[9 + a] + nz[9 + a];
       }
       // Outer loop (eq. 31 with the integral term): desired accelerations with feed-forward.
-      T u[6];
+      T beta[9], u[6];
       for (int a = 0; a < 3; ++a) {
-        const T e = r.pos[a] - mp[a];
-        const T e_dot = r.vel[a] - mv[a];
         const double imax = co.integral_max[a];
+        const T e = r.pos[a] - mp[a];
         integ[a] = Clamp(integ[a] + e * dt_ctrl, Splat<T>(-imax), Splat<T>(imax));
-        u[a] = r.acc[a] + Nlpid(g, a, e, e_dot, integ[a]);
+        beta[3 * a] = e;
+        beta[3 * a + 1] = r.vel[a] - mv[a];
+        beta[3 * a + 2] = integ[a];
       }
+      NlpidN<3>(g, kChX, beta, u);
+      for (int a = 0; a < 3; ++a) u[a] = r.acc[a] + u[a];
       // Attitude setpoints by small-angle inversion about the measured yaw, and thrust.
-      T sphi, cphi, sth, cth, spsi, cpsi;
-      SinCos(me[2], &spsi, &cpsi);
-      SinCos(me[0], &sphi, &cphi);
-      SinCos(me[1], &sth, &cth);
-      att_ref[1] = Clamp((u[0] * cpsi + u[1] * spsi) / g0, Splat<T>(-tilt), Splat<T>(tilt));
-      att_ref[0] = Clamp((u[0] * spsi - u[1] * cpsi) / g0, Splat<T>(-tilt), Splat<T>(tilt));
+      T sn[3], cs[3];
+      SinCosN<3>(me, sn, cs);
+      const T sphi = sn[0], cphi = cs[0], sth = sn[1], cth = cs[1], spsi = sn[2], cpsi = cs[2];
+      att_ref[1] = Clamp((u[0] * cpsi + u[1] * spsi) * inv_g, Splat<T>(-tilt), Splat<T>(tilt));
+      att_ref[0] = Clamp((u[0] * spsi - u[1] * cpsi) * inv_g, Splat<T>(-tilt), Splat<T>(tilt));
       att_ref[2] = Splat<T>(r.yaw);
       const T thrust = Max(pp.mass_kg * (g0 + u[2]) / (cphi * cth), Splat<T>(0.0));
       // Measured Euler rates eta' = T(eta) w: the derivative acts on measured rates.
@@ -189,12 +223,14 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       // Inner loop: NLPID outputs are angular accelerations; torque = I * U.
       for (int a = 0; a < 3; ++a) {
         const int c = 3 + a;
-        const T e = att_ref[a] - me[a];
-        const T e_dot = 0.0 - rate[a];
         const double imax = co.integral_max[c];
+        const T e = att_ref[a] - me[a];
         integ[c] = Clamp(integ[c] + e * dt_ctrl, Splat<T>(-imax), Splat<T>(imax));
-        u[c] = Nlpid(g, c, e, e_dot, integ[c]);
+        beta[3 * a] = e;
+        beta[3 * a + 1] = 0.0 - rate[a];
+        beta[3 * a + 2] = integ[c];
       }
+      NlpidN<3>(g, kChPhi, beta, u + 3);
       MixLanes<T>(pp, thrust, pp.ixx * u[3], pp.iyy * u[4], pp.izz * u[5], &mix);
     }
 

@@ -1,0 +1,247 @@
+// tunebench: algorithms x problem x seeds, in process. Reports the final objective's mean, std,
+// median and best, the evaluations needed to reach a target, and wall time; writes convergence
+// curves as CSV.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "common/json_writer.h"
+#include "common/progress.h"
+#include "jobspec/jobspec.h"
+#include "optim/benchmarks.h"
+#include "optim/run.h"
+#include "parallel/thread_pool_evaluator.h"
+#include "report/report.h"
+#include "tuning/tuning_problem.h"
+
+namespace {
+
+struct Row {
+  std::string algorithm, problem;
+  int dim = 0, seeds = 0, population = 0, generations = 0;
+  double mean = 0, std = 0, median = 0, best = 0, worst = 0;
+  double target = 0;
+  int reached = 0;
+  double mean_evals_to_target = 0;
+  double mean_wall_s = 0;
+  std::vector<double> best_x;  // of the best seed
+};
+
+std::vector<std::string> Split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
+               "tuning problem, in process."};
+  std::string algorithms = "dgwoa,gwo,pso", problems = "F1", job_file, curves_file, params_out;
+  int seeds = 30, dim = 0, threads = 1, first_seed = 1;
+  int population = 0, generations = 0;
+  double target = NAN, target_gap = 1e-3;
+  bool json = false, quiet = false;
+  app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso")->capture_default_str();
+  app.add_option("--problem", problems,
+                 "Comma-separated benchmark functions (F1..F23, 'all'), or 'quad' for the job of --job")
+      ->capture_default_str();
+  app.add_option("--job", job_file, "Tuning job file (protobuf text format) for --problem quad");
+  app.add_option("--dim", dim, "Dimension of F1-F13 (default 30)");
+  app.add_option("--seeds", seeds, "Number of seeds")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--first-seed", first_seed, "First seed")->capture_default_str();
+  app.add_option("--population", population, "Population (default: the job's, or 30 for benchmarks)");
+  app.add_option("--generations", generations, "Generations (default: the job's, or 500 for benchmarks)");
+  app.add_option("--threads", threads, "Evaluation threads")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--target", target, "Target f for 'evaluations to target' (default: known minimum + gap)");
+  app.add_option("--target-gap", target_gap, "Gap above the known minimum that counts as reached")
+      ->capture_default_str();
+  app.add_option("--curves", curves_file, "Write convergence curves (CSV)");
+  app.add_option("--best-params", params_out, "Write the best parameter vector found (quad problem)");
+  app.add_flag("--json", json, "Print the summary as JSON");
+  app.add_flag("--quiet", quiet, "No progress bar");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    std::vector<std::string> problem_names = Split(problems);
+    if (problem_names.size() == 1 && problem_names[0] == "all") {
+      problem_names.clear();
+      for (const auto& b : optim::BenchmarkList()) problem_names.push_back(b.name);
+    }
+    std::vector<optim::Algorithm> algs;
+    for (const auto& a : Split(algorithms)) algs.push_back(optim::ParseAlgorithm(a));
+
+    std::ofstream curves;
+    if (!curves_file.empty()) {
+      curves.open(curves_file);
+      if (!curves) throw std::invalid_argument("cannot write '" + curves_file + "'");
+      curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
+    }
+    std::vector<Row> rows;
+    const int total_runs = static_cast<int>(problem_names.size() * algs.size()) * seeds;
+    int runs_done = 0;
+    const auto t_start = std::chrono::steady_clock::now();
+    std::unique_ptr<tuning::TuningProblem> quad;
+    tuning::TuningJob quad_job;
+    if (std::find(problem_names.begin(), problem_names.end(), "quad") != problem_names.end()) {
+      if (job_file.empty()) throw std::invalid_argument("--problem quad needs --job FILE");
+      quad_job = jobspec::ToTuningJob(jobspec::ParseJobText(jobspec::ReadFile(job_file), job_file));
+      quad = std::make_unique<tuning::TuningProblem>(quad_job);
+    }
+
+    for (const std::string& pname : problem_names) {
+      std::unique_ptr<optim::Problem> bench;
+      const optim::Problem* problem = nullptr;
+      optim::OptimizerOptions base;
+      optim::Termination term;
+      if (pname == "quad") {
+        problem = quad.get();
+        base = quad_job.optimizer;
+        term = quad_job.termination;
+      } else {
+        bench = optim::MakeBenchmark(pname, optim::BenchmarkList()[0].name == pname ? dim : 0);
+        if (dim != 0) {
+          const auto list = optim::BenchmarkList();
+          auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
+          if (it != list.end() && !it->fixed_dim) bench = optim::MakeBenchmark(pname, dim);
+        }
+        problem = bench.get();
+        base.population = 30;  // Mirjalili et al. 2014: 30 search agents, 500 iterations
+        base.generations = 500;
+      }
+      if (population > 0) base.population = population;
+      if (generations > 0) base.generations = generations;
+      const double tgt = !std::isnan(target) ? target
+                         : problem->HasKnownMinimum() ? problem->KnownMinimum() + target_gap
+                                                      : -INFINITY;
+      std::unique_ptr<optim::BatchEvaluator> evaluator;
+      if (threads > 1) {
+        evaluator = std::make_unique<parallel::ThreadPoolEvaluator>(*problem, threads);
+      } else {
+        evaluator = std::make_unique<optim::SerialEvaluator>(*problem);
+      }
+      for (optim::Algorithm alg : algs) {
+        Row row;
+        row.algorithm = optim::AlgorithmName(alg);
+        row.problem = pname;
+        row.dim = problem->Dim();
+        row.seeds = seeds;
+        row.population = base.population;
+        row.generations = base.generations;
+        row.target = tgt;
+        std::vector<double> finals;
+        double evals_sum = 0, wall_sum = 0, best_seen = INFINITY;
+        for (int s = 0; s < seeds; ++s) {
+          optim::OptimizerOptions opt = base;
+          opt.algorithm = alg;
+          opt.seed = static_cast<std::uint64_t>(first_seed + s);
+          optim::Optimizer o(opt, problem->Lower(), problem->Upper());
+          std::uint64_t evals_to_target = 0;
+          auto observer = [&](const optim::GenerationReport& r) {
+            if (evals_to_target == 0 && r.stats.best_feasible && r.stats.best_f <= tgt) {
+              evals_to_target = r.stats.evaluations;
+            }
+            if (curves.is_open()) {
+              curves << pname << ',' << row.algorithm << ',' << opt.seed << ',' << r.stats.generation << ','
+                     << r.stats.evaluations << ',' << r.stats.best_f << ',' << r.stats.mean_f << ','
+                     << r.stats.std_f << ',' << r.stats.infeasible << ',' << r.elapsed_s << '\n';
+            }
+            if (!quiet && pname == "quad") {
+              common::DrawProgress((runs_done + static_cast<double>(r.stats.generation) / opt.generations) / total_runs,
+                                   row.algorithm + " seed " + std::to_string(opt.seed) + " gen " +
+                                       std::to_string(r.stats.generation) + " best " + std::to_string(r.stats.best_f));
+            }
+            return true;
+          };
+          const optim::RunResult res = optim::Run(o, *evaluator, term, observer);
+          const double f = res.has_best ? res.best.eval.f : NAN;
+          finals.push_back(f);
+          if (res.has_best && f < best_seen) {
+            best_seen = f;
+            row.best_x = res.best.x;
+          }
+          wall_sum += res.elapsed_s;
+          if (evals_to_target > 0) {
+            ++row.reached;
+            evals_sum += static_cast<double>(evals_to_target);
+          }
+          ++runs_done;
+          if (!quiet) {
+            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+            const double eta = el / runs_done * (total_runs - runs_done);
+            common::DrawProgress(static_cast<double>(runs_done) / total_runs,
+                                 pname + " " + row.algorithm + " seed " + std::to_string(opt.seed) +
+                                     "  ETA " + std::to_string(static_cast<int>(eta)) + " s");
+          }
+        }
+        std::vector<double> sorted = finals;
+        std::sort(sorted.begin(), sorted.end());
+        double sum = 0;
+        for (double f : finals) sum += f;
+        row.mean = sum / finals.size();
+        double var = 0;
+        for (double f : finals) var += (f - row.mean) * (f - row.mean);
+        row.std = finals.size() > 1 ? std::sqrt(var / (finals.size() - 1)) : 0.0;
+        row.median = sorted.size() % 2 ? sorted[sorted.size() / 2]
+                                       : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+        row.best = sorted.front();
+        row.worst = sorted.back();
+        row.mean_evals_to_target = row.reached > 0 ? evals_sum / row.reached : 0;
+        row.mean_wall_s = wall_sum / seeds;
+        rows.push_back(row);
+      }
+    }
+    if (!quiet) common::EndProgress();
+
+    if (!params_out.empty() && quad) {
+      const Row* best = nullptr;
+      for (const auto& r : rows) {
+        if (r.problem == "quad" && (!best || r.best < best->best)) best = &r;
+      }
+      if (best) {
+        std::ofstream out(params_out);
+        out << report::ParameterFile(quad_job.space, best->best_x);
+      }
+    }
+    if (json) {
+      common::JsonWriter w;
+      w.BeginArray();
+      for (const auto& r : rows) {
+        w.BeginObject();
+        w.Field("problem", r.problem).Field("algorithm", r.algorithm).Field("dim", r.dim);
+        w.Field("seeds", r.seeds).Field("population", r.population).Field("generations", r.generations);
+        w.Field("mean", r.mean).Field("std", r.std).Field("median", r.median).Field("best", r.best);
+        w.Field("worst", r.worst).Field("target", r.target).Field("reached", r.reached);
+        w.Field("mean_evaluations_to_target", r.mean_evals_to_target).Field("mean_wall_s", r.mean_wall_s);
+        w.ArrayField("best_x", r.best_x);
+        w.EndObject();
+      }
+      w.EndArray();
+      std::cout << w.str() << "\n";
+    } else {
+      std::printf("%-5s %-6s %4s %12s %12s %12s %12s %9s %12s %9s\n", "prob", "alg", "dim", "mean", "std",
+                  "median", "best", "reached", "evals->tgt", "wall [s]");
+      for (const auto& r : rows) {
+        std::printf("%-5s %-6s %4d %12.5g %12.5g %12.5g %12.5g %4d/%-4d %12.0f %9.3f\n", r.problem.c_str(),
+                    r.algorithm.c_str(), r.dim, r.mean, r.std, r.median, r.best, r.reached, r.seeds,
+                    r.mean_evals_to_target, r.mean_wall_s);
+      }
+    }
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "tunebench: %s\n", e.what());
+    return 2;
+  }
+}

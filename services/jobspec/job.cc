@@ -1,0 +1,205 @@
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "jobspec/jobspec.h"
+
+namespace jobspec {
+namespace {
+
+[[noreturn]] void Fail(const std::string& field, const std::string& what, double v) {
+  std::ostringstream os;
+  os << field << " " << what << ", got " << v;
+  throw std::invalid_argument(os.str());
+}
+
+}  // namespace
+
+tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb) {
+  tuning::TuningJob job;
+  job.name = pb.name().empty() ? "job" : pb.name();
+  if (pb.scenario_size() == 0) {
+    throw std::invalid_argument("job.scenario is missing: give at least one scenario");
+  }
+  for (int i = 0; i < pb.scenario_size(); ++i) {
+    const std::string field = "scenario[" + std::to_string(i) + "]";
+    job.scenarios.push_back(ToScenario(pb.scenario(i), field));
+    const double w = pb.scenario(i).has_weight() ? pb.scenario(i).weight() : 1.0;
+    if (!std::isfinite(w) || w < 0) Fail(field + ".weight", "must be >= 0", w);
+    job.scenario_weights.push_back(w);
+  }
+  if (pb.aggregate().empty() || pb.aggregate() == "sum") {
+    job.aggregate = tuning::Aggregate::kWeightedSum;
+  } else if (pb.aggregate() == "max") {
+    job.aggregate = tuning::Aggregate::kMax;
+  } else {
+    throw std::invalid_argument("aggregate '" + pb.aggregate() + "' is unknown; expected sum or max");
+  }
+
+  const auto& t = pb.tuning();
+  try {
+    job.space = quadsim::TuningSpace::Preset(t.preset().empty() ? "nlpid-gains" : t.preset());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("tuning.preset: ") + e.what());
+  }
+  for (int i = 0; i < t.param_size(); ++i) {
+    const auto& p = t.param(i);
+    const int idx = quadsim::ParamIndex(p.name());
+    if (idx < 0) {
+      throw std::invalid_argument("tuning.param[" + std::to_string(i) + "].name '" + p.name() +
+                                  "' is not a parameter (expected e.g. x.K11, phi.alpha2, psi.mu3)");
+    }
+    const quadsim::ParamSpec& cur = job.space.Spec(idx);
+    if (p.has_lower() || p.has_upper()) {
+      job.space.SetBounds(idx, p.has_lower() ? p.lower() : cur.lower, p.has_upper() ? p.upper() : cur.upper);
+    }
+    if (p.has_fixed()) job.space.Fix(idx, p.fixed());
+    if (p.free()) {
+      if (p.has_fixed()) {
+        throw std::invalid_argument("tuning.param[" + std::to_string(i) + "] (" + p.name() +
+                                    ") is both fixed and free");
+      }
+      job.space.Free(idx);
+    }
+  }
+  job.space.Validate();
+  if (job.space.NumFree() == 0) throw std::invalid_argument("tuning leaves no parameter free");
+  job.require_certificate = t.require_certificate();
+
+  const auto& o = pb.optimizer();
+  optim::OptimizerOptions& opt = job.optimizer;
+  opt.algorithm = optim::ParseAlgorithm(o.algorithm().empty() ? "dgwoa" : o.algorithm());
+  if (o.has_population()) {
+    if (o.population() > 100000) Fail("optimizer.population", "must be <= 100000", o.population());
+    opt.population = static_cast<int>(o.population());
+  }
+  if (o.has_generations()) {
+    if (o.generations() > 1000000) Fail("optimizer.generations", "must be <= 1000000", o.generations());
+    opt.generations = static_cast<int>(o.generations());
+  }
+  if (o.has_seed()) opt.seed = o.seed();
+  if (o.dgwoa_schedule() == "linear") {
+    opt.dgwoa_schedule = optim::OptimizerOptions::Schedule::kLinear;
+  } else if (!o.dgwoa_schedule().empty() && o.dgwoa_schedule() != "log") {
+    throw std::invalid_argument("optimizer.dgwoa_schedule '" + o.dgwoa_schedule() +
+                                "' is unknown; expected log or linear");
+  }
+  if (o.dgwoa_weights() == "fixed") {
+    opt.dgwoa_weights = optim::OptimizerOptions::Weights::kFixed;
+  } else if (!o.dgwoa_weights().empty() && o.dgwoa_weights() != "adaptive") {
+    throw std::invalid_argument("optimizer.dgwoa_weights '" + o.dgwoa_weights() +
+                                "' is unknown; expected adaptive or fixed");
+  }
+  if (o.has_dgwoa_kappa()) opt.dgwoa_kappa = o.dgwoa_kappa();
+  if (o.has_pso_w_start()) opt.pso_w_start = o.pso_w_start();
+  if (o.has_pso_w_end()) opt.pso_w_end = o.pso_w_end();
+  if (o.has_pso_c1()) opt.pso_c1 = o.pso_c1();
+  if (o.has_pso_c2()) opt.pso_c2 = o.pso_c2();
+  if (o.has_pso_v_max()) opt.pso_v_max = o.pso_v_max();
+  if (o.has_contraction_factor()) opt.contraction_factor = o.contraction_factor();
+  if (o.has_contraction_min_fraction()) opt.contraction_min_fraction = o.contraction_min_fraction();
+  opt.Validate();
+
+  const auto& term = pb.termination();
+  if (term.has_max_evaluations()) job.termination.max_evaluations = term.max_evaluations();
+  if (term.has_target_f()) job.termination.target_f = term.target_f();
+  if (term.has_stall_generations()) job.termination.stall_generations = static_cast<int>(term.stall_generations());
+  if (term.has_wall_clock_s()) job.termination.wall_clock_s = term.wall_clock_s();
+  job.termination.Validate();
+  if (pb.has_batch_size()) {
+    if (pb.batch_size() == 0 || pb.batch_size() > 10000) Fail("batch_size", "must lie in 1..10000", pb.batch_size());
+    job.batch_size = static_cast<int>(pb.batch_size());
+  }
+  return job;
+}
+
+namespace {
+
+void PutRows(const std::vector<optim::Vector>& rows, google::protobuf::RepeatedField<double>* out) {
+  for (const auto& r : rows) out->Add(r.begin(), r.end());
+}
+
+std::vector<optim::Vector> GetRows(const google::protobuf::RepeatedField<double>& in, size_t dim) {
+  std::vector<optim::Vector> rows;
+  if (dim == 0) return rows;
+  if (in.size() % dim != 0) throw std::invalid_argument("saved optimiser state has a ragged matrix");
+  for (int i = 0; i < in.size(); i += static_cast<int>(dim)) rows.emplace_back(in.begin() + i, in.begin() + i + dim);
+  return rows;
+}
+
+void PutMembers(const std::vector<optim::Member>& ms, google::protobuf::RepeatedField<double>* x,
+                google::protobuf::RepeatedField<double>* f, google::protobuf::RepeatedField<double>* v) {
+  for (const auto& m : ms) {
+    x->Add(m.x.begin(), m.x.end());
+    f->Add(m.eval.f);
+    // The status is folded into the violation's sign bit-free encoding: failed is -1.
+    v->Add(m.eval.status == optim::EvalStatus::kFailed ? -1.0 : m.eval.violation);
+  }
+}
+
+std::vector<optim::Member> GetMembers(const google::protobuf::RepeatedField<double>& x,
+                                      const google::protobuf::RepeatedField<double>& f,
+                                      const google::protobuf::RepeatedField<double>& v, size_t dim) {
+  std::vector<optim::Member> out;
+  const auto rows = GetRows(x, dim);
+  if (rows.size() != static_cast<size_t>(f.size()) || rows.size() != static_cast<size_t>(v.size())) {
+    throw std::invalid_argument("saved optimiser state has mismatched member arrays");
+  }
+  for (size_t i = 0; i < rows.size(); ++i) {
+    optim::Member m;
+    m.x = rows[i];
+    m.eval.f = f[static_cast<int>(i)];
+    const double viol = v[static_cast<int>(i)];
+    if (viol < 0) {
+      m.eval.status = optim::EvalStatus::kFailed;
+    } else {
+      m.eval.violation = viol;
+      m.eval.status = viol > 0 ? optim::EvalStatus::kInfeasible : optim::EvalStatus::kOk;
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string EncodeState(const optim::OptimizerState& s) {
+  tuner::v1::OptimizerState pb;
+  const size_t dim = s.box.lower.size();
+  pb.set_dim(static_cast<uint32_t>(dim));
+  pb.set_population(static_cast<uint32_t>(s.positions.size()));
+  pb.set_generation(static_cast<uint32_t>(s.generation));
+  pb.set_evaluations(s.evaluations);
+  pb.set_rng(s.rng);
+  PutRows(s.positions, pb.mutable_positions());
+  PutRows(s.velocities, pb.mutable_velocities());
+  PutMembers(s.pbest, pb.mutable_pbest_x(), pb.mutable_pbest_f(), pb.mutable_pbest_v());
+  PutMembers(s.leaders, pb.mutable_leader_x(), pb.mutable_leader_f(), pb.mutable_leader_v());
+  pb.set_num_leaders(static_cast<uint32_t>(s.leaders.size()));
+  pb.mutable_box_lower()->Add(s.box.lower.begin(), s.box.lower.end());
+  pb.mutable_box_upper()->Add(s.box.upper.begin(), s.box.upper.end());
+  pb.set_last_improvement_generation(static_cast<uint32_t>(s.last_improvement_generation));
+  pb.set_awaiting_results(s.awaiting_results);
+  return pb.SerializeAsString();
+}
+
+optim::OptimizerState DecodeState(const std::string& bytes) {
+  tuner::v1::OptimizerState pb;
+  if (!pb.ParseFromString(bytes)) throw std::invalid_argument("saved optimiser state cannot be parsed");
+  optim::OptimizerState s;
+  const size_t dim = pb.dim();
+  s.generation = static_cast<int>(pb.generation());
+  s.evaluations = pb.evaluations();
+  s.rng = pb.rng();
+  s.positions = GetRows(pb.positions(), dim);
+  s.velocities = GetRows(pb.velocities(), dim);
+  s.pbest = GetMembers(pb.pbest_x(), pb.pbest_f(), pb.pbest_v(), dim);
+  s.leaders = GetMembers(pb.leader_x(), pb.leader_f(), pb.leader_v(), dim);
+  s.box.lower.assign(pb.box_lower().begin(), pb.box_lower().end());
+  s.box.upper.assign(pb.box_upper().begin(), pb.box_upper().end());
+  s.last_improvement_generation = static_cast<int>(pb.last_improvement_generation());
+  s.awaiting_results = pb.awaiting_results();
+  return s;
+}
+
+}  // namespace jobspec

@@ -1,0 +1,365 @@
+#include "optim/optimizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace optim {
+namespace {
+
+[[noreturn]] void Fail(const std::string& msg) { throw std::invalid_argument(msg); }
+
+std::string Num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+bool Better(const Evaluation& a, const Evaluation& b) {
+  const bool a_failed = a.status == EvalStatus::kFailed, b_failed = b.status == EvalStatus::kFailed;
+  if (a_failed != b_failed) return b_failed;
+  if (a_failed) return false;
+  const bool fa = a.Feasible(), fb = b.Feasible();
+  if (fa != fb) return fa;
+  if (!fa && a.violation != b.violation) return a.violation < b.violation;
+  return a.f < b.f;
+}
+
+std::vector<Evaluation> Problem::EvaluateBatch(const std::vector<Vector>& xs) const {
+  std::vector<Evaluation> out;
+  out.reserve(xs.size());
+  for (const Vector& x : xs) out.push_back(Evaluate(x));
+  return out;
+}
+
+const char* AlgorithmName(Algorithm a) {
+  switch (a) {
+    case Algorithm::kGwo:
+      return "gwo";
+    case Algorithm::kDgwoa:
+      return "dgwoa";
+    case Algorithm::kPso:
+      return "pso";
+  }
+  return "?";
+}
+
+Algorithm ParseAlgorithm(const std::string& name) {
+  if (name == "gwo") return Algorithm::kGwo;
+  if (name == "dgwoa") return Algorithm::kDgwoa;
+  if (name == "pso") return Algorithm::kPso;
+  Fail("optimizer.algorithm '" + name + "' is unknown; expected dgwoa, gwo or pso");
+}
+
+void OptimizerOptions::Validate() const {
+  const bool wolves = algorithm != Algorithm::kPso;
+  if (wolves && population < 4) {
+    Fail("optimizer.population must be at least 4 for " + std::string(AlgorithmName(algorithm)) +
+         " (three leaders and one follower), got " + std::to_string(population));
+  }
+  if (!wolves && population < 2) {
+    Fail("optimizer.population must be at least 2 for pso, got " + std::to_string(population));
+  }
+  if (generations < 0) Fail("optimizer.generations must be >= 0, got " + std::to_string(generations));
+  if (!std::isfinite(dgwoa_kappa) || dgwoa_kappa <= 0) {
+    Fail("optimizer.dgwoa_kappa must be positive, got " + Num(dgwoa_kappa));
+  }
+  for (double w : dgwoa_fixed_weights) {
+    if (!std::isfinite(w) || w < 0) Fail("optimizer.dgwoa_fixed_weights must be >= 0, got " + Num(w));
+  }
+  const double checks[5] = {pso_w_start, pso_w_end, pso_c1, pso_c2, pso_v_max};
+  const char* names[5] = {"pso_w_start", "pso_w_end", "pso_c1", "pso_c2", "pso_v_max"};
+  for (int i = 0; i < 5; ++i) {
+    if (!std::isfinite(checks[i]) || checks[i] < 0) {
+      Fail(std::string("optimizer.") + names[i] + " must be a finite number >= 0, got " + Num(checks[i]));
+    }
+  }
+  if (!(pso_v_max > 0)) Fail("optimizer.pso_v_max must be positive, got " + Num(pso_v_max));
+  if (!(contraction_factor > 0 && contraction_factor <= 1)) {
+    Fail("optimizer.contraction_factor must lie in (0, 1], got " + Num(contraction_factor));
+  }
+  if (!(contraction_min_fraction > 0 && contraction_min_fraction <= 1)) {
+    Fail("optimizer.contraction_min_fraction must lie in (0, 1], got " + Num(contraction_min_fraction));
+  }
+}
+
+Optimizer::Optimizer(const OptimizerOptions& options, Vector lower, Vector upper)
+    : options_(options), lower_(std::move(lower)), upper_(std::move(upper)), rng_(options.seed) {
+  options_.Validate();
+  if (lower_.empty()) Fail("the problem has no dimensions (0 bounds given)");
+  if (lower_.size() != upper_.size()) {
+    Fail("lower bounds have " + std::to_string(lower_.size()) + " entries, upper bounds " +
+         std::to_string(upper_.size()));
+  }
+  for (size_t d = 0; d < lower_.size(); ++d) {
+    if (!std::isfinite(lower_[d]) || !std::isfinite(upper_[d])) {
+      Fail("bound of dimension " + std::to_string(d) + " is not finite: [" + Num(lower_[d]) + ", " +
+           Num(upper_[d]) + "]");
+    }
+    if (lower_[d] > upper_[d]) {
+      Fail("dimension " + std::to_string(d) + " has lower bound " + Num(lower_[d]) +
+           " above upper bound " + Num(upper_[d]));
+    }
+  }
+  bounds_ = Box{lower_, upper_};
+  state_.box = bounds_;
+}
+
+// Top 53 bits to [0, 1): the same numbers on every platform (std::uniform_real_distribution is
+// implementation-defined).
+double Optimizer::Uniform() { return static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0); }
+
+double Optimizer::Progress(int g) const {
+  // Generation g >= 1 is produced by update T = g - 1 of T_max = generations - 2 updates, so the
+  // schedules reach their end value exactly at the last generation.
+  const int t_max = options_.generations - 2;
+  if (t_max <= 0) return 0.0;
+  return std::min(1.0, static_cast<double>(g - 1) / t_max);
+}
+
+double Optimizer::ConvergenceFactor(int g) const {
+  const double p = Progress(g);
+  const bool log_schedule = options_.algorithm == Algorithm::kDgwoa &&
+                            options_.dgwoa_schedule == OptimizerOptions::Schedule::kLog;
+  if (!log_schedule) return 2.0 - 2.0 * p;  // eq. 21
+  // eq. 22, mu read as kappa: a = 2 (1 - ln(1 + kappa T / T_max)), clamped to [0, 2].
+  const double a = 2.0 * (1.0 - std::log(1.0 + options_.dgwoa_kappa * p));
+  return std::clamp(a, 0.0, 2.0);
+}
+
+double Optimizer::InertiaWeight(int g) const {
+  return options_.pso_w_start - (options_.pso_w_start - options_.pso_w_end) * Progress(g);
+}
+
+std::array<double, 3> Optimizer::DgwoaWeights() const {
+  const std::array<double, 3> fallback = options_.dgwoa_fixed_weights;
+  if (options_.dgwoa_weights == OptimizerOptions::Weights::kFixed || state_.leaders.size() < 3) {
+    return fallback;
+  }
+  std::array<double, 3> mu{};
+  for (int l = 0; l < 3; ++l) {
+    const Vector& lead = state_.leaders[l].x;
+    double sum = 0, max = 0;
+    for (const Vector& x : state_.positions) {
+      double d2 = 0;
+      for (size_t d = 0; d < x.size(); ++d) d2 += (x[d] - lead[d]) * (x[d] - lead[d]);
+      const double dist = std::sqrt(d2);
+      sum += dist;  // eq. 23
+      max = std::max(max, dist);  // eq. 24
+    }
+    const double mean = sum / state_.positions.size();
+    mu[l] = max > 0 ? (max - mean) / max : 0.0;  // eq. 25
+  }
+  const double total = mu[0] + mu[1] + mu[2];
+  if (!(total > 0)) return fallback;
+  return {mu[0] / total, mu[1] / total, mu[2] / total};  // eq. 26
+}
+
+const std::vector<Vector>& Optimizer::Ask() {
+  if (state_.awaiting_results) return state_.positions;
+  if (Finished()) Fail("the optimiser has finished its " + std::to_string(options_.generations) + " generations");
+  if (state_.generation == 0) {
+    ProposeInitial();
+  } else if (options_.algorithm == Algorithm::kPso) {
+    ProposeParticles();
+  } else {
+    ProposeWolves();
+  }
+  state_.awaiting_results = true;
+  return state_.positions;
+}
+
+void Optimizer::ProposeInitial() {
+  const int n = options_.population, dim = this->dim();
+  state_.positions.assign(n, Vector(dim));
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < dim; ++d) {
+      state_.positions[i][d] = lower_[d] + (upper_[d] - lower_[d]) * Uniform();
+    }
+  }
+  if (options_.algorithm == Algorithm::kPso) state_.velocities.assign(n, Vector(dim, 0.0));
+}
+
+void Optimizer::ProposeWolves() {
+  const int g = state_.generation;  // the generation being proposed (0-based index)
+  const double a = ConvergenceFactor(g);
+  const bool dgwoa = options_.algorithm == Algorithm::kDgwoa;
+  // Eq. 26 weights for DGWOA, the plain average of eq. 16 for GWO.
+  const std::array<double, 3> w = dgwoa ? DgwoaWeights() : std::array<double, 3>{1.0, 1.0, 1.0};
+  const int dim = this->dim();
+  const Box& box = state_.box;
+  for (Vector& x : state_.positions) {
+    Vector next(dim, 0.0);
+    for (int l = 0; l < 3; ++l) {
+      const Vector& lead = state_.leaders[l].x;
+      for (int d = 0; d < dim; ++d) {
+        const double r1 = Uniform(), r2 = Uniform();
+        const double big_a = 2.0 * a * r1 - a;                 // eq. 19
+        const double c = 2.0 * r2;                              // eq. 20
+        const double dist = std::abs(c * lead[d] - x[d]);       // eq. 18
+        const double x_l = lead[d] - big_a * dist;              // eq. 17
+        next[d] += dgwoa ? w[l] * x_l : x_l;
+      }
+    }
+    for (int d = 0; d < dim; ++d) {
+      const double v = dgwoa ? next[d] : next[d] / 3.0;  // eq. 16 (GWO) or the weighted sum (DGWOA)
+      x[d] = std::clamp(v, box.lower[d], box.upper[d]);
+    }
+  }
+}
+
+void Optimizer::ProposeParticles() {
+  const int g = state_.generation;
+  const double w = InertiaWeight(g);
+  const Vector& gbest = state_.leaders.front().x;
+  const double vmax = options_.pso_v_max;
+  const Box& box = state_.box;
+  for (size_t i = 0; i < state_.positions.size(); ++i) {
+    Vector& x = state_.positions[i];
+    Vector& v = state_.velocities[i];
+    const Vector& pb = state_.pbest[i].x;
+    for (size_t d = 0; d < x.size(); ++d) {
+      const double r1 = Uniform(), r2 = Uniform();
+      double vd = w * v[d] + options_.pso_c1 * r1 * (pb[d] - x[d]) +
+                  options_.pso_c2 * r2 * (gbest[d] - x[d]);  // eq. 12
+      vd = std::clamp(vd, -vmax, vmax);
+      v[d] = vd;
+      x[d] = std::clamp(x[d] + vd, box.lower[d], box.upper[d]);  // eq. 13
+    }
+  }
+}
+
+GenerationStats Optimizer::Tell(const std::vector<Evaluation>& evals) {
+  if (!state_.awaiting_results) Fail("Tell() without a pending Ask()");
+  if (evals.size() != state_.positions.size()) {
+    Fail("Tell() got " + std::to_string(evals.size()) + " evaluations for a batch of " +
+         std::to_string(state_.positions.size()));
+  }
+  state_.awaiting_results = false;
+  state_.generation += 1;
+  state_.evaluations += evals.size();
+
+  const Member* before = Best();
+  const Evaluation best_before = before ? before->eval : Evaluation{};
+  const bool had_best = before != nullptr;
+
+  if (options_.algorithm == Algorithm::kPso) {
+    if (state_.pbest.empty()) {
+      for (size_t i = 0; i < evals.size(); ++i) state_.pbest.push_back({state_.positions[i], evals[i]});
+    } else {
+      for (size_t i = 0; i < evals.size(); ++i) {
+        if (Better(evals[i], state_.pbest[i].eval)) state_.pbest[i] = {state_.positions[i], evals[i]};
+      }
+    }
+    size_t best = 0;
+    for (size_t i = 1; i < state_.pbest.size(); ++i) {
+      if (Better(state_.pbest[i].eval, state_.pbest[best].eval)) best = i;
+    }
+    state_.leaders = {state_.pbest[best]};
+  } else {
+    UpdateLeaders(evals);
+  }
+
+  GenerationStats s;
+  s.generation = state_.generation;
+  s.evaluations = state_.evaluations;
+  const Member& best = state_.leaders.front();
+  s.best_f = best.eval.f;
+  s.best_feasible = best.eval.Feasible();
+  if (!had_best || Better(best.eval, best_before)) state_.last_improvement_generation = state_.generation;
+  double sum = 0, sum2 = 0;
+  int finite = 0;
+  for (const Evaluation& e : evals) {
+    if (!e.Feasible()) ++s.infeasible;
+    if (std::isfinite(e.f) && e.status != EvalStatus::kFailed) {
+      sum += e.f;
+      ++finite;
+    }
+  }
+  if (finite > 0) {
+    s.mean_f = sum / finite;
+    for (const Evaluation& e : evals) {
+      if (std::isfinite(e.f) && e.status != EvalStatus::kFailed) sum2 += (e.f - s.mean_f) * (e.f - s.mean_f);
+    }
+    s.std_f = std::sqrt(sum2 / finite);
+  }
+  if (2 * s.infeasible > static_cast<int>(evals.size())) {
+    ContractBox();
+    s.box_contracted = true;
+  }
+  return s;
+}
+
+// Elitist leaders: the best three of the previous leaders and the new batch (spec §9). The sort is
+// stable over [previous leaders, batch in index order], so ties resolve the same way every time.
+void Optimizer::UpdateLeaders(const std::vector<Evaluation>& evals) {
+  std::vector<Member> pool = state_.leaders;
+  for (size_t i = 0; i < evals.size(); ++i) pool.push_back({state_.positions[i], evals[i]});
+  std::vector<size_t> order(pool.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return Better(pool[a].eval, pool[b].eval); });
+  std::vector<Member> leaders;
+  for (size_t k = 0; k < 3 && k < order.size(); ++k) leaders.push_back(pool[order[k]]);
+  state_.leaders = std::move(leaders);
+}
+
+// Contract the search box around alpha by the factor, never below the minimum fraction of the
+// original width, and keep it inside the original bounds.
+void Optimizer::ContractBox() {
+  const Vector& alpha = state_.leaders.front().x;
+  Box& box = state_.box;
+  for (int d = 0; d < dim(); ++d) {
+    const double full = upper_[d] - lower_[d];
+    const double width = std::max((box.upper[d] - box.lower[d]) * options_.contraction_factor,
+                                  options_.contraction_min_fraction * full);
+    double lo = alpha[d] - 0.5 * width, hi = alpha[d] + 0.5 * width;
+    if (lo < lower_[d]) {
+      hi = std::min(upper_[d], hi + (lower_[d] - lo));
+      lo = lower_[d];
+    }
+    if (hi > upper_[d]) {
+      lo = std::max(lower_[d], lo - (hi - upper_[d]));
+      hi = upper_[d];
+    }
+    box.lower[d] = lo;
+    box.upper[d] = hi;
+  }
+}
+
+OptimizerState Optimizer::Save() const {
+  OptimizerState s = state_;
+  std::ostringstream os;
+  os << rng_;
+  s.rng = os.str();
+  return s;
+}
+
+void Optimizer::Restore(const OptimizerState& s) {
+  const size_t n = static_cast<size_t>(options_.population), dim = lower_.size();
+  auto check_rows = [&](const std::vector<Vector>& rows, size_t expect, const char* what) {
+    if (rows.size() != expect) {
+      Fail(std::string("saved state has ") + std::to_string(rows.size()) + " " + what + "; expected " +
+           std::to_string(expect));
+    }
+    for (const Vector& r : rows) {
+      if (r.size() != dim) Fail(std::string("saved state has a ") + what + " row of the wrong dimension");
+    }
+  };
+  if (s.generation > 0 || s.awaiting_results) check_rows(s.positions, n, "positions");
+  if (s.box.lower.size() != dim || s.box.upper.size() != dim) Fail("saved state has a box of the wrong dimension");
+  if (s.generation > 0 && s.leaders.empty()) Fail("saved state has evaluated generations but no leaders");
+  std::istringstream is(s.rng);
+  std::mt19937_64 rng;
+  is >> rng;
+  if (is.fail()) Fail("saved state has an unreadable generator state");
+  rng_ = rng;
+  state_ = s;
+}
+
+}  // namespace optim

@@ -1,0 +1,130 @@
+// Generational GWO (eqs. 14-21), DGWOA (eqs. 22-26) and PSO (eqs. 12-13) with the defaults of
+// Table 6 and the constraint handling of spec §9, behind one ask/tell interface.
+//
+// A generation is proposed whole (Ask), evaluated whole by whoever holds the evaluator, and only
+// then absorbed (Tell). The paper's pseudo-code updates the leaders wolf by wolf; the batch form is
+// the one that can be distributed, and it is what this library implements. Generation 0 is the
+// initial population, uniform in the bounds and the same for all three algorithms for a seed;
+// `generations` counts every evaluated batch including it (50 x 200 = 10,000 evaluations).
+//
+// All randomness comes from one std::mt19937_64 seeded by the options and drawn in a fixed order
+// during Ask, so a run depends only on its seed and its evaluations, never on who evaluated what
+// or when. Save() captures everything; a restored optimiser continues bit-identically.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "optim/problem.h"
+
+namespace optim {
+
+enum class Algorithm { kGwo, kDgwoa, kPso };
+const char* AlgorithmName(Algorithm a);
+Algorithm ParseAlgorithm(const std::string& name);  // throws std::invalid_argument
+
+struct OptimizerOptions {
+  Algorithm algorithm = Algorithm::kDgwoa;
+  int population = 50;
+  int generations = 200;
+  std::uint64_t seed = 1;
+  // DGWOA (spec §9): schedule log (eq. 22) or linear (eq. 21); adaptive (eq. 26) or fixed weights.
+  enum class Schedule { kLog, kLinear } dgwoa_schedule = Schedule::kLog;
+  enum class Weights { kAdaptive, kFixed } dgwoa_weights = Weights::kAdaptive;
+  double dgwoa_kappa = 1.718281828459045;  // e - 1: a runs from 2 to exactly 0
+  std::array<double, 3> dgwoa_fixed_weights{0.5, 0.4, 0.1};  // Table 6
+  // PSO (Table 6).
+  double pso_w_start = 0.9, pso_w_end = 0.1, pso_c1 = 2.0, pso_c2 = 2.0, pso_v_max = 6.0;
+  // Search-box contraction when more than half a generation is infeasible (spec §9).
+  double contraction_factor = 0.8;
+  double contraction_min_fraction = 0.01;
+
+  // Throws std::invalid_argument naming the offending value.
+  void Validate() const;
+};
+
+struct Box {
+  Vector lower, upper;
+};
+
+struct Member {
+  Vector x;
+  Evaluation eval;
+};
+
+// Everything needed to continue a run (mirrored by tuner.v1.OptimizerState for storage).
+struct OptimizerState {
+  int generation = 0;  // batches evaluated
+  std::uint64_t evaluations = 0;
+  std::string rng;
+  std::vector<Vector> positions;   // the last proposed batch
+  std::vector<Vector> velocities;  // PSO
+  std::vector<Member> pbest;       // PSO
+  std::vector<Member> leaders;     // alpha, beta, delta (PSO: the global best)
+  Box box;
+  int last_improvement_generation = 0;
+  bool awaiting_results = false;   // Ask() was called and Tell() is pending
+};
+
+struct GenerationStats {
+  int generation = 0;  // 1-based count of evaluated batches
+  double best_f = 0;   // best (by the feasibility rules) found so far
+  bool best_feasible = false;
+  double mean_f = 0, std_f = 0;  // over this batch's finite objective values
+  int infeasible = 0;
+  std::uint64_t evaluations = 0;
+  bool box_contracted = false;
+};
+
+class Optimizer {
+ public:
+  // Throws std::invalid_argument for invalid options or bounds (naming the value).
+  Optimizer(const OptimizerOptions& options, Vector lower, Vector upper);
+
+  // The current generation's candidates; calling it again before Tell returns the same batch.
+  const std::vector<Vector>& Ask();
+  // The evaluations of the batch Ask returned, by index.
+  GenerationStats Tell(const std::vector<Evaluation>& evals);
+
+  bool Finished() const { return state_.generation >= options_.generations; }
+  int generation() const { return state_.generation; }
+  std::uint64_t evaluations() const { return state_.evaluations; }
+  int dim() const { return static_cast<int>(lower_.size()); }
+  const OptimizerOptions& options() const { return options_; }
+  const Box& box() const { return state_.box; }
+  const Box& bounds() const { return bounds_; }
+  // The best candidate so far (leader alpha). Empty before the first Tell.
+  const Member* Best() const { return state_.leaders.empty() ? nullptr : &state_.leaders.front(); }
+  int last_improvement_generation() const { return state_.last_improvement_generation; }
+
+  // The convergence factor a (GWO: eq. 21, DGWOA: eq. 22) used to propose generation g >= 1.
+  double ConvergenceFactor(int g) const;
+  // The DGWOA weights (eqs. 23-26) for the current population and leaders.
+  std::array<double, 3> DgwoaWeights() const;
+  // The PSO inertia weight used to propose generation g >= 1.
+  double InertiaWeight(int g) const;
+
+  OptimizerState Save() const;
+  // Throws std::invalid_argument when the state does not fit these options and bounds.
+  void Restore(const OptimizerState& state);
+
+ private:
+  void ProposeInitial();
+  void ProposeWolves();
+  void ProposeParticles();
+  void UpdateLeaders(const std::vector<Evaluation>& evals);
+  void ContractBox();
+  double Uniform();
+  double Progress(int g) const;  // 0 for the first update, 1 for the last
+
+  OptimizerOptions options_;
+  Vector lower_, upper_;
+  Box bounds_;
+  std::mt19937_64 rng_;
+  OptimizerState state_;
+};
+
+}  // namespace optim
