@@ -1,0 +1,15 @@
+include(GoogleTest)
+
+function(tuner_unit_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${TUNER_TEST_LIBS})
+  target_compile_definitions(${name} PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+set(TUNER_TEST_LIBS quadsim)
+tuner_unit_test(quadsim_test
+  unit/quadsim/detmath_test.cc
+  unit/quadsim/plant_test.cc
+  unit/quadsim/controller_test.cc
+  unit/quadsim/evaluate_test.cc)

@@ -1,0 +1,240 @@
+#include "quadsim/evaluate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace quadsim {
+namespace {
+
+// The parameter set documented in the README (deploy/params/helical-nlpid-gains.txt).
+Params DocumentedParams() {
+  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
+  EXPECT_TRUE(in.good());
+  std::vector<double> v;
+  std::string line;
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream ss(line);
+    double x;
+    while (ss >> x) v.push_back(x);
+  }
+  return TuningSpace::Preset("nlpid-gains").Expand(v);
+}
+
+// Deliberately absurd: maximal gains with the wrong sign on the attitude rate terms.
+Params AbsurdParams() {
+  Params p = DocumentedParams();
+  for (int c = 3; c < 6; ++c) {
+    p[IndexK1(c, 0)] = 1e4;
+    p[IndexK1(c, 1)] = -50;
+  }
+  return p;
+}
+
+bool SameBits(const Metrics& a, const Metrics& b) {
+  return a.status == b.status && a.cause == b.cause && std::memcmp(&a.t_end_s, &b.t_end_s, 8) == 0 &&
+         std::memcmp(a.itae.data(), b.itae.data(), sizeof a.itae) == 0 &&
+         std::memcmp(&a.energy, &b.energy, 8) == 0 && std::memcmp(&a.f, &b.f, 8) == 0 &&
+         std::memcmp(a.rms_error.data(), b.rms_error.data(), sizeof a.rms_error) == 0 &&
+         std::memcmp(a.max_error.data(), b.max_error.data(), sizeof a.max_error) == 0 &&
+         a.saturation_fraction == b.saturation_fraction;
+}
+
+TEST(Evaluate, DocumentedParametersTrackHelical) {
+  const auto ps = Prepare(PresetScenario("helical"));
+  const DetailedResult r = EvaluateDetailed(*ps, DocumentedParams(), true);
+  ASSERT_EQ(r.metrics.status, SimStatus::kOk);
+  ASSERT_EQ(r.steps.size(), 1u);  // x is a unit step at t = 0
+  EXPECT_GT(r.steps[0].settling_time_s, 0.0);
+  EXPECT_LT(r.steps[0].settling_time_s, 30.0);
+  // After settling, x stays within 2 % of 1 m to the end.
+  for (const TraceRow& row : r.trace) {
+    if (row.t > r.steps[0].settling_time_s) {
+      ASSERT_LE(std::abs(row.state[kX] - 1.0), 0.02) << row.t;
+    }
+  }
+  EXPECT_LT(r.metrics.rms_error[kAxisY], 0.2);
+  EXPECT_LT(r.metrics.rms_error[kAxisZ], 0.2);
+  EXPECT_EQ(r.metrics.f, r.metrics.itae[0] + r.metrics.itae[1] + r.metrics.itae[2]);
+}
+
+TEST(Evaluate, DocumentedParametersTrackSquare) {
+  const auto ps = Prepare(PresetScenario("square"));
+  const DetailedResult r = EvaluateDetailed(*ps, DocumentedParams(), false);
+  ASSERT_EQ(r.metrics.status, SimStatus::kOk);
+  ASSERT_EQ(r.steps.size(), 5u);  // x at 30 and 70 s, y at 10 and 50 s, z at 0 s
+  for (const auto& s : r.steps) {
+    EXPECT_GT(s.settling_time_s, 0.0) << "axis " << s.axis << " t0 " << s.t_start_s;
+    EXPECT_LT(s.settling_time_s, 20.0) << "axis " << s.axis << " t0 " << s.t_start_s;
+  }
+}
+
+TEST(Evaluate, AbsurdGainsDivergeWithGradedPenalty) {
+  const auto ps = Prepare(PresetScenario("helical"));
+  const Metrics m = EvaluateOne(*ps, AbsurdParams());
+  ASSERT_EQ(m.status, SimStatus::kDiverged);
+  EXPECT_NE(m.cause, DivergenceCause::kNone);
+  EXPECT_LT(m.t_end_s, 100.0);
+  EXPECT_DOUBLE_EQ(m.f, m.opi + 1e6 * (100.0 - m.t_end_s) / 100.0);
+  EXPECT_TRUE(std::isfinite(m.f));
+}
+
+TEST(Evaluate, DivergingCandidateDoesNotDisturbItsBatch) {
+  const auto ps = Prepare(PresetScenario("helical"));
+  const Params good = DocumentedParams(), bad = AbsurdParams();
+  Params other = good;
+  other[IndexK1(kChZ, 0)] *= 0.8;
+  const std::vector<Params> batch = {good, bad, other, good, bad, other};
+  const std::vector<Metrics> m = EvaluateBatch(*ps, batch);
+  EXPECT_TRUE(SameBits(m[0], EvaluateOne(*ps, good)));
+  EXPECT_TRUE(SameBits(m[2], EvaluateOne(*ps, other)));
+  EXPECT_TRUE(SameBits(m[1], EvaluateOne(*ps, bad)));
+  EXPECT_TRUE(SameBits(m[3], m[0]));
+  EXPECT_EQ(m[1].status, SimStatus::kDiverged);
+  EXPECT_EQ(m[0].status, SimStatus::kOk);
+}
+
+TEST(Evaluate, BatchScalarAndBuildsAgreeBitForBit) {
+  Scenario sc = PresetScenario("circular");
+  sc.t_final_s = 20;
+  sc.noise = PaperNoise(11);
+  sc.wind = PaperWindPulses();
+  sc.wind[0].start_s = 5;
+  const auto ps = Prepare(sc);
+  std::vector<Params> batch;
+  const Params base = DocumentedParams();
+  for (int i = 0; i < 7; ++i) {
+    Params p = base;
+    p[IndexK1(kChX, 0)] += 0.1 * i;
+    if (i % 2) p[IndexAlpha(kChY, 0)] = 0.8 + 0.05 * i;  // exercises the |beta|^alpha path
+    if (i == 5) p[IndexMu(kChPhi, 1)] = 0.0;
+    batch.push_back(p);
+  }
+  const std::vector<Metrics> fast = EvaluateBatch(*ps, batch);
+  const std::vector<Metrics> base_build = EvaluateBatchWith("baseline", *ps, batch);
+  for (size_t i = 0; i < batch.size(); ++i) {
+    EXPECT_TRUE(SameBits(fast[i], EvaluateScalar(*ps, batch[i]))) << i;
+    EXPECT_TRUE(SameBits(fast[i], EvaluateOne(*ps, batch[i]))) << i;
+    EXPECT_TRUE(SameBits(fast[i], base_build[i])) << i;
+    EXPECT_TRUE(SameBits(fast[i], EvaluateDetailed(*ps, batch[i], false).metrics)) << i;
+  }
+  if (std::strcmp(KernelVariant(), "avx2") == 0) {
+    const std::vector<Metrics> avx = EvaluateBatchWith("avx2", *ps, batch);
+    for (size_t i = 0; i < batch.size(); ++i) EXPECT_TRUE(SameBits(avx[i], base_build[i])) << i;
+  }
+}
+
+TEST(Evaluate, RepeatRunsAreBitIdentical) {
+  const auto ps = Prepare(PresetScenario("helical"));
+  const Metrics a = EvaluateOne(*ps, DocumentedParams());
+  const Metrics b = EvaluateOne(*Prepare(PresetScenario("helical")), DocumentedParams());
+  EXPECT_TRUE(SameBits(a, b));
+}
+
+TEST(Evaluate, NoiseIsCommonToCandidatesAndFollowsTheSeed) {
+  Scenario sc = PresetScenario("helical");
+  sc.t_final_s = 10;
+  sc.noise = PaperNoise(5);
+  const auto a = Prepare(sc);
+  const auto a2 = Prepare(sc);
+  EXPECT_EQ(a->noise, a2->noise);
+  ASSERT_FALSE(a->noise.empty());
+  sc.noise.seed = 6;
+  const auto b = Prepare(sc);
+  EXPECT_NE(a->noise, b->noise);
+  // Plausible standard deviation for the position group.
+  double s2 = 0;
+  int n = 0;
+  for (size_t i = 0; i < a->noise.size(); i += 12) {
+    s2 += a->noise[i] * a->noise[i];
+    ++n;
+  }
+  EXPECT_NEAR(std::sqrt(s2 / n), 0.01, 0.001);
+  const Metrics ma = EvaluateOne(*a, DocumentedParams()), mb = EvaluateOne(*b, DocumentedParams());
+  EXPECT_NE(ma.f, mb.f);
+  Scenario quiet = sc;
+  quiet.noise = NoiseSpec{};
+  EXPECT_NE(EvaluateOne(*Prepare(quiet), DocumentedParams()).f, ma.f);
+}
+
+TEST(Evaluate, WindPulseDisturbsTheVehicle) {
+  Scenario sc = PresetScenario("square");
+  sc.t_final_s = 40;
+  const Metrics calm = EvaluateOne(*Prepare(sc), DocumentedParams());
+  sc.wind = PaperWindPulses();
+  const Metrics windy = EvaluateOne(*Prepare(sc), DocumentedParams());
+  EXPECT_GT(windy.itae[kAxisX], calm.itae[kAxisX]);
+}
+
+TEST(Evaluate, ControlPeriodIsAnOption) {
+  Scenario sc = PresetScenario("helical");
+  sc.t_final_s = 20;
+  sc.controller.control_divider = 5;
+  const Metrics m = EvaluateOne(*Prepare(sc), DocumentedParams());
+  EXPECT_EQ(m.status, SimStatus::kOk);
+  sc.controller.control_divider = 1;
+  EXPECT_NE(EvaluateOne(*Prepare(sc), DocumentedParams()).f, m.f);
+}
+
+template <class F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Evaluate, InvalidInputIsRejectedNamingFieldAndValue) {
+  Scenario sc = PresetScenario("helical");
+  sc.dt_s = 0;
+  EXPECT_NE(ErrorOf([&] { Prepare(sc); }).find("dt_s"), std::string::npos);
+  sc = PresetScenario("helical");
+  sc.dt_s = -1e-3;
+  EXPECT_NE(ErrorOf([&] { Prepare(sc); }).find("-0.001"), std::string::npos);
+  sc = PresetScenario("helical");
+  sc.t_final_s = 0;
+  EXPECT_NE(ErrorOf([&] { Prepare(sc); }).find("t_final_s"), std::string::npos);
+  sc = PresetScenario("helical");
+  sc.t_final_s = NAN;
+  EXPECT_NE(ErrorOf([&] { Prepare(sc); }).find("nan"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { PresetScenario("zigzag"); }).find("zigzag"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { TuningSpace::Preset("lqr"); }).find("lqr"), std::string::npos);
+
+  const TuningSpace ts = TuningSpace::Preset("nlpid-gains");
+  std::vector<double> v(36, 1.0);
+  v[4] = NAN;
+  const std::string nan_msg = ErrorOf([&] { ts.Expand(v); });
+  EXPECT_NE(nan_msg.find("x.K31"), std::string::npos) << nan_msg;
+  EXPECT_NE(nan_msg.find("nan"), std::string::npos) << nan_msg;
+  const std::string len_msg = ErrorOf([&] { ParseParameterVector(ts, std::vector<double>(35, 1.0)); });
+  EXPECT_NE(len_msg.find("35"), std::string::npos) << len_msg;
+
+  TuningSpace bad = TuningSpace::Preset("nlpid-full");
+  bad.SetBounds(IndexMu(kChTheta, 2), 5, 2);
+  const std::string b_msg = ErrorOf([&] { bad.Validate(); });
+  EXPECT_NE(b_msg.find("theta.mu3"), std::string::npos) << b_msg;
+  EXPECT_NE(b_msg.find("5"), std::string::npos) << b_msg;
+}
+
+TEST(TuningSpace, PresetsHaveTheSpecifiedFreeParameters) {
+  EXPECT_EQ(TuningSpace::Preset("nlpid-full").NumFree(), 72);
+  EXPECT_EQ(TuningSpace::Preset("nlpid-gains").NumFree(), 36);
+  const TuningSpace pid = TuningSpace::Preset("pid");
+  EXPECT_EQ(pid.NumFree(), 18);
+  const Params p = pid.Expand(std::vector<double>(18, 2.0));
+  EXPECT_EQ(p[IndexK2(kChZ, 1)], 0.0);
+  EXPECT_EQ(p[IndexAlpha(kChZ, 1)], 1.0);
+  EXPECT_EQ(p[IndexK1(kChZ, 1)], 2.0);
+  EXPECT_EQ(ParamName(IndexAlpha(kChPhi, 1)), "phi.alpha2");
+  EXPECT_EQ(ParamIndex("psi.mu3"), 71);
+  EXPECT_EQ(pid.Contract(p), std::vector<double>(18, 2.0));
+}
+
+}  // namespace
+}  // namespace quadsim
