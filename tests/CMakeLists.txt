@@ -13,3 +13,9 @@ tuner_unit_test(quadsim_test
   unit/quadsim/plant_test.cc
   unit/quadsim/controller_test.cc
   unit/quadsim/evaluate_test.cc)
+
+set(TUNER_TEST_LIBS optim parallel jobspec)
+tuner_unit_test(optim_test unit/optim/optimizer_test.cc)
+
+set(TUNER_TEST_LIBS jobspec)
+tuner_unit_test(jobspec_test unit/jobspec/jobspec_test.cc)

@@ -18,14 +18,33 @@ class Collector : public google::protobuf::io::ErrorCollector {
     if (first_.empty()) {
       first_ = origin_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
                message;
+      line_ = line;
     }
   }
+  int line() const { return line_; }
   const std::string& first() const { return first_; }
 
  private:
   std::string origin_;
   std::string first_;
+  int line_ = -1;
 };
+
+// The text of a line, trimmed, so that a type error shows the field it is about.
+std::string SourceLine(const std::string& text, int line) {
+  size_t pos = 0;
+  for (int i = 0; i < line && pos != std::string::npos; ++i) {
+    pos = text.find('\n', pos);
+    if (pos != std::string::npos) ++pos;
+  }
+  if (pos == std::string::npos || pos >= text.size()) return "";
+  std::string s = text.substr(pos, text.find('\n', pos) - pos);
+  const size_t b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  s = s.substr(b);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\r')) s.pop_back();
+  return s.size() > 120 ? s.substr(0, 120) + "..." : s;
+}
 
 template <class Msg>
 Msg ParseText(const std::string& text, const std::string& origin) {
@@ -34,8 +53,9 @@ Msg ParseText(const std::string& text, const std::string& origin) {
   Collector errors(origin);
   parser.RecordErrorsTo(&errors);
   if (!parser.ParseFromString(text, &msg)) {
-    throw std::invalid_argument(errors.first().empty() ? origin + ": cannot be parsed"
-                                                       : errors.first());
+    if (errors.first().empty()) throw std::invalid_argument(origin + ": cannot be parsed");
+    const std::string src = SourceLine(text, errors.line());
+    throw std::invalid_argument(src.empty() ? errors.first() : errors.first() + " (in: " + src + ")");
   }
   return msg;
 }

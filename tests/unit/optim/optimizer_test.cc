@@ -1,0 +1,392 @@
+#include "optim/optimizer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "jobspec/jobspec.h"
+#include "optim/benchmarks.h"
+#include "optim/run.h"
+#include "parallel/thread_pool_evaluator.h"
+
+namespace optim {
+namespace {
+
+const Algorithm kAll[] = {Algorithm::kGwo, Algorithm::kDgwoa, Algorithm::kPso};
+
+OptimizerOptions Options(Algorithm a, std::uint64_t seed = 1, int pop = 20, int gens = 30) {
+  OptimizerOptions o;
+  o.algorithm = a;
+  o.seed = seed;
+  o.population = pop;
+  o.generations = gens;
+  return o;
+}
+
+// The full history of a run: every batch proposed and the best after each generation.
+struct History {
+  std::vector<std::vector<Vector>> batches;
+  std::vector<double> best;
+  bool operator==(const History& o) const { return batches == o.batches && best == o.best; }
+};
+
+History RunAndRecord(Optimizer& opt, BatchEvaluator& ev, int stop_after = -1) {
+  History h;
+  int n = 0;
+  while (!opt.Finished() && n != stop_after) {
+    const std::vector<Vector> batch = opt.Ask();
+    h.batches.push_back(batch);
+    opt.Tell(ev.Evaluate(batch));
+    h.best.push_back(opt.Best()->eval.f);
+    ++n;
+  }
+  return h;
+}
+
+// A constrained toy problem: infeasible where x0 + x1 > 1 (violation = the excess).
+class Constrained : public Problem {
+ public:
+  std::string Name() const override { return "constrained"; }
+  int Dim() const override { return 3; }
+  Vector Lower() const override { return {-5, -5, -5}; }
+  Vector Upper() const override { return {5, 5, 5}; }
+  Evaluation Evaluate(const Vector& x) const override {
+    Evaluation e;
+    e.f = (x[0] - 2) * (x[0] - 2) + (x[1] - 2) * (x[1] - 2) + x[2] * x[2];
+    const double excess = x[0] + x[1] - 1;
+    if (excess > 0) {
+      e.violation = excess;
+      e.status = EvalStatus::kInfeasible;
+    }
+    return e;
+  }
+};
+
+TEST(Optimizer, SameSeedSameHistoryDifferentSeedsDiffer) {
+  auto f = MakeBenchmark("F10", 10);
+  for (Algorithm a : kAll) {
+    SerialEvaluator ev(*f);
+    Optimizer o1(Options(a, 7), f->Lower(), f->Upper()), o2(Options(a, 7), f->Lower(), f->Upper()),
+        o3(Options(a, 8), f->Lower(), f->Upper());
+    const History h1 = RunAndRecord(o1, ev), h2 = RunAndRecord(o2, ev), h3 = RunAndRecord(o3, ev);
+    EXPECT_TRUE(h1 == h2) << AlgorithmName(a);
+    EXPECT_FALSE(h1 == h3) << AlgorithmName(a);
+  }
+}
+
+TEST(Optimizer, SameInitialPopulationForAllAlgorithms) {
+  auto f = MakeBenchmark("F1", 5);
+  Optimizer g(Options(Algorithm::kGwo, 3), f->Lower(), f->Upper());
+  Optimizer d(Options(Algorithm::kDgwoa, 3), f->Lower(), f->Upper());
+  Optimizer p(Options(Algorithm::kPso, 3), f->Lower(), f->Upper());
+  EXPECT_EQ(g.Ask(), d.Ask());
+  EXPECT_EQ(g.Ask(), p.Ask());
+}
+
+TEST(Optimizer, SerialAndThreadedEvaluatorsGiveIdenticalHistories) {
+  auto f = MakeBenchmark("F9", 12);
+  for (Algorithm a : kAll) {
+    SerialEvaluator serial(*f);
+    parallel::ThreadPoolEvaluator threaded(*f, 3);
+    Optimizer o1(Options(a, 5), f->Lower(), f->Upper()), o2(Options(a, 5), f->Lower(), f->Upper());
+    EXPECT_TRUE(RunAndRecord(o1, serial) == RunAndRecord(o2, threaded)) << AlgorithmName(a);
+  }
+}
+
+TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
+  Constrained c;
+  for (Algorithm a : kAll) {
+    for (bool mid_generation : {false, true}) {
+      SerialEvaluator ev(c);
+      Optimizer whole(Options(a, 11), c.Lower(), c.Upper());
+      const History full = RunAndRecord(whole, ev);
+
+      Optimizer first(Options(a, 11), c.Lower(), c.Upper());
+      History part = RunAndRecord(first, ev, 9);
+      if (mid_generation) first.Ask();  // saved between Ask and Tell
+      const std::string bytes = jobspec::EncodeState(first.Save());
+      Optimizer resumed(Options(a, 11), c.Lower(), c.Upper());
+      resumed.Restore(jobspec::DecodeState(bytes));
+      const History rest = RunAndRecord(resumed, ev);
+      part.batches.insert(part.batches.end(), rest.batches.begin(), rest.batches.end());
+      part.best.insert(part.best.end(), rest.best.begin(), rest.best.end());
+      EXPECT_TRUE(part == full) << AlgorithmName(a) << " mid " << mid_generation;
+    }
+  }
+}
+
+template <class F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Optimizer, InvalidConfigurationIsRejectedNamingTheValue) {
+  const Vector lo = {0, 0}, hi = {1, 1};
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kGwo, 1, 3), lo, hi); }).find("3"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kDgwoa, 1, 2), lo, hi); }).find("population"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kPso), {0, 2}, {1, 1}); }).find("lower bound 2"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kPso), {0, NAN}, {1, 1}); }).find("nan"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kGwo), {}, {}); }).find("no dimensions"),
+            std::string::npos);
+  Termination t;
+  t.max_evaluations = 0;
+  EXPECT_NE(ErrorOf([&] { t.Validate(); }).find("max_evaluations"), std::string::npos);
+  OptimizerOptions o = Options(Algorithm::kPso);
+  o.pso_v_max = -1;
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("-1"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ParseAlgorithm("abc"); }).find("abc"), std::string::npos);
+}
+
+TEST(Optimizer, ZeroGenerationsIsACleanNoOp) {
+  auto f = MakeBenchmark("F1", 4);
+  for (Algorithm a : kAll) {
+    Optimizer o(Options(a, 1, 10, 0), f->Lower(), f->Upper());
+    SerialEvaluator ev(*f);
+    const RunResult r = optim::Run(o, ev, Termination{});
+    EXPECT_EQ(r.reason, StopReason::kGenerations);
+    EXPECT_EQ(r.evaluations, 0u);
+    EXPECT_FALSE(r.has_best);
+    EXPECT_TRUE(r.history.empty());
+  }
+}
+
+TEST(Optimizer, DgwoaWeightsSumToOneAndFallBack) {
+  auto f = MakeBenchmark("F10", 6);
+  SerialEvaluator ev(*f);
+  Optimizer o(Options(Algorithm::kDgwoa, 2), f->Lower(), f->Upper());
+  EXPECT_EQ(o.DgwoaWeights(), (std::array<double, 3>{0.5, 0.4, 0.1}));  // no leaders yet
+  for (int g = 0; g < 5; ++g) {
+    o.Tell(ev.Evaluate(o.Ask()));
+    const auto w = o.DgwoaWeights();
+    EXPECT_NEAR(w[0] + w[1] + w[2], 1.0, 1e-15);
+    for (double x : w) EXPECT_GE(x, 0.0);
+  }
+  // A collapsed population: every distance is 0, so mu = 0 and the weights fall back.
+  class Flat : public Problem {
+   public:
+    std::string Name() const override { return "flat"; }
+    int Dim() const override { return 2; }
+    Vector Lower() const override { return {1, 1}; }
+    Vector Upper() const override { return {1, 1}; }
+    Evaluation Evaluate(const Vector&) const override { return {}; }
+  } flat;
+  SerialEvaluator fev(flat);
+  Optimizer c(Options(Algorithm::kDgwoa, 2), flat.Lower(), flat.Upper());
+  c.Tell(fev.Evaluate(c.Ask()));
+  EXPECT_EQ(c.DgwoaWeights(), (std::array<double, 3>{0.5, 0.4, 0.1}));
+  OptimizerOptions fixed = Options(Algorithm::kDgwoa);
+  fixed.dgwoa_weights = OptimizerOptions::Weights::kFixed;
+  Optimizer fx(fixed, f->Lower(), f->Upper());
+  fx.Tell(ev.Evaluate(fx.Ask()));
+  EXPECT_EQ(fx.DgwoaWeights(), (std::array<double, 3>{0.5, 0.4, 0.1}));
+}
+
+TEST(Optimizer, ConvergenceSchedulesRunFromTwoToZero) {
+  const Vector lo = {0}, hi = {1};
+  for (auto sched : {OptimizerOptions::Schedule::kLog, OptimizerOptions::Schedule::kLinear}) {
+    OptimizerOptions o = Options(Algorithm::kDgwoa, 1, 10, 200);
+    o.dgwoa_schedule = sched;
+    Optimizer opt(o, lo, hi);
+    EXPECT_DOUBLE_EQ(opt.ConvergenceFactor(1), 2.0);
+    EXPECT_NEAR(opt.ConvergenceFactor(199), 0.0, 1e-15);
+    for (int g = 2; g < 200; ++g) EXPECT_LE(opt.ConvergenceFactor(g), opt.ConvergenceFactor(g - 1));
+  }
+  Optimizer gwo(Options(Algorithm::kGwo, 1, 10, 200), lo, hi);
+  EXPECT_DOUBLE_EQ(gwo.ConvergenceFactor(1), 2.0);
+  EXPECT_DOUBLE_EQ(gwo.ConvergenceFactor(199), 0.0);
+  EXPECT_DOUBLE_EQ(gwo.ConvergenceFactor(100), 2.0 - 2.0 * 99 / 198);
+  Optimizer pso(Options(Algorithm::kPso, 1, 10, 200), lo, hi);
+  EXPECT_DOUBLE_EQ(pso.InertiaWeight(1), 0.9);
+  EXPECT_NEAR(pso.InertiaWeight(199), 0.1, 1e-15);
+}
+
+TEST(Optimizer, CandidatesStayInTheBoxAndPsoVelocitiesRespectVmax) {
+  Constrained c;
+  for (Algorithm a : kAll) {
+    SerialEvaluator ev(c);
+    OptimizerOptions o = Options(a, 4, 30, 40);
+    o.pso_v_max = 0.7;
+    Optimizer opt(o, c.Lower(), c.Upper());
+    bool contracted = false;
+    while (!opt.Finished()) {
+      const Box box = opt.box();
+      const std::vector<Vector> batch = opt.Ask();
+      for (const Vector& x : batch) {
+        for (int d = 0; d < 3; ++d) {
+          ASSERT_GE(x[d], box.lower[d]);
+          ASSERT_LE(x[d], box.upper[d]);
+        }
+      }
+      const GenerationStats s = opt.Tell(ev.Evaluate(batch));
+      contracted = contracted || s.box_contracted;
+      if (a == Algorithm::kPso) {
+        for (const Vector& v : opt.Save().velocities) {
+          for (double vd : v) ASSERT_LE(std::abs(vd), 0.7);
+        }
+      }
+    }
+    const Member* best = opt.Best();
+    EXPECT_TRUE(best->eval.Feasible()) << AlgorithmName(a);
+    EXPECT_LE(best->x[0] + best->x[1], 1.0 + 1e-12);
+    (void)contracted;
+  }
+}
+
+TEST(Optimizer, BoxContractsAroundAlphaWhenMostAreInfeasible) {
+  class MostlyInfeasible : public Problem {
+   public:
+    std::string Name() const override { return "mostly-infeasible"; }
+    int Dim() const override { return 2; }
+    Vector Lower() const override { return {0, 0}; }
+    Vector Upper() const override { return {10, 10}; }
+    Evaluation Evaluate(const Vector& x) const override {
+      const double d = std::hypot(x[0] - 3, x[1] - 3);
+      Evaluation e{d, 0, EvalStatus::kOk};
+      if (d > 0.5) {
+        e.violation = d;
+        e.status = EvalStatus::kInfeasible;
+      }
+      return e;
+    }
+  } p;
+  SerialEvaluator ev(p);
+  Optimizer opt(Options(Algorithm::kGwo, 1, 10, 50), p.Lower(), p.Upper());
+  const GenerationStats s = opt.Tell(ev.Evaluate(opt.Ask()));
+  EXPECT_TRUE(s.box_contracted);
+  EXPECT_NEAR(opt.box().upper[0] - opt.box().lower[0], 8.0, 1e-12);
+  for (int i = 0; i < 60 && !opt.Finished(); ++i) opt.Tell(ev.Evaluate(opt.Ask()));
+  EXPECT_GE(opt.box().upper[0] - opt.box().lower[0], 0.1 - 1e-12);  // never below 1 % of 10
+}
+
+TEST(Optimizer, FeasibilityRules) {
+  const Evaluation feas{5, 0, EvalStatus::kOk}, better{4, 0, EvalStatus::kOk};
+  const Evaluation infeas_small{0, 0.1, EvalStatus::kInfeasible}, infeas_big{0, 2, EvalStatus::kInfeasible};
+  const Evaluation failed{0, 0, EvalStatus::kFailed};
+  EXPECT_TRUE(Better(better, feas));
+  EXPECT_TRUE(Better(feas, infeas_small));
+  EXPECT_TRUE(Better(infeas_small, infeas_big));
+  EXPECT_TRUE(Better(infeas_big, failed));
+  EXPECT_FALSE(Better(failed, infeas_big));
+}
+
+TEST(Optimizer, TerminationReasons) {
+  auto f = MakeBenchmark("F1", 5);
+  SerialEvaluator ev(*f);
+  {
+    Optimizer o(Options(Algorithm::kGwo, 1, 10, 100), f->Lower(), f->Upper());
+    Termination t;
+    t.max_evaluations = 55;
+    const RunResult r = optim::Run(o, ev, t);
+    EXPECT_EQ(r.reason, StopReason::kEvaluations);
+    EXPECT_EQ(r.evaluations, 50u);
+  }
+  {
+    Optimizer o(Options(Algorithm::kGwo, 1, 10, 1000), f->Lower(), f->Upper());
+    Termination t;
+    t.target_f = 1e-3;
+    const RunResult r = optim::Run(o, ev, t);
+    EXPECT_EQ(r.reason, StopReason::kTarget);
+    EXPECT_LE(r.best.eval.f, 1e-3);
+  }
+  {
+    class Const : public Problem {
+     public:
+      std::string Name() const override { return "const"; }
+      int Dim() const override { return 2; }
+      Vector Lower() const override { return {0, 0}; }
+      Vector Upper() const override { return {1, 1}; }
+      Evaluation Evaluate(const Vector&) const override { return {1.0, 0, EvalStatus::kOk}; }
+    } c;
+    SerialEvaluator cev(c);
+    Optimizer o(Options(Algorithm::kPso, 1, 10, 1000), c.Lower(), c.Upper());
+    Termination t;
+    t.stall_generations = 5;
+    const RunResult r = optim::Run(o, cev, t);
+    EXPECT_EQ(r.reason, StopReason::kStall);
+    EXPECT_EQ(r.generations, 6);
+  }
+  {
+    std::atomic<bool> cancel{false};
+    Optimizer o(Options(Algorithm::kDgwoa, 1, 10, 1000), f->Lower(), f->Upper());
+    Termination t;
+    t.cancel = &cancel;
+    const RunResult r = optim::Run(o, ev, t, [&](const GenerationReport& rep) {
+      if (rep.stats.generation == 3) cancel = true;
+      return true;
+    });
+    EXPECT_EQ(r.reason, StopReason::kCancelled);
+    EXPECT_EQ(r.generations, 3);
+  }
+  {
+    Optimizer o(Options(Algorithm::kDgwoa, 1, 10, 1000), f->Lower(), f->Upper());
+    Termination t;
+    t.wall_clock_s = 1e-9;
+    const RunResult r = optim::Run(o, ev, t);
+    EXPECT_EQ(r.reason, StopReason::kWallClock);
+  }
+}
+
+TEST(Optimizer, AllThreeSolveTheThirtyDimensionalSphere) {
+  // Mirjalili et al. 2014's protocol (30 agents, 500 iterations), the benchmark default budget.
+  auto f = MakeBenchmark("F1");
+  for (Algorithm a : kAll) {
+    SerialEvaluator ev(*f);
+    Optimizer o(Options(a, 1, 30, 500), f->Lower(), f->Upper());
+    const RunResult r = optim::Run(o, ev, Termination{});
+    EXPECT_LT(r.best.eval.f, 1e-3) << AlgorithmName(a);
+  }
+  // The job default (50 x 200) is enough for both wolf variants.
+  for (Algorithm a : {Algorithm::kGwo, Algorithm::kDgwoa}) {
+    SerialEvaluator ev(*f);
+    Optimizer o(Options(a, 1, 50, 200), f->Lower(), f->Upper());
+    EXPECT_LT(optim::Run(o, ev, Termination{}).best.eval.f, 1e-3) << AlgorithmName(a);
+  }
+}
+
+TEST(Benchmarks, KnownMinimaAtKnownOptima) {
+  struct Case {
+    const char* name;
+    Vector x;
+    double tol;
+  };
+  const Case cases[] = {
+      {"F1", Vector(30, 0.0), 0},
+      {"F5", Vector(30, 1.0), 0},
+      {"F8", Vector(30, 420.968746), 1e-6 * 12569.5},
+      {"F9", Vector(30, 0.0), 0},
+      {"F10", Vector(30, 0.0), 1e-14},
+      {"F11", Vector(30, 0.0), 0},
+      {"F12", Vector(30, -1.0), 1e-14},
+      {"F13", Vector(30, 1.0), 1e-14},
+      {"F14", {-31.97833, -31.97833}, 1e-6},
+      {"F15", {0.1928, 0.1908, 0.1231, 0.1358}, 1e-6},
+      {"F16", {0.08984201, -0.7126564}, 1e-7},
+      {"F17", {3.14159265, 2.275}, 1e-6},
+      {"F18", {0, -1}, 1e-12},
+      {"F19", {0.114614, 0.555649, 0.852547}, 1e-5},
+      {"F20", {0.20169, 0.150011, 0.476874, 0.275332, 0.311652, 0.6573}, 1e-5},
+      {"F21", {4.00004, 4.00013, 4.00004, 4.00013}, 1e-4},
+      {"F22", {4.00057, 4.00069, 3.99949, 3.99961}, 1e-4},
+      {"F23", {4.00075, 4.00059, 3.99966, 3.99951}, 1e-4},
+  };
+  for (const Case& c : cases) {
+    auto f = MakeBenchmark(c.name);
+    ASSERT_EQ(f->Dim(), static_cast<int>(c.x.size())) << c.name;
+    EXPECT_NEAR(f->Evaluate(c.x).f, f->KnownMinimum(), c.tol) << c.name;
+  }
+  EXPECT_EQ(BenchmarkList().size(), 23u);
+  EXPECT_THROW(MakeBenchmark("F14", 5), std::invalid_argument);
+  EXPECT_THROW(MakeBenchmark("F99"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace optim
