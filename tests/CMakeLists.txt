@@ -19,3 +19,10 @@ tuner_unit_test(optim_test unit/optim/optimizer_test.cc)
 
 set(TUNER_TEST_LIBS jobspec)
 tuner_unit_test(jobspec_test unit/jobspec/jobspec_test.cc)
+
+if(TUNER_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(sim_bench bench/sim_bench.cc)
+  target_link_libraries(sim_bench PRIVATE quadsim benchmark::benchmark)
+  target_compile_definitions(sim_bench PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

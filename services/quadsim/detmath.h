@@ -44,7 +44,7 @@ QS_INLINE T Splat(double c) {
   if constexpr (Lane<T>::kWidth == 1) {
     return c;
   } else {
-    return T{c, c, c, c};
+    return T{} + c;
   }
 }
 
@@ -103,7 +103,9 @@ QS_INLINE T Sqrt(T x) {
   if constexpr (Lane<T>::kWidth == 1) {
     return __builtin_sqrt(x);  // IEEE correctly rounded (sqrtsd), identical on every CPU
   } else {
-    return T{__builtin_sqrt(x[0]), __builtin_sqrt(x[1]), __builtin_sqrt(x[2]), __builtin_sqrt(x[3])};
+    T out;
+    for (int l = 0; l < Lane<T>::kWidth; ++l) out[l] = __builtin_sqrt(x[l]);
+    return out;
   }
 }
 
@@ -116,8 +118,8 @@ QS_INLINE void ExpN(T* x) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 32 significant bits: n * kLn2Hi is exact
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  // Taylor coefficients 1/k!, k = 13 ... 0: truncation error below 5e-18 on |r| <= ln2 / 2.
-  constexpr double kC[14] = {1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0,
+  // Taylor coefficients 1/k!, k = 12 ... 0: truncation error below 2e-16 on |r| <= ln2 / 2.
+  constexpr double kC[13] = {1.0 / 479001600.0, 1.0 / 39916800.0,
                              1.0 / 3628800.0,    1.0 / 362880.0,    1.0 / 40320.0,
                              1.0 / 5040.0,       1.0 / 720.0,       1.0 / 120.0,
                              1.0 / 24.0,         1.0 / 6.0,         0.5,
@@ -133,7 +135,7 @@ QS_INLINE void ExpN(T* x) {
     p[i] = Splat<T>(kC[0]);
   }
 #pragma GCC unroll 16
-  for (int k = 1; k < 14; ++k) {
+  for (int k = 1; k < 13; ++k) {
 #pragma GCC unroll 32
     for (int i = 0; i < N; ++i) p[i] = p[i] * r[i] + kC[k];
   }
@@ -158,11 +160,11 @@ QS_INLINE void SinCosN(const T* x, T* sin_out, T* cos_out) {
   constexpr double kPio2_1 = 1.57079632673412561417e+00;  // 33 bits
   constexpr double kPio2_2 = 6.07710050630396597660e-11;  // 33 bits
   constexpr double kPio2_3 = 2.02226624871116645580e-21;
-  // sin r = r + r z S(z), cos r = 1 + z C(z), z = r^2: Taylor to r^17 and r^16, truncation error
-  // below 1e-17 on |r| <= pi/4.
-  constexpr double kS[8] = {1.0 / 355687428096000.0, -1.0 / 1307674368000.0, 1.0 / 6227020800.0,
-                            -1.0 / 39916800.0,       1.0 / 362880.0,         -1.0 / 5040.0,
-                            1.0 / 120.0,             -1.0 / 6.0};
+  // sin r = r + r z S(z), cos r = 1 + z C(z), z = r^2: Taylor to r^15 and r^16, truncation error
+  // below 1e-16 relative on |r| <= pi/4.
+  constexpr double kS[7] = {-1.0 / 1307674368000.0, 1.0 / 6227020800.0, -1.0 / 39916800.0,
+                            1.0 / 362880.0,         -1.0 / 5040.0,      1.0 / 120.0,
+                            -1.0 / 6.0};
   constexpr double kC[8] = {1.0 / 20922789888000.0, -1.0 / 87178291200.0, 1.0 / 479001600.0,
                             -1.0 / 3628800.0,       1.0 / 40320.0,        -1.0 / 720.0,
                             1.0 / 24.0,             -0.5};
@@ -182,7 +184,7 @@ QS_INLINE void SinCosN(const T* x, T* sin_out, T* cos_out) {
   for (int k = 1; k < 8; ++k) {
 #pragma GCC unroll 32
     for (int i = 0; i < N; ++i) {
-      s[i] = s[i] * z[i] + kS[k];
+      if (k < 7) s[i] = s[i] * z[i] + kS[k];
       c[i] = c[i] * z[i] + kC[k];
     }
   }

@@ -12,10 +12,14 @@ namespace {
 
 using detmath::V4;
 
+// Candidates per lockstep chunk: one AVX2 register of doubles. (Eight lanes in two registers
+// measured three times slower here: the register file overflows.)
+constexpr size_t kChunk = 4;
+
 // Without AVX2, four-lane vectors of doubles split into SSE2 halves whose 64-bit compares and
 // blends are emulated; one candidate at a time is faster there. The lanes compute the same bits.
 void RunBaseline(const PreparedScenario& ps, const Params* const* p, Metrics* out) {
-  for (int l = 0; l < 4; ++l) impl::SimulateLanes<double>(ps, p + l, out + l, nullptr);
+  for (size_t l = 0; l < kChunk; ++l) impl::SimulateLanes<double>(ps, p + l, out + l, nullptr);
 }
 
 // The same kernel with AVX2 enabled and FMA not: the operations and their order are identical,
@@ -46,13 +50,13 @@ ChunkFn PickChunkFn(const char* variant) {
 std::vector<Metrics> RunChunks(ChunkFn fn, const PreparedScenario& ps,
                                const std::vector<Params>& params) {
   std::vector<Metrics> out(params.size());
-  for (size_t i = 0; i < params.size(); i += 4) {
+  for (size_t i = 0; i < params.size(); i += kChunk) {
     // A short last chunk repeats its last candidate in the spare lanes; lanes are independent.
-    const Params* lanes[4];
-    for (size_t l = 0; l < 4; ++l) lanes[l] = &params[std::min(i + l, params.size() - 1)];
-    Metrics m[4];
+    const Params* lanes[kChunk];
+    for (size_t l = 0; l < kChunk; ++l) lanes[l] = &params[std::min(i + l, params.size() - 1)];
+    Metrics m[kChunk];
     fn(ps, lanes, m);
-    for (size_t l = 0; l < 4 && i + l < params.size(); ++l) out[i + l] = m[l];
+    for (size_t l = 0; l < kChunk && i + l < params.size(); ++l) out[i + l] = m[l];
   }
   return out;
 }

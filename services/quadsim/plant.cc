@@ -63,7 +63,7 @@ double PlantParams::HoverRotorSpeed() const {
 
 MixerOutput Mix(const PlantParams& plant, double thrust_N, const std::array<double, 3>& torque_B) {
   impl::LaneMix<double> m;
-  impl::MixLanes<double>(plant, thrust_N, torque_B[0], torque_B[1], torque_B[2], &m);
+  impl::MixLanes<double>(plant, impl::PlantConsts(plant), thrust_N, torque_B[0], torque_B[1], torque_B[2], &m);
   MixerOutput out;
   for (int i = 0; i < 4; ++i) out.rotor_speed[i] = m.w[i];
   out.thrust_N = m.thrust;
@@ -85,7 +85,7 @@ void RotorsToWrench(const PlantParams& plant, const std::array<double, 4>& w, do
 State Derivative(const PlantParams& plant, const State& x, const PlantInput& u) {
   impl::LaneState<double> in, out;
   for (int i = 0; i < 12; ++i) in.s[i] = x[i];
-  impl::Deriv(plant, in, ToLane(u), &out);
+  impl::Deriv(plant, impl::PlantConsts(plant), in, ToLane(u), &out);
   State d;
   for (int i = 0; i < 12; ++i) d[i] = out.s[i];
   return d;
@@ -94,7 +94,7 @@ State Derivative(const PlantParams& plant, const State& x, const PlantInput& u) 
 State Rk4Step(const PlantParams& plant, const State& x, const PlantInput& u, double dt_s) {
   impl::LaneState<double> s;
   for (int i = 0; i < 12; ++i) s.s[i] = x[i];
-  impl::Rk4(plant, &s, ToLane(u), dt_s);
+  impl::Rk4(plant, impl::PlantConsts(plant), &s, ToLane(u), dt_s);
   State out;
   for (int i = 0; i < 12; ++i) out[i] = s.s[i];
   return out;

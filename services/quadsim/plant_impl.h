@@ -11,6 +11,23 @@ struct LaneState {
   T s[12];
 };
 
+// Reciprocals and products of the plant parameters, computed once per simulation so that the
+// per-step arithmetic multiplies instead of divides. Every path uses them, so results agree.
+struct PlantConsts {
+  explicit PlantConsts(const PlantParams& pp)
+      : inv_m(1.0 / pp.mass_kg),
+        inv_ixx(1.0 / pp.ixx),
+        inv_iyy(1.0 / pp.iyy),
+        inv_izz(1.0 / pp.izz),
+        iyy_izz(pp.iyy - pp.izz),
+        izz_ixx(pp.izz - pp.ixx),
+        ixx_iyy(pp.ixx - pp.iyy),
+        inv_b(1.0 / pp.thrust_coeff),
+        inv_lb(1.0 / (pp.arm_m * pp.thrust_coeff)),
+        inv_d(1.0 / pp.drag_coeff) {}
+  double inv_m, inv_ixx, inv_iyy, inv_izz, iyy_izz, izz_ixx, ixx_iyy, inv_b, inv_lb, inv_d;
+};
+
 template <class T>
 struct LaneInput {
   T thrust, tau_x, tau_y, tau_z, rotor_sum;
@@ -21,12 +38,12 @@ struct LaneInput {
 // Spec §2: m v' = R_WB e3 ft - m g e3 - A v + f_w; eta' = T(eta) w;
 // I w' = -w x (I w) - Jr (w x e3) Omega_r + tau + tau_w.
 template <class T>
-QS_INLINE void Deriv(const PlantParams& pp, const LaneState<T>& x, const LaneInput<T>& u,
-                  LaneState<T>* dx) {
+QS_INLINE void Deriv(const PlantParams& pp, const PlantConsts& k, const LaneState<T>& x,
+                     const LaneInput<T>& u, LaneState<T>* dx) {
   T sn[3], cs[3];
   detmath::SinCosN<3>(&x.s[kPhi], sn, cs);
   const T sphi = sn[0], cphi = cs[0], sth = sn[1], cth = cs[1], spsi = sn[2], cpsi = cs[2];
-  const double inv_m = 1.0 / pp.mass_kg;
+  const double inv_m = k.inv_m;
   // R_WB e3, R = Rz(psi) Ry(theta) Rx(phi) (eq. 4 corrected).
   const T r13 = cphi * sth * cpsi + sphi * spsi;
   const T r23 = cphi * sth * spsi - sphi * cpsi;
@@ -47,23 +64,24 @@ QS_INLINE void Deriv(const PlantParams& pp, const LaneState<T>& x, const LaneInp
   // Euler's equations with the gyroscopic rotor term (eq. 7).
   const double jr = pp.rotor_inertia;
   // Multiplying by 1/I rather than dividing: the same on every path, and divisions are slow.
-  dx->s[kP] = ((pp.iyy - pp.izz) * q * r - jr * q * u.rotor_sum + u.tau_x + u.tw[0]) * (1.0 / pp.ixx);
-  dx->s[kQ] = ((pp.izz - pp.ixx) * p * r + jr * p * u.rotor_sum + u.tau_y + u.tw[1]) * (1.0 / pp.iyy);
-  dx->s[kR] = ((pp.ixx - pp.iyy) * p * q + u.tau_z + u.tw[2]) * (1.0 / pp.izz);
+  dx->s[kP] = (k.iyy_izz * q * r - jr * q * u.rotor_sum + u.tau_x + u.tw[0]) * k.inv_ixx;
+  dx->s[kQ] = (k.izz_ixx * p * r + jr * p * u.rotor_sum + u.tau_y + u.tw[1]) * k.inv_iyy;
+  dx->s[kR] = (k.ixx_iyy * p * q + u.tau_z + u.tw[2]) * k.inv_izz;
 }
 
 // Classical RK4 with the input held over the step.
 template <class T>
-QS_INLINE void Rk4(const PlantParams& pp, LaneState<T>* x, const LaneInput<T>& u, double dt) {
+QS_INLINE void Rk4(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x, const LaneInput<T>& u,
+                   double dt) {
   LaneState<T> k1, k2, k3, k4, tmp;
-  Deriv(pp, *x, u, &k1);
+  Deriv(pp, kc, *x, u, &k1);
   const double h2 = 0.5 * dt;
   for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + h2 * k1.s[i];
-  Deriv(pp, tmp, u, &k2);
+  Deriv(pp, kc, tmp, u, &k2);
   for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + h2 * k2.s[i];
-  Deriv(pp, tmp, u, &k3);
+  Deriv(pp, kc, tmp, u, &k3);
   for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + dt * k3.s[i];
-  Deriv(pp, tmp, u, &k4);
+  Deriv(pp, kc, tmp, u, &k4);
   const double h6 = dt / 6.0;
   for (int i = 0; i < 12; ++i) {
     x->s[i] = x->s[i] + h6 * (k1.s[i] + 2.0 * k2.s[i] + 2.0 * k3.s[i] + k4.s[i]);
@@ -80,11 +98,12 @@ struct LaneMix {
 // Eq. 8 inverted for the squared rotor speeds, each clamped to [0, Omega_max^2]; the returned
 // wrench is what the clamped rotors produce, so saturation acts on the plant.
 template <class T>
-QS_INLINE void MixLanes(const PlantParams& pp, T thrust, T tau_x, T tau_y, T tau_z, LaneMix<T>* out) {
+QS_INLINE void MixLanes(const PlantParams& pp, const PlantConsts& kc, T thrust, T tau_x, T tau_y, T tau_z,
+                        LaneMix<T>* out) {
   using detmath::Clamp;
   using detmath::Splat;
   const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
-  const T s = thrust * (1.0 / b), xr = tau_x * (1.0 / lb), yr = tau_y * (1.0 / lb), zr = tau_z * (1.0 / d);
+  const T s = thrust * kc.inv_b, xr = tau_x * kc.inv_lb, yr = tau_y * kc.inv_lb, zr = tau_z * kc.inv_d;
   const T s13 = 0.5 * (s - zr), s24 = 0.5 * (s + zr);
   T sq[4] = {0.5 * (s13 - xr), 0.5 * (s24 - yr), 0.5 * (s13 + xr), 0.5 * (s24 + yr)};
   const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;

@@ -59,7 +59,9 @@ QS_INLINE bool AnyLane(M m) {
   if constexpr (sizeof(M) == 1) {
     return m;
   } else {
-    return (m[0] | m[1] | m[2] | m[3]) != 0;
+    auto any = m[0];
+    for (unsigned l = 1; l < sizeof(M) / sizeof(m[0]); ++l) any |= m[l];
+    return any != 0;
   }
 }
 
@@ -128,6 +130,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   const Scenario& sc = ps.scenario;
   const PlantParams& pp = sc.plant;
   const ControllerOptions& co = sc.controller;
+  const PlantConsts kc(pp);
 
   Gains<T> g;
   for (int c = 0; c < 6; ++c) {
@@ -164,7 +167,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   T integ[6];
   for (int c = 0; c < 6; ++c) integ[c] = Splat<T>(0.0);
   LaneMix<T> mix;
-  MixLanes<T>(pp, Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), &mix);
+  MixLanes<T>(pp, kc, Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), &mix);
   T att_ref[3] = {Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0)};
 
   T itae[6], sq_err[3], max_err[3];
@@ -231,7 +234,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
         beta[3 * a + 2] = integ[c];
       }
       NlpidN<3>(g, kChPhi, beta, u + 3);
-      MixLanes<T>(pp, thrust, pp.ixx * u[3], pp.iyy * u[4], pp.izz * u[5], &mix);
+      MixLanes<T>(pp, kc, thrust, pp.ixx * u[3], pp.iyy * u[4], pp.izz * u[5], &mix);
     }
 
     // Divergence (spec §6) on the true state at t_k.
@@ -304,7 +307,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       trace->push_back(row);
     }
 
-    Rk4<T>(pp, &x, in, dt);
+    Rk4<T>(pp, kc, &x, in, dt);
   }
 
   const double t_f = n * dt;
