@@ -17,6 +17,8 @@ option(TUNER_BUILD_TESTS "Build the unit and integration tests" ON)
 option(TUNER_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
 option(TUNER_BUILD_SERVICE "Build the DDS service (coordinator, worker, tunectl)" ON)
 
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
@@ -33,4 +35,13 @@ if(TUNER_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_subdirectory(services/transport)
+  add_subdirectory(services/store)
+  add_subdirectory(services/service)
+  add_subdirectory(services/cli)
+  add_subdirectory(coordinator)
+  add_subdirectory(worker)
 endif()

@@ -1,0 +1,42 @@
+// coordinator: runs tuning jobs and distributes their evaluations to workers over DDS.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <thread>
+
+#include "cli/dds_options.h"
+#include "service/coordinator.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Tuning coordinator: accepts jobs, runs their optimisers, dispatches evaluations to workers."};
+  cli::DdsOptions dds;
+  cli::AddDdsOptions(app, &dds);
+  service::CoordinatorOptions opt;
+  int timeout_ms = static_cast<int>(opt.request_timeout.count());
+  app.add_option("--store", opt.store_path, "SQLite job store (created if missing)")->capture_default_str();
+  app.add_option("--request-timeout-ms", timeout_ms, "Reassign a request not answered within this time")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--max-attempts", opt.max_attempts, "Lost requests before a candidate is scored as failed")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  opt.request_timeout = std::chrono::milliseconds(timeout_ms);
+  opt.domain_id = dds.domain;
+  cli::ApplyDdsOptions(dds);
+  volatile std::sig_atomic_t* signalled = cli::InstallStopSignals();
+  try {
+    service::Coordinator coordinator(opt);
+    std::atomic<bool> stop{false};
+    std::thread watcher([&] {
+      while (!*signalled && !stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      stop = true;
+    });
+    coordinator.Run(stop);
+    stop = true;
+    watcher.join();
+  } catch (const std::exception& e) {
+    spdlog::critical("coordinator: {}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages the project builds and runs with (needs root or sudo).
+set -euo pipefail
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends \
+  build-essential cmake ninja-build pkg-config \
+  cyclonedds-dev cyclonedds-tools \
+  libeigen3-dev libprotobuf-dev protobuf-compiler \
+  libspdlog-dev libcli11-dev libsqlite3-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev \
+  iproute2 procps >/dev/null
+echo "dependencies installed"

@@ -1,0 +1,45 @@
+#include "cli/dds_options.h"
+
+#include <cstdlib>
+
+#include "cli/loopback_profile.h"
+#include "transport/bus.h"
+
+namespace cli {
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+}  // namespace
+
+const char* LoopbackProfileXml() { return kLoopbackProfileXml; }
+
+void AddDdsOptions(CLI::App& app, DdsOptions* o) {
+  const char* env_domain = std::getenv("TUNER_DOMAIN");
+  if (env_domain != nullptr) o->domain = static_cast<uint32_t>(std::strtoul(env_domain, nullptr, 10));
+  app.add_option("--domain", o->domain, "DDS domain id (default: $TUNER_DOMAIN or 0)")->check(CLI::Range(0, 230));
+  app.add_option("--profile", o->profile,
+                 "Cyclone DDS configuration: a file, inline XML, or 'env' to use $CYCLONEDDS_URI "
+                 "(default: $CYCLONEDDS_URI if set, else the built-in loopback profile)");
+}
+
+void ApplyDdsOptions(const DdsOptions& o) {
+  if (o.profile == "env") return;
+  if (o.profile.empty()) {
+    transport::ConfigureFromProfile(LoopbackProfileXml(), false);
+  } else if (o.profile.find('<') != std::string::npos) {
+    transport::ConfigureFromProfile(o.profile, true);
+  } else {
+    transport::ConfigureFromProfile("file://" + o.profile, true);
+  }
+}
+
+volatile std::sig_atomic_t* InstallStopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  return &g_stop;
+}
+
+}  // namespace cli

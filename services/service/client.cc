@@ -1,0 +1,122 @@
+#include "service/client.h"
+
+#include <unistd.h>
+
+#include <random>
+
+namespace service {
+
+using Clock = std::chrono::steady_clock;
+
+Client::Client(uint32_t domain_id, std::string client_id)
+    : client_id_(std::move(client_id)),
+      domain_(domain_id),
+      submit_(domain_),
+      control_(domain_),
+      status_(domain_),
+      progress_(domain_),
+      result_(domain_),
+      worker_status_(domain_),
+      waitset_(domain_) {
+  if (client_id_.empty()) {
+    char host[128] = {0};
+    gethostname(host, sizeof host - 1);
+    client_id_ = std::string(host) + "-" + std::to_string(getpid());
+  }
+  waitset_.Attach(status_.condition());
+  waitset_.Attach(progress_.condition());
+  waitset_.Attach(result_.condition());
+  waitset_.Attach(worker_status_.condition());
+}
+
+std::string Client::Submit(const std::string& spec_text) {
+  std::random_device rd;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "j%08x%04x", static_cast<unsigned>(rd()), (++counter_) & 0xffff);
+  transport::JobSubmitMsg m{buf, client_id_, spec_text};
+  // The submission is durable for as long as this client lives; wait for the coordinator to
+  // match so the first write is not lost in discovery.
+  submit_.WaitForReaders(1, std::chrono::seconds(5));
+  submit_.Write(m);
+  return m.job_id;
+}
+
+void Client::Cancel(const std::string& job_id) {
+  control_.WaitForReaders(1, std::chrono::seconds(5));
+  control_.Write(transport::JobControlMsg{job_id, transport::JobCommand::kCancel});
+}
+
+bool Client::Connect(std::chrono::milliseconds timeout) {
+  if (!status_.WaitForWriters(1, timeout)) return false;
+  status_.WaitForHistory(timeout);
+  result_.WaitForWriters(1, timeout);
+  result_.WaitForHistory(timeout);
+  worker_status_.WaitForWriters(1, timeout);
+  worker_status_.WaitForHistory(timeout);
+  Poll(std::chrono::milliseconds(0));
+  return true;
+}
+
+void Client::Poll(std::chrono::milliseconds timeout) {
+  if (timeout.count() > 0) waitset_.Wait(timeout);
+  for (auto& r : status_.Take()) {
+    if (r.valid) statuses_[r.data.job_id] = r.data;
+  }
+  for (auto& r : progress_.Take()) {
+    if (r.valid) progress_map_[r.data.job_id] = r.data;
+  }
+  for (auto& r : result_.Take()) {
+    if (r.valid) results_[r.data.job_id] = r.data;
+  }
+  for (auto& r : worker_status_.Take()) {
+    if (r.valid && r.state == transport::InstanceState::kAlive && r.data.alive) {
+      workers_[r.data.worker_id] = r.data;
+    } else {
+      workers_.erase(r.data.worker_id);
+    }
+  }
+}
+
+bool Client::WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto end = Clock::now() + timeout;
+  for (;;) {
+    if (done()) return true;
+    const auto now = Clock::now();
+    if (now >= end) return false;
+    Poll(std::min(std::chrono::duration_cast<std::chrono::milliseconds>(end - now), std::chrono::milliseconds(100)));
+  }
+}
+
+std::optional<transport::JobStatusMsg> Client::Status(const std::string& job_id) const {
+  auto it = statuses_.find(job_id);
+  if (it == statuses_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<transport::ProgressMsg> Client::Progress(const std::string& job_id) const {
+  auto it = progress_map_.find(job_id);
+  if (it == progress_map_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<transport::JobResultMsg> Client::Result(const std::string& job_id) const {
+  auto it = results_.find(job_id);
+  if (it == results_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<transport::JobStatusMsg> Client::WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
+                                                          const std::function<void()>& on_poll) {
+  WaitUntil(
+      [&] {
+        if (on_poll) on_poll();
+        auto s = Status(job_id);
+        if (!s || !transport::IsTerminal(s->state)) return false;
+        // A finished job's result follows its final status; a rejected one has none.
+        return s->state == transport::JobState::kRejected || Result(job_id).has_value();
+      },
+      timeout);
+  return Status(job_id);
+}
+
+}  // namespace service

@@ -1,0 +1,58 @@
+// The client side of the service, as used by tunectl and the integration tests: submit jobs,
+// follow their status and progress, fetch results, cancel, list workers.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "transport/bus.h"
+
+namespace service {
+
+class Client {
+ public:
+  explicit Client(uint32_t domain_id, std::string client_id = "");
+
+  // Publishes the job (text format) under a fresh id and returns the id.
+  std::string Submit(const std::string& spec_text);
+  void Cancel(const std::string& job_id);
+
+  // Waits up to `timeout` for a coordinator and its durable state; false if none answered.
+  bool Connect(std::chrono::milliseconds timeout);
+  // The latest status of every job known so far (updated by Poll).
+  const std::map<std::string, transport::JobStatusMsg>& statuses() const { return statuses_; }
+  std::optional<transport::JobStatusMsg> Status(const std::string& job_id) const;
+  std::optional<transport::ProgressMsg> Progress(const std::string& job_id) const;
+  std::optional<transport::JobResultMsg> Result(const std::string& job_id) const;
+  std::map<std::string, transport::WorkerStatusMsg> Workers() const { return workers_; }
+
+  // Takes whatever arrived, waiting at most `timeout` for something to arrive.
+  void Poll(std::chrono::milliseconds timeout);
+  // Polls until `done` returns true or the timeout passes; returns done().
+  bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout);
+  // Waits for a job to reach a terminal state.
+  std::optional<transport::JobStatusMsg> WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
+                                                    const std::function<void()>& on_poll = nullptr);
+
+ private:
+  std::string client_id_;
+  transport::Domain domain_;
+  transport::Writer<transport::JobSubmitMsg> submit_;
+  transport::Writer<transport::JobControlMsg> control_;
+  transport::Reader<transport::JobStatusMsg> status_;
+  transport::Reader<transport::ProgressMsg> progress_;
+  transport::Reader<transport::JobResultMsg> result_;
+  transport::Reader<transport::WorkerStatusMsg> worker_status_;
+  transport::WaitSet waitset_;
+  std::map<std::string, transport::JobStatusMsg> statuses_;
+  std::map<std::string, transport::ProgressMsg> progress_map_;
+  std::map<std::string, transport::JobResultMsg> results_;
+  std::map<std::string, transport::WorkerStatusMsg> workers_;
+  unsigned counter_ = 0;
+};
+
+}  // namespace service

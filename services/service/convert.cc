@@ -1,0 +1,96 @@
+#include "service/convert.h"
+
+#include "common/json_writer.h"
+#include "report/report.h"
+
+namespace service {
+
+std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
+
+quadsim::Metrics ToMetrics(const transport::SimMetricsMsg& m) {
+  quadsim::Metrics q;
+  q.status = static_cast<quadsim::SimStatus>(m.status);
+  q.cause = static_cast<quadsim::DivergenceCause>(m.cause);
+  q.t_end_s = m.t_end_s;
+  q.itae = m.itae;
+  q.energy = m.energy;
+  q.opi = m.opi;
+  q.f = m.f;
+  q.fitness = m.fitness;
+  q.rms_error = m.rms_error;
+  q.max_error = m.max_error;
+  q.saturation_fraction = m.saturation_fraction;
+  return q;
+}
+
+transport::SimMetricsMsg FromMetrics(const quadsim::Metrics& q) {
+  transport::SimMetricsMsg m;
+  m.status = static_cast<int32_t>(q.status);
+  m.cause = static_cast<int32_t>(q.cause);
+  m.t_end_s = q.t_end_s;
+  m.itae = q.itae;
+  m.energy = q.energy;
+  m.opi = q.opi;
+  m.f = q.f;
+  m.fitness = q.fitness;
+  m.rms_error = q.rms_error;
+  m.max_error = q.max_error;
+  m.saturation_fraction = q.saturation_fraction;
+  return m;
+}
+
+tuner::v1::GenerationRecord ToRecord(const transport::GenerationRecordMsg& r) {
+  tuner::v1::GenerationRecord g;
+  g.set_generation(r.generation);
+  g.set_best_f(r.best_f);
+  g.set_mean_f(r.mean_f);
+  g.set_std_f(r.std_f);
+  g.set_evaluations(r.evaluations);
+  g.set_elapsed_s(r.elapsed_s);
+  g.set_infeasible(r.infeasible);
+  return g;
+}
+
+transport::GenerationRecordMsg FromRecord(const tuner::v1::GenerationRecord& g) {
+  return {g.generation(), g.best_f(), g.mean_f(), g.std_f(), g.evaluations(), g.elapsed_s(), g.infeasible()};
+}
+
+transport::JobResultMsg FromRecord(const tuner::v1::JobRecord& r) {
+  transport::JobResultMsg m;
+  m.job_id = r.job_id();
+  m.name = r.name();
+  m.reason = r.reason();
+  m.state = static_cast<transport::JobState>(r.state());
+  m.has_best = r.has_best();
+  m.best_f = r.best_f();
+  m.best_x.assign(r.best_x().begin(), r.best_x().end());
+  m.free_names.assign(r.free_names().begin(), r.free_names().end());
+  m.best_params.assign(r.best_params().begin(), r.best_params().end());
+  m.tuning_preset = r.tuning_preset();
+  m.metrics_json = r.metrics_json();
+  m.metrics_text = r.metrics_text();
+  for (const auto& g : r.history().record()) m.history.push_back(FromRecord(g));
+  m.evaluations = r.evaluations();
+  m.elapsed_s = r.elapsed_s();
+  return m;
+}
+
+std::string DetailedMetricsJson(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text) {
+  common::JsonWriter w;
+  w.BeginArray();
+  text->clear();
+  for (const quadsim::Scenario& s : job.scenarios) {
+    const auto ps = quadsim::Prepare(s);
+    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*ps, params, false);
+    w.BeginObject();
+    w.Field("scenario", s.name);
+    w.Key("result");
+    report::WriteDetailedJson(w, r);
+    w.EndObject();
+    *text += "scenario " + s.name + "\n" + report::DetailedTable(r) + "\n";
+  }
+  w.EndArray();
+  return w.str();
+}
+
+}  // namespace service

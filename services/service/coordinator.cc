@@ -1,0 +1,549 @@
+#include "service/coordinator.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "jobspec/jobspec.h"
+#include "report/report.h"
+#include "service/convert.h"
+#include "store.pb.h"
+
+namespace service {
+
+using transport::JobState;
+
+Coordinator::Coordinator(const CoordinatorOptions& options)
+    : options_(options),
+      domain_(options.domain_id),
+      store_(options.store_path),
+      submits_(domain_),
+      controls_(domain_),
+      results_(domain_),
+      worker_info_(domain_),
+      status_(domain_),
+      specs_(domain_),
+      progress_(domain_),
+      result_(domain_),
+      worker_status_(domain_),
+      waitset_(domain_) {
+  waitset_.Attach(submits_.condition());
+  waitset_.Attach(controls_.condition());
+  waitset_.Attach(results_.condition());
+  waitset_.Attach(worker_info_.condition());
+  // Request ids are unique across restarts, so a reply to a request of an earlier coordinator
+  // is recognised as unknown and ignored.
+  next_request_ = static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                            std::chrono::system_clock::now().time_since_epoch())
+                                            .count())
+                  << 4;
+  Restore();
+}
+
+Coordinator::~Coordinator() = default;
+
+void Coordinator::Run(const std::atomic<bool>& stop) {
+  spdlog::info("coordinator serving on domain {} (store {})", options_.domain_id, options_.store_path);
+  while (!stop.load()) {
+    waitset_.Wait(options_.tick);
+    HandleWorkers();
+    HandleSubmits();
+    HandleControls();
+    HandleResults();
+    CheckDeadlines();
+    AdvanceJobs();
+    Dispatch();
+    PublishWorkers(false);
+  }
+  spdlog::info("coordinator stopping");
+}
+
+double Coordinator::Elapsed(const Job& j) const {
+  if (!j.started_running) return j.elapsed_before_s;
+  return j.elapsed_before_s + std::chrono::duration<double>(Clock::now() - j.started).count();
+}
+
+// ---- jobs arriving ---------------------------------------------------------------------------
+
+void Coordinator::Restore() {
+  for (const store::StoredJob& s : store_.LoadAll()) {
+    const JobState st = static_cast<JobState>(s.state);
+    if (transport::IsTerminal(st)) {
+      // Republish what is durable so clients can still ask for it.
+      transport::JobStatusMsg m;
+      m.job_id = s.job_id;
+      m.state = st;
+      m.message = s.message;
+      tuner::v1::JobRecord rec;
+      if (!s.result.empty() && rec.ParseFromString(s.result)) {
+        m.name = rec.name();
+        m.evaluations = rec.evaluations();
+        m.best_f = rec.best_f();
+        m.elapsed_s = rec.elapsed_s();
+        m.generation = m.generations = static_cast<uint32_t>(rec.history().record_size());
+        result_.Write(FromRecord(rec));
+      }
+      status_.Write(m);
+      continue;
+    }
+    auto j = std::make_unique<Job>();
+    j->id = s.job_id;
+    j->client = s.client_id;
+    j->spec_text = s.spec_text;
+    try {
+      j->pb = jobspec::ParseJobText(s.spec_text, s.job_id);
+      j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
+      j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
+                                                  j->job->space.FreeUpper());
+      if (!s.checkpoint.empty()) {
+        optim::OptimizerState state = jobspec::DecodeState(s.checkpoint);
+        state.awaiting_results = false;  // checkpoints are taken between generations
+        j->opt->Restore(state);
+      }
+      tuner::v1::History h;
+      if (!s.history.empty() && h.ParseFromString(s.history)) {
+        for (const auto& r : h.record()) j->history.push_back(FromRecord(r));
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("job {} cannot be resumed: {}", s.job_id, e.what());
+      store_.Finish(s.job_id, static_cast<int>(JobState::kFailed), std::string("cannot resume: ") + e.what(), "", 0);
+      continue;
+    }
+    j->elapsed_before_s = s.elapsed_s;
+    j->state = JobState::kQueued;
+    j->message = "resumed at generation " + std::to_string(j->opt->generation());
+    spdlog::info("job {} resumed at generation {}", j->id, j->opt->generation());
+    PublishSpec(*j);
+    PublishStatus(*j);
+    job_order_.push_back(j->id);
+    jobs_[j->id] = std::move(j);
+  }
+}
+
+void Coordinator::HandleSubmits() {
+  for (const auto& r : submits_.Take()) {
+    if (!r.valid) continue;
+    if (jobs_.count(r.data.job_id)) continue;  // a repeat of a job we are running
+    Accept(r.data);
+  }
+}
+
+void Coordinator::Reject(const std::string& id, const std::string& name, const std::string& why) {
+  spdlog::warn("job {} rejected: {}", id, why);
+  transport::JobStatusMsg m;
+  m.job_id = id;
+  m.name = name;
+  m.state = JobState::kRejected;
+  m.message = why;
+  status_.Write(m);
+  store_.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0);
+}
+
+void Coordinator::Accept(const transport::JobSubmitMsg& m) {
+  if (m.job_id.empty()) return;
+  if (!store_.Insert(m.job_id, m.client_id, m.spec_text, static_cast<int>(JobState::kQueued), "")) {
+    return;  // already known: finished earlier, or a duplicate submission
+  }
+  auto j = std::make_unique<Job>();
+  j->id = m.job_id;
+  j->client = m.client_id;
+  j->spec_text = m.spec_text;
+  try {
+    j->pb = jobspec::ParseJobText(m.spec_text, "job " + m.job_id);
+    j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
+    // Preparing the scenarios validates what only preparation sees (step counts, noise).
+    tuning::TuningProblem check(*j->job);
+    j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
+                                                j->job->space.FreeUpper());
+  } catch (const std::exception& e) {
+    Reject(m.job_id, j->pb.name(), e.what());
+    return;
+  }
+  spdlog::info("job {} ({}) accepted from {}: {} x {} {}", j->id, j->job->name, m.client_id,
+               j->job->optimizer.population, j->job->optimizer.generations,
+               optim::AlgorithmName(j->job->optimizer.algorithm));
+  PublishSpec(*j);
+  PublishStatus(*j);
+  job_order_.push_back(j->id);
+  jobs_[j->id] = std::move(j);
+}
+
+void Coordinator::PublishSpec(const Job& j) {
+  transport::JobSpecMsg s;
+  s.job_id = j.id;
+  s.spec = j.pb.SerializeAsString();
+  specs_.Write(s);
+}
+
+void Coordinator::PublishStatus(const Job& j) {
+  transport::JobStatusMsg m;
+  m.job_id = j.id;
+  m.name = j.job ? j.job->name : "";
+  m.state = j.state;
+  m.message = j.message;
+  if (j.opt) {
+    m.generation = static_cast<uint32_t>(j.opt->generation());
+    m.generations = static_cast<uint32_t>(j.job->optimizer.generations);
+    m.evaluations = j.opt->evaluations();
+    if (const optim::Member* b = j.opt->Best()) m.best_f = b->eval.f;
+    m.algorithm = optim::AlgorithmName(j.job->optimizer.algorithm);
+  }
+  m.elapsed_s = Elapsed(j);
+  m.evals_per_s = m.elapsed_s > 0 ? static_cast<double>(m.evaluations) / m.elapsed_s : 0;
+  status_.Write(m);
+}
+
+void Coordinator::HandleControls() {
+  for (const auto& r : controls_.Take()) {
+    if (!r.valid || r.data.command != transport::JobCommand::kCancel) continue;
+    auto it = jobs_.find(r.data.job_id);
+    if (it == jobs_.end() || transport::IsTerminal(it->second->state)) continue;
+    spdlog::info("job {} cancelled", r.data.job_id);
+    it->second->cancel = true;
+  }
+}
+
+// ---- workers -----------------------------------------------------------------------------
+
+void Coordinator::HandleWorkers() {
+  for (const auto& r : worker_info_.Take()) {
+    const std::string& id = r.data.worker_id;
+    if (r.valid && r.state == transport::InstanceState::kAlive) {
+      auto it = workers_.find(id);
+      if (it == workers_.end()) {
+        WorkerRec w;
+        w.info = r.data;
+        // Directed delivery: a publisher in the worker's own partition reaches only it.
+        w.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
+        spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host, r.data.threads,
+                     r.data.capacity);
+        workers_[id] = std::move(w);
+      } else {
+        it->second.info = r.data;
+      }
+      PublishWorkers(true);
+      continue;
+    }
+    if (r.state == transport::InstanceState::kAlive) continue;
+    auto it = workers_.find(id);
+    if (it == workers_.end()) continue;
+    spdlog::warn("worker {} left ({}); reassigning its {} requests", id,
+                 r.state == transport::InstanceState::kDisposed ? "clean exit" : "lease expired",
+                 it->second.in_flight);
+    std::vector<Request> lost;
+    for (const auto& [rid, req] : requests_) {
+      if (req.worker == id) lost.push_back(req);
+    }
+    for (const Request& req : lost) LoseRequest(req, r.state != transport::InstanceState::kDisposed);
+    transport::WorkerStatusMsg gone;
+    gone.worker_id = id;
+    gone.host = it->second.info.host;
+    gone.alive = false;
+    worker_status_.Write(gone);
+    worker_status_.Dispose(gone);
+    workers_.erase(it);
+  }
+  for (auto& [id, w] : workers_) {
+    if (!w.matched && w.writer->MatchedReaders() > 0) w.matched = true;
+  }
+}
+
+void Coordinator::PublishWorkers(bool force) {
+  const auto now = Clock::now();
+  if (!force && now - last_worker_publish_ < std::chrono::milliseconds(500)) return;
+  last_worker_publish_ = now;
+  for (const auto& [id, w] : workers_) {
+    transport::WorkerStatusMsg m;
+    m.worker_id = id;
+    m.host = w.info.host;
+    m.threads = w.info.threads;
+    m.capacity = w.info.capacity;
+    m.in_flight = static_cast<uint32_t>(w.in_flight);
+    m.alive = true;
+    m.evaluated = w.evaluated;
+    worker_status_.Write(m);
+  }
+}
+
+// A request that will not be answered: its candidates go back to pending (a lost request counts
+// as an attempt; a handed-back one does not).
+void Coordinator::LoseRequest(const Request& req, bool count_attempt) {
+  requests_.erase(req.id);
+  auto wit = workers_.find(req.worker);
+  if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
+  auto jit = jobs_.find(req.job);
+  if (jit == jobs_.end()) return;
+  Job& j = *jit->second;
+  if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) return;
+  for (uint32_t i : req.index) {
+    Slot& s = j.slots[i];
+    if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
+    s.state = Slot::State::kPending;
+    if (count_attempt && ++s.attempts >= options_.max_attempts) ScoreFailed(j, i);
+  }
+}
+
+void Coordinator::ScoreFailed(Job& j, uint32_t i) {
+  j.slots[i].state = Slot::State::kDone;
+  j.evals[i] = optim::Evaluation{0, 1, optim::EvalStatus::kFailed};
+  ++j.done;
+}
+
+void Coordinator::CheckDeadlines() {
+  const auto now = Clock::now();
+  std::vector<Request> late;
+  for (const auto& [id, req] : requests_) {
+    if (now > req.deadline) late.push_back(req);
+  }
+  for (const Request& req : late) {
+    spdlog::warn("request {} to worker {} timed out; reassigning", req.id, req.worker);
+    LoseRequest(req, true);
+  }
+}
+
+void Coordinator::HandleResults() {
+  for (const auto& r : results_.Take()) {
+    if (!r.valid) continue;
+    const transport::EvalResultMsg& m = r.data;
+    auto rit = requests_.find(m.request_id);
+    if (rit == requests_.end()) continue;  // late, duplicate, or from before a restart: ignore
+    const Request req = rit->second;
+    if (m.status == transport::EvalStatusCode::kHandedBack) {
+      LoseRequest(req, false);
+      continue;
+    }
+    requests_.erase(rit);
+    auto wit = workers_.find(req.worker);
+    if (wit != workers_.end()) {
+      wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
+      wit->second.evaluated += req.index.size();
+    }
+    auto jit = jobs_.find(req.job);
+    if (jit == jobs_.end()) continue;
+    Job& j = *jit->second;
+    if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) continue;
+    const size_t n_scen = j.job->scenarios.size();
+    const bool ok = m.status == transport::EvalStatusCode::kOk && m.index == req.index &&
+                    m.metrics.size() == req.index.size() * n_scen;
+    if (!ok && m.status == transport::EvalStatusCode::kOk) {
+      spdlog::error("worker {} sent a malformed result for request {}", m.worker_id, m.request_id);
+    }
+    if (m.status == transport::EvalStatusCode::kFailed) {
+      spdlog::warn("worker {} failed request {}: {}", m.worker_id, m.request_id, m.error);
+    }
+    for (size_t k = 0; k < req.index.size(); ++k) {
+      const uint32_t i = req.index[k];
+      Slot& s = j.slots[i];
+      if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
+      if (!ok) {
+        ScoreFailed(j, i);
+        continue;
+      }
+      std::vector<quadsim::Metrics> per;
+      for (size_t sc = 0; sc < n_scen; ++sc) per.push_back(ToMetrics(m.metrics[k * n_scen + sc]));
+      j.evals[i] = tuning::CombineMetrics(*j.job, j.full[i], per);
+      s.state = Slot::State::kDone;
+      ++j.done;
+    }
+  }
+}
+
+// ---- generations ---------------------------------------------------------------------------
+
+void Coordinator::StartGeneration(Job& j) {
+  j.batch = j.opt->Ask();
+  j.full.clear();
+  for (const auto& x : j.batch) j.full.push_back(j.job->space.Expand(x));
+  j.slots.assign(j.batch.size(), Slot{});
+  j.evals.assign(j.batch.size(), optim::Evaluation{});
+  j.done = 0;
+  j.batch_open = true;
+}
+
+void Coordinator::Checkpoint(Job& j) {
+  tuner::v1::History h;
+  for (const auto& r : j.history) *h.add_record() = ToRecord(r);
+  store_.Checkpoint(j.id, jobspec::EncodeState(j.opt->Save()), h.SerializeAsString(), Elapsed(j));
+}
+
+void Coordinator::CompleteGeneration(Job& j) {
+  const optim::GenerationStats s = j.opt->Tell(j.evals);
+  j.batch_open = false;
+  const optim::Member* best = j.opt->Best();
+  const double elapsed = Elapsed(j);
+  transport::GenerationRecordMsg rec{static_cast<uint32_t>(s.generation), s.best_f, s.mean_f, s.std_f,
+                                     s.evaluations, elapsed, static_cast<uint32_t>(s.infeasible)};
+  j.history.push_back(rec);
+  transport::ProgressMsg p;
+  p.job_id = j.id;
+  p.generation = rec.generation;
+  p.generations = static_cast<uint32_t>(j.job->optimizer.generations);
+  p.best_f = s.best_f;
+  p.best_feasible = s.best_feasible;
+  p.mean_f = s.mean_f;
+  p.std_f = s.std_f;
+  p.infeasible = rec.infeasible;
+  p.best_x = best->x;
+  p.box_lower = j.opt->box().lower;
+  p.box_upper = j.opt->box().upper;
+  p.evaluations = s.evaluations;
+  p.elapsed_s = elapsed;
+  p.evals_per_s = elapsed > 0 ? static_cast<double>(s.evaluations) / elapsed : 0;
+  progress_.Write(p);
+  Checkpoint(j);
+  PublishStatus(j);
+}
+
+void Coordinator::Finish(Job& j, optim::StopReason reason) {
+  j.batch_open = false;
+  j.state = reason == optim::StopReason::kCancelled ? JobState::kCancelled : JobState::kDone;
+  j.message = optim::StopReasonName(reason);
+  // Drop what is still out; late replies will not find their requests.
+  for (auto it = requests_.begin(); it != requests_.end();) {
+    if (it->second.job == j.id) {
+      auto wit = workers_.find(it->second.worker);
+      if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
+      it = requests_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  tuner::v1::JobRecord rec;
+  rec.set_job_id(j.id);
+  rec.set_name(j.job->name);
+  rec.set_reason(optim::StopReasonName(reason));
+  rec.set_state(static_cast<int>(j.state));
+  rec.set_tuning_preset(j.job->space.preset());
+  for (const auto& n : j.job->space.FreeNames()) rec.add_free_names(n);
+  rec.set_evaluations(j.opt->evaluations());
+  rec.set_elapsed_s(Elapsed(j));
+  for (const auto& r : j.history) *rec.mutable_history()->add_record() = ToRecord(r);
+  if (const optim::Member* best = j.opt->Best()) {
+    rec.set_has_best(true);
+    rec.set_best_f(best->eval.f);
+    for (double v : best->x) rec.add_best_x(v);
+    const quadsim::Params full = j.job->space.Expand(best->x);
+    for (double v : full) rec.add_best_params(v);
+    std::string text;
+    rec.set_metrics_json(DetailedMetricsJson(*j.job, full, &text));
+    rec.set_metrics_text(text);
+  }
+  store_.Finish(j.id, static_cast<int>(j.state), j.message, rec.SerializeAsString(), Elapsed(j));
+  result_.Write(FromRecord(rec));
+  PublishStatus(j);
+  transport::JobSpecMsg key;
+  key.job_id = j.id;
+  specs_.Dispose(key);
+  spdlog::info("job {} {}: {} after {} generations, {} evaluations, best f {}", j.id,
+               transport::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
+               rec.has_best() ? rec.best_f() : NAN);
+}
+
+void Coordinator::AdvanceJobs() {
+  bool any_worker = false;
+  for (const auto& [id, w] : workers_) any_worker = any_worker || w.matched;
+  for (const std::string& id : job_order_) {
+    Job& j = *jobs_[id];
+    if (transport::IsTerminal(j.state)) continue;
+    if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);
+    if (!j.batch_open) {
+      optim::Termination term = j.job->termination;
+      std::atomic<bool> cancelled{j.cancel};
+      term.cancel = &cancelled;
+      const optim::StopReason reason = optim::CheckTermination(*j.opt, term, Elapsed(j));
+      if (reason != optim::StopReason::kNone) {
+        Finish(j, reason);
+        continue;
+      }
+      StartGeneration(j);
+    } else if (j.cancel) {
+      Finish(j, optim::StopReason::kCancelled);
+      continue;
+    }
+    const JobState want = any_worker ? JobState::kRunning : JobState::kWaitingForWorkers;
+    if (j.state != want) {
+      j.state = want;
+      if (want == JobState::kRunning && !j.started_running) {
+        j.started_running = true;
+        j.started = Clock::now();
+      }
+      if (want == JobState::kRunning && j.message.rfind("resumed", 0) != 0) j.message.clear();
+      if (want == JobState::kWaitingForWorkers) j.message = "no live worker; waiting for one to join";
+      store_.SetState(j.id, static_cast<int>(j.state), j.message);
+      PublishStatus(j);
+    }
+  }
+}
+
+// Round-robin over the jobs with pending candidates, one request at a time, into whichever
+// live worker has the most free capacity: every running job gets a share of every worker.
+void Coordinator::Dispatch() {
+  for (;;) {
+    WorkerRec* target = nullptr;
+    int free_total = 0;
+    for (auto& [id, w] : workers_) {
+      if (!w.matched) continue;
+      const int free = static_cast<int>(w.info.capacity) - w.in_flight;
+      if (free <= 0) continue;
+      free_total += free;
+      if (!target || free > static_cast<int>(target->info.capacity) - target->in_flight) target = &w;
+    }
+    if (!target || job_order_.empty()) return;
+    Job* job = nullptr;
+    for (size_t k = 0; k < job_order_.size(); ++k) {
+      Job& j = *jobs_[job_order_[(rr_next_ + k) % job_order_.size()]];
+      if (transport::IsTerminal(j.state) || !j.batch_open) continue;
+      bool pending = false;
+      for (const Slot& s : j.slots) pending = pending || s.state == Slot::State::kPending;
+      if (!pending) continue;
+      job = &j;
+      rr_next_ = (rr_next_ + k + 1) % job_order_.size();
+      break;
+    }
+    if (!job) return;
+    std::vector<uint32_t> pending;
+    for (uint32_t i = 0; i < job->slots.size(); ++i) {
+      if (job->slots[i].state == Slot::State::kPending) pending.push_back(i);
+    }
+    // Spread a generation over the free capacity, in multiples of the simulation's four lanes.
+    size_t n = job->job->batch_size > 0
+                   ? static_cast<size_t>(job->job->batch_size)
+                   : (pending.size() + static_cast<size_t>(free_total) - 1) / static_cast<size_t>(free_total);
+    if (job->job->batch_size == 0) n = (n + 3) / 4 * 4;
+    n = std::min(n, pending.size());
+    Request req;
+    req.id = next_request_++;
+    req.job = job->id;
+    req.worker = target->info.worker_id;
+    req.generation = static_cast<uint32_t>(job->opt->generation());
+    req.index.assign(pending.begin(), pending.begin() + static_cast<long>(n));
+    req.deadline = Clock::now() + options_.request_timeout;
+    transport::EvalRequestMsg msg;
+    msg.worker_id = req.worker;
+    msg.request_id = req.id;
+    msg.job_id = job->id;
+    msg.generation = req.generation;
+    msg.index = req.index;
+    int attempt = 0;
+    for (uint32_t i : req.index) {
+      Slot& s = job->slots[i];
+      s.state = Slot::State::kAssigned;
+      s.request = req.id;
+      attempt = std::max(attempt, s.attempts);
+      msg.params.insert(msg.params.end(), job->full[i].begin(), job->full[i].end());
+    }
+    msg.attempt = static_cast<uint32_t>(attempt);
+    try {
+      target->writer->Write(msg);
+    } catch (const transport::Error& e) {
+      spdlog::error("sending request {} to {}: {}", req.id, req.worker, e.what());
+      for (uint32_t i : req.index) job->slots[i].state = Slot::State::kPending;
+      return;
+    }
+    target->in_flight += 1;
+    requests_[req.id] = std::move(req);
+  }
+}
+
+}  // namespace service

@@ -1,0 +1,131 @@
+// The coordinator: accepts jobs from any number of clients, runs each job's optimiser
+// generation by generation, and sends every evaluation to a live worker over DDS.
+//
+// Determinism: a generation is proposed whole, its candidates are scored wherever and whenever
+// workers reply, results are placed by candidate index, and only a complete generation is told
+// to the optimiser. The simulation is bit-identical on every worker, so a job's history and
+// result depend on its specification and seed only: not on the number of workers, the order of
+// arrival, or a worker that died mid-generation.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "job.pb.h"
+#include "optim/optimizer.h"
+#include "optim/run.h"
+#include "store/job_store.h"
+#include "transport/bus.h"
+#include "tuning/tuning_problem.h"
+
+namespace service {
+
+struct CoordinatorOptions {
+  uint32_t domain_id = 0;
+  std::string store_path = "tuner-jobs.sqlite";
+  // A request not answered by then is given to another worker (the lease normally notices a
+  // dead worker much sooner).
+  std::chrono::milliseconds request_timeout{60000};
+  int max_attempts = 3;  // a candidate is scored as failed after this many lost requests
+  std::chrono::milliseconds tick{20};
+};
+
+class Coordinator {
+ public:
+  explicit Coordinator(const CoordinatorOptions& options);
+  ~Coordinator();
+  // Serves until `stop` becomes true (checked at least every tick).
+  void Run(const std::atomic<bool>& stop);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  struct Slot {
+    enum class State { kPending, kAssigned, kDone } state = State::kPending;
+    int attempts = 0;
+    uint64_t request = 0;
+  };
+  struct Job {
+    std::string id, client, spec_text;
+    tuner::v1::JobSpec pb;
+    std::unique_ptr<tuning::TuningJob> job;
+    std::unique_ptr<optim::Optimizer> opt;
+    transport::JobState state = transport::JobState::kQueued;
+    std::string message;
+    bool batch_open = false;
+    std::vector<optim::Vector> batch;
+    std::vector<quadsim::Params> full;
+    std::vector<Slot> slots;
+    std::vector<optim::Evaluation> evals;
+    int done = 0;
+    std::vector<transport::GenerationRecordMsg> history;
+    Clock::time_point started;
+    double elapsed_before_s = 0;
+    bool cancel = false;
+    bool started_running = false;
+  };
+  struct Request {
+    uint64_t id = 0;
+    std::string job, worker;
+    uint32_t generation = 0;
+    std::vector<uint32_t> index;
+    Clock::time_point deadline;
+  };
+  struct WorkerRec {
+    transport::WorkerInfoMsg info;
+    std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
+    bool matched = false;
+    int in_flight = 0;
+    uint64_t evaluated = 0;
+  };
+
+  void Restore();
+  void HandleSubmits();
+  void HandleControls();
+  void HandleWorkers();
+  void HandleResults();
+  void CheckDeadlines();
+  void AdvanceJobs();
+  void Dispatch();
+  void PublishWorkers(bool force);
+
+  void Accept(const transport::JobSubmitMsg& m);
+  void Reject(const std::string& id, const std::string& name, const std::string& why);
+  void StartGeneration(Job& j);
+  void CompleteGeneration(Job& j);
+  void Finish(Job& j, optim::StopReason reason);
+  void LoseRequest(const Request& r, bool count_attempt);
+  void ScoreFailed(Job& j, uint32_t index);
+  void PublishStatus(const Job& j);
+  void PublishSpec(const Job& j);
+  double Elapsed(const Job& j) const;
+  void Checkpoint(Job& j);
+
+  CoordinatorOptions options_;
+  transport::Domain domain_;
+  store::JobStore store_;
+  transport::Reader<transport::JobSubmitMsg> submits_;
+  transport::Reader<transport::JobControlMsg> controls_;
+  transport::Reader<transport::EvalResultMsg> results_;
+  transport::Reader<transport::WorkerInfoMsg> worker_info_;
+  transport::Writer<transport::JobStatusMsg> status_;
+  transport::Writer<transport::JobSpecMsg> specs_;
+  transport::Writer<transport::ProgressMsg> progress_;
+  transport::Writer<transport::JobResultMsg> result_;
+  transport::Writer<transport::WorkerStatusMsg> worker_status_;
+  transport::WaitSet waitset_;
+
+  std::map<std::string, std::unique_ptr<Job>> jobs_;
+  std::vector<std::string> job_order_;  // arrival order, for fair round-robin dispatch
+  size_t rr_next_ = 0;
+  std::map<std::string, WorkerRec> workers_;
+  std::map<uint64_t, Request> requests_;
+  uint64_t next_request_ = 1;
+  Clock::time_point last_worker_publish_{};
+};
+
+}  // namespace service

@@ -1,0 +1,226 @@
+#include "service/worker.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include "jobspec/jobspec.h"
+#include "service/convert.h"
+
+namespace service {
+namespace {
+
+std::string HostName() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+WorkerOptions Complete(WorkerOptions o) {
+  if (o.threads < 1) o.threads = 1;
+  if (o.capacity <= 0) o.capacity = 2 * o.threads;
+  if (o.worker_id.empty()) o.worker_id = HostName() + "-" + std::to_string(getpid());
+  return o;
+}
+
+}  // namespace
+
+Worker::Worker(const WorkerOptions& options)
+    : options_(Complete(options)),
+      domain_(options_.domain_id),
+      info_(domain_),
+      specs_(domain_),
+      requests_(domain_, WorkerPartition(options_.worker_id)),
+      results_(domain_),
+      waitset_(domain_) {
+  waitset_.Attach(specs_.condition());
+  waitset_.Attach(requests_.condition());
+  for (int i = 0; i < options_.threads; ++i) pool_.emplace_back([this] { Loop(); });
+}
+
+Worker::~Worker() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    draining_ = true;
+  }
+  cv_.notify_all();
+  for (auto& t : pool_) {
+    if (t.joinable()) t.join();
+  }
+}
+
+void Worker::Run(const std::atomic<bool>& stop) {
+  transport::WorkerInfoMsg me;
+  me.worker_id = options_.worker_id;
+  me.host = HostName();
+  me.pid = static_cast<int32_t>(getpid());
+  me.threads = static_cast<uint32_t>(options_.threads);
+  me.capacity = static_cast<uint32_t>(options_.capacity);
+  info_.Write(me);
+  spdlog::info("worker {} ready: {} threads, capacity {}", me.worker_id, me.threads, me.capacity);
+  while (!stop.load()) {
+    waitset_.Wait(std::chrono::milliseconds(50));
+    HandleSpecs();
+    HandleRequests();
+  }
+  // Shutdown: what has not started goes back to the coordinator now; what is running finishes.
+  std::deque<std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>> unstarted;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    draining_ = true;
+    unstarted.swap(queue_);
+  }
+  cv_.notify_all();
+  HandleRequests();  // anything that arrived meanwhile is handed back too
+  for (auto& [req, job] : unstarted) {
+    transport::EvalResultMsg m;
+    m.worker_id = options_.worker_id;
+    m.request_id = req.request_id;
+    m.job_id = req.job_id;
+    m.generation = req.generation;
+    m.status = transport::EvalStatusCode::kHandedBack;
+    Reply(std::move(m));
+  }
+  for (auto& p : waiting_for_spec_) {
+    transport::EvalResultMsg m;
+    m.worker_id = options_.worker_id;
+    m.request_id = p.req.request_id;
+    m.job_id = p.req.job_id;
+    m.status = transport::EvalStatusCode::kHandedBack;
+    Reply(std::move(m));
+  }
+  for (auto& t : pool_) t.join();
+  pool_.clear();
+  spdlog::info("worker {} handed back {} requests and leaves", options_.worker_id,
+               unstarted.size() + waiting_for_spec_.size());
+  info_.Dispose(me);
+}
+
+void Worker::HandleSpecs() {
+  for (const auto& r : specs_.Take()) {
+    const std::string& id = r.data.job_id;
+    if (!r.valid || r.state != transport::InstanceState::kAlive) {
+      jobs_.erase(id);
+      rejected_specs_.erase(id);
+      continue;
+    }
+    tuner::v1::JobSpec pb;
+    try {
+      if (!pb.ParseFromString(r.data.spec)) throw std::invalid_argument("specification bytes do not parse");
+      auto entry = std::make_shared<JobEntry>();
+      entry->job = jobspec::ToTuningJob(pb);
+      for (const auto& s : entry->job.scenarios) entry->prepared.push_back(quadsim::Prepare(s));
+      jobs_[id] = std::move(entry);
+      spdlog::info("learned job {} ({} scenarios)", id, jobs_[id]->job.scenarios.size());
+    } catch (const std::exception& e) {
+      rejected_specs_[id] = e.what();
+      spdlog::error("job {}: unusable specification: {}", id, e.what());
+    }
+  }
+}
+
+void Worker::HandleRequests() {
+  std::vector<Pending> incoming;
+  for (auto& r : requests_.Take()) {
+    if (r.valid) incoming.push_back({std::move(r.data), std::chrono::steady_clock::now()});
+  }
+  std::vector<Pending> still_waiting;
+  auto route = [&](Pending&& p) {
+    auto it = jobs_.find(p.req.job_id);
+    if (it != jobs_.end()) {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (!draining_) {
+          queue_.emplace_back(std::move(p.req), it->second);
+          cv_.notify_one();
+          return;
+        }
+      }
+      transport::EvalResultMsg m;
+      m.worker_id = options_.worker_id;
+      m.request_id = p.req.request_id;
+      m.job_id = p.req.job_id;
+      m.status = transport::EvalStatusCode::kHandedBack;
+      Reply(std::move(m));
+      return;
+    }
+    auto rej = rejected_specs_.find(p.req.job_id);
+    const bool expired = std::chrono::steady_clock::now() - p.arrived > options_.spec_wait;
+    if (rej != rejected_specs_.end() || expired) {
+      transport::EvalResultMsg m;
+      m.worker_id = options_.worker_id;
+      m.request_id = p.req.request_id;
+      m.job_id = p.req.job_id;
+      m.generation = p.req.generation;
+      m.index = p.req.index;
+      m.status = transport::EvalStatusCode::kFailed;
+      m.error = rej != rejected_specs_.end() ? rej->second : "job specification never arrived";
+      Reply(std::move(m));
+      return;
+    }
+    still_waiting.push_back(std::move(p));
+  };
+  std::vector<Pending> earlier;
+  earlier.swap(waiting_for_spec_);
+  for (auto& p : earlier) route(std::move(p));
+  for (auto& p : incoming) route(std::move(p));
+  waiting_for_spec_ = std::move(still_waiting);
+}
+
+void Worker::Loop() {
+  for (;;) {
+    std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>> item;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return draining_ || !queue_.empty(); });
+      if (queue_.empty()) return;
+      item = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    Evaluate(item.first, item.second);
+  }
+}
+
+void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job) {
+  const auto t0 = std::chrono::steady_clock::now();
+  transport::EvalResultMsg m;
+  m.worker_id = options_.worker_id;
+  m.request_id = req.request_id;
+  m.job_id = req.job_id;
+  m.generation = req.generation;
+  m.index = req.index;
+  try {
+    if (req.params.size() != req.index.size() * quadsim::kNumParams) {
+      throw std::invalid_argument("request carries " + std::to_string(req.params.size()) + " parameters for " +
+                                  std::to_string(req.index.size()) + " candidates");
+    }
+    std::vector<quadsim::Params> params(req.index.size());
+    for (size_t i = 0; i < params.size(); ++i) {
+      std::copy(req.params.begin() + static_cast<long>(i * quadsim::kNumParams),
+                req.params.begin() + static_cast<long>((i + 1) * quadsim::kNumParams), params[i].begin());
+    }
+    const size_t n_scen = job->prepared.size();
+    m.metrics.resize(params.size() * n_scen);
+    for (size_t s = 0; s < n_scen; ++s) {
+      const std::vector<quadsim::Metrics> r = quadsim::EvaluateBatch(*job->prepared[s], params);
+      for (size_t i = 0; i < r.size(); ++i) m.metrics[i * n_scen + s] = FromMetrics(r[i]);
+    }
+    m.status = transport::EvalStatusCode::kOk;
+  } catch (const std::exception& e) {
+    m.metrics.clear();
+    m.status = transport::EvalStatusCode::kFailed;
+    m.error = e.what();
+  }
+  m.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Reply(std::move(m));
+}
+
+void Worker::Reply(transport::EvalResultMsg&& m) {
+  try {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    results_.Write(m);
+  } catch (const std::exception& e) {
+    spdlog::error("worker {}: cannot send result {}: {}", options_.worker_id, m.request_id, e.what());
+  }
+}
+
+}  // namespace service

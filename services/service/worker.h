@@ -1,0 +1,76 @@
+// A worker: advertises itself, learns job specifications (including those published before it
+// started), evaluates the requests sent to its partition on a pool of threads through the
+// simulation's batch entry point, and replies with the metrics and their timing.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "quadsim/evaluate.h"
+#include "transport/bus.h"
+#include "tuning/tuning_problem.h"
+
+namespace service {
+
+struct WorkerOptions {
+  uint32_t domain_id = 0;
+  std::string worker_id;  // default: host-pid
+  int threads = 1;
+  int capacity = 0;       // concurrent requests accepted; default 2 x threads
+  // How long a request may wait for its job's specification to arrive.
+  std::chrono::milliseconds spec_wait{10000};
+};
+
+class Worker {
+ public:
+  explicit Worker(const WorkerOptions& options);
+  ~Worker();
+  // Serves until `stop`; then hands back queued requests, finishes running ones and leaves.
+  void Run(const std::atomic<bool>& stop);
+  const std::string& id() const { return options_.worker_id; }
+
+ private:
+  struct JobEntry {
+    tuning::TuningJob job;
+    std::vector<std::shared_ptr<const quadsim::PreparedScenario>> prepared;
+  };
+  struct Pending {
+    transport::EvalRequestMsg req;
+    std::chrono::steady_clock::time_point arrived;
+  };
+
+  void HandleSpecs();
+  void HandleRequests();
+  void Loop();
+  void Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job);
+  void Reply(transport::EvalResultMsg&& m);
+
+  WorkerOptions options_;
+  transport::Domain domain_;
+  transport::Writer<transport::WorkerInfoMsg> info_;
+  transport::Reader<transport::JobSpecMsg> specs_;
+  transport::Reader<transport::EvalRequestMsg> requests_;
+  transport::Writer<transport::EvalResultMsg> results_;
+  transport::WaitSet waitset_;
+
+  std::map<std::string, std::shared_ptr<const JobEntry>> jobs_;
+  std::map<std::string, std::string> rejected_specs_;  // job id -> why the spec was unusable
+  std::vector<Pending> waiting_for_spec_;
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>> queue_;
+  bool draining_ = false;
+  std::mutex write_mu_;
+  std::vector<std::thread> pool_;
+};
+
+}  // namespace service

@@ -1,0 +1,127 @@
+#include "store/job_store.h"
+
+#include <sqlite3.h>
+
+#include <stdexcept>
+
+namespace store {
+namespace {
+
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(std::string("job store: cannot prepare '") + sql + "': " + sqlite3_errmsg(db));
+    }
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement& Text(int i, const std::string& s) {
+    sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Statement& Blob(int i, const std::string& s) {
+    sqlite3_bind_blob(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Statement& Int(int i, int v) {
+    sqlite3_bind_int(stmt_, i, v);
+    return *this;
+  }
+  Statement& Real(int i, double v) {
+    sqlite3_bind_double(stmt_, i, v);
+    return *this;
+  }
+  int Step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
+      throw std::runtime_error(std::string("job store: ") + sqlite3_errmsg(db_));
+    }
+    return rc;
+  }
+  std::string Column(int i) const {
+    const void* p = sqlite3_column_blob(stmt_, i);
+    const int n = sqlite3_column_bytes(stmt_, i);
+    return p ? std::string(static_cast<const char*>(p), static_cast<size_t>(n)) : std::string();
+  }
+  int ColumnInt(int i) const { return sqlite3_column_int(stmt_, i); }
+  double ColumnReal(int i) const { return sqlite3_column_double(stmt_, i); }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+}  // namespace
+
+JobStore::JobStore(const std::string& path) {
+  if (sqlite3_open(path.c_str(), &db_) != SQLITE_OK) {
+    const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw std::runtime_error("job store: cannot open '" + path + "': " + msg);
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  Exec("PRAGMA journal_mode=WAL");
+  Exec("PRAGMA synchronous=NORMAL");
+  Exec("CREATE TABLE IF NOT EXISTS jobs ("
+       " job_id TEXT PRIMARY KEY, client_id TEXT, spec_text TEXT, state INTEGER, message TEXT,"
+       " checkpoint BLOB, history BLOB, result BLOB, elapsed_s REAL DEFAULT 0,"
+       " created TEXT DEFAULT CURRENT_TIMESTAMP, updated TEXT DEFAULT CURRENT_TIMESTAMP)");
+}
+
+JobStore::~JobStore() { sqlite3_close(db_); }
+
+void JobStore::Exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw std::runtime_error("job store: " + msg);
+  }
+}
+
+bool JobStore::Insert(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
+                      int state, const std::string& message) {
+  Statement s(db_, "INSERT OR IGNORE INTO jobs (job_id, client_id, spec_text, state, message) VALUES (?,?,?,?,?)");
+  s.Text(1, job_id).Text(2, client_id).Text(3, spec_text).Int(4, state).Text(5, message).Step();
+  return sqlite3_changes(db_) == 1;
+}
+
+void JobStore::SetState(const std::string& job_id, int state, const std::string& message) {
+  Statement s(db_, "UPDATE jobs SET state=?, message=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
+  s.Int(1, state).Text(2, message).Text(3, job_id).Step();
+}
+
+void JobStore::Checkpoint(const std::string& job_id, const std::string& optimizer_state,
+                          const std::string& history, double elapsed_s) {
+  Statement s(db_, "UPDATE jobs SET checkpoint=?, history=?, elapsed_s=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
+  s.Blob(1, optimizer_state).Blob(2, history).Real(3, elapsed_s).Text(4, job_id).Step();
+}
+
+void JobStore::Finish(const std::string& job_id, int state, const std::string& message, const std::string& result,
+                      double elapsed_s) {
+  Statement s(db_, "UPDATE jobs SET state=?, message=?, result=?, elapsed_s=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
+  s.Int(1, state).Text(2, message).Blob(3, result).Real(4, elapsed_s).Text(5, job_id).Step();
+}
+
+std::vector<StoredJob> JobStore::LoadAll() const {
+  std::vector<StoredJob> out;
+  Statement s(db_, "SELECT job_id, client_id, spec_text, state, message, checkpoint, history, result, elapsed_s"
+                   " FROM jobs ORDER BY rowid");
+  while (s.Step() == SQLITE_ROW) {
+    StoredJob j;
+    j.job_id = s.Column(0);
+    j.client_id = s.Column(1);
+    j.spec_text = s.Column(2);
+    j.state = s.ColumnInt(3);
+    j.message = s.Column(4);
+    j.checkpoint = s.Column(5);
+    j.history = s.Column(6);
+    j.result = s.Column(7);
+    j.elapsed_s = s.ColumnReal(8);
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+}  // namespace store

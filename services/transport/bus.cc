@@ -1,0 +1,613 @@
+#include "transport/bus.h"
+
+#include <dds/dds.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <thread>
+
+#include "tuning.h"
+
+namespace transport {
+namespace {
+
+int32_t Check(dds_return_t rc, const char* what) {
+  if (rc < 0) throw Error(std::string(what) + ": " + dds_strretcode(rc), rc);
+  return rc;
+}
+
+dds_duration_t ToDds(Millis ms) { return DDS_MSECS(ms.count()); }
+
+// ---- QoS per topic (docs/service.md explains each choice) ----------------------------------
+
+enum class Kind {
+  kDurableState,  // reliable, transient-local, keep-last 1 per instance: late joiners get it
+  kStream,        // reliable, volatile, keep-all: every request and result, none dropped
+};
+
+struct QosDeleter {
+  void operator()(dds_qos_t* q) const { dds_delete_qos(q); }
+};
+using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
+
+QosPtr MakeQos(Kind kind) {
+  QosPtr q(dds_create_qos());
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+  if (kind == Kind::kDurableState) {
+    dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+    dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+    dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
+                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  } else {
+    dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+    dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  }
+  // A clean exit disposes what the writer published; a crash leaves it to the lease.
+  dds_qset_writer_data_lifecycle(q.get(), true);
+  return q;
+}
+
+// ---- Conversion helpers --------------------------------------------------------------------
+
+char* CStr(const std::string& s) { return const_cast<char*>(s.c_str()); }
+std::string Str(const char* s) { return s ? std::string(s) : std::string(); }
+
+template <class Seq, class V>
+void PutSeq(Seq& seq, const std::vector<V>& v) {
+  seq._maximum = seq._length = static_cast<uint32_t>(v.size());
+  seq._buffer = const_cast<V*>(v.data());
+  seq._release = false;
+}
+
+template <class V, class Seq>
+std::vector<V> GetSeq(const Seq& seq) {
+  if (seq._buffer == nullptr) return {};
+  return std::vector<V>(seq._buffer, seq._buffer + seq._length);
+}
+
+template <class M>
+struct Traits;
+
+template <>
+struct Traits<JobSubmitMsg> {
+  using C = tuner_JobSubmit;
+  static constexpr const char* kName = "tuner_job_submit";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_JobSubmit_desc; }
+  struct Scratch {};
+  static void ToC(const JobSubmitMsg& m, C& c, Scratch&) {
+    c.job_id = CStr(m.job_id);
+    c.client_id = CStr(m.client_id);
+    c.spec_text = CStr(m.spec_text);
+  }
+  static JobSubmitMsg FromC(const C& c) { return {Str(c.job_id), Str(c.client_id), Str(c.spec_text)}; }
+};
+
+template <>
+struct Traits<JobControlMsg> {
+  using C = tuner_JobControl;
+  static constexpr const char* kName = "tuner_job_control";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_JobControl_desc; }
+  struct Scratch {};
+  static void ToC(const JobControlMsg& m, C& c, Scratch&) {
+    c.job_id = CStr(m.job_id);
+    c.command = static_cast<int32_t>(m.command);
+  }
+  static JobControlMsg FromC(const C& c) { return {Str(c.job_id), static_cast<JobCommand>(c.command)}; }
+};
+
+template <>
+struct Traits<JobStatusMsg> {
+  using C = tuner_JobStatus;
+  static constexpr const char* kName = "tuner_job_status";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_JobStatus_desc; }
+  struct Scratch {};
+  static void ToC(const JobStatusMsg& m, C& c, Scratch&) {
+    c.job_id = CStr(m.job_id);
+    c.name = CStr(m.name);
+    c.state = static_cast<int32_t>(m.state);
+    c.message = CStr(m.message);
+    c.generation = m.generation;
+    c.generations = m.generations;
+    c.evaluations = m.evaluations;
+    c.best_f = m.best_f;
+    c.elapsed_s = m.elapsed_s;
+    c.evals_per_s = m.evals_per_s;
+    c.algorithm = CStr(m.algorithm);
+  }
+  static JobStatusMsg FromC(const C& c) {
+    JobStatusMsg m;
+    m.job_id = Str(c.job_id);
+    m.name = Str(c.name);
+    m.state = static_cast<JobState>(c.state);
+    m.message = Str(c.message);
+    m.generation = c.generation;
+    m.generations = c.generations;
+    m.evaluations = c.evaluations;
+    m.best_f = c.best_f;
+    m.elapsed_s = c.elapsed_s;
+    m.evals_per_s = c.evals_per_s;
+    m.algorithm = Str(c.algorithm);
+    return m;
+  }
+};
+
+template <>
+struct Traits<JobSpecMsg> {
+  using C = tuner_JobSpec;
+  static constexpr const char* kName = "tuner_job_spec";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_JobSpec_desc; }
+  struct Scratch {
+    std::vector<uint8_t> bytes;
+  };
+  static void ToC(const JobSpecMsg& m, C& c, Scratch& s) {
+    c.job_id = CStr(m.job_id);
+    s.bytes.assign(m.spec.begin(), m.spec.end());
+    PutSeq(c.spec, s.bytes);
+  }
+  static JobSpecMsg FromC(const C& c) {
+    JobSpecMsg m;
+    m.job_id = Str(c.job_id);
+    if (c.spec._buffer) m.spec.assign(reinterpret_cast<const char*>(c.spec._buffer), c.spec._length);
+    return m;
+  }
+};
+
+template <>
+struct Traits<EvalRequestMsg> {
+  using C = tuner_EvalRequest;
+  static constexpr const char* kName = "tuner_eval_request";
+  static constexpr Kind kKind = Kind::kStream;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_EvalRequest_desc; }
+  struct Scratch {};
+  static void ToC(const EvalRequestMsg& m, C& c, Scratch&) {
+    c.worker_id = CStr(m.worker_id);
+    c.request_id = m.request_id;
+    c.job_id = CStr(m.job_id);
+    c.generation = m.generation;
+    c.attempt = m.attempt;
+    PutSeq(c.index, m.index);
+    PutSeq(c.params, m.params);
+  }
+  static EvalRequestMsg FromC(const C& c) {
+    EvalRequestMsg m;
+    m.worker_id = Str(c.worker_id);
+    m.request_id = c.request_id;
+    m.job_id = Str(c.job_id);
+    m.generation = c.generation;
+    m.attempt = c.attempt;
+    m.index = GetSeq<uint32_t>(c.index);
+    m.params = GetSeq<double>(c.params);
+    return m;
+  }
+};
+
+template <>
+struct Traits<EvalResultMsg> {
+  using C = tuner_EvalResult;
+  static constexpr const char* kName = "tuner_eval_result";
+  static constexpr Kind kKind = Kind::kStream;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_EvalResult_desc; }
+  struct Scratch {
+    std::vector<tuner_SimMetrics> metrics;
+  };
+  static void ToC(const EvalResultMsg& m, C& c, Scratch& s) {
+    c.worker_id = CStr(m.worker_id);
+    c.request_id = m.request_id;
+    c.job_id = CStr(m.job_id);
+    c.generation = m.generation;
+    c.status = static_cast<int32_t>(m.status);
+    c.error = CStr(m.error);
+    PutSeq(c.index, m.index);
+    s.metrics.resize(m.metrics.size());
+    for (size_t i = 0; i < m.metrics.size(); ++i) {
+      const SimMetricsMsg& a = m.metrics[i];
+      tuner_SimMetrics& b = s.metrics[i];
+      b.status = a.status;
+      b.cause = a.cause;
+      b.t_end_s = a.t_end_s;
+      std::memcpy(b.itae, a.itae.data(), sizeof b.itae);
+      b.energy = a.energy;
+      b.opi = a.opi;
+      b.f = a.f;
+      b.fitness = a.fitness;
+      std::memcpy(b.rms_error, a.rms_error.data(), sizeof b.rms_error);
+      std::memcpy(b.max_error, a.max_error.data(), sizeof b.max_error);
+      b.saturation_fraction = a.saturation_fraction;
+    }
+    PutSeq(c.metrics, s.metrics);
+    c.eval_seconds = m.eval_seconds;
+  }
+  static EvalResultMsg FromC(const C& c) {
+    EvalResultMsg m;
+    m.worker_id = Str(c.worker_id);
+    m.request_id = c.request_id;
+    m.job_id = Str(c.job_id);
+    m.generation = c.generation;
+    m.status = static_cast<EvalStatusCode>(c.status);
+    m.error = Str(c.error);
+    m.index = GetSeq<uint32_t>(c.index);
+    for (uint32_t i = 0; c.metrics._buffer && i < c.metrics._length; ++i) {
+      const tuner_SimMetrics& b = c.metrics._buffer[i];
+      SimMetricsMsg a;
+      a.status = b.status;
+      a.cause = b.cause;
+      a.t_end_s = b.t_end_s;
+      std::memcpy(a.itae.data(), b.itae, sizeof b.itae);
+      a.energy = b.energy;
+      a.opi = b.opi;
+      a.f = b.f;
+      a.fitness = b.fitness;
+      std::memcpy(a.rms_error.data(), b.rms_error, sizeof b.rms_error);
+      std::memcpy(a.max_error.data(), b.max_error, sizeof b.max_error);
+      a.saturation_fraction = b.saturation_fraction;
+      m.metrics.push_back(a);
+    }
+    m.eval_seconds = c.eval_seconds;
+    return m;
+  }
+};
+
+template <>
+struct Traits<ProgressMsg> {
+  using C = tuner_Progress;
+  static constexpr const char* kName = "tuner_progress";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_Progress_desc; }
+  struct Scratch {};
+  static void ToC(const ProgressMsg& m, C& c, Scratch&) {
+    c.job_id = CStr(m.job_id);
+    c.generation = m.generation;
+    c.generations = m.generations;
+    c.best_f = m.best_f;
+    c.best_feasible = m.best_feasible;
+    c.mean_f = m.mean_f;
+    c.std_f = m.std_f;
+    c.infeasible = m.infeasible;
+    PutSeq(c.best_x, m.best_x);
+    PutSeq(c.box_lower, m.box_lower);
+    PutSeq(c.box_upper, m.box_upper);
+    c.evaluations = m.evaluations;
+    c.elapsed_s = m.elapsed_s;
+    c.evals_per_s = m.evals_per_s;
+  }
+  static ProgressMsg FromC(const C& c) {
+    ProgressMsg m;
+    m.job_id = Str(c.job_id);
+    m.generation = c.generation;
+    m.generations = c.generations;
+    m.best_f = c.best_f;
+    m.best_feasible = c.best_feasible;
+    m.mean_f = c.mean_f;
+    m.std_f = c.std_f;
+    m.infeasible = c.infeasible;
+    m.best_x = GetSeq<double>(c.best_x);
+    m.box_lower = GetSeq<double>(c.box_lower);
+    m.box_upper = GetSeq<double>(c.box_upper);
+    m.evaluations = c.evaluations;
+    m.elapsed_s = c.elapsed_s;
+    m.evals_per_s = c.evals_per_s;
+    return m;
+  }
+};
+
+template <>
+struct Traits<JobResultMsg> {
+  using C = tuner_JobResult;
+  static constexpr const char* kName = "tuner_job_result";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_JobResult_desc; }
+  struct Scratch {
+    std::vector<char*> names;
+    std::vector<tuner_GenerationRecord> history;
+  };
+  static void ToC(const JobResultMsg& m, C& c, Scratch& s) {
+    c.job_id = CStr(m.job_id);
+    c.name = CStr(m.name);
+    c.reason = CStr(m.reason);
+    c.state = static_cast<int32_t>(m.state);
+    c.has_best = m.has_best;
+    c.best_f = m.best_f;
+    PutSeq(c.best_x, m.best_x);
+    for (const auto& n : m.free_names) s.names.push_back(CStr(n));
+    PutSeq(c.free_names, s.names);
+    PutSeq(c.best_params, m.best_params);
+    c.tuning_preset = CStr(m.tuning_preset);
+    c.metrics_json = CStr(m.metrics_json);
+    c.metrics_text = CStr(m.metrics_text);
+    for (const auto& h : m.history) {
+      s.history.push_back({h.generation, h.best_f, h.mean_f, h.std_f, h.evaluations, h.elapsed_s, h.infeasible});
+    }
+    PutSeq(c.history, s.history);
+    c.evaluations = m.evaluations;
+    c.elapsed_s = m.elapsed_s;
+  }
+  static JobResultMsg FromC(const C& c) {
+    JobResultMsg m;
+    m.job_id = Str(c.job_id);
+    m.name = Str(c.name);
+    m.reason = Str(c.reason);
+    m.state = static_cast<JobState>(c.state);
+    m.has_best = c.has_best;
+    m.best_f = c.best_f;
+    m.best_x = GetSeq<double>(c.best_x);
+    for (uint32_t i = 0; c.free_names._buffer && i < c.free_names._length; ++i) {
+      m.free_names.push_back(Str(c.free_names._buffer[i]));
+    }
+    m.best_params = GetSeq<double>(c.best_params);
+    m.tuning_preset = Str(c.tuning_preset);
+    m.metrics_json = Str(c.metrics_json);
+    m.metrics_text = Str(c.metrics_text);
+    for (uint32_t i = 0; c.history._buffer && i < c.history._length; ++i) {
+      const auto& h = c.history._buffer[i];
+      m.history.push_back({h.generation, h.best_f, h.mean_f, h.std_f, h.evaluations, h.elapsed_s, h.infeasible});
+    }
+    m.evaluations = c.evaluations;
+    m.elapsed_s = c.elapsed_s;
+    return m;
+  }
+};
+
+template <>
+struct Traits<WorkerInfoMsg> {
+  using C = tuner_WorkerInfo;
+  static constexpr const char* kName = "tuner_worker_info";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_WorkerInfo_desc; }
+  struct Scratch {};
+  static void ToC(const WorkerInfoMsg& m, C& c, Scratch&) {
+    c.worker_id = CStr(m.worker_id);
+    c.host = CStr(m.host);
+    c.pid = m.pid;
+    c.threads = m.threads;
+    c.capacity = m.capacity;
+  }
+  static WorkerInfoMsg FromC(const C& c) { return {Str(c.worker_id), Str(c.host), c.pid, c.threads, c.capacity}; }
+};
+
+template <>
+struct Traits<WorkerStatusMsg> {
+  using C = tuner_WorkerStatus;
+  static constexpr const char* kName = "tuner_worker_status";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_WorkerStatus_desc; }
+  struct Scratch {};
+  static void ToC(const WorkerStatusMsg& m, C& c, Scratch&) {
+    c.worker_id = CStr(m.worker_id);
+    c.host = CStr(m.host);
+    c.threads = m.threads;
+    c.capacity = m.capacity;
+    c.in_flight = m.in_flight;
+    c.alive = m.alive;
+    c.evaluated = m.evaluated;
+  }
+  static WorkerStatusMsg FromC(const C& c) {
+    return {Str(c.worker_id), Str(c.host), c.threads, c.capacity, c.in_flight, c.alive, c.evaluated};
+  }
+};
+
+template <class M>
+int32_t CreateTopic(Domain& d) {
+  QosPtr q = MakeQos(Traits<M>::kKind);
+  return d.TopicFor(Traits<M>::kName, Traits<M>::Desc(), q.get());
+}
+
+int32_t CreateScope(int32_t participant, bool publisher, const std::string& partition) {
+  QosPtr q(dds_create_qos());
+  if (!partition.empty()) dds_qset_partition1(q.get(), partition.c_str());
+  return publisher ? Check(dds_create_publisher(participant, q.get(), nullptr), "dds_create_publisher")
+                   : Check(dds_create_subscriber(participant, q.get(), nullptr), "dds_create_subscriber");
+}
+
+InstanceState ToState(dds_instance_state_t s) {
+  switch (s) {
+    case DDS_IST_NOT_ALIVE_DISPOSED:
+      return InstanceState::kDisposed;
+    case DDS_IST_NOT_ALIVE_NO_WRITERS:
+      return InstanceState::kNoWriters;
+    default:
+      return InstanceState::kAlive;
+  }
+}
+
+bool PollUntil(Millis timeout, const std::function<bool()>& done) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    if (done()) return true;
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(Millis(5));
+  }
+}
+
+}  // namespace
+
+Error::Error(const std::string& what, int32_t code) : std::runtime_error(what), code_(code) {}
+
+const char* JobStateName(JobState s) {
+  switch (s) {
+    case JobState::kQueued:
+      return "queued";
+    case JobState::kWaitingForWorkers:
+      return "waiting for workers";
+    case JobState::kRunning:
+      return "running";
+    case JobState::kDone:
+      return "done";
+    case JobState::kRejected:
+      return "rejected";
+    case JobState::kCancelled:
+      return "cancelled";
+    case JobState::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+void ConfigureFromProfile(const std::string& profile, bool override_existing) {
+  if (!override_existing && std::getenv("CYCLONEDDS_URI") != nullptr) return;
+  ::setenv("CYCLONEDDS_URI", profile.c_str(), 1);
+}
+
+Domain::Domain(uint32_t domain_id) {
+  participant_ = Check(dds_create_participant(domain_id, nullptr, nullptr), "dds_create_participant");
+}
+
+Domain::~Domain() {
+  if (participant_ > 0) dds_delete(participant_);
+}
+
+int32_t Domain::TopicFor(const char* name, const void* descriptor, const void* qos) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  const int32_t t = Check(dds_create_topic(participant_, static_cast<const dds_topic_descriptor_t*>(descriptor),
+                                           name, static_cast<const dds_qos_t*>(qos), nullptr),
+                          "dds_create_topic");
+  topics_[name] = t;
+  return t;
+}
+
+template <class M>
+Writer<M>::Writer(Domain& domain, const std::string& partition) {
+  const int32_t topic = CreateTopic<M>(domain);
+  publisher_ = CreateScope(domain.participant(), true, partition);
+  QosPtr q = MakeQos(Traits<M>::kKind);
+  writer_ = Check(dds_create_writer(publisher_, topic, q.get(), nullptr), "dds_create_writer");
+}
+
+template <class M>
+Writer<M>::~Writer() {
+  if (publisher_ > 0) dds_delete(publisher_);
+}
+
+template <class M>
+void Writer<M>::Write(const M& m) {
+  typename Traits<M>::C c{};
+  typename Traits<M>::Scratch s;
+  Traits<M>::ToC(m, c, s);
+  Check(dds_write(writer_, &c), "dds_write");
+}
+
+template <class M>
+void Writer<M>::Dispose(const M& key) {
+  typename Traits<M>::C c{};
+  typename Traits<M>::Scratch s;
+  Traits<M>::ToC(key, c, s);
+  Check(dds_dispose(writer_, &c), "dds_dispose");
+}
+
+template <class M>
+void Writer<M>::Unregister(const M& key) {
+  typename Traits<M>::C c{};
+  typename Traits<M>::Scratch s;
+  Traits<M>::ToC(key, c, s);
+  Check(dds_unregister_instance(writer_, &c), "dds_unregister_instance");
+}
+
+template <class M>
+int Writer<M>::MatchedReaders() const {
+  dds_publication_matched_status_t st;
+  Check(dds_get_publication_matched_status(writer_, &st), "dds_get_publication_matched_status");
+  return static_cast<int>(st.current_count);
+}
+
+template <class M>
+bool Writer<M>::WaitForReaders(int n, Millis timeout) const {
+  return PollUntil(timeout, [&] { return MatchedReaders() >= n; });
+}
+
+template <class M>
+Reader<M>::Reader(Domain& domain, const std::string& partition) {
+  const int32_t topic = CreateTopic<M>(domain);
+  subscriber_ = CreateScope(domain.participant(), false, partition);
+  QosPtr q = MakeQos(Traits<M>::kKind);
+  reader_ = Check(dds_create_reader(subscriber_, topic, q.get(), nullptr), "dds_create_reader");
+  condition_ = Check(dds_create_readcondition(reader_, DDS_ANY_STATE), "dds_create_readcondition");
+}
+
+template <class M>
+Reader<M>::~Reader() {
+  if (subscriber_ > 0) dds_delete(subscriber_);
+}
+
+template <class M>
+std::vector<Received<M>> Reader<M>::Take() {
+  constexpr int kMax = 64;
+  std::vector<Received<M>> out;
+  for (;;) {
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const int n = Check(dds_take(reader_, samples, infos, kMax, kMax), "dds_take");
+    for (int i = 0; i < n; ++i) {
+      Received<M> r;
+      // Key fields are filled in invalid samples too, so the instance can be identified.
+      r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
+      r.valid = infos[i].valid_data;
+      r.state = ToState(infos[i].instance_state);
+      out.push_back(std::move(r));
+    }
+    if (n > 0) Check(dds_return_loan(reader_, samples, n), "dds_return_loan");
+    if (n < kMax) break;
+  }
+  return out;
+}
+
+template <class M>
+int Reader<M>::MatchedWriters() const {
+  dds_subscription_matched_status_t st;
+  Check(dds_get_subscription_matched_status(reader_, &st), "dds_get_subscription_matched_status");
+  return static_cast<int>(st.current_count);
+}
+
+template <class M>
+bool Reader<M>::WaitForWriters(int n, Millis timeout) const {
+  return PollUntil(timeout, [&] { return MatchedWriters() >= n; });
+}
+
+template <class M>
+bool Reader<M>::WaitForHistory(Millis timeout) const {
+  return dds_reader_wait_for_historical_data(reader_, ToDds(timeout)) == DDS_RETCODE_OK;
+}
+
+Guard::Guard(Domain& domain) {
+  guard_ = Check(dds_create_guardcondition(domain.participant()), "dds_create_guardcondition");
+}
+Guard::~Guard() {
+  if (guard_ > 0) dds_delete(guard_);
+}
+void Guard::Trigger() { Check(dds_set_guardcondition(guard_, true), "dds_set_guardcondition"); }
+void Guard::Reset() { Check(dds_set_guardcondition(guard_, false), "dds_set_guardcondition"); }
+
+WaitSet::WaitSet(Domain& domain) {
+  waitset_ = Check(dds_create_waitset(domain.participant()), "dds_create_waitset");
+}
+WaitSet::~WaitSet() {
+  if (waitset_ > 0) dds_delete(waitset_);
+}
+void WaitSet::Attach(int32_t condition) {
+  Check(dds_waitset_attach(waitset_, condition, condition), "dds_waitset_attach");
+}
+int WaitSet::Wait(Millis timeout) {
+  dds_attach_t triggered[16];
+  return Check(dds_waitset_wait(waitset_, triggered, 16, ToDds(timeout)), "dds_waitset_wait");
+}
+
+#define TUNER_INSTANTIATE(M) \
+  template class Writer<M>;  \
+  template class Reader<M>;
+TUNER_INSTANTIATE(JobSubmitMsg)
+TUNER_INSTANTIATE(JobControlMsg)
+TUNER_INSTANTIATE(JobStatusMsg)
+TUNER_INSTANTIATE(JobSpecMsg)
+TUNER_INSTANTIATE(EvalRequestMsg)
+TUNER_INSTANTIATE(EvalResultMsg)
+TUNER_INSTANTIATE(ProgressMsg)
+TUNER_INSTANTIATE(JobResultMsg)
+TUNER_INSTANTIATE(WorkerInfoMsg)
+TUNER_INSTANTIATE(WorkerStatusMsg)
+#undef TUNER_INSTANTIATE
+
+}  // namespace transport

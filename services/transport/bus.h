@@ -1,0 +1,125 @@
+// RAII over the Cyclone DDS C API for the service's topics. This library is the only code that
+// includes dds/dds.h; everything else sees the plain messages of messages.h.
+//
+// Every DDS call's return code is checked; a failure throws transport::Error naming the call and
+// dds_strretcode's text. Every wait takes a timeout.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "transport/messages.h"
+
+namespace transport {
+
+class Error : public std::runtime_error {
+ public:
+  Error(const std::string& what, int32_t code);
+  int32_t code() const { return code_; }
+
+ private:
+  int32_t code_;
+};
+
+using Millis = std::chrono::milliseconds;
+
+// Owns a domain participant. The Cyclone configuration comes from CYCLONEDDS_URI (see
+// deploy/cyclonedds-loopback.xml); ConfigureFromProfile sets it before the first participant.
+class Domain {
+ public:
+  explicit Domain(uint32_t domain_id);
+  ~Domain();
+  Domain(const Domain&) = delete;
+  Domain& operator=(const Domain&) = delete;
+  int32_t participant() const { return participant_; }
+  // The topic of a message type, created once per participant.
+  int32_t TopicFor(const char* name, const void* descriptor, const void* qos);
+
+ private:
+  int32_t participant_ = 0;
+  std::map<std::string, int32_t> topics_;
+};
+
+// Sets CYCLONEDDS_URI to `profile` (a file path or inline XML) unless the user already set it.
+void ConfigureFromProfile(const std::string& profile, bool override_existing);
+
+enum class InstanceState { kAlive, kDisposed, kNoWriters };
+
+template <class M>
+struct Received {
+  M data;
+  bool valid = true;
+  InstanceState state = InstanceState::kAlive;
+};
+
+// A typed writer. `partition` empty means the default partition.
+template <class M>
+class Writer {
+ public:
+  Writer(Domain& domain, const std::string& partition = "");
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+  void Write(const M& m);
+  void Dispose(const M& key);     // the instance ends (readers see kDisposed)
+  void Unregister(const M& key);
+  int MatchedReaders() const;
+  bool WaitForReaders(int n, Millis timeout) const;
+  int32_t handle() const { return writer_; }
+
+ private:
+  int32_t publisher_ = 0, writer_ = 0;
+};
+
+template <class M>
+class Reader {
+ public:
+  Reader(Domain& domain, const std::string& partition = "");
+  ~Reader();
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+  // Takes everything available (deep-copied out of the loan, which is returned).
+  std::vector<Received<M>> Take();
+  int MatchedWriters() const;
+  bool WaitForWriters(int n, Millis timeout) const;
+  // For durable topics: waits until the matched writers' history has arrived.
+  bool WaitForHistory(Millis timeout) const;
+  // A condition that is triggered while samples are available, for a WaitSet.
+  int32_t condition() const { return condition_; }
+
+ private:
+  int32_t subscriber_ = 0, reader_ = 0, condition_ = 0;
+};
+
+// Wakes a WaitSet from another thread (e.g. a signal handler's flag watcher or shutdown).
+class Guard {
+ public:
+  explicit Guard(Domain& domain);
+  ~Guard();
+  void Trigger();
+  void Reset();
+  int32_t handle() const { return guard_; }
+
+ private:
+  int32_t guard_ = 0;
+};
+
+class WaitSet {
+ public:
+  explicit WaitSet(Domain& domain);
+  ~WaitSet();
+  void Attach(int32_t condition);
+  // Blocks until an attached condition triggers or the timeout passes; returns how many
+  // conditions triggered (0 on timeout).
+  int Wait(Millis timeout);
+
+ private:
+  int32_t waitset_ = 0;
+};
+
+}  // namespace transport

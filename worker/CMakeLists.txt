@@ -1,0 +1,2 @@
+add_executable(worker main.cc)
+target_link_libraries(worker PRIVATE service cli)

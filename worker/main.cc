@@ -1,0 +1,39 @@
+// worker: evaluates candidates for the coordinator on a pool of threads.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <thread>
+
+#include "cli/dds_options.h"
+#include "service/worker.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Tuning worker: simulates the candidates the coordinator sends it."};
+  cli::DdsOptions dds;
+  cli::AddDdsOptions(app, &dds);
+  service::WorkerOptions opt;
+  opt.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  app.add_option("--id", opt.worker_id, "Worker id (default: host-pid)");
+  app.add_option("--threads", opt.threads, "Evaluation threads (default: the CPU count)")->check(CLI::PositiveNumber);
+  app.add_option("--capacity", opt.capacity, "Requests accepted at once (default: 2 x threads)");
+  CLI11_PARSE(app, argc, argv);
+  opt.domain_id = dds.domain;
+  cli::ApplyDdsOptions(dds);
+  volatile std::sig_atomic_t* signalled = cli::InstallStopSignals();
+  try {
+    service::Worker worker(opt);
+    std::atomic<bool> stop{false};
+    std::thread watcher([&] {
+      while (!*signalled && !stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      stop = true;
+    });
+    worker.Run(stop);
+    stop = true;
+    watcher.join();
+  } catch (const std::exception& e) {
+    spdlog::critical("worker: {}", e.what());
+    return 1;
+  }
+  return 0;
+}
