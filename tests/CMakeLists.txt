@@ -26,3 +26,13 @@ if(TUNER_BUILD_BENCHMARKS)
   target_link_libraries(sim_bench PRIVATE quadsim benchmark::benchmark)
   target_compile_definitions(sim_bench PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  # Real coordinator and worker processes over DDS on loopback; each test on its own domain.
+  add_executable(service_integration_test integration/service_test.cc)
+  target_link_libraries(service_integration_test PRIVATE GTest::gtest_main service cli)
+  target_compile_definitions(service_integration_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(service_integration_test coordinator worker tunectl quadsim_cli)
+  gtest_discover_tests(service_integration_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS integration)
+endif()

@@ -104,10 +104,9 @@ int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& 
       w.EndObject();
     }
     w.EndArray();
-    std::string out = w.str();
-    out.pop_back();  // re-open the object to splice the metrics array in verbatim
-    out += ",\"metrics\":" + (r.metrics_json.empty() ? std::string("null") : r.metrics_json) + "}";
-    std::cout << out << "\n";
+    w.RawField("metrics", r.metrics_json);
+    w.EndObject();
+    std::cout << w.str() << "\n";
     return 0;
   }
   std::printf("job %s (%s): %s, %s\n", r.job_id.c_str(), r.name.c_str(), transport::JobStateName(r.state),
@@ -314,7 +313,14 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*result) {
-      client.WaitUntil([&] { return client.Result(job_id).has_value() || client.Status(job_id).has_value(); }, 2s);
+      // A finished job's result follows its status; an unfinished one has none to wait for.
+      client.WaitUntil(
+          [&] {
+            auto s = client.Status(job_id);
+            return client.Result(job_id).has_value() || (s && !transport::IsTerminal(s->state)) ||
+                   (s && s->state == JobState::kRejected);
+          },
+          3s);
       auto r = client.Result(job_id);
       if (!r) {
         auto s = client.Status(job_id);
@@ -338,7 +344,6 @@ int main(int argc, char** argv) {
       return ended ? 0 : 1;
     }
     if (*wk) {
-      client.Poll(300ms);
       std::printf("%-20s %-20s %8s %9s %6s %12s\n", "worker", "host", "threads", "capacity", "busy", "evaluated");
       for (const auto& [id, w] : client.Workers()) {
         std::printf("%-20s %-20s %8u %9u %6u %12llu\n", id.c_str(), w.host.c_str(), w.threads, w.capacity,

@@ -41,6 +41,13 @@ class JsonWriter {
   JsonWriter& Value(bool v) { Sep(); out_ += v ? "true" : "false"; return *this; }
   JsonWriter& Value(const std::string& s) { Sep(); String(s); return *this; }
   JsonWriter& Value(const char* s) { return Value(std::string(s)); }
+  // Inserts already-serialised JSON as the value of `k`.
+  JsonWriter& RawField(const std::string& k, const std::string& json) {
+    Key(k);
+    Sep();
+    out_ += json.empty() ? "null" : json;
+    return *this;
+  }
   template <class V>
   JsonWriter& Field(const std::string& k, const V& v) { Key(k); return Value(v); }
   template <class It>

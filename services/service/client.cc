@@ -48,12 +48,27 @@ void Client::Cancel(const std::string& job_id) {
 
 bool Client::Connect(std::chrono::milliseconds timeout) {
   if (!status_.WaitForWriters(1, timeout)) return false;
-  status_.WaitForHistory(timeout);
-  result_.WaitForWriters(1, timeout);
-  result_.WaitForHistory(timeout);
-  worker_status_.WaitForWriters(1, timeout);
-  worker_status_.WaitForHistory(timeout);
-  Poll(std::chrono::milliseconds(0));
+  const auto end = Clock::now() + timeout;
+  auto left = [&] { return std::max(std::chrono::milliseconds(1), std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now())); };
+  result_.WaitForWriters(1, left());
+  worker_status_.WaitForWriters(1, left());
+  progress_.WaitForWriters(1, left());
+  status_.WaitForHistory(left());
+  // Matching precedes the delivery of the durable history by a reliable-protocol round or two;
+  // collect until nothing new has arrived for a while.
+  const auto settle = std::chrono::milliseconds(300);
+  auto quiet_since = Clock::now();
+  size_t seen = 0;
+  while (Clock::now() < end) {
+    Poll(std::chrono::milliseconds(50));
+    const size_t now_seen = statuses_.size() + results_.size() + workers_.size() + progress_map_.size();
+    if (now_seen != seen) {
+      seen = now_seen;
+      quiet_since = Clock::now();
+    } else if (Clock::now() - quiet_since >= settle) {
+      break;
+    }
+  }
   return true;
 }
 

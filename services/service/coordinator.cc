@@ -221,6 +221,10 @@ void Coordinator::HandleWorkers() {
         workers_[id] = std::move(w);
       } else {
         it->second.info = r.data;
+        if (r.data.capacity == 0 && !it->second.leaving) {
+          it->second.leaving = true;
+          spdlog::info("worker {} is shutting down", id);
+        }
       }
       PublishWorkers(true);
       continue;
@@ -228,14 +232,16 @@ void Coordinator::HandleWorkers() {
     if (r.state == transport::InstanceState::kAlive) continue;
     auto it = workers_.find(id);
     if (it == workers_.end()) continue;
-    spdlog::warn("worker {} left ({}); reassigning its {} requests", id,
-                 r.state == transport::InstanceState::kDisposed ? "clean exit" : "lease expired",
+    // Cyclone disposes the instances of a writer whose participant's lease expired, so the
+    // instance state alone does not tell a crash from a clean exit; the leaving announcement does.
+    const bool clean = it->second.leaving;
+    spdlog::warn("worker {} left ({}); reassigning its {} requests", id, clean ? "clean exit" : "lost, lease expired",
                  it->second.in_flight);
     std::vector<Request> lost;
     for (const auto& [rid, req] : requests_) {
       if (req.worker == id) lost.push_back(req);
     }
-    for (const Request& req : lost) LoseRequest(req, r.state != transport::InstanceState::kDisposed);
+    for (const Request& req : lost) LoseRequest(req, !clean);
     transport::WorkerStatusMsg gone;
     gone.worker_id = id;
     gone.host = it->second.info.host;

@@ -79,6 +79,7 @@ class Coordinator {
     transport::WorkerInfoMsg info;
     std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
     bool matched = false;
+    bool leaving = false;  // announced capacity 0: a clean shutdown is under way
     int in_flight = 0;
     uint64_t evaluated = 0;
   };

@@ -62,7 +62,10 @@ void Worker::Run(const std::atomic<bool>& stop) {
     HandleSpecs();
     HandleRequests();
   }
-  // Shutdown: what has not started goes back to the coordinator now; what is running finishes.
+  // Shutdown: announce it (capacity 0: send nothing more), hand back what has not started, let
+  // what is running finish, then dispose the presence so the coordinator sees a clean exit.
+  me.capacity = 0;
+  info_.Write(me);
   std::deque<std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>> unstarted;
   {
     std::lock_guard<std::mutex> lock(mu_);

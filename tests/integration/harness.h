@@ -1,0 +1,143 @@
+// Test harness for the service: starts real coordinator and worker processes on a DDS domain of
+// the test's own (loopback profile), and computes the in-process reference run of a job.
+#pragma once
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli/dds_options.h"
+#include "jobspec/jobspec.h"
+#include "optim/run.h"
+#include "tuning/tuning_problem.h"
+
+namespace harness {
+
+using namespace std::chrono_literals;
+
+// One started process; SIGKILLed on destruction if still running.
+class Proc {
+ public:
+  Proc(std::vector<std::string> args, const std::string& log) : log_(log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      FILE* f = std::fopen(log.c_str(), "a");
+      if (f) {
+        dup2(fileno(f), 1);
+        dup2(fileno(f), 2);
+      }
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~Proc() {
+    if (running()) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  Proc(const Proc&) = delete;
+  Proc& operator=(const Proc&) = delete;
+  bool running() {
+    if (exited_) return false;
+    int st = 0;
+    if (waitpid(pid_, &st, WNOHANG) == pid_) {
+      exited_ = true;
+      status_ = st;
+      return false;
+    }
+    return true;
+  }
+  void Signal(int sig) { kill(pid_, sig); }
+  // Waits for the process to exit (bounded); returns its exit code, or -1 on timeout/signal.
+  int Wait(std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (running()) {
+      if (std::chrono::steady_clock::now() > end) return -1;
+      std::this_thread::sleep_for(20ms);
+    }
+    return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
+  }
+  std::string Log() const {
+    std::ifstream in(log_);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+
+ private:
+  pid_t pid_ = -1;
+  std::string log_;
+  bool exited_ = false;
+  int status_ = 0;
+};
+
+// A private domain and log directory per test.
+class System {
+ public:
+  explicit System(const std::string& name) {
+    cli::ApplyDdsOptions(cli::DdsOptions{});
+    static int counter = 0;
+    std::random_device rd;
+    domain_ = 10 + (static_cast<unsigned>(getpid()) * 7u + static_cast<unsigned>(++counter) * 13u + rd() % 5u) % 200u;
+    dir_ = std::filesystem::path(TUNER_BINARY_DIR) / "test-logs" / (name + "-" + std::to_string(getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    store_ = (dir_ / "jobs.sqlite").string();
+  }
+  uint32_t domain() const { return domain_; }
+  const std::string& store() const { return store_; }
+
+  std::unique_ptr<Proc> Coordinator(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {Bin("coordinator"), "--domain", std::to_string(domain_), "--store", store_};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Proc>(args, (dir_ / "coordinator.log").string());
+  }
+  std::unique_ptr<Proc> Worker(const std::string& id, int threads = 1) {
+    return std::make_unique<Proc>(std::vector<std::string>{Bin("worker"), "--domain", std::to_string(domain_), "--id", id,
+                                                           "--threads", std::to_string(threads)},
+                                  (dir_ / ("worker-" + id + ".log")).string());
+  }
+  std::string Bin(const std::string& name) const { return std::string(TUNER_BINARY_DIR) + "/bin/" + name; }
+  std::string LogPath(const std::string& name) const { return (dir_ / name).string(); }
+
+ private:
+  uint32_t domain_;
+  std::filesystem::path dir_;
+  std::string store_;
+};
+
+// The in-process run of the optimiser library on the same job and seed.
+inline optim::RunResult Reference(const std::string& spec_text) {
+  const tuning::TuningJob job = jobspec::ToTuningJob(jobspec::ParseJobText(spec_text, "reference"));
+  tuning::TuningProblem problem(job);
+  optim::SerialEvaluator ev(problem);
+  optim::Optimizer opt(job.optimizer, problem.Lower(), problem.Upper());
+  optim::Termination term = job.termination;
+  term.wall_clock_s = 0;
+  return optim::Run(opt, ev, term);
+}
+
+inline std::string QuickJob(int population, int generations, double t_final, int seed, const char* algorithm = "dgwoa") {
+  std::ostringstream os;
+  os << "name: \"test-" << algorithm << "-" << seed << "\"\n"
+     << "scenario { trajectory { preset: \"helical\" } t_final_s: " << t_final << " }\n"
+     << "optimizer { algorithm: \"" << algorithm << "\" population: " << population
+     << " generations: " << generations << " seed: " << seed << " }\n";
+  return os.str();
+}
+
+}  // namespace harness

@@ -1,0 +1,359 @@
+// The service end to end: real coordinator and worker processes over real DDS on loopback, a real
+// SQLite store, each test on a domain of its own, every wait bounded.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "harness.h"
+#include "service/client.h"
+#include "transport/bus.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+using harness::Proc;
+using harness::System;
+using transport::JobState;
+
+// A distributed result equals the in-process run bit for bit: every generation's best and mean,
+// the best parameters and the evaluation count.
+void ExpectSameAsReference(const transport::JobResultMsg& r, const optim::RunResult& ref) {
+  ASSERT_TRUE(r.has_best);
+  ASSERT_TRUE(ref.has_best);
+  EXPECT_EQ(std::memcmp(&r.best_f, &ref.best.eval.f, sizeof(double)), 0) << r.best_f << " vs " << ref.best.eval.f;
+  EXPECT_EQ(r.best_x, ref.best.x);
+  EXPECT_EQ(r.evaluations, ref.evaluations);
+  ASSERT_EQ(r.history.size(), ref.history.size());
+  for (size_t g = 0; g < ref.history.size(); ++g) {
+    EXPECT_EQ(r.history[g].best_f, ref.history[g].stats.best_f) << "generation " << g + 1;
+    EXPECT_EQ(r.history[g].mean_f, ref.history[g].stats.mean_f) << "generation " << g + 1;
+    EXPECT_EQ(r.history[g].std_f, ref.history[g].stats.std_f) << "generation " << g + 1;
+  }
+}
+
+transport::JobResultMsg RunToEnd(service::Client& c, const std::string& id, std::chrono::milliseconds limit = 120s) {
+  const auto end = c.WaitForEnd(id, limit);
+  EXPECT_TRUE(end.has_value());
+  if (!end) return {};
+  EXPECT_TRUE(transport::IsTerminal(end->state)) << transport::JobStateName(end->state);
+  auto r = c.Result(id);
+  EXPECT_TRUE(r.has_value());
+  return r ? *r : transport::JobResultMsg{};
+}
+
+TEST(Service, SubmitWatchAndResult) {
+  System sys("submit");
+  auto coord = sys.Coordinator();
+  auto w0 = sys.Worker("a");
+  auto w1 = sys.Worker("b");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s)) << coord->Log();
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s));
+  const std::string spec = harness::QuickJob(12, 6, 20, 3);
+  const std::string id = c.Submit(spec);
+  uint32_t progress_seen = 0;
+  const auto end = c.WaitForEnd(id, 120s, [&] {
+    if (auto p = c.Progress(id)) progress_seen = std::max(progress_seen, p->generation);
+  });
+  ASSERT_TRUE(end.has_value()) << coord->Log();
+  EXPECT_EQ(end->state, JobState::kDone) << end->message;
+  EXPECT_EQ(end->generation, 6u);
+  EXPECT_GE(progress_seen, 1u);
+  const auto r = c.Result(id);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->reason, "generations");
+  EXPECT_EQ(r->best_params.size(), 72u);
+  EXPECT_EQ(r->free_names.size(), 36u);
+  EXPECT_NE(r->metrics_json.find("\"itae\""), std::string::npos);
+  ExpectSameAsReference(*r, harness::Reference(spec));
+  // Both workers took part.
+  c.Poll(600ms);
+  const auto workers = c.Workers();
+  ASSERT_EQ(workers.size(), 2u);
+  for (const auto& [wid, w] : workers) EXPECT_GT(w.evaluated, 0u) << wid;
+}
+
+TEST(Service, IdenticalResultsWithOneTwoAndFourWorkers) {
+  const std::string spec = harness::QuickJob(16, 5, 4, 11, "gwo");
+  const optim::RunResult ref = harness::Reference(spec);
+  for (int n : {1, 2, 4}) {
+    System sys("workers" + std::to_string(n));
+    auto coord = sys.Coordinator();
+    std::vector<std::unique_ptr<Proc>> workers;
+    for (int i = 0; i < n; ++i) workers.push_back(sys.Worker("w" + std::to_string(i)));
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    const std::string id = c.Submit(spec);
+    const auto r = RunToEnd(c, id);
+    SCOPED_TRACE("workers: " + std::to_string(n));
+    ExpectSameAsReference(r, ref);
+  }
+}
+
+TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
+  System sys("sigkill");
+  auto coord = sys.Coordinator();
+  auto steady = sys.Worker("steady");
+  auto victim = sys.Worker("victim");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec = harness::QuickJob(16, 12, 30, 5, "pso");
+  const std::string id = c.Submit(spec);
+  ASSERT_TRUE(c.WaitUntil(
+      [&] {
+        auto p = c.Progress(id);
+        return p && p->generation >= 2;
+      },
+      60s))
+      << coord->Log();
+  victim->Signal(SIGKILL);
+  const auto r = RunToEnd(c, id, 180s);
+  EXPECT_EQ(r.state, JobState::kDone);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  EXPECT_NE(coord->Log().find("worker victim left (lost, lease expired)"), std::string::npos) << coord->Log();
+}
+
+TEST(Service, WorkerStoppedWithSigtermHandsBackAndExitsCleanly) {
+  System sys("sigterm");
+  auto coord = sys.Coordinator();
+  auto steady = sys.Worker("steady");
+  auto leaving = sys.Worker("leaving");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec = harness::QuickJob(16, 10, 30, 8);
+  const std::string id = c.Submit(spec);
+  ASSERT_TRUE(c.WaitUntil(
+      [&] {
+        auto p = c.Progress(id);
+        return p && p->generation >= 2;
+      },
+      60s));
+  leaving->Signal(SIGTERM);
+  EXPECT_EQ(leaving->Wait(30s), 0) << leaving->Log();
+  const auto r = RunToEnd(c, id, 180s);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  EXPECT_NE(coord->Log().find("worker leaving left (clean exit)"), std::string::npos) << coord->Log();
+}
+
+TEST(Service, InvalidJobIsRejectedWhileAValidOneCompletes) {
+  System sys("reject");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string good = harness::QuickJob(8, 4, 3, 2);
+  const std::string good_id = c.Submit(good);
+  const std::string bad_id = c.Submit("scenario { trajectory { preset: \"helical\" } dt_s: -0.001 }");
+  const std::string typo_id = c.Submit("scenario { trajectory { preset: \"helical\" } }\noptimiser { }");
+  const auto bad = c.WaitForEnd(bad_id, 30s);
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_EQ(bad->state, JobState::kRejected);
+  EXPECT_NE(bad->message.find("scenario[0].dt_s"), std::string::npos) << bad->message;
+  EXPECT_NE(bad->message.find("-0.001"), std::string::npos) << bad->message;
+  const auto typo = c.WaitForEnd(typo_id, 30s);
+  ASSERT_TRUE(typo.has_value());
+  EXPECT_EQ(typo->state, JobState::kRejected);
+  EXPECT_NE(typo->message.find("optimiser"), std::string::npos) << typo->message;
+  const auto r = RunToEnd(c, good_id);
+  EXPECT_EQ(r.state, JobState::kDone);
+  ExpectSameAsReference(r, harness::Reference(good));
+}
+
+TEST(Service, TwoClientsThreeConcurrentJobsNoCrossTalk) {
+  System sys("concurrent");
+  auto coord = sys.Coordinator();
+  auto w0 = sys.Worker("w0");
+  auto w1 = sys.Worker("w1");
+  service::Client a(sys.domain(), "client-a");
+  service::Client b(sys.domain(), "client-b");
+  ASSERT_TRUE(a.Connect(20s));
+  ASSERT_TRUE(b.Connect(20s));
+  const std::string s1 = harness::QuickJob(12, 6, 4, 21, "dgwoa");
+  const std::string s2 = harness::QuickJob(12, 6, 4, 22, "gwo");
+  const std::string s3 = harness::QuickJob(8, 8, 4, 23, "pso");
+  const std::string id1 = a.Submit(s1), id2 = a.Submit(s2), id3 = b.Submit(s3);
+  // All three run at once: each gets generations before any finishes.
+  bool overlapped = false;
+  const auto r3 = b.WaitForEnd(id3, 120s, [&] {
+    auto p1 = b.Progress(id1), p2 = b.Progress(id2), p3 = b.Progress(id3);
+    if (p1 && p2 && p3 && p1->generation < 6 && p2->generation < 6 && p3->generation < 8) overlapped = true;
+  });
+  EXPECT_TRUE(overlapped);
+  ExpectSameAsReference(RunToEnd(a, id1), harness::Reference(s1));
+  ExpectSameAsReference(RunToEnd(a, id2), harness::Reference(s2));
+  ExpectSameAsReference(RunToEnd(b, id3), harness::Reference(s3));
+}
+
+TEST(Service, CancelStopsAJob) {
+  System sys("cancel");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string id = c.Submit(harness::QuickJob(8, 500, 10, 4));
+  ASSERT_TRUE(c.WaitUntil(
+      [&] {
+        auto p = c.Progress(id);
+        return p && p->generation >= 1;
+      },
+      60s));
+  c.Cancel(id);
+  const auto r = RunToEnd(c, id, 30s);
+  EXPECT_EQ(r.state, JobState::kCancelled);
+  EXPECT_EQ(r.reason, "cancelled");
+  EXPECT_LT(r.history.size(), 500u);
+  EXPECT_TRUE(r.has_best);
+}
+
+TEST(Service, JobWaitsForAWorkerThatStartsLater) {
+  System sys("late");
+  auto coord = sys.Coordinator();
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec = harness::QuickJob(8, 4, 3, 9);
+  const std::string id = c.Submit(spec);
+  ASSERT_TRUE(c.WaitUntil(
+      [&] {
+        auto s = c.Status(id);
+        return s && s->state == JobState::kWaitingForWorkers;
+      },
+      20s));
+  EXPECT_NE(c.Status(id)->message.find("waiting"), std::string::npos);
+  std::this_thread::sleep_for(500ms);
+  auto w = sys.Worker("late");  // learns the spec that was published before it started
+  const auto r = RunToEnd(c, id);
+  EXPECT_EQ(r.state, JobState::kDone);
+  ExpectSameAsReference(r, harness::Reference(spec));
+}
+
+TEST(Service, RestartedCoordinatorResumesFromItsStore) {
+  System sys("restart");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  const std::string spec = harness::QuickJob(12, 14, 20, 6);
+  std::string id;
+  {
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    id = c.Submit(spec);
+    ASSERT_TRUE(c.WaitUntil(
+        [&] {
+          auto p = c.Progress(id);
+          return p && p->generation >= 3;
+        },
+        60s));
+    coord->Signal(SIGKILL);
+    coord->Wait(10s);
+  }
+  auto again = sys.Coordinator();
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const auto r = RunToEnd(c, id, 120s);
+  EXPECT_EQ(r.state, JobState::kDone);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
+}
+
+TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
+  // Talk to a worker directly: a request whose parameter block is malformed.
+  System sys("failed");
+  auto w = sys.Worker("direct");
+  auto coord = sys.Coordinator();
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string id = c.Submit(harness::QuickJob(8, 2, 1, 1));
+  ASSERT_TRUE(c.WaitForEnd(id, 60s).has_value());
+  coord->Signal(SIGTERM);
+  coord->Wait(10s);
+  transport::Domain d(sys.domain());
+  transport::Writer<transport::JobSpecMsg> specs(d);
+  transport::JobSpecMsg spec;
+  spec.job_id = "direct-job";
+  spec.spec = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct").SerializeAsString();
+  specs.Write(spec);
+  transport::Writer<transport::EvalRequestMsg> req(d, "tuner.worker.direct");
+  transport::Reader<transport::EvalResultMsg> res(d);
+  ASSERT_TRUE(req.WaitForReaders(1, 20s));
+  ASSERT_TRUE(res.WaitForWriters(1, 20s));
+  transport::EvalRequestMsg m;
+  m.worker_id = "direct";
+  m.request_id = 42;
+  m.job_id = "direct-job";
+  m.index = {0, 1};
+  m.params.assign(72 + 5, 1.0);  // two candidates announced, not 144 values
+  req.Write(m);
+  transport::WaitSet ws(d);
+  ws.Attach(res.condition());
+  std::vector<transport::Received<transport::EvalResultMsg>> got;
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (got.empty() && std::chrono::steady_clock::now() < end) {
+    ws.Wait(200ms);
+    for (auto& r : res.Take()) {
+      if (r.valid && r.data.request_id == 42) got.push_back(r);
+    }
+  }
+  ASSERT_EQ(got.size(), 1u) << w->Log();
+  EXPECT_EQ(got[0].data.status, transport::EvalStatusCode::kFailed);
+  EXPECT_NE(got[0].data.error.find("77"), std::string::npos) << got[0].data.error;
+}
+
+TEST(Tunectl, RunSubmitListResultWorkers) {
+  System sys("tunectl");
+  // The all-in-one command.
+  {
+    const std::string out_path = sys.LogPath("run.out");
+    const std::string cmd = sys.Bin("tunectl") + " run " + TUNER_SOURCE_DIR "/deploy/jobs/quick.textproto --workers 2 --quiet" +
+                            " --logs " + sys.LogPath("run-logs") + " > " + out_path + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream in(out_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    EXPECT_NE(ss.str().find("best f ="), std::string::npos) << ss.str();
+    EXPECT_NE(ss.str().find("x.K11"), std::string::npos) << ss.str();
+  }
+  // The individual commands against a running service.
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("cli");
+  const std::string base = sys.Bin("tunectl") + " --domain " + std::to_string(sys.domain()) + " ";
+  const std::string job = TUNER_SOURCE_DIR "/deploy/jobs/quick.textproto";
+  auto capture = [&](const std::string& args, int* rc) {
+    const std::string path = sys.LogPath("cmd.out");
+    *rc = std::system((base + args + " > " + path + " 2>&1").c_str());
+    std::ifstream in(path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  int rc = 0;
+  std::string id = capture("submit " + job, &rc);
+  ASSERT_EQ(rc, 0) << id;
+  id = id.substr(0, id.find('\n'));
+  const std::string waited = capture("watch --quiet " + id, &rc);
+  EXPECT_EQ(rc, 0) << waited;
+  const std::string listing = capture("list", &rc);
+  EXPECT_NE(listing.find(id), std::string::npos) << listing;
+  EXPECT_NE(listing.find("done"), std::string::npos) << listing;
+  const std::string params = sys.LogPath("best.params");
+  const std::string json = capture("result --json --params-out " + params + " " + id, &rc);
+  EXPECT_EQ(rc, 0) << json;
+  EXPECT_NE(json.find("\"best_parameters\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"history\""), std::string::npos) << json;
+  // The exported parameters are what quadsim reads, and score the same objective.
+  const std::string sim = sys.LogPath("sim.json");
+  ASSERT_EQ(std::system((sys.Bin("quadsim") + " --t-final 20 --json --params-file " + params + " > " + sim).c_str()), 0);
+  std::ifstream sin(sim);
+  std::stringstream sims;
+  sims << sin.rdbuf();
+  const auto f_at = [](const std::string& s, const std::string& key) {
+    const size_t p = s.find(key);
+    return p == std::string::npos ? NAN : std::stod(s.substr(p + key.size()));
+  };
+  EXPECT_EQ(f_at(sims.str(), "\"f\":"), f_at(json, "\"best_f\":"));
+  const std::string workers = capture("workers", &rc);
+  EXPECT_NE(workers.find("cli"), std::string::npos) << workers;
+  const std::string unknown = capture("result nosuchjob", &rc);
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(unknown.find("nosuchjob"), std::string::npos) << unknown;
+}
+
+}  // namespace
