@@ -36,3 +36,11 @@ if(TUNER_BUILD_SERVICE)
   add_dependencies(service_integration_test coordinator worker tunectl quadsim_cli)
   gtest_discover_tests(service_integration_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
+
+if(TUNER_BUILD_SERVICE AND TUNER_BUILD_BENCHMARKS)
+  add_executable(service_bench bench/service_bench.cc)
+  target_link_libraries(service_bench PRIVATE service cli)
+  target_compile_definitions(service_bench PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(service_bench coordinator worker)
+endif()

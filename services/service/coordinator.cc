@@ -18,6 +18,7 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
     : options_(options),
       domain_(options.domain_id),
       store_(options.store_path),
+      writes_(store_, [](const std::string& e) { spdlog::error("job store write failed: {}", e); }),
       submits_(domain_),
       controls_(domain_),
       results_(domain_),
@@ -41,7 +42,7 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
   Restore();
 }
 
-Coordinator::~Coordinator() = default;
+Coordinator::~Coordinator() { writes_.Flush(); }
 
 void Coordinator::Run(const std::atomic<bool>& stop) {
   spdlog::info("coordinator serving on domain {} (store {})", options_.domain_id, options_.store_path);
@@ -101,13 +102,19 @@ void Coordinator::Restore() {
         state.awaiting_results = false;  // checkpoints are taken between generations
         j->opt->Restore(state);
       }
-      tuner::v1::History h;
-      if (!s.history.empty() && h.ParseFromString(s.history)) {
-        for (const auto& r : h.record()) j->history.push_back(FromRecord(r));
+      for (const std::string& bytes : s.generations) {
+        tuner::v1::GenerationRecord r;
+        if (!r.ParseFromString(bytes)) throw std::runtime_error("a stored generation record does not parse");
+        j->history.push_back(FromRecord(r));
       }
     } catch (const std::exception& e) {
       spdlog::error("job {} cannot be resumed: {}", s.job_id, e.what());
       store_.Finish(s.job_id, static_cast<int>(JobState::kFailed), std::string("cannot resume: ") + e.what(), "", 0);
+      transport::JobStatusMsg m;
+      m.job_id = s.job_id;
+      m.state = JobState::kFailed;
+      m.message = std::string("cannot resume: ") + e.what();
+      status_.Write(m);
       continue;
     }
     j->elapsed_before_s = s.elapsed_s;
@@ -137,7 +144,7 @@ void Coordinator::Reject(const std::string& id, const std::string& name, const s
   m.state = JobState::kRejected;
   m.message = why;
   status_.Write(m);
-  store_.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0);
+  writes_.Post([id, why](store::JobStore& s) { s.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0); });
 }
 
 void Coordinator::Accept(const transport::JobSubmitMsg& m) {
@@ -176,7 +183,8 @@ void Coordinator::PublishSpec(const Job& j) {
   specs_.Write(s);
 }
 
-void Coordinator::PublishStatus(const Job& j) {
+void Coordinator::PublishStatus(Job& j) {
+  j.last_status = Clock::now();
   transport::JobStatusMsg m;
   m.job_id = j.id;
   m.name = j.job ? j.job->name : "";
@@ -328,6 +336,10 @@ void Coordinator::HandleResults() {
     auto jit = jobs_.find(req.job);
     if (jit == jobs_.end()) continue;
     Job& j = *jit->second;
+    if (m.status == transport::EvalStatusCode::kOk && !req.index.empty()) {
+      const double c = m.eval_seconds / static_cast<double>(req.index.size());
+      j.cost_per_candidate_s = j.cost_per_candidate_s == 0 ? c : 0.8 * j.cost_per_candidate_s + 0.2 * c;
+    }
     if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) continue;
     const size_t n_scen = j.job->scenarios.size();
     const bool ok = m.status == transport::EvalStatusCode::kOk && m.index == req.index &&
@@ -368,9 +380,13 @@ void Coordinator::StartGeneration(Job& j) {
 }
 
 void Coordinator::Checkpoint(Job& j) {
-  tuner::v1::History h;
-  for (const auto& r : j.history) *h.add_record() = ToRecord(r);
-  store_.Checkpoint(j.id, jobspec::EncodeState(j.opt->Save()), h.SerializeAsString(), Elapsed(j));
+  const int generation = j.opt->generation();
+  std::string state = jobspec::EncodeState(j.opt->Save());
+  std::string record = ToRecord(j.history.back()).SerializeAsString();
+  const double elapsed = Elapsed(j);
+  writes_.Post([id = j.id, generation, state = std::move(state), record = std::move(record), elapsed](store::JobStore& s) {
+    s.Checkpoint(id, generation, state, record, elapsed);
+  });
 }
 
 void Coordinator::CompleteGeneration(Job& j) {
@@ -398,7 +414,8 @@ void Coordinator::CompleteGeneration(Job& j) {
   p.evals_per_s = elapsed > 0 ? static_cast<double>(s.evaluations) / elapsed : 0;
   progress_.Write(p);
   Checkpoint(j);
-  PublishStatus(j);
+  // Progress goes out every generation; the durable status at most every 200 ms meanwhile.
+  if (Clock::now() - j.last_status >= std::chrono::milliseconds(200)) PublishStatus(j);
 }
 
 void Coordinator::Finish(Job& j, optim::StopReason reason) {
@@ -435,7 +452,8 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
     rec.set_metrics_json(DetailedMetricsJson(*j.job, full, &text));
     rec.set_metrics_text(text);
   }
-  store_.Finish(j.id, static_cast<int>(j.state), j.message, rec.SerializeAsString(), Elapsed(j));
+  writes_.Post([id = j.id, state = static_cast<int>(j.state), msg = j.message, bytes = rec.SerializeAsString(),
+                elapsed = Elapsed(j)](store::JobStore& s) { s.Finish(id, state, msg, bytes, elapsed); });
   result_.Write(FromRecord(rec));
   PublishStatus(j);
   transport::JobSpecMsg key;
@@ -476,7 +494,9 @@ void Coordinator::AdvanceJobs() {
       }
       if (want == JobState::kRunning && j.message.rfind("resumed", 0) != 0) j.message.clear();
       if (want == JobState::kWaitingForWorkers) j.message = "no live worker; waiting for one to join";
-      store_.SetState(j.id, static_cast<int>(j.state), j.message);
+      writes_.Post([id = j.id, state = static_cast<int>(j.state), msg = j.message](store::JobStore& s) {
+        s.SetState(id, state, msg);
+      });
       PublishStatus(j);
     }
   }
@@ -487,12 +507,12 @@ void Coordinator::AdvanceJobs() {
 void Coordinator::Dispatch() {
   for (;;) {
     WorkerRec* target = nullptr;
-    int free_total = 0;
+    int free_threads = 0;
     for (auto& [id, w] : workers_) {
       if (!w.matched) continue;
       const int free = static_cast<int>(w.info.capacity) - w.in_flight;
       if (free <= 0) continue;
-      free_total += free;
+      free_threads += static_cast<int>(std::min<uint32_t>(w.info.threads, static_cast<uint32_t>(free)));
       if (!target || free > static_cast<int>(target->info.capacity) - target->in_flight) target = &w;
     }
     if (!target || job_order_.empty()) return;
@@ -512,12 +532,37 @@ void Coordinator::Dispatch() {
     for (uint32_t i = 0; i < job->slots.size(); ++i) {
       if (job->slots[i].state == Slot::State::kPending) pending.push_back(i);
     }
-    // Spread a generation over the free capacity, in multiples of the simulation's four lanes.
-    size_t n = job->job->batch_size > 0
-                   ? static_cast<size_t>(job->job->batch_size)
-                   : (pending.size() + static_cast<size_t>(free_total) - 1) / static_cast<size_t>(free_total);
-    if (job->job->batch_size == 0) n = (n + 3) / 4 * 4;
+    // Request size: spread the generation over the free threads, but keep each request near
+    // kRequestSeconds of work once the cost is known, so that fast workers take more of a
+    // generation than slow ones; always a multiple of the simulation's four lanes.
+    constexpr double kRequestSeconds = 0.02;
+    const size_t spread = static_cast<size_t>(std::max(1, free_threads));
+    size_t n = (pending.size() + spread - 1) / spread;
+    if (job->cost_per_candidate_s > 0) {
+      n = std::min(n, static_cast<size_t>(std::max(1.0, kRequestSeconds / job->cost_per_candidate_s)));
+    } else if (job->opt->generation() == 0) {
+      n = std::min<size_t>(n, 4);  // measure the cost on small requests first
+    }
+    n = (n + 3) / 4 * 4;
+    if (job->job->batch_size > 0) n = static_cast<size_t>(job->job->batch_size);
     n = std::min(n, pending.size());
+    // Queueing a second request behind a running one only pays when requests are short (it hides
+    // the round trip); long ones wait at the coordinator, so that whichever worker frees a thread
+    // first takes the next one and no worker sits idle at the end of a generation.
+    const bool long_requests = job->cost_per_candidate_s * static_cast<double>(n) >= 0.005;
+    target = nullptr;
+    int best_free = 0;
+    for (auto& [id, w] : workers_) {
+      if (!w.matched) continue;
+      const int limit = long_requests ? static_cast<int>(std::min(w.info.threads, w.info.capacity))
+                                      : static_cast<int>(w.info.capacity);
+      const int free = limit - w.in_flight;
+      if (free > best_free) {
+        best_free = free;
+        target = &w;
+      }
+    }
+    if (!target) return;
     Request req;
     req.id = next_request_++;
     req.job = job->id;

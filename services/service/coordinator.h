@@ -66,6 +66,8 @@ class Coordinator {
     Clock::time_point started;
     double elapsed_before_s = 0;
     bool cancel = false;
+    std::chrono::steady_clock::time_point last_status{};
+    double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
     bool started_running = false;
   };
   struct Request {
@@ -101,7 +103,7 @@ class Coordinator {
   void Finish(Job& j, optim::StopReason reason);
   void LoseRequest(const Request& r, bool count_attempt);
   void ScoreFailed(Job& j, uint32_t index);
-  void PublishStatus(const Job& j);
+  void PublishStatus(Job& j);
   void PublishSpec(const Job& j);
   double Elapsed(const Job& j) const;
   void Checkpoint(Job& j);
@@ -109,6 +111,7 @@ class Coordinator {
   CoordinatorOptions options_;
   transport::Domain domain_;
   store::JobStore store_;
+  store::WriteBehind writes_;
   transport::Reader<transport::JobSubmitMsg> submits_;
   transport::Reader<transport::JobControlMsg> controls_;
   transport::Reader<transport::EvalResultMsg> results_;

@@ -65,8 +65,10 @@ JobStore::JobStore(const std::string& path) {
   Exec("PRAGMA synchronous=NORMAL");
   Exec("CREATE TABLE IF NOT EXISTS jobs ("
        " job_id TEXT PRIMARY KEY, client_id TEXT, spec_text TEXT, state INTEGER, message TEXT,"
-       " checkpoint BLOB, history BLOB, result BLOB, elapsed_s REAL DEFAULT 0,"
+       " checkpoint BLOB, checkpoint_generation INTEGER DEFAULT 0, result BLOB, elapsed_s REAL DEFAULT 0,"
        " created TEXT DEFAULT CURRENT_TIMESTAMP, updated TEXT DEFAULT CURRENT_TIMESTAMP)");
+  Exec("CREATE TABLE IF NOT EXISTS generations ("
+       " job_id TEXT, generation INTEGER, record BLOB, PRIMARY KEY (job_id, generation))");
 }
 
 JobStore::~JobStore() { sqlite3_close(db_); }
@@ -82,32 +84,47 @@ void JobStore::Exec(const std::string& sql) {
 
 bool JobStore::Insert(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
                       int state, const std::string& message) {
+  std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "INSERT OR IGNORE INTO jobs (job_id, client_id, spec_text, state, message) VALUES (?,?,?,?,?)");
   s.Text(1, job_id).Text(2, client_id).Text(3, spec_text).Int(4, state).Text(5, message).Step();
   return sqlite3_changes(db_) == 1;
 }
 
 void JobStore::SetState(const std::string& job_id, int state, const std::string& message) {
+  std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "UPDATE jobs SET state=?, message=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
   s.Int(1, state).Text(2, message).Text(3, job_id).Step();
 }
 
-void JobStore::Checkpoint(const std::string& job_id, const std::string& optimizer_state,
-                          const std::string& history, double elapsed_s) {
-  Statement s(db_, "UPDATE jobs SET checkpoint=?, history=?, elapsed_s=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
-  s.Blob(1, optimizer_state).Blob(2, history).Real(3, elapsed_s).Text(4, job_id).Step();
+void JobStore::Checkpoint(const std::string& job_id, int generation, const std::string& optimizer_state,
+                          const std::string& record, double elapsed_s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Exec("BEGIN");
+  try {
+    Statement g(db_, "INSERT OR REPLACE INTO generations (job_id, generation, record) VALUES (?,?,?)");
+    g.Text(1, job_id).Int(2, generation).Blob(3, record).Step();
+    Statement s(db_, "UPDATE jobs SET checkpoint=?, checkpoint_generation=?, elapsed_s=?, updated=CURRENT_TIMESTAMP"
+                     " WHERE job_id=?");
+    s.Blob(1, optimizer_state).Int(2, generation).Real(3, elapsed_s).Text(4, job_id).Step();
+  } catch (...) {
+    Exec("ROLLBACK");
+    throw;
+  }
+  Exec("COMMIT");
 }
 
 void JobStore::Finish(const std::string& job_id, int state, const std::string& message, const std::string& result,
                       double elapsed_s) {
+  std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "UPDATE jobs SET state=?, message=?, result=?, elapsed_s=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
   s.Int(1, state).Text(2, message).Blob(3, result).Real(4, elapsed_s).Text(5, job_id).Step();
 }
 
 std::vector<StoredJob> JobStore::LoadAll() const {
+  std::lock_guard<std::mutex> lock(mu_);
   std::vector<StoredJob> out;
-  Statement s(db_, "SELECT job_id, client_id, spec_text, state, message, checkpoint, history, result, elapsed_s"
-                   " FROM jobs ORDER BY rowid");
+  Statement s(db_, "SELECT job_id, client_id, spec_text, state, message, checkpoint, checkpoint_generation, result,"
+                   " elapsed_s FROM jobs ORDER BY rowid");
   while (s.Step() == SQLITE_ROW) {
     StoredJob j;
     j.job_id = s.Column(0);
@@ -116,12 +133,65 @@ std::vector<StoredJob> JobStore::LoadAll() const {
     j.state = s.ColumnInt(3);
     j.message = s.Column(4);
     j.checkpoint = s.Column(5);
-    j.history = s.Column(6);
+    j.checkpoint_generation = s.ColumnInt(6);
     j.result = s.Column(7);
     j.elapsed_s = s.ColumnReal(8);
     out.push_back(std::move(j));
   }
+  for (StoredJob& j : out) {
+    Statement g(db_, "SELECT record FROM generations WHERE job_id=? AND generation<=? ORDER BY generation");
+    g.Text(1, j.job_id).Int(2, j.checkpoint_generation);
+    while (g.Step() == SQLITE_ROW) j.generations.push_back(g.Column(0));
+  }
   return out;
+}
+
+WriteBehind::WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error)
+    : store_(store), on_error_(std::move(on_error)), thread_([this] { Loop(); }) {}
+
+WriteBehind::~WriteBehind() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void WriteBehind::Post(std::function<void(JobStore&)> write) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    queue_.push_back(std::move(write));
+  }
+  cv_.notify_one();
+}
+
+void WriteBehind::Flush() {
+  std::unique_lock<std::mutex> lock(mu_);
+  idle_cv_.wait(lock, [&] { return queue_.empty() && !busy_; });
+}
+
+void WriteBehind::Loop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  for (;;) {
+    cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+    if (queue_.empty()) {
+      if (stop_) return;
+      continue;
+    }
+    auto write = std::move(queue_.front());
+    queue_.pop_front();
+    busy_ = true;
+    lock.unlock();
+    try {
+      write(store_);
+    } catch (const std::exception& e) {
+      if (on_error_) on_error_(e.what());
+    }
+    lock.lock();
+    busy_ = false;
+    if (queue_.empty()) idle_cv_.notify_all();
+  }
 }
 
 }  // namespace store

@@ -1,12 +1,17 @@
 // The coordinator's durable job store: one SQLite file. Every job is recorded when it arrives
-// (accepted or rejected), checkpointed after every generation (the optimiser state and the
-// history, as tuner.v1 protobuf bytes) and closed with its result, so a restarted coordinator
-// resumes unfinished jobs exactly where their last generation ended. SQLite gives atomic,
-// crash-safe updates of a single file without a server (WAL journal, synchronous=NORMAL).
+// (accepted or rejected), checkpointed after every generation (the optimiser state, and that
+// generation's record, as tuner.v1 protobuf bytes) and closed with its result, so a restarted
+// coordinator resumes unfinished jobs where their last stored generation ended. SQLite gives
+// atomic, crash-safe updates of a single file without a server (WAL journal, synchronous=NORMAL).
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 struct sqlite3;
@@ -18,7 +23,8 @@ struct StoredJob {
   int state = 0;
   std::string message;
   std::string checkpoint;  // tuner.v1.OptimizerState
-  std::string history;     // tuner.v1.History
+  int checkpoint_generation = 0;
+  std::vector<std::string> generations;  // tuner.v1.GenerationRecord, up to the checkpoint
   std::string result;      // tuner.v1.JobRecord
   double elapsed_s = 0;
 };
@@ -35,8 +41,9 @@ class JobStore {
   bool Insert(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
               int state, const std::string& message);
   void SetState(const std::string& job_id, int state, const std::string& message);
-  void Checkpoint(const std::string& job_id, const std::string& optimizer_state, const std::string& history,
-                  double elapsed_s);
+  // The state after `generation` and that generation's record, in one transaction.
+  void Checkpoint(const std::string& job_id, int generation, const std::string& optimizer_state,
+                  const std::string& record, double elapsed_s);
   void Finish(const std::string& job_id, int state, const std::string& message, const std::string& result,
               double elapsed_s);
   std::vector<StoredJob> LoadAll() const;
@@ -44,6 +51,29 @@ class JobStore {
  private:
   void Exec(const std::string& sql);
   sqlite3* db_ = nullptr;
+  mutable std::mutex mu_;  // one statement at a time (the write-behind thread shares the connection)
+};
+
+// Runs store writes on a thread of their own, in order, so that a generation's checkpoint does
+// not hold up the next one. A crash can lose the last few queued checkpoints; the job then
+// resumes from an earlier generation and, being deterministic, reaches the same result.
+class WriteBehind {
+ public:
+  // `on_error` receives the message of a write that failed (the previous checkpoint stays).
+  WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error);
+  ~WriteBehind();  // drains the queue
+  void Post(std::function<void(JobStore&)> write);
+  void Flush();
+
+ private:
+  void Loop();
+  JobStore& store_;
+  std::function<void(const std::string&)> on_error_;
+  std::mutex mu_;
+  std::condition_variable cv_, idle_cv_;
+  std::deque<std::function<void(JobStore&)>> queue_;
+  bool busy_ = false, stop_ = false;
+  std::thread thread_;
 };
 
 }  // namespace store
