@@ -8,12 +8,13 @@
 #include "jobspec/jobspec.h"
 #include "quadsim/evaluate.h"
 #include "report/report.h"
+#include "report/svg_plot.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Simulate the quadcopter under the cascaded NLPID controller and score it (ITAE, "
                "energy, Table 3 metrics, stability certificate)."};
   std::string preset = "helical", scenario_file, tuning = "nlpid-gains", params_text, params_file;
-  std::string trace_file, wind, noise;
+  std::string trace_file, plot_file, wind, noise;
   bool json = false;
   int trace_every = 10;
   double t_final = 0, dt = 0;
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   app.add_option("--dt", dt, "Override the integration step [s]");
   app.add_flag("--json", json, "Print the result as JSON");
   app.add_option("--trace", trace_file, "Write the time series to this CSV file");
+  app.add_option("--plot", plot_file, "Write reference and response over time as an SVG picture");
   app.add_option("--trace-every", trace_every, "Keep every N-th step in the trace")
       ->capture_default_str()->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
@@ -62,9 +64,10 @@ int main(int argc, char** argv) {
 
     const auto prepared = quadsim::Prepare(scenario);
     const auto t0 = std::chrono::steady_clock::now();
-    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*prepared, params, !trace_file.empty());
+    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*prepared, params, !trace_file.empty() || !plot_file.empty());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every);
+    if (!plot_file.empty()) report::WriteTextFile(plot_file, report::TrajectorySvg(r.trace, scenario.name));
     if (json) {
       common::JsonWriter w;
       w.BeginObject();
@@ -80,6 +83,7 @@ int main(int argc, char** argv) {
                   scenario.t_final_s, scenario.dt_s, scenario.NumSteps(), ms);
       std::cout << report::DetailedTable(r);
       if (!trace_file.empty()) std::printf("\ntrace written to %s\n", trace_file.c_str());
+      if (!plot_file.empty()) std::printf("plot written to %s\n", plot_file.c_str());
     }
     return r.metrics.status == quadsim::SimStatus::kOk ? 0 : 3;
   } catch (const std::invalid_argument& e) {

@@ -19,6 +19,7 @@
 #include "optim/run.h"
 #include "parallel/thread_pool_evaluator.h"
 #include "report/report.h"
+#include "report/svg_plot.h"
 #include "tuning/tuning_problem.h"
 
 namespace {
@@ -32,6 +33,7 @@ struct Row {
   double mean_evals_to_target = 0;
   double mean_wall_s = 0;
   std::vector<double> best_x;  // of the best seed
+  std::vector<std::vector<double>> curves;  // best f per generation, per seed
 };
 
 std::vector<std::string> Split(const std::string& s) {
@@ -49,7 +51,7 @@ std::vector<std::string> Split(const std::string& s) {
 int main(int argc, char** argv) {
   CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
                "tuning problem, in process."};
-  std::string algorithms = "dgwoa,gwo,pso", problems = "F1", job_file, curves_file, params_out;
+  std::string algorithms = "dgwoa,gwo,pso", problems = "F1", job_file, curves_file, params_out, plot_file;
   int seeds = 30, dim = 0, threads = 1, first_seed = 1;
   int population = 0, generations = 0;
   double target = NAN, target_gap = 1e-3;
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
   app.add_option("--target-gap", target_gap, "Gap above the known minimum that counts as reached")
       ->capture_default_str();
   app.add_option("--curves", curves_file, "Write convergence curves (CSV)");
+  app.add_option("--plot", plot_file, "Write the median convergence curve of each algorithm (SVG)");
   app.add_option("--best-params", params_out, "Write the best parameter vector found (quad problem)");
   app.add_flag("--json", json, "Print the summary as JSON");
   app.add_flag("--quiet", quiet, "No progress bar");
@@ -166,6 +169,8 @@ int main(int argc, char** argv) {
             return true;
           };
           const optim::RunResult res = optim::Run(o, *evaluator, term, observer);
+          row.curves.emplace_back();
+          for (const auto& h : res.history) row.curves.back().push_back(h.stats.best_f);
           const double f = res.has_best ? res.best.eval.f : NAN;
           finals.push_back(f);
           if (res.has_best && f < best_seen) {
@@ -205,6 +210,32 @@ int main(int argc, char** argv) {
     }
     if (!quiet) common::EndProgress();
 
+    if (!plot_file.empty()) {
+      std::vector<report::Chart> charts;
+      for (const auto& pname : problem_names) {
+        report::Chart c;
+        c.title = pname + ": median best f over " + std::to_string(seeds) + " seeds";
+        c.x_label = "evaluations";
+        c.y_label = "best f";
+        c.log_y = true;
+        for (const auto& r : rows) {
+          if (r.problem != pname) continue;
+          report::Series s{r.algorithm};
+          size_t len = 0;
+          for (const auto& cv : r.curves) len = std::max(len, cv.size());
+          for (size_t g = 0; g < len; ++g) {
+            std::vector<double> at;
+            for (const auto& cv : r.curves) at.push_back(g < cv.size() ? cv[g] : cv.back());
+            std::sort(at.begin(), at.end());
+            s.x.push_back(static_cast<double>((g + 1) * r.population));
+            s.y.push_back(at[at.size() / 2]);
+          }
+          c.series.push_back(s);
+        }
+        charts.push_back(c);
+      }
+      report::WriteTextFile(plot_file, report::RenderSvg(charts));
+    }
     if (!params_out.empty() && quad) {
       const Row* best = nullptr;
       for (const auto& r : rows) {

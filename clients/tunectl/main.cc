@@ -17,6 +17,7 @@
 #include "common/json_writer.h"
 #include "common/progress.h"
 #include "jobspec/jobspec.h"
+#include "report/svg_plot.h"
 #include "service/client.h"
 
 namespace {
@@ -82,8 +83,27 @@ void WriteParams(const transport::JobResultMsg& r, const std::string& path) {
   }
 }
 
-int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& params_out) {
+void WriteConvergencePlot(const transport::JobResultMsg& r, const std::string& path) {
+  report::Series best{"best f"}, mean{"mean f of the generation", {}, {}, true};
+  for (const auto& h : r.history) {
+    best.x.push_back(h.generation);
+    best.y.push_back(h.best_f);
+    mean.x.push_back(h.generation);
+    mean.y.push_back(h.mean_f);
+  }
+  report::Chart c;
+  c.title = "job " + r.job_id + " (" + r.name + "): convergence";
+  c.x_label = "generation";
+  c.y_label = "objective f";
+  c.log_y = true;
+  c.series = {best, mean};
+  report::WriteTextFile(path, report::RenderSvg({c}));
+}
+
+int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& params_out,
+                const std::string& plot) {
   if (!params_out.empty()) WriteParams(r, params_out);
+  if (!plot.empty()) WriteConvergencePlot(r, plot);
   if (json) {
     common::JsonWriter w;
     w.BeginObject();
@@ -124,6 +144,7 @@ int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& 
   }
   std::printf("\n\n%s", r.metrics_text.c_str());
   if (!params_out.empty()) std::printf("parameters written to %s (quadsim --params-file)\n", params_out.c_str());
+  if (!plot.empty()) std::printf("convergence plot written to %s\n", plot.c_str());
   return 0;
 }
 
@@ -173,7 +194,7 @@ int main(int argc, char** argv) {
   int timeout_s = 10;
   app.add_option("--timeout", timeout_s, "Seconds to wait for the coordinator to answer")->capture_default_str();
 
-  std::string file, job_id, params_out, store_path, log_dir;
+  std::string file, job_id, params_out, plot, store_path, log_dir;
   bool wait = false, json = false, quiet = false;
   int workers = 2, threads = 1;
   double wait_limit_s = 86400;
@@ -205,6 +226,8 @@ int main(int argc, char** argv) {
   run->add_flag("--json", json, "Print the result as JSON");
   run->add_option("--params-out", params_out, "Write the best parameters in the form quadsim reads");
   for (auto* sc : {submit, watch, run}) sc->add_flag("--quiet", quiet, "No progress bar");
+  for (auto* sc : {submit, result, run}) sc->add_option("--plot", plot, "Write the convergence curve as SVG");
+  submit->add_option("--params-out", params_out, "With --wait: write the best parameters for quadsim");
   submit->add_option("--max-wait", wait_limit_s, "With --wait: give up after this many seconds");
   CLI11_PARSE(app, argc, argv);
 
@@ -268,7 +291,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "job %s rejected: %s\n", id.c_str(), end->message.c_str());
         rc = 2;
       } else if (auto r = client.Result(id)) {
-        PrintResult(*r, json, params_out);
+        PrintResult(*r, json, params_out, plot);
         rc = end->state == JobState::kDone ? 0 : 1;
       }
       if (*run) StopAll(children);
@@ -329,7 +352,7 @@ int main(int argc, char** argv) {
                      s->message.c_str());
         return 1;
       }
-      return PrintResult(*r, json, params_out);
+      return PrintResult(*r, json, params_out, plot);
     }
     if (*cancel) {
       client.Cancel(job_id);

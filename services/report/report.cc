@@ -176,3 +176,39 @@ std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<d
 }
 
 }  // namespace report
+
+#include "report/svg_plot.h"
+
+namespace report {
+
+std::string TrajectorySvg(const std::vector<quadsim::TraceRow>& trace, const std::string& title) {
+  std::vector<double> t;
+  std::vector<double> ref[3], pos[3], att[3];
+  for (const auto& r : trace) {
+    t.push_back(r.t);
+    for (int a = 0; a < 3; ++a) {
+      ref[a].push_back(r.ref[a]);
+      pos[a].push_back(r.state[a]);
+      att[a].push_back(r.state[6 + a] * 57.29577951308232);
+    }
+  }
+  std::vector<Chart> charts;
+  const char* names[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    Chart c;
+    c.title = title + ": " + names[a];
+    c.x_label = "t [s]";
+    c.y_label = std::string(names[a]) + " [m]";
+    c.series = {{std::string(names[a]) + " reference", t, ref[a], true}, {names[a], t, pos[a], false}};
+    charts.push_back(c);
+  }
+  Chart at;
+  at.title = title + ": attitude";
+  at.x_label = "t [s]";
+  at.y_label = "angle [deg]";
+  at.series = {{"phi", t, att[0]}, {"theta", t, att[1]}, {"psi", t, att[2]}};
+  charts.push_back(at);
+  return RenderSvg(charts);
+}
+
+}  // namespace report

@@ -22,3 +22,8 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free);
 
 }  // namespace report
+
+namespace report {
+// Reference and response of x, y, z and the attitude over time, as an SVG picture.
+std::string TrajectorySvg(const std::vector<quadsim::TraceRow>& trace, const std::string& title);
+}  // namespace report

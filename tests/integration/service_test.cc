@@ -254,6 +254,43 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
 }
 
+TEST(Service, EachRequestReachesOnlyItsWorker) {
+  // Eavesdroppers in worker partitions: one in w0's, and one in the partition of a worker that
+  // does not exist. Directed delivery means w0's listener sees only w0's requests and the other
+  // sees none, so the traffic per evaluation does not grow with the number of workers.
+  System sys("directed");
+  auto coord = sys.Coordinator();
+  auto w0 = sys.Worker("w0");
+  auto w1 = sys.Worker("w1");
+  transport::Domain d(sys.domain());
+  transport::Reader<transport::EvalRequestMsg> in_w0(d, "tuner.worker.w0");
+  transport::Reader<transport::EvalRequestMsg> in_ghost(d, "tuner.worker.ghost");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s));
+  ASSERT_TRUE(in_w0.WaitForWriters(1, 20s));
+  const std::string id = c.Submit(harness::QuickJob(16, 4, 5, 12));
+  size_t seen_w0 = 0, seen_ghost = 0, foreign = 0;
+  const auto end = c.WaitForEnd(id, 120s, [&] {
+    for (const auto& r : in_w0.Take()) {
+      if (!r.valid) continue;
+      ++seen_w0;
+      if (r.data.worker_id != "w0") ++foreign;
+    }
+    seen_ghost += in_ghost.Take().size();
+  });
+  ASSERT_TRUE(end.has_value());
+  for (const auto& r : in_w0.Take()) seen_w0 += r.valid ? 1 : 0;
+  seen_ghost += in_ghost.Take().size();
+  EXPECT_GT(seen_w0, 0u);
+  EXPECT_EQ(foreign, 0u);
+  EXPECT_EQ(seen_ghost, 0u);
+  c.Poll(600ms);
+  const auto workers = c.Workers();
+  ASSERT_EQ(workers.count("w1"), 1u);
+  EXPECT_GT(workers.at("w1").evaluated, 0u);  // w1 worked too, and w0's listener never saw it
+}
+
 TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   // Talk to a worker directly: a request whose parameter block is malformed.
   System sys("failed");
