@@ -44,3 +44,10 @@ if(TUNER_BUILD_SERVICE AND TUNER_BUILD_BENCHMARKS)
                              TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(service_bench coordinator worker)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  # Several hosts in network namespaces (needs root; skipped otherwise).
+  add_test(NAME MultiHost.NamespacesDiscoverAndAgree
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/multihost_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(MultiHost.NamespacesDiscoverAndAgree PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS integration)
+endif()

@@ -98,7 +98,13 @@ std::string RenderSvg(const std::vector<Chart>& charts, int width, int chart_hei
         << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << y0 + top + ph + 15 << "\" text-anchor=\"middle\">"
         << Num(t) << "</text>\n";
     }
-    for (double t : Ticks(lo, hi, 5)) {
+    std::vector<double> yticks = Ticks(lo, hi, 5);
+    if (log_y && hi - lo >= 2) {  // whole decades on a log axis
+      yticks.clear();
+      const double step = std::max(1.0, std::ceil((hi - lo) / 6));
+      for (double v = std::ceil(lo / step) * step; v <= hi; v += step) yticks.push_back(v);
+    }
+    for (double t : yticks) {
       const double y = y0 + top + (hi - t) / (hi - lo) * ph;
       o << "<line x1=\"" << left << "\" y1=\"" << y << "\" x2=\"" << left + pw << "\" y2=\"" << y
         << "\" stroke=\"#ddd\"/><text x=\"" << left - 6 << "\" y=\"" << y + 4 << "\" text-anchor=\"end\">"
