@@ -322,6 +322,7 @@ void Coordinator::HandleResults() {
     const transport::EvalResultMsg& m = r.data;
     auto rit = requests_.find(m.request_id);
     if (rit == requests_.end()) continue;  // late, duplicate, or from before a restart: ignore
+    if (rit->second.worker != m.worker_id) continue;  // not from the worker it was sent to
     const Request req = rit->second;
     if (m.status == transport::EvalStatusCode::kHandedBack) {
       LoseRequest(req, false);

@@ -291,6 +291,43 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
   EXPECT_GT(workers.at("w1").evaluated, 0u);  // w1 worked too, and w0's listener never saw it
 }
 
+TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
+  // Every genuine result is replayed twice with garbage metrics (a duplicate, arriving late), and
+  // forged results with unknown request ids are sprayed while the job runs. The job's outcome
+  // must still equal the in-process run.
+  System sys("duplicates");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  transport::Domain d(sys.domain());
+  transport::Reader<transport::EvalResultMsg> tap(d);
+  transport::Writer<transport::EvalResultMsg> forger(d);
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s));
+  ASSERT_TRUE(forger.WaitForReaders(1, 20s));
+  const std::string spec = harness::QuickJob(12, 6, 5, 31);
+  const std::string id = c.Submit(spec);
+  size_t replayed = 0;
+  uint64_t forged_id = 1;
+  const auto end = c.WaitForEnd(id, 120s, [&] {
+    for (auto& r : tap.Take()) {
+      if (!r.valid || r.data.worker_id == "forger") continue;
+      transport::EvalResultMsg dup = r.data;
+      dup.worker_id = "forger";  // a different instance, same request id
+      for (auto& m : dup.metrics) m.f = -1e9;
+      forger.Write(dup);
+      forger.Write(dup);
+      ++replayed;
+      transport::EvalResultMsg fake = dup;
+      fake.request_id = forged_id++;
+      forger.Write(fake);
+    }
+  });
+  ASSERT_TRUE(end.has_value());
+  EXPECT_GT(replayed, 0u);
+  ExpectSameAsReference(*c.Result(id), harness::Reference(spec));
+}
+
 TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   // Talk to a worker directly: a request whose parameter block is malformed.
   System sys("failed");
