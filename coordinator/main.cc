@@ -1,8 +1,6 @@
 // coordinator: runs tuning jobs and distributes their evaluations to workers over DDS.
 #include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
-#include <atomic>
 #include <thread>
 
 #include "cli/dds_options.h"
@@ -23,20 +21,8 @@ int main(int argc, char** argv) {
   opt.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);
-  volatile std::sig_atomic_t* signalled = cli::InstallStopSignals();
-  try {
+  return cli::ServeUntilSignalled("coordinator", [&](const std::atomic<bool>& stop) {
     service::Coordinator coordinator(opt);
-    std::atomic<bool> stop{false};
-    std::thread watcher([&] {
-      while (!*signalled && !stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      stop = true;
-    });
     coordinator.Run(stop);
-    stop = true;
-    watcher.join();
-  } catch (const std::exception& e) {
-    spdlog::critical("coordinator: {}", e.what());
-    return 1;
-  }
-  return 0;
+  });
 }

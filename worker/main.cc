@@ -1,8 +1,6 @@
 // worker: evaluates candidates for the coordinator on a pool of threads.
 #include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
-#include <atomic>
 #include <thread>
 
 #include "cli/dds_options.h"
@@ -20,20 +18,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);
-  volatile std::sig_atomic_t* signalled = cli::InstallStopSignals();
-  try {
+  return cli::ServeUntilSignalled("worker", [&](const std::atomic<bool>& stop) {
     service::Worker worker(opt);
-    std::atomic<bool> stop{false};
-    std::thread watcher([&] {
-      while (!*signalled && !stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      stop = true;
-    });
     worker.Run(stop);
-    stop = true;
-    watcher.join();
-  } catch (const std::exception& e) {
-    spdlog::critical("worker: {}", e.what());
-    return 1;
-  }
-  return 0;
+  });
 }

@@ -9,4 +9,5 @@ configure_file(${CMAKE_CURRENT_BINARY_DIR}/gen/cli/loopback_profile.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/gen/cli/loopback_profile.h @ONLY)
 add_library(cli dds_options.cc)
 target_include_directories(cli PUBLIC ${PROJECT_SOURCE_DIR}/services PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
-target_link_libraries(cli PUBLIC transport CLI11::CLI11)
+find_package(spdlog REQUIRED)
+target_link_libraries(cli PUBLIC transport CLI11::CLI11 PRIVATE spdlog::spdlog Threads::Threads)

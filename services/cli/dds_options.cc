@@ -1,6 +1,10 @@
 #include "cli/dds_options.h"
 
+#include <spdlog/spdlog.h>
+
+#include <chrono>
 #include <cstdlib>
+#include <thread>
 
 #include "cli/loopback_profile.h"
 #include "transport/bus.h"
@@ -33,13 +37,28 @@ void ApplyDdsOptions(const DdsOptions& o) {
   }
 }
 
-volatile std::sig_atomic_t* InstallStopSignals() {
+int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve) {
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  return &g_stop;
+  std::atomic<bool> stop{false};
+  // The handler only sets a flag; this thread turns it into the atomic the service loop polls.
+  std::thread watcher([&] {
+    while (!g_stop && !stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stop = true;
+  });
+  int rc = 0;
+  try {
+    serve(stop);
+  } catch (const std::exception& e) {
+    spdlog::critical("{}: {}", program, e.what());
+    rc = 1;
+  }
+  stop = true;
+  watcher.join();
+  return rc;
 }
 
 }  // namespace cli

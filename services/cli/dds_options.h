@@ -4,7 +4,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <csignal>
+#include <functional>
 #include <cstdint>
 #include <string>
 
@@ -21,7 +23,7 @@ void ApplyDdsOptions(const DdsOptions& o);
 // The built-in loopback profile (deploy/cyclonedds-loopback.xml).
 const char* LoopbackProfileXml();
 
-// SIGINT and SIGTERM set the returned flag.
-volatile std::sig_atomic_t* InstallStopSignals();
+// Runs `serve(stop)` until SIGINT or SIGTERM sets `stop`; returns 1 (after logging) if it threw.
+int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve);
 
 }  // namespace cli

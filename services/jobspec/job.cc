@@ -132,7 +132,7 @@ void PutMembers(const std::vector<optim::Member>& ms, google::protobuf::Repeated
   for (const auto& m : ms) {
     x->Add(m.x.begin(), m.x.end());
     f->Add(m.eval.f);
-    // The status is folded into the violation's sign bit-free encoding: failed is -1.
+    // A failed evaluation is stored as violation -1 (a real violation is never negative).
     v->Add(m.eval.status == optim::EvalStatus::kFailed ? -1.0 : m.eval.violation);
   }
 }

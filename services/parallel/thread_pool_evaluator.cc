@@ -26,7 +26,6 @@ void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   next_ = 0;
   total_ = n;
   finished_ = 0;
-  ++epoch_;
   cv_.notify_all();
   done_cv_.wait(lock, [&] { return finished_ == total_; });
   job_ = nullptr;

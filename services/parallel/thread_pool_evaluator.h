@@ -30,7 +30,6 @@ class ThreadPool {
   std::vector<std::thread> workers_;
   const std::function<void(int)>* job_ = nullptr;
   int next_ = 0, total_ = 0, finished_ = 0;
-  unsigned long epoch_ = 0;
   bool stop_ = false;
 };
 

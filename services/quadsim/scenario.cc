@@ -6,15 +6,11 @@
 #include <stdexcept>
 
 #include "quadsim/detmath.h"
+#include "quadsim/validate.h"
 
 namespace quadsim {
 namespace {
 
-[[noreturn]] void Fail(const std::string& field, const std::string& what, double value) {
-  std::ostringstream os;
-  os << field << " " << what << ", got " << value;
-  throw std::invalid_argument(os.str());
-}
 
 // A uniform double in (0, 1] from the top 53 bits: portable, unlike std::uniform_real_distribution.
 double Uniform01(std::mt19937_64& rng) {
@@ -26,43 +22,43 @@ double Uniform01(std::mt19937_64& rng) {
 int Scenario::NumSteps() const { return static_cast<int>(std::llround(t_final_s / dt_s)); }
 
 void Scenario::Validate() const {
-  if (!std::isfinite(dt_s) || !(dt_s > 0)) Fail("scenario.dt_s", "must be positive", dt_s);
+  if (!std::isfinite(dt_s) || !(dt_s > 0)) FailField("scenario.dt_s", "must be positive", dt_s);
   if (!std::isfinite(t_final_s) || !(t_final_s > 0)) {
-    Fail("scenario.t_final_s", "must be positive", t_final_s);
+    FailField("scenario.t_final_s", "must be positive", t_final_s);
   }
   if (t_final_s / dt_s > 5e7) {
-    Fail("scenario.t_final_s", "needs more than 5e7 steps at this dt_s; shorten it", t_final_s);
+    FailField("scenario.t_final_s", "needs more than 5e7 steps at this dt_s; shorten it", t_final_s);
   }
-  if (NumSteps() < 1) Fail("scenario.t_final_s", "must be at least one step dt_s", t_final_s);
+  if (NumSteps() < 1) FailField("scenario.t_final_s", "must be at least one step dt_s", t_final_s);
   trajectory.Validate();
   plant.Validate();
   controller.Validate();
   for (size_t i = 0; i < wind.size(); ++i) {
     const std::string f = "scenario.wind[" + std::to_string(i) + "]";
-    if (!std::isfinite(wind[i].start_s)) Fail(f + ".start_s", "must be finite", wind[i].start_s);
+    if (!std::isfinite(wind[i].start_s)) FailField(f + ".start_s", "must be finite", wind[i].start_s);
     if (!std::isfinite(wind[i].duration_s) || wind[i].duration_s < 0) {
-      Fail(f + ".duration_s", "must be >= 0", wind[i].duration_s);
+      FailField(f + ".duration_s", "must be >= 0", wind[i].duration_s);
     }
     for (int k = 0; k < 3; ++k) {
-      if (!std::isfinite(wind[i].force_W[k])) Fail(f + ".force_W", "must be finite", wind[i].force_W[k]);
-      if (!std::isfinite(wind[i].torque_B[k])) Fail(f + ".torque_B", "must be finite", wind[i].torque_B[k]);
+      if (!std::isfinite(wind[i].force_W[k])) FailField(f + ".force_W", "must be finite", wind[i].force_W[k]);
+      if (!std::isfinite(wind[i].torque_B[k])) FailField(f + ".torque_B", "must be finite", wind[i].torque_B[k]);
     }
   }
-  if (wind.size() > 30000) Fail("scenario.wind", "has too many pulses", static_cast<double>(wind.size()));
+  if (wind.size() > 30000) FailField("scenario.wind", "has too many pulses", static_cast<double>(wind.size()));
   const double sigmas[4] = {noise.position_m, noise.velocity_m_s, noise.angle_rad, noise.rate_rad_s};
   const char* names[4] = {"position_m", "velocity_m_s", "angle_rad", "rate_rad_s"};
   for (int i = 0; i < 4; ++i) {
     if (!std::isfinite(sigmas[i]) || sigmas[i] < 0) {
-      Fail(std::string("scenario.noise.") + names[i], "must be >= 0", sigmas[i]);
+      FailField(std::string("scenario.noise.") + names[i], "must be >= 0", sigmas[i]);
     }
   }
   for (int i = 0; i < 6; ++i) {
     if (!std::isfinite(weights.itae[i]) || weights.itae[i] < 0) {
-      Fail("scenario.weights.itae[" + std::to_string(i) + "]", "must be >= 0", weights.itae[i]);
+      FailField("scenario.weights.itae[" + std::to_string(i) + "]", "must be >= 0", weights.itae[i]);
     }
   }
   if (!std::isfinite(weights.energy) || weights.energy < 0) {
-    Fail("scenario.weights.energy", "must be >= 0", weights.energy);
+    FailField("scenario.weights.energy", "must be >= 0", weights.energy);
   }
 }
 

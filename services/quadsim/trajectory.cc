@@ -6,18 +6,14 @@
 #include <stdexcept>
 
 #include "quadsim/detmath.h"
+#include "quadsim/validate.h"
 
 namespace quadsim {
 namespace {
 
-[[noreturn]] void Fail(const std::string& field, const std::string& what, double value) {
-  std::ostringstream os;
-  os << field << " " << what << ", got " << value;
-  throw std::invalid_argument(os.str());
-}
 
 void RequireFinite(const std::string& field, double v) {
-  if (!std::isfinite(v)) Fail(field, "must be finite", v);
+  if (!std::isfinite(v)) FailField(field, "must be finite", v);
 }
 
 constexpr double kPi = 3.14159265358979323846;
@@ -37,7 +33,7 @@ void AxisReference::Validate(const std::string& field) const {
     RequireFinite(f + ".t_s", waypoints[i].t_s);
     RequireFinite(f + ".value", waypoints[i].value);
     if (i > 0 && !(waypoints[i].t_s > waypoints[i - 1].t_s)) {
-      Fail(f + ".t_s", "must be later than the previous waypoint's " +
+      FailField(f + ".t_s", "must be later than the previous waypoint's " +
                            std::to_string(waypoints[i - 1].t_s),
            waypoints[i].t_s);
     }

@@ -240,9 +240,9 @@ void Coordinator::HandleWorkers() {
     if (r.state == transport::InstanceState::kAlive) continue;
     auto it = workers_.find(id);
     if (it == workers_.end()) continue;
-    // Cyclone disposes the instances of a writer whose participant's lease expired, so the
-    // instance state alone does not tell a crash from a clean exit; the leaving announcement does.
-    const bool clean = it->second.leaving;
+    // A worker that leaves cleanly announces it (capacity 0) and disposes its presence; one that
+    // dies shows up as "no writers" when its lease expires.
+    const bool clean = it->second.leaving || r.state == transport::InstanceState::kDisposed;
     spdlog::warn("worker {} left ({}); reassigning its {} requests", id, clean ? "clean exit" : "lost, lease expired",
                  it->second.in_flight);
     std::vector<Request> lost;

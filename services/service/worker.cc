@@ -74,23 +74,8 @@ void Worker::Run(const std::atomic<bool>& stop) {
   }
   cv_.notify_all();
   HandleRequests();  // anything that arrived meanwhile is handed back too
-  for (auto& [req, job] : unstarted) {
-    transport::EvalResultMsg m;
-    m.worker_id = options_.worker_id;
-    m.request_id = req.request_id;
-    m.job_id = req.job_id;
-    m.generation = req.generation;
-    m.status = transport::EvalStatusCode::kHandedBack;
-    Reply(std::move(m));
-  }
-  for (auto& p : waiting_for_spec_) {
-    transport::EvalResultMsg m;
-    m.worker_id = options_.worker_id;
-    m.request_id = p.req.request_id;
-    m.job_id = p.req.job_id;
-    m.status = transport::EvalStatusCode::kHandedBack;
-    Reply(std::move(m));
-  }
+  for (auto& [req, job] : unstarted) Reply(ReplyTo(req, transport::EvalStatusCode::kHandedBack));
+  for (auto& p : waiting_for_spec_) Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
   for (auto& t : pool_) t.join();
   pool_.clear();
   spdlog::info("worker {} handed back {} requests and leaves", options_.worker_id,
@@ -138,24 +123,13 @@ void Worker::HandleRequests() {
           return;
         }
       }
-      transport::EvalResultMsg m;
-      m.worker_id = options_.worker_id;
-      m.request_id = p.req.request_id;
-      m.job_id = p.req.job_id;
-      m.status = transport::EvalStatusCode::kHandedBack;
-      Reply(std::move(m));
+      Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
       return;
     }
     auto rej = rejected_specs_.find(p.req.job_id);
     const bool expired = std::chrono::steady_clock::now() - p.arrived > options_.spec_wait;
     if (rej != rejected_specs_.end() || expired) {
-      transport::EvalResultMsg m;
-      m.worker_id = options_.worker_id;
-      m.request_id = p.req.request_id;
-      m.job_id = p.req.job_id;
-      m.generation = p.req.generation;
-      m.index = p.req.index;
-      m.status = transport::EvalStatusCode::kFailed;
+      transport::EvalResultMsg m = ReplyTo(p.req, transport::EvalStatusCode::kFailed);
       m.error = rej != rejected_specs_.end() ? rej->second : "job specification never arrived";
       Reply(std::move(m));
       return;
@@ -185,12 +159,7 @@ void Worker::Loop() {
 
 void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job) {
   const auto t0 = std::chrono::steady_clock::now();
-  transport::EvalResultMsg m;
-  m.worker_id = options_.worker_id;
-  m.request_id = req.request_id;
-  m.job_id = req.job_id;
-  m.generation = req.generation;
-  m.index = req.index;
+  transport::EvalResultMsg m = ReplyTo(req, transport::EvalStatusCode::kOk);
   try {
     if (req.params.size() != req.index.size() * quadsim::kNumParams) {
       throw std::invalid_argument("request carries " + std::to_string(req.params.size()) + " parameters for " +
@@ -207,7 +176,6 @@ void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<cons
       const std::vector<quadsim::Metrics> r = quadsim::EvaluateBatch(*job->prepared[s], params);
       for (size_t i = 0; i < r.size(); ++i) m.metrics[i * n_scen + s] = FromMetrics(r[i]);
     }
-    m.status = transport::EvalStatusCode::kOk;
   } catch (const std::exception& e) {
     m.metrics.clear();
     m.status = transport::EvalStatusCode::kFailed;
@@ -215,6 +183,17 @@ void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<cons
   }
   m.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Reply(std::move(m));
+}
+
+transport::EvalResultMsg Worker::ReplyTo(const transport::EvalRequestMsg& req, transport::EvalStatusCode status) const {
+  transport::EvalResultMsg m;
+  m.worker_id = options_.worker_id;
+  m.request_id = req.request_id;
+  m.job_id = req.job_id;
+  m.generation = req.generation;
+  m.index = req.index;
+  m.status = status;
+  return m;
 }
 
 void Worker::Reply(transport::EvalResultMsg&& m) {

@@ -51,6 +51,7 @@ class Worker {
   void HandleRequests();
   void Loop();
   void Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job);
+  transport::EvalResultMsg ReplyTo(const transport::EvalRequestMsg& req, transport::EvalStatusCode status) const;
   void Reply(transport::EvalResultMsg&& m);
 
   WorkerOptions options_;

@@ -2,6 +2,7 @@
 
 #include <dds/dds.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
@@ -18,6 +19,15 @@ int32_t Check(dds_return_t rc, const char* what) {
 }
 
 dds_duration_t ToDds(Millis ms) { return DDS_MSECS(ms.count()); }
+
+// Destructors cannot throw; a failed delete is still reported.
+void DeleteEntity(dds_entity_t e, const char* what) {
+  if (e <= 0) return;
+  const dds_return_t rc = dds_delete(e);
+  if (rc < 0 && rc != DDS_RETCODE_ALREADY_DELETED) {
+    std::fprintf(stderr, "transport: dds_delete(%s): %s\n", what, dds_strretcode(rc));
+  }
+}
 
 // ---- QoS per topic (docs/service.md explains each choice) ----------------------------------
 
@@ -43,8 +53,10 @@ QosPtr MakeQos(Kind kind) {
     dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
     dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
   }
-  // A clean exit disposes what the writer published; a crash leaves it to the lease.
-  dds_qset_writer_data_lifecycle(q.get(), true);
+  // Instances are disposed explicitly (a worker leaving, a job ending). Without auto-dispose, a
+  // writer lost with its participant's lease shows up as NOT_ALIVE_NO_WRITERS, so readers can
+  // tell a crash from a clean exit.
+  dds_qset_writer_data_lifecycle(q.get(), false);
   return q;
 }
 
@@ -456,9 +468,7 @@ Domain::Domain(uint32_t domain_id) {
   participant_ = Check(dds_create_participant(domain_id, nullptr, nullptr), "dds_create_participant");
 }
 
-Domain::~Domain() {
-  if (participant_ > 0) dds_delete(participant_);
-}
+Domain::~Domain() { DeleteEntity(participant_, "participant"); }
 
 int32_t Domain::TopicFor(const char* name, const void* descriptor, const void* qos) {
   auto it = topics_.find(name);
@@ -480,7 +490,7 @@ Writer<M>::Writer(Domain& domain, const std::string& partition) {
 
 template <class M>
 Writer<M>::~Writer() {
-  if (publisher_ > 0) dds_delete(publisher_);
+  DeleteEntity(publisher_, "publisher");
 }
 
 template <class M>
@@ -530,7 +540,7 @@ Reader<M>::Reader(Domain& domain, const std::string& partition) {
 
 template <class M>
 Reader<M>::~Reader() {
-  if (subscriber_ > 0) dds_delete(subscriber_);
+  DeleteEntity(subscriber_, "subscriber");
 }
 
 template <class M>
@@ -575,18 +585,14 @@ bool Reader<M>::WaitForHistory(Millis timeout) const {
 Guard::Guard(Domain& domain) {
   guard_ = Check(dds_create_guardcondition(domain.participant()), "dds_create_guardcondition");
 }
-Guard::~Guard() {
-  if (guard_ > 0) dds_delete(guard_);
-}
+Guard::~Guard() { DeleteEntity(guard_, "guard condition"); }
 void Guard::Trigger() { Check(dds_set_guardcondition(guard_, true), "dds_set_guardcondition"); }
 void Guard::Reset() { Check(dds_set_guardcondition(guard_, false), "dds_set_guardcondition"); }
 
 WaitSet::WaitSet(Domain& domain) {
   waitset_ = Check(dds_create_waitset(domain.participant()), "dds_create_waitset");
 }
-WaitSet::~WaitSet() {
-  if (waitset_ > 0) dds_delete(waitset_);
-}
+WaitSet::~WaitSet() { DeleteEntity(waitset_, "waitset"); }
 void WaitSet::Attach(int32_t condition) {
   Check(dds_waitset_attach(waitset_, condition, condition), "dds_waitset_attach");
 }

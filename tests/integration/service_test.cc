@@ -31,6 +31,15 @@ void ExpectSameAsReference(const transport::JobResultMsg& r, const optim::RunRes
   }
 }
 
+bool WaitForGeneration(service::Client& c, const std::string& id, uint32_t generation) {
+  return c.WaitUntil(
+      [&] {
+        auto p = c.Progress(id);
+        return p && p->generation >= generation;
+      },
+      60s);
+}
+
 transport::JobResultMsg RunToEnd(service::Client& c, const std::string& id, std::chrono::milliseconds limit = 120s) {
   const auto end = c.WaitForEnd(id, limit);
   EXPECT_TRUE(end.has_value());
@@ -99,12 +108,7 @@ TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
   ASSERT_TRUE(c.Connect(20s));
   const std::string spec = harness::QuickJob(16, 12, 30, 5, "pso");
   const std::string id = c.Submit(spec);
-  ASSERT_TRUE(c.WaitUntil(
-      [&] {
-        auto p = c.Progress(id);
-        return p && p->generation >= 2;
-      },
-      60s))
+  ASSERT_TRUE(WaitForGeneration(c, id, 2))
       << coord->Log();
   victim->Signal(SIGKILL);
   const auto r = RunToEnd(c, id, 180s);
@@ -122,12 +126,7 @@ TEST(Service, WorkerStoppedWithSigtermHandsBackAndExitsCleanly) {
   ASSERT_TRUE(c.Connect(20s));
   const std::string spec = harness::QuickJob(16, 10, 30, 8);
   const std::string id = c.Submit(spec);
-  ASSERT_TRUE(c.WaitUntil(
-      [&] {
-        auto p = c.Progress(id);
-        return p && p->generation >= 2;
-      },
-      60s));
+  ASSERT_TRUE(WaitForGeneration(c, id, 2));
   leaving->Signal(SIGTERM);
   EXPECT_EQ(leaving->Wait(30s), 0) << leaving->Log();
   const auto r = RunToEnd(c, id, 180s);
@@ -191,12 +190,7 @@ TEST(Service, CancelStopsAJob) {
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   const std::string id = c.Submit(harness::QuickJob(8, 500, 10, 4));
-  ASSERT_TRUE(c.WaitUntil(
-      [&] {
-        auto p = c.Progress(id);
-        return p && p->generation >= 1;
-      },
-      60s));
+  ASSERT_TRUE(WaitForGeneration(c, id, 1));
   c.Cancel(id);
   const auto r = RunToEnd(c, id, 30s);
   EXPECT_EQ(r.state, JobState::kCancelled);
@@ -236,12 +230,7 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
     service::Client c(sys.domain());
     ASSERT_TRUE(c.Connect(20s));
     id = c.Submit(spec);
-    ASSERT_TRUE(c.WaitUntil(
-        [&] {
-          auto p = c.Progress(id);
-          return p && p->generation >= 3;
-        },
-        60s));
+    ASSERT_TRUE(WaitForGeneration(c, id, 3));
     coord->Signal(SIGKILL);
     coord->Wait(10s);
   }

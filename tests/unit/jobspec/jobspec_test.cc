@@ -2,20 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include "../test_util.h"
+
 #include <filesystem>
 
 namespace jobspec {
 namespace {
 
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using testutil::ErrorOf;
 
 tuning::TuningJob FromText(const std::string& text) { return ToTuningJob(ParseJobText(text, "job.textproto")); }
 

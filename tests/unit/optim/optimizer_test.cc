@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../test_util.h"
+
 #include <cmath>
 #include <cstring>
 
@@ -116,15 +118,7 @@ TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
   }
 }
 
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using testutil::ErrorOf;
 
 TEST(Optimizer, InvalidConfigurationIsRejectedNamingTheValue) {
   const Vector lo = {0, 0}, hi = {1, 1};
@@ -216,7 +210,6 @@ TEST(Optimizer, CandidatesStayInTheBoxAndPsoVelocitiesRespectVmax) {
     OptimizerOptions o = Options(a, 4, 30, 40);
     o.pso_v_max = 0.7;
     Optimizer opt(o, c.Lower(), c.Upper());
-    bool contracted = false;
     while (!opt.Finished()) {
       const Box box = opt.box();
       const std::vector<Vector> batch = opt.Ask();
@@ -226,8 +219,7 @@ TEST(Optimizer, CandidatesStayInTheBoxAndPsoVelocitiesRespectVmax) {
           ASSERT_LE(x[d], box.upper[d]);
         }
       }
-      const GenerationStats s = opt.Tell(ev.Evaluate(batch));
-      contracted = contracted || s.box_contracted;
+      opt.Tell(ev.Evaluate(batch));
       if (a == Algorithm::kPso) {
         for (const Vector& v : opt.Save().velocities) {
           for (double vd : v) ASSERT_LE(std::abs(vd), 0.7);
@@ -237,7 +229,6 @@ TEST(Optimizer, CandidatesStayInTheBoxAndPsoVelocitiesRespectVmax) {
     const Member* best = opt.Best();
     EXPECT_TRUE(best->eval.Feasible()) << AlgorithmName(a);
     EXPECT_LE(best->x[0] + best->x[1], 1.0 + 1e-12);
-    (void)contracted;
   }
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../test_util.h"
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -180,15 +182,7 @@ TEST(Evaluate, ControlPeriodIsAnOption) {
   EXPECT_NE(EvaluateOne(*Prepare(sc), DocumentedParams()).f, m.f);
 }
 
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using testutil::ErrorOf;
 
 TEST(Evaluate, InvalidInputIsRejectedNamingFieldAndValue) {
   Scenario sc = PresetScenario("helical");
