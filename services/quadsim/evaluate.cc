@@ -87,6 +87,8 @@ std::vector<Metrics> EvaluateBatchWith(const char* variant, const PreparedScenar
 }
 
 std::vector<Metrics> EvaluateBatch(const PreparedScenario& ps, const std::vector<Params>& params) {
+  // A lone candidate would leave three lanes idle; the scalar path gives the same bits sooner.
+  if (params.size() == 1) return {EvaluateScalar(ps, params.front())};
   return RunChunks(PickChunkFn(nullptr), ps, params);
 }
 
