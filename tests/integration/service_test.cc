@@ -167,15 +167,15 @@ TEST(Service, TwoClientsThreeConcurrentJobsNoCrossTalk) {
   service::Client b(sys.domain(), "client-b");
   ASSERT_TRUE(a.Connect(20s));
   ASSERT_TRUE(b.Connect(20s));
-  const std::string s1 = harness::QuickJob(12, 6, 4, 21, "dgwoa");
-  const std::string s2 = harness::QuickJob(12, 6, 4, 22, "gwo");
-  const std::string s3 = harness::QuickJob(8, 8, 4, 23, "pso");
+  const std::string s1 = harness::QuickJob(12, 15, 10, 21, "dgwoa");
+  const std::string s2 = harness::QuickJob(12, 15, 10, 22, "gwo");
+  const std::string s3 = harness::QuickJob(8, 20, 10, 23, "pso");
   const std::string id1 = a.Submit(s1), id2 = a.Submit(s2), id3 = b.Submit(s3);
   // All three run at once: each gets generations before any finishes.
   bool overlapped = false;
   const auto r3 = b.WaitForEnd(id3, 120s, [&] {
     auto p1 = b.Progress(id1), p2 = b.Progress(id2), p3 = b.Progress(id3);
-    if (p1 && p2 && p3 && p1->generation < 6 && p2->generation < 6 && p3->generation < 8) overlapped = true;
+    if (p1 && p2 && p3 && p1->generation < 15 && p2->generation < 15 && p3->generation < 20) overlapped = true;
   });
   EXPECT_TRUE(overlapped);
   ExpectSameAsReference(RunToEnd(a, id1), harness::Reference(s1));
