@@ -16,8 +16,10 @@ WORK=$(mktemp -d)
 HOSTS="h1 h2 h3"
 cleanup() {
   set +e
-  for p in $(jobs -p); do kill -9 "$p" 2>/dev/null; done
-  wait 2>/dev/null
+  for p in $(jobs -p); do kill -TERM "$p" 2>/dev/null; done
+  sleep 0.5
+  for p in $(jobs -p); do kill -KILL "$p" 2>/dev/null; done
+  { wait; } 2>/dev/null
   for h in $HOSTS; do ip netns del "$TAG-$h" 2>/dev/null; done
   ip netns del "$TAG-br" 2>/dev/null
   rm -rf "$WORK"
