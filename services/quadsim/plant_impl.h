@@ -38,10 +38,8 @@ struct LaneInput {
 // Spec §2: m v' = R_WB e3 ft - m g e3 - A v + f_w; eta' = T(eta) w;
 // I w' = -w x (I w) - Jr (w x e3) Omega_r + tau + tau_w.
 template <class T>
-QS_INLINE void Deriv(const PlantParams& pp, const PlantConsts& k, const LaneState<T>& x,
-                     const LaneInput<T>& u, LaneState<T>* dx) {
-  T sn[3], cs[3];
-  detmath::SinCosN<3>(&x.s[kPhi], sn, cs);
+QS_INLINE void DerivTrig(const PlantParams& pp, const PlantConsts& k, const LaneState<T>& x,
+                         const LaneInput<T>& u, const T* sn, const T* cs, LaneState<T>* dx) {
   const T sphi = sn[0], cphi = cs[0], sth = sn[1], cth = cs[1], spsi = sn[2], cpsi = cs[2];
   const double inv_m = k.inv_m;
   // R_WB e3, R = Rz(psi) Ry(theta) Rx(phi) (eq. 4 corrected).
@@ -69,12 +67,21 @@ QS_INLINE void Deriv(const PlantParams& pp, const PlantConsts& k, const LaneStat
   dx->s[kR] = (k.ixx_iyy * p * q + u.tau_z + u.tw[2]) * k.inv_izz;
 }
 
-// Classical RK4 with the input held over the step.
 template <class T>
-QS_INLINE void Rk4(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x, const LaneInput<T>& u,
-                   double dt) {
+QS_INLINE void Deriv(const PlantParams& pp, const PlantConsts& k, const LaneState<T>& x,
+                     const LaneInput<T>& u, LaneState<T>* dx) {
+  T sn[3], cs[3];
+  detmath::SinCosN<3>(&x.s[kPhi], sn, cs);
+  DerivTrig(pp, k, x, u, sn, cs, dx);
+}
+
+// Classical RK4 with the input held over the step. `sn0`, `cs0` are sin and cos of the current
+// angles (phi, theta, psi), which the caller has already computed.
+template <class T>
+QS_INLINE void Rk4Trig(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x, const LaneInput<T>& u,
+                       double dt, const T* sn0, const T* cs0) {
   LaneState<T> k1, k2, k3, k4, tmp;
-  Deriv(pp, kc, *x, u, &k1);
+  DerivTrig(pp, kc, *x, u, sn0, cs0, &k1);
   const double h2 = 0.5 * dt;
   for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + h2 * k1.s[i];
   Deriv(pp, kc, tmp, u, &k2);
@@ -86,6 +93,14 @@ QS_INLINE void Rk4(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x
   for (int i = 0; i < 12; ++i) {
     x->s[i] = x->s[i] + h6 * (k1.s[i] + 2.0 * k2.s[i] + 2.0 * k3.s[i] + k4.s[i]);
   }
+}
+
+template <class T>
+QS_INLINE void Rk4(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x, const LaneInput<T>& u,
+                   double dt) {
+  T sn[3], cs[3];
+  detmath::SinCosN<3>(&x->s[kPhi], sn, cs);
+  Rk4Trig(pp, kc, x, u, dt, sn, cs);
 }
 
 template <class T>

@@ -188,6 +188,10 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   for (int k = 0; k < n; ++k) {
     const double t = k * dt;
     const PreparedScenario::RefRow& r = ps.ref[k];
+    // sin and cos of the true angles: the first RK4 stage needs them, and without measurement
+    // noise the controller measures exactly these angles.
+    T sn_x[3], cs_x[3];
+    SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
 
     if (k % divider == 0) {
       const double* nz = noisy ? &ps.noise[static_cast<size_t>(k / divider) * 12] : kZeroNoise;
@@ -212,7 +216,14 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       for (int a = 0; a < 3; ++a) u[a] = r.acc[a] + u[a];
       // Attitude setpoints by small-angle inversion about the measured yaw, and thrust.
       T sn[3], cs[3];
-      SinCosN<3>(me, sn, cs);
+      if (noisy) {
+        SinCosN<3>(me, sn, cs);
+      } else {
+        for (int a = 0; a < 3; ++a) {
+          sn[a] = sn_x[a];
+          cs[a] = cs_x[a];
+        }
+      }
       const T sphi = sn[0], cphi = cs[0], sth = sn[1], cth = cs[1], spsi = sn[2], cpsi = cs[2];
       att_ref[1] = Clamp((u[0] * cpsi + u[1] * spsi) * inv_g, Splat<T>(-tilt), Splat<T>(tilt));
       att_ref[0] = Clamp((u[0] * spsi - u[1] * cpsi) * inv_g, Splat<T>(-tilt), Splat<T>(tilt));
@@ -240,8 +251,10 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     // Divergence (spec §6) on the true state at t_k.
     T e[3];
     for (int a = 0; a < 3; ++a) e[a] = r.pos[a] - x.s[a];
-    M finite = Abs(x.s[0]) <= 1e300;
-    for (int i = 1; i < 12; ++i) finite = finite & (Abs(x.s[i]) <= 1e300);
+    // x * 0 is 0 for a finite x and NaN otherwise: one comparison covers the twelve states.
+    T zeros = x.s[0] * 0.0;
+    for (int i = 1; i < 12; ++i) zeros = zeros + x.s[i] * 0.0;
+    const M finite = zeros == 0.0;
     const M upright = (Abs(x.s[kPhi]) <= kTiltLimit) & (Abs(x.s[kTheta]) <= kTiltLimit);
     const M near = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) <= 1e4;
     const M ok = finite & upright & near;
@@ -260,6 +273,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       // Park the dead lanes at rest so their arithmetic stays finite and cheap.
       for (int i = 0; i < 12; ++i) x.s[i] = Select(alive, x.s[i], Splat<T>(0.0));
       for (int c = 0; c < 6; ++c) integ[c] = Select(alive, integ[c], Splat<T>(0.0));
+      SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
     }
 
     // Objective integrals (eq. 29 and spec §6), rectangle rule on the true state.
@@ -307,7 +321,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       trace->push_back(row);
     }
 
-    Rk4<T>(pp, kc, &x, in, dt);
+    Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x);
   }
 
   const double t_f = n * dt;
