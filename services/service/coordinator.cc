@@ -460,9 +460,10 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   transport::JobSpecMsg key;
   key.job_id = j.id;
   specs_.Dispose(key);
-  spdlog::info("job {} {}: {} after {} generations, {} evaluations, best f {}", j.id,
-               transport::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
-               rec.has_best() ? rec.best_f() : NAN);
+  spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
+               "workers, best f {}",
+               j.id, transport::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
+               Elapsed(j), 1e3 * j.cost_per_candidate_s, rec.has_best() ? rec.best_f() : NAN);
 }
 
 void Coordinator::AdvanceJobs() {
