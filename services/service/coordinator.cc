@@ -460,6 +460,13 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   transport::JobSpecMsg key;
   key.job_id = j.id;
   specs_.Dispose(key);
+  // A finished job keeps its summary; its generation buffers go, and it leaves the dispatch rotation.
+  j.batch.clear();
+  j.full.clear();
+  j.slots.clear();
+  j.evals.clear();
+  job_order_.erase(std::remove(job_order_.begin(), job_order_.end(), j.id), job_order_.end());
+  if (rr_next_ >= job_order_.size()) rr_next_ = 0;
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
                "workers, best f {}",
                j.id, transport::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
@@ -469,7 +476,8 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
 void Coordinator::AdvanceJobs() {
   bool any_worker = false;
   for (const auto& [id, w] : workers_) any_worker = any_worker || w.matched;
-  for (const std::string& id : job_order_) {
+  const std::vector<std::string> order = job_order_;  // Finish() removes jobs from the rotation
+  for (const std::string& id : order) {
     Job& j = *jobs_[id];
     if (transport::IsTerminal(j.state)) continue;
     if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);
