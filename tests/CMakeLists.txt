@@ -51,3 +51,8 @@ if(TUNER_BUILD_SERVICE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/multihost_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
   set_tests_properties(MultiHost.NamespacesDiscoverAndAgree PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS integration)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  set(TUNER_TEST_LIBS store Threads::Threads)
+  tuner_unit_test(store_test unit/store/job_store_test.cc)
+endif()

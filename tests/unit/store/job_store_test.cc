@@ -1,0 +1,96 @@
+#include "store/job_store.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace store {
+namespace {
+
+std::string FreshPath(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / (name + "-" + std::to_string(::getpid()) + ".sqlite");
+  std::filesystem::remove(p);
+  std::filesystem::remove(p.string() + "-wal");
+  std::filesystem::remove(p.string() + "-shm");
+  return p.string();
+}
+
+TEST(JobStore, RecordsCheckpointsAndResultsAcrossReopening) {
+  const std::string path = FreshPath("store-roundtrip");
+  {
+    JobStore s(path);
+    EXPECT_TRUE(s.Insert("j1", "client", "spec one", 0, ""));
+    EXPECT_FALSE(s.Insert("j1", "other", "spec again", 0, ""));  // duplicate id
+    EXPECT_TRUE(s.Insert("j2", "client", "spec two", 0, ""));
+    s.Checkpoint("j1", 1, std::string("state\0one", 9), "rec1", 0.5);
+    s.Checkpoint("j1", 2, "state two", "rec2", 1.0);
+    s.SetState("j2", 4, "rejected: bad");
+    s.Finish("j2", 4, "rejected: bad", "", 0);
+  }
+  JobStore s(path);
+  const auto jobs = s.LoadAll();
+  ASSERT_EQ(jobs.size(), 2u);
+  EXPECT_EQ(jobs[0].job_id, "j1");
+  EXPECT_EQ(jobs[0].spec_text, "spec one");
+  EXPECT_EQ(jobs[0].client_id, "client");
+  EXPECT_EQ(jobs[0].checkpoint, "state two");
+  EXPECT_EQ(jobs[0].checkpoint_generation, 2);
+  EXPECT_EQ(jobs[0].generations, (std::vector<std::string>{"rec1", "rec2"}));
+  EXPECT_DOUBLE_EQ(jobs[0].elapsed_s, 1.0);
+  EXPECT_EQ(jobs[1].state, 4);
+  EXPECT_EQ(jobs[1].message, "rejected: bad");
+}
+
+TEST(JobStore, WriteBehindKeepsOrderAndFlushes) {
+  const std::string path = FreshPath("store-writebehind");
+  JobStore s(path);
+  ASSERT_TRUE(s.Insert("j", "c", "spec", 2, ""));
+  std::vector<std::string> errors;
+  {
+    WriteBehind w(s, [&](const std::string& e) { errors.push_back(e); });
+    for (int g = 1; g <= 50; ++g) {
+      w.Post([g](JobStore& st) {
+        const std::string n = std::to_string(g);
+        st.Checkpoint("j", g, std::string("state ").append(n), std::string("r").append(n), g);
+      });
+    }
+    w.Post([](JobStore& st) { st.Finish("j", 3, "generations", "result bytes", 50); });
+    w.Flush();
+    const auto jobs = s.LoadAll();
+    ASSERT_EQ(jobs.size(), 1u);
+    EXPECT_EQ(jobs[0].checkpoint, "state 50");
+    EXPECT_EQ(jobs[0].generations.size(), 50u);
+    EXPECT_EQ(jobs[0].generations.back(), "r50");
+    EXPECT_EQ(jobs[0].result, "result bytes");
+    EXPECT_EQ(jobs[0].state, 3);
+    w.Post([](JobStore&) { throw std::runtime_error("disk full"); });
+  }  // the destructor drains the queue
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0], "disk full");
+}
+
+TEST(JobStore, ResumeSeesOnlyGenerationsUpToTheCheckpoint) {
+  // A record written after the last checkpoint (not possible through Checkpoint, but a store
+  // edited by hand or a future writer) must not be replayed ahead of the optimiser state.
+  const std::string path = FreshPath("store-upto");
+  JobStore s(path);
+  ASSERT_TRUE(s.Insert("j", "c", "spec", 2, ""));
+  s.Checkpoint("j", 1, "s1", "r1", 0.1);
+  s.Checkpoint("j", 2, "s2", "r2", 0.2);
+  s.Checkpoint("j", 1, "s1 again", "r1", 0.1);
+  const auto jobs = s.LoadAll();
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].generations, std::vector<std::string>{"r1"});
+}
+
+TEST(JobStore, UnopenablePathIsAClearError) {
+  try {
+    JobStore s("/nonexistent-dir/x/jobs.sqlite");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x/jobs.sqlite"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace store
