@@ -220,7 +220,8 @@ int main(int argc, char** argv) {
         c.log_y = true;
         for (const auto& r : rows) {
           if (r.problem != pname) continue;
-          report::Series s{r.algorithm};
+          report::Series s;
+          s.name = r.algorithm;
           size_t len = 0;
           for (const auto& cv : r.curves) len = std::max(len, cv.size());
           for (size_t g = 0; g < len; ++g) {

@@ -1,6 +1,7 @@
 // tunectl: the command-line client of the tuning service.
 #include <CLI/CLI.hpp>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -84,7 +85,10 @@ void WriteParams(const transport::JobResultMsg& r, const std::string& path) {
 }
 
 void WriteConvergencePlot(const transport::JobResultMsg& r, const std::string& path) {
-  report::Series best{"best f"}, mean{"mean f of the generation", {}, {}, true};
+  report::Series best, mean;
+  best.name = "best f";
+  mean.name = "mean f of the generation";
+  mean.dashed = true;
   for (const auto& h : r.history) {
     best.x.push_back(h.generation);
     best.y.push_back(h.best_f);
@@ -153,6 +157,8 @@ std::filesystem::path SelfDir() { return std::filesystem::read_symlink("/proc/se
 pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
   const pid_t pid = fork();
   if (pid == 0) {
+    // The local system lives as long as this tunectl: if it is killed, its children are stopped.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
     FILE* f = std::fopen(log.c_str(), "a");
     if (f) {
       dup2(fileno(f), 1);

@@ -259,7 +259,10 @@ void Coordinator::HandleWorkers() {
     workers_.erase(it);
   }
   for (auto& [id, w] : workers_) {
-    if (!w.matched && w.writer->MatchedReaders() > 0) w.matched = true;
+    if (!w.matched && w.writer->MatchedReaders() > 0) {
+      w.matched = true;
+      PublishWorkers(true);
+    }
   }
 }
 
@@ -268,6 +271,7 @@ void Coordinator::PublishWorkers(bool force) {
   if (!force && now - last_worker_publish_ < std::chrono::milliseconds(500)) return;
   last_worker_publish_ = now;
   for (const auto& [id, w] : workers_) {
+    if (!w.matched) continue;  // listed once requests can reach it
     transport::WorkerStatusMsg m;
     m.worker_id = id;
     m.host = w.info.host;

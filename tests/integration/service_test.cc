@@ -76,10 +76,12 @@ TEST(Service, SubmitWatchAndResult) {
   EXPECT_NE(r->metrics_json.find("\"itae\""), std::string::npos);
   ExpectSameAsReference(*r, harness::Reference(spec));
   // Both workers took part.
-  c.Poll(600ms);
-  const auto workers = c.Workers();
-  ASSERT_EQ(workers.size(), 2u);
-  for (const auto& [wid, w] : workers) EXPECT_GT(w.evaluated, 0u) << wid;
+  EXPECT_TRUE(c.WaitUntil(
+      [&] {
+        const auto workers = c.Workers();
+        return workers.size() == 2 && workers.begin()->second.evaluated > 0 && workers.rbegin()->second.evaluated > 0;
+      },
+      10s));
 }
 
 TEST(Service, IdenticalResultsWithOneTwoAndFourWorkers) {
@@ -258,7 +260,7 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
   ASSERT_TRUE(c.Connect(20s));
   ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s));
   ASSERT_TRUE(in_w0.WaitForWriters(1, 20s));
-  const std::string id = c.Submit(harness::QuickJob(16, 4, 5, 12));
+  const std::string id = c.Submit(harness::QuickJob(16, 6, 20, 12));
   size_t seen_w0 = 0, seen_ghost = 0, foreign = 0;
   const auto end = c.WaitForEnd(id, 120s, [&] {
     for (const auto& r : in_w0.Take()) {
@@ -274,10 +276,13 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
   EXPECT_GT(seen_w0, 0u);
   EXPECT_EQ(foreign, 0u);
   EXPECT_EQ(seen_ghost, 0u);
-  c.Poll(600ms);
-  const auto workers = c.Workers();
-  ASSERT_EQ(workers.count("w1"), 1u);
-  EXPECT_GT(workers.at("w1").evaluated, 0u);  // w1 worked too, and w0's listener never saw it
+  // w1 worked too, and w0's listener never saw its requests.
+  EXPECT_TRUE(c.WaitUntil(
+      [&] {
+        const auto workers = c.Workers();
+        return workers.count("w1") == 1 && workers.at("w1").evaluated > 0;
+      },
+      10s));
 }
 
 TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
