@@ -86,8 +86,8 @@ void WriteParams(const transport::JobResultMsg& r, const std::string& path) {
 
 void WriteConvergencePlot(const transport::JobResultMsg& r, const std::string& path) {
   report::Series best, mean;
-  best.name = "best f";
-  mean.name = "mean f of the generation";
+  best.name = "best so far";
+  mean.name = "generation mean";
   mean.dashed = true;
   for (const auto& h : r.history) {
     best.x.push_back(h.generation);
