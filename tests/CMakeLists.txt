@@ -56,3 +56,8 @@ if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS store Threads::Threads)
   tuner_unit_test(store_test unit/store/job_store_test.cc)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  set(TUNER_TEST_LIBS transport cli)
+  tuner_unit_test(transport_test unit/transport/bus_test.cc)
+endif()

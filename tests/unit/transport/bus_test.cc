@@ -1,0 +1,148 @@
+#include "transport/bus.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "cli/dds_options.h"
+
+namespace transport {
+namespace {
+
+using namespace std::chrono_literals;
+
+uint32_t PrivateDomain() {
+  cli::ApplyDdsOptions(cli::DdsOptions{});
+  return 10 + (static_cast<uint32_t>(getpid()) * 11u) % 200u;
+}
+
+template <class M>
+std::vector<Received<M>> TakeWithin(Reader<M>& r, std::chrono::milliseconds timeout, size_t want = 1) {
+  std::vector<Received<M>> got;
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (got.size() < want && std::chrono::steady_clock::now() < end) {
+    for (auto& x : r.Take()) got.push_back(std::move(x));
+    std::this_thread::sleep_for(5ms);
+  }
+  return got;
+}
+
+TEST(Transport, MessagesSurviveTheLoanWithStringsAndSequences) {
+  const uint32_t domain = PrivateDomain();
+  Domain a(domain), b(domain);
+  Writer<EvalResultMsg> w(a);
+  Reader<EvalResultMsg> r(b);
+  ASSERT_TRUE(w.WaitForReaders(1, 10s));
+  EvalResultMsg m;
+  m.worker_id = "worker-\xce\xb1";
+  m.request_id = 0xfeedfacecafeULL;
+  m.job_id = std::string(5000, 'j');
+  m.generation = 7;
+  m.status = EvalStatusCode::kFailed;
+  m.error = "reason";
+  m.index = {3, 1, 4};
+  m.metrics.resize(3);
+  m.metrics[2].itae = {1, 2, 3, 4, 5, 6};
+  m.metrics[2].f = -0.0;
+  m.eval_seconds = 0.125;
+  w.Write(m);
+  const auto got = TakeWithin(r, 10s);
+  ASSERT_EQ(got.size(), 1u);
+  const EvalResultMsg& g = got[0].data;  // copied out: the loan has been returned
+  EXPECT_TRUE(got[0].valid);
+  EXPECT_EQ(g.worker_id, m.worker_id);
+  EXPECT_EQ(g.request_id, m.request_id);
+  EXPECT_EQ(g.job_id, m.job_id);
+  EXPECT_EQ(g.status, EvalStatusCode::kFailed);
+  EXPECT_EQ(g.error, "reason");
+  EXPECT_EQ(g.index, m.index);
+  ASSERT_EQ(g.metrics.size(), 3u);
+  EXPECT_EQ(g.metrics[2].itae, m.metrics[2].itae);
+  EXPECT_TRUE(std::signbit(g.metrics[2].f));
+  EXPECT_EQ(g.eval_seconds, 0.125);
+}
+
+TEST(Transport, PartitionsDirectDelivery) {
+  const uint32_t domain = PrivateDomain() + 1;
+  Domain a(domain), b(domain);
+  Writer<EvalRequestMsg> to_x(a, "tuner.worker.x");
+  Reader<EvalRequestMsg> at_x(b, "tuner.worker.x");
+  Reader<EvalRequestMsg> at_y(b, "tuner.worker.y");
+  ASSERT_TRUE(to_x.WaitForReaders(1, 10s));
+  EXPECT_FALSE(to_x.WaitForReaders(2, 300ms));  // the reader in y's partition never matches
+  EvalRequestMsg m;
+  m.worker_id = "x";
+  m.request_id = 1;
+  m.params.assign(144, 0.5);
+  to_x.Write(m);
+  EXPECT_EQ(TakeWithin(at_x, 10s).size(), 1u);
+  std::this_thread::sleep_for(100ms);
+  EXPECT_TRUE(at_y.Take().empty());
+}
+
+TEST(Transport, DurableStateReachesLateReadersAndDisposeIsSeen) {
+  const uint32_t domain = PrivateDomain() + 2;
+  Domain a(domain);
+  Writer<JobStatusMsg> w(a);
+  JobStatusMsg s1, s2;
+  s1.job_id = "one";
+  s1.state = JobState::kRunning;
+  s2.job_id = "two";
+  s2.state = JobState::kDone;
+  w.Write(s1);
+  s1.generation = 5;
+  w.Write(s1);  // keep-last 1 per instance: a late reader sees generation 5 only
+  w.Write(s2);
+  Domain b(domain);
+  Reader<JobStatusMsg> late(b);
+  ASSERT_TRUE(late.WaitForWriters(1, 10s));
+  const auto got = TakeWithin(late, 10s, 2);
+  ASSERT_EQ(got.size(), 2u);
+  for (const auto& g : got) {
+    if (g.data.job_id == "one") {
+      EXPECT_EQ(g.data.generation, 5u);
+    }
+  }
+  w.Dispose(s2);
+  const auto disposed = TakeWithin(late, 10s);
+  ASSERT_EQ(disposed.size(), 1u);
+  EXPECT_EQ(disposed[0].state, InstanceState::kDisposed);
+  EXPECT_EQ(disposed[0].data.job_id, "two");
+  w.Unregister(s1);
+}
+
+TEST(Transport, GuardWakesAWaitSetAndWaitsAreBounded) {
+  const uint32_t domain = PrivateDomain() + 3;
+  Domain d(domain);
+  Guard g(d);
+  WaitSet ws(d);
+  ws.Attach(g.handle());
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(ws.Wait(100ms), 0);  // nothing triggered: returns at the timeout
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 90ms);
+  std::thread t([&] {
+    std::this_thread::sleep_for(50ms);
+    g.Trigger();
+  });
+  EXPECT_EQ(ws.Wait(10s), 1);
+  t.join();
+  g.Reset();
+  EXPECT_EQ(ws.Wait(10ms), 0);
+  Writer<WorkerInfoMsg> nobody(d);
+  EXPECT_FALSE(nobody.WaitForReaders(1, 100ms));
+}
+
+TEST(Transport, ErrorsCarryTheCallAndTheReason) {
+  try {
+    Domain bad(100000);  // beyond the valid domain ids
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dds_create_participant"), std::string::npos) << e.what();
+    EXPECT_LT(e.code(), 0);
+  }
+}
+
+}  // namespace
+}  // namespace transport
