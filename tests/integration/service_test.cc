@@ -91,7 +91,7 @@ TEST(Service, IdenticalResultsWithOneTwoAndFourWorkers) {
     System sys("workers" + std::to_string(n));
     auto coord = sys.Coordinator();
     std::vector<std::unique_ptr<Proc>> workers;
-    for (int i = 0; i < n; ++i) workers.push_back(sys.Worker("w" + std::to_string(i)));
+    for (int i = 0; i < n; ++i) workers.push_back(sys.Worker(std::string("w").append(std::to_string(i))));
     service::Client c(sys.domain());
     ASSERT_TRUE(c.Connect(20s));
     const std::string id = c.Submit(spec);
