@@ -99,6 +99,13 @@ TEST(JobSpec, EveryExampleJobIsValid) {
     ++n;
   }
   EXPECT_GE(n, 10);
+  int scenarios = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(TUNER_SOURCE_DIR "/deploy/scenarios")) {
+    const std::string path = entry.path().string();
+    EXPECT_NO_THROW(ToScenario(ParseScenarioText(ReadFile(path), path), "scenario")) << path;
+    ++scenarios;
+  }
+  EXPECT_GE(scenarios, 2);
 }
 
 }  // namespace
