@@ -14,11 +14,12 @@ TAG=t$$
 NET=10.231.$((RANDOM % 200 + 20))
 WORK=$(mktemp -d)
 HOSTS="h1 h2 h3"
+pids=()
 cleanup() {
   set +e
-  for p in $(jobs -p); do kill -TERM "$p" 2>/dev/null; done
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
   sleep 0.5
-  for p in $(jobs -p); do kill -KILL "$p" 2>/dev/null; done
+  for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
   { wait; } 2>/dev/null
   for h in $HOSTS; do ip netns del "$TAG-$h" 2>/dev/null; done
   ip netns del "$TAG-br" 2>/dev/null
@@ -54,9 +55,11 @@ cat > "$WORK/profile.xml" <<XML
 XML
 D=$((RANDOM % 100 + 120))
 run() { local h=$1; shift; ip netns exec "$TAG-$h" "$@"; }
-run h1 "$BIN/coordinator" --domain $D --profile "$WORK/profile.xml" --store "$WORK/jobs.sqlite" > "$WORK/coordinator.log" 2>&1 &
-run h2 "$BIN/worker" --domain $D --profile "$WORK/profile.xml" --id host2 --threads 1 > "$WORK/w2.log" 2>&1 &
-run h3 "$BIN/worker" --domain $D --profile "$WORK/profile.xml" --id host3 --threads 1 > "$WORK/w3.log" 2>&1 &
+# In the background, `ip netns exec` execs the program, so $! is the program itself.
+spawn() { local h=$1; shift; ip netns exec "$TAG-$h" "$@" & pids+=($!); }
+spawn h1 "$BIN/coordinator" --domain $D --profile "$WORK/profile.xml" --store "$WORK/jobs.sqlite" > "$WORK/coordinator.log" 2>&1
+spawn h2 "$BIN/worker" --domain $D --profile "$WORK/profile.xml" --id host2 --threads 1 > "$WORK/w2.log" 2>&1
+spawn h3 "$BIN/worker" --domain $D --profile "$WORK/profile.xml" --id host3 --threads 1 > "$WORK/w3.log" 2>&1
 JOB="$SRC/deploy/jobs/quick.textproto"
 if ! run h1 timeout 120 "$BIN/tunectl" --domain $D --profile "$WORK/profile.xml" --timeout 30 submit --wait --quiet --json "$JOB" > "$WORK/result.json" 2> "$WORK/tunectl.err"; then
   echo "FAIL: the job did not complete across namespaces"
