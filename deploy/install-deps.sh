@@ -8,7 +8,7 @@ $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build pkg-config \
   cyclonedds-dev cyclonedds-tools \
-  libeigen3-dev libprotobuf-dev protobuf-compiler \
+  libprotobuf-dev protobuf-compiler \
   libspdlog-dev libcli11-dev libsqlite3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   iproute2 procps >/dev/null
