@@ -114,12 +114,10 @@ int main(int argc, char** argv) {
         base = quad_job.optimizer;
         term = quad_job.termination;
       } else {
-        bench = optim::MakeBenchmark(pname, optim::BenchmarkList()[0].name == pname ? dim : 0);
-        if (dim != 0) {
-          const auto list = optim::BenchmarkList();
-          auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
-          if (it != list.end() && !it->fixed_dim) bench = optim::MakeBenchmark(pname, dim);
-        }
+        // --dim applies to the scalable functions F1-F13; F14-F23 keep their fixed dimension.
+        const auto list = optim::BenchmarkList();
+        const auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
+        bench = optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? dim : 0);
         problem = bench.get();
         base.population = 30;  // Mirjalili et al. 2014: 30 search agents, 500 iterations
         base.generations = 500;

@@ -159,8 +159,6 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   try {
     j->pb = jobspec::ParseJobText(m.spec_text, "job " + m.job_id);
     j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
-    // Preparing the scenarios validates what only preparation sees (step counts, noise).
-    tuning::TuningProblem check(*j->job);
     j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                 j->job->space.FreeUpper());
   } catch (const std::exception& e) {
@@ -520,16 +518,13 @@ void Coordinator::AdvanceJobs() {
 // live worker has the most free capacity: every running job gets a share of every worker.
 void Coordinator::Dispatch() {
   for (;;) {
-    WorkerRec* target = nullptr;
     int free_threads = 0;
-    for (auto& [id, w] : workers_) {
+    for (const auto& [id, w] : workers_) {
       if (!w.matched) continue;
       const int free = static_cast<int>(w.info.capacity) - w.in_flight;
-      if (free <= 0) continue;
-      free_threads += static_cast<int>(std::min<uint32_t>(w.info.threads, static_cast<uint32_t>(free)));
-      if (!target || free > static_cast<int>(target->info.capacity) - target->in_flight) target = &w;
+      if (free > 0) free_threads += static_cast<int>(std::min<uint32_t>(w.info.threads, static_cast<uint32_t>(free)));
     }
-    if (!target || job_order_.empty()) return;
+    if (free_threads == 0 || job_order_.empty()) return;
     Job* job = nullptr;
     for (size_t k = 0; k < job_order_.size(); ++k) {
       Job& j = *jobs_[job_order_[(rr_next_ + k) % job_order_.size()]];
@@ -564,7 +559,7 @@ void Coordinator::Dispatch() {
     // the round trip); long ones wait at the coordinator, so that whichever worker frees a thread
     // first takes the next one and no worker sits idle at the end of a generation.
     const bool long_requests = job->cost_per_candidate_s * static_cast<double>(n) >= 0.005;
-    target = nullptr;
+    WorkerRec* target = nullptr;
     int best_free = 0;
     for (auto& [id, w] : workers_) {
       if (!w.matched) continue;

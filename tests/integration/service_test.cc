@@ -110,8 +110,7 @@ TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
   ASSERT_TRUE(c.Connect(20s));
   const std::string spec = harness::QuickJob(16, 12, 30, 5, "pso");
   const std::string id = c.Submit(spec);
-  ASSERT_TRUE(WaitForGeneration(c, id, 2))
-      << coord->Log();
+  ASSERT_TRUE(WaitForGeneration(c, id, 2)) << coord->Log();
   victim->Signal(SIGKILL);
   const auto r = RunToEnd(c, id, 180s);
   EXPECT_EQ(r.state, JobState::kDone);
