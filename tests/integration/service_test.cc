@@ -168,9 +168,11 @@ TEST(Service, TwoClientsThreeConcurrentJobsNoCrossTalk) {
   service::Client b(sys.domain(), "client-b");
   ASSERT_TRUE(a.Connect(20s));
   ASSERT_TRUE(b.Connect(20s));
-  const std::string s1 = harness::QuickJob(12, 15, 10, 21, "dgwoa");
-  const std::string s2 = harness::QuickJob(12, 15, 10, 22, "gwo");
-  const std::string s3 = harness::QuickJob(8, 20, 10, 23, "pso");
+  // Long enough (about a second each) that all three are surely running at once even when one
+  // client's submission is discovered later than the other's.
+  const std::string s1 = harness::QuickJob(12, 15, 40, 21, "dgwoa");
+  const std::string s2 = harness::QuickJob(12, 15, 40, 22, "gwo");
+  const std::string s3 = harness::QuickJob(8, 20, 40, 23, "pso");
   const std::string id1 = a.Submit(s1), id2 = a.Submit(s2), id3 = b.Submit(s3);
   // All three run at once: each gets generations before any finishes.
   bool overlapped = false;
