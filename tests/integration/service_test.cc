@@ -40,6 +40,16 @@ bool WaitForGeneration(service::Client& c, const std::string& id, uint32_t gener
       60s);
 }
 
+// Waits (bounded) until a process's log contains `text`.
+bool LogShows(Proc& p, const std::string& text, std::chrono::milliseconds timeout = 10s) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (p.Log().find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(50ms);
+  }
+  return true;
+}
+
 transport::JobResultMsg RunToEnd(service::Client& c, const std::string& id, std::chrono::milliseconds limit = 120s) {
   const auto end = c.WaitForEnd(id, limit);
   EXPECT_TRUE(end.has_value());
@@ -115,7 +125,7 @@ TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
   const auto r = RunToEnd(c, id, 180s);
   EXPECT_EQ(r.state, JobState::kDone);
   ExpectSameAsReference(r, harness::Reference(spec));
-  EXPECT_NE(coord->Log().find("worker victim left (lost, lease expired)"), std::string::npos) << coord->Log();
+  EXPECT_TRUE(LogShows(*coord, "worker victim left (lost, lease expired)")) << coord->Log();
 }
 
 TEST(Service, WorkerStoppedWithSigtermHandsBackAndExitsCleanly) {
@@ -132,7 +142,7 @@ TEST(Service, WorkerStoppedWithSigtermHandsBackAndExitsCleanly) {
   EXPECT_EQ(leaving->Wait(30s), 0) << leaving->Log();
   const auto r = RunToEnd(c, id, 180s);
   ExpectSameAsReference(r, harness::Reference(spec));
-  EXPECT_NE(coord->Log().find("worker leaving left (clean exit)"), std::string::npos) << coord->Log();
+  EXPECT_TRUE(LogShows(*coord, "worker leaving left (clean exit)")) << coord->Log();
 }
 
 TEST(Service, InvalidJobIsRejectedWhileAValidOneCompletes) {
