@@ -191,6 +191,13 @@ quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& f
                                 " values; give 1 (every channel) or 6");
   }
   if (c.has_control_divider()) s.controller.control_divider = static_cast<int>(c.control_divider());
+  if (!c.anti_windup().empty()) {
+    try {
+      s.controller.anti_windup = quadsim::ParseAntiWindup(c.anti_windup());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(field + "." + e.what());
+    }
+  }
 
   const auto& w = pb.weights();
   if (w.has_itae_x()) s.weights.itae[0] = w.itae_x();

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "quadsim/cascade.h"
 #include "quadsim/detmath.h"
 
 namespace quadsim {
@@ -27,6 +28,55 @@ void ControllerOptions::Validate() const {
     throw std::invalid_argument("controller.control_divider must be >= 1, got " +
                                 std::to_string(control_divider));
   }
+}
+
+const char* AntiWindupName(AntiWindup a) { return a == AntiWindup::kClamp ? "clamp" : "conditional"; }
+
+AntiWindup ParseAntiWindup(const std::string& name) {
+  if (name == "clamp") return AntiWindup::kClamp;
+  if (name == "conditional") return AntiWindup::kConditional;
+  throw std::invalid_argument("controller.anti_windup must be 'clamp' or 'conditional', got '" + name + "'");
+}
+
+ControllerCommand ControllerStep(const std::array<double, kNumParams>& params, const PlantParams& plant,
+                                 const ControllerOptions& options, double dt_ctrl_s,
+                                 const ControlSetpoint& setpoint, const std::array<double, 12>& measured,
+                                 bool rotor_saturated, ControllerState* state) {
+  impl::Gains<double> g;
+  const std::array<double, kNumParams>* lane = &params;
+  impl::LoadGains<double>(&lane, &g);
+  const impl::CascadeConfig cfg(plant, options, dt_ctrl_s);
+  impl::CascadeMeasurement<double> m;
+  for (int a = 0; a < 3; ++a) {
+    m.pos[a] = measured[a];
+    m.vel[a] = measured[3 + a];
+    m.eul[a] = measured[6 + a];
+    m.rate_B[a] = measured[9 + a];
+  }
+  detmath::SinCosN<3>(m.eul, m.sin_eul, m.cos_eul);
+  impl::CascadeState<double> st;
+  for (int c = 0; c < kNumChannels; ++c) {
+    st.integ[c] = state->integral[c];
+    st.u_prev[c] = state->u_prev[c];
+  }
+  for (int a = 0; a < 3; ++a) st.att_ref[a] = state->attitude_ref[a];
+  st.tilt_clamped = state->tilt_clamped;
+  impl::CascadeCommand<double> out;
+  impl::CascadeStep<double>(g, cfg, setpoint, m, rotor_saturated, &st, &out);
+  for (int c = 0; c < kNumChannels; ++c) {
+    state->integral[c] = st.integ[c];
+    state->u_prev[c] = st.u_prev[c];
+  }
+  for (int a = 0; a < 3; ++a) state->attitude_ref[a] = st.att_ref[a];
+  state->tilt_clamped = st.tilt_clamped;
+  ControllerCommand c;
+  c.thrust_N = out.thrust;
+  for (int a = 0; a < 3; ++a) c.torque_B[a] = out.torque[a];
+  for (int k = 0; k < kNumChannels; ++k) {
+    c.u[k] = out.u[k];
+    c.error[k] = out.err[k];
+  }
+  return c;
 }
 
 double NlpidTerm(double beta, double k1, double k2, double alpha, double mu) {

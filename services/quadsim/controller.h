@@ -1,8 +1,8 @@
 // The nonlinear PID law of eq. 27 and the stability certificate of Theorem 1 (spec §4, §7).
 //
 // F_j(beta) = K_j(beta) |beta|^alpha_j sign(beta),  K_j(beta) = K_j1 + K_j2 / (1 + exp(mu_j beta^2)).
-// The cascade that applies it to the six channels lives in the simulation kernel (sim_kernel.h);
-// its state is an explicit struct there, so one process can run any number of simulations.
+// The cascade that applies it to the six channels is the pure step of cascade.h; ControllerStep
+// below is its scalar instantiation, the one the simulation kernel runs over one lane.
 #pragma once
 
 #include <array>
@@ -12,6 +12,15 @@
 
 namespace quadsim {
 
+// How the integrators are kept from winding up (spec §4 fixes only the clamp).
+enum class AntiWindup {
+  kClamp,        // |int e| <= i_max, always integrating (the default; the paper's reading)
+  kConditional,  // also stop integrating while the channel's actuator is saturated (rotors for
+                 // z and attitude, the tilt clamp for x and y) and the error pushes further into it
+};
+const char* AntiWindupName(AntiWindup a);
+AntiWindup ParseAntiWindup(const std::string& name);  // throws std::invalid_argument
+
 // Options of the cascade (spec §4). Defaults are the job specification's defaults.
 struct ControllerOptions {
   double tilt_max_rad = 0.5;  // clamp on the attitude setpoints phi_ref, theta_ref
@@ -19,9 +28,42 @@ struct ControllerOptions {
   // 0 disables the integral; +infinity disables the clamp.
   std::array<double, kNumChannels> integral_max{10, 10, 10, 10, 10, 10};
   int control_divider = 1;  // the controller runs every `control_divider` integration steps
+  AntiWindup anti_windup = AntiWindup::kClamp;
 
   void Validate() const;
 };
+
+// What the controller is asked to follow at one instant: position, its analytic rate and
+// acceleration (feed-forward, zero for steps), and yaw.
+struct ControlSetpoint {
+  double pos[3], vel[3], acc[3], yaw;
+};
+
+// The controller's own state (integrators, last setpoints, what anti-windup remembers). Starts
+// at zero, as the vehicle starts at rest.
+struct ControllerState {
+  std::array<double, kNumChannels> integral{};
+  std::array<double, 3> attitude_ref{};  // phi_ref, theta_ref, psi_ref
+  std::array<double, kNumChannels> u_prev{};
+  bool tilt_clamped = false;
+};
+
+struct ControllerCommand {
+  double thrust_N = 0;               // requested ft (before the mixer)
+  std::array<double, 3> torque_B{};  // requested tau
+  std::array<double, kNumChannels> u{};      // NLPID outputs (desired (angular) accelerations)
+  std::array<double, kNumChannels> error{};  // e per channel, as integrated
+};
+
+struct PlantParams;
+
+// One update of the cascade (spec §4) for one vehicle: `measured` is the 12-state as the
+// controller sees it (spec §1 layout), `rotor_saturated` the mixer's flag from the last update.
+// dt_ctrl_s is the integration step of the integrators (0 leaves them unchanged).
+ControllerCommand ControllerStep(const std::array<double, kNumParams>& params, const PlantParams& plant,
+                                 const ControllerOptions& options, double dt_ctrl_s,
+                                 const ControlSetpoint& setpoint, const std::array<double, 12>& measured,
+                                 bool rotor_saturated, ControllerState* state);
 
 // One NLPID term, eq. 27 (the deterministic kernel's arithmetic, one lane).
 double NlpidTerm(double beta, double k1, double k2, double alpha, double mu);

@@ -59,6 +59,8 @@ struct TraceRow {
   double state[12];
   double cmd[4];        // ft, tau_x, tau_y, tau_z applied (after saturation)
   double rotor[4];      // Omega_i
+  double demand[4];     // ft, tau_x, tau_y, tau_z the controller asked for (before the mixer)
+  double att_ref[3];    // phi_ref, theta_ref, psi_ref in force over the step
 };
 
 struct DetailedResult {

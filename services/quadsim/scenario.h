@@ -70,9 +70,7 @@ NoiseSpec PaperNoise(std::uint64_t seed);
 struct PreparedScenario {
   Scenario scenario;
   int num_steps = 0;
-  struct RefRow {
-    double pos[3], vel[3], acc[3], yaw;
-  };
+  using RefRow = ControlSetpoint;
   std::vector<RefRow> ref;       // per integration step
   std::vector<double> noise;     // 12 per control update (empty when noise is off)
   std::vector<std::int16_t> wind_index;  // per step: active pulse, or -1
