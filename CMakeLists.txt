@@ -24,6 +24,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(services/quadsim)
+add_subdirectory(services/stability)
 add_subdirectory(services/optim)
 add_subdirectory(services/parallel)
 add_subdirectory(services/tuning)

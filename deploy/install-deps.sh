@@ -9,7 +9,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build pkg-config \
   cyclonedds-dev cyclonedds-tools \
   libprotobuf-dev protobuf-compiler \
-  libspdlog-dev libcli11-dev libsqlite3-dev \
+  libspdlog-dev libcli11-dev libsqlite3-dev libeigen3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   iproute2 procps >/dev/null
 echo "dependencies installed"

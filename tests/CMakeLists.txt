@@ -14,6 +14,9 @@ tuner_unit_test(quadsim_test
   unit/quadsim/controller_test.cc
   unit/quadsim/evaluate_test.cc)
 
+set(TUNER_TEST_LIBS stability)
+tuner_unit_test(stability_test unit/stability/stability_test.cc)
+
 set(TUNER_TEST_LIBS optim parallel jobspec)
 tuner_unit_test(optim_test unit/optim/optimizer_test.cc)
 

@@ -1,0 +1,198 @@
+#include "stability/stability.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "quadsim/evaluate.h"
+#include "quadsim/scenario.h"
+
+namespace stability {
+namespace {
+
+using namespace quadsim;
+
+Params Linear(std::array<std::array<double, 3>, 6> pdi) {
+  Params p{};
+  for (int c = 0; c < kNumChannels; ++c) {
+    for (int j = 0; j < 3; ++j) {
+      p[IndexK1(c, j)] = pdi[c][j];
+      p[IndexAlpha(c, j)] = 1.0;
+      p[IndexMu(c, j)] = 1.0;
+    }
+  }
+  return p;
+}
+
+// The example of an unstable loop that Theorem 1 certifies channel by channel: x 10, 10, 1 and
+// theta 10, 6, 1 (P, D, I; K_j2 = 0), other channels moderate.
+Params CertifiedButUnstable() {
+  return Linear({{{10, 10, 1}, {2, 3, 0.5}, {4, 4, 1}, {20, 8, 2}, {10, 6, 1}, {4, 3, 0.5}}});
+}
+
+// A well-damped linear PID.
+Params TamePid() { return Linear({{{1, 1.5, 0.05}, {1, 1.5, 0.05}, {4, 4, 1}, {40, 10, 2}, {40, 10, 2}, {4, 3, 0.5}}}); }
+
+Params DocumentedParams() {
+  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
+  std::vector<double> v;
+  std::string line;
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream ss(line);
+    double x;
+    while (ss >> x) v.push_back(x);
+  }
+  return TuningSpace::Preset("nlpid-gains").Expand(v);
+}
+
+Scenario Hover() {
+  Scenario sc = PresetScenario("helical");
+  for (auto& a : sc.trajectory.axis) a = AxisReference{};
+  return sc;
+}
+
+TEST(Routh, CountsRightHalfPlaneRoots) {
+  EXPECT_EQ(RouthRightHalfPlaneRoots({1, 6, 11, 6}), 0);             // (s+1)(s+2)(s+3)
+  EXPECT_EQ(RouthRightHalfPlaneRoots({1, -2, -5, 6}), 2);            // (s-1)(s+2)(s-3)
+  EXPECT_EQ(RouthRightHalfPlaneRoots({1, 1, 2, 8}), 2);              // s^3 + s^2 + 2s + 8
+  EXPECT_EQ(RouthRightHalfPlaneRoots({1, 2, 3, 4, 5}), 2);           // classic textbook case
+  EXPECT_EQ(RouthRightHalfPlaneRoots({1, 1, 1, 1}), 0);              // (s+1)(s^2+1): marginal
+  EXPECT_EQ(RouthRightHalfPlaneRoots({1, 0, 3, 2}), 2);              // zero in the first column
+  for (const auto& c : std::vector<std::vector<double>>{{1, 6, 11, 6}, {1, -2, -5, 6}, {1, 2, 3, 4, 5}}) {
+    int rhp = 0;
+    for (const auto& r : PolynomialRoots(c)) rhp += r.real() > 0;
+    EXPECT_EQ(RouthRightHalfPlaneRoots(c), rhp);
+  }
+}
+
+// At hover the 18-state linearisation decouples into the four channel blocks: their roots are its
+// eigenvalues, so the exact linear test and the linearisation agree.
+TEST(Linearisation, HoverEigenvaluesAreTheChannelPolynomialsRoots) {
+  for (const Params& p : {CertifiedButUnstable(), TamePid(), DocumentedParams()}) {
+    const Scenario sc = Hover();
+    const LinearAnalysis lin = LinearizeAtHover(sc, p);
+    EXPECT_EQ(lin.num_states, 18);
+    std::vector<std::complex<double>> roots;
+    for (const auto& ch : ChannelPolynomials(sc, p)) {
+      for (const auto& r : PolynomialRoots(ch.coefficients)) roots.push_back(r);
+    }
+    ASSERT_EQ(roots.size(), lin.eigenvalues.size());
+    for (const auto& r : roots) {
+      double best = INFINITY;
+      for (const auto& l : lin.eigenvalues) best = std::min(best, std::abs(l - r));
+      EXPECT_LT(best, 1e-5 * std::max(1.0, std::abs(r))) << r;
+    }
+  }
+}
+
+TEST(Linearisation, IdleIntegratorsAreNotStates) {
+  Params p = TamePid();
+  p[IndexK1(kChZ, 2)] = 0;
+  Scenario sc = Hover();
+  sc.controller.integral_max[kChPsi] = 0;  // integral disabled
+  const LinearAnalysis lin = LinearizeAtHover(sc, p);
+  EXPECT_EQ(lin.num_states, 16);
+  EXPECT_LT(lin.spectral_abscissa, 0);
+  const auto ch = ChannelPolynomials(sc, p);
+  EXPECT_EQ(ch[2].coefficients.size(), 3u);  // z without integrator: second order
+  EXPECT_TRUE(ch[2].hurwitz);
+}
+
+TEST(Linearisation, TheoremOneCertifiesAnUnstableLoop) {
+  const StabilityReport r = Analyze(Hover(), CertifiedButUnstable());
+  for (const auto& c : r.sector) EXPECT_EQ(c.verdict, Certificate::kCertified);
+  EXPECT_GT(r.hover.spectral_abscissa, 0.3);
+  EXPECT_FALSE(r.channels[0].hurwitz);
+  EXPECT_EQ(r.channels[0].rhp_roots, 2);
+  EXPECT_TRUE(r.channels[2].hurwitz);
+}
+
+// Growth or decay rate of small perturbations fitted from a simulated trace: a line through the
+// logarithm of the error's envelope (window maxima), over the windows where the error is small
+// enough to be linear and large enough to be above rounding.
+double FittedRate(const std::vector<TraceRow>& trace, double window_s, double t_from, double dt) {
+  const int w = std::max(1, static_cast<int>(window_s / dt));
+  std::vector<double> ts, ls;
+  for (size_t k0 = 0; k0 + w <= trace.size(); k0 += w / 2) {  // half-overlapping windows
+    double mx = 0;
+    for (size_t k = k0; k < k0 + w; ++k) {
+      const TraceRow& r = trace[k];
+      double e2 = 0;
+      for (int a = 0; a < 3; ++a) e2 += (r.state[a] - r.ref[a]) * (r.state[a] - r.ref[a]);
+      e2 += r.state[kPhi] * r.state[kPhi] + r.state[kTheta] * r.state[kTheta];
+      e2 += (r.state[kPsi] - r.ref[3]) * (r.state[kPsi] - r.ref[3]);
+      mx = std::max(mx, std::sqrt(e2));
+    }
+    const double tc = trace[k0 + w / 2].t;
+    if (tc < t_from || mx < 1e-11 || mx > 2e-2) continue;
+    ts.push_back(tc);
+    ls.push_back(std::log(mx));
+  }
+  EXPECT_GE(ts.size(), 4u) << "too few windows to fit";
+  double mt = 0, ml = 0;
+  for (size_t i = 0; i < ts.size(); ++i) {
+    mt += ts[i];
+    ml += ls[i];
+  }
+  mt /= ts.size();
+  ml /= ts.size();
+  double num = 0, den = 0;
+  for (size_t i = 0; i < ts.size(); ++i) {
+    num += (ts[i] - mt) * (ls[i] - ml);
+    den += (ts[i] - mt) * (ts[i] - mt);
+  }
+  return num / den;
+}
+
+// The linearisation's spectral abscissa predicts what the simulation does to small perturbations:
+// 1 mm steps on x, y, z and a 1 mrad yaw step, on stable and unstable parameter sets.
+TEST(Linearisation, PredictedRatesMatchSimulatedTraces) {
+  struct Case {
+    const char* name;
+    Params p;
+  };
+  for (const Case& c : {Case{"certified-but-unstable", CertifiedButUnstable()}, Case{"tame-pid", TamePid()},
+                        Case{"documented", DocumentedParams()}}) {
+    Scenario sc = Hover();
+    sc.t_final_s = 90;
+    for (int a = 0; a < 4; ++a) {
+      TrajectoryTerm step;
+      step.kind = TrajectoryTerm::Kind::kStep;
+      step.amplitude = 1e-3;
+      sc.trajectory.axis[a].terms = {step};
+    }
+    const LinearAnalysis lin = LinearizeAtHover(sc, c.p);
+    const auto ps = Prepare(sc);
+    const DetailedResult r = EvaluateDetailed(*ps, c.p, true);
+    const std::complex<double> dom = lin.eigenvalues.front();
+    const double period = std::abs(dom.imag()) > 1e-9 ? 2 * M_PI / std::abs(dom.imag()) : 1.0;
+    const double window = std::max(0.5, period);
+    const double fitted = FittedRate(r.trace, window, lin.spectral_abscissa > 0 ? 1.0 : 30.0, sc.dt_s);
+    const double predicted = lin.spectral_abscissa;
+    EXPECT_LE(std::abs(fitted - predicted), std::max(0.1 * std::abs(predicted), 0.02))
+        << c.name << ": predicted " << predicted << " 1/s, fitted " << fitted << " 1/s";
+    RecordProperty(std::string(c.name) + "_predicted", std::to_string(predicted));
+    RecordProperty(std::string(c.name) + "_fitted", std::to_string(fitted));
+    std::printf("%s: predicted %.4f 1/s (dominant %.4f%+.4fi), fitted %.4f 1/s\n", c.name, predicted, dom.real(), dom.imag(), fitted);
+  }
+}
+
+TEST(Linearisation, AlongTheReferenceAndExactness) {
+  const Scenario sc = PresetScenario("helical");
+  LinearOptions opt;
+  opt.reference_points = 11;
+  const StabilityReport r = Analyze(sc, DocumentedParams(), opt);
+  ASSERT_EQ(r.along_reference.size(), 11u);
+  EXPECT_TRUE(r.exact);
+  EXPECT_GE(r.worst_spectral_abscissa, r.hover.spectral_abscissa);
+  EXPECT_LE(r.worst_min_damping_ratio, r.hover.min_damping_ratio);
+  Params p = DocumentedParams();
+  p[IndexAlpha(kChX, 0)] = 1.2;
+  EXPECT_FALSE(Analyze(sc, p).exact);
+}
+
+}  // namespace
+}  // namespace stability
