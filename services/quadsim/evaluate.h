@@ -39,6 +39,12 @@ struct Metrics {
   std::array<double, 3> rms_error{};  // position, over [0, t_end]
   std::array<double, 3> max_error{};
   double saturation_fraction = 0;   // fraction of steps with a clamped rotor
+  // Transient quality over the step segments of piecewise-constant position axes (Table 3's
+  // segments; 0 when there is none): the worst overshoot, and the worst settling time into the
+  // 2 % band, a segment that ends outside the band counting its whole length.
+  double max_overshoot_pct = 0;
+  double max_settling_s = 0;
+  double peak_tilt_rad = 0;  // max over time of max(|phi|, |theta|)
 };
 
 // Table 3 metrics of one step segment of one axis.

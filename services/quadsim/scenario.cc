@@ -1,5 +1,6 @@
 #include "quadsim/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -112,6 +113,27 @@ std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario) {
     for (size_t i = 0; i < scenario.wind.size(); ++i) {
       const WindPulse& w = scenario.wind[i];
       if (t >= w.start_s && t < w.start_s + w.duration_s) out->wind_index[k] = static_cast<std::int16_t>(i);
+    }
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    const AxisReference& ar = scenario.trajectory.axis[axis];
+    if (!ar.IsStepSignal()) continue;
+    const std::vector<double> times = ar.StepTimes();
+    const double dt = scenario.dt_s;
+    for (size_t s = 0; s < times.size(); ++s) {
+      PreparedScenario::StepSegment seg;
+      seg.axis = axis;
+      const double t0 = times[s], t1 = s + 1 < times.size() ? times[s + 1] : scenario.t_final_s;
+      seg.k0 = static_cast<int>(std::llround(t0 / dt));
+      seg.k1 = std::min<int>(static_cast<int>(std::llround(t1 / dt)), n);
+      if (seg.k0 >= seg.k1) continue;
+      seg.t0_s = t0;
+      seg.t1_s = t1;
+      double from = 0, v, a;
+      if (t0 > 0) ar.Eval(t0 - 0.5 * dt, &from, &v, &a);  // the vehicle starts at rest at the origin
+      ar.Eval(t0, &seg.to, &v, &a);
+      seg.delta = seg.to - from;
+      if (seg.delta != 0) out->segments[axis].push_back(seg);
     }
   }
   if (scenario.noise.Enabled()) {

@@ -74,6 +74,15 @@ struct PreparedScenario {
   std::vector<RefRow> ref;       // per integration step
   std::vector<double> noise;     // 12 per control update (empty when noise is off)
   std::vector<std::int16_t> wind_index;  // per step: active pulse, or -1
+  // The step segments of the piecewise-constant position axes (the Table 3 segments), in time
+  // order per axis: the kernel tracks their overshoot and settling for the objective's limits.
+  struct StepSegment {
+    int axis = 0;
+    int k0 = 0, k1 = 0;  // steps [k0, k1)
+    double t0_s = 0, t1_s = 0;
+    double to = 0, delta = 0;  // target and signed step height
+  };
+  std::vector<StepSegment> segments[3];
 };
 
 std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario);

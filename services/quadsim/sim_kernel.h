@@ -106,6 +106,11 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   for (int i = 0; i < 6; ++i) itae[i] = Splat<T>(0.0);
   for (int i = 0; i < 3; ++i) sq_err[i] = max_err[i] = Splat<T>(0.0);
   T energy = Splat<T>(0.0), sat_steps = Splat<T>(0.0);
+  // Transient quality of the step segments (the segments of StepMetrics, tracked on the fly).
+  T peak_over[3], last_out[3], max_over = Splat<T>(0.0), max_settle = Splat<T>(0.0);
+  T peak_tilt = Splat<T>(0.0);
+  size_t seg_i[3] = {0, 0, 0};
+  bool in_seg[3] = {false, false, false};
 
   M alive = Splat<T>(0.0) == 0.0;  // all lanes true
   double t_end[W];
@@ -191,6 +196,31 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       dev = dev + q * q;
     }
     energy = energy + Select(alive, dev * dt, zero);
+    peak_tilt = Select(alive, Max(peak_tilt, Max(Abs(x.s[kPhi]), Abs(x.s[kTheta]))), peak_tilt);
+    for (int a = 0; a < 3; ++a) {
+      const auto& segs = ps.segments[a];
+      if (!in_seg[a]) {
+        if (seg_i[a] >= segs.size() || k != segs[seg_i[a]].k0) continue;
+        in_seg[a] = true;
+        peak_over[a] = Splat<T>(-1e300);
+        last_out[a] = Splat<T>(-1.0);
+      }
+      const PreparedScenario::StepSegment& sg = segs[seg_i[a]];
+      const T dev_to = x.s[a] - sg.to;
+      const double band = 0.02 * (sg.delta < 0 ? -sg.delta : sg.delta);
+      peak_over[a] = Select(alive, Max(peak_over[a], dev_to * (1.0 / sg.delta)), peak_over[a]);
+      const M outside = Abs(dev_to) > band;
+      last_out[a] = Select(alive & outside, Splat<T>(t), last_out[a]);
+      if (k == sg.k1 - 1) {
+        const T over_pct = Max(peak_over[a], zero) * 100.0;
+        max_over = Select(alive, Max(max_over, over_pct), max_over);
+        const T settled_at = Select(last_out[a] >= 0.0, last_out[a] + dt - sg.t0_s, zero);
+        const T settle = Select(outside, Splat<T>(sg.t1_s - sg.t0_s), settled_at);
+        max_settle = Select(alive, Max(max_settle, settle), max_settle);
+        in_seg[a] = false;
+        ++seg_i[a];
+      }
+    }
     sat_steps = sat_steps + Select(alive & mix.saturated, Splat<T>(1.0), zero);
 
     LaneInput<T> in;
@@ -246,6 +276,9 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       m.max_error[a] = GetLane(max_err[a], l);
     }
     m.saturation_fraction = steps_done[l] > 0 ? GetLane(sat_steps, l) / steps_done[l] : 0.0;
+    m.max_overshoot_pct = GetLane(max_over, l);
+    m.max_settling_s = GetLane(max_settle, l);
+    m.peak_tilt_rad = GetLane(peak_tilt, l);
   }
 }
 

@@ -43,7 +43,30 @@ bool SameBits(const Metrics& a, const Metrics& b) {
          std::memcmp(&a.energy, &b.energy, 8) == 0 && std::memcmp(&a.f, &b.f, 8) == 0 &&
          std::memcmp(a.rms_error.data(), b.rms_error.data(), sizeof a.rms_error) == 0 &&
          std::memcmp(a.max_error.data(), b.max_error.data(), sizeof a.max_error) == 0 &&
-         a.saturation_fraction == b.saturation_fraction;
+         a.saturation_fraction == b.saturation_fraction &&
+         std::memcmp(&a.max_overshoot_pct, &b.max_overshoot_pct, 8) == 0 &&
+         std::memcmp(&a.max_settling_s, &b.max_settling_s, 8) == 0 &&
+         std::memcmp(&a.peak_tilt_rad, &b.peak_tilt_rad, 8) == 0;
+}
+
+// The kernel's on-the-fly transient metrics agree with StepMetrics computed from the trace.
+TEST(Evaluate, TransientMetricsMatchTheStepSegments) {
+  for (const char* preset : {"helical", "square"}) {
+    const auto ps = Prepare(PresetScenario(preset));
+    const DetailedResult r = EvaluateDetailed(*ps, DocumentedParams(), true);
+    ASSERT_FALSE(r.steps.empty());
+    double over = 0, settle = 0;
+    for (const auto& s : r.steps) {
+      over = std::max(over, s.overshoot_pct);
+      settle = std::max(settle, s.settling_time_s < 0 ? s.t_end_s - s.t_start_s : s.settling_time_s);
+    }
+    EXPECT_NEAR(r.metrics.max_overshoot_pct, over, 1e-9) << preset;
+    EXPECT_NEAR(r.metrics.max_settling_s, settle, 1e-9) << preset;
+    double tilt = 0;
+    for (const auto& row : r.trace) tilt = std::max({tilt, std::abs(row.state[kPhi]), std::abs(row.state[kTheta])});
+    EXPECT_EQ(r.metrics.peak_tilt_rad, tilt);
+    EXPECT_GT(over, 1.0);
+  }
 }
 
 TEST(Evaluate, DocumentedParametersTrackHelical) {
