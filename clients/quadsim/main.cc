@@ -8,6 +8,8 @@
 #include "jobspec/jobspec.h"
 #include "quadsim/evaluate.h"
 #include "report/report.h"
+#include "report/stability_report.h"
+#include "stability/stability.h"
 #include "report/svg_plot.h"
 
 int main(int argc, char** argv) {
@@ -16,7 +18,7 @@ int main(int argc, char** argv) {
   std::string preset = "helical", scenario_file, tuning = "nlpid-gains", params_text, params_file;
   std::string trace_file, plot_file, wind, noise;
   bool json = false;
-  int trace_every = 10;
+  int trace_every = 10, reference_points = 21;
   double t_final = 0, dt = 0;
   long long noise_seed = -1;
   app.add_option("--preset", preset, "Scenario preset: helical, circular, square")
@@ -37,6 +39,9 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_file, "Write reference and response over time as an SVG picture");
   app.add_option("--trace-every", trace_every, "Keep every N-th step in the trace")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--stability-points", reference_points,
+                 "Frozen points along the reference at which the closed loop is linearised, besides hover")
+      ->capture_default_str()->check(CLI::Range(0, 10000));
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -66,6 +71,9 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*prepared, params, !trace_file.empty() || !plot_file.empty());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    stability::LinearOptions lin;
+    lin.reference_points = reference_points;
+    const stability::StabilityReport stab = stability::Analyze(scenario, params, lin);
     if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every);
     if (!plot_file.empty()) report::WriteTextFile(plot_file, report::TrajectorySvg(r.trace, scenario.name));
     if (json) {
@@ -76,12 +84,14 @@ int main(int argc, char** argv) {
       w.Field("dt_s", scenario.dt_s);
       w.Key("result");
       report::WriteDetailedJson(w, r);
+      w.Key("stability");
+      report::WriteStabilityJson(w, stab);
       w.EndObject();
       std::cout << w.str() << "\n";
     } else {
       std::printf("scenario %s: t_f = %g s, dt = %g s, %d steps (%.1f ms)\n\n", scenario.name.c_str(),
                   scenario.t_final_s, scenario.dt_s, scenario.NumSteps(), ms);
-      std::cout << report::DetailedTable(r);
+      std::cout << report::DetailedTable(r) << "\n" << report::StabilityTable(stab);
       if (!trace_file.empty()) std::printf("\ntrace written to %s\n", trace_file.c_str());
       if (!plot_file.empty()) std::printf("plot written to %s\n", plot_file.c_str());
     }

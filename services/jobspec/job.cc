@@ -32,8 +32,37 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb) {
     job.aggregate = tuning::Aggregate::kWeightedSum;
   } else if (pb.aggregate() == "max") {
     job.aggregate = tuning::Aggregate::kMax;
+  } else if (pb.aggregate() == "worst-k") {
+    job.aggregate = tuning::Aggregate::kWorstMean;
   } else {
-    throw std::invalid_argument("aggregate '" + pb.aggregate() + "' is unknown; expected sum or max");
+    throw std::invalid_argument("aggregate '" + pb.aggregate() + "' is unknown; expected sum, max or worst-k");
+  }
+  if (pb.has_worst_k()) {
+    if (pb.worst_k() < 1 || static_cast<int>(pb.worst_k()) > pb.scenario_size()) {
+      Fail("worst_k", "must lie in [1, number of scenarios = " + std::to_string(pb.scenario_size()) + "]",
+           pb.worst_k());
+    }
+    job.worst_k = static_cast<int>(pb.worst_k());
+  }
+  for (int i = 0; i < pb.holdout_size(); ++i) {
+    job.holdout.push_back(ToScenario(pb.holdout(i), "holdout[" + std::to_string(i) + "]"));
+  }
+  {
+    const auto& ob = pb.objective();
+    job.objective = tuning::ObjectiveSpec::Preset(ob.preset().empty() ? "engineering" : ob.preset());
+    tuning::ObjectiveSpec& o = job.objective;
+    if (ob.has_max_overshoot_pct()) o.max_overshoot_pct = ob.max_overshoot_pct();
+    if (ob.has_max_settling_s()) o.max_settling_s = ob.max_settling_s();
+    if (ob.has_max_tilt_rad()) o.max_tilt_rad = ob.max_tilt_rad();
+    if (ob.has_max_saturation_fraction()) o.max_saturation_fraction = ob.max_saturation_fraction();
+    if (ob.has_require_stable_hover()) o.require_stable_hover = ob.require_stable_hover();
+    if (ob.has_stability_margin_per_s()) o.stability_margin_per_s = ob.stability_margin_per_s();
+    if (ob.has_min_damping_ratio()) o.min_damping_ratio = ob.min_damping_ratio();
+    if (ob.has_overshoot_penalty_per_pct()) o.overshoot_penalty_per_pct = ob.overshoot_penalty_per_pct();
+    if (ob.has_settling_penalty_per_s()) o.settling_penalty_per_s = ob.settling_penalty_per_s();
+    if (ob.has_tilt_penalty_per_rad()) o.tilt_penalty_per_rad = ob.tilt_penalty_per_rad();
+    if (ob.has_saturation_penalty()) o.saturation_penalty = ob.saturation_penalty();
+    o.Validate();
   }
 
   const auto& t = pb.tuning();

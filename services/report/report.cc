@@ -40,17 +40,9 @@ void WriteDetailedJson(common::JsonWriter& w, const quadsim::DetailedResult& r) 
   for (int i = 0; i < 3; ++i) w.Field(kAxis[i], m.max_error[i]);
   w.EndObject();
   w.Field("saturation_fraction", m.saturation_fraction);
-  w.Key("certificate").BeginObject();
-  for (int c = 0; c < quadsim::kNumChannels; ++c) {
-    const auto& cc = r.certificate[c];
-    w.Key(quadsim::ChannelName(c)).BeginObject();
-    w.Field("verdict", quadsim::CertificateName(cc.verdict));
-    w.ArrayField("kp", std::vector<double>{cc.kp_min, cc.kp_max});
-    w.ArrayField("kd", std::vector<double>{cc.kd_min, cc.kd_max});
-    w.ArrayField("ki", std::vector<double>{cc.ki_min, cc.ki_max});
-    w.EndObject();
-  }
-  w.EndObject();
+  w.Field("max_overshoot_pct", m.max_overshoot_pct);
+  w.Field("max_settling_s", m.max_settling_s);
+  w.Field("peak_tilt_rad", m.peak_tilt_rad);
   w.Key("step_segments").BeginArray();
   for (const auto& s : r.steps) {
     w.BeginObject();
@@ -79,20 +71,13 @@ std::string DetailedTable(const quadsim::DetailedResult& r) {
   }
   os << "\nobjective f   " << Fmt("%.6g", m.f) << "   (fitness 1/(1+f) = " << Fmt("%.6g", m.fitness)
      << ")\nenergy E      " << Fmt("%.6g", m.energy) << "\nsaturation    "
-     << Fmt("%.2f", 100 * m.saturation_fraction) << " % of steps\n\n";
+     << Fmt("%.2f", 100 * m.saturation_fraction) << " % of steps\npeak tilt     "
+     << Fmt("%.1f", m.peak_tilt_rad * 57.29577951308232) << " deg\nworst step    overshoot "
+     << Fmt("%.1f", m.max_overshoot_pct) << " %, settling " << Fmt("%.2f", m.max_settling_s) << " s\n\n";
   os << "axis      ITAE       RMS err [m]  max err [m]\n";
   for (int a = 0; a < 3; ++a) {
     os << kAxis[a] << "    " << Fmt("%10.5g", m.itae[a]) << "   "
        << Fmt("%10.5g", m.rms_error[a]) << "   " << Fmt("%10.5g", m.max_error[a]) << "\n";
-  }
-  os << "\nchannel  certificate       Kp sector          Kd sector          Ki sector\n";
-  for (int c = 0; c < quadsim::kNumChannels; ++c) {
-    const auto& cc = r.certificate[c];
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%-8s %-16s [%6.3f, %6.3f]   [%6.3f, %6.3f]   [%6.3f, %6.3f]\n",
-                  quadsim::ChannelName(c), quadsim::CertificateName(cc.verdict), cc.kp_min, cc.kp_max,
-                  cc.kd_min, cc.kd_max, cc.ki_min, cc.ki_max);
-    os << buf;
   }
   if (!r.steps.empty()) {
     os << "\nstep segments (Table 3): axis  t0 [s]  from -> to   rise [s]  settle [s]  overshoot   max      min\n";

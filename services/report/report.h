@@ -9,7 +9,7 @@
 
 namespace report {
 
-// The metrics, certificate and step segments as a JSON object (written into `w`).
+// The metrics and step segments as a JSON object (the stability analysis: stability_report.h) (written into `w`).
 void WriteDetailedJson(common::JsonWriter& w, const quadsim::DetailedResult& r);
 // The same as aligned text tables.
 std::string DetailedTable(const quadsim::DetailedResult& r);

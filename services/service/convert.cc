@@ -2,6 +2,8 @@
 
 #include "common/json_writer.h"
 #include "report/report.h"
+#include "report/stability_report.h"
+#include "stability/stability.h"
 
 namespace service {
 
@@ -20,6 +22,9 @@ quadsim::Metrics ToMetrics(const transport::SimMetricsMsg& m) {
   q.rms_error = m.rms_error;
   q.max_error = m.max_error;
   q.saturation_fraction = m.saturation_fraction;
+  q.max_overshoot_pct = m.max_overshoot_pct;
+  q.max_settling_s = m.max_settling_s;
+  q.peak_tilt_rad = m.peak_tilt_rad;
   return q;
 }
 
@@ -36,6 +41,9 @@ transport::SimMetricsMsg FromMetrics(const quadsim::Metrics& q) {
   m.rms_error = q.rms_error;
   m.max_error = q.max_error;
   m.saturation_fraction = q.saturation_fraction;
+  m.max_overshoot_pct = q.max_overshoot_pct;
+  m.max_settling_s = q.max_settling_s;
+  m.peak_tilt_rad = q.peak_tilt_rad;
   return m;
 }
 
@@ -79,16 +87,26 @@ std::string DetailedMetricsJson(const tuning::TuningJob& job, const quadsim::Par
   common::JsonWriter w;
   w.BeginArray();
   text->clear();
-  for (const quadsim::Scenario& s : job.scenarios) {
+  // Tuned-for scenarios first, then the held-out ones the job reports robustness on.
+  auto one = [&](const quadsim::Scenario& s, bool holdout) {
     const auto ps = quadsim::Prepare(s);
     const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*ps, params, false);
+    stability::LinearOptions lin;
+    lin.reference_points = 21;
+    const stability::StabilityReport stab = stability::Analyze(s, params, lin);
     w.BeginObject();
     w.Field("scenario", s.name);
+    w.Field("holdout", holdout);
     w.Key("result");
     report::WriteDetailedJson(w, r);
+    w.Key("stability");
+    report::WriteStabilityJson(w, stab);
     w.EndObject();
-    *text += "scenario " + s.name + "\n" + report::DetailedTable(r) + "\n";
-  }
+    *text += std::string(holdout ? "held-out scenario " : "scenario ") + s.name + "\n" + report::DetailedTable(r) +
+             "\n" + report::StabilityTable(stab) + "\n";
+  };
+  for (const quadsim::Scenario& s : job.scenarios) one(s, false);
+  for (const quadsim::Scenario& s : job.holdout) one(s, true);
   w.EndArray();
   return w.str();
 }

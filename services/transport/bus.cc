@@ -230,6 +230,9 @@ struct Traits<EvalResultMsg> {
       std::memcpy(b.rms_error, a.rms_error.data(), sizeof b.rms_error);
       std::memcpy(b.max_error, a.max_error.data(), sizeof b.max_error);
       b.saturation_fraction = a.saturation_fraction;
+      b.max_overshoot_pct = a.max_overshoot_pct;
+      b.max_settling_s = a.max_settling_s;
+      b.peak_tilt_rad = a.peak_tilt_rad;
     }
     PutSeq(c.metrics, s.metrics);
     c.eval_seconds = m.eval_seconds;
@@ -257,6 +260,9 @@ struct Traits<EvalResultMsg> {
       std::memcpy(a.rms_error.data(), b.rms_error, sizeof b.rms_error);
       std::memcpy(a.max_error.data(), b.max_error, sizeof b.max_error);
       a.saturation_fraction = b.saturation_fraction;
+      a.max_overshoot_pct = b.max_overshoot_pct;
+      a.max_settling_s = b.max_settling_s;
+      a.peak_tilt_rad = b.peak_tilt_rad;
       m.metrics.push_back(a);
     }
     m.eval_seconds = c.eval_seconds;

@@ -64,6 +64,7 @@ struct SimMetricsMsg {
   double energy = 0, opi = 0, f = 0, fitness = 0;
   std::array<double, 3> rms_error{}, max_error{};
   double saturation_fraction = 0;
+  double max_overshoot_pct = 0, max_settling_s = 0, peak_tilt_rad = 0;
 };
 
 enum class EvalStatusCode : int32_t { kOk = 0, kFailed = 1, kHandedBack = 2 };

@@ -1,28 +1,115 @@
 #include "tuning/tuning_problem.h"
 
 #include <algorithm>
+#include <functional>
+#include <sstream>
 #include <stdexcept>
 
+#include "stability/stability.h"
+
 namespace tuning {
+
+ObjectiveSpec ObjectiveSpec::Preset(const std::string& name) {
+  ObjectiveSpec o;
+  if (name == "engineering") return o;
+  if (name == "paper-itae") {
+    o.preset = name;
+    o.max_overshoot_pct = INFINITY;
+    o.require_stable_hover = false;
+    o.stability_margin_per_s = 0;
+    o.min_damping_ratio = -1;
+    return o;
+  }
+  throw std::invalid_argument("objective.preset '" + name + "' is unknown; expected engineering or paper-itae");
+}
+
+void ObjectiveSpec::Validate() const {
+  auto positive = [](const char* field, double v) {
+    if (std::isnan(v) || v < 0) {
+      std::ostringstream os;
+      os << "objective." << field << " must be >= 0, got " << v;
+      throw std::invalid_argument(os.str());
+    }
+  };
+  positive("max_overshoot_pct", max_overshoot_pct);
+  positive("max_settling_s", max_settling_s);
+  positive("max_tilt_rad", max_tilt_rad);
+  positive("max_saturation_fraction", max_saturation_fraction);
+  positive("stability_margin_per_s", stability_margin_per_s);
+  positive("overshoot_penalty_per_pct", overshoot_penalty_per_pct);
+  positive("settling_penalty_per_s", settling_penalty_per_s);
+  positive("tilt_penalty_per_rad", tilt_penalty_per_rad);
+  positive("saturation_penalty", saturation_penalty);
+  if (!(min_damping_ratio >= -1 && min_damping_ratio <= 1)) {
+    std::ostringstream os;
+    os << "objective.min_damping_ratio must lie in [-1, 1], got " << min_damping_ratio;
+    throw std::invalid_argument(os.str());
+  }
+}
+
+QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
+                          const std::vector<quadsim::Metrics>& per_scenario) {
+  const ObjectiveSpec& o = job.objective;
+  QualityCheck q;
+  auto excess = [](double v, double limit, double scale) { return v > limit ? (v - limit) / scale : 0.0; };
+  for (size_t s = 0; s < per_scenario.size(); ++s) {
+    const quadsim::Metrics& m = per_scenario[s];
+    if (m.status != quadsim::SimStatus::kOk) continue;  // divergence has its own violation
+    q.violation += excess(m.max_overshoot_pct, o.max_overshoot_pct, 100.0);
+    q.violation += excess(m.max_settling_s, o.max_settling_s, job.scenarios[s].t_final_s);
+    q.violation += excess(m.peak_tilt_rad, o.max_tilt_rad, 1.0);
+    q.violation += excess(m.saturation_fraction, o.max_saturation_fraction, 1.0);
+  }
+  if (o.require_stable_hover) {
+    q.spectral_abscissa = -INFINITY;
+    for (const quadsim::Scenario& sc : job.scenarios) {
+      const stability::LinearAnalysis lin = stability::LinearizeAtHover(sc, params);
+      q.spectral_abscissa = std::max(q.spectral_abscissa, lin.spectral_abscissa);
+      q.min_damping_ratio = std::min(q.min_damping_ratio, lin.min_damping_ratio);
+    }
+    // A non-finite abscissa (a parameter set the Jacobian cannot be formed for) is unstable.
+    if (!std::isfinite(q.spectral_abscissa)) q.spectral_abscissa = 1e3;
+    q.violation += std::max(0.0, q.spectral_abscissa + o.stability_margin_per_s);
+    q.violation += std::max(0.0, o.min_damping_ratio - q.min_damping_ratio);
+  }
+  return q;
+}
 
 optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& params,
                                  const std::vector<quadsim::Metrics>& per_scenario) {
   optim::Evaluation e;
+  const ObjectiveSpec& o = job.objective;
   double f = 0, violation = 0;
+  std::vector<double> fs;
   for (size_t s = 0; s < per_scenario.size(); ++s) {
     const quadsim::Metrics& m = per_scenario[s];
     const double w = job.scenario_weights.empty() ? 1.0 : job.scenario_weights[s];
+    // Penalties are skipped when zero so the paper's objective keeps its exact bits.
+    double fm = m.f;
+    if (o.overshoot_penalty_per_pct > 0) fm += o.overshoot_penalty_per_pct * m.max_overshoot_pct;
+    if (o.settling_penalty_per_s > 0) fm += o.settling_penalty_per_s * m.max_settling_s;
+    if (o.tilt_penalty_per_rad > 0) fm += o.tilt_penalty_per_rad * m.peak_tilt_rad;
+    if (o.saturation_penalty > 0) fm += o.saturation_penalty * m.saturation_fraction;
     if (job.aggregate == Aggregate::kMax) {
-      f = s == 0 ? m.f : std::max(f, m.f);
+      f = s == 0 ? fm : std::max(f, fm);
+    } else if (job.aggregate == Aggregate::kWorstMean) {
+      fs.push_back(fm);
     } else {
-      f += w * m.f;
+      f += w * fm;
     }
     if (m.status == quadsim::SimStatus::kDiverged) {
       const double t_f = job.scenarios[s].t_final_s;
       violation += (t_f - m.t_end_s) / t_f + 1e-9;  // strictly positive even at the last step
     }
   }
+  if (job.aggregate == Aggregate::kWorstMean) {
+    std::sort(fs.begin(), fs.end(), std::greater<double>());
+    const size_t k = std::min(fs.size(), static_cast<size_t>(std::max(1, job.worst_k)));
+    for (size_t i = 0; i < k; ++i) f += fs[i];
+    f /= static_cast<double>(k);
+  }
   if (job.require_certificate) violation += quadsim::CertificateViolation(quadsim::Certify(params));
+  violation += CheckQuality(job, params, per_scenario).violation;
   e.f = f;
   e.violation = violation;
   e.status = violation > 0 ? optim::EvalStatus::kInfeasible : optim::EvalStatus::kOk;
@@ -31,6 +118,7 @@ optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& pa
 
 TuningProblem::TuningProblem(TuningJob job) : job_(std::move(job)) {
   if (job_.scenarios.empty()) throw std::invalid_argument("job has no scenario");
+  job_.objective.Validate();
   job_.space.Validate();
   for (const auto& s : job_.scenarios) prepared_.push_back(quadsim::Prepare(s));
 }

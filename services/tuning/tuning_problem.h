@@ -5,6 +5,7 @@
 // in-process problem uses, so both give identical evaluations.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,7 +17,37 @@
 
 namespace tuning {
 
-enum class Aggregate { kWeightedSum, kMax };
+enum class Aggregate {
+  kWeightedSum,  // sum of w_s f_s (spec §5)
+  kMax,          // the worst scenario
+  kWorstMean,    // the mean of the worst k scenarios (k = TuningJob::worst_k)
+};
+
+// What the tuned controller must achieve besides a low f (issue: an objective that sees what an
+// engineer sees). Limits are feasibility constraints: a candidate beyond one is infeasible with a
+// violation that measures the distance, so the feasibility rules of spec §9 steer towards them.
+// Penalties are added to each scenario's f. Infinity / 0 disable. The presets are
+// "paper-itae" (the paper's pure objective: nothing but divergence is a constraint) and
+// "engineering" (the default; see docs/model.md for the evidence behind its values).
+struct ObjectiveSpec {
+  std::string preset = "engineering";
+  double max_overshoot_pct = 10;  // worst step-segment overshoot, every scenario
+  double max_settling_s = INFINITY;
+  double max_tilt_rad = INFINITY;
+  double max_saturation_fraction = INFINITY;
+  // Closed-loop linearisation at hover (services/stability) of every scenario's plant: spectral
+  // abscissa <= -stability_margin_per_s and least-damped mode's damping ratio >= min_damping_ratio.
+  bool require_stable_hover = true;
+  double stability_margin_per_s = 0.02;
+  double min_damping_ratio = 0.2;
+  double overshoot_penalty_per_pct = 0;
+  double settling_penalty_per_s = 0;
+  double tilt_penalty_per_rad = 0;
+  double saturation_penalty = 0;  // per unit of saturated fraction
+
+  static ObjectiveSpec Preset(const std::string& name);  // throws std::invalid_argument
+  void Validate() const;
+};
 
 // Everything a tuning job fixes, after defaults and validation (see jobspec::ToTuningJob).
 struct TuningJob {
@@ -24,6 +55,10 @@ struct TuningJob {
   std::vector<quadsim::Scenario> scenarios;
   std::vector<double> scenario_weights;
   Aggregate aggregate = Aggregate::kWeightedSum;
+  int worst_k = 1;  // for Aggregate::kWorstMean
+  ObjectiveSpec objective;
+  // Scenarios the tuned controller is reported on but not tuned for (robustness held out).
+  std::vector<quadsim::Scenario> holdout;
   quadsim::TuningSpace space = quadsim::TuningSpace::Preset("nlpid-gains");
   bool require_certificate = false;
   optim::OptimizerOptions optimizer;
@@ -32,10 +67,21 @@ struct TuningJob {
 };
 
 // f and violation of one candidate from its per-scenario metrics (spec §9): infeasible when a
-// simulation diverged (violation: the lost fraction of the horizon) or when the certificate is
-// required and fails (violation: how far the gains are from it).
+// simulation diverged (violation: the lost fraction of the horizon), when the certificate is
+// required and fails (violation: how far the gains are from it), or beyond a limit of the
+// objective (violation: the normalised excess; see ObjectiveSpec).
 optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& params,
                                  const std::vector<quadsim::Metrics>& per_scenario);
+
+// The violation of the objective's limits alone, and the hover stability figures it used (the
+// worst over the job's scenarios' plants).
+struct QualityCheck {
+  double violation = 0;
+  double spectral_abscissa = 0;
+  double min_damping_ratio = 1;
+};
+QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
+                          const std::vector<quadsim::Metrics>& per_scenario);
 
 class TuningProblem : public optim::Problem {
  public:

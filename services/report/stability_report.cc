@@ -1,0 +1,106 @@
+#include "report/stability_report.h"
+
+#include <cstdio>
+#include <sstream>
+
+namespace report {
+namespace {
+
+void WriteLinear(common::JsonWriter& w, const stability::LinearAnalysis& l) {
+  w.BeginObject();
+  if (l.t_s >= 0) w.Field("t_s", l.t_s);
+  w.Field("num_states", l.num_states);
+  w.Field("spectral_abscissa_per_s", l.spectral_abscissa);
+  w.Field("min_damping_ratio", l.min_damping_ratio);
+  w.Field("least_damped_frequency_rad_s", l.least_damped_frequency_rad_s);
+  w.Field("stable", l.Stable());
+  w.Key("eigenvalues").BeginArray();
+  for (const auto& e : l.eigenvalues) {
+    const double re_im[2] = {e.real(), e.imag()};
+    w.Array(re_im, re_im + 2);
+  }
+  w.EndArray();
+  w.EndObject();
+}
+
+}  // namespace
+
+std::string StabilityVerdict(const stability::StabilityReport& r) {
+  char buf[256];
+  const auto& h = r.hover;
+  std::snprintf(buf, sizeof buf,
+                "%s at hover (linearisation, %d states: spectral abscissa %.4g 1/s, least-damped mode "
+                "zeta = %.3f at %.3g rad/s)%s",
+                h.Stable() ? "closed-loop stable" : "closed-loop UNSTABLE", h.num_states, h.spectral_abscissa,
+                h.min_damping_ratio, h.least_damped_frequency_rad_s,
+                r.exact ? "" : "; alpha != 1: secant estimate, the linearisation does not exist");
+  return buf;
+}
+
+void WriteStabilityJson(common::JsonWriter& w, const stability::StabilityReport& r) {
+  w.BeginObject();
+  w.Field("verdict", StabilityVerdict(r));
+  w.Field("exact", r.exact);
+  w.Key("hover");
+  WriteLinear(w, r.hover);
+  w.Field("worst_spectral_abscissa_per_s", r.worst_spectral_abscissa);
+  w.Field("worst_min_damping_ratio", r.worst_min_damping_ratio);
+  w.Key("along_reference").BeginArray();
+  for (const auto& l : r.along_reference) WriteLinear(w, l);
+  w.EndArray();
+  w.Key("channel_polynomials").BeginArray();
+  for (const auto& c : r.channels) {
+    w.BeginObject();
+    w.Field("channels", c.name);
+    w.ArrayField("coefficients", c.coefficients);
+    w.Field("routh_rhp_roots", c.rhp_roots);
+    w.Field("hurwitz", c.hurwitz);
+    w.Field("spectral_abscissa_per_s", c.spectral_abscissa);
+    w.EndObject();
+  }
+  w.EndArray();
+  // Theorem 1 treats each channel alone, with a perfect attitude loop under x and y and frozen
+  // gains: it is not a statement about the closed loop, and the key says so.
+  w.Key("theorem1_sector_condition_per_channel").BeginObject();
+  for (int c = 0; c < quadsim::kNumChannels; ++c) {
+    const auto& cc = r.sector[c];
+    w.Key(quadsim::ChannelName(c)).BeginObject();
+    w.Field("verdict", quadsim::CertificateName(cc.verdict));
+    w.ArrayField("kp", std::vector<double>{cc.kp_min, cc.kp_max});
+    w.ArrayField("kd", std::vector<double>{cc.kd_min, cc.kd_max});
+    w.ArrayField("ki", std::vector<double>{cc.ki_min, cc.ki_max});
+    w.EndObject();
+  }
+  w.EndObject();
+  w.EndObject();
+}
+
+std::string StabilityTable(const stability::StabilityReport& r) {
+  std::ostringstream os;
+  char buf[256];
+  os << StabilityVerdict(r) << "\n";
+  if (!r.along_reference.empty()) {
+    std::snprintf(buf, sizeof buf,
+                  "along the reference (%zu frozen points): worst spectral abscissa %.4g 1/s, worst zeta %.3f\n",
+                  r.along_reference.size(), r.worst_spectral_abscissa, r.worst_min_damping_ratio);
+    os << buf;
+  }
+  os << "\ncoupled channels at hover  Routh-Hurwitz  RHP roots  spectral abscissa [1/s]\n";
+  for (const auto& c : r.channels) {
+    std::snprintf(buf, sizeof buf, "%-26s %-14s %9d  %10.4g\n", c.name.c_str(), c.hurwitz ? "Hurwitz" : "NOT Hurwitz",
+                  c.rhp_roots, c.spectral_abscissa);
+    os << buf;
+  }
+  os << "\nTheorem 1 sector condition, per channel alone (decoupled, frozen gains; not a closed-loop "
+        "statement):\nchannel  verdict           Kp sector          Kd sector          Ki sector\n";
+  for (int c = 0; c < quadsim::kNumChannels; ++c) {
+    const auto& cc = r.sector[c];
+    std::snprintf(buf, sizeof buf, "%-8s %-16s [%6.3f, %6.3f]   [%6.3f, %6.3f]   [%6.3f, %6.3f]\n",
+                  quadsim::ChannelName(c), quadsim::CertificateName(cc.verdict), cc.kp_min, cc.kp_max, cc.kd_min,
+                  cc.kd_max, cc.ki_min, cc.ki_max);
+    os << buf;
+  }
+  return os.str();
+}
+
+}  // namespace report
