@@ -49,6 +49,14 @@ bool SameBits(const Metrics& a, const Metrics& b) {
          std::memcmp(&a.peak_tilt_rad, &b.peak_tilt_rad, 8) == 0;
 }
 
+// The documented figure (README, docs/model.md) to the last bit: a refactoring of the kernel or of
+// the controller that changes it changes every published number.
+TEST(Evaluate, DocumentedFigureIsUnchangedToTheLastBit) {
+  const Metrics m = EvaluateOne(*Prepare(PresetScenario("helical")), DocumentedParams());
+  EXPECT_EQ(m.f, 77.201789242880466);
+  EXPECT_EQ(m.itae[0], 4.2747000251711231);
+}
+
 // The kernel's on-the-fly transient metrics agree with StepMetrics computed from the trace.
 TEST(Evaluate, TransientMetricsMatchTheStepSegments) {
   for (const char* preset : {"helical", "square"}) {

@@ -1,0 +1,112 @@
+#include "tuning/tuning_problem.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "../test_util.h"
+#include "jobspec/jobspec.h"
+
+namespace tuning {
+namespace {
+
+quadsim::Params DocumentedParams() {
+  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
+  std::vector<double> v;
+  std::string line;
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream ss(line);
+    double x;
+    while (ss >> x) v.push_back(x);
+  }
+  return quadsim::TuningSpace::Preset("nlpid-gains").Expand(v);
+}
+
+TuningJob Job(const std::string& extra) {
+  return jobspec::ToTuningJob(jobspec::ParseJobText(
+      "scenario { trajectory { preset: \"helical\" } t_final_s: 30 }\n" + extra, "test"));
+}
+
+std::vector<quadsim::Metrics> Simulate(const TuningJob& job, const quadsim::Params& p) {
+  std::vector<quadsim::Metrics> out;
+  for (const auto& s : job.scenarios) out.push_back(quadsim::EvaluateOne(*quadsim::Prepare(s), p));
+  return out;
+}
+
+// The paper's objective keeps the paper's numbers exactly: f is the simulation's f.
+TEST(Objective, PaperPresetIsThePureItae) {
+  const TuningJob job = Job("objective { preset: \"paper-itae\" }");
+  const auto p = DocumentedParams();
+  const auto m = Simulate(job, p);
+  const optim::Evaluation e = CombineMetrics(job, p, m);
+  EXPECT_EQ(e.f, m[0].f);
+  EXPECT_EQ(e.violation, 0.0);
+  EXPECT_EQ(e.status, optim::EvalStatus::kOk);
+}
+
+// The documented set overshoots 48 % and its least-damped mode has zeta 0.06: the engineering
+// default calls it infeasible, and the violation is the normalised distance to each limit.
+TEST(Objective, EngineeringPresetSeesOvershootAndDamping) {
+  const TuningJob job = Job("");
+  EXPECT_EQ(job.objective.preset, "engineering");
+  const auto p = DocumentedParams();
+  const auto m = Simulate(job, p);
+  ASSERT_GT(m[0].max_overshoot_pct, 40);
+  const QualityCheck q = CheckQuality(job, p, m);
+  EXPECT_LT(q.spectral_abscissa, -0.02);
+  EXPECT_LT(q.min_damping_ratio, 0.2);
+  EXPECT_NEAR(q.violation, (m[0].max_overshoot_pct - 10) / 100 + (0.2 - q.min_damping_ratio), 1e-12);
+  const optim::Evaluation e = CombineMetrics(job, p, m);
+  EXPECT_EQ(e.status, optim::EvalStatus::kInfeasible);
+  EXPECT_EQ(e.f, m[0].f);  // limits constrain; they do not change f
+  // Relaxed limits make the same set feasible.
+  const TuningJob relaxed = Job("objective { max_overshoot_pct: 60 min_damping_ratio: 0.05 }");
+  EXPECT_EQ(CombineMetrics(relaxed, p, m).status, optim::EvalStatus::kOk);
+}
+
+TEST(Objective, PenaltiesAddToF) {
+  const TuningJob job = Job("objective { preset: \"paper-itae\" overshoot_penalty_per_pct: 2 tilt_penalty_per_rad: 1 }");
+  const auto p = DocumentedParams();
+  const auto m = Simulate(job, p);
+  EXPECT_DOUBLE_EQ(CombineMetrics(job, p, m).f, m[0].f + 2 * m[0].max_overshoot_pct + m[0].peak_tilt_rad);
+}
+
+TEST(Objective, UnstableLoopIsInfeasible) {
+  TuningJob job = Job("objective { preset: \"paper-itae\" require_stable_hover: true }");
+  auto p = DocumentedParams();
+  p[quadsim::IndexK1(quadsim::kChTheta, 1)] = 0;  // no attitude damping
+  p[quadsim::IndexK2(quadsim::kChTheta, 1)] = 0;
+  const QualityCheck q = CheckQuality(job, p, Simulate(job, p));
+  EXPECT_GT(q.spectral_abscissa, 0);
+  EXPECT_NEAR(q.violation, q.spectral_abscissa, 1e-12);
+}
+
+TEST(Objective, WorstKMeanAggregates) {
+  TuningJob job = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 }\n"
+                      "scenario { trajectory { preset: \"circular\" } t_final_s: 30 }\n"
+                      "aggregate: \"worst-k\" worst_k: 2 objective { preset: \"paper-itae\" }");
+  ASSERT_EQ(job.scenarios.size(), 3u);
+  std::vector<quadsim::Metrics> m(3);
+  m[0].f = 5;
+  m[1].f = 1;
+  m[2].f = 9;
+  EXPECT_DOUBLE_EQ(CombineMetrics(job, DocumentedParams(), m).f, 7.0);
+}
+
+TEST(Objective, BadValuesNameTheField) {
+  using testutil::ErrorOf;
+  EXPECT_EQ(ErrorOf([] { Job("objective { max_overshoot_pct: -1 }"); }),
+            "objective.max_overshoot_pct must be >= 0, got -1");
+  EXPECT_EQ(ErrorOf([] { Job("objective { preset: \"fast\" }"); }),
+            "objective.preset 'fast' is unknown; expected engineering or paper-itae");
+  EXPECT_EQ(ErrorOf([] { Job("objective { min_damping_ratio: 2 }"); }),
+            "objective.min_damping_ratio must lie in [-1, 1], got 2");
+  EXPECT_NE(ErrorOf([] { Job("aggregate: \"worst-k\" worst_k: 3"); }).find("worst_k must lie in [1, number of scenarios = 1]"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { Job("holdout { trajectory { preset: \"helix\" } }"); }).find("holdout[0]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tuning
