@@ -23,6 +23,11 @@ ObjectiveSpec ObjectiveSpec::Preset(const std::string& name) {
   throw std::invalid_argument("objective.preset '" + name + "' is unknown; expected engineering or paper-itae");
 }
 
+bool ObjectiveSpec::HasLimits() const {
+  return std::isfinite(max_overshoot_pct) || std::isfinite(max_settling_s) || std::isfinite(max_tilt_rad) ||
+         std::isfinite(max_saturation_fraction) || require_stable_hover;
+}
+
 void ObjectiveSpec::Validate() const {
   auto positive = [](const char* field, double v) {
     if (std::isnan(v) || v < 0) {
@@ -109,7 +114,14 @@ optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& pa
     f /= static_cast<double>(k);
   }
   if (job.require_certificate) violation += quadsim::CertificateViolation(quadsim::Certify(params));
-  violation += CheckQuality(job, params, per_scenario).violation;
+  // Quality limits rank below divergence: any candidate that completes every simulation beats
+  // one that does not, whatever its limits say (1 + ... for divergence, q / (1 + q) < 1 for the
+  // limits). Without limits (the paper's preset) the violation is the paper's, bit for bit.
+  if (job.objective.HasLimits()) {
+    if (violation > 0) violation += 1.0;
+    const double q = CheckQuality(job, params, per_scenario).violation;
+    violation += q / (1.0 + q);
+  }
   e.f = f;
   e.violation = violation;
   e.status = violation > 0 ? optim::EvalStatus::kInfeasible : optim::EvalStatus::kOk;

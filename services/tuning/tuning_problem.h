@@ -46,6 +46,7 @@ struct ObjectiveSpec {
   double saturation_penalty = 0;  // per unit of saturated fraction
 
   static ObjectiveSpec Preset(const std::string& name);  // throws std::invalid_argument
+  bool HasLimits() const;
   void Validate() const;
 };
 

@@ -60,6 +60,11 @@ TEST(Objective, EngineeringPresetSeesOvershootAndDamping) {
   EXPECT_NEAR(q.violation, (m[0].max_overshoot_pct - 10) / 100 + (0.2 - q.min_damping_ratio), 1e-12);
   const optim::Evaluation e = CombineMetrics(job, p, m);
   EXPECT_EQ(e.status, optim::EvalStatus::kInfeasible);
+  EXPECT_NEAR(e.violation, q.violation / (1 + q.violation), 1e-15);  // below any divergence
+  auto diverged = m;
+  diverged[0].status = quadsim::SimStatus::kDiverged;
+  diverged[0].t_end_s = 29.9;
+  EXPECT_GT(CombineMetrics(job, p, diverged).violation, 1.0);
   EXPECT_EQ(e.f, m[0].f);  // limits constrain; they do not change f
   // Relaxed limits make the same set feasible.
   const TuningJob relaxed = Job("objective { max_overshoot_pct: 60 min_damping_ratio: 0.05 }");
