@@ -61,3 +61,10 @@ if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS transport cli)
   tuner_unit_test(transport_test unit/transport/bus_test.cc)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  # DDS Security per role, network faults and the installed package, each on hosts in network
+  # namespaces (need root; skipped otherwise). secure_probe tries one action with given credentials.
+  add_executable(secure_probe integration/secure_probe.cc)
+  target_link_libraries(secure_probe PRIVATE transport cli)
+endif()

@@ -11,8 +11,6 @@ using Clock = std::chrono::steady_clock;
 Client::Client(uint32_t domain_id, std::string client_id)
     : client_id_(std::move(client_id)),
       domain_(domain_id),
-      submit_(domain_),
-      control_(domain_),
       status_(domain_),
       progress_(domain_),
       result_(domain_),
@@ -35,15 +33,18 @@ std::string Client::Submit(const std::string& spec_text) {
   std::snprintf(buf, sizeof buf, "j%08x%04x", static_cast<unsigned>(rd()), (++counter_) & 0xffff);
   transport::JobSubmitMsg m{buf, client_id_, spec_text};
   // The submission is durable for as long as this client lives; wait for the coordinator to
-  // match so the first write is not lost in discovery.
-  submit_.WaitForReaders(1, std::chrono::seconds(5));
-  submit_.Write(m);
+  // match so the first write is not lost in discovery (with DDS Security a new writer matches
+  // only after its keys have been exchanged).
+  if (!submit_) submit_ = std::make_unique<transport::Writer<transport::JobSubmitMsg>>(domain_);
+  submit_->WaitForReaders(1, std::chrono::seconds(10));
+  submit_->Write(m);
   return m.job_id;
 }
 
 void Client::Cancel(const std::string& job_id) {
-  control_.WaitForReaders(1, std::chrono::seconds(5));
-  control_.Write(transport::JobControlMsg{job_id, transport::JobCommand::kCancel});
+  if (!control_) control_ = std::make_unique<transport::Writer<transport::JobControlMsg>>(domain_);
+  control_->WaitForReaders(1, std::chrono::seconds(10));
+  control_->Write(transport::JobControlMsg{job_id, transport::JobCommand::kCancel});
 }
 
 bool Client::Connect(std::chrono::milliseconds timeout) {
@@ -74,8 +75,25 @@ bool Client::Connect(std::chrono::milliseconds timeout) {
 
 void Client::Poll(std::chrono::milliseconds timeout) {
   if (timeout.count() > 0) waitset_.Wait(timeout);
+  bool status_writer_gone = false;
   for (auto& r : status_.Take()) {
-    if (r.valid) statuses_[r.data.job_id] = r.data;
+    if (r.valid) {
+      statuses_[r.data.job_id] = r.data;
+      had_coordinator_ = true;
+      coordinator_lost_ = false;
+    } else if (r.state == transport::InstanceState::kNoWriters) {
+      status_writer_gone = true;
+    }
+  }
+  // The statuses' writer is the coordinator: once it had been seen, losing it (its lease ran out
+  // in Discovery/LeaseDuration, or it stopped) is what a watching user must be told.
+  if (had_coordinator_ && !coordinator_lost_ && (status_writer_gone || status_.MatchedWriters() == 0)) {
+    coordinator_lost_ = true;
+    for (auto& [id, st] : statuses_) {
+      if (transport::IsTerminal(st.state)) continue;
+      st.state = transport::JobState::kCoordinatorLost;
+      st.message = "no contact with the coordinator; waiting for it to come back";
+    }
   }
   for (auto& r : progress_.Take()) {
     if (r.valid) progress_map_[r.data.job_id] = r.data;

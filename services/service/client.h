@@ -5,6 +5,7 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,8 +31,12 @@ class Client {
   std::optional<transport::JobResultMsg> Result(const std::string& job_id) const;
   std::map<std::string, transport::WorkerStatusMsg> Workers() const { return workers_; }
 
-  // Takes whatever arrived, waiting at most `timeout` for something to arrive.
+  // Takes whatever arrived, waiting at most `timeout` for something to arrive. When the
+  // coordinator that published the statuses is lost (its lease expired, or it left), every job
+  // that had not ended is shown as JobState::kCoordinatorLost until the coordinator is back.
   void Poll(std::chrono::milliseconds timeout);
+  // Whether the coordinator this client had found can no longer be reached.
+  bool CoordinatorLost() const { return coordinator_lost_; }
   // Polls until `done` returns true or the timeout passes; returns done().
   bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout);
   // Waits for a job to reach a terminal state.
@@ -41,8 +46,10 @@ class Client {
  private:
   std::string client_id_;
   transport::Domain domain_;
-  transport::Writer<transport::JobSubmitMsg> submit_;
-  transport::Writer<transport::JobControlMsg> control_;
+  // Created on first use, so that a read-only client (a monitor's credentials permit no writes)
+  // never asks for a writer.
+  std::unique_ptr<transport::Writer<transport::JobSubmitMsg>> submit_;
+  std::unique_ptr<transport::Writer<transport::JobControlMsg>> control_;
   transport::Reader<transport::JobStatusMsg> status_;
   transport::Reader<transport::ProgressMsg> progress_;
   transport::Reader<transport::JobResultMsg> result_;
@@ -53,6 +60,7 @@ class Client {
   std::map<std::string, transport::JobResultMsg> results_;
   std::map<std::string, transport::WorkerStatusMsg> workers_;
   unsigned counter_ = 0;
+  bool had_coordinator_ = false, coordinator_lost_ = false;
 };
 
 }  // namespace service

@@ -21,8 +21,10 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
       writes_(store_, [](const std::string& e) { spdlog::error("job store write failed: {}", e); }),
       submits_(domain_),
       controls_(domain_),
-      results_(domain_),
-      worker_info_(domain_),
+      // Workers write their presence and results in their own partitions; one wildcard reader
+      // each, and every sample is checked against the partition of the worker it speaks for.
+      results_(domain_, WorkerPartition("*")),
+      worker_info_(domain_, WorkerPartition("*")),
       status_(domain_),
       specs_(domain_),
       progress_(domain_),
@@ -212,14 +214,38 @@ void Coordinator::HandleControls() {
 
 // ---- workers -----------------------------------------------------------------------------
 
+bool Coordinator::FromWorkerPartition(const transport::WriterIdentity& w, const std::string& worker_id,
+                                      const char* what) {
+  if (w.known && w.partition == WorkerPartition(worker_id)) return true;
+  const std::string who = w.known ? w.participant + " in partition '" + w.partition + "'" : "a writer already gone";
+  if (refused_writers_.insert(who + what).second) {
+    spdlog::warn("ignoring {} for worker {} from {}: only the worker's own partition counts", what, worker_id, who);
+  }
+  return false;
+}
+
 void Coordinator::HandleWorkers() {
   for (const auto& r : worker_info_.Take()) {
     const std::string& id = r.data.worker_id;
+    if (!FromWorkerPartition(r.writer, id, "a presence sample")) continue;
     if (r.valid && r.state == transport::InstanceState::kAlive) {
       auto it = workers_.find(id);
+      if (it != workers_.end() && it->second.participant != r.writer.participant) {
+        // The same id from another participant: the worker was restarted (under DDS Security
+        // only a holder of the worker's certificate can do that). What the old one had is lost.
+        spdlog::warn("worker {} restarted (new participant {}); reassigning its {} requests", id,
+                     r.writer.participant, it->second.in_flight);
+        std::vector<Request> lost;
+        for (const auto& [rid, req] : requests_) {
+          if (req.worker == id) lost.push_back(req);
+        }
+        for (const Request& req : lost) LoseRequest(req, false);
+        it->second.participant = r.writer.participant;
+      }
       if (it == workers_.end()) {
         WorkerRec w;
         w.info = r.data;
+        w.participant = r.writer.participant;
         // Directed delivery: a publisher in the worker's own partition reaches only it.
         w.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
         spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host, r.data.threads,
@@ -238,6 +264,7 @@ void Coordinator::HandleWorkers() {
     if (r.state == transport::InstanceState::kAlive) continue;
     auto it = workers_.find(id);
     if (it == workers_.end()) continue;
+    if (it->second.participant != r.writer.participant) continue;  // an earlier incarnation's end
     // A worker that leaves cleanly announces it (capacity 0) and disposes its presence; one that
     // dies shows up as "no writers" when its lease expires.
     const bool clean = it->second.leaving || r.state == transport::InstanceState::kDisposed;
@@ -325,6 +352,17 @@ void Coordinator::HandleResults() {
     auto rit = requests_.find(m.request_id);
     if (rit == requests_.end()) continue;  // late, duplicate, or from before a restart: ignore
     if (rit->second.worker != m.worker_id) continue;  // not from the worker it was sent to
+    // The claim in the message is the sender's to choose; what counts is who wrote it: a writer in
+    // the addressed worker's partition, of the participant that announced that worker.
+    if (!FromWorkerPartition(r.writer, m.worker_id, "a result")) continue;
+    auto owner = workers_.find(m.worker_id);
+    if (owner == workers_.end() || owner->second.participant != r.writer.participant) {
+      if (refused_writers_.insert(r.writer.participant + " result").second) {
+        spdlog::warn("ignoring results for worker {} from participant {}, which is not the one that announced it",
+                     m.worker_id, r.writer.participant);
+      }
+      continue;
+    }
     const Request req = rit->second;
     if (m.status == transport::EvalStatusCode::kHandedBack) {
       LoseRequest(req, false);

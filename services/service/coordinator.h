@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,7 @@ class Coordinator {
   };
   struct WorkerRec {
     transport::WorkerInfoMsg info;
+    std::string participant;  // the DDS participant that announced it: only it may answer for it
     std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
     bool matched = false;
     bool leaving = false;  // announced capacity 0: a clean shutdown is under way
@@ -95,6 +97,9 @@ class Coordinator {
   void AdvanceJobs();
   void Dispatch();
   void PublishWorkers(bool force);
+  // Whether a sample about worker `worker_id` comes from a writer in that worker's partition
+  // (logs the first refusal per writer).
+  bool FromWorkerPartition(const transport::WriterIdentity& w, const std::string& worker_id, const char* what);
 
   void Accept(const transport::JobSubmitMsg& m);
   void Reject(const std::string& id, const std::string& name, const std::string& why);
@@ -130,6 +135,7 @@ class Coordinator {
   std::map<uint64_t, Request> requests_;
   uint64_t next_request_ = 1;
   Clock::time_point last_worker_publish_{};
+  std::set<std::string> refused_writers_;
 };
 
 }  // namespace service

@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cctype>
+
 #include "jobspec/jobspec.h"
 #include "service/convert.h"
 
@@ -19,6 +21,12 @@ WorkerOptions Complete(WorkerOptions o) {
   if (o.threads < 1) o.threads = 1;
   if (o.capacity <= 0) o.capacity = 2 * o.threads;
   if (o.worker_id.empty()) o.worker_id = HostName() + "-" + std::to_string(getpid());
+  // The id names a DDS partition, and permissions match partitions as patterns: no wildcards.
+  for (char c : o.worker_id) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') {
+      throw std::invalid_argument("worker id '" + o.worker_id + "': use letters, digits, '-', '_' and '.' only");
+    }
+  }
   return o;
 }
 
@@ -27,10 +35,13 @@ WorkerOptions Complete(WorkerOptions o) {
 Worker::Worker(const WorkerOptions& options)
     : options_(Complete(options)),
       domain_(options_.domain_id),
-      info_(domain_),
+      // Presence, requests and results all live in the worker's own partition: under DDS
+      // Security its permissions allow it to write there and nowhere else, which is what lets the
+      // coordinator tell that a result comes from the worker its request went to.
+      info_(domain_, WorkerPartition(options_.worker_id)),
       specs_(domain_),
       requests_(domain_, WorkerPartition(options_.worker_id)),
-      results_(domain_),
+      results_(domain_, WorkerPartition(options_.worker_id)),
       waitset_(domain_) {
   waitset_.Attach(specs_.condition());
   waitset_.Attach(requests_.condition());
@@ -199,6 +210,12 @@ transport::EvalResultMsg Worker::ReplyTo(const transport::EvalRequestMsg& req, t
 void Worker::Reply(transport::EvalResultMsg&& m) {
   try {
     std::lock_guard<std::mutex> lock(write_mu_);
+    // A result written before the coordinator's reader has matched this writer is lost (results
+    // are not replayed); with DDS Security the match follows the request writer's by a key
+    // exchange, so the first reply may have to wait for it.
+    if (results_.MatchedReaders() == 0 && !results_.WaitForReaders(1, std::chrono::seconds(10))) {
+      spdlog::warn("worker {}: no coordinator reads results; result {} may be lost", options_.worker_id, m.request_id);
+    }
     results_.Write(m);
   } catch (const std::exception& e) {
     spdlog::error("worker {}: cannot send result {}: {}", options_.worker_id, m.request_id, e.what());

@@ -455,6 +455,8 @@ const char* JobStateName(JobState s) {
       return "cancelled";
     case JobState::kFailed:
       return "failed";
+    case JobState::kCoordinatorLost:
+      return "coordinator lost";
   }
   return "?";
 }
@@ -469,6 +471,39 @@ Domain::Domain(uint32_t domain_id) {
 }
 
 Domain::~Domain() { DeleteEntity(participant_, "participant"); }
+
+namespace {
+// Counts the samples of a built-in discovery topic whose participant is not `self`.
+template <class Sample>
+int CountRemote(dds_entity_t participant, dds_entity_t topic, const dds_guid_t Sample::*guid) {
+  dds_guid_t self;
+  Check(dds_get_guid(participant, &self), "dds_get_guid");
+  const dds_entity_t reader = Check(dds_create_reader(participant, topic, nullptr, nullptr), "dds_create_reader(builtin)");
+  int remote = 0;
+  for (;;) {
+    constexpr int kMax = 64;
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const int n = Check(dds_take(reader, samples, infos, kMax, kMax), "dds_take(builtin)");
+    for (int i = 0; i < n; ++i) {
+      const auto* s = static_cast<const Sample*>(samples[i]);
+      if (infos[i].valid_data && std::memcmp(&(s->*guid), &self, sizeof self) != 0) ++remote;
+    }
+    if (n > 0) Check(dds_return_loan(reader, samples, n), "dds_return_loan");
+    if (n < kMax) break;
+  }
+  DeleteEntity(reader, "builtin reader");
+  return remote;
+}
+}  // namespace
+
+int Domain::RemoteParticipants() {
+  return CountRemote(participant_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, &dds_builtintopic_participant_t::key);
+}
+
+int Domain::RemoteWriters() {
+  return CountRemote(participant_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, &dds_builtintopic_endpoint_t::participant_key);
+}
 
 int32_t Domain::TopicFor(const char* name, const void* descriptor, const void* qos) {
   auto it = topics_.find(name);
@@ -557,12 +592,37 @@ std::vector<Received<M>> Reader<M>::Take() {
       r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
       r.valid = infos[i].valid_data;
       r.state = ToState(infos[i].instance_state);
+      r.writer = IdentityOf(infos[i].publication_handle);
       out.push_back(std::move(r));
     }
     if (n > 0) Check(dds_return_loan(reader_, samples, n), "dds_return_loan");
     if (n < kMax) break;
   }
   return out;
+}
+
+template <class M>
+const WriterIdentity& Reader<M>::IdentityOf(uint64_t publication_handle) {
+  static const WriterIdentity kUnknown;
+  if (publication_handle == 0) return kUnknown;
+  auto it = writers_.find(publication_handle);
+  if (it != writers_.end()) return it->second;
+  dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader_, publication_handle);
+  if (ep == nullptr) return kUnknown;  // already unmatched: nothing to attribute the sample to
+  WriterIdentity id;
+  id.known = true;
+  uint32_t n = 0;
+  char** names = nullptr;
+  if (ep->qos != nullptr && dds_qget_partition(ep->qos, &n, &names) && n > 0) id.partition = names[0];
+  for (uint32_t k = 0; k < n; ++k) dds_free(names[k]);
+  dds_free(names);
+  static const char kHex[] = "0123456789abcdef";
+  for (int k = 0; k < 16; ++k) {
+    id.participant += kHex[ep->participant_key.v[k] >> 4];
+    id.participant += kHex[ep->participant_key.v[k] & 15];
+  }
+  dds_builtintopic_free_endpoint(ep);
+  return writers_.emplace(publication_handle, std::move(id)).first->second;
 }
 
 template <class M>

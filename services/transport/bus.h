@@ -39,6 +39,10 @@ class Domain {
   int32_t participant() const { return participant_; }
   // The topic of a message type, created once per participant.
   int32_t TopicFor(const char* name, const void* descriptor, const void* qos);
+  // What discovery has found so far of other participants, and of their writers (of any topic):
+  // how an outsider without credentials is shown to learn nothing.
+  int RemoteParticipants();
+  int RemoteWriters();
 
  private:
   int32_t participant_ = 0;
@@ -50,11 +54,21 @@ void ConfigureFromProfile(const std::string& profile, bool override_existing);
 
 enum class InstanceState { kAlive, kDisposed, kNoWriters };
 
+// Who wrote a received sample, as discovery reports it: the writer's partition and the GUID of
+// its participant. Under DDS Security the participant has been authenticated and its signed
+// permissions decide in which partitions it may write, so a worker's partition names the worker.
+struct WriterIdentity {
+  bool known = false;        // false if the writer had gone before its first sample was taken
+  std::string partition;     // the writer's first partition, "" for the default partition
+  std::string participant;   // participant GUID as 32 hex digits
+};
+
 template <class M>
 struct Received {
   M data;
   bool valid = true;
   InstanceState state = InstanceState::kAlive;
+  WriterIdentity writer;
 };
 
 // A typed writer. `partition` empty means the default partition.
@@ -76,6 +90,8 @@ class Writer {
   int32_t publisher_ = 0, writer_ = 0;
 };
 
+// A typed reader. `partition` empty means the default partition; it may be a wildcard
+// ("tuner.worker.*") to read from every matching partition, each sample then telling its writer.
 template <class M>
 class Reader {
  public:
@@ -93,7 +109,12 @@ class Reader {
   int32_t condition() const { return condition_; }
 
  private:
+  const WriterIdentity& IdentityOf(uint64_t publication_handle);
+
   int32_t subscriber_ = 0, reader_ = 0, condition_ = 0;
+  // Discovery data of the writers seen so far, by publication handle (looked up once per writer,
+  // and kept so that the samples a writer leaves behind when it is lost are still attributed).
+  std::map<uint64_t, WriterIdentity> writers_;
 };
 
 // Wakes a WaitSet from another thread (e.g. a signal handler's flag watcher or shutdown).

@@ -27,6 +27,9 @@ enum class JobState : int32_t {
   kRejected = 4,
   kCancelled = 5,
   kFailed = 6,
+  // Never published: a client's view of a job whose coordinator it can no longer reach (the
+  // coordinator's lease expired or it left). The next status from the coordinator replaces it.
+  kCoordinatorLost = 7,
 };
 const char* JobStateName(JobState s);
 inline bool IsTerminal(JobState s) {

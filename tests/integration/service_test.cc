@@ -256,6 +256,31 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
 }
 
+TEST(Service, WatchingClientIsToldWhenTheCoordinatorIsLostAndWhenItIsBack) {
+  // The same client watches through a coordinator crash and restart: its view of the job turns
+  // to "coordinator lost" once the coordinator's lease expires, and back when it returns.
+  System sys("lost");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  const std::string spec = harness::QuickJob(12, 14, 20, 8);
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string id = c.Submit(spec);
+  ASSERT_TRUE(WaitForGeneration(c, id, 2));
+  EXPECT_FALSE(c.CoordinatorLost());
+  coord->Signal(SIGKILL);
+  coord->Wait(10s);
+  // Bounded by a few lease durations (2 s in the loopback profile).
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(id)->state == JobState::kCoordinatorLost; }, 10s));
+  EXPECT_TRUE(c.CoordinatorLost());
+  auto again = sys.Coordinator();
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(id)->state != JobState::kCoordinatorLost; }, 20s));
+  EXPECT_FALSE(c.CoordinatorLost());
+  const auto r = RunToEnd(c, id, 120s);
+  EXPECT_EQ(r.state, JobState::kDone);
+  ExpectSameAsReference(r, harness::Reference(spec));
+}
+
 TEST(Service, EachRequestReachesOnlyItsWorker) {
   // Eavesdroppers in worker partitions: one in w0's, and one in the partition of a worker that
   // does not exist. Directed delivery means w0's listener sees only w0's requests and the other
@@ -297,15 +322,16 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
 }
 
 TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
-  // Every genuine result is replayed twice with garbage metrics (a duplicate, arriving late), and
-  // forged results with unknown request ids are sprayed while the job runs. The job's outcome
-  // must still equal the in-process run.
+  // Every genuine result is replayed twice with garbage metrics from another participant in the
+  // worker's own partition, claiming to be that worker (the claim in the message is the sender's
+  // to choose); forged results with unknown request ids are sprayed while the job runs. The
+  // job's outcome must still equal the in-process run.
   System sys("duplicates");
   auto coord = sys.Coordinator();
   auto w = sys.Worker("w");
   transport::Domain d(sys.domain());
-  transport::Reader<transport::EvalResultMsg> tap(d);
-  transport::Writer<transport::EvalResultMsg> forger(d);
+  transport::Reader<transport::EvalResultMsg> tap(d, "tuner.worker.w");
+  transport::Writer<transport::EvalResultMsg> forger(d, "tuner.worker.w");
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s));
@@ -316,9 +342,9 @@ TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
   uint64_t forged_id = 1;
   const auto end = c.WaitForEnd(id, 120s, [&] {
     for (auto& r : tap.Take()) {
-      if (!r.valid || r.data.worker_id == "forger") continue;
+      if (!r.valid || r.data.eval_seconds < 0) continue;  // our own forgeries
       transport::EvalResultMsg dup = r.data;
-      dup.worker_id = "forger";  // a different instance, same request id
+      dup.eval_seconds = -1;
       for (auto& m : dup.metrics) m.f = -1e9;
       forger.Write(dup);
       forger.Write(dup);
@@ -331,6 +357,53 @@ TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
   ASSERT_TRUE(end.has_value());
   EXPECT_GT(replayed, 0u);
   ExpectSameAsReference(*c.Result(id), harness::Reference(spec));
+}
+
+TEST(Service, ResultsOnlyCountFromTheAddressedWorkersOwnWriter) {
+  // A rogue participant reads the requests sent to worker w and answers each at once, before w
+  // can, with f = 1e-6 and the worker id "w": once from w's own partition (another participant
+  // in it) and once from a partition of its own. Neither may count: the job's outcome must equal
+  // the in-process run. (With DDS Security the rogue could not even read w's requests.)
+  System sys("rogue");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  transport::Domain d(sys.domain());
+  transport::Reader<transport::EvalRequestMsg> tap(d, "tuner.worker.w");
+  transport::Writer<transport::EvalResultMsg> same_partition(d, "tuner.worker.w");
+  transport::Writer<transport::EvalResultMsg> own_partition(d, "tuner.worker.rogue");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s));
+  ASSERT_TRUE(tap.WaitForWriters(1, 20s));
+  ASSERT_TRUE(same_partition.WaitForReaders(1, 20s));
+  ASSERT_TRUE(own_partition.WaitForReaders(1, 20s));
+  const std::string spec = harness::QuickJob(12, 5, 20, 41);
+  const std::string id = c.Submit(spec);
+  size_t forged = 0;
+  transport::WaitSet ws(d);
+  ws.Attach(tap.condition());
+  const auto end = c.WaitForEnd(id, 120s, [&] {
+    ws.Wait(5ms);
+    for (const auto& r : tap.Take()) {
+      if (!r.valid) continue;
+      transport::EvalResultMsg m;
+      m.worker_id = "w";
+      m.request_id = r.data.request_id;
+      m.job_id = r.data.job_id;
+      m.generation = r.data.generation;
+      m.index = r.data.index;
+      m.metrics.resize(r.data.index.size());
+      for (auto& x : m.metrics) x.f = x.fitness = 1e-6;
+      same_partition.Write(m);
+      own_partition.Write(m);
+      ++forged;
+    }
+  });
+  ASSERT_TRUE(end.has_value());
+  EXPECT_GT(forged, 0u);
+  ExpectSameAsReference(*c.Result(id), harness::Reference(spec));
+  EXPECT_NE(coord->Log().find("not the one that announced it"), std::string::npos) << coord->Log();
+  EXPECT_NE(coord->Log().find("only the worker's own partition counts"), std::string::npos) << coord->Log();
 }
 
 TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
@@ -351,7 +424,7 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   spec.spec = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct").SerializeAsString();
   specs.Write(spec);
   transport::Writer<transport::EvalRequestMsg> req(d, "tuner.worker.direct");
-  transport::Reader<transport::EvalResultMsg> res(d);
+  transport::Reader<transport::EvalResultMsg> res(d, "tuner.worker.direct");
   ASSERT_TRUE(req.WaitForReaders(1, 20s));
   ASSERT_TRUE(res.WaitForWriters(1, 20s));
   transport::EvalRequestMsg m;

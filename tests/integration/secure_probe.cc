@@ -1,0 +1,182 @@
+// secure_probe: one participant that tries one thing on the service's DDS domain and says what
+// happened, for tests/integration/secure_test.sh. It runs with whatever credentials its profile
+// names, so the test can show what each role is and is not allowed to do.
+//
+//   secure_probe [--domain N --profile P] write TOPIC PARTITION   create a writer, wait for a
+//       reader (bounded) and write one sample: prints "refused: ..." or "wrote (N readers)"
+//   secure_probe ... read TOPIC PARTITION       create a reader: "refused: ..." or "created (N writers)"
+//   secure_probe ... discover SECONDS           "participants P writers W" found by discovery
+//   secure_probe ... forge-results VICTIM OWN SECONDS   answer every request sent to worker VICTIM
+//       (read in its partition) from partition OWN, claiming to be VICTIM, with f = 1e-6
+//
+// Exit codes: 0 the attempt was allowed, 3 it was refused by security (or failed), 2 bad usage.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+#include "cli/dds_options.h"
+#include "transport/bus.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+using namespace transport;
+
+constexpr int kRefused = 3;
+
+template <class M>
+int TryWrite(Domain& d, const std::string& partition, const M& sample, std::chrono::seconds wait) {
+  try {
+    Writer<M> w(d, partition);
+    w.WaitForReaders(1, wait);
+    const int readers = w.MatchedReaders();
+    w.Write(sample);
+    std::this_thread::sleep_for(500ms);  // let a reliable write reach its readers before leaving
+    std::printf("wrote (%d readers)\n", readers);
+    return 0;
+  } catch (const Error& e) {
+    std::printf("refused: %s\n", e.what());
+    return kRefused;
+  }
+}
+
+template <class M>
+int TryRead(Domain& d, const std::string& partition, std::chrono::seconds wait) {
+  try {
+    Reader<M> r(d, partition);
+    r.WaitForWriters(1, wait);
+    std::printf("created (%d writers)\n", r.MatchedWriters());
+    return 0;
+  } catch (const Error& e) {
+    std::printf("refused: %s\n", e.what());
+    return kRefused;
+  }
+}
+
+int Write(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait) {
+  if (topic == "tuner_job_submit") {
+    return TryWrite(d, partition, JobSubmitMsg{"jprobe0000001", "probe", "name: \"probe\""}, wait);
+  }
+  if (topic == "tuner_job_control") return TryWrite(d, partition, JobControlMsg{"jprobe0000001"}, wait);
+  if (topic == "tuner_job_status") {
+    JobStatusMsg m;
+    m.job_id = "jprobe0000001";
+    m.state = JobState::kDone;
+    return TryWrite(d, partition, m, wait);
+  }
+  if (topic == "tuner_job_result") {
+    JobResultMsg m;
+    m.job_id = "jprobe0000001";
+    m.has_best = true;
+    m.best_f = 1e-6;
+    return TryWrite(d, partition, m, wait);
+  }
+  if (topic == "tuner_eval_result") {
+    EvalResultMsg m;
+    m.worker_id = "probe";
+    m.request_id = 1;
+    return TryWrite(d, partition, m, wait);
+  }
+  if (topic == "tuner_eval_request") {
+    EvalRequestMsg m;
+    m.worker_id = "probe";
+    m.request_id = 1;
+    return TryWrite(d, partition, m, wait);
+  }
+  if (topic == "tuner_worker_info") {
+    WorkerInfoMsg m{"probe", "probe", 1, 1, 2};
+    return TryWrite(d, partition, m, wait);
+  }
+  if (topic == "tuner_job_spec") return TryWrite(d, partition, JobSpecMsg{"jprobe0000001", ""}, wait);
+  std::fprintf(stderr, "secure_probe: topic '%s' is not one of the service's\n", topic.c_str());
+  return 2;
+}
+
+int Read(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait) {
+  if (topic == "tuner_job_submit") return TryRead<JobSubmitMsg>(d, partition, wait);
+  if (topic == "tuner_job_control") return TryRead<JobControlMsg>(d, partition, wait);
+  if (topic == "tuner_job_status") return TryRead<JobStatusMsg>(d, partition, wait);
+  if (topic == "tuner_job_spec") return TryRead<JobSpecMsg>(d, partition, wait);
+  if (topic == "tuner_eval_request") return TryRead<EvalRequestMsg>(d, partition, wait);
+  if (topic == "tuner_eval_result") return TryRead<EvalResultMsg>(d, partition, wait);
+  if (topic == "tuner_job_result") return TryRead<JobResultMsg>(d, partition, wait);
+  if (topic == "tuner_worker_info") return TryRead<WorkerInfoMsg>(d, partition, wait);
+  std::fprintf(stderr, "secure_probe: topic '%s' is not one of the service's\n", topic.c_str());
+  return 2;
+}
+
+// A worker trying to answer for another: every request it can see for the victim is answered
+// at once with a result that would win the job if it were believed.
+int ForgeResults(Domain& d, const std::string& victim, const std::string& own, int seconds) {
+  try {
+    Reader<EvalRequestMsg> requests(d, "tuner.worker." + victim);
+    Writer<EvalResultMsg> results(d, "tuner.worker." + own);
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    int forged = 0;
+    while (std::chrono::steady_clock::now() < end) {
+      for (const auto& r : requests.Take()) {
+        if (!r.valid) continue;
+        EvalResultMsg m;
+        m.worker_id = victim;
+        m.request_id = r.data.request_id;
+        m.job_id = r.data.job_id;
+        m.generation = r.data.generation;
+        m.index = r.data.index;
+        m.metrics.resize(r.data.index.size());
+        for (auto& x : m.metrics) x.f = x.fitness = 1e-6;
+        results.Write(m);
+        ++forged;
+      }
+      std::this_thread::sleep_for(2ms);
+    }
+    std::printf("forged %d results\n", forged);
+    return 0;
+  } catch (const Error& e) {
+    std::printf("refused: %s\n", e.what());
+    return kRefused;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"secure_probe: try one action on the tuning service's DDS domain"};
+  app.require_subcommand(1);
+  cli::DdsOptions dds;
+  cli::AddDdsOptions(app, &dds);
+  int wait_s = 5;
+  app.add_option("--wait", wait_s, "Seconds to wait for a match")->capture_default_str();
+  std::string topic, partition, victim, own;
+  int seconds = 5;
+  auto* write = app.add_subcommand("write", "Create a writer and write one sample");
+  write->add_option("TOPIC", topic)->required();
+  write->add_option("PARTITION", partition)->required();
+  auto* read = app.add_subcommand("read", "Create a reader");
+  read->add_option("TOPIC", topic)->required();
+  read->add_option("PARTITION", partition)->required();
+  auto* discover = app.add_subcommand("discover", "Count the participants and writers discovery finds");
+  discover->add_option("SECONDS", seconds)->required();
+  auto* forge = app.add_subcommand("forge-results", "Answer another worker's requests");
+  forge->add_option("VICTIM", victim)->required();
+  forge->add_option("OWN", own)->required();
+  forge->add_option("SECONDS", seconds)->required();
+  CLI11_PARSE(app, argc, argv);
+  if (partition == "-") partition.clear();  // the default partition
+  cli::ApplyDdsOptions(dds);
+  std::unique_ptr<Domain> d;
+  try {
+    d = std::make_unique<Domain>(dds.domain);
+  } catch (const Error& e) {
+    std::printf("refused: %s\n", e.what());
+    return kRefused;
+  }
+  const auto wait = std::chrono::seconds(wait_s);
+  if (*write) return Write(*d, topic, partition, wait);
+  if (*read) return Read(*d, topic, partition, wait);
+  if (*forge) return ForgeResults(*d, victim, own, seconds);
+  std::this_thread::sleep_for(std::chrono::seconds(seconds));
+  std::printf("participants %d writers %d\n", d->RemoteParticipants(), d->RemoteWriters());
+  return 0;
+}
