@@ -68,3 +68,10 @@ if(TUNER_BUILD_SERVICE)
   add_executable(secure_probe integration/secure_probe.cc)
   target_link_libraries(secure_probe PRIVATE transport cli)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME Secure.RolesCertificatesAndIdenticalResults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/secure_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Secure.RolesCertificatesAndIdenticalResults PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;security;netns")
+endif()

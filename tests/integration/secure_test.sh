@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# DDS Security per role, on four hosts in network namespaces: a coordinator (h1), workers w1 (h2)
+# and w2 (h3), and a host for clients and probes (h4), with credentials made by
+# deploy/secure/make-credentials.sh. Checks that a secured job completes with the unsecured
+# result bit for bit; that a participant without credentials discovers nothing; that a client
+# certificate cannot act as a worker or publish results; that a worker certificate cannot
+# submit or cancel jobs nor answer another worker's requests; that a monitor only reads; and that
+# a certificate from another CA and an expired one are refused. Needs root (exit 77 otherwise).
+set -euo pipefail
+BIN=${1:?usage: secure_test.sh BIN_DIR SOURCE_DIR}
+SRC=${2:?usage: secure_test.sh BIN_DIR SOURCE_DIR}
+source "$SRC/tests/integration/netns_lib.sh"
+netns_require
+netns_hosts h1 h2 h3 h4
+
+SEC=$WORK/secure
+bash "$SRC/deploy/secure/make-credentials.sh" all "$SEC" --workers "w1 w2" --clients c1 --monitors m1 > /dev/null
+bash "$SRC/deploy/secure/make-credentials.sh" add "$SEC" client old --expired > /dev/null
+bash "$SRC/deploy/secure/make-credentials.sh" all "$WORK/rogue-ca" --clients c1 > /dev/null
+write_profile "$WORK/secure.xml" "$SEC"
+write_profile "$WORK/rogue.xml" "$WORK/rogue-ca"
+write_profile "$WORK/plain.xml"
+D=$((RANDOM % 100 + 120))
+P=(--domain $D --profile "$WORK/secure.xml")
+as() { local who=$1; shift; env TUNER_IDENTITY="$who" "$@"; }
+
+spawn h1 "$WORK/coordinator.log" env TUNER_IDENTITY=coordinator "$BIN/coordinator" "${P[@]}" --store "$WORK/jobs.sqlite"
+spawn h2 "$WORK/w1.log" env TUNER_IDENTITY=w1 "$BIN/worker" "${P[@]}" --id w1 --threads 1
+spawn h3 "$WORK/w2.log" env TUNER_IDENTITY=w2 "$BIN/worker" "${P[@]}" --id w2 --threads 1
+
+JOB="$SRC/deploy/jobs/quick.textproto"
+# 1. A secured job, and the same job without security.
+if ! run h4 env TUNER_IDENTITY=c1 timeout 120 "$BIN/tunectl" "${P[@]}" --timeout 30 submit --wait --quiet --json "$JOB" \
+  > "$WORK/secure.json" 2> "$WORK/secure.err"; then
+  echo "FAIL: the secured job did not complete"
+  cat "$WORK/secure.err" "$WORK/coordinator.log" "$WORK/w1.log" "$WORK/w2.log"
+  exit 1
+fi
+# (h4's loopback is its own, so the built-in loopback profile meets no other test there.)
+run h4 timeout 120 "$BIN/tunectl" --domain $D run "$JOB" --workers 2 --quiet --json --logs "$WORK/plain-run" > "$WORK/plain.json" 2> /dev/null
+result_fingerprint "$WORK/secure.json" > "$WORK/secure.fp"
+result_fingerprint "$WORK/plain.json" > "$WORK/plain.fp"
+check "secured job equals the unsecured one bit for bit ($(grep -m1 best_f "$WORK/secure.fp"))" \
+  cmp -s "$WORK/secure.fp" "$WORK/plain.fp"
+JOB_ID=$(grep -o '"job_id":"[^"]*"' "$WORK/secure.json" | head -1 | cut -d'"' -f4)
+workers=$(run h4 env TUNER_IDENTITY=m1 "$BIN/tunectl" "${P[@]}" workers)
+evaluated() { echo "$workers" | awk -v w="$1" '$1 == w {print $NF}'; }
+check "both workers evaluated under security" test "$(evaluated w1)" -gt 0 -a "$(evaluated w2)" -gt 0
+
+# 2. Monitor: reads everything a client reads, writes nothing.
+check "monitor lists the job" bash -c "ip netns exec $TAG-h4 env TUNER_IDENTITY=m1 $BIN/tunectl ${P[*]} list | grep -q $JOB_ID"
+check "monitor cannot submit" bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=m1 $BIN/tunectl ${P[*]} submit $JOB 2>&1 | grep -q '^j'"
+probe() { run h4 env TUNER_IDENTITY="$1" "$BIN/secure_probe" "${P[@]}" --wait 3 "${@:2}"; }
+refused() { local out; out=$(probe "$@" 2>/dev/null || true); echo "    $1 ${*:2}: $out"; [[ $out == refused:* ]]; }
+check "monitor cannot cancel" refused m1 write tuner_job_control -
+
+# 3. No credentials: discovery finds no writer at all, and no coordinator answers.
+out=$(run h4 "$BIN/secure_probe" --domain $D --profile "$WORK/plain.xml" discover 4)
+echo "    without credentials: $out"
+check "a participant without credentials discovers no writer" test "$(echo "$out" | awk '{print $4}')" = 0
+check "a participant without credentials finds no coordinator" \
+  bash -c "! ip netns exec $TAG-h4 $BIN/tunectl --domain $D --profile $WORK/plain.xml --timeout 4 list"
+
+# 4. A client certificate cannot act as a worker or publish results.
+check "client cannot announce a worker" refused c1 write tuner_worker_info tuner.worker.c1
+check "client cannot write evaluation results" refused c1 write tuner_eval_result tuner.worker.w1
+check "client cannot write job results" refused c1 write tuner_job_result -
+check "client cannot write job statuses" refused c1 write tuner_job_status -
+check "client cannot read evaluation requests" refused c1 read tuner_eval_request tuner.worker.w1
+check "a worker run with a client certificate does not start" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c1 timeout 20 $BIN/worker ${P[*]} --id c1 --threads 1 > $WORK/c1-worker.log 2>&1"
+grep -q "Not Allowed By Security" "$WORK/c1-worker.log" || { echo "    (worker log: $(tail -1 "$WORK/c1-worker.log"))"; }
+
+# 5. A worker certificate cannot submit or cancel, nor answer (or even see) another's requests.
+check "worker cannot submit jobs" refused w1 write tuner_job_submit -
+check "worker cannot cancel jobs" refused w1 write tuner_job_control -
+check "tunectl with a worker certificate cannot submit" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=w1 timeout 30 $BIN/tunectl ${P[*]} submit $JOB > /dev/null 2>&1"
+check "tunectl with a worker certificate cannot cancel" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=w1 timeout 30 $BIN/tunectl ${P[*]} cancel $JOB_ID > /dev/null 2>&1"
+check "worker cannot read another worker's requests" refused w1 read tuner_eval_request tuner.worker.w2
+check "worker cannot write results in another worker's partition" refused w1 write tuner_eval_result tuner.worker.w2
+check "worker cannot write in every worker's partition" refused w1 write tuner_eval_result 'tuner.worker.*'
+check "worker cannot answer another worker's requests" refused w1 forge-results w2 w1 2
+check "worker w1's certificate cannot run as worker w2" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=w1 timeout 20 $BIN/worker ${P[*]} --id w2 --threads 1 > /dev/null 2>&1"
+out=$(probe w1 write tuner_eval_result tuner.worker.w1 || true)
+check "worker may write results in its own partition (reached the coordinator: $out)" test "$out" = "wrote (1 readers)"
+
+# 6. Certificates from another CA, and expired ones, are refused.
+check "a certificate from another CA finds no coordinator" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c1 $BIN/tunectl --domain $D --profile $WORK/rogue.xml --timeout 4 list > $WORK/rogue.out 2>&1"
+out=$(run h4 env TUNER_IDENTITY=c1 "$BIN/secure_probe" --domain $D --profile "$WORK/rogue.xml" discover 4 2>/dev/null)
+check "a certificate from another CA discovers no writer ($out)" test "$(echo "$out" | awk '{print $4}')" = 0
+check "an expired certificate is refused" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=old $BIN/tunectl ${P[*]} --timeout 4 list > $WORK/expired.out 2>&1"
+echo "    expired: $(tail -1 "$WORK/expired.out")"
+
+# The coordinator kept its two workers and nothing else.
+workers=$(run h4 env TUNER_IDENTITY=m1 "$BIN/tunectl" "${P[@]}" workers | tail -n +2 | awk '{print $1}' | sort | tr '\n' ' ')
+check "the coordinator lists exactly w1 and w2 ($workers)" test "$workers" = "w1 w2 "
+if ! finish; then
+  tail -20 "$WORK/coordinator.log"
+  exit 1
+fi
