@@ -75,3 +75,10 @@ if(TUNER_BUILD_SERVICE)
   set_tests_properties(Secure.RolesCertificatesAndIdenticalResults PROPERTIES
                        SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;security;netns")
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME NetFault.LinkDownCutOffAndLostCoordinator
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/netfault_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(NetFault.LinkDownCutOffAndLostCoordinator PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "integration;netns;faults")
+endif()

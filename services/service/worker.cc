@@ -211,10 +211,22 @@ void Worker::Reply(transport::EvalResultMsg&& m) {
   try {
     std::lock_guard<std::mutex> lock(write_mu_);
     // A result written before the coordinator's reader has matched this writer is lost (results
-    // are not replayed); with DDS Security the match follows the request writer's by a key
-    // exchange, so the first reply may have to wait for it.
-    if (results_.MatchedReaders() == 0 && !results_.WaitForReaders(1, std::chrono::seconds(10))) {
-      spdlog::warn("worker {}: no coordinator reads results; result {} may be lost", options_.worker_id, m.request_id);
+    // are not replayed); with DDS Security the match can follow the request writer's by a key
+    // exchange. So replies wait for a reader, but for at most kMatchGrace after it was first
+    // missed: with the coordinator out of reach, nobody waits on every reply (its requests are
+    // reassigned anyway).
+    constexpr auto kMatchGrace = std::chrono::seconds(5);
+    if (results_.MatchedReaders() > 0) {
+      unmatched_since_.reset();
+    } else {
+      const auto now = std::chrono::steady_clock::now();
+      if (!unmatched_since_) unmatched_since_ = now;
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(*unmatched_since_ + kMatchGrace - now);
+      if (left.count() > 0 && results_.WaitForReaders(1, left)) {
+        unmatched_since_.reset();
+      } else {
+        spdlog::warn("worker {}: no coordinator reads results; result {} is lost", options_.worker_id, m.request_id);
+      }
     }
     results_.Write(m);
   } catch (const std::exception& e) {

@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -71,6 +72,7 @@ class Worker {
   std::deque<std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>> queue_;
   bool draining_ = false;
   std::mutex write_mu_;
+  std::optional<std::chrono::steady_clock::time_point> unmatched_since_;  // guarded by write_mu_
   std::vector<std::thread> pool_;
 };
 
