@@ -45,3 +45,52 @@ if(TUNER_BUILD_SERVICE)
   add_subdirectory(coordinator)
   add_subdirectory(worker)
 endif()
+
+# ---- Installation and the Debian package (docs/deploy.md) ------------------------------------
+# `cmake --install build [--prefix DIR]` or `cpack` in build/ (a .deb for prefix /usr). Settings
+# meant for /etc/tuner are installed as examples under share/nlpid-tuner/etc.
+include(GNUInstallDirs)
+set(TUNER_SHARE ${CMAKE_INSTALL_DATADIR}/nlpid-tuner)
+set(TUNER_DOC ${CMAKE_INSTALL_DATADIR}/doc/nlpid-tuner)
+install(TARGETS quadsim_cli tunebench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TUNER_BUILD_SERVICE)
+  install(TARGETS coordinator worker tunectl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(FILES deploy/cyclonedds-loopback.xml deploy/cyclonedds-cluster.xml deploy/cyclonedds-secure.xml
+          DESTINATION ${TUNER_SHARE})
+  install(PROGRAMS deploy/secure/make-credentials.sh DESTINATION ${TUNER_SHARE}/secure)
+  install(FILES deploy/systemd/tuner.env deploy/systemd/worker.env deploy/systemd/coordinator.env
+          DESTINATION ${TUNER_SHARE}/etc)
+  install(FILES deploy/systemd/secure/coordinator-secure.conf deploy/systemd/secure/worker-secure.conf
+          DESTINATION ${TUNER_SHARE}/systemd)
+  # The units name their executables by absolute path: written at install time for the prefix in
+  # effect then (`--prefix`, or /usr inside the package).
+  install(CODE "
+    foreach(unit tuner-coordinator.service tuner-worker@.service)
+      file(READ \"${PROJECT_SOURCE_DIR}/deploy/systemd/\${unit}\" text)
+      string(REPLACE \"/usr/bin/\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/\" text \"\${text}\")
+      string(REPLACE \"/usr/share/\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/\" text \"\${text}\")
+      file(MAKE_DIRECTORY \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\")
+      file(WRITE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib/systemd/system/\${unit}\" \"\${text}\")
+      message(STATUS \"Installing: \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib/systemd/system/\${unit}\")
+    endforeach()")
+endif()
+install(DIRECTORY deploy/jobs deploy/scenarios deploy/params DESTINATION ${TUNER_SHARE})
+install(FILES README.md DESTINATION ${TUNER_DOC})
+install(DIRECTORY docs/ DESTINATION ${TUNER_DOC} FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "data" EXCLUDE)
+
+set(CPACK_PACKAGE_NAME nlpid-tuner)
+set(CPACK_PACKAGE_VENDOR "nlpid-tuner")
+set(CPACK_PACKAGE_CONTACT "nlpid-tuner maintainers <tuner@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Distributed NLPID quadcopter controller tuning over Cyclone DDS")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# openssl for the credentials script (the DDS Security plugins come with libddsc0debian, which
+# the shared-library dependencies name).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "openssl")
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/deploy/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+include(CPack)

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The installable package: builds the .deb with CPack and unpacks it into a fresh root, installs
+# the same build with `cmake --install` into a scratch prefix, checks that both hold the binaries,
+# profiles, units, example jobs and docs, then runs a secured job across three namespace hosts
+# with the installed programs only (credentials from the installed script, profile from the
+# installed template, job from the installed examples) and compares it with the in-process run
+# of the installed tunebench. Needs root (exit 77 otherwise).
+set -euo pipefail
+BIN=${1:?usage: package_test.sh BIN_DIR SOURCE_DIR}
+SRC=${2:?usage: package_test.sh BIN_DIR SOURCE_DIR}
+BUILD=$(cd "$BIN/.." && pwd)
+source "$SRC/tests/integration/netns_lib.sh"
+netns_require
+command -v cpack > /dev/null && command -v dpkg-deb > /dev/null || { echo "skipped: needs cpack and dpkg-deb"; exit 77; }
+netns_hosts h1 h2 h3
+
+(cd "$BUILD" && cpack -B "$WORK/pkg" > "$WORK/cpack.log" 2>&1) || { cat "$WORK/cpack.log"; exit 1; }
+DEB=$(ls "$WORK"/pkg/nlpid-tuner_*.deb)
+ROOT=$WORK/root
+dpkg-deb -x "$DEB" "$ROOT"
+PREFIX=$WORK/prefix
+cmake --install "$BUILD" --prefix "$PREFIX" > "$WORK/install.log"
+echo "    package $(basename "$DEB"): $(dpkg-deb -f "$DEB" Depends)"
+
+for f in bin/coordinator bin/worker bin/tunectl bin/quadsim bin/tunebench \
+  lib/systemd/system/tuner-coordinator.service lib/systemd/system/tuner-worker@.service \
+  share/nlpid-tuner/cyclonedds-secure.xml share/nlpid-tuner/cyclonedds-cluster.xml \
+  share/nlpid-tuner/secure/make-credentials.sh share/nlpid-tuner/jobs/quick.textproto \
+  share/nlpid-tuner/etc/tuner.env share/nlpid-tuner/systemd/worker-secure.conf \
+  share/doc/nlpid-tuner/deploy.md share/doc/nlpid-tuner/service.md share/doc/nlpid-tuner/README.md; do
+  check "package holds /usr/$f" test -e "$ROOT/usr/$f"
+  check "prefix holds $f" test -e "$PREFIX/$f"
+done
+check "the packaged units run /usr/bin programs" grep -q "^ExecStart=/usr/bin/worker " "$ROOT/usr/lib/systemd/system/tuner-worker@.service"
+check "the prefix's units run the prefix's programs" grep -q "^ExecStart=$PREFIX/bin/coordinator " "$PREFIX/lib/systemd/system/tuner-coordinator.service"
+check "the package's postinst puts the example settings in /etc/tuner" bash -c "dpkg-deb -I $DEB postinst | grep -q /etc/tuner/cyclonedds.xml"
+
+# A secured job with nothing from the build tree: coordinator and tunectl from the package root,
+# the worker from the prefix.
+SHARE=$ROOT/usr/share/nlpid-tuner
+SEC=$WORK/secure
+bash "$SHARE/secure/make-credentials.sh" all "$SEC" --workers w1 --clients c1 > /dev/null
+sed -e "s#192.0.2.10#$(addr h1)#; s#192.0.2.11#$(addr h2)#; s#192.0.2.12#$(addr h3)#" \
+  "$SHARE/cyclonedds-secure.xml" > "$WORK/profile.xml"
+D=$((RANDOM % 100 + 120))
+P=(--domain $D --profile "$WORK/profile.xml")
+export TUNER_SECURE_DIR=$SEC
+spawn h1 "$WORK/coordinator.log" env TUNER_IDENTITY=coordinator "$ROOT/usr/bin/coordinator" "${P[@]}" --store "$WORK/jobs.sqlite"
+spawn h2 "$WORK/w1.log" env TUNER_IDENTITY=w1 "$PREFIX/bin/worker" "${P[@]}" --id w1 --threads 1
+JOB=$SHARE/jobs/quick.textproto
+if run h3 env TUNER_IDENTITY=c1 timeout 120 "$ROOT/usr/bin/tunectl" "${P[@]}" --timeout 30 submit --wait --quiet --json "$JOB" \
+  > "$WORK/result.json" 2> "$WORK/tunectl.err"; then
+  distributed=$(grep -o '"best_f":[^,]*' "$WORK/result.json" | head -1 | cut -d: -f2)
+  inproc=$("$ROOT/usr/bin/tunebench" --problem quad --job "$JOB" --algorithms dgwoa --seeds 1 --first-seed 7 --json --quiet |
+    grep -o '"best":[^,]*' | head -1 | cut -d: -f2)
+  check "the installed programs run a secured job (best f $distributed, in process $inproc)" test "$distributed" = "$inproc"
+else
+  check "the installed programs run a secured job" false
+  cat "$WORK/tunectl.err" "$WORK/coordinator.log" "$WORK/w1.log"
+fi
+finish
