@@ -6,6 +6,8 @@
        TUNER_IDENTITY     the participant's name (its folder under TUNER_SECURE_DIR; for a
                           worker, also its id), e.g. coordinator, w1, alice
        TUNER_SECURE_DIR   where the credentials are (default /etc/tuner/secure)
+       TUNER_OWN_DIR      the participant's own files (cert.pem, key.pem, permissions.p7s);
+                          default TUNER_SECURE_DIR/TUNER_IDENTITY
      Cyclone expands ${...} when it reads the file. The security plugins ship with Cyclone
      (Debian libddsc0debian) and load by their default names. -->
 <CycloneDDS xmlns="https://cdds.io/config">
@@ -29,13 +31,14 @@
     <Security>
       <Authentication>
         <IdentityCA>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/identity_ca.pem</IdentityCA>
-        <IdentityCertificate>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/${TUNER_IDENTITY:?set TUNER_IDENTITY}/cert.pem</IdentityCertificate>
-        <PrivateKey>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/${TUNER_IDENTITY:?set TUNER_IDENTITY}/key.pem</PrivateKey>
+        <IdentityCertificate>file:${TUNER_OWN_DIR:-${TUNER_SECURE_DIR:-/etc/tuner/secure}/${TUNER_IDENTITY}}/cert.pem</IdentityCertificate>
+        <PrivateKey>file:${TUNER_OWN_DIR:-${TUNER_SECURE_DIR:-/etc/tuner/secure}/${TUNER_IDENTITY}}/key.pem</PrivateKey>
+        <CRL>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/crl.pem</CRL>
       </Authentication>
       <AccessControl>
         <PermissionsCA>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/permissions_ca.pem</PermissionsCA>
         <Governance>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/governance.p7s</Governance>
-        <Permissions>file:${TUNER_SECURE_DIR:-/etc/tuner/secure}/${TUNER_IDENTITY:?set TUNER_IDENTITY}/permissions.p7s</Permissions>
+        <Permissions>file:${TUNER_OWN_DIR:-${TUNER_SECURE_DIR:-/etc/tuner/secure}/${TUNER_IDENTITY}}/permissions.p7s</Permissions>
       </AccessControl>
     </Security>
   </Domain>

@@ -9,13 +9,17 @@
 #       certificate signed by the identity CA (subject CN=NAME,O=nlpid-tuner,OU=ROLE), and the
 #       permissions of that role bound to that subject, signed by the permissions CA. A worker's
 #       NAME is its --id: it may write only in its own partition tuner.worker.NAME. Running `add`
-#       again for the same NAME replaces its key, certificate and permissions (rotation).
-#       --expired makes a certificate whose validity ended in the past (for tests).
+#       again for the same NAME replaces its key, certificate and permissions and revokes the old
+#       certificate (rotation). --expired makes a certificate whose validity ended in the past.
+#   make-credentials.sh revoke DIR NAME
+#       revokes NAME's certificate; its folder is removed
+#   Both rewrite DIR/crl.pem, the identity CA's revocation list, which every host needs.
 #   make-credentials.sh all DIR [--workers "w1 w2"] [--clients "c1"] [--monitors "m1"]
 #       init, then a coordinator named "coordinator" and the named workers, clients, monitors.
 #
-# A host needs DIR/identity_ca.pem, DIR/permissions_ca.pem, DIR/governance.p7s and the folder of
-# each participant it runs; DIR/private/ (the CA keys) never leaves the machine that signs.
+# A host needs DIR/identity_ca.pem, DIR/permissions_ca.pem, DIR/governance.p7s, DIR/crl.pem and
+# the folder of each participant it runs; DIR/private/ (the CA keys) never leaves the machine
+# that signs.
 set -euo pipefail
 
 ORG=nlpid-tuner
@@ -23,7 +27,7 @@ DOMAINS=0-230
 DAYS=825
 
 die() { echo "make-credentials: $*" >&2; exit 2; }
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 command -v openssl >/dev/null || die "openssl is not installed (apt-get install openssl)"
 
@@ -48,6 +52,9 @@ policy = anything
 unique_subject = no
 copy_extensions = none
 email_in_dn = no
+# The revocation list is read when a participant starts; an expired list fails every handshake,
+# so it lasts as long as the CA (make-credentials.sh rewrites it on every add and revoke).
+default_crl_days = $((DAYS * 4))
 [ anything ]
 commonName = supplied
 organizationName = optional
@@ -183,6 +190,17 @@ EOF
   sign_document "$dir" "$dir/$name/permissions.xml" "$dir/$name/permissions.p7s"
 }
 
+write_crl() {
+  local dir=$1
+  openssl ca -config "$dir/private/identity_ca.cnf" -gencrl -out "$dir/crl.pem" 2>/dev/null || die "writing the CRL failed"
+}
+
+revoke_cert() {
+  local dir=$1 cert=$2
+  openssl ca -config "$dir/private/identity_ca.cnf" -revoke "$cert" 2>/dev/null ||
+    echo "make-credentials: $cert was not issued here or is already revoked" >&2
+}
+
 cmd_init() {
   local dir=$1
   [ -f "$dir/identity_ca.pem" ] && die "$dir already holds CAs; remove it or use 'add'"
@@ -191,6 +209,7 @@ cmd_init() {
   make_ca "$dir" identity_ca "$ORG identity CA"
   make_ca "$dir" permissions_ca "$ORG permissions CA"
   write_governance "$dir"
+  write_crl "$dir"
   echo "CAs and governance in $dir"
 }
 
@@ -219,8 +238,10 @@ cmd_add() {
     -startdate "$start" -enddate "$end" -in "$dir/$name/req.csr" -out "$dir/$name/cert.pem.new" 2>/dev/null ||
     die "signing the certificate of $name failed"
   rm -f "$dir/$name/req.csr"
+  [ -f "$dir/$name/cert.pem" ] && revoke_cert "$dir" "$dir/$name/cert.pem"
   mv "$dir/$name/key.pem.new" "$dir/$name/key.pem"
   mv "$dir/$name/cert.pem.new" "$dir/$name/cert.pem"
+  write_crl "$dir"
   write_permissions "$dir" "$role" "$name" "$nb" "$na"
   echo "$role $name: $dir/$name (valid until $na UTC)"
 }
@@ -255,6 +276,14 @@ case $CMD in
     done
     [ -f "$DIR/private/domains" ] && DOMAINS=$(cat "$DIR/private/domains")
     cmd_add "$DIR" "$ROLE" "$NAME" "$EXPIRED"
+    ;;
+  revoke)
+    [ $# -ge 1 ] || usage
+    [ -f "$DIR/$1/cert.pem" ] || die "no certificate for '$1' in $DIR"
+    revoke_cert "$DIR" "$DIR/$1/cert.pem"
+    write_crl "$DIR"
+    rm -rf "${DIR:?}/$1"
+    echo "$1 revoked; distribute $DIR/crl.pem to every host and restart its processes"
     ;;
   all)
     WORKERS="" CLIENTS="" MONITORS=""

@@ -4,12 +4,18 @@
 //      time per generation (the coordinator's own clock, between consecutive generations);
 //   2. null evaluations, population 2000: evaluations per second through one worker;
 //   3. real 100-s helical simulations: throughput with 2 local workers against 1.
-// Prints a table, and JSON with --json. Usage: service_bench [--json] [--generations N]
+// Prints a table, and JSON with --json. With --secure, every figure is measured twice in the same
+// run: on the loopback profile, then with DDS Security (credentials made by
+// deploy/secure/make-credentials.sh in a temporary directory, the secure profile template on
+// loopback), side by side.
+// Usage: service_bench [--json] [--generations N] [--secure]
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <string>
+#include <filesystem>
+#include <fstream>
 
 #include "../integration/harness.h"
 #include "common/json_writer.h"
@@ -25,11 +31,19 @@ struct Outcome {
   double elapsed_s = 0;
 };
 
+// Each participant's name, for the secure profile (${TUNER_IDENTITY}); children inherit it.
+void Identity(const std::string& name) { ::setenv("TUNER_IDENTITY", name.c_str(), 1); }
+
 Outcome RunJob(const std::string& name, const std::string& spec, int workers, int threads) {
   harness::System sys("bench-" + name);
+  Identity("coordinator");
   auto coord = sys.Coordinator();
   std::vector<std::unique_ptr<harness::Proc>> ws;
-  for (int i = 0; i < workers; ++i) ws.push_back(sys.Worker("w" + std::to_string(i), threads));
+  for (int i = 0; i < workers; ++i) {
+    Identity("w" + std::to_string(i));
+    ws.push_back(sys.Worker("w" + std::to_string(i), threads));
+  }
+  Identity("c1");
   service::Client c(sys.domain());
   if (!c.Connect(20s)) throw std::runtime_error("no coordinator");
   if (!c.WaitUntil([&] { return c.Workers().size() == static_cast<size_t>(workers); }, 20s)) {
@@ -52,54 +66,116 @@ double Median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
+struct Figures {
+  double median_ms = 0, p90_ms = 0, gen_rate = 0, null_rate = 0, rate1 = 0, rate2 = 0;
+};
+
+Figures Measure(int generations) {
+  // 1. Per-generation overhead, population 50.
+  const Outcome gen = RunJob("pergen", NullJob(50, generations), 1, 1);
+  std::vector<double> per_gen_ms;
+  for (size_t g = 2; g < gen.history.size(); ++g) {
+    per_gen_ms.push_back(1e3 * (gen.history[g].elapsed_s - gen.history[g - 1].elapsed_s));
+  }
+  std::sort(per_gen_ms.begin(), per_gen_ms.end());
+  const double median_ms = Median(per_gen_ms);
+  const double p90_ms = per_gen_ms.empty() ? 0 : per_gen_ms[per_gen_ms.size() * 9 / 10];
+  const double gen_rate = gen.evaluations / gen.elapsed_s;
+
+  // 2. Throughput of null evaluations through one worker.
+  const Outcome big = RunJob("throughput", NullJob(2000, 30), 1, 2);
+  const double null_rate = big.evaluations / big.elapsed_s;
+
+  // 3. Real simulations: 2 workers against 1 (one thread each) on this machine.
+  const std::string real = "name: \"real\"\nscenario { trajectory { preset: \"helical\" } }\n"
+                           "optimizer { population: 48 generations: 6 seed: 1 }\n";
+  const Outcome one = RunJob("real1", real, 1, 1);
+  const Outcome two = RunJob("real2", real, 2, 1);
+  const double rate1 = one.evaluations / one.elapsed_s, rate2 = two.evaluations / two.elapsed_s;
+  return {median_ms, p90_ms, gen_rate, null_rate, rate1, rate2};
+}
+
+void JsonFigures(common::JsonWriter& w, const Figures& f) {
+  w.Field("per_generation_median_ms", f.median_ms).Field("per_generation_p90_ms", f.p90_ms);
+  w.Field("population50_evals_per_s", f.gen_rate).Field("null_evals_per_s", f.null_rate);
+  w.Field("real_evals_per_s_1_worker", f.rate1).Field("real_evals_per_s_2_workers", f.rate2);
+  w.Field("real_speedup_2_over_1", f.rate2 / f.rate1);
+}
+
+// Credentials for the coordinator, two workers and a client, and the secure profile on loopback;
+// returns the profile's path.
+std::string MakeSecureProfile() {
+  const std::string dir = std::filesystem::temp_directory_path() / ("service-bench-secure-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  const std::string cmd = "bash " + std::string(TUNER_SOURCE_DIR) + "/deploy/secure/make-credentials.sh all " + dir +
+                          " --workers 'w0 w1' --clients c1 > /dev/null";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("making credentials failed: " + cmd);
+  std::string xml = jobspec::ReadFile(std::string(TUNER_SOURCE_DIR) + "/deploy/cyclonedds-secure.xml");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    for (size_t at = xml.find(from); at != std::string::npos; at = xml.find(from, at + to.size())) {
+      xml.replace(at, from.size(), to);
+    }
+  };
+  replace("name=\"eth0\"", "name=\"lo\"");
+  replace("192.0.2.10", "127.0.0.1");
+  replace("<Peer address=\"192.0.2.11\"/>", "");
+  replace("<Peer address=\"192.0.2.12\"/>", "");
+  replace("${TUNER_SECURE_DIR:-/etc/tuner/secure}", dir);
+  const std::string path = dir + "/loopback-secure.xml";
+  std::ofstream(path) << xml;
+  return path;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool json = false;
+  bool json = false, secure = false;
   int generations = 400;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--json") == 0) json = true;
+    if (std::strcmp(argv[i], "--secure") == 0) secure = true;
     if (std::strcmp(argv[i], "--generations") == 0 && i + 1 < argc) generations = std::atoi(argv[++i]);
   }
   try {
-    // 1. Per-generation overhead, population 50.
-    const Outcome gen = RunJob("pergen", NullJob(50, generations), 1, 1);
-    std::vector<double> per_gen_ms;
-    for (size_t g = 2; g < gen.history.size(); ++g) {
-      per_gen_ms.push_back(1e3 * (gen.history[g].elapsed_s - gen.history[g - 1].elapsed_s));
+    ::setenv("CYCLONEDDS_URI", cli::LoopbackProfileXml(), 1);
+    const Figures plain = Measure(generations);
+    Figures sec;
+    if (secure) {
+      ::setenv("CYCLONEDDS_URI", ("file://" + MakeSecureProfile()).c_str(), 1);
+      sec = Measure(generations);
     }
-    std::sort(per_gen_ms.begin(), per_gen_ms.end());
-    const double median_ms = Median(per_gen_ms);
-    const double p90_ms = per_gen_ms.empty() ? 0 : per_gen_ms[per_gen_ms.size() * 9 / 10];
-    const double gen_rate = gen.evaluations / gen.elapsed_s;
-
-    // 2. Throughput of null evaluations through one worker.
-    const Outcome big = RunJob("throughput", NullJob(2000, 30), 1, 2);
-    const double null_rate = big.evaluations / big.elapsed_s;
-
-    // 3. Real simulations: 2 workers against 1 (one thread each) on this machine.
-    const std::string real = "name: \"real\"\nscenario { trajectory { preset: \"helical\" } }\n"
-                             "optimizer { population: 48 generations: 6 seed: 1 }\n";
-    const Outcome one = RunJob("real1", real, 1, 1);
-    const Outcome two = RunJob("real2", real, 2, 1);
-    const double rate1 = one.evaluations / one.elapsed_s, rate2 = two.evaluations / two.elapsed_s;
-
     if (json) {
       common::JsonWriter w;
       w.BeginObject();
-      w.Field("per_generation_median_ms", median_ms).Field("per_generation_p90_ms", p90_ms);
-      w.Field("population50_evals_per_s", gen_rate).Field("null_evals_per_s", null_rate);
-      w.Field("real_evals_per_s_1_worker", rate1).Field("real_evals_per_s_2_workers", rate2);
-      w.Field("real_speedup_2_over_1", rate2 / rate1);
+      JsonFigures(w, plain);
+      if (secure) {
+        w.Key("secure").BeginObject();
+        JsonFigures(w, sec);
+        w.EndObject();
+      }
       w.EndObject();
       std::cout << w.str() << "\n";
-    } else {
+    } else if (!secure) {
       std::printf("null evaluations, population 50, %d generations, 1 worker:\n", generations);
-      std::printf("  per-generation time: median %.3f ms, p90 %.3f ms (%.0f evals/s)\n", median_ms, p90_ms, gen_rate);
+      std::printf("  per-generation time: median %.3f ms, p90 %.3f ms (%.0f evals/s)\n", plain.median_ms, plain.p90_ms,
+                  plain.gen_rate);
       std::printf("null evaluations, population 2000, 30 generations, 1 worker (2 threads):\n");
-      std::printf("  %.0f evaluations/s\n", null_rate);
+      std::printf("  %.0f evaluations/s\n", plain.null_rate);
       std::printf("100-s helical simulations, population 48, 6 generations, 1-thread workers:\n");
-      std::printf("  1 worker: %.1f evals/s, 2 workers: %.1f evals/s, ratio %.2f\n", rate1, rate2, rate2 / rate1);
+      std::printf("  1 worker: %.1f evals/s, 2 workers: %.1f evals/s, ratio %.2f\n", plain.rate1, plain.rate2,
+                  plain.rate2 / plain.rate1);
+    } else {
+      std::printf("%-62s %12s %12s %8s\n", "figure", "unsecured", "DDS Security", "ratio");
+      auto row = [](const char* what, double a, double b) { std::printf("%-62s %12.3f %12.3f %8.2f\n", what, a, b, b / a); };
+      std::printf("null evaluations, population 50, %d generations, 1 worker:\n", generations);
+      row("  per-generation time, median (ms)", plain.median_ms, sec.median_ms);
+      row("  per-generation time, p90 (ms)", plain.p90_ms, sec.p90_ms);
+      row("  evaluations/s", plain.gen_rate, sec.gen_rate);
+      std::printf("null evaluations, population 2000, 30 generations, 1 worker (2 threads):\n");
+      row("  evaluations/s", plain.null_rate, sec.null_rate);
+      std::printf("100-s helical simulations, population 48, 6 generations, 1-thread workers:\n");
+      row("  1 worker, evaluations/s", plain.rate1, sec.rate1);
+      row("  2 workers, evaluations/s", plain.rate2, sec.rate2);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "service_bench: %s\n", e.what());

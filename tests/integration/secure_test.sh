@@ -14,8 +14,13 @@ netns_require
 netns_hosts h1 h2 h3 h4
 
 SEC=$WORK/secure
-bash "$SRC/deploy/secure/make-credentials.sh" all "$SEC" --workers "w1 w2" --clients c1 --monitors m1 > /dev/null
-bash "$SRC/deploy/secure/make-credentials.sh" add "$SEC" client old --expired > /dev/null
+MK="$SRC/deploy/secure/make-credentials.sh"
+bash "$MK" all "$SEC" --workers "w1 w2" --clients "c1 c2" --monitors m1 > /dev/null
+bash "$MK" add "$SEC" client old --expired > /dev/null
+# What a host that missed the revocations still holds: c2 revoked, c1 rotated (re-issued).
+cp -r "$SEC" "$WORK/before"
+bash "$MK" revoke "$SEC" c2 > /dev/null
+bash "$MK" add "$SEC" client c1 > /dev/null
 bash "$SRC/deploy/secure/make-credentials.sh" all "$WORK/rogue-ca" --clients c1 > /dev/null
 write_profile "$WORK/secure.xml" "$SEC"
 write_profile "$WORK/rogue.xml" "$WORK/rogue-ca"
@@ -95,6 +100,14 @@ check "a certificate from another CA discovers no writer ($out)" test "$(echo "$
 check "an expired certificate is refused" \
   bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=old $BIN/tunectl ${P[*]} --timeout 4 list > $WORK/expired.out 2>&1"
 echo "    expired: $(tail -1 "$WORK/expired.out")"
+# 7. Revoked and rotated-out certificates are refused by the others, whose CRL lists them (the
+#    refused participant uses the older CRL, so only the remote side can stop it).
+old_creds() { run h4 env TUNER_SECURE_DIR="$WORK/before" TUNER_IDENTITY="$1" "$BIN/tunectl" --domain $D --profile "$WORK/before.xml" --timeout 4 list > /dev/null 2>&1; }
+write_profile "$WORK/before.xml" "$WORK/before"
+refused_old() { ! old_creds "$1"; }
+check "a revoked certificate finds no coordinator" refused_old c2
+check "a rotated-out certificate finds no coordinator" refused_old c1
+check "the coordinator logs the revoked certificates" grep -q "certificate revoked" "$WORK/coordinator.log"
 
 # The coordinator kept its two workers and nothing else.
 workers=$(run h4 env TUNER_IDENTITY=m1 "$BIN/tunectl" "${P[@]}" workers | tail -n +2 | awk '{print $1}' | sort | tr '\n' ' ')
