@@ -11,5 +11,6 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libprotobuf-dev protobuf-compiler \
   libspdlog-dev libcli11-dev libsqlite3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  iproute2 procps >/dev/null
+  iproute2 procps \
+  openssl >/dev/null
 echo "dependencies installed"
