@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <map>
+#include <memory>
 #include <thread>
 
 #include "cli/dds_options.h"
@@ -142,6 +144,45 @@ TEST(Transport, ErrorsCarryTheCallAndTheReason) {
     EXPECT_NE(std::string(e.what()).find("dds_create_participant"), std::string::npos) << e.what();
     EXPECT_LT(e.code(), 0);
   }
+}
+
+TEST(Transport, SamplesNameTheirWritersPartitionAndParticipant) {
+  // One wildcard reader, three writers: two of participant a in different worker partitions, one
+  // of participant b. Each sample tells its writer's partition and participant, also when the
+  // writer has gone and only its instance's end is left.
+  const uint32_t domain = PrivateDomain() + 5;
+  Domain a(domain), b(domain), c(domain);
+  Reader<WorkerInfoMsg> r(c, "tuner.worker.*");
+  auto ax = std::make_unique<Writer<WorkerInfoMsg>>(a, "tuner.worker.x");
+  Writer<WorkerInfoMsg> ay(a, "tuner.worker.y");
+  Writer<WorkerInfoMsg> bx(b, "tuner.worker.x");
+  Writer<WorkerInfoMsg> outside(b, "elsewhere");
+  ASSERT_TRUE(r.WaitForWriters(3, 10s));
+  EXPECT_FALSE(outside.WaitForReaders(1, 300ms));  // a wildcard matches only its pattern
+  ax->Write({"ax", "h", 1, 1, 2});
+  ay.Write({"ay", "h", 1, 1, 2});
+  bx.Write({"bx", "h", 1, 1, 2});
+  std::map<std::string, WriterIdentity> by_id;
+  for (const auto& s : TakeWithin(r, 10s, 3)) by_id[s.data.worker_id] = s.writer;
+  ASSERT_EQ(by_id.size(), 3u);
+  EXPECT_TRUE(by_id["ax"].known);
+  EXPECT_EQ(by_id["ax"].partition, "tuner.worker.x");
+  EXPECT_EQ(by_id["ay"].partition, "tuner.worker.y");
+  EXPECT_EQ(by_id["bx"].partition, "tuner.worker.x");
+  EXPECT_EQ(by_id["ax"].participant.size(), 32u);
+  EXPECT_EQ(by_id["ax"].participant, by_id["ay"].participant);
+  EXPECT_NE(by_id["ax"].participant, by_id["bx"].participant);
+  ax.reset();  // the writer goes: its instance has no writers left
+  const auto gone = TakeWithin(r, 10s);
+  ASSERT_EQ(gone.size(), 1u);
+  EXPECT_FALSE(gone[0].valid);
+  EXPECT_EQ(gone[0].state, InstanceState::kNoWriters);
+  EXPECT_EQ(gone[0].data.worker_id, "ax");
+  EXPECT_EQ(gone[0].writer.partition, "tuner.worker.x");
+  EXPECT_EQ(gone[0].writer.participant, by_id["ay"].participant);
+  // Discovery, as an outsider's view of the domain would be counted.
+  EXPECT_GE(c.RemoteParticipants(), 2);
+  EXPECT_GE(c.RemoteWriters(), 3);  // ay, bx and the one outside the pattern
 }
 
 }  // namespace
