@@ -36,7 +36,7 @@ check "the prefix's units run the prefix's programs" grep -q "^ExecStart=$PREFIX
 check "the package's postinst puts the example settings in /etc/tuner" bash -c "dpkg-deb -I $DEB postinst | grep -q /etc/tuner/cyclonedds.xml"
 
 # A secured job with nothing from the build tree: coordinator and tunectl from the package root,
-# the worker from the prefix.
+# the worker from the prefix, the job from the installed examples.
 SHARE=$ROOT/usr/share/nlpid-tuner
 SEC=$WORK/secure
 bash "$SHARE/secure/make-credentials.sh" all "$SEC" --workers w1 --clients c1 > /dev/null
@@ -44,9 +44,26 @@ sed -e "s#192.0.2.10#$(addr h1)#; s#192.0.2.11#$(addr h2)#; s#192.0.2.12#$(addr 
   "$SHARE/cyclonedds-secure.xml" > "$WORK/profile.xml"
 D=$((RANDOM % 100 + 120))
 P=(--domain $D --profile "$WORK/profile.xml")
+# The coordinator and the worker get their credentials the way the installed systemd drop-ins
+# hand them over: each LoadCredential=NAME:PATH copied to a private directory as NAME, and the
+# drop-in's Environment= line pointing the profile there.
+from_dropin() {  # DROPIN INSTANCE DIR
+  mkdir -p "$3"
+  grep '^LoadCredential=' "$1" | sed 's/^LoadCredential=//' | while IFS=: read -r name path; do
+    path=${path//\/etc\/tuner\/secure/$SEC}
+    cp "${path//%i/$2}" "$3/$name"
+  done
+  grep '^Environment=' "$1" | sed "s/^Environment=//; s#%d#$3#g"
+}
+coord_env=$(from_dropin "$SHARE/systemd/coordinator-secure.conf" - "$WORK/cred-coordinator")
+worker_env=$(from_dropin "$SHARE/systemd/worker-secure.conf" w1 "$WORK/cred-w1")
+check "the drop-ins hand over seven credentials each" \
+  test "$(ls "$WORK/cred-coordinator" | wc -l) $(ls "$WORK/cred-w1" | wc -l)" = "7 7"
+# shellcheck disable=SC2086
+spawn h1 "$WORK/coordinator.log" env $coord_env "$ROOT/usr/bin/coordinator" "${P[@]}" --store "$WORK/jobs.sqlite"
+# shellcheck disable=SC2086
+spawn h2 "$WORK/w1.log" env $worker_env TUNER_IDENTITY=w1 "$PREFIX/bin/worker" "${P[@]}" --id w1 --threads 1
 export TUNER_SECURE_DIR=$SEC
-spawn h1 "$WORK/coordinator.log" env TUNER_IDENTITY=coordinator "$ROOT/usr/bin/coordinator" "${P[@]}" --store "$WORK/jobs.sqlite"
-spawn h2 "$WORK/w1.log" env TUNER_IDENTITY=w1 "$PREFIX/bin/worker" "${P[@]}" --id w1 --threads 1
 JOB=$SHARE/jobs/quick.textproto
 if run h3 env TUNER_IDENTITY=c1 timeout 120 "$ROOT/usr/bin/tunectl" "${P[@]}" --timeout 30 submit --wait --quiet --json "$JOB" \
   > "$WORK/result.json" 2> "$WORK/tunectl.err"; then
