@@ -91,6 +91,6 @@ set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 # openssl for the credentials script (the DDS Security plugins come with libddsc0debian, which
 # the shared-library dependencies name).
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "openssl")
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/deploy/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/deploy/debian/postinst ${PROJECT_SOURCE_DIR}/deploy/debian/prerm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 include(CPack)

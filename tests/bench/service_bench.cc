@@ -141,8 +141,10 @@ int main(int argc, char** argv) {
     const Figures plain = Measure(generations);
     Figures sec;
     if (secure) {
-      ::setenv("CYCLONEDDS_URI", ("file://" + MakeSecureProfile()).c_str(), 1);
+      const std::string profile = MakeSecureProfile();
+      ::setenv("CYCLONEDDS_URI", ("file://" + profile).c_str(), 1);
       sec = Measure(generations);
+      std::filesystem::remove_all(std::filesystem::path(profile).parent_path());
     }
     if (json) {
       common::JsonWriter w;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The installable package: builds the .deb with CPack and unpacks it into a fresh root, installs
+# The installable package: builds the .deb with CPack and installs it with dpkg into a fresh root, installs
 # the same build with `cmake --install` into a scratch prefix, checks that both hold the binaries,
 # profiles, units, example jobs and docs, then runs a secured job across three namespace hosts
 # with the installed programs only (credentials from the installed script, profile from the
@@ -16,8 +16,17 @@ netns_hosts h1 h2 h3
 
 (cd "$BUILD" && cpack -B "$WORK/pkg" > "$WORK/cpack.log" 2>&1) || { cat "$WORK/cpack.log"; exit 1; }
 DEB=$(ls "$WORK"/pkg/nlpid-tuner_*.deb)
+# `dpkg -i` into a fresh root with a database of its own: the libraries it depends on are the
+# host's (--force-depends), and the maintainer scripts run against that root (DPKG_ROOT).
 ROOT=$WORK/root
-dpkg-deb -x "$DEB" "$ROOT"
+mkdir -p "$ROOT/var/lib/dpkg/updates" "$ROOT/var/lib/dpkg/info"
+touch "$ROOT/var/lib/dpkg/status"
+dpkg_root() { dpkg --root="$ROOT" --force-depends --force-script-chrootless --log=/dev/null "$@"; }
+dpkg_root -i "$DEB" > "$WORK/dpkg.log" 2>&1 || { cat "$WORK/dpkg.log"; exit 1; }
+check "dpkg lists the package as installed" bash -c "dpkg --root=$ROOT -l nlpid-tuner | grep -q '^ii'"
+for f in tuner.env worker.env coordinator.env cyclonedds.xml; do
+  check "postinst put /etc/tuner/$f" test -e "$ROOT/etc/tuner/$f"
+done
 PREFIX=$WORK/prefix
 cmake --install "$BUILD" --prefix "$PREFIX" > "$WORK/install.log"
 echo "    package $(basename "$DEB"): $(dpkg-deb -f "$DEB" Depends)"
@@ -33,7 +42,6 @@ for f in bin/coordinator bin/worker bin/tunectl bin/quadsim bin/tunebench \
 done
 check "the packaged units run /usr/bin programs" grep -q "^ExecStart=/usr/bin/worker " "$ROOT/usr/lib/systemd/system/tuner-worker@.service"
 check "the prefix's units run the prefix's programs" grep -q "^ExecStart=$PREFIX/bin/coordinator " "$PREFIX/lib/systemd/system/tuner-coordinator.service"
-check "the package's postinst puts the example settings in /etc/tuner" bash -c "dpkg-deb -I $DEB postinst | grep -q /etc/tuner/cyclonedds.xml"
 
 # A secured job with nothing from the build tree: coordinator and tunectl from the package root,
 # the worker from the prefix, the job from the installed examples.
@@ -75,4 +83,6 @@ else
   check "the installed programs run a secured job" false
   cat "$WORK/tunectl.err" "$WORK/coordinator.log" "$WORK/w1.log"
 fi
+dpkg_root -r nlpid-tuner > "$WORK/dpkg-remove.log" 2>&1
+check "dpkg removes the package's programs" test ! -e "$ROOT/usr/bin/coordinator"
 finish
