@@ -89,6 +89,27 @@ check "worker cannot write in every worker's partition" refused w1 write tuner_e
 check "worker cannot answer another worker's requests" refused w1 forge-results w2 w1 2
 check "worker w1's certificate cannot run as worker w2" \
   bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=w1 timeout 20 $BIN/worker ${P[*]} --id w2 --threads 1 > /dev/null 2>&1"
+out=$(probe w1 read tuner_eval_request tuner.worker.w1 2>/dev/null || true)
+check "worker may read its own requests (the coordinator's writer matched: $out)" test "$out" = "created (1 writers)"
+# A worker that rewrites its own permissions (every worker's partition) and signs them with a
+# permissions CA of its own, trusted only locally: its local checks pass, but the others verify
+# its permissions against the real permissions CA and refuse it, so it sees no request at all.
+T=$WORK/tampered
+mkdir -p "$T/w1"
+cp "$SEC/identity_ca.pem" "$SEC/crl.pem" "$SEC/w1/cert.pem" "$SEC/w1/key.pem" "$T/" 2>/dev/null
+mv "$T/cert.pem" "$T/key.pem" "$T/w1/"
+cp "$WORK/rogue-ca/permissions_ca.pem" "$T/"
+rogue_sign() { openssl smime -sign -in "$1" -text -out "$2" -signer "$WORK/rogue-ca/permissions_ca.pem" -inkey "$WORK/rogue-ca/private/permissions_ca.key"; }
+rogue_sign "$SEC/governance.xml" "$T/governance.p7s"
+sed 's/tuner\.worker\.w1/tuner.worker.*/g' "$SEC/w1/permissions.xml" > "$T/w1/permissions.xml"
+rogue_sign "$T/w1/permissions.xml" "$T/w1/permissions.p7s"
+write_profile "$WORK/tampered.xml" "$T"
+tampered() { run h4 env TUNER_IDENTITY=w1 "$BIN/secure_probe" --domain $D --profile "$WORK/tampered.xml" --wait 4 "$@" 2>/dev/null || true; }
+out=$(tampered read tuner_eval_request tuner.worker.w2)
+check "self-signed wider permissions pass locally but match nothing ($out)" test "$out" = "created (0 writers)"
+run h4 env TUNER_IDENTITY=c1 "$BIN/tunectl" "${P[@]}" submit "$JOB" > /dev/null
+out=$(tampered forge-results w2 w1 5)
+check "and answer none of w2's requests while a job runs ($out)" test "$out" = "forged 0 results"
 out=$(probe w1 write tuner_eval_result tuner.worker.w1 || true)
 check "worker may write results in its own partition (reached the coordinator: $out)" test "$out" = "wrote (1 readers)"
 
