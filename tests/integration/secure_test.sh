@@ -4,8 +4,9 @@
 # deploy/secure/make-credentials.sh. Checks that a secured job completes with the unsecured
 # result bit for bit; that a participant without credentials discovers nothing; that a client
 # certificate cannot act as a worker or publish results; that a worker certificate cannot
-# submit or cancel jobs nor answer another worker's requests; that a monitor only reads; and that
-# a certificate from another CA and an expired one are refused. Needs root (exit 77 otherwise).
+# submit or cancel jobs nor answer another worker's requests, even with permissions it rewrote and
+# signed itself; that a monitor only reads; and that a certificate from another CA, an expired, a
+# revoked and a rotated-out one are refused. Needs root (exit 77 otherwise).
 set -euo pipefail
 BIN=${1:?usage: secure_test.sh BIN_DIR SOURCE_DIR}
 SRC=${2:?usage: secure_test.sh BIN_DIR SOURCE_DIR}
