@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the project builds and runs with (needs root or sudo).
-# openssl makes DDS Security credentials; file is what CPack's .deb dependency scan needs.
+# openssl makes DDS Security credentials; file is what CPack's .deb dependency scan needs;
+# systemd brings systemd-analyze, which checks the units.
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
@@ -13,5 +14,5 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libspdlog-dev libcli11-dev libsqlite3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   iproute2 procps \
-  openssl file >/dev/null
+  openssl file systemd >/dev/null
 echo "dependencies installed"

@@ -89,3 +89,7 @@ if(TUNER_BUILD_SERVICE)
   set_tests_properties(Package.DebAndInstallRunASecuredJob PROPERTIES
                        SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;netns;package")
 endif()
+
+add_test(NAME Units.VerifyAndExposureAtMost3
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/units_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(Units.VerifyAndExposureAtMost3 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS deploy)
