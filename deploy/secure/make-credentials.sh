@@ -27,7 +27,7 @@ DOMAINS=0-230
 DAYS=825
 
 die() { echo "make-credentials: $*" >&2; exit 2; }
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0" >&2; exit 2; }
 
 command -v openssl >/dev/null || die "openssl is not installed (apt-get install openssl)"
 
