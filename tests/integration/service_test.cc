@@ -128,6 +128,28 @@ TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
   EXPECT_TRUE(LogShows(*coord, "worker victim left (lost, lease expired)")) << coord->Log();
 }
 
+TEST(Service, WorkerRestartedUnderTheSameIdIsANewParticipant) {
+  // A second process announces worker w's id while the first still runs (as a restart does
+  // before the old lease has run out): the newcomer is a new participant, the old one's requests
+  // are reassigned to it, and from then on only its results count. Then the old one is killed;
+  // the end of its presence removes nothing.
+  System sys("reborn");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec = harness::QuickJob(16, 60, 30, 9);  // long enough to span the switch
+  const std::string id = c.Submit(spec);
+  ASSERT_TRUE(WaitForGeneration(c, id, 2)) << coord->Log();
+  auto again = sys.Worker("w");
+  ASSERT_TRUE(LogShows(*coord, "worker w restarted (new participant", 20s)) << coord->Log();
+  w->Signal(SIGKILL);
+  const auto r = RunToEnd(c, id, 180s);
+  EXPECT_EQ(r.state, JobState::kDone);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  EXPECT_EQ(coord->Log().find("worker w left"), std::string::npos) << coord->Log();
+}
+
 TEST(Service, WorkerStoppedWithSigtermHandsBackAndExitsCleanly) {
   System sys("sigterm");
   auto coord = sys.Coordinator();
