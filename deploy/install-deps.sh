@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the project builds and runs with (needs root or sudo).
+# openssl makes DDS Security credentials; file is what CPack's .deb dependency scan needs;
+# systemd brings systemd-analyze, which checks the units.
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
@@ -11,5 +13,6 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libprotobuf-dev protobuf-compiler \
   libspdlog-dev libcli11-dev libsqlite3-dev libeigen3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  iproute2 procps >/dev/null
+  iproute2 procps \
+  openssl file systemd >/dev/null
 echo "dependencies installed"

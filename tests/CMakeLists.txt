@@ -65,3 +65,35 @@ if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS transport cli)
   tuner_unit_test(transport_test unit/transport/bus_test.cc)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  # DDS Security per role, network faults and the installed package, each on hosts in network
+  # namespaces (need root; skipped otherwise). secure_probe tries one action with given credentials.
+  add_executable(secure_probe integration/secure_probe.cc)
+  target_link_libraries(secure_probe PRIVATE transport cli)
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME Secure.RolesCertificatesAndIdenticalResults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/secure_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Secure.RolesCertificatesAndIdenticalResults PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;security;netns")
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME NetFault.LinkDownCutOffAndLostCoordinator
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/netfault_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(NetFault.LinkDownCutOffAndLostCoordinator PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "integration;netns;faults")
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME Package.DebAndInstallRunASecuredJob
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/package_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Package.DebAndInstallRunASecuredJob PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;netns;package")
+endif()
+
+add_test(NAME Units.VerifyAndExposureAtMost3
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/units_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(Units.VerifyAndExposureAtMost3 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS deploy)
