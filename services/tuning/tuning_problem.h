@@ -39,7 +39,7 @@ struct ObjectiveSpec {
   // abscissa <= -stability_margin_per_s and least-damped mode's damping ratio >= min_damping_ratio.
   bool require_stable_hover = true;
   double stability_margin_per_s = 0.02;
-  double min_damping_ratio = 0.2;
+  double min_damping_ratio = 0.1;
   double overshoot_penalty_per_pct = 0;
   double settling_penalty_per_s = 0;
   double tilt_penalty_per_rad = 0;

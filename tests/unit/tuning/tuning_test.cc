@@ -56,8 +56,8 @@ TEST(Objective, EngineeringPresetSeesOvershootAndDamping) {
   ASSERT_GT(m[0].max_overshoot_pct, 40);
   const QualityCheck q = CheckQuality(job, p, m);
   EXPECT_LT(q.spectral_abscissa, -0.02);
-  EXPECT_LT(q.min_damping_ratio, 0.2);
-  EXPECT_NEAR(q.violation, (m[0].max_overshoot_pct - 10) / 100 + (0.2 - q.min_damping_ratio), 1e-12);
+  EXPECT_LT(q.min_damping_ratio, 0.1);
+  EXPECT_NEAR(q.violation, (m[0].max_overshoot_pct - 10) / 100 + (0.1 - q.min_damping_ratio), 1e-12);
   const optim::Evaluation e = CombineMetrics(job, p, m);
   EXPECT_EQ(e.status, optim::EvalStatus::kInfeasible);
   EXPECT_NEAR(e.violation, q.violation / (1 + q.violation), 1e-15);  // below any divergence
