@@ -61,3 +61,9 @@ if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS transport cli)
   tuner_unit_test(transport_test unit/transport/bus_test.cc)
 endif()
+
+set(TUNER_TEST_LIBS stats)
+tuner_unit_test(stats_test unit/stats/stats_test.cc)
+
+set(TUNER_TEST_LIBS bench)
+tuner_unit_test(bench_test unit/bench/experiment_test.cc)

@@ -1,6 +1,7 @@
-// tunebench: algorithms x problem x seeds, in process. Reports the final objective's mean, std,
-// median and best, the evaluations needed to reach a target, and wall time; writes convergence
-// curves as CSV.
+// tunebench: algorithms (or named option variants) x problems x seeds, in process. Reports the
+// final objective's mean, std, median and best, the evaluations needed to reach a target, and wall
+// time; writes convergence curves, per-seed results and a statistical comparison of the variants
+// (services/bench).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <memory>
 #include <sstream>
 
+#include "bench/experiment.h"
 #include "common/json_writer.h"
 #include "common/progress.h"
 #include "jobspec/jobspec.h"
@@ -56,7 +58,11 @@ int main(int argc, char** argv) {
   int population = 0, generations = 0;
   double target = NAN, target_gap = 1e-3;
   bool json = false, quiet = false;
-  app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso")->capture_default_str();
+  std::vector<std::string> variant_args;
+  std::string per_seed_file, summary_file, summary_md_file, reference;
+  double fail_above = NAN;
+  CLI::Option* algorithms_opt =
+      app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso")->capture_default_str();
   app.add_option("--problem", problems,
                  "Comma-separated benchmark functions (F1..F23, 'all'), or 'quad' for the job of --job")
       ->capture_default_str();
@@ -73,6 +79,16 @@ int main(int argc, char** argv) {
   app.add_option("--curves", curves_file, "Write convergence curves (CSV)");
   app.add_option("--plot", plot_file, "Write the median convergence curve of each algorithm (SVG)");
   app.add_option("--best-params", params_out, "Write the best parameter vector found (quad problem)");
+  app.add_option("--variant", variant_args,
+                 "NAME=FIELDS: a named variant whose optimizer fields (text format, e.g. "
+                 "'contraction: \"literal\"') are merged onto the job's or the benchmark default; "
+                 "repeatable. Variants are run for each of --algorithms when that is given too, and "
+                 "each is compared with the reference by rank tests");
+  app.add_option("--reference", reference, "Variant the others are compared with (default: the first)");
+  app.add_option("--fail-above", fail_above, "Count runs ending with f above this as failures");
+  app.add_option("--per-seed", per_seed_file, "Write every run's final result (CSV)");
+  app.add_option("--summary", summary_file, "Write the comparison table (CSV)");
+  app.add_option("--summary-md", summary_md_file, "Write the comparison table (Markdown)");
   app.add_flag("--json", json, "Print the summary as JSON");
   app.add_flag("--quiet", quiet, "No progress bar");
   CLI11_PARSE(app, argc, argv);
@@ -83,8 +99,30 @@ int main(int argc, char** argv) {
       problem_names.clear();
       for (const auto& b : optim::BenchmarkList()) problem_names.push_back(b.name);
     }
-    std::vector<optim::Algorithm> algs;
-    for (const auto& a : Split(algorithms)) algs.push_back(optim::ParseAlgorithm(a));
+    std::vector<std::string> alg_names;
+    for (const auto& a : Split(algorithms)) alg_names.push_back(optim::AlgorithmName(optim::ParseAlgorithm(a)));
+
+    // Named variants: optimizer fields merged onto the base options of each problem.
+    struct NamedSpec {
+      std::string name;
+      tuner::v1::OptimizerSpec spec;
+    };
+    std::vector<NamedSpec> variant_specs;
+    for (const std::string& arg : variant_args) {
+      const size_t eq = arg.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw std::invalid_argument("--variant '" + arg + "' is not NAME=FIELDS");
+      }
+      NamedSpec v{arg.substr(0, eq), jobspec::ParseOptimizerText(arg.substr(eq + 1), "--variant " + arg.substr(0, eq))};
+      for (const auto& other : variant_specs) {
+        if (other.name == v.name) throw std::invalid_argument("--variant name '" + v.name + "' is given twice");
+      }
+      variant_specs.push_back(std::move(v));
+    }
+    const bool cross = !variant_specs.empty() && algorithms_opt->count() > 0;
+    auto label = [&](const bench::Variant& v) {
+      return cross ? std::string(optim::AlgorithmName(v.options.algorithm)) + "/" + v.name : v.name;
+    };
 
     std::ofstream curves;
     if (!curves_file.empty()) {
@@ -93,37 +131,59 @@ int main(int argc, char** argv) {
       curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
     }
     std::vector<Row> rows;
-    const int total_runs = static_cast<int>(problem_names.size() * algs.size()) * seeds;
+    std::vector<bench::SeedRun> all_runs;
+    const size_t runs_per_problem =
+        variant_specs.empty() ? alg_names.size() : variant_specs.size() * (cross ? alg_names.size() : 1);
+    const int total_runs = static_cast<int>(problem_names.size() * runs_per_problem) * seeds;
     int runs_done = 0;
     const auto t_start = std::chrono::steady_clock::now();
     std::unique_ptr<tuning::TuningProblem> quad;
     tuning::TuningJob quad_job;
+    tuner::v1::OptimizerSpec quad_spec;
     if (std::find(problem_names.begin(), problem_names.end(), "quad") != problem_names.end()) {
       if (job_file.empty()) throw std::invalid_argument("--problem quad needs --job FILE");
-      quad_job = jobspec::ToTuningJob(jobspec::ParseJobText(jobspec::ReadFile(job_file), job_file));
+      const tuner::v1::JobSpec pb = jobspec::ParseJobText(jobspec::ReadFile(job_file), job_file);
+      quad_job = jobspec::ToTuningJob(pb);
+      quad_spec = pb.optimizer();
       quad = std::make_unique<tuning::TuningProblem>(quad_job);
     }
 
     for (const std::string& pname : problem_names) {
-      std::unique_ptr<optim::Problem> bench;
+      std::unique_ptr<optim::Problem> bench_fn;
       const optim::Problem* problem = nullptr;
-      optim::OptimizerOptions base;
+      tuner::v1::OptimizerSpec base;
       optim::Termination term;
       if (pname == "quad") {
         problem = quad.get();
-        base = quad_job.optimizer;
+        base = quad_spec;
         term = quad_job.termination;
       } else {
         // --dim applies to the scalable functions F1-F13; F14-F23 keep their fixed dimension.
         const auto list = optim::BenchmarkList();
         const auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
-        bench = optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? dim : 0);
-        problem = bench.get();
-        base.population = 30;  // Mirjalili et al. 2014: 30 search agents, 500 iterations
-        base.generations = 500;
+        bench_fn = optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? dim : 0);
+        problem = bench_fn.get();
+        base.set_population(30);  // Mirjalili et al. 2014: 30 search agents, 500 iterations
+        base.set_generations(500);
       }
-      if (population > 0) base.population = population;
-      if (generations > 0) base.generations = generations;
+      auto resolve = [&](const std::string& name, const tuner::v1::OptimizerSpec* fields, const std::string* alg) {
+        tuner::v1::OptimizerSpec spec = base;
+        if (fields) spec.MergeFrom(*fields);
+        if (alg) spec.set_algorithm(*alg);
+        if (population > 0) spec.set_population(static_cast<std::uint32_t>(population));
+        if (generations > 0) spec.set_generations(static_cast<std::uint32_t>(generations));
+        return bench::Variant{name, jobspec::ToOptimizerOptions(spec)};
+      };
+      std::vector<bench::Variant> variants;
+      if (variant_specs.empty()) {
+        for (const auto& a : alg_names) variants.push_back(resolve(a, nullptr, &a));
+      } else if (cross) {
+        for (const auto& a : alg_names) {
+          for (const auto& v : variant_specs) variants.push_back(resolve(v.name, &v.spec, &a));
+        }
+      } else {
+        for (const auto& v : variant_specs) variants.push_back(resolve(v.name, &v.spec, nullptr));
+      }
       const double tgt = !std::isnan(target) ? target
                          : problem->HasKnownMinimum() ? problem->KnownMinimum() + target_gap
                                                       : -INFINITY;
@@ -133,59 +193,52 @@ int main(int argc, char** argv) {
       } else {
         evaluator = std::make_unique<optim::SerialEvaluator>(*problem);
       }
-      for (optim::Algorithm alg : algs) {
+      for (const bench::Variant& variant : variants) {
         Row row;
-        row.algorithm = optim::AlgorithmName(alg);
+        row.algorithm = label(variant);
         row.problem = pname;
         row.dim = problem->Dim();
         row.seeds = seeds;
-        row.population = base.population;
-        row.generations = base.generations;
+        row.population = variant.options.population;
+        row.generations = variant.options.generations;
         row.target = tgt;
+        auto on_generation = [&](const bench::Variant& v, std::uint64_t seed, const optim::GenerationReport& r) {
+          if (curves.is_open()) {
+            curves << pname << ',' << row.algorithm << ',' << seed << ',' << r.stats.generation << ','
+                   << r.stats.evaluations << ',' << r.stats.best_f << ',' << r.stats.mean_f << ','
+                   << r.stats.std_f << ',' << r.stats.infeasible << ',' << r.elapsed_s << '\n';
+          }
+          if (!quiet && pname == "quad") {
+            common::DrawProgress((runs_done + static_cast<double>(r.stats.generation) / v.options.generations) / total_runs,
+                                 row.algorithm + " seed " + std::to_string(seed) + " gen " +
+                                     std::to_string(r.stats.generation) + " best " + std::to_string(r.stats.best_f));
+          }
+        };
         std::vector<double> finals;
         double evals_sum = 0, wall_sum = 0, best_seen = INFINITY;
         for (int s = 0; s < seeds; ++s) {
-          optim::OptimizerOptions opt = base;
-          opt.algorithm = alg;
-          opt.seed = static_cast<std::uint64_t>(first_seed + s);
-          optim::Optimizer o(opt, problem->Lower(), problem->Upper());
-          std::uint64_t evals_to_target = 0;
-          auto observer = [&](const optim::GenerationReport& r) {
-            if (evals_to_target == 0 && r.stats.best_feasible && r.stats.best_f <= tgt) {
-              evals_to_target = r.stats.evaluations;
-            }
-            if (curves.is_open()) {
-              curves << pname << ',' << row.algorithm << ',' << opt.seed << ',' << r.stats.generation << ','
-                     << r.stats.evaluations << ',' << r.stats.best_f << ',' << r.stats.mean_f << ','
-                     << r.stats.std_f << ',' << r.stats.infeasible << ',' << r.elapsed_s << '\n';
-            }
-            if (!quiet && pname == "quad") {
-              common::DrawProgress((runs_done + static_cast<double>(r.stats.generation) / opt.generations) / total_runs,
-                                   row.algorithm + " seed " + std::to_string(opt.seed) + " gen " +
-                                       std::to_string(r.stats.generation) + " best " + std::to_string(r.stats.best_f));
-            }
-            return true;
-          };
-          const optim::RunResult res = optim::Run(o, *evaluator, term, observer);
-          row.curves.emplace_back();
-          for (const auto& h : res.history) row.curves.back().push_back(h.stats.best_f);
-          const double f = res.has_best ? res.best.eval.f : NAN;
-          finals.push_back(f);
-          if (res.has_best && f < best_seen) {
-            best_seen = f;
-            row.best_x = res.best.x;
-          }
-          wall_sum += res.elapsed_s;
-          if (evals_to_target > 0) {
-            ++row.reached;
-            evals_sum += static_cast<double>(evals_to_target);
-          }
+          const std::vector<bench::SeedRun> one =
+              bench::RunSeeds(*problem, pname, *evaluator, variant, term,
+                              static_cast<std::uint64_t>(first_seed + s), 1, tgt, on_generation);
           ++runs_done;
+          const bench::SeedRun& res = one.front();
+          row.curves.push_back(res.curve);
+          finals.push_back(res.f);
+          if (res.has_best && res.f < best_seen) {
+            best_seen = res.f;
+            row.best_x = res.best_x;
+          }
+          wall_sum += res.wall_s;
+          if (res.evaluations_to_target > 0) {
+            ++row.reached;
+            evals_sum += static_cast<double>(res.evaluations_to_target);
+          }
+          all_runs.push_back(res);
           if (!quiet) {
             const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
             const double eta = el / runs_done * (total_runs - runs_done);
             common::DrawProgress(static_cast<double>(runs_done) / total_runs,
-                                 pname + " " + row.algorithm + " seed " + std::to_string(opt.seed) +
+                                 pname + " " + row.algorithm + " seed " + std::to_string(res.seed) +
                                      "  ETA " + std::to_string(static_cast<int>(eta)) + " s");
           }
         }
@@ -268,6 +321,17 @@ int main(int argc, char** argv) {
                     r.algorithm.c_str(), r.dim, r.mean, r.std, r.median, r.best, r.reached, r.seeds,
                     r.mean_evals_to_target, r.mean_wall_s);
       }
+    }
+    if (!per_seed_file.empty()) report::WriteTextFile(per_seed_file, bench::PerSeedCsv(all_runs));
+    const bool compare = !variant_specs.empty() || !summary_file.empty() || !summary_md_file.empty();
+    bool have_runs = true;
+    for (const auto& r : all_runs) have_runs = have_runs && r.has_best;
+    if (compare && have_runs && !all_runs.empty()) {
+      const std::vector<bench::Summary> summary = bench::Compare(all_runs, fail_above, reference);
+      if (!summary_file.empty()) report::WriteTextFile(summary_file, bench::SummaryCsv(summary));
+      const std::string md = bench::SummaryMarkdown(summary, fail_above);
+      if (!summary_md_file.empty()) report::WriteTextFile(summary_md_file, md);
+      if (!json) std::printf("\n%s", md.c_str());
     }
     return 0;
   } catch (const std::invalid_argument& e) {

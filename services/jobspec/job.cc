@@ -15,6 +15,92 @@ namespace {
 
 }  // namespace
 
+optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
+  optim::OptimizerOptions opt;
+  opt.algorithm = optim::ParseAlgorithm(o.algorithm().empty() ? "dgwoa" : o.algorithm());
+  if (o.has_population()) {
+    if (o.population() > 100000) Fail("optimizer.population", "must be <= 100000", o.population());
+    opt.population = static_cast<int>(o.population());
+  }
+  if (o.has_generations()) {
+    if (o.generations() > 1000000) Fail("optimizer.generations", "must be <= 1000000", o.generations());
+    opt.generations = static_cast<int>(o.generations());
+  }
+  if (o.has_seed()) opt.seed = o.seed();
+  using Opts = optim::OptimizerOptions;
+  if (o.dgwoa_schedule() == "linear") {
+    opt.dgwoa_schedule = Opts::Schedule::kLinear;
+  } else if (o.dgwoa_schedule() == "log-leader-mu") {
+    opt.dgwoa_schedule = Opts::Schedule::kLogLeaderMu;
+  } else if (!o.dgwoa_schedule().empty() && o.dgwoa_schedule() != "log") {
+    throw std::invalid_argument("optimizer.dgwoa_schedule '" + o.dgwoa_schedule() +
+                                "' is unknown; expected log, linear or log-leader-mu");
+  }
+  if (o.dgwoa_weights() == "fixed") {
+    opt.dgwoa_weights = Opts::Weights::kFixed;
+  } else if (!o.dgwoa_weights().empty() && o.dgwoa_weights() != "adaptive") {
+    throw std::invalid_argument("optimizer.dgwoa_weights '" + o.dgwoa_weights() +
+                                "' is unknown; expected adaptive or fixed");
+  }
+  if (o.has_dgwoa_kappa()) {
+    if (opt.dgwoa_schedule != Opts::Schedule::kLog) {
+      throw std::invalid_argument("optimizer.dgwoa_kappa is given but dgwoa_schedule is '" + o.dgwoa_schedule() +
+                                  "'; kappa is used only by the log schedule");
+    }
+    opt.dgwoa_kappa = o.dgwoa_kappa();
+  }
+  if (o.has_pso_w_start()) opt.pso_w_start = o.pso_w_start();
+  if (o.has_pso_w_end()) opt.pso_w_end = o.pso_w_end();
+  if (o.has_pso_c1()) opt.pso_c1 = o.pso_c1();
+  if (o.has_pso_c2()) opt.pso_c2 = o.pso_c2();
+  if (o.pso_velocity_limit() == "range") {
+    opt.pso_velocity_limit = Opts::VelocityLimit::kRangeFraction;
+  } else if (o.pso_velocity_limit() == "absolute") {
+    opt.pso_velocity_limit = Opts::VelocityLimit::kAbsolute;
+  } else if (!o.pso_velocity_limit().empty()) {
+    throw std::invalid_argument("optimizer.pso_velocity_limit '" + o.pso_velocity_limit() +
+                                "' is unknown; expected absolute or range");
+  }
+  const bool range = opt.pso_velocity_limit == Opts::VelocityLimit::kRangeFraction;
+  if (o.has_pso_v_max()) {
+    if (range) {
+      throw std::invalid_argument("optimizer.pso_v_max is given but pso_velocity_limit is 'range'; "
+                                  "give pso_v_max_fraction instead");
+    }
+    opt.pso_v_max = o.pso_v_max();
+  }
+  if (o.has_pso_v_max_fraction()) {
+    if (!range) {
+      throw std::invalid_argument("optimizer.pso_v_max_fraction is given but pso_velocity_limit is '" +
+                                  std::string(optim::VelocityLimitName(opt.pso_velocity_limit)) +
+                                  "'; set pso_velocity_limit: \"range\"");
+    }
+    opt.pso_v_max_fraction = o.pso_v_max_fraction();
+  }
+  if (o.contraction() == "literal") {
+    opt.contraction = Opts::Contraction::kLiteral;
+  } else if (o.contraction() == "guarded") {
+    opt.contraction = Opts::Contraction::kGuarded;
+  } else if (o.contraction() == "off") {
+    opt.contraction = Opts::Contraction::kOff;
+  } else if (!o.contraction().empty()) {
+    throw std::invalid_argument("optimizer.contraction '" + o.contraction() +
+                                "' is unknown; expected guarded, literal or off");
+  }
+  if (o.has_contraction_factor()) opt.contraction_factor = o.contraction_factor();
+  if (o.has_contraction_min_fraction()) opt.contraction_min_fraction = o.contraction_min_fraction();
+  if (o.has_contraction_expand_below()) {
+    if (opt.contraction != Opts::Contraction::kGuarded) {
+      throw std::invalid_argument("optimizer.contraction_expand_below is given but contraction is '" +
+                                  std::string(optim::ContractionName(opt.contraction)) +
+                                  "'; only the guarded rule expands");
+    }
+    opt.contraction_expand_below = o.contraction_expand_below();
+  }
+  opt.Validate();
+  return opt;
+}
+
 tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb) {
   tuning::TuningJob job;
   job.name = pb.name().empty() ? "job" : pb.name();
@@ -66,39 +152,7 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb) {
   if (job.space.NumFree() == 0) throw std::invalid_argument("tuning leaves no parameter free");
   job.require_certificate = t.require_certificate();
 
-  const auto& o = pb.optimizer();
-  optim::OptimizerOptions& opt = job.optimizer;
-  opt.algorithm = optim::ParseAlgorithm(o.algorithm().empty() ? "dgwoa" : o.algorithm());
-  if (o.has_population()) {
-    if (o.population() > 100000) Fail("optimizer.population", "must be <= 100000", o.population());
-    opt.population = static_cast<int>(o.population());
-  }
-  if (o.has_generations()) {
-    if (o.generations() > 1000000) Fail("optimizer.generations", "must be <= 1000000", o.generations());
-    opt.generations = static_cast<int>(o.generations());
-  }
-  if (o.has_seed()) opt.seed = o.seed();
-  if (o.dgwoa_schedule() == "linear") {
-    opt.dgwoa_schedule = optim::OptimizerOptions::Schedule::kLinear;
-  } else if (!o.dgwoa_schedule().empty() && o.dgwoa_schedule() != "log") {
-    throw std::invalid_argument("optimizer.dgwoa_schedule '" + o.dgwoa_schedule() +
-                                "' is unknown; expected log or linear");
-  }
-  if (o.dgwoa_weights() == "fixed") {
-    opt.dgwoa_weights = optim::OptimizerOptions::Weights::kFixed;
-  } else if (!o.dgwoa_weights().empty() && o.dgwoa_weights() != "adaptive") {
-    throw std::invalid_argument("optimizer.dgwoa_weights '" + o.dgwoa_weights() +
-                                "' is unknown; expected adaptive or fixed");
-  }
-  if (o.has_dgwoa_kappa()) opt.dgwoa_kappa = o.dgwoa_kappa();
-  if (o.has_pso_w_start()) opt.pso_w_start = o.pso_w_start();
-  if (o.has_pso_w_end()) opt.pso_w_end = o.pso_w_end();
-  if (o.has_pso_c1()) opt.pso_c1 = o.pso_c1();
-  if (o.has_pso_c2()) opt.pso_c2 = o.pso_c2();
-  if (o.has_pso_v_max()) opt.pso_v_max = o.pso_v_max();
-  if (o.has_contraction_factor()) opt.contraction_factor = o.contraction_factor();
-  if (o.has_contraction_min_fraction()) opt.contraction_min_fraction = o.contraction_min_fraction();
-  opt.Validate();
+  job.optimizer = ToOptimizerOptions(pb.optimizer());
 
   const auto& term = pb.termination();
   if (term.has_max_evaluations()) job.termination.max_evaluations = term.max_evaluations();

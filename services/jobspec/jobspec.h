@@ -32,6 +32,11 @@ namespace jobspec {
 // Throws std::invalid_argument naming the field and the value.
 tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb);
 
+// The optimizer message alone, defaults applied and validated (ToTuningJob uses it).
+optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& pb);
+// Parses the text format of an OptimizerSpec (the inside of `optimizer { ... }`).
+tuner::v1::OptimizerSpec ParseOptimizerText(const std::string& text, const std::string& origin);
+
 // The optimiser state as bytes (tuner.v1.OptimizerState), for the job store and for tests.
 std::string EncodeState(const optim::OptimizerState& s);
 optim::OptimizerState DecodeState(const std::string& bytes);

@@ -104,6 +104,10 @@ tuner::v1::Scenario ParseScenarioText(const std::string& text, const std::string
   return ParseText<tuner::v1::Scenario>(text, origin);
 }
 
+tuner::v1::OptimizerSpec ParseOptimizerText(const std::string& text, const std::string& origin) {
+  return ParseText<tuner::v1::OptimizerSpec>(text, origin);
+}
+
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument("cannot open file '" + path + "'");

@@ -3,18 +3,22 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace optim {
 namespace {
 
 [[noreturn]] void Fail(const std::string& msg) { throw std::invalid_argument(msg); }
 
+// The shortest of %.15g and %.17g that reads back as v: 0.7, not 0.69999999999999996.
 std::string Num(double v) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  if (std::strtod(buf, nullptr) != v) std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
 
@@ -45,6 +49,40 @@ const char* AlgorithmName(Algorithm a) {
       return "dgwoa";
     case Algorithm::kPso:
       return "pso";
+  }
+  return "?";
+}
+
+const char* ScheduleName(OptimizerOptions::Schedule s) {
+  switch (s) {
+    case OptimizerOptions::Schedule::kLog:
+      return "log";
+    case OptimizerOptions::Schedule::kLinear:
+      return "linear";
+    case OptimizerOptions::Schedule::kLogLeaderMu:
+      return "log-leader-mu";
+  }
+  return "?";
+}
+
+const char* ContractionName(OptimizerOptions::Contraction c) {
+  switch (c) {
+    case OptimizerOptions::Contraction::kLiteral:
+      return "literal";
+    case OptimizerOptions::Contraction::kGuarded:
+      return "guarded";
+    case OptimizerOptions::Contraction::kOff:
+      return "off";
+  }
+  return "?";
+}
+
+const char* VelocityLimitName(OptimizerOptions::VelocityLimit v) {
+  switch (v) {
+    case OptimizerOptions::VelocityLimit::kAbsolute:
+      return "absolute";
+    case OptimizerOptions::VelocityLimit::kRangeFraction:
+      return "range";
   }
   return "?";
 }
@@ -80,6 +118,13 @@ void OptimizerOptions::Validate() const {
     }
   }
   if (!(pso_v_max > 0)) Fail("optimizer.pso_v_max must be positive, got " + Num(pso_v_max));
+  if (!(pso_v_max_fraction > 0 && pso_v_max_fraction <= 1)) {
+    Fail("optimizer.pso_v_max_fraction must lie in (0, 1], got " + Num(pso_v_max_fraction));
+  }
+  if (!(contraction_expand_below >= 0 && contraction_expand_below < 0.5)) {
+    Fail("optimizer.contraction_expand_below must lie in [0, 0.5) (contraction fires above 0.5), got " +
+         Num(contraction_expand_below));
+  }
   if (!(contraction_factor > 0 && contraction_factor <= 1)) {
     Fail("optimizer.contraction_factor must lie in (0, 1], got " + Num(contraction_factor));
   }
@@ -132,16 +177,34 @@ double Optimizer::ConvergenceFactor(int g) const {
   return std::clamp(a, 0.0, 2.0);
 }
 
+std::array<double, 3> Optimizer::LeaderConvergenceFactors(int g) const {
+  const bool per_leader = options_.algorithm == Algorithm::kDgwoa &&
+                          options_.dgwoa_schedule == OptimizerOptions::Schedule::kLogLeaderMu;
+  if (!per_leader) {
+    const double a = ConvergenceFactor(g);
+    return {a, a, a};
+  }
+  // eq. 22 with mu = mu_Omega (eq. 25), one factor per leader. mu_Omega lies in [0, 1), so a_Omega
+  // ends between 2 (1 - ln 2) = 0.61 and 2: this reading never fully stops exploring.
+  const double p = Progress(g);
+  const std::array<double, 3> mu = LeaderMu();
+  std::array<double, 3> a{};
+  for (int l = 0; l < 3; ++l) a[l] = std::clamp(2.0 * (1.0 - std::log(1.0 + mu[l] * p)), 0.0, 2.0);
+  return a;
+}
+
+double Optimizer::VelocityLimit(int d) const {
+  if (options_.pso_velocity_limit == OptimizerOptions::VelocityLimit::kAbsolute) return options_.pso_v_max;
+  return (upper_[d] - lower_[d]) * options_.pso_v_max_fraction;  // pagmo: vwidth = (ub - lb) * max_vel
+}
+
 double Optimizer::InertiaWeight(int g) const {
   return options_.pso_w_start - (options_.pso_w_start - options_.pso_w_end) * Progress(g);
 }
 
-std::array<double, 3> Optimizer::DgwoaWeights() const {
-  const std::array<double, 3> fallback = options_.dgwoa_fixed_weights;
-  if (options_.dgwoa_weights == OptimizerOptions::Weights::kFixed || state_.leaders.size() < 3) {
-    return fallback;
-  }
+std::array<double, 3> Optimizer::LeaderMu() const {
   std::array<double, 3> mu{};
+  if (state_.leaders.size() < 3) return mu;
   for (int l = 0; l < 3; ++l) {
     const Vector& lead = state_.leaders[l].x;
     double sum = 0, max = 0;
@@ -155,6 +218,15 @@ std::array<double, 3> Optimizer::DgwoaWeights() const {
     const double mean = sum / state_.positions.size();
     mu[l] = max > 0 ? (max - mean) / max : 0.0;  // eq. 25
   }
+  return mu;
+}
+
+std::array<double, 3> Optimizer::DgwoaWeights() const {
+  const std::array<double, 3> fallback = options_.dgwoa_fixed_weights;
+  if (options_.dgwoa_weights == OptimizerOptions::Weights::kFixed || state_.leaders.size() < 3) {
+    return fallback;
+  }
+  const std::array<double, 3> mu = LeaderMu();
   const double total = mu[0] + mu[1] + mu[2];
   if (!(total > 0)) return fallback;
   return {mu[0] / total, mu[1] / total, mu[2] / total};  // eq. 26
@@ -187,7 +259,7 @@ void Optimizer::ProposeInitial() {
 
 void Optimizer::ProposeWolves() {
   const int g = state_.generation;  // the generation being proposed (0-based index)
-  const double a = ConvergenceFactor(g);
+  const std::array<double, 3> a = LeaderConvergenceFactors(g);
   const bool dgwoa = options_.algorithm == Algorithm::kDgwoa;
   // Eq. 26 weights for DGWOA, the plain average of eq. 16 for GWO.
   const std::array<double, 3> w = dgwoa ? DgwoaWeights() : std::array<double, 3>{1.0, 1.0, 1.0};
@@ -199,7 +271,7 @@ void Optimizer::ProposeWolves() {
       const Vector& lead = state_.leaders[l].x;
       for (int d = 0; d < dim; ++d) {
         const double r1 = Uniform(), r2 = Uniform();
-        const double big_a = 2.0 * a * r1 - a;                 // eq. 19
+        const double big_a = 2.0 * a[l] * r1 - a[l];           // eq. 19
         const double c = 2.0 * r2;                              // eq. 20
         const double dist = std::abs(c * lead[d] - x[d]);       // eq. 18
         const double x_l = lead[d] - big_a * dist;              // eq. 17
@@ -217,7 +289,6 @@ void Optimizer::ProposeParticles() {
   const int g = state_.generation;
   const double w = InertiaWeight(g);
   const Vector& gbest = state_.leaders.front().x;
-  const double vmax = options_.pso_v_max;
   const Box& box = state_.box;
   for (size_t i = 0; i < state_.positions.size(); ++i) {
     Vector& x = state_.positions[i];
@@ -227,6 +298,7 @@ void Optimizer::ProposeParticles() {
       const double r1 = Uniform(), r2 = Uniform();
       double vd = w * v[d] + options_.pso_c1 * r1 * (pb[d] - x[d]) +
                   options_.pso_c2 * r2 * (gbest[d] - x[d]);  // eq. 12
+      const double vmax = VelocityLimit(static_cast<int>(d));
       vd = std::clamp(vd, -vmax, vmax);
       v[d] = vd;
       x[d] = std::clamp(x[d] + vd, box.lower[d], box.upper[d]);  // eq. 13
@@ -288,9 +360,18 @@ GenerationStats Optimizer::Tell(const std::vector<Evaluation>& evals) {
     }
     s.std_f = std::sqrt(sum2 / finite);
   }
-  if (2 * s.infeasible > static_cast<int>(evals.size())) {
-    ContractBox();
-    s.box_contracted = true;
+  switch (options_.contraction) {
+    case OptimizerOptions::Contraction::kLiteral:
+      if (2 * s.infeasible > static_cast<int>(evals.size())) {
+        ContractBox();
+        s.box_contracted = true;
+      }
+      break;
+    case OptimizerOptions::Contraction::kGuarded:
+      std::tie(s.box_contracted, s.box_expanded) = GuardedBoxUpdate(evals);
+      break;
+    case OptimizerOptions::Contraction::kOff:
+      break;
   }
   return s;
 }
@@ -311,25 +392,71 @@ void Optimizer::UpdateLeaders(const std::vector<Evaluation>& evals) {
 
 // Contract the search box around alpha by the factor, never below the minimum fraction of the
 // original width, and keep it inside the original bounds.
-void Optimizer::ContractBox() {
+void Optimizer::ContractBox() { ResizeBox(options_.contraction_factor); }
+
+// Scales every dimension's width by `scale` around alpha, between the minimum fraction of the
+// original width and the original width, shifted to stay inside the original bounds.
+void Optimizer::ResizeBox(double scale) {
   const Vector& alpha = state_.leaders.front().x;
-  Box& box = state_.box;
+  const Box& box = state_.box;
   for (int d = 0; d < dim(); ++d) {
     const double full = upper_[d] - lower_[d];
-    const double width = std::max((box.upper[d] - box.lower[d]) * options_.contraction_factor,
-                                  options_.contraction_min_fraction * full);
-    double lo = alpha[d] - 0.5 * width, hi = alpha[d] + 0.5 * width;
-    if (lo < lower_[d]) {
-      hi = std::min(upper_[d], hi + (lower_[d] - lo));
-      lo = lower_[d];
-    }
-    if (hi > upper_[d]) {
-      lo = std::max(lower_[d], lo - (hi - upper_[d]));
-      hi = upper_[d];
-    }
-    box.lower[d] = lo;
-    box.upper[d] = hi;
+    const double width = std::min(full, std::max((box.upper[d] - box.lower[d]) * scale,
+                                                 options_.contraction_min_fraction * full));
+    PlaceInterval(d, alpha[d], width);
   }
+}
+
+// Dimension d of the box becomes [centre - width/2, centre + width/2], shifted back inside the
+// original bounds where it sticks out.
+void Optimizer::PlaceInterval(int d, double centre, double width) {
+  double lo = centre - 0.5 * width, hi = centre + 0.5 * width;
+  if (lo < lower_[d]) {
+    hi = std::min(upper_[d], hi + (lower_[d] - lo));
+    lo = lower_[d];
+  }
+  if (hi > upper_[d]) {
+    lo = std::max(lower_[d], lo - (hi - upper_[d]));
+    hi = upper_[d];
+  }
+  state_.box.lower[d] = lo;
+  state_.box.upper[d] = hi;
+}
+
+std::pair<bool, bool> Optimizer::GuardedBoxUpdate(const std::vector<Evaluation>& evals) {
+  // The initial batch is uniform in the bounds: how much of it diverges measures the box, not the
+  // search, so it does not count. Nor does a failed evaluation (a worker could not score it).
+  if (state_.generation <= 1) return {false, false};
+  int counted = 0, infeasible = 0;
+  for (const Evaluation& e : evals) {
+    if (e.status == EvalStatus::kFailed) continue;
+    ++counted;
+    if (!e.Feasible()) ++infeasible;
+  }
+  if (counted == 0) return {false, false};
+  const double fraction = static_cast<double>(infeasible) / counted;
+  const Member& alpha = state_.leaders.front();
+  // Contracting around an infeasible alpha would centre the search on a point known to be bad.
+  if (fraction > 0.5 && alpha.eval.Feasible()) {
+    ContractBox();
+    return {true, false};
+  }
+  bool expanded = false;
+  if (fraction <= options_.contraction_expand_below && (state_.box.lower != lower_ || state_.box.upper != upper_)) {
+    ResizeBox(1.0 / options_.contraction_factor);
+    expanded = true;
+  }
+  // A leader on a contracted edge is evidence that the box cuts off the way it is moving: re-centre
+  // that dimension on alpha at the same width.
+  const Box& box = state_.box;
+  for (int d = 0; d < dim(); ++d) {
+    const bool on_low = alpha.x[d] <= box.lower[d] && box.lower[d] > lower_[d];
+    const bool on_high = alpha.x[d] >= box.upper[d] && box.upper[d] < upper_[d];
+    if (!on_low && !on_high) continue;
+    PlaceInterval(d, alpha.x[d], box.upper[d] - box.lower[d]);
+    expanded = true;
+  }
+  return {false, expanded};
 }
 
 OptimizerState Optimizer::Save() const {

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "optim/problem.h"
@@ -31,20 +32,39 @@ struct OptimizerOptions {
   int population = 50;
   int generations = 200;
   std::uint64_t seed = 1;
-  // DGWOA (spec §9): schedule log (eq. 22) or linear (eq. 21); adaptive (eq. 26) or fixed weights.
-  enum class Schedule { kLog, kLinear } dgwoa_schedule = Schedule::kLog;
+  // DGWOA (spec §9). The convergence factor a: kLog is eq. 22 with its undefined mu read as the
+  // constant kappa; kLinear is GWO's eq. 21; kLogLeaderMu is eq. 22 with mu read as each leader's
+  // own mu_Omega of eq. 25, giving one a per leader. Weights: adaptive (eq. 26) or fixed.
+  enum class Schedule { kLog, kLinear, kLogLeaderMu } dgwoa_schedule = Schedule::kLog;
   enum class Weights { kAdaptive, kFixed } dgwoa_weights = Weights::kAdaptive;
   double dgwoa_kappa = 1.718281828459045;  // e - 1: a runs from 2 to exactly 0
   std::array<double, 3> dgwoa_fixed_weights{0.5, 0.4, 0.1};  // Table 6
-  // PSO (Table 6).
+  // PSO (Table 6). The velocity limit is either Table 6's absolute +-pso_v_max in every dimension
+  // or, per dimension, +-pso_v_max_fraction times the width of the original bounds (pagmo's
+  // vwidth = (ub - lb) * max_vel).
   double pso_w_start = 0.9, pso_w_end = 0.1, pso_c1 = 2.0, pso_c2 = 2.0, pso_v_max = 6.0;
-  // Search-box contraction when more than half a generation is infeasible (spec §9).
+  enum class VelocityLimit { kAbsolute, kRangeFraction } pso_velocity_limit = VelocityLimit::kAbsolute;
+  double pso_v_max_fraction = 0.5;
+  // Search-box contraction (spec §9).
+  //   kLiteral: the paper's rule as first implemented: after any generation in which more than half
+  //     the batch is infeasible (failed evaluations included), contract around alpha; never expand.
+  //   kGuarded: the initial uniform batch and failed evaluations are not counted, the box contracts
+  //     only around a feasible alpha, it grows again by 1/contraction_factor after a generation
+  //     whose infeasible fraction is at most contraction_expand_below, and a dimension in which
+  //     alpha sits on a contracted edge is re-centred on alpha at the width it had before.
+  //   kOff: the box stays the original bounds.
+  enum class Contraction { kLiteral, kGuarded, kOff } contraction = Contraction::kGuarded;
   double contraction_factor = 0.8;
   double contraction_min_fraction = 0.01;
+  double contraction_expand_below = 0.25;
 
   // Throws std::invalid_argument naming the offending value.
   void Validate() const;
 };
+
+const char* ScheduleName(OptimizerOptions::Schedule s);
+const char* ContractionName(OptimizerOptions::Contraction c);
+const char* VelocityLimitName(OptimizerOptions::VelocityLimit v);
 
 struct Box {
   Vector lower, upper;
@@ -77,6 +97,7 @@ struct GenerationStats {
   int infeasible = 0;
   std::uint64_t evaluations = 0;
   bool box_contracted = false;
+  bool box_expanded = false;  // kGuarded: the box grew (or re-centred a dimension) after this batch
 };
 
 class Optimizer {
@@ -101,9 +122,20 @@ class Optimizer {
   int last_improvement_generation() const { return state_.last_improvement_generation; }
 
   // The convergence factor a (GWO: eq. 21, DGWOA: eq. 22) used to propose generation g >= 1.
+  // With Schedule::kLogLeaderMu it is the value for mu = kappa; LeaderConvergenceFactors gives the
+  // three that are used.
   double ConvergenceFactor(int g) const;
+  // The factors a_alpha, a_beta, a_delta used to propose generation g >= 1 from the current
+  // population and leaders: all equal to ConvergenceFactor(g) except with kLogLeaderMu, where
+  // a_Omega = 2 (1 - ln(1 + mu_Omega T/T_max)) with mu_Omega of eq. 25.
+  std::array<double, 3> LeaderConvergenceFactors(int g) const;
+  // mu_Omega = (Dist_max - Dist_mean) / Dist_max of each leader over the current population
+  // (eqs. 23-25); zeros before the first Tell.
+  std::array<double, 3> LeaderMu() const;
   // The DGWOA weights (eqs. 23-26) for the current population and leaders.
   std::array<double, 3> DgwoaWeights() const;
+  // The PSO velocity limit of dimension d.
+  double VelocityLimit(int d) const;
   // The PSO inertia weight used to propose generation g >= 1.
   double InertiaWeight(int g) const;
 
@@ -117,6 +149,10 @@ class Optimizer {
   void ProposeParticles();
   void UpdateLeaders(const std::vector<Evaluation>& evals);
   void ContractBox();
+  // kGuarded: decides contraction or expansion after a batch; returns {contracted, expanded}.
+  std::pair<bool, bool> GuardedBoxUpdate(const std::vector<Evaluation>& evals);
+  void ResizeBox(double scale);
+  void PlaceInterval(int d, double centre, double width);
   double Uniform();
   double Progress(int g) const;  // 0 for the first update, 1 for the last
 

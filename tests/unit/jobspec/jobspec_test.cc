@@ -90,6 +90,46 @@ TEST(JobSpec, ErrorsNameTheFieldAndTheValue) {
   EXPECT_NE(budget.find("max_evaluations"), std::string::npos) << budget;
 }
 
+TEST(JobSpec, OptimizerReadingsAreOptionsWithDefaults) {
+  const auto defaults = FromText("scenario { }").optimizer;
+  EXPECT_EQ(defaults.contraction, optim::OptimizerOptions::Contraction::kGuarded);
+  EXPECT_EQ(defaults.contraction_expand_below, 0.25);
+  EXPECT_EQ(defaults.dgwoa_schedule, optim::OptimizerOptions::Schedule::kLog);
+  EXPECT_EQ(defaults.pso_velocity_limit, optim::OptimizerOptions::VelocityLimit::kAbsolute);
+  EXPECT_EQ(defaults.pso_v_max_fraction, 0.5);
+  const auto o = FromText(R"(scenario { } optimizer { algorithm: "pso" contraction: "literal"
+      dgwoa_schedule: "log-leader-mu" pso_velocity_limit: "range" pso_v_max_fraction: 0.3 })").optimizer;
+  EXPECT_EQ(o.contraction, optim::OptimizerOptions::Contraction::kLiteral);
+  EXPECT_EQ(o.dgwoa_schedule, optim::OptimizerOptions::Schedule::kLogLeaderMu);
+  EXPECT_EQ(o.pso_velocity_limit, optim::OptimizerOptions::VelocityLimit::kRangeFraction);
+  EXPECT_EQ(o.pso_v_max_fraction, 0.3);
+  EXPECT_EQ(FromText(R"(scenario { } optimizer { contraction: "off" })").optimizer.contraction,
+            optim::OptimizerOptions::Contraction::kOff);
+  EXPECT_EQ(FromText(R"(scenario { } optimizer { contraction_expand_below: 0.1 })").optimizer.contraction_expand_below,
+            0.1);
+  // The optimizer message on its own, as tunebench's --variant reads it.
+  EXPECT_EQ(ToOptimizerOptions(ParseOptimizerText("contraction: \"off\"", "v")).contraction,
+            optim::OptimizerOptions::Contraction::kOff);
+  EXPECT_NE(ErrorOf([] { ParseOptimizerText("contractoin: 1", "--variant x"); }).find("contractoin"),
+            std::string::npos);
+}
+
+TEST(JobSpec, OptimizerReadingsRefuseUnknownOrContradictoryValues) {
+  auto err = [](const std::string& fields) { return ErrorOf([&] { FromText("scenario { } optimizer { " + fields + " }"); }); };
+  EXPECT_NE(err(R"(contraction: "sometimes")").find("optimizer.contraction 'sometimes'"), std::string::npos);
+  EXPECT_NE(err(R"(dgwoa_schedule: "cubic")").find("optimizer.dgwoa_schedule 'cubic'"), std::string::npos);
+  EXPECT_NE(err(R"(pso_velocity_limit: "relative")").find("optimizer.pso_velocity_limit 'relative'"),
+            std::string::npos);
+  EXPECT_NE(err(R"(pso_velocity_limit: "range" pso_v_max_fraction: 2)").find("pso_v_max_fraction must lie in (0, 1], got 2"),
+            std::string::npos);
+  EXPECT_NE(err("pso_v_max_fraction: 0.2").find("pso_velocity_limit"), std::string::npos);
+  EXPECT_NE(err(R"(pso_velocity_limit: "range" pso_v_max: 3)").find("pso_v_max is given"), std::string::npos);
+  EXPECT_NE(err(R"(contraction: "literal" contraction_expand_below: 0.1)").find("contraction_expand_below"),
+            std::string::npos);
+  EXPECT_NE(err("contraction_expand_below: 0.7").find("0.7"), std::string::npos);
+  EXPECT_NE(err(R"(dgwoa_schedule: "linear" dgwoa_kappa: 2)").find("dgwoa_kappa"), std::string::npos);
+}
+
 TEST(JobSpec, EveryExampleJobIsValid) {
   int n = 0;
   for (const auto& entry : std::filesystem::directory_iterator(TUNER_SOURCE_DIR "/deploy/jobs")) {

@@ -96,26 +96,253 @@ TEST(Optimizer, SerialAndThreadedEvaluatorsGiveIdenticalHistories) {
   }
 }
 
+// Every reading of the algorithms that an option selects, for the determinism and restore tests.
+std::vector<std::pair<std::string, OptimizerOptions>> OptionVariants(Algorithm a, std::uint64_t seed) {
+  std::vector<std::pair<std::string, OptimizerOptions>> out;
+  using O = OptimizerOptions;
+  for (auto c : {O::Contraction::kGuarded, O::Contraction::kLiteral, O::Contraction::kOff}) {
+    OptimizerOptions o = Options(a, seed);
+    o.contraction = c;
+    out.emplace_back(std::string("contraction ") + ContractionName(c), o);
+  }
+  if (a == Algorithm::kDgwoa) {
+    for (auto sched : {O::Schedule::kLinear, O::Schedule::kLogLeaderMu}) {
+      OptimizerOptions o = Options(a, seed);
+      o.dgwoa_schedule = sched;
+      out.emplace_back(std::string("schedule ") + ScheduleName(sched), o);
+    }
+    OptimizerOptions o = Options(a, seed);
+    o.dgwoa_weights = O::Weights::kFixed;
+    out.emplace_back("fixed weights", o);
+  }
+  if (a == Algorithm::kPso) {
+    OptimizerOptions o = Options(a, seed);
+    o.pso_velocity_limit = O::VelocityLimit::kRangeFraction;
+    o.pso_v_max_fraction = 0.2;
+    out.emplace_back("range velocity limit", o);
+  }
+  return out;
+}
+
+TEST(Optimizer, EveryOptionVariantIsDeterministic) {
+  Constrained c;
+  for (Algorithm a : kAll) {
+    for (const auto& [name, o] : OptionVariants(a, 13)) {
+      SerialEvaluator ev(c);
+      Optimizer o1(o, c.Lower(), c.Upper()), o2(o, c.Lower(), c.Upper());
+      OptimizerOptions other = o;
+      other.seed = 14;
+      Optimizer o3(other, c.Lower(), c.Upper());
+      const History h1 = RunAndRecord(o1, ev), h2 = RunAndRecord(o2, ev), h3 = RunAndRecord(o3, ev);
+      EXPECT_TRUE(h1 == h2) << AlgorithmName(a) << " " << name;
+      EXPECT_FALSE(h1 == h3) << AlgorithmName(a) << " " << name;
+    }
+  }
+}
+
 TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
   Constrained c;
   for (Algorithm a : kAll) {
-    for (bool mid_generation : {false, true}) {
-      SerialEvaluator ev(c);
-      Optimizer whole(Options(a, 11), c.Lower(), c.Upper());
-      const History full = RunAndRecord(whole, ev);
+    for (const auto& [name, o] : OptionVariants(a, 11)) {
+      for (bool mid_generation : {false, true}) {
+        SerialEvaluator ev(c);
+        Optimizer whole(o, c.Lower(), c.Upper());
+        const History full = RunAndRecord(whole, ev);
 
-      Optimizer first(Options(a, 11), c.Lower(), c.Upper());
-      History part = RunAndRecord(first, ev, 9);
-      if (mid_generation) first.Ask();  // saved between Ask and Tell
-      const std::string bytes = jobspec::EncodeState(first.Save());
-      Optimizer resumed(Options(a, 11), c.Lower(), c.Upper());
-      resumed.Restore(jobspec::DecodeState(bytes));
-      const History rest = RunAndRecord(resumed, ev);
-      part.batches.insert(part.batches.end(), rest.batches.begin(), rest.batches.end());
-      part.best.insert(part.best.end(), rest.best.begin(), rest.best.end());
-      EXPECT_TRUE(part == full) << AlgorithmName(a) << " mid " << mid_generation;
+        Optimizer first(o, c.Lower(), c.Upper());
+        History part = RunAndRecord(first, ev, 9);
+        if (mid_generation) first.Ask();  // saved between Ask and Tell
+        const std::string bytes = jobspec::EncodeState(first.Save());
+        Optimizer resumed(o, c.Lower(), c.Upper());
+        resumed.Restore(jobspec::DecodeState(bytes));
+        const History rest = RunAndRecord(resumed, ev);
+        part.batches.insert(part.batches.end(), rest.batches.begin(), rest.batches.end());
+        part.best.insert(part.best.end(), rest.best.begin(), rest.best.end());
+        EXPECT_TRUE(part == full) << AlgorithmName(a) << " " << name << " mid " << mid_generation;
+      }
     }
   }
+}
+
+// Feasibility decided by the test between generations: feasible everywhere (f = distance to
+// (3, 3)), infeasible everywhere, or failed everywhere.
+class Switchable : public Problem {
+ public:
+  enum Mode { kFeasible, kInfeasible, kFailed };
+  explicit Switchable(const Mode* mode) : mode_(mode) {}
+  std::string Name() const override { return "switchable"; }
+  int Dim() const override { return 2; }
+  Vector Lower() const override { return {0, 0}; }
+  Vector Upper() const override { return {10, 10}; }
+  Evaluation Evaluate(const Vector& x) const override {
+    Evaluation e{std::hypot(x[0] - 3, x[1] - 3), 0, EvalStatus::kOk};
+    if (*mode_ == kInfeasible) {
+      e.violation = 1;
+      e.status = EvalStatus::kInfeasible;
+    } else if (*mode_ == kFailed) {
+      e.status = EvalStatus::kFailed;
+    }
+    return e;
+  }
+
+ private:
+  const Mode* mode_;
+};
+
+double Width(const Optimizer& o, int d) { return o.box().upper[d] - o.box().lower[d]; }
+
+TEST(Optimizer, GuardedContractionSkipsTheInitialBatchAndFailuresAndReExpands) {
+  Switchable::Mode mode = Switchable::kInfeasible;
+  Switchable p(&mode);
+  SerialEvaluator ev(p);
+  OptimizerOptions guarded = Options(Algorithm::kDgwoa, 1, 10, 50);
+  guarded.contraction = OptimizerOptions::Contraction::kGuarded;
+  {
+    // An all-infeasible initial batch does not contract, nor does a generation around an
+    // infeasible alpha.
+    Optimizer o(guarded, p.Lower(), p.Upper());
+    EXPECT_FALSE(o.Tell(ev.Evaluate(o.Ask())).box_contracted);
+    EXPECT_FALSE(o.Tell(ev.Evaluate(o.Ask())).box_contracted);
+    EXPECT_EQ(Width(o, 0), 10.0);
+    OptimizerOptions literal = guarded;
+    literal.contraction = OptimizerOptions::Contraction::kLiteral;
+    Optimizer l(literal, p.Lower(), p.Upper());
+    EXPECT_TRUE(l.Tell(ev.Evaluate(l.Ask())).box_contracted);  // the paper's rule fires at once
+  }
+  // A feasible start, then two infeasible generations: contract twice around the feasible alpha.
+  mode = Switchable::kFeasible;
+  Optimizer o(guarded, p.Lower(), p.Upper());
+  o.Tell(ev.Evaluate(o.Ask()));
+  mode = Switchable::kInfeasible;
+  EXPECT_TRUE(o.Tell(ev.Evaluate(o.Ask())).box_contracted);
+  EXPECT_TRUE(o.Tell(ev.Evaluate(o.Ask())).box_contracted);
+  EXPECT_NEAR(Width(o, 0), 6.4, 1e-12);
+  // Failed evaluations are not counted: nothing changes.
+  mode = Switchable::kFailed;
+  const GenerationStats failed = o.Tell(ev.Evaluate(o.Ask()));
+  EXPECT_FALSE(failed.box_contracted);
+  EXPECT_NEAR(Width(o, 0), 6.4, 1e-12);
+  // Feasible generations grow the box by 1 / 0.8 each, up to the original bounds.
+  mode = Switchable::kFeasible;
+  EXPECT_TRUE(o.Tell(ev.Evaluate(o.Ask())).box_expanded);
+  EXPECT_NEAR(Width(o, 0), 8.0, 1e-12);
+  o.Tell(ev.Evaluate(o.Ask()));
+  EXPECT_NEAR(Width(o, 0), 10.0, 1e-12);
+  EXPECT_EQ(o.box().lower, p.Lower());
+  EXPECT_EQ(o.box().upper, p.Upper());
+  EXPECT_FALSE(o.Tell(ev.Evaluate(o.Ask())).box_expanded);  // nothing left to grow
+}
+
+TEST(Optimizer, GuardedContractionReCentresADimensionWhereAlphaSitsOnAContractedEdge) {
+  Switchable::Mode mode = Switchable::kFeasible;
+  Switchable p(&mode);
+  OptimizerOptions o = Options(Algorithm::kGwo, 1, 4, 50);
+  o.contraction_expand_below = 0;  // isolate the edge rule from the expansion rule
+  Optimizer opt(o, p.Lower(), p.Upper());
+  OptimizerState s = opt.Save();
+  s.generation = 5;
+  s.evaluations = 20;
+  s.box = Box{{2, 2}, {6, 6}};
+  s.leaders = {{{2, 4}, {1, 0, EvalStatus::kOk}}, {{3, 4}, {2, 0, EvalStatus::kOk}}, {{4, 4}, {3, 0, EvalStatus::kOk}}};
+  s.positions = {{3, 3}, {4, 4}, {5, 5}, {5, 4}};
+  s.awaiting_results = true;
+  opt.Restore(s);
+  // Worse than every leader, one of four infeasible (above expand_below = 0): only the edge rule.
+  std::vector<Evaluation> evals(4, Evaluation{9, 0, EvalStatus::kOk});
+  evals[3] = Evaluation{9, 1, EvalStatus::kInfeasible};
+  const GenerationStats st = opt.Tell(evals);
+  EXPECT_FALSE(st.box_contracted);
+  EXPECT_TRUE(st.box_expanded);
+  EXPECT_DOUBLE_EQ(opt.box().lower[0], 0.0);  // [2 - 2, 2 + 2], alpha at its centre
+  EXPECT_DOUBLE_EQ(opt.box().upper[0], 4.0);
+  EXPECT_DOUBLE_EQ(opt.box().lower[1], 2.0);  // alpha inside: untouched
+  EXPECT_DOUBLE_EQ(opt.box().upper[1], 6.0);
+}
+
+TEST(Optimizer, ContractionOffKeepsTheBounds) {
+  Switchable::Mode mode = Switchable::kFeasible;
+  Switchable p(&mode);
+  SerialEvaluator ev(p);
+  OptimizerOptions o = Options(Algorithm::kPso, 1, 10, 20);
+  o.contraction = OptimizerOptions::Contraction::kOff;
+  Optimizer opt(o, p.Lower(), p.Upper());
+  opt.Tell(ev.Evaluate(opt.Ask()));
+  mode = Switchable::kInfeasible;
+  for (int g = 0; g < 5; ++g) EXPECT_FALSE(opt.Tell(ev.Evaluate(opt.Ask())).box_contracted);
+  EXPECT_EQ(opt.box().lower, p.Lower());
+}
+
+TEST(Optimizer, LeaderMuScheduleGivesOneFactorPerLeader) {
+  auto f = MakeBenchmark("F10", 6);
+  SerialEvaluator ev(*f);
+  OptimizerOptions o = Options(Algorithm::kDgwoa, 2, 10, 12);
+  o.dgwoa_schedule = OptimizerOptions::Schedule::kLogLeaderMu;
+  Optimizer opt(o, f->Lower(), f->Upper());
+  for (int g = 1; g < 12; ++g) {
+    opt.Tell(ev.Evaluate(opt.Ask()));
+    const auto mu = opt.LeaderMu();
+    const auto a = opt.LeaderConvergenceFactors(g);
+    const double p = (g - 1) / 10.0;  // T / T_max with T_max = 12 - 2
+    for (int l = 0; l < 3; ++l) {
+      EXPECT_GE(mu[l], 0.0);
+      EXPECT_LT(mu[l], 1.0);
+      EXPECT_DOUBLE_EQ(a[l], 2.0 * (1.0 - std::log(1.0 + mu[l] * p))) << "g " << g << " leader " << l;
+      EXPECT_GT(a[l], 2.0 * (1.0 - std::log(2.0)) - 1e-12);  // mu < 1: never below 0.61
+    }
+  }
+  // The other schedules give three equal factors.
+  Optimizer log(Options(Algorithm::kDgwoa, 2, 10, 12), f->Lower(), f->Upper());
+  log.Tell(ev.Evaluate(log.Ask()));
+  const auto a = log.LeaderConvergenceFactors(5);
+  EXPECT_EQ(a[0], log.ConvergenceFactor(5));
+  EXPECT_EQ(a[1], a[0]);
+  EXPECT_EQ(a[2], a[0]);
+}
+
+TEST(Optimizer, PsoRangeVelocityLimitIsAFractionOfEachDimensionsWidth) {
+  class Wide : public Problem {
+   public:
+    std::string Name() const override { return "wide"; }
+    int Dim() const override { return 2; }
+    Vector Lower() const override { return {0, -100}; }
+    Vector Upper() const override { return {1, 100}; }
+    Evaluation Evaluate(const Vector& x) const override { return {std::abs(x[0] - 0.9) + std::abs(x[1] + 90), 0}; }
+  } w;
+  SerialEvaluator ev(w);
+  OptimizerOptions o = Options(Algorithm::kPso, 3, 10, 30);
+  o.pso_velocity_limit = OptimizerOptions::VelocityLimit::kRangeFraction;
+  o.pso_v_max_fraction = 0.1;
+  Optimizer opt(o, w.Lower(), w.Upper());
+  EXPECT_DOUBLE_EQ(opt.VelocityLimit(0), 0.1);
+  EXPECT_DOUBLE_EQ(opt.VelocityLimit(1), 20.0);
+  double max_v1 = 0;
+  while (!opt.Finished()) {
+    opt.Tell(ev.Evaluate(opt.Ask()));
+    for (const Vector& v : opt.Save().velocities) {
+      ASSERT_LE(std::abs(v[0]), 0.1);
+      ASSERT_LE(std::abs(v[1]), 20.0);
+      max_v1 = std::max(max_v1, std::abs(v[1]));
+    }
+  }
+  EXPECT_GT(max_v1, 6.0);  // the wide dimension moves faster than Table 6's absolute limit allows
+  OptimizerOptions abs_opt = Options(Algorithm::kPso);
+  Optimizer a(abs_opt, w.Lower(), w.Upper());
+  EXPECT_DOUBLE_EQ(a.VelocityLimit(0), 6.0);
+  EXPECT_DOUBLE_EQ(a.VelocityLimit(1), 6.0);
+}
+
+TEST(Optimizer, NewOptionsRefuseUnsuitableValues) {
+  OptimizerOptions o = Options(Algorithm::kPso);
+  o.pso_v_max_fraction = 0;
+  EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("pso_v_max_fraction must lie in (0, 1], got 0"),
+            std::string::npos);
+  o.pso_v_max_fraction = 1.5;
+  EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("1.5"), std::string::npos);
+  o = Options(Algorithm::kDgwoa);
+  o.contraction_expand_below = 0.5;
+  EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("contraction_expand_below"), std::string::npos);
+  o.contraction_expand_below = NAN;
+  EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("nan"), std::string::npos);
 }
 
 using testutil::ErrorOf;
@@ -250,7 +477,9 @@ TEST(Optimizer, BoxContractsAroundAlphaWhenMostAreInfeasible) {
     }
   } p;
   SerialEvaluator ev(p);
-  Optimizer opt(Options(Algorithm::kGwo, 1, 10, 50), p.Lower(), p.Upper());
+  OptimizerOptions literal = Options(Algorithm::kGwo, 1, 10, 50);
+  literal.contraction = OptimizerOptions::Contraction::kLiteral;
+  Optimizer opt(literal, p.Lower(), p.Upper());
   const GenerationStats s = opt.Tell(ev.Evaluate(opt.Ask()));
   EXPECT_TRUE(s.box_contracted);
   EXPECT_NEAR(opt.box().upper[0] - opt.box().lower[0], 8.0, 1e-12);

@@ -1,0 +1,78 @@
+// Experiments in process: a problem, optimiser variants and seeds; the final value of every run,
+// and a comparison of each variant with a reference by rank tests and effect size. tunebench is a
+// thin command line over this library, so what it reports is what the tests check.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "optim/problem.h"
+#include "optim/run.h"
+
+namespace bench {
+
+// A named set of optimiser options; the seed is set per run.
+struct Variant {
+  std::string name;
+  optim::OptimizerOptions options;
+};
+
+struct SeedRun {
+  std::string problem, variant, algorithm;
+  std::uint64_t seed = 0;
+  bool has_best = false;
+  double f = 0;  // final best f (NaN when no generation ran)
+  bool feasible = false;
+  std::uint64_t evaluations = 0;
+  int generations = 0;
+  double wall_s = 0;
+  std::uint64_t evaluations_to_target = 0;  // 0: target not reached
+  int contractions = 0, expansions = 0;     // generations after which the box shrank / grew
+  double final_box_fraction = 1;            // mean over dimensions of box width / original width
+  optim::Vector best_x;
+  std::vector<double> curve;  // best f after every generation
+};
+
+// Called after every generation of every run (progress bars, convergence files).
+using GenerationCallback =
+    std::function<void(const Variant&, std::uint64_t seed, const optim::GenerationReport&)>;
+
+// Runs seeds first_seed .. first_seed + seeds - 1 of one variant. `target` is the f at which
+// evaluations_to_target is recorded (a feasible best at or below it).
+std::vector<SeedRun> RunSeeds(const optim::Problem& problem, const std::string& problem_name,
+                              optim::BatchEvaluator& evaluator, const Variant& variant,
+                              const optim::Termination& termination, std::uint64_t first_seed, int seeds,
+                              double target, const GenerationCallback& on_generation = nullptr);
+
+// One variant's runs on one problem, and (unless it is the reference) its comparison with the
+// reference variant of its group: Mann-Whitney U (independent samples), Wilcoxon signed-rank on
+// the runs paired by seed (a seed gives every variant the same initial population), both with
+// Holm's correction over the variants compared with the same reference, and A12 of the variant
+// against the reference (below 0.5: the variant tends to end lower, i.e. better).
+struct Summary {
+  std::string problem, algorithm, variant;
+  int runs = 0;
+  double mean = 0, std = 0, median = 0, q1 = 0, q3 = 0, best = 0, worst = 0;
+  int above = 0;  // runs whose final f is above the failure threshold (or infeasible)
+  bool reference = false;
+  std::string reference_name;
+  int paired = 0;  // seeds present in both
+  double p_mann_whitney = 0, p_mann_whitney_holm = 0, p_wilcoxon = 0, p_wilcoxon_holm = 0, a12 = 0;
+};
+
+// Groups runs by (problem, algorithm) in order of first appearance; the reference of a group is
+// the variant named `reference` if it is in the group, else the group's first variant. A run
+// counts as "above" when it is infeasible or, when fail_above is finite, its f exceeds it. Runs
+// without a best (zero generations) are refused: there is nothing to compare.
+std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference);
+
+// problem,algorithm,variant,seed,f,feasible,evaluations,generations,wall_s,evaluations_to_target,
+// contractions,expansions,final_box_fraction
+std::string PerSeedCsv(const std::vector<SeedRun>& runs);
+std::string SummaryCsv(const std::vector<Summary>& rows);
+// A Markdown table of the same, for docs/.
+std::string SummaryMarkdown(const std::vector<Summary>& rows, double fail_above);
+
+}  // namespace bench

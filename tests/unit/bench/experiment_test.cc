@@ -1,0 +1,103 @@
+#include "bench/experiment.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "../test_util.h"
+#include "optim/benchmarks.h"
+#include "stats/stats.h"
+
+namespace bench {
+namespace {
+
+Variant Make(const std::string& name, optim::Algorithm a, int pop = 10, int gens = 20) {
+  Variant v{name, {}};
+  v.options.algorithm = a;
+  v.options.population = pop;
+  v.options.generations = gens;
+  return v;
+}
+
+TEST(Experiment, RunsAreDeterministicAndSeedsDiffer) {
+  auto f = optim::MakeBenchmark("F10", 5);
+  optim::SerialEvaluator ev(*f);
+  const Variant v = Make("dgwoa", optim::Algorithm::kDgwoa);
+  const auto a = RunSeeds(*f, "F10", ev, v, {}, 3, 4, 1e-3);
+  const auto b = RunSeeds(*f, "F10", ev, v, {}, 3, 4, 1e-3);
+  ASSERT_EQ(a.size(), 4u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].seed, 3 + i);
+    EXPECT_EQ(a[i].f, b[i].f);
+    EXPECT_EQ(a[i].best_x, b[i].best_x);
+    EXPECT_EQ(a[i].evaluations, 200u);
+    EXPECT_EQ(a[i].curve.size(), 20u);
+    EXPECT_EQ(a[i].curve.back(), a[i].f);
+    EXPECT_EQ(a[i].algorithm, "dgwoa");
+  }
+  EXPECT_NE(a[0].f, a[1].f);
+  EXPECT_NE(testutil::ErrorOf([&] { RunSeeds(*f, "F10", ev, v, {}, 1, 0, 0); }).find("0"), std::string::npos);
+}
+
+TEST(Experiment, CompareAgreesWithTheStatisticsLibrary) {
+  auto f = optim::MakeBenchmark("F9", 6);
+  optim::SerialEvaluator ev(*f);
+  std::vector<SeedRun> runs;
+  const Variant names[3] = {Make("gwo-like", optim::Algorithm::kGwo), Make("dgwoa", optim::Algorithm::kDgwoa),
+                            Make("short", optim::Algorithm::kGwo, 10, 3)};
+  for (const Variant& v : names) {
+    Variant w = v;
+    // Put all three in one group (one algorithm) so they are compared with each other.
+    w.options.algorithm = optim::Algorithm::kGwo;
+    const auto r = RunSeeds(*f, "F9", ev, w, {}, 1, 12, 0);
+    runs.insert(runs.end(), r.begin(), r.end());
+  }
+  const std::vector<Summary> s = Compare(runs, 20.0, "");
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_TRUE(s[0].reference);
+  EXPECT_FALSE(s[1].reference);
+  std::vector<double> ref, other, shorter;
+  for (const auto& r : runs) (r.variant == "gwo-like" ? ref : r.variant == "dgwoa" ? other : shorter).push_back(r.f);
+  EXPECT_EQ(s[0].median, stats::Median(ref));
+  EXPECT_EQ(s[2].a12, stats::VarghaDelaneyA12(shorter, ref));
+  EXPECT_EQ(s[2].p_mann_whitney, stats::MannWhitneyU(shorter, ref).p);
+  EXPECT_EQ(s[2].p_wilcoxon, stats::WilcoxonSignedRank(shorter, ref).p);
+  const auto holm = stats::Holm({s[1].p_wilcoxon, s[2].p_wilcoxon});
+  EXPECT_EQ(s[1].p_wilcoxon_holm, holm[0]);
+  EXPECT_EQ(s[2].p_wilcoxon_holm, holm[1]);
+  EXPECT_EQ(s[2].paired, 12);
+  int above = 0;
+  for (double x : shorter) above += x > 20.0 ? 1 : 0;
+  EXPECT_EQ(s[2].above, above);
+  // Three generations end clearly worse than twenty: the tests see it.
+  EXPECT_GT(s[2].a12, 0.9);
+  EXPECT_LT(s[2].p_wilcoxon, 0.01);
+  // An explicit reference.
+  const std::vector<Summary> t = Compare(runs, NAN, "short");
+  EXPECT_TRUE(t[2].reference);
+  EXPECT_EQ(t[0].reference_name, "short");
+}
+
+TEST(Experiment, TablesHaveOneLinePerRunOrVariant) {
+  auto f = optim::MakeBenchmark("F1", 3);
+  optim::SerialEvaluator ev(*f);
+  auto runs = RunSeeds(*f, "F1", ev, Make("a", optim::Algorithm::kPso), {}, 1, 3, 0);
+  const auto more = RunSeeds(*f, "F1", ev, Make("b", optim::Algorithm::kPso, 10, 5), {}, 1, 3, 0);
+  runs.insert(runs.end(), more.begin(), more.end());
+  auto lines = [](const std::string& text) {
+    std::istringstream is(text);
+    std::string line;
+    int n = 0;
+    while (std::getline(is, line)) ++n;
+    return n;
+  };
+  EXPECT_EQ(lines(PerSeedCsv(runs)), 7);
+  const auto s = Compare(runs, NAN, "");
+  EXPECT_EQ(lines(SummaryCsv(s)), 3);
+  EXPECT_EQ(lines(SummaryMarkdown(s, NAN)), 4);
+  EXPECT_NE(PerSeedCsv(runs).find("F1,pso,b,2,"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace bench
