@@ -97,6 +97,14 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
     }
     opt.contraction_expand_below = o.contraction_expand_below();
   }
+  if (o.has_contraction_warmup()) {
+    if (opt.contraction != Opts::Contraction::kGuarded) {
+      throw std::invalid_argument("optimizer.contraction_warmup is given but contraction is '" +
+                                  std::string(optim::ContractionName(opt.contraction)) +
+                                  "'; only the guarded rule has a warm-up");
+    }
+    opt.contraction_warmup = o.contraction_warmup();
+  }
   opt.Validate();
   return opt;
 }

@@ -121,6 +121,9 @@ void OptimizerOptions::Validate() const {
   if (!(pso_v_max_fraction > 0 && pso_v_max_fraction <= 1)) {
     Fail("optimizer.pso_v_max_fraction must lie in (0, 1], got " + Num(pso_v_max_fraction));
   }
+  if (!(contraction_warmup >= 0 && contraction_warmup <= 1)) {
+    Fail("optimizer.contraction_warmup must lie in [0, 1], got " + Num(contraction_warmup));
+  }
   if (!(contraction_expand_below >= 0 && contraction_expand_below < 0.5)) {
     Fail("optimizer.contraction_expand_below must lie in [0, 0.5) (contraction fires above 0.5), got " +
          Num(contraction_expand_below));
@@ -425,8 +428,11 @@ void Optimizer::PlaceInterval(int d, double centre, double width) {
 
 std::pair<bool, bool> Optimizer::GuardedBoxUpdate(const std::vector<Evaluation>& evals) {
   // The initial batch is uniform in the bounds: how much of it diverges measures the box, not the
-  // search, so it does not count. Nor does a failed evaluation (a worker could not score it).
-  if (state_.generation <= 1) return {false, false};
+  // search, so it does not count; nor do the batches of the first contraction_warmup of the run,
+  // proposed while the search still explores on purpose (the wolves' a > 1 lets a candidate land
+  // beyond its leader). Nor does a failed evaluation (a worker could not score it).
+  const int proposed = state_.generation - 1;  // index of the batch just evaluated
+  if (proposed < 1 || Progress(proposed) < options_.contraction_warmup) return {false, false};
   int counted = 0, infeasible = 0;
   for (const Evaluation& e : evals) {
     if (e.status == EvalStatus::kFailed) continue;

@@ -48,7 +48,8 @@ struct OptimizerOptions {
   // Search-box contraction (spec §9).
   //   kLiteral: the paper's rule as first implemented: after any generation in which more than half
   //     the batch is infeasible (failed evaluations included), contract around alpha; never expand.
-  //   kGuarded: the initial uniform batch and failed evaluations are not counted, the box contracts
+  //   kGuarded: the initial uniform batch, the batches of the first contraction_warmup of the run
+  //     (as a fraction of the updates) and failed evaluations are not counted, the box contracts
   //     only around a feasible alpha, it grows again by 1/contraction_factor after a generation
   //     whose infeasible fraction is at most contraction_expand_below, and a dimension in which
   //     alpha sits on a contracted edge is re-centred on alpha at the width it had before.
@@ -57,6 +58,8 @@ struct OptimizerOptions {
   double contraction_factor = 0.8;
   double contraction_min_fraction = 0.01;
   double contraction_expand_below = 0.25;
+  // 0.4: about where the log schedule's a falls to 1 (0.378); GWO's linear one reaches it at 0.5.
+  double contraction_warmup = 0.4;
 
   // Throws std::invalid_argument naming the offending value.
   void Validate() const;

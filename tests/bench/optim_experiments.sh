@@ -21,7 +21,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ ${#experiments[@]} -gt 0 ] || { echo "name an experiment (or all); see --help" >&2; exit 2; }
-[ "${experiments[0]}" = all ] && experiments=(contraction dgwoa-quad dgwoa-bench pso-quad pso-bench)
+[ "${experiments[0]}" = all ] && experiments=(contraction dgwoa-quad pso-quad dgwoa-bench pso-bench)
 mkdir -p "$out"
 
 run() {  # run NAME TUNEBENCH-ARGS...
@@ -38,6 +38,7 @@ for e in "${experiments[@]}"; do
     contraction)
       run contraction-helical "${quad[@]}" --job "$root/deploy/jobs/helical-dgwoa.textproto" \
           --variant 'literal=contraction: "literal"' --variant 'guarded=contraction: "guarded"' \
+          --variant 'guarded-no-warmup=contraction: "guarded" contraction_warmup: 0' \
           --variant 'off=contraction: "off"' ;;
     dgwoa-quad)
       run dgwoa-readings-helical "${quad[@]}" --job "$root/deploy/jobs/helical-dgwoa.textproto" \

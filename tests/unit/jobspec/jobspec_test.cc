@@ -94,6 +94,7 @@ TEST(JobSpec, OptimizerReadingsAreOptionsWithDefaults) {
   const auto defaults = FromText("scenario { }").optimizer;
   EXPECT_EQ(defaults.contraction, optim::OptimizerOptions::Contraction::kGuarded);
   EXPECT_EQ(defaults.contraction_expand_below, 0.25);
+  EXPECT_EQ(defaults.contraction_warmup, 0.4);
   EXPECT_EQ(defaults.dgwoa_schedule, optim::OptimizerOptions::Schedule::kLog);
   EXPECT_EQ(defaults.pso_velocity_limit, optim::OptimizerOptions::VelocityLimit::kAbsolute);
   EXPECT_EQ(defaults.pso_v_max_fraction, 0.5);
@@ -127,6 +128,9 @@ TEST(JobSpec, OptimizerReadingsRefuseUnknownOrContradictoryValues) {
   EXPECT_NE(err(R"(contraction: "literal" contraction_expand_below: 0.1)").find("contraction_expand_below"),
             std::string::npos);
   EXPECT_NE(err("contraction_expand_below: 0.7").find("0.7"), std::string::npos);
+  EXPECT_NE(err(R"(contraction: "off" contraction_warmup: 0.2)").find("contraction_warmup is given"),
+            std::string::npos);
+  EXPECT_NE(err("contraction_warmup: -1").find("contraction_warmup must lie in [0, 1], got -1"), std::string::npos);
   EXPECT_NE(err(R"(dgwoa_schedule: "linear" dgwoa_kappa: 2)").find("dgwoa_kappa"), std::string::npos);
 }
 

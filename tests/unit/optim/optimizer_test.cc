@@ -197,6 +197,7 @@ TEST(Optimizer, GuardedContractionSkipsTheInitialBatchAndFailuresAndReExpands) {
   SerialEvaluator ev(p);
   OptimizerOptions guarded = Options(Algorithm::kDgwoa, 1, 10, 50);
   guarded.contraction = OptimizerOptions::Contraction::kGuarded;
+  guarded.contraction_warmup = 0;  // the warm-up has its own test
   {
     // An all-infeasible initial batch does not contract, nor does a generation around an
     // infeasible alpha.
@@ -238,6 +239,7 @@ TEST(Optimizer, GuardedContractionReCentresADimensionWhereAlphaSitsOnAContracted
   Switchable p(&mode);
   OptimizerOptions o = Options(Algorithm::kGwo, 1, 4, 50);
   o.contraction_expand_below = 0;  // isolate the edge rule from the expansion rule
+  o.contraction_warmup = 0;
   Optimizer opt(o, p.Lower(), p.Upper());
   OptimizerState s = opt.Save();
   s.generation = 5;
@@ -257,6 +259,23 @@ TEST(Optimizer, GuardedContractionReCentresADimensionWhereAlphaSitsOnAContracted
   EXPECT_DOUBLE_EQ(opt.box().upper[0], 4.0);
   EXPECT_DOUBLE_EQ(opt.box().lower[1], 2.0);  // alpha inside: untouched
   EXPECT_DOUBLE_EQ(opt.box().upper[1], 6.0);
+}
+
+TEST(Optimizer, GuardedContractionDoesNotCountTheWarmUp) {
+  Switchable::Mode mode = Switchable::kFeasible;
+  Switchable p(&mode);
+  SerialEvaluator ev(p);
+  OptimizerOptions o = Options(Algorithm::kGwo, 1, 10, 12);
+  o.contraction_warmup = 0.5;  // batch g counts once (g - 1) / 10 >= 0.5, i.e. from g = 6
+  Optimizer opt(o, p.Lower(), p.Upper());
+  opt.Tell(ev.Evaluate(opt.Ask()));
+  mode = Switchable::kInfeasible;
+  for (int g = 1; g < 12; ++g) {
+    EXPECT_EQ(opt.Tell(ev.Evaluate(opt.Ask())).box_contracted, g >= 6) << "batch " << g;
+  }
+  o.contraction_warmup = 1.5;
+  EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("contraction_warmup must lie in [0, 1], got 1.5"),
+            std::string::npos);
 }
 
 TEST(Optimizer, ContractionOffKeepsTheBounds) {
