@@ -97,3 +97,9 @@ endif()
 add_test(NAME Units.VerifyAndExposureAtMost3
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/units_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(Units.VerifyAndExposureAtMost3 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS deploy)
+
+set(TUNER_TEST_LIBS stats)
+tuner_unit_test(stats_test unit/stats/stats_test.cc)
+
+set(TUNER_TEST_LIBS bench)
+tuner_unit_test(bench_test unit/bench/experiment_test.cc)
