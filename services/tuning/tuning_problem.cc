@@ -67,7 +67,23 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
   }
   if (o.require_stable_hover) {
     q.spectral_abscissa = -INFINITY;
-    for (const quadsim::Scenario& sc : job.scenarios) {
+    // The hover linearisation depends on the plant and the controller options only: scenarios
+    // that share them (the usual case) share one analysis.
+    auto same = [](const quadsim::Scenario& a, const quadsim::Scenario& b) {
+      const quadsim::PlantParams &p = a.plant, &r = b.plant;
+      const quadsim::ControllerOptions &c = a.controller, &d = b.controller;
+      return p.mass_kg == r.mass_kg && p.arm_m == r.arm_m && p.thrust_coeff == r.thrust_coeff &&
+             p.drag_coeff == r.drag_coeff && p.ixx == r.ixx && p.iyy == r.iyy && p.izz == r.izz &&
+             p.rotor_inertia == r.rotor_inertia && p.drag_x == r.drag_x && p.drag_y == r.drag_y &&
+             p.drag_z == r.drag_z && p.gravity == r.gravity && p.rotor_speed_max == r.rotor_speed_max &&
+             c.tilt_max_rad == d.tilt_max_rad && c.integral_max == d.integral_max &&
+             c.control_divider == d.control_divider;
+    };
+    for (size_t i = 0; i < job.scenarios.size(); ++i) {
+      const quadsim::Scenario& sc = job.scenarios[i];
+      bool seen = false;
+      for (size_t j = 0; j < i && !seen; ++j) seen = same(sc, job.scenarios[j]);
+      if (seen) continue;
       const stability::LinearAnalysis lin = stability::LinearizeAtHover(sc, params);
       q.spectral_abscissa = std::max(q.spectral_abscissa, lin.spectral_abscissa);
       q.min_damping_ratio = std::min(q.min_damping_ratio, lin.min_damping_ratio);

@@ -88,6 +88,22 @@ TEST(Objective, UnstableLoopIsInfeasible) {
   EXPECT_NEAR(q.violation, q.spectral_abscissa, 1e-12);
 }
 
+// Scenarios with the same plant share one hover analysis; another plant is analysed too, and the
+// worst of them counts.
+TEST(Objective, StabilityIsCheckedOnEveryPlant) {
+  const auto p = DocumentedParams();
+  const TuningJob one = Job("");
+  const TuningJob same = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 }");
+  const TuningJob heavy = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 plant { mass_kg: 2.0 } }");
+  const QualityCheck a = CheckQuality(one, p, {});
+  const QualityCheck b = CheckQuality(same, p, {});
+  const QualityCheck c = CheckQuality(heavy, p, {});
+  EXPECT_EQ(a.spectral_abscissa, b.spectral_abscissa);
+  EXPECT_EQ(a.min_damping_ratio, b.min_damping_ratio);
+  EXPECT_GE(c.spectral_abscissa, a.spectral_abscissa);
+  EXPECT_NE(c.min_damping_ratio, a.min_damping_ratio);
+}
+
 TEST(Objective, WorstKMeanAggregates) {
   TuningJob job = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 }\n"
                       "scenario { trajectory { preset: \"circular\" } t_final_s: 30 }\n"
