@@ -45,3 +45,7 @@ if(TUNER_BUILD_SERVICE)
   add_subdirectory(coordinator)
   add_subdirectory(worker)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_subdirectory(services/dashboard)
+endif()

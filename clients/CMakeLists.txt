@@ -9,3 +9,7 @@ if(TUNER_BUILD_SERVICE)
   add_executable(tunectl tunectl/main.cc)
   target_link_libraries(tunectl PRIVATE service cli jobspec)
 endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_subdirectory(dashboard)
+endif()

@@ -12,4 +12,9 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libspdlog-dev libcli11-dev libsqlite3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   iproute2 procps >/dev/null
+# The dashboard (HTTP server, its browser test, SVG -> PNG for pictures) and the vendoring of its
+# charting library from npm (deploy/vendor-web.sh).
+$SUDO apt-get install -y -qq --no-install-recommends \
+  libcpp-httplib-dev openssl ca-certificates chromium chromium-driver librsvg2-bin fonts-dejavu-core >/dev/null
+if ! command -v npm >/dev/null; then $SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null; fi
 echo "dependencies installed"

@@ -61,3 +61,6 @@ if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS transport cli)
   tuner_unit_test(transport_test unit/transport/bus_test.cc)
 endif()
+
+set(TUNER_TEST_LIBS report)
+tuner_unit_test(report_test unit/report/report_test.cc)

@@ -18,6 +18,7 @@ void OnSignal(int) { g_stop = 1; }
 const char* LoopbackProfileXml() { return kLoopbackProfileXml; }
 
 void AddDdsOptions(CLI::App& app, DdsOptions* o) {
+  app.set_version_flag("--version", std::string("nlpid-tuner ") + TUNER_VERSION);
   const char* env_domain = std::getenv("TUNER_DOMAIN");
   if (env_domain != nullptr) o->domain = static_cast<uint32_t>(std::strtoul(env_domain, nullptr, 10));
   app.add_option("--domain", o->domain, "DDS domain id (default: $TUNER_DOMAIN or 0)")->check(CLI::Range(0, 230));

@@ -75,7 +75,11 @@ bool Client::Connect(std::chrono::milliseconds timeout) {
 void Client::Poll(std::chrono::milliseconds timeout) {
   if (timeout.count() > 0) waitset_.Wait(timeout);
   for (auto& r : status_.Take()) {
-    if (r.valid) statuses_[r.data.job_id] = r.data;
+    if (r.valid) {
+      statuses_[r.data.job_id] = r.data;
+      auto [it, fresh] = status_times_.try_emplace(r.data.job_id, r.source_time_ns, r.source_time_ns);
+      if (!fresh) it->second.second = r.source_time_ns;
+    }
   }
   for (auto& r : progress_.Take()) {
     if (r.valid) progress_map_[r.data.job_id] = r.data;
@@ -132,6 +136,16 @@ std::optional<transport::JobStatusMsg> Client::WaitForEnd(const std::string& job
       },
       timeout);
   return Status(job_id);
+}
+
+int64_t Client::FirstStatusTimeNs(const std::string& job_id) const {
+  auto it = status_times_.find(job_id);
+  return it == status_times_.end() ? 0 : it->second.first;
+}
+
+int64_t Client::LastStatusTimeNs(const std::string& job_id) const {
+  auto it = status_times_.find(job_id);
+  return it == status_times_.end() ? 0 : it->second.second;
 }
 
 }  // namespace service

@@ -29,6 +29,10 @@ class Client {
   std::optional<transport::ProgressMsg> Progress(const std::string& job_id) const;
   std::optional<transport::JobResultMsg> Result(const std::string& job_id) const;
   std::map<std::string, transport::WorkerStatusMsg> Workers() const { return workers_; }
+  // When the coordinator wrote the first and the latest status of a job that this client has seen
+  // (nanoseconds since the Unix epoch, the coordinator's clock); 0 when none was seen.
+  int64_t FirstStatusTimeNs(const std::string& job_id) const;
+  int64_t LastStatusTimeNs(const std::string& job_id) const;
 
   // Takes whatever arrived, waiting at most `timeout` for something to arrive.
   void Poll(std::chrono::milliseconds timeout);
@@ -52,6 +56,7 @@ class Client {
   std::map<std::string, transport::ProgressMsg> progress_map_;
   std::map<std::string, transport::JobResultMsg> results_;
   std::map<std::string, transport::WorkerStatusMsg> workers_;
+  std::map<std::string, std::pair<int64_t, int64_t>> status_times_;
   unsigned counter_ = 0;
 };
 

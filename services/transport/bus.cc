@@ -557,6 +557,7 @@ std::vector<Received<M>> Reader<M>::Take() {
       r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
       r.valid = infos[i].valid_data;
       r.state = ToState(infos[i].instance_state);
+      r.source_time_ns = infos[i].source_timestamp;
       out.push_back(std::move(r));
     }
     if (n > 0) Check(dds_return_loan(reader_, samples, n), "dds_return_loan");

@@ -55,6 +55,8 @@ struct Received {
   M data;
   bool valid = true;
   InstanceState state = InstanceState::kAlive;
+  // When the writer wrote the sample (its clock, nanoseconds since the Unix epoch).
+  int64_t source_time_ns = 0;
 };
 
 // A typed writer. `partition` empty means the default partition.

@@ -1,0 +1,143 @@
+#include "dashboard/model.h"
+
+#include <algorithm>
+
+#include "common/json_writer.h"
+
+namespace dashboard {
+
+void Model::OnStatus(const transport::JobStatusMsg& m, int64_t source_time_ns) {
+  auto [it, fresh] = jobs_.try_emplace(m.job_id);
+  JobView& v = it->second;
+  if (fresh) {
+    v.first_status_ns = source_time_ns;
+    v.first_state = m.state;
+  }
+  v.last_status_ns = source_time_ns;
+  if (transport::IsTerminal(m.state) && v.end_status_ns == 0) v.end_status_ns = source_time_ns;
+  v.status = m;
+  ++version_;
+}
+
+void Model::OnProgress(const transport::ProgressMsg& m) {
+  JobView& v = jobs_[m.job_id];
+  if (v.status.job_id.empty()) v.status.job_id = m.job_id;
+  v.progress = m;
+  if (m.generation > 0) v.history[m.generation] = GenerationPoint{m.generation, m.best_f, m.mean_f, m.infeasible};
+  ++version_;
+}
+
+void Model::OnResult(const transport::JobResultMsg& m) {
+  JobView& v = jobs_[m.job_id];
+  if (v.status.job_id.empty()) v.status.job_id = m.job_id;
+  // The result's history is complete; the progress samples seen live may have gaps.
+  for (const auto& h : m.history) {
+    v.history[h.generation] = GenerationPoint{h.generation, h.best_f, h.mean_f, h.infeasible};
+  }
+  v.result = m;
+  ++version_;
+}
+
+void Model::OnSpec(const std::string& job_id, std::shared_ptr<const tuning::TuningJob> job) {
+  JobView& v = jobs_[job_id];
+  if (v.status.job_id.empty()) v.status.job_id = job_id;
+  v.job = std::move(job);
+  ++version_;
+}
+
+void Model::OnWorker(const transport::WorkerStatusMsg& m, bool alive) {
+  if (alive) {
+    workers_[m.worker_id] = m;
+  } else {
+    workers_.erase(m.worker_id);
+  }
+  ++version_;
+}
+
+const JobView* Model::Job(const std::string& id) const {
+  auto it = jobs_.find(id);
+  return it == jobs_.end() ? nullptr : &it->second;
+}
+
+std::string Model::StateJson(int64_t now_ns) const {
+  common::JsonWriter w;
+  w.BeginObject();
+  w.Field("now_ms", static_cast<long long>(now_ns / 1000000));
+  w.Key("jobs").BeginArray();
+  for (const auto& [id, v] : jobs_) {
+    const auto& s = v.status;
+    w.BeginObject();
+    w.Field("id", id).Field("name", s.name).Field("state", transport::JobStateName(s.state));
+    w.Field("message", s.message).Field("algorithm", s.algorithm);
+    w.Field("generation", v.progress ? std::max(v.progress->generation, s.generation) : s.generation);
+    w.Field("generations", s.generations).Field("evaluations", s.evaluations).Field("best_f", s.best_f);
+    w.Field("evals_per_s", s.evals_per_s).Field("elapsed_s", s.elapsed_s);
+    // A job first seen queued was seen when it was submitted; one first seen later started about
+    // elapsed_s before its status was written.
+    const bool seen_from_start =
+        v.first_state == transport::JobState::kQueued || v.first_state == transport::JobState::kWaitingForWorkers;
+    const long long submitted_ms =
+        seen_from_start ? v.first_status_ns / 1000000
+                        : static_cast<long long>(v.first_status_ns / 1000000 - s.elapsed_s * 1000);
+    w.Field("submitted_ms", v.first_status_ns ? submitted_ms : 0LL).Field("submitted_exact", seen_from_start);
+    w.Field("finished_ms", static_cast<long long>(v.end_status_ns / 1000000));
+    const int population = v.job ? v.job->optimizer.population : 0;
+    w.Field("population", population);
+    w.Key("history").BeginArray();
+    for (const auto& [g, p] : v.history) {
+      w.BeginArray().Value(g).Value(p.best_f).Value(p.mean_f);
+      if (population > 0) {
+        w.Value(1.0 - static_cast<double>(p.infeasible) / population);
+      } else {
+        w.Value(NAN);
+      }
+      w.EndArray();
+    }
+    w.EndArray();
+    std::vector<std::string> names;
+    if (v.result) names = v.result->free_names;
+    if (names.empty() && v.job) names = v.job->space.FreeNames();
+    w.ArrayField("free_names", names);
+    std::vector<double> best_x = v.result && v.result->has_best ? v.result->best_x
+                                 : v.progress                   ? v.progress->best_x
+                                                                : std::vector<double>{};
+    w.ArrayField("best_x", best_x);
+    std::vector<double> lower, upper;
+    if (v.progress) {
+      lower = v.progress->box_lower;
+      upper = v.progress->box_upper;
+    }
+    if (lower.empty() && v.job) {
+      lower = v.job->space.FreeLower();
+      upper = v.job->space.FreeUpper();
+    }
+    w.ArrayField("box_lower", lower).ArrayField("box_upper", upper);
+    if (v.job) {
+      const auto l0 = v.job->space.FreeLower(), u0 = v.job->space.FreeUpper();
+      w.ArrayField("space_lower", l0).ArrayField("space_upper", u0);
+      w.Key("scenarios").BeginArray();
+      for (const auto& sc : v.job->scenarios) w.Value(sc.name);
+      w.EndArray();
+    }
+    w.Field("has_spec", v.job != nullptr);
+    w.Field("has_result", v.result.has_value());
+    if (v.result) {
+      w.Field("reason", v.result->reason).Field("result_best_f", v.result->best_f);
+      w.RawField("metrics", v.result->metrics_json);
+    }
+    w.EndObject();
+  }
+  w.EndArray();
+  w.Key("workers").BeginArray();
+  for (const auto& [id, k] : workers_) {
+    w.BeginObject();
+    w.Field("id", id).Field("host", k.host).Field("threads", k.threads).Field("capacity", k.capacity);
+    w.Field("busy", k.in_flight).Field("evaluated", k.evaluated);
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+  return w.str();
+}
+
+}  // namespace dashboard

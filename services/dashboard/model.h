@@ -1,0 +1,53 @@
+// What the dashboard knows about the service, built from the messages it reads; no DDS here, so
+// the model is tested with plain values. Everything is rendered as JSON for the web page.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "transport/messages.h"
+#include "tuning/tuning_problem.h"
+
+namespace dashboard {
+
+struct GenerationPoint {
+  uint32_t generation = 0;
+  double best_f = 0, mean_f = 0;
+  uint32_t infeasible = 0;
+};
+
+struct JobView {
+  transport::JobStatusMsg status;
+  int64_t first_status_ns = 0, last_status_ns = 0, end_status_ns = 0;
+  transport::JobState first_state = transport::JobState::kQueued;
+  std::optional<transport::ProgressMsg> progress;
+  std::map<uint32_t, GenerationPoint> history;
+  std::optional<transport::JobResultMsg> result;
+  std::shared_ptr<const tuning::TuningJob> job;  // known while the coordinator publishes the spec
+};
+
+class Model {
+ public:
+  void OnStatus(const transport::JobStatusMsg& m, int64_t source_time_ns);
+  void OnProgress(const transport::ProgressMsg& m);
+  void OnResult(const transport::JobResultMsg& m);
+  void OnSpec(const std::string& job_id, std::shared_ptr<const tuning::TuningJob> job);
+  void OnWorker(const transport::WorkerStatusMsg& m, bool alive);
+
+  // Every job and worker, as the page's state object (docs/interface.md).
+  std::string StateJson(int64_t now_ns) const;
+  const JobView* Job(const std::string& id) const;
+  // Bumped on every change; the server pushes a new state when it moves.
+  uint64_t version() const { return version_; }
+
+ private:
+  std::map<std::string, JobView> jobs_;
+  std::map<std::string, transport::WorkerStatusMsg> workers_;
+  uint64_t version_ = 0;
+};
+
+}  // namespace dashboard

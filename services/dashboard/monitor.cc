@@ -1,0 +1,58 @@
+#include "dashboard/monitor.h"
+
+#include "job.pb.h"
+#include "jobspec/jobspec.h"
+
+namespace dashboard {
+
+Monitor::Monitor(uint32_t domain_id)
+    : domain_(domain_id),
+      status_(domain_),
+      progress_(domain_),
+      result_(domain_),
+      workers_(domain_),
+      specs_(domain_),
+      waitset_(domain_) {
+  for (int32_t c : {status_.condition(), progress_.condition(), result_.condition(), workers_.condition(),
+                    specs_.condition()}) {
+    waitset_.Attach(c);
+  }
+}
+
+void Monitor::Wait(std::chrono::milliseconds timeout) { waitset_.Wait(timeout); }
+
+bool Monitor::Drain(Model* model) {
+  bool any = false;
+  for (auto& r : status_.Take()) {
+    if (r.valid) model->OnStatus(r.data, r.source_time_ns);
+    any = true;
+  }
+  for (auto& r : progress_.Take()) {
+    if (r.valid) model->OnProgress(r.data);
+    any = true;
+  }
+  for (auto& r : result_.Take()) {
+    if (r.valid) model->OnResult(r.data);
+    any = true;
+  }
+  for (auto& r : workers_.Take()) {
+    model->OnWorker(r.data, r.valid && r.state == transport::InstanceState::kAlive && r.data.alive);
+    any = true;
+  }
+  for (auto& r : specs_.Take()) {
+    any = true;
+    // A disposed spec means the job ended; the dashboard keeps what it learned to simulate the
+    // tuned controller afterwards.
+    if (!r.valid || r.state != transport::InstanceState::kAlive) continue;
+    tuner::v1::JobSpec pb;
+    if (!pb.ParseFromString(r.data.spec)) continue;
+    try {
+      model->OnSpec(r.data.job_id, std::make_shared<const tuning::TuningJob>(jobspec::ToTuningJob(pb)));
+    } catch (const std::exception&) {
+      // The coordinator validated it; a spec this build cannot read only loses the response plots.
+    }
+  }
+  return any;
+}
+
+}  // namespace dashboard

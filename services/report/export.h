@@ -1,0 +1,38 @@
+// A tuned controller in the forms a flight-controller engineer takes away: JSON and YAML rendered
+// from the tuner.v1.ControllerExport schema (idl/export.proto), and a C header with the 72
+// parameters of the NLPID cascade named by channel and term.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "export.pb.h"
+
+namespace report {
+
+enum class ExportFormat { kJson, kYaml, kCHeader };
+
+// "json", "yaml" or "c-header"; throws std::invalid_argument naming `field` and the value.
+ExportFormat ParseExportFormat(const std::string& text, const std::string& field);
+
+struct ExportSource {
+  std::string source;  // "tunectl" or "quadsim"
+  std::string job_id, name, tuning_preset;
+  double best_f = 0;
+  unsigned long long evaluations = 0;
+  std::vector<double> params;           // all 72, channel-major
+  std::vector<std::string> free_names;  // which of them were tuned ("x.K11", ...)
+  std::string metrics_json;             // the result's metrics (JSON), may be empty
+};
+
+// Throws std::invalid_argument when `params` does not hold 72 values or metrics_json is not JSON.
+tuner::v1::ControllerExport MakeExport(const ExportSource& in);
+
+std::string ExportJson(const tuner::v1::ControllerExport& e);
+std::string ExportYaml(const tuner::v1::ControllerExport& e);
+// A self-contained C89 header: one #define per parameter (NLPID_X_K11 ...), a per-channel
+// struct array in the cascade's order, and the layout in a comment.
+std::string ExportCHeader(const tuner::v1::ControllerExport& e);
+std::string RenderExport(const tuner::v1::ControllerExport& e, ExportFormat format);
+
+}  // namespace report

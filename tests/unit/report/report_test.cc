@@ -1,0 +1,175 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "quadsim/tuning_space.h"
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include "report/export.h"
+#include "report/plots.h"
+#include "report/svg_plot.h"
+
+namespace {
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<quadsim::TraceRow> CircleTrace() {
+  std::vector<quadsim::TraceRow> t;
+  for (int k = 0; k <= 400; ++k) {
+    quadsim::TraceRow r{};
+    r.t = 0.05 * k;
+    r.ref[0] = 0;
+    r.ref[1] = std::cos(0.3 * r.t);
+    r.ref[2] = std::sin(0.3 * r.t);
+    for (int a = 0; a < 3; ++a) r.state[a] = 0.9 * r.ref[a];
+    r.cmd[0] = 4.6;
+    r.rotor[0] = r.rotor[1] = r.rotor[2] = r.rotor[3] = 620;
+    t.push_back(r);
+  }
+  return t;
+}
+
+TEST(Quantile, MatchesType7) {
+  EXPECT_DOUBLE_EQ(report::Quantile({1, 2, 3, 4}, 0.5), 2.5);
+  EXPECT_DOUBLE_EQ(report::Quantile({4, 1, 3, 2}, 0.25), 1.75);
+  EXPECT_DOUBLE_EQ(report::Quantile({4, 1, 3, 2}, 0.75), 3.25);
+  EXPECT_DOUBLE_EQ(report::Quantile({7}, 0.9), 7);
+  EXPECT_TRUE(std::isnan(report::Quantile({}, 0.5)));
+}
+
+TEST(ConvergenceBands, MedianAndQuartilesPerGeneration) {
+  report::AlgorithmCurves a{"gwo", {1, 2, 3}, {{10, 5, 1}, {20, 10, 2}, {30, 15}}};
+  const report::Chart c = report::ConvergenceBandsChart({a}, "t", "generation");
+  ASSERT_EQ(c.series.size(), 1u);
+  ASSERT_EQ(c.bands.size(), 1u);
+  EXPECT_EQ(c.series[0].y, (std::vector<double>{20, 10, 2}));
+  // The third run stopped after two generations and counts with its last value, 15.
+  EXPECT_DOUBLE_EQ(c.bands[0].lo[2], report::Quantile({1, 2, 15}, 0.25));
+  EXPECT_DOUBLE_EQ(c.bands[0].hi[0], 25);
+  EXPECT_TRUE(c.log_y);
+}
+
+TEST(ConvergenceBands, ReadsTunebenchCurvesAndDrawsThem) {
+  const std::string path = std::string(TUNER_SOURCE_DIR) + "/docs/data/helical-curves.csv";
+  const auto algs = report::ReadCurvesCsv(Slurp(path), path);
+  ASSERT_EQ(algs.size(), 3u);
+  for (const auto& a : algs) {
+    EXPECT_EQ(a.runs.size(), 30u) << a.name;
+    EXPECT_EQ(a.x.size(), 25u) << a.name;
+  }
+  const std::string svg = report::ConvergenceBandsSvg(algs, "helical, 30 seeds", "generation");
+  EXPECT_NE(svg.find("dgwoa median (30 seeds)"), std::string::npos);
+  EXPECT_NE(svg.find("pso 25-75 %"), std::string::npos);
+  EXPECT_EQ(std::count(svg.begin(), svg.end(), '\n') > 10, true);
+  // The demo picture, left in the test's working directory.
+  report::WriteTextFile("convergence-bands-demo.svg", svg);
+  EXPECT_THROW(report::ReadCurvesCsv("a,b\n1,2\n", "bad.csv"), std::invalid_argument);
+  EXPECT_THROW(report::ReadCurvesCsv("algorithm,seed,generation,best_f\ngwo,1,x,2\n", "bad.csv"),
+               std::invalid_argument);
+}
+
+TEST(EngineeringPlots, DrawEveryPanelWithLegendsAndLimits) {
+  const auto trace = CircleTrace();
+  const std::string path = report::PathSvg(trace, "circle");
+  EXPECT_NE(path.find("y-z projection"), std::string::npos);
+  EXPECT_NE(path.find("z [m]"), std::string::npos);
+  EXPECT_NE(path.find("reference"), std::string::npos);
+  quadsim::PlantParams plant;
+  const std::string inputs = report::ControlInputsSvg(trace, plant, "circle");
+  EXPECT_NE(inputs.find("Omega_max = 1000 rad/s"), std::string::npos);
+  EXPECT_NE(inputs.find("f_t [N]"), std::string::npos);
+  const std::string err = report::TrackingErrorSvg(trace, {}, "circle");
+  EXPECT_NE(err.find("settling band +-0.04 m"), std::string::npos);  // 2 % of the 2-m range of y
+}
+
+TEST(EngineeringPlots, SettlingBandFollowsTheLargestStep) {
+  quadsim::StepSegmentMetrics s;
+  s.axis = 0;
+  s.from = 0;
+  s.to = 1;
+  quadsim::StepSegmentMetrics s2 = s;
+  s2.from = 1;
+  s2.to = -1;
+  const auto band = report::SettlingBands(CircleTrace(), {s, s2});
+  EXPECT_DOUBLE_EQ(band[0], 0.04);
+  EXPECT_DOUBLE_EQ(band[1], 0.04);
+}
+
+report::ExportSource Source() {
+  report::ExportSource in;
+  in.source = "tunectl";
+  in.job_id = "j1";
+  in.name = "helical-dgwoa";
+  in.tuning_preset = "nlpid-gains";
+  in.best_f = 61.5;
+  in.evaluations = 600;
+  for (int i = 0; i < quadsim::kNumParams; ++i) in.params.push_back(0.1 * i + 1.0 / 3.0);
+  in.free_names = {"x.K11", "psi.K32"};
+  in.metrics_json = R"([{"scenario":"helical","f":61.5,"itae":{"x":1.5}}])";
+  return in;
+}
+
+TEST(Export, JsonCarriesNamedParametersAndMetrics) {
+  const auto e = report::MakeExport(Source());
+  const std::string json = report::ExportJson(e);
+  EXPECT_NE(json.find("\"name\": \"phi.alpha2\""), std::string::npos);
+  EXPECT_NE(json.find("\"scenario\": \"helical\""), std::string::npos);
+  tuner::v1::ControllerExport back;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &back).ok());
+  EXPECT_EQ(back.parameters_size(), 72);
+  EXPECT_EQ(back.parameters(43).value(), e.parameters(43).value());
+  EXPECT_TRUE(back.parameters(0).free());
+  EXPECT_FALSE(back.parameters(1).free());
+  EXPECT_TRUE(back.parameters(71).free());
+}
+
+TEST(Export, YamlListsEveryParameter) {
+  const std::string y = report::ExportYaml(report::MakeExport(Source()));
+  EXPECT_NE(y.find("name: \"helical-dgwoa\"\n"), std::string::npos);
+  EXPECT_NE(y.find("  - index: 0\n    name: \"x.K11\"\n"), std::string::npos);
+  EXPECT_NE(y.find("evaluations: 600\n"), std::string::npos);
+  EXPECT_NE(y.find("metrics:\n  - f: 61.5\n    itae:\n      x: 1.5\n"), std::string::npos);
+}
+
+TEST(Export, CHeaderCompilesAndHoldsTheExactValues) {
+  const auto in = Source();
+  const std::string h = report::ExportCHeader(report::MakeExport(in));
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(h, m, std::regex("#define NLPID_PHI_ALPHA2 \\(([^)]*)\\)")));
+  EXPECT_EQ(std::strtod(m[1].str().c_str(), nullptr), in.params[quadsim::IndexAlpha(quadsim::kChPhi, 1)]);
+  // A C compiler accepts it, and the struct array agrees with the #defines.
+  const auto dir = std::filesystem::temp_directory_path() / ("export_test_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  report::WriteTextFile((dir / "gains.h").string(), h);
+  report::WriteTextFile((dir / "main.c").string(),
+                        "#include \"gains.h\"\nint main(void) { return nlpid_params[NLPID_CH_PHI].alpha2 == "
+                        "NLPID_PHI_ALPHA2 && nlpid_params[NLPID_CH_X].k11 == NLPID_X_K11 ? 0 : 1; }\n");
+  const std::string cmd = "cc -std=c89 -pedantic -Wall -Werror -o " + (dir / "a.out").string() + " " +
+                          (dir / "main.c").string() + " && " + (dir / "a.out").string();
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << h;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Export, RejectsBadInput) {
+  auto in = Source();
+  in.params.pop_back();
+  EXPECT_THROW(report::MakeExport(in), std::invalid_argument);
+  in = Source();
+  in.metrics_json = "{not json";
+  EXPECT_THROW(report::MakeExport(in), std::invalid_argument);
+  EXPECT_THROW(report::ParseExportFormat("xml", "--export"), std::invalid_argument);
+  EXPECT_EQ(report::ParseExportFormat("c-header", "--export"), report::ExportFormat::kCHeader);
+}
+
+}  // namespace
