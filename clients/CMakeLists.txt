@@ -7,9 +7,10 @@ target_link_libraries(tunebench PRIVATE jobspec report parallel CLI11::CLI11)
 
 if(TUNER_BUILD_SERVICE)
   add_executable(tunectl tunectl/main.cc)
-  target_link_libraries(tunectl PRIVATE service cli jobspec)
+  target_link_libraries(tunectl PRIVATE service cli jobspec report)
 endif()
 
 if(TUNER_BUILD_SERVICE)
   add_subdirectory(dashboard)
 endif()
+target_compile_definitions(quadsim_cli PRIVATE TUNER_VERSION="${PROJECT_VERSION}")

@@ -7,6 +7,8 @@
 
 #include "jobspec/jobspec.h"
 #include "quadsim/evaluate.h"
+#include "report/export.h"
+#include "report/plots.h"
 #include "report/report.h"
 #include "report/svg_plot.h"
 
@@ -37,7 +39,17 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_file, "Write reference and response over time as an SVG picture");
   app.add_option("--trace-every", trace_every, "Keep every N-th step in the trace")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  // Exports and engineering plots.
+  std::string export_format, export_out, plot_path, plot_errors, plot_inputs;
+  app.add_option("--export", export_format, "Print the parameters and metrics as json, yaml or c-header")
+      ->check(CLI::IsMember({"json", "yaml", "c-header"}));
+  app.add_option("--export-out", export_out, "With --export: write to this file instead of stdout");
+  app.add_option("--plot-path", plot_path, "Write the 3-D path and its projections against the reference (SVG)");
+  app.add_option("--plot-errors", plot_errors, "Write the per-axis tracking error with the settling band (SVG)");
+  app.add_option("--plot-inputs", plot_inputs, "Write thrust, torques and rotor speeds with their limits (SVG)");
+  app.set_version_flag("--version", "nlpid-tuner " TUNER_VERSION);
   CLI11_PARSE(app, argc, argv);
+  const bool extra_plots = !plot_path.empty() || !plot_errors.empty() || !plot_inputs.empty();
 
   try {
     tuner::v1::Scenario pb;
@@ -64,10 +76,43 @@ int main(int argc, char** argv) {
 
     const auto prepared = quadsim::Prepare(scenario);
     const auto t0 = std::chrono::steady_clock::now();
-    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*prepared, params, !trace_file.empty() || !plot_file.empty());
+    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*prepared, params, !trace_file.empty() || !plot_file.empty() || extra_plots);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every);
     if (!plot_file.empty()) report::WriteTextFile(plot_file, report::TrajectorySvg(r.trace, scenario.name));
+    if (extra_plots) {
+      std::vector<quadsim::TraceRow> thin;
+      for (size_t k = 0; k < r.trace.size(); k += static_cast<size_t>(trace_every)) thin.push_back(r.trace[k]);
+      if (!plot_path.empty()) report::WriteTextFile(plot_path, report::PathSvg(thin, scenario.name));
+      if (!plot_errors.empty()) report::WriteTextFile(plot_errors, report::TrackingErrorSvg(thin, r.steps, scenario.name));
+      if (!plot_inputs.empty()) {
+        report::WriteTextFile(plot_inputs, report::ControlInputsSvg(thin, scenario.plant, scenario.name));
+      }
+    }
+    if (!export_format.empty()) {
+      report::ExportSource in;
+      in.source = "quadsim";
+      in.name = scenario.name;
+      in.tuning_preset = space.preset();
+      in.best_f = r.metrics.f;
+      in.evaluations = 1;
+      in.params.assign(params.begin(), params.end());
+      in.free_names = space.FreeNames();
+      common::JsonWriter mw;
+      mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
+      report::WriteDetailedJson(mw, r);
+      mw.EndObject().EndArray();
+      in.metrics_json = mw.str();
+      const std::string text =
+          report::RenderExport(report::MakeExport(in), report::ParseExportFormat(export_format, "--export"));
+      if (export_out.empty()) {
+        std::cout << text;
+      } else {
+        report::WriteTextFile(export_out, text);
+        std::fprintf(stderr, "%s export written to %s\n", export_format.c_str(), export_out.c_str());
+      }
+      return r.metrics.status == quadsim::SimStatus::kOk ? 0 : 3;
+    }
     if (json) {
       common::JsonWriter w;
       w.BeginObject();

@@ -235,30 +235,39 @@ std::array<double, 3> SettlingBands(const std::vector<quadsim::TraceRow>& trace,
 std::string TrackingErrorSvg(const std::vector<quadsim::TraceRow>& trace,
                              const std::vector<quadsim::StepSegmentMetrics>& steps, const std::string& title) {
   const auto band = SettlingBands(trace, steps);
+  // Left: the whole error; right: zoomed on the settling band, where settling is judged.
   std::vector<Chart> charts;
   for (int a = 0; a < 3; ++a) {
-    Series e{"e_" + std::string(kAxis[a]) + " = " + kAxis[a] + "_ref - " + kAxis[a], {}, {}, false, a};
+    Series e{"e" + std::string(kAxis[a]), {}, {}, false, a};
     for (const auto& r : trace) {
       e.x.push_back(r.t);
       e.y.push_back(r.ref[a] - r.state[a]);
     }
     Chart c;
-    c.title = title + ": " + kAxis[a] + " tracking error";
+    c.title = title + ": e" + kAxis[a] + " = " + kAxis[a] + "_ref - " + kAxis[a];
     c.x_label = "t [s]";
-    c.y_label = "e_" + std::string(kAxis[a]) + " [m]";
+    c.y_label = "e" + std::string(kAxis[a]) + " [m]";
     c.series = {e};
     if (band[a] > 0 && !trace.empty()) {
       Band b;
-      b.name = "settling band +-" + Num(band[a]) + " m";
+      b.name = "±" + Num(band[a]) + " m band";
       b.x = {trace.front().t, trace.back().t};
       b.lo = {-band[a], -band[a]};
       b.hi = {band[a], band[a]};
       b.colour = 2;
+      b.opacity = 0.25;
       c.bands = {b};
     }
+    Chart zoom = c;
+    zoom.title = "zoom on the settling band";
+    if (band[a] > 0) {
+      zoom.y_min = -5 * band[a];
+      zoom.y_max = 5 * band[a];
+    }
     charts.push_back(c);
+    charts.push_back(zoom);
   }
-  return RenderSvg(charts, 960, 230);
+  return RenderSvgGrid(charts, 2, 640, 230);
 }
 
 std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const quadsim::PlantParams& plant,
@@ -270,11 +279,9 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
   const double hover = plant.HoverRotorSpeed();
   std::vector<double> t;
   Series ft{"f_t", {}, {}, false, 0};
-  Series tau[3] = {{"tau_x", {}, {}, false, 0}, {"tau_y", {}, {}, false, 1}, {"tau_z", {}, {}, false, 2}};
-  Series rotor[4] = {{"Omega_1", {}, {}, false, 0},
-                     {"Omega_2", {}, {}, false, 1},
-                     {"Omega_3", {}, {}, false, 2},
-                     {"Omega_4", {}, {}, false, 3}};
+  Series tau[3] = {{"τx", {}, {}, false, 0}, {"τy", {}, {}, false, 1}, {"τz", {}, {}, false, 2}};
+  Series rotor[4] = {{"Ω1", {}, {}, false, 0}, {"Ω2", {}, {}, false, 1}, {"Ω3", {}, {}, false, 2},
+                     {"Ω4", {}, {}, false, 3}};
   for (const auto& r : trace) {
     ft.x.push_back(r.t);
     ft.y.push_back(r.cmd[0]);
@@ -292,27 +299,27 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
   c_ft.x_label = "t [s]";
   c_ft.y_label = "f_t [N]";
   c_ft.series = {ft};
-  c_ft.hlines = {{"max 4 b Omega_max^2 = " + Num(ft_max) + " N", ft_max},
-                 {"weight m g = " + Num(plant.mass_kg * plant.gravity) + " N", plant.mass_kg * plant.gravity}};
+  c_ft.hlines = {{"max 4bΩmax² " + Num(ft_max) + " N", ft_max},
+                 {"weight mg " + Num(plant.mass_kg * plant.gravity) + " N", plant.mass_kg * plant.gravity}};
   Chart c_xy;
   c_xy.title = title + ": roll and pitch torques";
   c_xy.x_label = "t [s]";
-  c_xy.y_label = "torque [N m]";
+  c_xy.y_label = "τ [N m]";
   c_xy.series = {tau[0], tau[1]};
-  c_xy.hlines = {{"+-l b Omega_max^2 = " + Num(tau_xy_max) + " N m", tau_xy_max}, {"", -tau_xy_max}};
+  c_xy.hlines = {{"±lbΩmax² " + Num(tau_xy_max) + " N m", tau_xy_max}, {"", -tau_xy_max}};
   Chart c_z;
   c_z.title = title + ": yaw torque";
   c_z.x_label = "t [s]";
-  c_z.y_label = "tau_z [N m]";
+  c_z.y_label = "τz [N m]";
   c_z.series = {tau[2]};
-  c_z.hlines = {{"+-2 d Omega_max^2 = " + Num(tau_z_max) + " N m", tau_z_max}, {"", -tau_z_max}};
+  c_z.hlines = {{"±2dΩmax² " + Num(tau_z_max) + " N m", tau_z_max}, {"", -tau_z_max}};
   c_z.series[0].colour = 2;
   Chart c_r;
   c_r.title = title + ": rotor speeds";
   c_r.x_label = "t [s]";
-  c_r.y_label = "Omega [rad/s]";
+  c_r.y_label = "Ω [rad/s]";
   c_r.series = {rotor[0], rotor[1], rotor[2], rotor[3]};
-  c_r.hlines = {{"Omega_max = " + Num(plant.rotor_speed_max) + " rad/s", plant.rotor_speed_max},
+  c_r.hlines = {{"Ωmax " + Num(plant.rotor_speed_max) + " rad/s", plant.rotor_speed_max},
                 {"hover " + Num(hover) + " rad/s", hover},
                 {"", 0.0}};
   // The torque limits dwarf the torques of a calm flight; say so instead of hiding the signal.
@@ -323,9 +330,9 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
     }
     const double limit = c->hlines.front().y;
     if (peak < 0.05 * limit) {
-      c->notes.push_back("limit " + Num(limit) + " N m");
-      c->notes.push_back("is off the scale");
-      c->notes.push_back("(peak " + Num(peak) + ")");
+      c->notes.push_back("limit ±" + Num(limit) + " N m");
+      c->notes.push_back("is off this scale");
+      c->notes.push_back("(peak " + Num(peak) + " N m)");
       c->hlines.clear();
     }
   }
@@ -351,8 +358,8 @@ Chart ConvergenceBandsChart(const std::vector<AlgorithmCurves>& algorithms, cons
   c.log_y = true;
   for (size_t a = 0; a < algorithms.size(); ++a) {
     const auto& alg = algorithms[a];
-    Series med{alg.name + " median (" + std::to_string(alg.runs.size()) + " seeds)", alg.x, {}, false,
-               static_cast<int>(a)};
+    Series med{alg.name + " median", alg.x, {}, false, static_cast<int>(a)};
+    c.notes.push_back(alg.name + ": " + std::to_string(alg.runs.size()) + " seeds");
     Band iqr;
     iqr.name = alg.name + " 25-75 %";
     iqr.x = alg.x;

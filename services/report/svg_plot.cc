@@ -28,7 +28,9 @@ std::string Esc(const std::string& s) {
 
 std::string Num(double v) {
   char buf[32];
-  if (v != 0 && (std::abs(v) >= 1e5 || std::abs(v) < 1e-3)) {
+  if (std::abs(v) < 1e7 && std::abs(v) >= 1 && v == std::floor(v)) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  } else if (v != 0 && (std::abs(v) >= 1e5 || std::abs(v) < 1e-3)) {
     std::snprintf(buf, sizeof buf, "%.1e", v);
   } else {
     std::snprintf(buf, sizeof buf, "%.4g", v);
@@ -37,7 +39,7 @@ std::string Num(double v) {
 }
 
 void RenderChart(std::ostringstream& o, const Chart& ch, int x0, int y0, int width, int chart_height) {
-  const int left = 70, right = 165, top = 30, bottom = 45;
+  const int left = 70, right = 190, top = 30, bottom = 45;
   const int pw = width - left - right, ph = chart_height - top - bottom;
   double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
   bool log_y = ch.log_y;
@@ -74,6 +76,10 @@ void RenderChart(std::ostringstream& o, const Chart& ch, int x0, int y0, int wid
   const double pad = 0.05 * (hi - lo);
   lo -= pad;
   hi += pad;
+  if (std::isfinite(ch.y_min) && std::isfinite(ch.y_max) && ch.y_max > ch.y_min && (!log_y || ch.y_min > 0)) {
+    lo = ty(ch.y_min);
+    hi = ty(ch.y_max);
+  }
   if (xmax - xmin < 1e-12) {
     xmin -= 0.5;
     xmax += 0.5;
@@ -99,7 +105,7 @@ void RenderChart(std::ostringstream& o, const Chart& ch, int x0, int y0, int wid
   };
   o << "<text x=\"" << L << "\" y=\"" << y0 + 18 << "\" font-size=\"14\" font-weight=\"bold\">" << Esc(ch.title)
     << "</text>\n";
-  for (double t : NiceTicks(xmin, xmax, std::max(3, pw / 90))) {
+  for (double t : NiceTicks(xmin, xmax, std::max(3, pw / 70))) {
     const double x = px(t);
     o << "<line x1=\"" << x << "\" y1=\"" << T << "\" x2=\"" << x << "\" y2=\"" << T + ph
       << "\" stroke=\"#e4e4e4\"/><line x1=\"" << x << "\" y1=\"" << T + ph << "\" x2=\"" << x << "\" y2=\"" << T + ph + 5

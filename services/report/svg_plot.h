@@ -2,6 +2,7 @@
 // plotting package is needed to look at a result, and any browser shows the file.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,8 @@ struct Chart {
   std::vector<HLine> hlines;
   bool equal_aspect = false;  // one metre is as long on both axes (projections of a path)
   std::vector<std::string> notes;  // extra legend lines (no marker)
+  // A fixed y range (both finite), e.g. to zoom on a tolerance band; what lies outside is clipped.
+  double y_min = NAN, y_max = NAN;
 };
 
 // Charts stacked vertically in one picture.

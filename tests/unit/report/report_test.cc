@@ -69,7 +69,7 @@ TEST(ConvergenceBands, ReadsTunebenchCurvesAndDrawsThem) {
     EXPECT_EQ(a.x.size(), 25u) << a.name;
   }
   const std::string svg = report::ConvergenceBandsSvg(algs, "helical, 30 seeds", "generation");
-  EXPECT_NE(svg.find("dgwoa median (30 seeds)"), std::string::npos);
+  EXPECT_NE(svg.find("dgwoa: 30 seeds"), std::string::npos);
   EXPECT_NE(svg.find("pso 25-75 %"), std::string::npos);
   EXPECT_EQ(std::count(svg.begin(), svg.end(), '\n') > 10, true);
   // The demo picture, left in the test's working directory.
@@ -87,10 +87,10 @@ TEST(EngineeringPlots, DrawEveryPanelWithLegendsAndLimits) {
   EXPECT_NE(path.find("reference"), std::string::npos);
   quadsim::PlantParams plant;
   const std::string inputs = report::ControlInputsSvg(trace, plant, "circle");
-  EXPECT_NE(inputs.find("Omega_max = 1000 rad/s"), std::string::npos);
+  EXPECT_NE(inputs.find("Ωmax 1000 rad/s"), std::string::npos);
   EXPECT_NE(inputs.find("f_t [N]"), std::string::npos);
   const std::string err = report::TrackingErrorSvg(trace, {}, "circle");
-  EXPECT_NE(err.find("settling band +-0.04 m"), std::string::npos);  // 2 % of the 2-m range of y
+  EXPECT_NE(err.find("±0.04 m band"), std::string::npos);  // 2 % of the 2-m range of y
 }
 
 TEST(EngineeringPlots, SettlingBandFollowsTheLargestStep) {
@@ -103,7 +103,7 @@ TEST(EngineeringPlots, SettlingBandFollowsTheLargestStep) {
   s2.to = -1;
   const auto band = report::SettlingBands(CircleTrace(), {s, s2});
   EXPECT_DOUBLE_EQ(band[0], 0.04);
-  EXPECT_DOUBLE_EQ(band[1], 0.04);
+  EXPECT_NEAR(band[1], 0.04, 1e-5);  // 2 % of the sampled cosine's range
 }
 
 report::ExportSource Source() {
@@ -131,7 +131,8 @@ TEST(Export, JsonCarriesNamedParametersAndMetrics) {
   EXPECT_EQ(back.parameters(43).value(), e.parameters(43).value());
   EXPECT_TRUE(back.parameters(0).free());
   EXPECT_FALSE(back.parameters(1).free());
-  EXPECT_TRUE(back.parameters(71).free());
+  EXPECT_TRUE(back.parameters(65).free());  // psi.K32
+  EXPECT_FALSE(back.parameters(71).free());
 }
 
 TEST(Export, YamlListsEveryParameter) {
