@@ -64,3 +64,27 @@ endif()
 
 set(TUNER_TEST_LIBS report)
 tuner_unit_test(report_test unit/report/report_test.cc)
+
+if(TUNER_BUILD_SERVICE)
+  # The dashboard in a real headless Chromium, and tunectl with and without a terminal.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(HTTPLIB_TEST REQUIRED IMPORTED_TARGET cpp-httplib)
+  add_executable(dashboard_browser_test integration/dashboard_browser_test.cc)
+  target_link_libraries(dashboard_browser_test PRIVATE GTest::gtest_main service cli PkgConfig::HTTPLIB_TEST)
+  target_compile_definitions(dashboard_browser_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(dashboard_browser_test coordinator worker dashboard_cli)
+  gtest_discover_tests(dashboard_browser_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS integration)
+
+  add_executable(tunectl_cli_test integration/tunectl_cli_test.cc)
+  target_link_libraries(tunectl_cli_test PRIVATE GTest::gtest_main service cli util)
+  target_compile_definitions(tunectl_cli_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(tunectl_cli_test coordinator worker tunectl quadsim_cli dashboard_cli)
+  gtest_discover_tests(tunectl_cli_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS integration)
+
+  set(TUNER_TEST_LIBS cli)
+  tuner_unit_test(terminal_progress_test unit/cli/terminal_progress_test.cc)
+  set(TUNER_TEST_LIBS dashboard)
+  tuner_unit_test(dashboard_test unit/dashboard/model_test.cc)
+endif()

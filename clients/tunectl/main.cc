@@ -118,13 +118,15 @@ std::optional<transport::JobStatusMsg> Watch(service::Client& c, const std::stri
     const uint32_t gen = std::max(p ? p->generation : 0u, st->generation);
     const uint32_t total = std::max<uint32_t>(1, st->generations);
     const uint64_t evals = std::max(p ? p->evaluations : 0ull, static_cast<unsigned long long>(st->evaluations));
-    std::string label = "gen " + std::to_string(gen) + "/" + std::to_string(total);
-    label += "  evals " + std::to_string(evals) + (total_evals ? "/" + std::to_string(total_evals) : "");
-    if (p) label += "  best f " + Fmt("%.6g", p->best_f);
-    label += "  " + std::to_string(c.Workers().size()) + " workers  " + Duration(wall);
-    if (p && gen > 0 && gen < total) label += "  ETA " + Duration(p->elapsed_s / gen * (total - gen));
-    if (st->state != JobState::kRunning) label += "  [" + std::string(transport::JobStateName(st->state)) + "]";
-    bar.Update(static_cast<double>(gen) / total, label);
+    // Most important first: a narrow terminal drops the last parts.
+    std::vector<std::string> parts = {"gen " + std::to_string(gen) + "/" + std::to_string(total),
+                                      "evals " + std::to_string(evals) +
+                                          (total_evals ? "/" + std::to_string(total_evals) : ""),
+                                      Duration(wall), std::to_string(c.Workers().size()) + " workers"};
+    if (st->state != JobState::kRunning) parts.push_back("[" + std::string(transport::JobStateName(st->state)) + "]");
+    if (p) parts.push_back("best f " + Fmt("%.6g", p->best_f));
+    if (p && gen > 0 && gen < total) parts.push_back("ETA " + Duration(p->elapsed_s / gen * (total - gen)));
+    bar.Update(static_cast<double>(gen) / total, parts);
   };
   std::optional<transport::JobStatusMsg> end;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -137,7 +139,7 @@ std::optional<transport::JobStatusMsg> Watch(service::Client& c, const std::stri
     }
   }
   if (!quiet) {
-    draw();
+    if (!g_interrupted) draw();
     bar.Finish();
   }
   return c.Status(id);

@@ -61,6 +61,22 @@ void TerminalProgress::Update(double fraction, const std::string& label) {
   ++draws_;
 }
 
+void TerminalProgress::Update(double fraction, const std::vector<std::string>& parts) {
+  std::string label;
+  if (!terminal_) {
+    for (const auto& p : parts) label += (label.empty() ? "" : "  ") + p;
+    Update(fraction, label);
+    return;
+  }
+  const int room = width_ - 1 - (2 + 1 + 6 + 1) - 10;  // what the shortest bar leaves
+  for (const auto& p : parts) {
+    const std::string next = label + (label.empty() ? "" : "  ") + p;
+    if (static_cast<int>(next.size()) > room && !label.empty()) break;
+    label = next;
+  }
+  Update(fraction, label);
+}
+
 void TerminalProgress::Finish() {
   if (terminal_) {
     if (open_) std::fprintf(out_, "\n");

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace cli {
 
@@ -16,6 +17,9 @@ class TerminalProgress {
 
   // fraction in [0, 1]; `label` is appended after the bar (shortened to fit on a terminal).
   void Update(double fraction, const std::string& label);
+  // The label in parts, most important first: on a narrow terminal the last parts that do not fit
+  // are left out instead of cutting the line anywhere.
+  void Update(double fraction, const std::vector<std::string>& parts);
   // Ends the line on a terminal; in plain mode prints the last state if it was not printed yet.
   void Finish();
   bool is_terminal() const { return terminal_; }

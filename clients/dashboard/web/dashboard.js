@@ -44,7 +44,7 @@ function render() {
       <td><span class="bar"><span style="width:${(100 * frac).toFixed(1)}%"></span></span>
         <span class="gen" data-generation="${j.generation}">${j.generation}/${j.generations}</span></td>
       <td class="num">${fmt(j.best_f)}</td><td class="num">${j.evaluations}</td>
-      <td>${time(j.submitted_ms)}${j.submitted_exact ? "" : " ~"}</td><td>${time(j.finished_ms)}</td></tr>`;
+      <td title="${j.submitted_exact ? "submitted" : "first seen running: start estimated from the elapsed time"}">${time(j.submitted_ms)}${j.submitted_exact ? "" : " ~"}</td><td>${time(j.finished_ms)}</td></tr>`;
   }).join("");
   for (const tr of $("jobs").tBodies[0].rows) {
     tr.onclick = () => { selected = tr.dataset.job; chosenByUser = true; render(); };
@@ -84,7 +84,7 @@ function renderChart(j) {
       width, height: 300,
       scales: { x: { time: false }, f: { distr: 3 }, share: { range: [0, 1] } },
       axes: [
-        { label: "generation" },
+        { label: "generation", incrs: [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000] },
         { scale: "f", label: "objective f", size: 70 },
         { scale: "share", side: 1, label: "feasible share", grid: { show: false } },
       ],

@@ -1,0 +1,216 @@
+// tunectl as a user meets it, against real coordinator and worker processes: the progress output
+// in a pseudo-terminal and without one, global options after the subcommand, --version, exit
+// codes, list/compare/workers --json, exports, and Ctrl-C on `tunectl run` with its resume command.
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <pty.h>
+#include <sys/ioctl.h>
+
+#include <regex>
+
+#include "harness.h"
+#include "service/client.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+
+struct Outcome {
+  int code = -1;  // exit code; -1 when killed at the deadline or by a signal
+  std::string out;
+};
+
+// Runs argv with stdout and stderr into one pipe (no terminal), or into a pseudo-terminal of
+// `columns` columns. `on_output` may send a signal once the output says something.
+Outcome Exec(const std::vector<std::string>& args, int columns, std::chrono::seconds limit,
+         const std::function<bool(const std::string&, pid_t)>& on_output = nullptr) {
+  int fd = -1;
+  pid_t pid;
+  if (columns > 0) {
+    winsize ws{};
+    ws.ws_col = static_cast<unsigned short>(columns);
+    ws.ws_row = 40;
+    pid = forkpty(&fd, nullptr, nullptr, &ws);
+  } else {
+    int p[2];
+    if (pipe(p) != 0) return {};
+    pid = fork();
+    if (pid == 0) {
+      dup2(p[1], 1);
+      dup2(p[1], 2);
+      close(p[0]);
+      close(p[1]);
+    } else {
+      close(p[1]);
+      fd = p[0];
+    }
+  }
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  Outcome r;
+  const auto end = std::chrono::steady_clock::now() + limit;
+  bool signalled = false;
+  for (;;) {
+    pollfd p{fd, POLLIN, 0};
+    const int n = poll(&p, 1, 100);
+    if (n > 0) {
+      char buf[4096];
+      const ssize_t got = read(fd, buf, sizeof buf);
+      if (got <= 0) break;  // EOF (pipe) or EIO (the pty's last writer is gone)
+      r.out.append(buf, static_cast<size_t>(got));
+      if (on_output && !signalled) signalled = on_output(r.out, pid);
+    }
+    if (std::chrono::steady_clock::now() > end) {
+      kill(pid, SIGKILL);
+      break;
+    }
+  }
+  close(fd);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+class TunectlCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    sys_ = std::make_unique<harness::System>(::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  std::string Tunectl() const { return sys_->Bin("tunectl"); }
+  std::string Domain() const { return std::to_string(sys_->domain()); }
+  std::string WriteJob(const std::string& name, const std::string& text) {
+    const std::string path = sys_->LogPath(name + ".textproto");
+    std::ofstream(path) << text;
+    return path;
+  }
+  std::unique_ptr<harness::System> sys_;
+};
+
+TEST_F(TunectlCli, ProgressFitsTheTerminalAndIsPlainWithoutOne) {
+  auto coord = sys_->Coordinator();
+  auto w = sys_->Worker("w0", 1);
+  const std::string job = WriteJob("job", harness::QuickJob(10, 20, 10, 1));
+  // In a 60-column terminal: redrawn in place, every drawn line shorter than the terminal.
+  const Outcome tty = Exec({Tunectl(), "submit", job, "--wait", "--domain", Domain(), "--timeout", "20"}, 60, 120s);
+  ASSERT_EQ(tty.code, 0) << tty.out;
+  EXPECT_NE(tty.out.find('\r'), std::string::npos) << tty.out;
+  EXPECT_NE(tty.out.find("evals"), std::string::npos);
+  EXPECT_NE(tty.out.find("workers"), std::string::npos);
+  std::stringstream frames(tty.out);
+  int drawn = 0;
+  for (std::string frame; std::getline(frames, frame, '\r');) {
+    const size_t esc = frame.find("\x1b[K");
+    if (esc == std::string::npos) continue;
+    ++drawn;
+    EXPECT_LT(esc, 60u) << "a progress line wider than the terminal: " << frame;
+  }
+  EXPECT_GE(drawn, 2);
+  // Into a pipe: no control codes, one line per 10 %, elapsed time and evaluations done/total.
+  const Outcome plain = Exec({Tunectl(), "submit", job, "--wait", "--domain", Domain()}, 0, 120s);
+  ASSERT_EQ(plain.code, 0) << plain.out;
+  EXPECT_EQ(plain.out.find('\r'), std::string::npos);
+  EXPECT_EQ(plain.out.find('\x1b'), std::string::npos);
+  const std::regex progress_line(R"(\n *[0-9.]+% gen [0-9]+/20  evals [0-9]+/200  [0-9]+:[0-9][0-9]  [0-9]+ workers)");
+  const auto lines = std::distance(std::sregex_iterator(plain.out.begin(), plain.out.end(), progress_line),
+                                   std::sregex_iterator());
+  EXPECT_GE(lines, 2) << plain.out;
+  EXPECT_LE(lines, 12) << plain.out;
+}
+
+TEST_F(TunectlCli, OptionsListsExportsAndExitCodes) {
+  // No coordinator on the domain yet: exit code 3, whichever side of the subcommand --domain is.
+  EXPECT_EQ(Exec({Tunectl(), "list", "--domain", Domain(), "--timeout", "1"}, 0, 30s).code, 3);
+  EXPECT_EQ(Exec({Tunectl(), "--domain", Domain(), "--timeout", "1", "workers"}, 0, 30s).code, 3);
+  for (const char* bin : {"tunectl", "quadsim", "coordinator", "worker", "dashboard"}) {
+    const Outcome v = Exec({sys_->Bin(bin), "--version"}, 0, 10s);
+    EXPECT_EQ(v.code, 0) << bin;
+    EXPECT_NE(v.out.find("nlpid-tuner 0."), std::string::npos) << bin << ": " << v.out;
+  }
+  EXPECT_EQ(Exec({Tunectl(), "list", "--no-such-option"}, 0, 10s).code, 2);
+
+  auto coord = sys_->Coordinator();
+  auto w = sys_->Worker("w0", 1);
+  const std::string a = WriteJob("alpha", harness::QuickJob(8, 4, 5, 1, "gwo"));
+  const std::string b = WriteJob("beta", harness::QuickJob(8, 4, 5, 2, "pso"));
+  const Outcome ra = Exec({Tunectl(), "submit", a, "--domain", Domain(), "--timeout", "20"}, 0, 60s);
+  ASSERT_EQ(ra.code, 0) << ra.out;
+  const std::string id_a = ra.out.substr(0, ra.out.find('\n'));
+  std::this_thread::sleep_for(1100ms);  // the list is ordered by time; one second apart
+  const Outcome rb = Exec({Tunectl(), "submit", b, "--wait", "--quiet", "--domain", Domain()}, 0, 60s);
+  ASSERT_EQ(rb.code, 0) << rb.out;
+  const Outcome wa = Exec({Tunectl(), "watch", id_a, "--quiet", "--domain", Domain()}, 0, 60s);
+  ASSERT_EQ(wa.code, 0) << wa.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(rb.out, m, std::regex("job (j[0-9a-f]+) \\(")));
+  const std::string id_b = m[1];
+
+  const Outcome list = Exec({Tunectl(), "list", "--domain", Domain()}, 0, 30s);
+  ASSERT_EQ(list.code, 0) << list.out;
+  EXPECT_LT(list.out.find(id_a), list.out.find(id_b)) << list.out;
+  EXPECT_NE(list.out.find("gwo"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(list.out, std::regex(R"(20[0-9][0-9]-[0-9][0-9]-[0-9][0-9] [0-9:]{8})"))) << list.out;
+  const Outcome only_pso = Exec({Tunectl(), "list", "--name", "pso", "--state", "done", "--domain", Domain()}, 0, 30s);
+  EXPECT_EQ(only_pso.out.find(id_a), std::string::npos) << only_pso.out;
+  EXPECT_NE(only_pso.out.find(id_b), std::string::npos) << only_pso.out;
+  EXPECT_EQ(Exec({Tunectl(), "list", "--state", "bogus", "--domain", Domain()}, 0, 30s).code, 2);
+
+  const Outcome wj = Exec({Tunectl(), "workers", "--json", "--domain", Domain()}, 0, 30s);
+  EXPECT_EQ(wj.code, 0);
+  EXPECT_NE(wj.out.find("{\"worker_id\":\"w0\""), std::string::npos) << wj.out;
+
+  const Outcome cmp = Exec({Tunectl(), "compare", id_a, id_b, "--domain", Domain()}, 0, 30s);
+  EXPECT_EQ(cmp.code, 0) << cmp.out;
+  EXPECT_NE(cmp.out.find("best f"), std::string::npos);
+  EXPECT_NE(cmp.out.find("[helical] ITAE x"), std::string::npos) << cmp.out;
+  EXPECT_NE(cmp.out.find("x.K11"), std::string::npos) << cmp.out;
+
+  const Outcome yaml = Exec({Tunectl(), "result", id_a, "--export", "yaml", "--domain", Domain()}, 0, 30s);
+  EXPECT_EQ(yaml.code, 0);
+  EXPECT_NE(yaml.out.find("job_id: \"" + id_a + "\""), std::string::npos) << yaml.out;
+  const std::string header = sys_->LogPath("gains.h");
+  EXPECT_EQ(Exec({Tunectl(), "result", id_a, "--export", "c-header", "--export-out", header, "--domain", Domain()}, 0,
+                 30s)
+                .code,
+            0);
+  EXPECT_EQ(std::system(("cc -std=c99 -fsyntax-only -x c " + header).c_str()), 0);
+  EXPECT_EQ(Exec({Tunectl(), "result", "jnosuchjob", "--domain", Domain()}, 0, 30s).code, 2);
+  EXPECT_EQ(Exec({Tunectl(), "result", id_a, "--export", "xml", "--domain", Domain()}, 0, 30s).code, 2);
+}
+
+TEST_F(TunectlCli, CtrlCOnRunSaysHowToResumeAndTheResumeFinishesTheJob) {
+  const std::string job = WriteJob("long", harness::QuickJob(10, 200, 20, 4));
+  const std::string store = sys_->LogPath("run.sqlite");
+  const Outcome interrupted = Exec({Tunectl(), "run", job, "--workers", "1", "--domain", Domain(), "--store", store,
+                                "--logs", sys_->LogPath("run-logs")},
+                               0, 120s, [](const std::string& out, pid_t pid) {
+                                 // Interrupt once a tenth of the job is done.
+                                 if (out.find("% gen ") == std::string::npos ||
+                                     out.find("10.0% gen") == std::string::npos) {
+                                   return false;
+                                 }
+                                 kill(pid, SIGINT);
+                                 return true;
+                               });
+  EXPECT_EQ(interrupted.code, 130) << interrupted.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(interrupted.out, m,
+                                std::regex("resume it with:\n  (\\S+) run --resume (j[0-9a-f]+) --store (\\S+) --workers 1")))
+      << interrupted.out;
+  EXPECT_EQ(m[3].str(), std::filesystem::absolute(store).string());
+  const Outcome resumed = Exec({Tunectl(), "run", "--resume", m[2], "--store", m[3], "--workers", "1", "--domain",
+                            Domain(), "--logs", sys_->LogPath("resume-logs")},
+                           0, 240s);
+  EXPECT_EQ(resumed.code, 0) << resumed.out;
+  EXPECT_NE(resumed.out.find("found in the store"), std::string::npos) << resumed.out;
+  EXPECT_NE(resumed.out.find("best f ="), std::string::npos) << resumed.out;
+  EXPECT_NE(resumed.out.find("200 generations"), std::string::npos) << resumed.out;
+}
+
+}  // namespace
