@@ -493,7 +493,9 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", dashboard_port,
                      log_dir.c_str());
       }
-      // Ctrl-C ends the wait, stops the local processes and says how to continue.
+    }
+    if (*run || (*submit && wait)) {
+      // Ctrl-C ends the wait (and stops the local processes of `run`) and says how to continue.
       struct sigaction sa {};
       sa.sa_handler = OnInterrupt;
       sigemptyset(&sa.sa_mask);

@@ -68,11 +68,16 @@ void Draw3d(std::ostringstream& o, const std::vector<quadsim::TraceRow>& trace, 
       hi[a] = m + 0.05;
     }
   }
-  // Equal scale on the three axes, so that a circle looks like one.
+  // Equal scale on the three axes, so that a circle looks like one; a path much longer along one
+  // axis than another (a helix along x) gets a unit cube instead, and says so.
   const double span = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  const double least = std::min({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  const bool equal = span <= 4 * least;
+  double scale[3];
+  for (int a = 0; a < 3; ++a) scale[a] = equal ? span : hi[a] - lo[a];
   const double az = 0.7853981633974483, el = 0.5235987755982988;  // 45 deg azimuth, 30 deg elevation
   auto proj = [&](double x, double y, double z, double* u, double* v) {
-    const double xs = (x - lo[0]) / span, ys = (y - lo[1]) / span, zs = (z - lo[2]) / span;
+    const double xs = (x - lo[0]) / scale[0], ys = (y - lo[1]) / scale[1], zs = (z - lo[2]) / scale[2];
     *u = xs * std::cos(az) - ys * std::sin(az);
     *v = -(xs * std::sin(az) + ys * std::cos(az)) * std::sin(el) - zs * std::cos(el);
   };
@@ -107,6 +112,9 @@ void Draw3d(std::ostringstream& o, const std::vector<quadsim::TraceRow>& trace, 
   };
   o << "<text x=\"" << x0 + margin << "\" y=\"" << y0 + 18 << "\" font-size=\"14\" font-weight=\"bold\">"
     << Esc(title) << "</text>\n";
+  if (!equal) {
+    o << "<text x=\"" << x0 + margin << "\" y=\"" << y0 + height - 8 << "\" fill=\"#444\">axes not to scale</text>\n";
+  }
   // The floor (z = lo) with a grid, and the three back walls' edges.
   const char* grid = "stroke=\"#e4e4e4\"";
   for (double t : NiceTicks(lo[0], hi[0], 5)) line(P(t, lo[1], lo[2]), P(t, hi[1], lo[2]), grid);
@@ -125,15 +133,15 @@ void Draw3d(std::ostringstream& o, const std::vector<quadsim::TraceRow>& trace, 
   line(P(hi[0], lo[1], lo[2]), P(hi[0], lo[1], hi[2]), edge);
   // Ticks and labels on the front edges: x along y = lo, y along x = lo... the visible ones.
   for (double t : NiceTicks(lo[0], hi[0], 5)) {
-    line(P(t, lo[1], lo[2]), P(t, lo[1] - 0.03 * span, lo[2]), edge);
+    line(P(t, lo[1], lo[2]), P(t, lo[1] - 0.03 * scale[1], lo[2]), edge);
     text(P(t, lo[1], lo[2]), 0, 16, Num(t), "middle");
   }
   for (double t : NiceTicks(lo[1], hi[1], 5)) {
-    line(P(lo[0], t, lo[2]), P(lo[0] - 0.03 * span, t, lo[2]), edge);
+    line(P(lo[0], t, lo[2]), P(lo[0] - 0.03 * scale[0], t, lo[2]), edge);
     text(P(lo[0], t, lo[2]), -4, 16, Num(t), "end");
   }
   for (double t : NiceTicks(lo[2], hi[2], 5)) {
-    line(P(hi[0], lo[1], t), P(hi[0] + 0.02 * span, lo[1] - 0.02 * span, t), edge);
+    line(P(hi[0], lo[1], t), P(hi[0] + 0.02 * scale[0], lo[1] - 0.02 * scale[1], t), edge);
     text(P(hi[0], lo[1], t), 10, 4, Num(t), "start");
   }
   text(P(0.5 * (lo[0] + hi[0]), lo[1], lo[2]), 30, 36, "x [m]", "middle");
