@@ -7,9 +7,9 @@
 namespace dashboard {
 
 void Model::OnStatus(const transport::JobStatusMsg& m, int64_t source_time_ns) {
-  auto [it, fresh] = jobs_.try_emplace(m.job_id);
-  JobView& v = it->second;
-  if (fresh) {
+  // A job's progress or spec can arrive before its first status.
+  JobView& v = jobs_[m.job_id];
+  if (v.first_status_ns == 0) {
     v.first_status_ns = source_time_ns;
     v.first_state = m.state;
   }

@@ -58,14 +58,14 @@ TEST(DashboardModel, BuildsTheStateFromMessages) {
 
 TEST(DashboardModel, FeasibleShareNeedsThePopulationAndLateJobsGetAnEstimatedStart) {
   dashboard::Model m;
+  auto job = std::make_shared<tuning::TuningJob>();
+  job->optimizer.population = 10;
+  m.OnSpec("j2", job);  // the spec may come first
   transport::JobStatusMsg s;
   s.job_id = "j2";
   s.state = JobState::kRunning;
   s.elapsed_s = 4;
   m.OnStatus(s, 10'000'000'000);  // first seen running, 4 s in: started about 6 s after the epoch
-  auto job = std::make_shared<tuning::TuningJob>();
-  job->optimizer.population = 10;
-  m.OnSpec("j2", job);
   transport::ProgressMsg p;
   p.job_id = "j2";
   p.generation = 1;
