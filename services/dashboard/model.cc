@@ -12,6 +12,7 @@ void Model::OnStatus(const transport::JobStatusMsg& m, int64_t source_time_ns) {
   if (v.first_status_ns == 0) {
     v.first_status_ns = source_time_ns;
     v.first_state = m.state;
+    v.first_elapsed_s = m.elapsed_s;
   }
   v.last_status_ns = source_time_ns;
   if (transport::IsTerminal(m.state) && v.end_status_ns == 0) v.end_status_ns = source_time_ns;
@@ -78,7 +79,7 @@ std::string Model::StateJson(int64_t now_ns) const {
         v.first_state == transport::JobState::kQueued || v.first_state == transport::JobState::kWaitingForWorkers;
     const long long submitted_ms =
         seen_from_start ? v.first_status_ns / 1000000
-                        : static_cast<long long>(v.first_status_ns / 1000000 - s.elapsed_s * 1000);
+                        : static_cast<long long>(v.first_status_ns / 1000000 - v.first_elapsed_s * 1000);
     w.Field("submitted_ms", v.first_status_ns ? submitted_ms : 0LL).Field("submitted_exact", seen_from_start);
     w.Field("finished_ms", static_cast<long long>(v.end_status_ns / 1000000));
     const int population = v.job ? v.job->optimizer.population : 0;

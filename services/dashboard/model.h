@@ -24,6 +24,7 @@ struct JobView {
   transport::JobStatusMsg status;
   int64_t first_status_ns = 0, last_status_ns = 0, end_status_ns = 0;
   transport::JobState first_state = transport::JobState::kQueued;
+  double first_elapsed_s = 0;  // elapsed_s of the first status seen
   std::optional<transport::ProgressMsg> progress;
   std::map<uint32_t, GenerationPoint> history;
   std::optional<transport::JobResultMsg> result;

@@ -71,6 +71,8 @@ TEST(DashboardModel, FeasibleShareNeedsThePopulationAndLateJobsGetAnEstimatedSta
   p.generation = 1;
   p.infeasible = 4;
   m.OnProgress(p);
+  s.elapsed_s = 9;  // a later status does not move the estimate
+  m.OnStatus(s, 15'000'000'000);
   const std::string js = m.StateJson(0);
   EXPECT_NE(js.find("\"submitted_ms\":6000,\"submitted_exact\":false"), std::string::npos) << js;
   EXPECT_NE(js.find("\"population\":10"), std::string::npos) << js;
