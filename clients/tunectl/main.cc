@@ -555,6 +555,11 @@ int main(int argc, char** argv) {
         PrintResult(*r, json, params_out, plot);
         rc = end->state == JobState::kDone ? kExitOk : kExitJobNotDone;
       }
+      if (*run && with_dashboard && isatty(0) == 1 && !g_interrupted) {
+        // Someone at a terminal wants to look at the finished job's page.
+        std::fprintf(stderr, "the dashboard stays at http://127.0.0.1:%d/ until Ctrl-C\n", dashboard_port);
+        while (!g_interrupted) std::this_thread::sleep_for(200ms);
+      }
       if (*run) {
         StopAll(children);
         std::fprintf(stderr, "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",

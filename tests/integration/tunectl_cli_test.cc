@@ -181,6 +181,12 @@ TEST_F(TunectlCli, OptionsListsExportsAndExitCodes) {
             0);
   EXPECT_EQ(std::system(("cc -std=c99 -fsyntax-only -x c " + header).c_str()), 0);
   EXPECT_EQ(Exec({Tunectl(), "result", "jnosuchjob", "--domain", Domain()}, 0, 30s).code, 2);
+  const Outcome qs = Exec({sys_->Bin("quadsim"), "--preset", "helical", "--t-final", "2", "--params-file",
+                           std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-nlpid-gains.txt", "--export", "json"},
+                          0, 30s);
+  EXPECT_EQ(qs.code, 0) << qs.out;
+  EXPECT_NE(qs.out.find("\"source\": \"quadsim\""), std::string::npos) << qs.out;
+  EXPECT_NE(qs.out.find("\"name\": \"theta.K21\""), std::string::npos) << qs.out;
   EXPECT_EQ(Exec({Tunectl(), "result", id_a, "--export", "xml", "--domain", Domain()}, 0, 30s).code, 2);
 }
 
