@@ -29,6 +29,9 @@ void TerminalProgress::Update(double fraction, const std::string& label) {
   label_ = label;
   char pct[16];
   std::snprintf(pct, sizeof pct, "%5.1f%%", 100 * fraction);
+  // Follow a resized terminal.
+  winsize ws{};
+  if (terminal_ && ioctl(fileno(out_), TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0) width_ = std::max(20, static_cast<int>(ws.ws_col));
   if (!terminal_) {
     const int step = static_cast<int>(100 * fraction + 1e-9) / step_pct_;
     if (step == last_step_) return;
@@ -63,6 +66,8 @@ void TerminalProgress::Update(double fraction, const std::string& label) {
 
 void TerminalProgress::Update(double fraction, const std::vector<std::string>& parts) {
   std::string label;
+  winsize ws{};
+  if (terminal_ && ioctl(fileno(out_), TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0) width_ = std::max(20, static_cast<int>(ws.ws_col));
   if (!terminal_) {
     for (const auto& p : parts) label += (label.empty() ? "" : "  ") + p;
     Update(fraction, label);
