@@ -98,6 +98,11 @@ int main(int argc, char** argv) {
       in.evaluations = 1;
       in.params.assign(params.begin(), params.end());
       in.free_names = space.FreeNames();
+      in.has_controller = true;
+      in.tilt_max_rad = scenario.controller.tilt_max_rad;
+      in.integral_max.assign(scenario.controller.integral_max.begin(), scenario.controller.integral_max.end());
+      in.control_divider = static_cast<unsigned>(scenario.controller.control_divider);
+      in.dt_s = scenario.dt_s;
       common::JsonWriter mw;
       mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
       report::WriteDetailedJson(mw, r);

@@ -230,6 +230,13 @@ tuner::v1::ControllerExport MakeExport(const ExportSource& in) {
     p->set_value(in.params[i]);
     p->set_free(free[i]);
   }
+  if (in.has_controller) {
+    auto* c = e.mutable_controller();
+    c->set_tilt_max_rad(in.tilt_max_rad);
+    for (double v : in.integral_max) c->add_integral_max(v);
+    c->set_control_divider(in.control_divider);
+    c->set_dt_s(in.dt_s);
+  }
   if (!in.metrics_json.empty()) {
     const auto st = pb::util::JsonStringToMessage(in.metrics_json, e.mutable_metrics());
     if (!st.ok()) throw std::invalid_argument("export: the metrics are not JSON: " + std::string(st.message()));
@@ -281,20 +288,35 @@ std::string ExportCHeader(const tuner::v1::ControllerExport& e) {
     o += "#define NLPID_" + Upper(p.channel()) + "_" + Upper(p.term()) + " (" + Shortest(p.value()) + ")";
     o += p.free() ? "  /* free */\n" : "  /* fixed */\n";
   }
-  o += "\n/* The same values grouped by channel, in the order of the #defines. */\n";
+  o += "\n/* The same values grouped by channel, in the order of the #defines. Define your table with\n";
+  o += " *   static const nlpid_channel_params my_params[NLPID_NUM_CHANNELS] = NLPID_PARAMS_INITIALIZER;\n";
+  o += " */\n";
   o += "typedef struct {\n  double k11, k12; /* proportional term: K_1 = k11 + k12 / (1 + exp(mu1 e^2)) */\n";
   o += "  double k21, k22; /* derivative term */\n  double k31, k32; /* integral term */\n";
   o += "  double alpha1, alpha2, alpha3; /* exponents of |e|, |de/dt|, |int e| */\n";
   o += "  double mu1, mu2, mu3; /* shaping of the nonlinear gain */\n} nlpid_channel_params;\n\n";
-  o += "static const nlpid_channel_params nlpid_params[NLPID_NUM_CHANNELS] = {\n";
+  o += "#define NLPID_PARAMS_INITIALIZER { \\\n";
   for (int c = 0; c < 6; ++c) {
     o += "  { /* " + std::string(quadsim::ChannelName(c)) + " */ ";
     for (int k = 0; k < 12; ++k) {
       o += (k ? ", " : "") + Shortest(e.parameters(c * 12 + k).value());
     }
-    o += c < 5 ? " },\n" : " }\n";
+    o += c < 5 ? " }, \\\n" : " } \\\n";
   }
-  o += "};\n\n#endif /* " + guard + " */\n";
+  o += "}\n";
+  if (e.has_controller()) {
+    const auto& c = e.controller();
+    o += "\n/* Controller options of the scenario these values were scored on. */\n";
+    o += "#define NLPID_TILT_MAX_RAD (" + Shortest(c.tilt_max_rad()) + ")\n";
+    for (int i = 0; i < c.integral_max_size() && i < 6; ++i) {
+      o += "#define NLPID_INTEGRAL_MAX_" + std::string(kCh[i]) + " (" + Shortest(c.integral_max(i)) + ")\n";
+    }
+    o += "#define NLPID_CONTROL_PERIOD_S (" + Shortest(c.dt_s() * c.control_divider()) + ")\n";
+  } else {
+    o += "\n/* The job's scenario controller { } options apply as well: tilt_max (default 0.5 rad),\n";
+    o += " * integral_max per channel (default 10) and the control period (default dt = 1 ms). */\n";
+  }
+  o += "\n#endif /* " + guard + " */\n";
   return o;
 }
 

@@ -23,6 +23,11 @@ struct ExportSource {
   std::vector<double> params;           // all 72, channel-major
   std::vector<std::string> free_names;  // which of them were tuned ("x.K11", ...)
   std::string metrics_json;             // the result's metrics (JSON), may be empty
+  // The cascade's options, when the scenario is at hand (quadsim).
+  bool has_controller = false;
+  double tilt_max_rad = 0, dt_s = 0;
+  std::vector<double> integral_max;
+  unsigned control_divider = 1;
 };
 
 // Throws std::invalid_argument when `params` does not hold 72 values or metrics_json is not JSON.
@@ -30,8 +35,9 @@ tuner::v1::ControllerExport MakeExport(const ExportSource& in);
 
 std::string ExportJson(const tuner::v1::ControllerExport& e);
 std::string ExportYaml(const tuner::v1::ControllerExport& e);
-// A self-contained C89 header: one #define per parameter (NLPID_X_K11 ...), a per-channel
-// struct array in the cascade's order, and the layout in a comment.
+// A self-contained C89 header: one #define per parameter (NLPID_X_K11 ...), a per-channel struct
+// type with an initializer macro in the cascade's order, the controller options when known, and
+// the layout in a comment. It defines no object, so any number of files may include it.
 std::string ExportCHeader(const tuner::v1::ControllerExport& e);
 std::string RenderExport(const tuner::v1::ControllerExport& e, ExportFormat format);
 

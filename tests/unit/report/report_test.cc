@@ -154,12 +154,32 @@ TEST(Export, CHeaderCompilesAndHoldsTheExactValues) {
   std::filesystem::create_directories(dir);
   report::WriteTextFile((dir / "gains.h").string(), h);
   report::WriteTextFile((dir / "main.c").string(),
-                        "#include \"gains.h\"\nint main(void) { return nlpid_params[NLPID_CH_PHI].alpha2 == "
-                        "NLPID_PHI_ALPHA2 && nlpid_params[NLPID_CH_X].k11 == NLPID_X_K11 ? 0 : 1; }\n");
-  const std::string cmd = "cc -std=c89 -pedantic -Wall -Werror -o " + (dir / "a.out").string() + " " +
-                          (dir / "main.c").string() + " && " + (dir / "a.out").string();
+                        "#include \"gains.h\"\nstatic const nlpid_channel_params p[NLPID_NUM_CHANNELS] = "
+                        "NLPID_PARAMS_INITIALIZER;\nint main(void) { return p[NLPID_CH_PHI].alpha2 == "
+                        "NLPID_PHI_ALPHA2 && p[NLPID_CH_X].k11 == NLPID_X_K11 ? 0 : 1; }\n");
+  // A second file includes it without using it: no unused-object warning.
+  report::WriteTextFile((dir / "other.c").string(), "#include \"gains.h\"\nint other(void) { return 0; }\n");
+  const std::string cmd = "cc -std=c89 -pedantic -Wall -Wextra -Werror -o " + (dir / "a.out").string() + " " +
+                          (dir / "main.c").string() + " " + (dir / "other.c").string() + " && " +
+                          (dir / "a.out").string();
   EXPECT_EQ(std::system(cmd.c_str()), 0) << h;
   std::filesystem::remove_all(dir);
+}
+
+TEST(Export, CarriesTheControllerOptionsWhenKnown) {
+  auto in = Source();
+  in.has_controller = true;
+  in.tilt_max_rad = 0.4;
+  in.integral_max = {1, 2, 3, 4, 5, 6};
+  in.control_divider = 2;
+  in.dt_s = 0.001;
+  const std::string h = report::ExportCHeader(report::MakeExport(in));
+  EXPECT_NE(h.find("#define NLPID_TILT_MAX_RAD (0.4)\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define NLPID_INTEGRAL_MAX_THETA (5.0)\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define NLPID_CONTROL_PERIOD_S (0.002)\n"), std::string::npos) << h;
+  EXPECT_NE(report::ExportYaml(report::MakeExport(in)).find("  integral_max: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]\n"),
+            std::string::npos);
+  EXPECT_EQ(report::ExportCHeader(report::MakeExport(Source())).find("NLPID_TILT_MAX_RAD"), std::string::npos);
 }
 
 TEST(Export, RejectsBadInput) {
