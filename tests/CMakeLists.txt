@@ -14,11 +14,15 @@ tuner_unit_test(quadsim_test
   unit/quadsim/controller_test.cc
   unit/quadsim/evaluate_test.cc)
 
+set(TUNER_TEST_LIBS stability)
+tuner_unit_test(stability_test unit/stability/stability_test.cc)
+
 set(TUNER_TEST_LIBS optim parallel jobspec)
 tuner_unit_test(optim_test unit/optim/optimizer_test.cc)
 
 set(TUNER_TEST_LIBS jobspec)
 tuner_unit_test(jobspec_test unit/jobspec/jobspec_test.cc)
+tuner_unit_test(tuning_test unit/tuning/tuning_test.cc)
 
 if(TUNER_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -62,6 +66,37 @@ if(TUNER_BUILD_SERVICE)
   tuner_unit_test(transport_test unit/transport/bus_test.cc)
 endif()
 
+if(TUNER_BUILD_SERVICE)
+  # DDS Security per role, network faults and the installed package, each on hosts in network
+  # namespaces (need root; skipped otherwise). secure_probe tries one action with given credentials.
+  add_executable(secure_probe integration/secure_probe.cc)
+  target_link_libraries(secure_probe PRIVATE transport cli)
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME Secure.RolesCertificatesAndIdenticalResults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/secure_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Secure.RolesCertificatesAndIdenticalResults PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;security;netns")
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME NetFault.LinkDownCutOffAndLostCoordinator
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/netfault_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(NetFault.LinkDownCutOffAndLostCoordinator PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "integration;netns;faults")
+endif()
+
+if(TUNER_BUILD_SERVICE)
+  add_test(NAME Package.DebAndInstallRunASecuredJob
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/package_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Package.DebAndInstallRunASecuredJob PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 240 LABELS "integration;netns;package")
+endif()
+
+add_test(NAME Units.VerifyAndExposureAtMost3
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/units_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(Units.VerifyAndExposureAtMost3 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS deploy)
 set(TUNER_TEST_LIBS report)
 tuner_unit_test(report_test unit/report/report_test.cc)
 

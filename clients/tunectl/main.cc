@@ -408,7 +408,7 @@ int main(int argc, char** argv) {
   auto* list = app.add_subcommand("list", "List the jobs, oldest first, with times, algorithm and evaluations");
   list->add_flag("--json", json, "As JSON");
   list->add_option("--state", state_filter, "Only jobs in this state (queued, waiting, running, done, rejected, "
-                                            "cancelled, failed; a prefix is enough)");
+                                            "cancelled, failed, coordinator lost; a prefix is enough)");
   list->add_option("--name", name_filter, "Only jobs whose name contains this text");
   auto* result = app.add_subcommand("result", "Print a finished job's best parameters, metrics and history");
   result->add_option("JOB", job_id, "Job id")->required();
@@ -602,7 +602,8 @@ int main(int argc, char** argv) {
         });
       }
       if (!state_filter.empty()) {
-        static const char* kStates[] = {"queued", "waiting", "running", "done", "rejected", "cancelled", "failed"};
+        static const char* kStates[] = {"queued", "waiting", "running", "done", "rejected", "cancelled", "failed",
+                                        "coordinator lost"};
         bool known = false;
         for (const char* k : kStates) known = known || std::string(k).rfind(state_filter, 0) == 0;
         if (!known) throw std::invalid_argument("--state: '" + state_filter + "' is not a job state");

@@ -27,6 +27,9 @@ enum class JobState : int32_t {
   kRejected = 4,
   kCancelled = 5,
   kFailed = 6,
+  // Never published: a client's view of a job whose coordinator it can no longer reach (the
+  // coordinator's lease expired or it left). The next status from the coordinator replaces it.
+  kCoordinatorLost = 7,
 };
 const char* JobStateName(JobState s);
 inline bool IsTerminal(JobState s) {
@@ -64,6 +67,7 @@ struct SimMetricsMsg {
   double energy = 0, opi = 0, f = 0, fitness = 0;
   std::array<double, 3> rms_error{}, max_error{};
   double saturation_fraction = 0;
+  double max_overshoot_pct = 0, max_settling_s = 0, peak_tilt_rad = 0;
 };
 
 enum class EvalStatusCode : int32_t { kOk = 0, kFailed = 1, kHandedBack = 2 };
