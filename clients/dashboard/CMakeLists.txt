@@ -4,7 +4,7 @@ add_executable(dashboard_cli main.cc)
 set_target_properties(dashboard_cli PROPERTIES OUTPUT_NAME dashboard)
 target_link_libraries(dashboard_cli PRIVATE dashboard cli)
 
-set(DASHBOARD_ASSETS ${CMAKE_BINARY_DIR}/share/dashboard)
+set(DASHBOARD_ASSETS ${CMAKE_BINARY_DIR}/share/nlpid-tuner/dashboard)
 add_custom_command(
   OUTPUT ${DASHBOARD_ASSETS}/uPlot.iife.min.js ${DASHBOARD_ASSETS}/uPlot.min.css
   COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/vendor-web.sh ${DASHBOARD_ASSETS}
@@ -20,3 +20,9 @@ foreach(f ${DASHBOARD_WEB})
 endforeach()
 add_custom_target(dashboard_assets ALL DEPENDS ${DASHBOARD_ASSETS}/uPlot.iife.min.js ${DASHBOARD_WEB_OUT})
 add_dependencies(dashboard_cli dashboard_assets)
+
+# Installed beside the other executables; the page where dashboard looks by default
+# (<bindir>/../share/nlpid-tuner/dashboard).
+include(GNUInstallDirs)
+install(TARGETS dashboard_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${DASHBOARD_ASSETS}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/nlpid-tuner/dashboard)

@@ -17,7 +17,9 @@ int main(int argc, char** argv) {
   cli::AddDdsOptions(app, &dds);
   dashboard::ServerOptions opt;
   opt.assets_dir =
-      (std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "share" / "dashboard").string();
+      (std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "share" / "nlpid-tuner" /
+       "dashboard")
+          .string();
   app.add_option("--port", opt.port, "HTTP port (0: any free port)")->capture_default_str()->check(CLI::Range(0, 65535));
   app.add_option("--bind", opt.bind_address, "Address to listen on")->capture_default_str();
   app.add_option("--assets", opt.assets_dir, "Directory of the page's files")->capture_default_str();

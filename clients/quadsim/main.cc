@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
       in.integral_max.assign(scenario.controller.integral_max.begin(), scenario.controller.integral_max.end());
       in.control_divider = static_cast<unsigned>(scenario.controller.control_divider);
       in.dt_s = scenario.dt_s;
+      in.anti_windup = quadsim::AntiWindupName(scenario.controller.anti_windup);
       common::JsonWriter mw;
       mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
       report::WriteDetailedJson(mw, r);

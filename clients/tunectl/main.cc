@@ -126,7 +126,7 @@ std::optional<transport::JobStatusMsg> Watch(service::Client& c, const std::stri
     if (st->state != JobState::kRunning) parts.push_back("[" + std::string(transport::JobStateName(st->state)) + "]");
     if (p) parts.push_back("best f " + Fmt("%.6g", p->best_f));
     if (p && gen > 0 && gen < total) parts.push_back("ETA " + Duration(p->elapsed_s / gen * (total - gen)));
-    bar.Update(static_cast<double>(gen) / total, parts);
+    bar.Update(static_cast<double>(gen) / total, parts, transport::JobStateName(st->state));
   };
   std::optional<transport::JobStatusMsg> end;
   const auto deadline = std::chrono::steady_clock::now() + timeout;

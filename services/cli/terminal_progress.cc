@@ -64,12 +64,16 @@ void TerminalProgress::Update(double fraction, const std::string& label) {
   ++draws_;
 }
 
-void TerminalProgress::Update(double fraction, const std::vector<std::string>& parts) {
+void TerminalProgress::Update(double fraction, const std::vector<std::string>& parts, const std::string& status) {
   std::string label;
   winsize ws{};
   if (terminal_ && ioctl(fileno(out_), TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0) width_ = std::max(20, static_cast<int>(ws.ws_col));
   if (!terminal_) {
     for (const auto& p : parts) label += (label.empty() ? "" : "  ") + p;
+    if (status != last_status_) {
+      last_status_ = status;
+      last_step_ = -1;  // print this one whatever the percentage
+    }
     Update(fraction, label);
     return;
   }

@@ -18,8 +18,9 @@ class TerminalProgress {
   // fraction in [0, 1]; `label` is appended after the bar (shortened to fit on a terminal).
   void Update(double fraction, const std::string& label);
   // The label in parts, most important first: on a narrow terminal the last parts that do not fit
-  // are left out instead of cutting the line anywhere.
-  void Update(double fraction, const std::vector<std::string>& parts);
+  // are left out instead of cutting the line anywhere. Without a terminal a change of `status`
+  // (e.g. the job's state) prints a line at once, between the percentage steps.
+  void Update(double fraction, const std::vector<std::string>& parts, const std::string& status = "");
   // Ends the line on a terminal; in plain mode prints the last state if it was not printed yet.
   void Finish();
   bool is_terminal() const { return terminal_; }
@@ -31,6 +32,7 @@ class TerminalProgress {
   int width_, step_pct_;
   std::string last_line_;
   int last_step_ = -1;
+  std::string last_status_;
   int draws_ = 0;
   double fraction_ = 0;
   std::string label_;

@@ -28,6 +28,7 @@ struct ExportSource {
   double tilt_max_rad = 0, dt_s = 0;
   std::vector<double> integral_max;
   unsigned control_divider = 1;
+  std::string anti_windup;
 };
 
 // Throws std::invalid_argument when `params` does not hold 72 values or metrics_json is not JSON.

@@ -73,3 +73,23 @@ TEST(TerminalProgress, NarrowTerminalsDropTheLastParts) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(TerminalProgress, PlainModePrintsAStatusChangeAtOnce) {
+  std::FILE* f = std::tmpfile();
+  cli::TerminalProgress p(f, false, 80, 10);
+  p.Update(0.11, std::vector<std::string>{"gen 11/100"}, "running");
+  p.Update(0.12, std::vector<std::string>{"gen 12/100"}, "running");
+  p.Update(0.12, std::vector<std::string>{"gen 12/100", "[coordinator lost]"}, "coordinator lost");
+  p.Update(0.13, std::vector<std::string>{"gen 13/100"}, "running");
+  p.Update(0.14, std::vector<std::string>{"gen 14/100"}, "running");
+  std::fflush(f);
+  std::rewind(f);
+  char buf[512] = {0};
+  const std::string out(buf, std::fread(buf, 1, sizeof buf - 1, f));
+  EXPECT_EQ(out, " 11.0% gen 11/100\n 12.0% gen 12/100  [coordinator lost]\n 13.0% gen 13/100\n") << out;
+  std::fclose(f);
+}
+
+}  // namespace
