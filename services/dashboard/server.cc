@@ -35,7 +35,10 @@ std::string MimeOf(const std::string& path) {
 
 }  // namespace
 
-Server::Server(ServerOptions options) : options_(std::move(options)), http_(std::make_unique<httplib::Server>()) {}
+Server::Server(ServerOptions options) : options_(std::move(options)), http_(std::make_unique<httplib::Server>()) {
+  // Every open page holds one thread for its event stream; leave room for a few dozen of them.
+  http_->new_task_queue = [] { return new httplib::ThreadPool(48); };
+}
 
 Server::~Server() { Stop(); }
 
