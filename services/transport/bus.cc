@@ -599,6 +599,7 @@ std::vector<Received<M>> Reader<M>::Take() {
       r.valid = infos[i].valid_data;
       r.state = ToState(infos[i].instance_state);
       r.writer = IdentityOf(infos[i].publication_handle);
+      r.source_time_ns = infos[i].source_timestamp;
       out.push_back(std::move(r));
     }
     if (n > 0) Check(dds_return_loan(reader_, samples, n), "dds_return_loan");
