@@ -64,9 +64,10 @@ std::string Duration(double s) {
   return buf;
 }
 
-// Start and end of a job in wall-clock milliseconds, from the coordinator's write times of the
-// statuses this client saw: a job seen queued was seen at its submission; otherwise it started
-// elapsed_s before its latest status was written.
+// Submission and end of a job in wall-clock milliseconds: the coordinator's own record when the
+// status carries it (it is kept in the store); from a coordinator that does not send it, the write
+// times of the statuses this client saw (a job seen queued was seen at its submission; otherwise
+// it started elapsed_s before its latest status was written).
 struct JobTimes {
   int64_t started_ms = 0, finished_ms = 0;
 };
@@ -79,6 +80,8 @@ JobTimes TimesOf(const service::Client& c, const transport::JobStatusMsg& s) {
     t.started_ms = last - static_cast<int64_t>(s.elapsed_s * 1000);
   }
   if (transport::IsTerminal(s.state)) t.finished_ms = last;
+  if (s.submitted_unix_ms > 0) t.started_ms = s.submitted_unix_ms;
+  if (s.finished_unix_ms > 0) t.finished_ms = s.finished_unix_ms;
   return t;
 }
 

@@ -80,8 +80,14 @@ std::string Model::StateJson(int64_t now_ns) const {
     const long long submitted_ms =
         seen_from_start ? v.first_status_ns / 1000000
                         : static_cast<long long>(v.first_status_ns / 1000000 - v.first_elapsed_s * 1000);
-    w.Field("submitted_ms", v.first_status_ns ? submitted_ms : 0LL).Field("submitted_exact", seen_from_start);
-    w.Field("finished_ms", static_cast<long long>(v.end_status_ns / 1000000));
+    // The coordinator's own record (kept in its store) wins; the estimate serves older senders.
+    if (s.submitted_unix_ms > 0) {
+      w.Field("submitted_ms", static_cast<long long>(s.submitted_unix_ms)).Field("submitted_exact", true);
+    } else {
+      w.Field("submitted_ms", v.first_status_ns ? submitted_ms : 0LL).Field("submitted_exact", seen_from_start);
+    }
+    w.Field("finished_ms", s.finished_unix_ms > 0 ? static_cast<long long>(s.finished_unix_ms)
+                                                   : static_cast<long long>(v.end_status_ns / 1000000));
     const int population = v.job ? v.job->optimizer.population : 0;
     w.Field("population", population);
     w.Key("history").BeginArray();

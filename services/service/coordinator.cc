@@ -11,6 +11,12 @@
 #include "store.pb.h"
 
 namespace service {
+namespace {
+int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
 
 using transport::JobState;
 
@@ -78,6 +84,8 @@ void Coordinator::Restore() {
       m.job_id = s.job_id;
       m.state = st;
       m.message = s.message;
+      m.submitted_unix_ms = s.created_unix_ms;
+      m.finished_unix_ms = s.updated_unix_ms;
       tuner::v1::JobRecord rec;
       if (!s.result.empty() && rec.ParseFromString(s.result)) {
         m.name = rec.name();
@@ -120,6 +128,7 @@ void Coordinator::Restore() {
       continue;
     }
     j->elapsed_before_s = s.elapsed_s;
+    j->submitted_unix_ms = s.created_unix_ms;
     j->state = JobState::kQueued;
     j->message = "resumed at generation " + std::to_string(j->opt->generation());
     spdlog::info("job {} resumed at generation {}", j->id, j->opt->generation());
@@ -145,6 +154,7 @@ void Coordinator::Reject(const std::string& id, const std::string& name, const s
   m.name = name;
   m.state = JobState::kRejected;
   m.message = why;
+  m.submitted_unix_ms = m.finished_unix_ms = NowUnixMs();
   status_.Write(m);
   writes_.Post([id, why](store::JobStore& s) { s.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0); });
 }
@@ -158,6 +168,7 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   j->id = m.job_id;
   j->client = m.client_id;
   j->spec_text = m.spec_text;
+  j->submitted_unix_ms = NowUnixMs();
   try {
     j->pb = jobspec::ParseJobText(m.spec_text, "job " + m.job_id);
     j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
@@ -198,6 +209,8 @@ void Coordinator::PublishStatus(Job& j) {
     m.algorithm = optim::AlgorithmName(j.job->optimizer.algorithm);
   }
   m.elapsed_s = Elapsed(j);
+  m.submitted_unix_ms = j.submitted_unix_ms;
+  m.finished_unix_ms = j.finished_unix_ms;
   m.evals_per_s = m.elapsed_s > 0 ? static_cast<double>(m.evaluations) / m.elapsed_s : 0;
   status_.Write(m);
 }
@@ -462,6 +475,7 @@ void Coordinator::CompleteGeneration(Job& j) {
 void Coordinator::Finish(Job& j, optim::StopReason reason) {
   j.batch_open = false;
   j.state = reason == optim::StopReason::kCancelled ? JobState::kCancelled : JobState::kDone;
+  j.finished_unix_ms = NowUnixMs();
   j.message = optim::StopReasonName(reason);
   // Drop what is still out; late replies will not find their requests.
   for (auto it = requests_.begin(); it != requests_.end();) {

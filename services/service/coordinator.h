@@ -70,6 +70,7 @@ class Coordinator {
     std::chrono::steady_clock::time_point last_status{};
     double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
     bool started_running = false;
+    int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
   };
   struct Request {
     uint64_t id = 0;

@@ -124,7 +124,8 @@ std::vector<StoredJob> JobStore::LoadAll() const {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<StoredJob> out;
   Statement s(db_, "SELECT job_id, client_id, spec_text, state, message, checkpoint, checkpoint_generation, result,"
-                   " elapsed_s FROM jobs ORDER BY rowid");
+                   " elapsed_s, CAST(strftime('%s', created) AS INTEGER), CAST(strftime('%s', updated) AS INTEGER)"
+                   " FROM jobs ORDER BY rowid");
   while (s.Step() == SQLITE_ROW) {
     StoredJob j;
     j.job_id = s.Column(0);
@@ -136,6 +137,8 @@ std::vector<StoredJob> JobStore::LoadAll() const {
     j.checkpoint_generation = s.ColumnInt(6);
     j.result = s.Column(7);
     j.elapsed_s = s.ColumnReal(8);
+    j.created_unix_ms = static_cast<int64_t>(s.ColumnReal(9)) * 1000;
+    j.updated_unix_ms = static_cast<int64_t>(s.ColumnReal(10)) * 1000;
     out.push_back(std::move(j));
   }
   for (StoredJob& j : out) {

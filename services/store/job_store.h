@@ -27,6 +27,7 @@ struct StoredJob {
   std::vector<std::string> generations;  // tuner.v1.GenerationRecord, up to the checkpoint
   std::string result;      // tuner.v1.JobRecord
   double elapsed_s = 0;
+  int64_t created_unix_ms = 0, updated_unix_ms = 0;  // when inserted, and last written
 };
 
 class JobStore {

@@ -128,6 +128,8 @@ struct Traits<JobStatusMsg> {
     c.best_f = m.best_f;
     c.elapsed_s = m.elapsed_s;
     c.evals_per_s = m.evals_per_s;
+    c.submitted_unix_ms = m.submitted_unix_ms;
+    c.finished_unix_ms = m.finished_unix_ms;
     c.algorithm = CStr(m.algorithm);
   }
   static JobStatusMsg FromC(const C& c) {
@@ -142,6 +144,8 @@ struct Traits<JobStatusMsg> {
     m.best_f = c.best_f;
     m.elapsed_s = c.elapsed_s;
     m.evals_per_s = c.evals_per_s;
+    m.submitted_unix_ms = c.submitted_unix_ms;
+    m.finished_unix_ms = c.finished_unix_ms;
     m.algorithm = Str(c.algorithm);
     return m;
   }

@@ -44,6 +44,7 @@ struct JobStatusMsg {
   uint64_t evaluations = 0;
   double best_f = 0, elapsed_s = 0, evals_per_s = 0;
   std::string algorithm;
+  int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // 0: not known / not finished
 };
 
 struct JobSpecMsg {

@@ -261,11 +261,13 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   auto w = sys.Worker("w");
   const std::string spec = harness::QuickJob(12, 14, 20, 6);
   std::string id;
+  int64_t submitted_ms = 0;
   {
     service::Client c(sys.domain());
     ASSERT_TRUE(c.Connect(20s));
     id = c.Submit(spec);
     ASSERT_TRUE(WaitForGeneration(c, id, 3));
+    submitted_ms = c.Status(id)->submitted_unix_ms;
     coord->Signal(SIGKILL);
     coord->Wait(10s);
   }
@@ -276,6 +278,12 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_EQ(r.state, JobState::kDone);
   ExpectSameAsReference(r, harness::Reference(spec));
   EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
+  // The submission time comes from the store, not from the restart (the store keeps seconds).
+  const auto st = c.Status(id);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_GT(submitted_ms, 0);
+  EXPECT_LE(std::llabs(st->submitted_unix_ms - submitted_ms), 1500) << st->submitted_unix_ms << " vs " << submitted_ms;
+  EXPECT_GE(st->finished_unix_ms, st->submitted_unix_ms);
 }
 
 TEST(Service, WatchingClientIsToldWhenTheCoordinatorIsLostAndWhenItIsBack) {

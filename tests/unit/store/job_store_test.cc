@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <filesystem>
 
 namespace store {
@@ -39,6 +41,14 @@ TEST(JobStore, RecordsCheckpointsAndResultsAcrossReopening) {
   EXPECT_DOUBLE_EQ(jobs[0].elapsed_s, 1.0);
   EXPECT_EQ(jobs[1].state, 4);
   EXPECT_EQ(jobs[1].message, "rejected: bad");
+  // Insertion and last-write times (whole seconds, UTC) survive reopening.
+  const int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                             std::chrono::system_clock::now().time_since_epoch()).count();
+  for (const auto& j : jobs) {
+    EXPECT_GT(j.created_unix_ms, now_ms - 120000) << j.job_id;
+    EXPECT_LE(j.created_unix_ms, now_ms) << j.job_id;
+    EXPECT_GE(j.updated_unix_ms, j.created_unix_ms) << j.job_id;
+  }
 }
 
 TEST(JobStore, WriteBehindKeepsOrderAndFlushes) {
