@@ -100,3 +100,6 @@ include(CPack)
 if(TUNER_BUILD_SERVICE)
   add_subdirectory(services/dashboard)
 endif()
+
+# The C reference implementation of the controller (deploy/controller-c).
+add_subdirectory(deploy/controller-c)

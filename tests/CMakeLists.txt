@@ -129,3 +129,6 @@ if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS dashboard)
   tuner_unit_test(dashboard_test unit/dashboard/model_test.cc)
 endif()
+
+set(TUNER_TEST_LIBS quadsim nlpid_cascade_c)
+tuner_unit_test(controller_c_test unit/controller_c/controller_c_test.cc)
