@@ -27,12 +27,12 @@ extern "C" {
  * on its rate, term 3 on its integral. (An exported header's nlpid_channel_params array has the
  * same order.) */
 enum {
-  NLPID_CH_X = 0,
-  NLPID_CH_Y = 1,
-  NLPID_CH_Z = 2,
-  NLPID_CH_PHI = 3,
-  NLPID_CH_THETA = 4,
-  NLPID_CH_PSI = 5
+  NLPID_CASCADE_CH_X = 0,
+  NLPID_CASCADE_CH_Y = 1,
+  NLPID_CASCADE_CH_Z = 2,
+  NLPID_CASCADE_CH_PHI = 3,
+  NLPID_CASCADE_CH_THETA = 4,
+  NLPID_CASCADE_CH_PSI = 5
 };
 
 typedef enum {
@@ -50,8 +50,8 @@ typedef struct {
   double tilt_max_rad;     /* clamp on phi_ref and theta_ref (default 0.5) */
   /* Per channel; 0 disables the integral, INFINITY disables the clamp (default 10). */
   double integral_max[NLPID_CASCADE_NUM_CHANNELS];
-  nlpid_anti_windup anti_windup;
   double dt_s; /* control period: the integrators' step (0 leaves them unchanged) */
+  nlpid_anti_windup anti_windup;
 } nlpid_cascade_config;
 
 typedef struct {
