@@ -44,7 +44,7 @@ Params DocumentedParams() {
 // some terms, where K = K_j1 + K_j2 / 2), K_j2 != 0 throughout.
 Params NonlinearParams() {
   Params p = DocumentedParams();
-  const double alpha[3] = {0.85, 1.15, 0.9};
+  const double alpha[3] = {1.1, 0.95, 1.05};
   const double mu[3] = {2.0, 0.5, 0.0};
   for (int c = 0; c < kNumChannels; ++c) {
     for (int j = 0; j < 3; ++j) {
@@ -183,7 +183,7 @@ Scenario MakeScenario(const Case& c, AntiWindup aw) {
     sc.name += "+noise+saturation";
     sc.noise = PaperNoise(11);
     sc.wind = PaperWindPulses();
-    sc.plant.rotor_speed_max = 700;  // hover is about 620 rad/s
+    sc.plant.rotor_speed_max = 680;  // hover is about 620 rad/s
     sc.controller.control_divider = 2;
   }
   sc.controller.anti_windup = aw;
