@@ -4,7 +4,8 @@
 # docs/data/. Usage:
 #   tests/bench/optim_experiments.sh [--threads N] [--seeds N] [--bin DIR] [--out DIR] EXPERIMENT...
 # EXPERIMENT: contraction | dgwoa-quad | dgwoa-bench | pso-quad | pso-bench | all
-# The quadcopter experiments run deploy/jobs/helical-dgwoa.textproto (or helical-pso) at 20 agents
+# The quadcopter experiments run tests/bench/jobs/helical-dgwoa-paper.textproto (or helical-pso-paper:
+# Case 1 with the paper's objective, the job they were measured on) at 20 agents
 # x 25 generations; the benchmark ones F1-F23 at 30 x 500 (Mirjalili et al. 2014's protocol).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -36,12 +37,12 @@ quad=(--problem quad --population 20 --generations 25 --threads "$threads" --fai
 for e in "${experiments[@]}"; do
   case "$e" in
     contraction)
-      run contraction-helical "${quad[@]}" --job "$root/deploy/jobs/helical-dgwoa.textproto" \
+      run contraction-helical "${quad[@]}" --job "$root/tests/bench/jobs/helical-dgwoa-paper.textproto" \
           --variant 'literal=contraction: "literal"' --variant 'guarded=contraction: "guarded"' \
           --variant 'guarded-no-warmup=contraction: "guarded" contraction_warmup: 0' \
           --variant 'off=contraction: "off"' ;;
     dgwoa-quad)
-      run dgwoa-readings-helical "${quad[@]}" --job "$root/deploy/jobs/helical-dgwoa.textproto" \
+      run dgwoa-readings-helical "${quad[@]}" --job "$root/tests/bench/jobs/helical-dgwoa-paper.textproto" \
           --variant 'log=dgwoa_schedule: "log"' --variant 'linear=dgwoa_schedule: "linear"' \
           --variant 'log-leader-mu=dgwoa_schedule: "log-leader-mu"' --variant 'fixed-weights=dgwoa_weights: "fixed"' ;;
     dgwoa-bench)
@@ -51,7 +52,7 @@ for e in "${experiments[@]}"; do
           --variant 'log-leader-mu=algorithm: "dgwoa" dgwoa_schedule: "log-leader-mu"' \
           --variant 'fixed-weights=algorithm: "dgwoa" dgwoa_weights: "fixed"' ;;
     pso-quad)
-      run pso-velocity-helical "${quad[@]}" --job "$root/deploy/jobs/helical-pso.textproto" \
+      run pso-velocity-helical "${quad[@]}" --job "$root/tests/bench/jobs/helical-pso-paper.textproto" \
           --variant 'absolute=pso_velocity_limit: "absolute"' --variant 'range=pso_velocity_limit: "range"' ;;
     pso-bench)
       run pso-velocity-f1-f23 --problem all \
