@@ -188,12 +188,12 @@ std::string SummaryCsv(const std::vector<Summary>& rows) {
 std::string SummaryMarkdown(const std::vector<Summary>& rows, double fail_above) {
   std::ostringstream os;
   const std::string above = std::isfinite(fail_above) ? "f > " + Num(fail_above, "%g") : "infeasible";
-  os << "| problem | algorithm | variant | runs | median | IQR (q1-q3) | best | worst | " << above
+  os << "| problem | algorithm | variant | runs | median | [q1, q3] | best | worst | " << above
      << " | vs | p MWU (Holm) | p Wilcoxon (Holm) | A12 |\n";
   os << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Summary& s : rows) {
     os << "| " << s.problem << " | " << s.algorithm << " | " << s.variant << " | " << s.runs << " | "
-       << Num(s.median, "%.4g") << " | " << Num(s.q1, "%.4g") << "-" << Num(s.q3, "%.4g") << " | "
+       << Num(s.median, "%.4g") << " | [" << Num(s.q1, "%.4g") << ", " << Num(s.q3, "%.4g") << "] | "
        << Num(s.best, "%.4g") << " | " << Num(s.worst, "%.4g") << " | " << s.above << " | ";
     if (s.reference) {
       os << "(reference) | | | |\n";
