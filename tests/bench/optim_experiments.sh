@@ -3,7 +3,8 @@
 # per-seed results (CSV), its comparison table (CSV and Markdown) and the console report to
 # docs/data/. Usage:
 #   tests/bench/optim_experiments.sh [--threads N] [--seeds N] [--bin DIR] [--out DIR] EXPERIMENT...
-# EXPERIMENT: contraction | dgwoa-quad | dgwoa-bench | pso-quad | pso-bench | all
+# EXPERIMENT: contraction | contraction-certificate | dgwoa-quad | dgwoa-bench | pso-quad |
+#             pso-bench | all
 # The quadcopter experiments run deploy/jobs/helical-dgwoa.textproto (or helical-pso) at 20 agents
 # x 25 generations; the benchmark ones F1-F23 at 30 x 500 (Mirjalili et al. 2014's protocol).
 set -euo pipefail
@@ -21,7 +22,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ ${#experiments[@]} -gt 0 ] || { echo "name an experiment (or all); see --help" >&2; exit 2; }
-[ "${experiments[0]}" = all ] && experiments=(contraction dgwoa-quad pso-quad dgwoa-bench pso-bench)
+[ "${experiments[0]}" = all ] && experiments=(contraction contraction-certificate dgwoa-quad pso-quad dgwoa-bench pso-bench)
 mkdir -p "$out"
 
 run() {  # run NAME TUNEBENCH-ARGS...
@@ -39,6 +40,11 @@ for e in "${experiments[@]}"; do
       run contraction-helical "${quad[@]}" --job "$root/deploy/jobs/helical-dgwoa.textproto" \
           --variant 'literal=contraction: "literal"' --variant 'guarded=contraction: "guarded"' \
           --variant 'guarded-no-warmup=contraction: "guarded" contraction_warmup: 0' \
+          --variant 'off=contraction: "off"' ;;
+    contraction-certificate)
+      run contraction-helical-certificate "${quad[@]}" \
+          --job "$root/tests/bench/jobs/helical-dgwoa-certificate.textproto" \
+          --variant 'literal=contraction: "literal"' --variant 'guarded=contraction: "guarded"' \
           --variant 'off=contraction: "off"' ;;
     dgwoa-quad)
       run dgwoa-readings-helical "${quad[@]}" --job "$root/deploy/jobs/helical-dgwoa.textproto" \
