@@ -215,8 +215,16 @@ std::vector<double> NiceTicks(double lo, double hi, int n) {
       break;
     }
   }
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) {
-    t.push_back(std::abs(v) < 1e-12 * step ? 0 : v);
+  // A step that leaves fewer than two labelled ticks in the range (a span just over n steps that
+  // straddles zero) says nothing about the scale: take the next finer nice step.
+  for (int refine = 0; refine < 3; ++refine) {
+    t.clear();
+    for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) {
+      t.push_back(std::abs(v) < 1e-12 * step ? 0 : v);
+    }
+    if (t.size() >= 2) break;
+    const double lead = step / std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    step *= lead >= 4.999 ? 0.4 : 0.5;  // 5 -> 2, 2 -> 1, 1 -> 0.5
   }
   return t;
 }

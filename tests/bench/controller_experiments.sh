@@ -102,13 +102,15 @@ for e in "${experiments[@]}"; do
           worst=0 diverged=0
           for h in helical-wind-noise square-wind-noise; do
             set +e
-            hf=$("$bin/quadsim" --scenario "$root/deploy/scenarios/$h.textproto" --params-file "$work/$kind-$s.params" \
-                --json | python3 -c "import json,sys;print(json.load(sys.stdin)['result']['f'])")
+            # quadsim exits 3 for a diverged run, which the JSON's status says too.
+            out=$("$bin/quadsim" --scenario "$root/deploy/scenarios/$h.textproto" --params-file "$work/$kind-$s.params" \
+                --json | python3 -c "import json,sys;r=json.load(sys.stdin)['result'];print(r['f'],r['status'])")
             rc=$?
             set -e
             [ $rc -ne 0 ] && { echo "quadsim failed on $h" >&2; exit 1; }
+            hf="${out% *}"
             worst=$(python3 -c "print(max($worst, $hf))")
-            python3 -c "import sys; sys.exit(0 if $hf < 1e5 else 1)" || diverged=$((diverged + 1))
+            [ "${out#* }" = OK ] || diverged=$((diverged + 1))
           done
           echo "$kind,$s,${f% *},${f#* },$worst,$diverged" >> "$rows"
           echo "$kind seed $s: tuned f ${f% *}, worst held-out f $worst" >&2

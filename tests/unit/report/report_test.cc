@@ -194,3 +194,21 @@ TEST(Export, RejectsBadInput) {
 }
 
 }  // namespace
+
+namespace report {
+namespace {
+
+// A span just over three steps that straddles zero (a tuned y response from -1.2 to 1.9) once got
+// a single tick at 0; every axis gets at least two labelled ticks.
+TEST(NiceTicks, AtLeastTwoTicksInTheRange) {
+  EXPECT_EQ(NiceTicks(-1.2, 1.9, 3), (std::vector<double>{-1, 0, 1}));
+  for (double hi : {0.3, 1.0, 1.9, 3.1, 7.7, 42.0}) {
+    const std::vector<double> t = NiceTicks(-hi * 0.6, hi, 3);
+    EXPECT_GE(t.size(), 2u) << hi;
+    for (double v : t) EXPECT_TRUE(v >= -hi * 0.6 - 1e-12 && v <= hi + 1e-12) << v;
+  }
+  EXPECT_EQ(NiceTicks(0, 100, 5), (std::vector<double>{0, 20, 40, 60, 80, 100}));
+}
+
+}  // namespace
+}  // namespace report
