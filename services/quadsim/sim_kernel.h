@@ -17,16 +17,6 @@
 namespace quadsim::impl {
 
 template <class T>
-QS_INLINE void SetLane(T& v, int lane, double x) {
-  if constexpr (detmath::Lane<T>::kWidth == 1) {
-    (void)lane;
-    v = x;
-  } else {
-    v[lane] = x;
-  }
-}
-
-template <class T>
 QS_INLINE double GetLane(const T& v, int lane) {
   if constexpr (detmath::Lane<T>::kWidth == 1) {
     (void)lane;

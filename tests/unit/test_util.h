@@ -1,8 +1,11 @@
 // Helpers shared by the unit tests.
 #pragma once
 
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace testutil {
 
@@ -15,6 +18,21 @@ std::string ErrorOf(F&& f) {
     return e.what();
   }
   return "";
+}
+
+// The numbers of a parameter file ('#' starts a comment), e.g. deploy/params/*.txt.
+inline std::vector<double> ReadParameterFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::vector<double> v;
+  std::string line;
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream ss(line);
+    double x;
+    while (ss >> x) v.push_back(x);
+  }
+  return v;
 }
 
 }  // namespace testutil

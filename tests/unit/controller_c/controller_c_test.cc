@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../test_util.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -27,17 +29,8 @@ namespace {
 constexpr double kTolerance = 1e-12;
 
 Params DocumentedParams() {
-  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
-  EXPECT_TRUE(in.good());
-  std::vector<double> v;
-  std::string line;
-  while (std::getline(in, line)) {
-    line = line.substr(0, line.find('#'));
-    std::istringstream ss(line);
-    double x;
-    while (ss >> x) v.push_back(x);
-  }
-  return TuningSpace::Preset("nlpid-gains").Expand(v);
+  return TuningSpace::Preset("nlpid-gains").Expand(
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
 }
 
 // The documented gains with every term made nonlinear: alpha != 1 and mu other than 1 (0 on

@@ -14,17 +14,8 @@ namespace {
 
 // The parameter set documented in the README (deploy/params/helical-nlpid-gains.txt).
 Params DocumentedParams() {
-  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
-  EXPECT_TRUE(in.good());
-  std::vector<double> v;
-  std::string line;
-  while (std::getline(in, line)) {
-    line = line.substr(0, line.find('#'));
-    std::istringstream ss(line);
-    double x;
-    while (ss >> x) v.push_back(x);
-  }
-  return TuningSpace::Preset("nlpid-gains").Expand(v);
+  return TuningSpace::Preset("nlpid-gains").Expand(
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
 }
 
 // Deliberately absurd: maximal gains with the wrong sign on the attitude rate terms.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../test_util.h"
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -36,16 +38,8 @@ Params CertifiedButUnstable() {
 Params TamePid() { return Linear({{{1, 1.5, 0.05}, {1, 1.5, 0.05}, {4, 4, 1}, {40, 10, 2}, {40, 10, 2}, {4, 3, 0.5}}}); }
 
 Params DocumentedParams() {
-  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
-  std::vector<double> v;
-  std::string line;
-  while (std::getline(in, line)) {
-    line = line.substr(0, line.find('#'));
-    std::istringstream ss(line);
-    double x;
-    while (ss >> x) v.push_back(x);
-  }
-  return TuningSpace::Preset("nlpid-gains").Expand(v);
+  return TuningSpace::Preset("nlpid-gains").Expand(
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
 }
 
 Scenario Hover() {

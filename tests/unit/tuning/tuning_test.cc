@@ -12,16 +12,8 @@ namespace tuning {
 namespace {
 
 quadsim::Params DocumentedParams() {
-  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
-  std::vector<double> v;
-  std::string line;
-  while (std::getline(in, line)) {
-    line = line.substr(0, line.find('#'));
-    std::istringstream ss(line);
-    double x;
-    while (ss >> x) v.push_back(x);
-  }
-  return quadsim::TuningSpace::Preset("nlpid-gains").Expand(v);
+  return quadsim::TuningSpace::Preset("nlpid-gains").Expand(
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
 }
 
 TuningJob Job(const std::string& extra) {
