@@ -121,7 +121,9 @@ TEST_F(TunectlCli, ProgressFitsTheTerminalAndIsPlainWithoutOne) {
   const auto lines = std::distance(std::sregex_iterator(plain.out.begin(), plain.out.end(), progress_line),
                                    std::sregex_iterator());
   EXPECT_GE(lines, 2) << plain.out;
-  EXPECT_LE(lines, 12) << plain.out;
+  // At most one line per 10 % (0 % to 100 %: 11), plus one at each change of state (queued,
+  // waiting, running, done: at most 4), however the generations fall between the lines.
+  EXPECT_LE(lines, 15) << plain.out;
 }
 
 TEST_F(TunectlCli, OptionsListsExportsAndExitCodes) {
