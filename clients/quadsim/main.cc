@@ -66,8 +66,9 @@ int main(int argc, char** argv) {
     if (!wind.empty()) pb.set_wind_preset(wind);
     if (!noise.empty()) pb.mutable_noise()->set_preset(noise);
     if (noise_seed >= 0) pb.mutable_noise()->set_seed(static_cast<uint64_t>(noise_seed));
-    if (t_final != 0) pb.set_t_final_s(t_final);
-    if (dt != 0) pb.set_dt_s(dt);
+    // Given is given: --dt 0 is refused by the scenario's validation, not ignored.
+    if (app.count("--t-final") > 0) pb.set_t_final_s(t_final);
+    if (app.count("--dt") > 0) pb.set_dt_s(dt);
     const quadsim::Scenario scenario = jobspec::ToScenario(pb, "scenario");
 
     if (params_text.empty() == params_file.empty()) {

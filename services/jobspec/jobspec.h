@@ -3,6 +3,7 @@
 // and the value (or the line and column of a syntax error).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -15,7 +16,11 @@ namespace jobspec {
 // syntax error or an unknown field.
 tuner::v1::JobSpec ParseJobText(const std::string& text, const std::string& origin);
 tuner::v1::Scenario ParseScenarioText(const std::string& text, const std::string& origin);
-std::string ReadFile(const std::string& path);
+// The limit on every file a tool reads (job, scenario and parameter files): 16 MiB.
+constexpr size_t kMaxInputFileBytes = size_t{16} << 20;
+// Reads a whole file; throws std::invalid_argument naming the file when it cannot be opened or is
+// larger than max_bytes.
+std::string ReadFile(const std::string& path, size_t max_bytes = kMaxInputFileBytes);
 
 // Applies the defaults of spec §2-6 and validates; `field` prefixes error messages.
 quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field);

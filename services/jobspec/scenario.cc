@@ -1,6 +1,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -108,12 +109,22 @@ tuner::v1::OptimizerSpec ParseOptimizerText(const std::string& text, const std::
   return ParseText<tuner::v1::OptimizerSpec>(text, origin);
 }
 
-std::string ReadFile(const std::string& path) {
+std::string ReadFile(const std::string& path, size_t max_bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument("cannot open file '" + path + "'");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  // Read at most one byte past the limit, so that a device or a pipe without end (/dev/zero)
+  // is refused instead of filling memory.
+  std::string out;
+  char buf[65536];
+  while (in && out.size() <= max_bytes) {
+    in.read(buf, static_cast<std::streamsize>(std::min(sizeof buf, max_bytes + 1 - out.size())));
+    out.append(buf, static_cast<size_t>(in.gcount()));
+  }
+  if (out.size() > max_bytes) {
+    throw std::invalid_argument("file '" + path + "' is larger than the limit for input files (" +
+                                std::to_string(max_bytes) + " bytes)");
+  }
+  return out;
 }
 
 quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field) {

@@ -1,6 +1,8 @@
 #include "report/report.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -131,16 +133,17 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
     std::istringstream tokens(line);
     std::string tok;
     while (tokens >> tok) {
-      size_t used = 0;
-      double v = 0;
-      try {
-        v = std::stod(tok, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != tok.size()) {
+      // strtod, not stod: stod calls a subnormal such as 1e-320 out of range, but it is a number.
+      errno = 0;
+      char* end = nullptr;
+      const double v = std::strtod(tok.c_str(), &end);
+      if (end != tok.c_str() + tok.size()) {
         throw std::invalid_argument(origin + ":" + std::to_string(line_no) + ": '" + tok +
                                     "' is not a number");
+      }
+      if (errno == ERANGE && std::isinf(v)) {
+        throw std::invalid_argument(origin + ":" + std::to_string(line_no) + ": '" + tok +
+                                    "' is out of the range of a double");
       }
       out.push_back(v);
     }

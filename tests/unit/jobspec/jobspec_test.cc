@@ -152,5 +152,18 @@ TEST(JobSpec, EveryExampleJobIsValid) {
   EXPECT_GE(scenarios, 2);
 }
 
+
+// Every file a tool reads has a size limit: a device without end is refused, not read forever.
+TEST(ReadFile, RefusesFilesAboveTheLimit) {
+  EXPECT_EQ(testutil::ErrorOf([] { ReadFile("/dev/zero"); }),
+            "file '/dev/zero' is larger than the limit for input files (16777216 bytes)");
+  EXPECT_EQ(testutil::ErrorOf([] { ReadFile(TUNER_SOURCE_DIR "/deploy/jobs/quick.textproto", 100); }),
+            std::string("file '") + TUNER_SOURCE_DIR "/deploy/jobs/quick.textproto' is larger than the limit for "
+            "input files (100 bytes)");
+  EXPECT_FALSE(ReadFile(TUNER_SOURCE_DIR "/deploy/jobs/quick.textproto").empty());
+  EXPECT_EQ(testutil::ErrorOf([] { ReadFile("/nonexistent/job.textproto"); }),
+            "cannot open file '/nonexistent/job.textproto'");
+}
+
 }  // namespace
 }  // namespace jobspec

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "report/export.h"
+#include "report/report.h"
 #include "report/plots.h"
 #include "report/svg_plot.h"
 
@@ -208,6 +209,32 @@ TEST(NiceTicks, AtLeastTwoTicksInTheRange) {
     for (double v : t) EXPECT_TRUE(v >= -hi * 0.6 - 1e-12 && v <= hi + 1e-12) << v;
   }
   EXPECT_EQ(NiceTicks(0, 100, 5), (std::vector<double>{0, 20, 40, 60, 80, 100}));
+}
+
+}  // namespace
+}  // namespace report
+
+namespace report {
+namespace {
+
+TEST(ParseNumberList, SubnormalsAreNumbersAndOverflowIsNamed) {
+  const std::vector<double> v = ParseNumberList("1e-320, 2.5\n-0", "p.txt");
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_GT(v[0], 0.0);
+  EXPECT_LT(v[0], 1e-300);
+  EXPECT_EQ(v[1], 2.5);
+  try {
+    ParseNumberList("1\n1e400", "p.txt");
+    FAIL() << "1e400 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "p.txt:2: '1e400' is out of the range of a double");
+  }
+  try {
+    ParseNumberList("1 x2", "p.txt");
+    FAIL() << "x2 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "p.txt:1: 'x2' is not a number");
+  }
 }
 
 }  // namespace
