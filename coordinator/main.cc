@@ -1,5 +1,6 @@
 // coordinator: runs tuning jobs and distributes their evaluations to workers over DDS.
 #include <CLI/CLI.hpp>
+#include <sys/stat.h>
 
 #include <thread>
 
@@ -18,6 +19,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-attempts", opt.max_attempts, "Lost requests before a candidate is scored as failed")
       ->capture_default_str()->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
+  // The store holds every job's text and result: only its owner reads it (0600, journals too).
+  umask(077);
   opt.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);

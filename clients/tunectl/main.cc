@@ -1,5 +1,9 @@
 // tunectl: the command-line client of the tuning service.
 #include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <cstring>
+#include <cerrno>
+#include <sys/stat.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -466,8 +470,16 @@ int main(int argc, char** argv) {
         std::random_device rd;
         dds.domain = 100 + rd() % 120;
       }
+      // The run's directory, store and logs are its user's alone (0700 / 0600), and the default
+      // directory has a name no one can guess or take first (mkdtemp).
+      umask(077);
       if (log_dir.empty()) {
-        log_dir = (std::filesystem::temp_directory_path() / ("tunectl-run-" + std::to_string(getpid()))).string();
+        std::string tmpl = (std::filesystem::temp_directory_path() / "tunectl-run-XXXXXX").string();
+        if (mkdtemp(tmpl.data()) == nullptr) {
+          throw std::runtime_error("cannot create a private directory in " +
+                                   std::filesystem::temp_directory_path().string() + ": " + std::strerror(errno));
+        }
+        log_dir = tmpl;
       }
       std::filesystem::create_directories(log_dir);
       if (store_path.empty()) store_path = log_dir + "/jobs.sqlite";

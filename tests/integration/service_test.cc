@@ -278,6 +278,10 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_EQ(r.state, JobState::kDone);
   ExpectSameAsReference(r, harness::Reference(spec));
   EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
+  // Only the coordinator's user may read the store (it holds every job's text and result).
+  const auto perms = std::filesystem::status(sys.store()).permissions();
+  EXPECT_EQ(perms & (std::filesystem::perms::group_all | std::filesystem::perms::others_all),
+            std::filesystem::perms::none);
   // The submission time comes from the store, not from the restart (the store keeps seconds).
   const auto st = c.Status(id);
   ASSERT_TRUE(st.has_value());
