@@ -10,25 +10,16 @@
 namespace report {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
-const char* kAxis[3] = {"x", "y", "z"};
-
-std::string Num(double v) {
+// Numbers in labels and legends: four significant digits.
+std::string Num4g(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4g", v);
   return buf;
 }
 
-std::string Esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
-  }
-  return o;
-}
+constexpr double kRadToDeg = 57.29577951308232;
+const char* kAxis[3] = {"x", "y", "z"};
+
 
 Chart Projection(const std::vector<quadsim::TraceRow>& trace, int a, int b, const std::string& title) {
   Series ref{"reference", {}, {}, true, 0}, pos{"flown", {}, {}, false, 1};
@@ -134,15 +125,15 @@ void Draw3d(std::ostringstream& o, const std::vector<quadsim::TraceRow>& trace, 
   // Ticks and labels on the front edges: x along y = lo, y along x = lo... the visible ones.
   for (double t : NiceTicks(lo[0], hi[0], 5)) {
     line(P(t, lo[1], lo[2]), P(t, lo[1] - 0.03 * scale[1], lo[2]), edge);
-    text(P(t, lo[1], lo[2]), 0, 16, Num(t), "middle");
+    text(P(t, lo[1], lo[2]), 0, 16, Num4g(t), "middle");
   }
   for (double t : NiceTicks(lo[1], hi[1], 5)) {
     line(P(lo[0], t, lo[2]), P(lo[0] - 0.03 * scale[0], t, lo[2]), edge);
-    text(P(lo[0], t, lo[2]), -4, 16, Num(t), "end");
+    text(P(lo[0], t, lo[2]), -4, 16, Num4g(t), "end");
   }
   for (double t : NiceTicks(lo[2], hi[2], 5)) {
     line(P(hi[0], lo[1], t), P(hi[0] + 0.02 * scale[0], lo[1] - 0.02 * scale[1], t), edge);
-    text(P(hi[0], lo[1], t), 10, 4, Num(t), "start");
+    text(P(hi[0], lo[1], t), 10, 4, Num4g(t), "start");
   }
   text(P(0.5 * (lo[0] + hi[0]), lo[1], lo[2]), 30, 36, "x [m]", "middle");
   text(P(lo[0], 0.5 * (lo[1] + hi[1]), lo[2]), -30, 36, "y [m]", "middle");
@@ -258,7 +249,7 @@ std::string TrackingErrorSvg(const std::vector<quadsim::TraceRow>& trace,
     c.series = {e};
     if (band[a] > 0 && !trace.empty()) {
       Band b;
-      b.name = "±" + Num(band[a]) + " m band";
+      b.name = "±" + Num4g(band[a]) + " m band";
       b.x = {trace.front().t, trace.back().t};
       b.lo = {-band[a], -band[a]};
       b.hi = {band[a], band[a]};
@@ -307,28 +298,28 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
   c_ft.x_label = "t [s]";
   c_ft.y_label = "f_t [N]";
   c_ft.series = {ft};
-  c_ft.hlines = {{"max 4bΩmax² " + Num(ft_max) + " N", ft_max},
-                 {"weight mg " + Num(plant.mass_kg * plant.gravity) + " N", plant.mass_kg * plant.gravity}};
+  c_ft.hlines = {{"max 4bΩmax² " + Num4g(ft_max) + " N", ft_max},
+                 {"weight mg " + Num4g(plant.mass_kg * plant.gravity) + " N", plant.mass_kg * plant.gravity}};
   Chart c_xy;
   c_xy.title = title + ": roll and pitch torques";
   c_xy.x_label = "t [s]";
   c_xy.y_label = "τ [N m]";
   c_xy.series = {tau[0], tau[1]};
-  c_xy.hlines = {{"±lbΩmax² " + Num(tau_xy_max) + " N m", tau_xy_max}, {"", -tau_xy_max}};
+  c_xy.hlines = {{"±lbΩmax² " + Num4g(tau_xy_max) + " N m", tau_xy_max}, {"", -tau_xy_max}};
   Chart c_z;
   c_z.title = title + ": yaw torque";
   c_z.x_label = "t [s]";
   c_z.y_label = "τz [N m]";
   c_z.series = {tau[2]};
-  c_z.hlines = {{"±2dΩmax² " + Num(tau_z_max) + " N m", tau_z_max}, {"", -tau_z_max}};
+  c_z.hlines = {{"±2dΩmax² " + Num4g(tau_z_max) + " N m", tau_z_max}, {"", -tau_z_max}};
   c_z.series[0].colour = 2;
   Chart c_r;
   c_r.title = title + ": rotor speeds";
   c_r.x_label = "t [s]";
   c_r.y_label = "Ω [rad/s]";
   c_r.series = {rotor[0], rotor[1], rotor[2], rotor[3]};
-  c_r.hlines = {{"Ωmax " + Num(plant.rotor_speed_max) + " rad/s", plant.rotor_speed_max},
-                {"hover " + Num(hover) + " rad/s", hover},
+  c_r.hlines = {{"Ωmax " + Num4g(plant.rotor_speed_max) + " rad/s", plant.rotor_speed_max},
+                {"hover " + Num4g(hover) + " rad/s", hover},
                 {"", 0.0}};
   // The torque limits dwarf the torques of a calm flight; say so instead of hiding the signal.
   for (Chart* c : {&c_xy, &c_z}) {
@@ -338,9 +329,9 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
     }
     const double limit = c->hlines.front().y;
     if (peak < 0.05 * limit) {
-      c->notes.push_back("limit ±" + Num(limit) + " N m");
+      c->notes.push_back("limit ±" + Num4g(limit) + " N m");
       c->notes.push_back("is off this scale");
-      c->notes.push_back("(peak " + Num(peak) + " N m)");
+      c->notes.push_back("(peak " + Num4g(peak) + " N m)");
       c->hlines.clear();
     }
   }

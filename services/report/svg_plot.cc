@@ -15,17 +15,6 @@ constexpr int kNumColours = sizeof kColours / sizeof kColours[0];
 
 const char* Colour(int index) { return kColours[((index % kNumColours) + kNumColours) % kNumColours]; }
 
-std::string Esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
-  }
-  return o;
-}
-
 std::string Num(double v) {
   char buf[32];
   if (std::abs(v) < 1e7 && std::abs(v) >= 1 && v == std::floor(v)) {
@@ -37,6 +26,8 @@ std::string Num(double v) {
   }
   return buf;
 }
+
+
 
 void RenderChart(std::ostringstream& o, const Chart& ch, int x0, int y0, int width, int chart_height) {
   const int left = 70, right = 190, top = 30, bottom = 45;
@@ -200,7 +191,20 @@ std::string Open(int width, int height) {
   return o.str();
 }
 
+
 }  // namespace
+
+std::string Esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else o += c;
+  }
+  return o;
+}
+
 
 std::vector<double> NiceTicks(double lo, double hi, int n) {
   std::vector<double> t;

@@ -47,6 +47,9 @@ std::string RenderSvg(const std::vector<Chart>& charts, int width = 960, int cha
 std::string RenderSvgGrid(const std::vector<Chart>& charts, int columns, int chart_width, int chart_height);
 void WriteTextFile(const std::string& path, const std::string& text);
 
+// Text for SVG with the markup characters escaped.
+std::string Esc(const std::string& s);
+
 // Up to about n "nice" tick values covering [lo, hi] (steps of 1, 2 or 5 times a power of ten).
 std::vector<double> NiceTicks(double lo, double hi, int n);
 
