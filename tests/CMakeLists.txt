@@ -22,7 +22,7 @@ tuner_unit_test(optim_test unit/optim/optimizer_test.cc)
 
 set(TUNER_TEST_LIBS jobspec)
 tuner_unit_test(jobspec_test unit/jobspec/jobspec_test.cc)
-tuner_unit_test(tuning_test unit/tuning/tuning_test.cc)
+tuner_unit_test(tuning_test unit/tuning/tuning_test.cc unit/tuning/fingerprint_test.cc)
 
 if(TUNER_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -232,6 +232,10 @@ int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& 
     w.Field("termination", r.reason).Field("has_best", r.has_best).Field("best_f", r.best_f);
     w.Field("evaluations", r.evaluations).Field("elapsed_s", r.elapsed_s);
     w.Field("tuning_preset", r.tuning_preset);
+    w.Field("failed_requests", r.failed_requests).Field("lost_requests", r.lost_requests);
+    w.Key("failures").BeginArray();
+    for (const auto& f : r.failures) w.Value(f);
+    w.EndArray();
     w.Key("best_parameters").BeginObject();
     for (size_t i = 0; i < r.best_x.size() && i < r.free_names.size(); ++i) w.Field(r.free_names[i], r.best_x[i]);
     w.EndObject();
@@ -255,6 +259,12 @@ int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& 
   std::printf("%llu evaluations in %.1f s (%.0f evals/s), %zu generations\n",
               static_cast<unsigned long long>(r.evaluations), r.elapsed_s,
               r.elapsed_s > 0 ? r.evaluations / r.elapsed_s : 0.0, r.history.size());
+  if (r.failed_requests > 0 || r.lost_requests > 0) {
+    std::printf("%llu requests could not be evaluated and were retried elsewhere, %llu were lost with their workers "
+                "and reassigned\n",
+                static_cast<unsigned long long>(r.failed_requests), static_cast<unsigned long long>(r.lost_requests));
+    for (const auto& f : r.failures) std::printf("  %s\n", f.c_str());
+  }
   if (!r.has_best) {
     std::printf("no candidate was evaluated\n");
     return 0;
@@ -465,10 +475,16 @@ int main(int argc, char** argv) {
       if (!resume_id.empty() && !std::filesystem::exists(store_path)) {
         throw std::invalid_argument("--store: '" + store_path + "' does not exist");
       }
-      // A private domain so that this run meets no other system on the machine.
-      if (app.get_option("--domain")->count() == 0) {
-        std::random_device rd;
+      // A world of its own, so that this run meets no other system on the machine: a discovery
+      // tag nobody else has (its children inherit it), and a domain of its own unless one is given
+      // with --domain or $TUNER_DOMAIN.
+      std::random_device rd;
+      if (app.get_option("--domain")->count() == 0 && std::getenv("TUNER_DOMAIN") == nullptr) {
         dds.domain = 100 + rd() % 120;
+      }
+      if (std::getenv("TUNER_DISCOVERY_TAG") == nullptr) {
+        const std::string tag = "run-" + std::to_string(getpid()) + "-" + std::to_string(rd());
+        ::setenv("TUNER_DISCOVERY_TAG", tag.c_str(), 1);
       }
       // The run's directory, store and logs are its user's alone (0700 / 0600), and the default
       // directory has a name no one can guess or take first (mkdtemp).
@@ -499,8 +515,9 @@ int main(int argc, char** argv) {
                                                "--threads", std::to_string(threads)}),
                                  log_dir + "/worker-" + std::to_string(i) + ".log"));
       }
-      std::fprintf(stderr, "started a coordinator and %d worker(s) on DDS domain %u (logs in %s)\n", workers,
-                   dds.domain, log_dir.c_str());
+      std::fprintf(stderr,
+                   "started a coordinator and %d worker(s) on DDS domain %u, discovery tag %s (logs in %s)\n",
+                   workers, dds.domain, std::getenv("TUNER_DISCOVERY_TAG"), log_dir.c_str());
       if (with_dashboard) {
         children.push_back(Spawn(with_profile({dir + "/dashboard", "--domain", domain, "--port",
                                                std::to_string(dashboard_port)}),
@@ -693,16 +710,19 @@ int main(int argc, char** argv) {
           w.BeginObject();
           w.Field("worker_id", id).Field("host", k.host).Field("threads", k.threads).Field("capacity", k.capacity);
           w.Field("busy", k.in_flight).Field("evaluated", k.evaluated);
+          w.Field("build", k.build).Field("compatible", k.compatible);
           w.EndObject();
         }
         w.EndArray();
         std::cout << w.str() << "\n";
         return kExitOk;
       }
-      std::printf("%-20s %-20s %8s %9s %6s %12s\n", "worker", "host", "threads", "capacity", "busy", "evaluated");
+      std::printf("%-20s %-20s %8s %9s %6s %12s  %s\n", "worker", "host", "threads", "capacity", "busy", "evaluated",
+                  "build");
       for (const auto& [id, w] : client.Workers()) {
-        std::printf("%-20s %-20s %8u %9u %6u %12llu\n", id.c_str(), w.host.c_str(), w.threads, w.capacity,
-                    w.in_flight, static_cast<unsigned long long>(w.evaluated));
+        std::printf("%-20s %-20s %8u %9u %6u %12llu  %s%s\n", id.c_str(), w.host.c_str(), w.threads, w.capacity,
+                    w.in_flight, static_cast<unsigned long long>(w.evaluated), w.build.c_str(),
+                    w.compatible ? "" : " (another build: gets no work)");
       }
       return kExitOk;
     }

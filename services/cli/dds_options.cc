@@ -28,14 +28,15 @@ void AddDdsOptions(CLI::App& app, DdsOptions* o) {
 }
 
 void ApplyDdsOptions(const DdsOptions& o) {
-  if (o.profile == "env") return;
   if (o.profile.empty()) {
     transport::ConfigureFromProfile(LoopbackProfileXml(), false);
   } else if (o.profile.find('<') != std::string::npos) {
     transport::ConfigureFromProfile(o.profile, true);
-  } else {
+  } else if (o.profile != "env") {
     transport::ConfigureFromProfile("file://" + o.profile, true);
   }
+  const char* tag = std::getenv("TUNER_DISCOVERY_TAG");
+  if (tag != nullptr && *tag != '\0') transport::AddDiscoveryTag(tag);
 }
 
 int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve) {

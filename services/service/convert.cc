@@ -9,44 +9,6 @@ namespace service {
 
 std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
 
-quadsim::Metrics ToMetrics(const transport::SimMetricsMsg& m) {
-  quadsim::Metrics q;
-  q.status = static_cast<quadsim::SimStatus>(m.status);
-  q.cause = static_cast<quadsim::DivergenceCause>(m.cause);
-  q.t_end_s = m.t_end_s;
-  q.itae = m.itae;
-  q.energy = m.energy;
-  q.opi = m.opi;
-  q.f = m.f;
-  q.fitness = m.fitness;
-  q.rms_error = m.rms_error;
-  q.max_error = m.max_error;
-  q.saturation_fraction = m.saturation_fraction;
-  q.max_overshoot_pct = m.max_overshoot_pct;
-  q.max_settling_s = m.max_settling_s;
-  q.peak_tilt_rad = m.peak_tilt_rad;
-  return q;
-}
-
-transport::SimMetricsMsg FromMetrics(const quadsim::Metrics& q) {
-  transport::SimMetricsMsg m;
-  m.status = static_cast<int32_t>(q.status);
-  m.cause = static_cast<int32_t>(q.cause);
-  m.t_end_s = q.t_end_s;
-  m.itae = q.itae;
-  m.energy = q.energy;
-  m.opi = q.opi;
-  m.f = q.f;
-  m.fitness = q.fitness;
-  m.rms_error = q.rms_error;
-  m.max_error = q.max_error;
-  m.saturation_fraction = q.saturation_fraction;
-  m.max_overshoot_pct = q.max_overshoot_pct;
-  m.max_settling_s = q.max_settling_s;
-  m.peak_tilt_rad = q.peak_tilt_rad;
-  return m;
-}
-
 tuner::v1::GenerationRecord ToRecord(const transport::GenerationRecordMsg& r) {
   tuner::v1::GenerationRecord g;
   g.set_generation(r.generation);
@@ -80,6 +42,9 @@ transport::JobResultMsg FromRecord(const tuner::v1::JobRecord& r) {
   for (const auto& g : r.history().record()) m.history.push_back(FromRecord(g));
   m.evaluations = r.evaluations();
   m.elapsed_s = r.elapsed_s();
+  m.failed_requests = r.failed_requests();
+  m.lost_requests = r.lost_requests();
+  m.failures.assign(r.failures().begin(), r.failures().end());
   return m;
 }
 

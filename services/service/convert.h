@@ -13,9 +13,6 @@ namespace service {
 // The partition in which a worker receives its requests.
 std::string WorkerPartition(const std::string& worker_id);
 
-quadsim::Metrics ToMetrics(const transport::SimMetricsMsg& m);
-transport::SimMetricsMsg FromMetrics(const quadsim::Metrics& m);
-
 tuner::v1::GenerationRecord ToRecord(const transport::GenerationRecordMsg& r);
 transport::GenerationRecordMsg FromRecord(const tuner::v1::GenerationRecord& r);
 transport::JobResultMsg FromRecord(const tuner::v1::JobRecord& r);

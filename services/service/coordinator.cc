@@ -9,6 +9,7 @@
 #include "report/report.h"
 #include "service/convert.h"
 #include "store.pb.h"
+#include "tuning/fingerprint.h"
 
 namespace service {
 namespace {
@@ -105,6 +106,7 @@ void Coordinator::Restore() {
     try {
       j->pb = jobspec::ParseJobText(s.spec_text, s.job_id);
       j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
+      j->fingerprint = tuning::JobFingerprint(*j->job);
       j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                   j->job->space.FreeUpper());
       if (!s.checkpoint.empty()) {
@@ -172,6 +174,7 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   try {
     j->pb = jobspec::ParseJobText(m.spec_text, "job " + m.job_id);
     j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
+    j->fingerprint = tuning::JobFingerprint(*j->job);
     j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                 j->job->space.FreeUpper());
   } catch (const std::exception& e) {
@@ -191,6 +194,7 @@ void Coordinator::PublishSpec(const Job& j) {
   transport::JobSpecMsg s;
   s.job_id = j.id;
   s.spec = j.pb.SerializeAsString();
+  s.fingerprint = j.fingerprint;
   specs_.Write(s);
 }
 
@@ -252,13 +256,19 @@ void Coordinator::HandleWorkers() {
         for (const auto& [rid, req] : requests_) {
           if (req.worker == id) lost.push_back(req);
         }
-        for (const Request& req : lost) LoseRequest(req, false);
+        for (const Request& req : lost) LoseRequest(req, true);
         it->second.participant = r.writer.participant;
+        it->second.hung = false;
       }
       if (it == workers_.end()) {
         WorkerRec w;
         w.info = r.data;
         w.participant = r.writer.participant;
+        w.compatible = r.data.build == tuning::BuildFingerprint();
+        if (!w.compatible) {
+          spdlog::warn("worker {} scores with build {}, this coordinator with {}: it gets no work", id,
+                       r.data.build.empty() ? "(none announced)" : r.data.build, tuning::BuildFingerprint());
+        }
         // Directed delivery: a publisher in the worker's own partition reaches only it.
         w.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
         spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host, r.data.threads,
@@ -266,6 +276,7 @@ void Coordinator::HandleWorkers() {
         workers_[id] = std::move(w);
       } else {
         it->second.info = r.data;
+        it->second.compatible = r.data.build == tuning::BuildFingerprint();
         if (r.data.capacity == 0 && !it->second.leaving) {
           it->second.leaving = true;
           spdlog::info("worker {} is shutting down", id);
@@ -288,6 +299,7 @@ void Coordinator::HandleWorkers() {
       if (req.worker == id) lost.push_back(req);
     }
     for (const Request& req : lost) LoseRequest(req, !clean);
+    for (auto& [jid, job] : jobs_) job->unable.erase(id);  // a worker that returns may be another build
     transport::WorkerStatusMsg gone;
     gone.worker_id = id;
     gone.host = it->second.info.host;
@@ -318,32 +330,42 @@ void Coordinator::PublishWorkers(bool force) {
     m.in_flight = static_cast<uint32_t>(w.in_flight);
     m.alive = true;
     m.evaluated = w.evaluated;
+    m.build = w.info.build;
+    m.compatible = w.compatible;
     worker_status_.Write(m);
   }
 }
 
-// A request that will not be answered: its candidates go back to pending (a lost request counts
-// as an attempt; a handed-back one does not).
-void Coordinator::LoseRequest(const Request& req, bool count_attempt) {
+// A request that will not be answered: its candidates go back to pending, to be sent to another
+// worker. Failures reported by workers and losses are counted per candidate, against separate
+// limits; past either the job fails, with the reason.
+void Coordinator::LoseRequest(const Request& req, bool count, bool failure, const std::string& why) {
   requests_.erase(req.id);
   auto wit = workers_.find(req.worker);
   if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
   auto jit = jobs_.find(req.job);
   if (jit == jobs_.end()) return;
   Job& j = *jit->second;
+  if (count) ++(failure ? j.failed_requests : j.lost_requests);
+  if (failure) ++j.failure_reasons[why];
   if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) return;
   for (uint32_t i : req.index) {
     Slot& s = j.slots[i];
     if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
     s.state = Slot::State::kPending;
-    if (count_attempt && ++s.attempts >= options_.max_attempts) ScoreFailed(j, i);
+    if (!count || !j.fail_reason.empty()) continue;
+    const std::string where = "candidate " + std::to_string(i) + " of generation " + std::to_string(req.generation + 1);
+    if (failure && ++s.attempts >= options_.max_attempts) {
+      j.fail_reason = where + " could not be evaluated on " + std::to_string(s.attempts) + " attempts; last: " + why;
+    } else if (!failure && ++s.losses >= options_.max_losses) {
+      j.fail_reason = where + " was lost " + std::to_string(s.losses) +
+                      " times with the workers evaluating it (they died, hung or left)";
+    }
   }
 }
 
-void Coordinator::ScoreFailed(Job& j, uint32_t i) {
-  j.slots[i].state = Slot::State::kDone;
-  j.evals[i] = optim::Evaluation{0, 1, optim::EvalStatus::kFailed};
-  ++j.done;
+bool Coordinator::Eligible(const WorkerRec& w, const Job& j) const {
+  return w.matched && w.compatible && !w.hung && !w.leaving && !j.unable.count(w.info.worker_id);
 }
 
 void Coordinator::CheckDeadlines() {
@@ -353,7 +375,14 @@ void Coordinator::CheckDeadlines() {
     if (now > req.deadline) late.push_back(req);
   }
   for (const Request& req : late) {
-    spdlog::warn("request {} to worker {} timed out; reassigning", req.id, req.worker);
+    // A worker that accepts work and does not answer is taken out of the rotation until it says
+    // something again; what it had goes to the others.
+    auto wit = workers_.find(req.worker);
+    if (wit != workers_.end() && !wit->second.hung) {
+      wit->second.hung = true;
+      spdlog::warn("worker {} did not answer request {} in time: no more work for it until it answers", req.worker,
+                   req.id);
+    }
     LoseRequest(req, true);
   }
 }
@@ -376,9 +405,28 @@ void Coordinator::HandleResults() {
       }
       continue;
     }
+    if (owner->second.hung) {
+      owner->second.hung = false;
+      spdlog::info("worker {} answers again", m.worker_id);
+    }
     const Request req = rit->second;
     if (m.status == transport::EvalStatusCode::kHandedBack) {
       LoseRequest(req, false);
+      continue;
+    }
+    auto jit = jobs_.find(req.job);
+    bool ok = m.status == transport::EvalStatusCode::kOk && m.index == req.index &&
+              m.scores.size() == req.index.size();
+    for (size_t k = 0; ok && k < m.scores.size(); ++k) {
+      ok = m.scores[k].status >= 0 && m.scores[k].status <= static_cast<int32_t>(optim::EvalStatus::kFailed);
+    }
+    if (!ok) {
+      const std::string why = m.status == transport::EvalStatusCode::kOk ? "malformed result" : m.error;
+      spdlog::warn("worker {} could not evaluate request {} of job {}: {}", m.worker_id, m.request_id, req.job, why);
+      // What a worker cannot do for a job (its spec is unusable there, a request it cannot read)
+      // it will not do on a retry: the job's work goes to the others.
+      if (jit != jobs_.end()) jit->second->unable[m.worker_id] = why;
+      LoseRequest(req, true, true, why);
       continue;
     }
     requests_.erase(rit);
@@ -387,34 +435,19 @@ void Coordinator::HandleResults() {
       wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
       wit->second.evaluated += req.index.size();
     }
-    auto jit = jobs_.find(req.job);
     if (jit == jobs_.end()) continue;
     Job& j = *jit->second;
-    if (m.status == transport::EvalStatusCode::kOk && !req.index.empty()) {
+    if (!req.index.empty()) {
       const double c = m.eval_seconds / static_cast<double>(req.index.size());
       j.cost_per_candidate_s = j.cost_per_candidate_s == 0 ? c : 0.8 * j.cost_per_candidate_s + 0.2 * c;
     }
     if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) continue;
-    const size_t n_scen = j.job->scenarios.size();
-    const bool ok = m.status == transport::EvalStatusCode::kOk && m.index == req.index &&
-                    m.metrics.size() == req.index.size() * n_scen;
-    if (!ok && m.status == transport::EvalStatusCode::kOk) {
-      spdlog::error("worker {} sent a malformed result for request {}", m.worker_id, m.request_id);
-    }
-    if (m.status == transport::EvalStatusCode::kFailed) {
-      spdlog::warn("worker {} failed request {}: {}", m.worker_id, m.request_id, m.error);
-    }
     for (size_t k = 0; k < req.index.size(); ++k) {
       const uint32_t i = req.index[k];
       Slot& s = j.slots[i];
       if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
-      if (!ok) {
-        ScoreFailed(j, i);
-        continue;
-      }
-      std::vector<quadsim::Metrics> per;
-      for (size_t sc = 0; sc < n_scen; ++sc) per.push_back(ToMetrics(m.metrics[k * n_scen + sc]));
-      j.evals[i] = tuning::CombineMetrics(*j.job, j.full[i], per);
+      const transport::CandidateScoreMsg& e = m.scores[k];
+      j.evals[i] = optim::Evaluation{e.f, e.violation, static_cast<optim::EvalStatus>(e.status)};
       s.state = Slot::State::kDone;
       ++j.done;
     }
@@ -425,8 +458,6 @@ void Coordinator::HandleResults() {
 
 void Coordinator::StartGeneration(Job& j) {
   j.batch = j.opt->Ask();
-  j.full.clear();
-  for (const auto& x : j.batch) j.full.push_back(j.job->space.Expand(x));
   j.slots.assign(j.batch.size(), Slot{});
   j.evals.assign(j.batch.size(), optim::Evaluation{});
   j.done = 0;
@@ -472,11 +503,22 @@ void Coordinator::CompleteGeneration(Job& j) {
   if (Clock::now() - j.last_status >= std::chrono::milliseconds(200)) PublishStatus(j);
 }
 
+void Coordinator::Fail(Job& j, const std::string& why) {
+  spdlog::error("job {} failed: {}", j.id, why);
+  j.fail_reason = why;
+  Finish(j, optim::StopReason::kNone);
+}
+
+// Ends a job: `reason` says why the optimiser stopped, or kNone with fail_reason set for a job
+// that could not go on. The result of a failed job keeps the best of its completed generations
+// (every one of them scored in full), under state "failed".
 void Coordinator::Finish(Job& j, optim::StopReason reason) {
   j.batch_open = false;
-  j.state = reason == optim::StopReason::kCancelled ? JobState::kCancelled : JobState::kDone;
+  const bool failed = !j.fail_reason.empty();
+  j.state = failed ? JobState::kFailed
+                   : reason == optim::StopReason::kCancelled ? JobState::kCancelled : JobState::kDone;
   j.finished_unix_ms = NowUnixMs();
-  j.message = optim::StopReasonName(reason);
+  j.message = failed ? j.fail_reason : optim::StopReasonName(reason);
   // Drop what is still out; late replies will not find their requests.
   for (auto it = requests_.begin(); it != requests_.end();) {
     if (it->second.job == j.id) {
@@ -490,7 +532,10 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
   rec.set_name(j.job->name);
-  rec.set_reason(optim::StopReasonName(reason));
+  rec.set_reason(j.message);
+  rec.set_failed_requests(j.failed_requests);
+  rec.set_lost_requests(j.lost_requests);
+  for (const auto& [why, n] : j.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
   rec.set_state(static_cast<int>(j.state));
   rec.set_tuning_preset(j.job->space.preset());
   for (const auto& n : j.job->space.FreeNames()) rec.add_free_names(n);
@@ -516,7 +561,6 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   specs_.Dispose(key);
   // A finished job keeps its summary; its generation buffers go, and it leaves the dispatch rotation.
   j.batch.clear();
-  j.full.clear();
   j.slots.clear();
   j.evals.clear();
   job_order_.erase(std::remove(job_order_.begin(), job_order_.end(), j.id), job_order_.end());
@@ -528,12 +572,14 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
 }
 
 void Coordinator::AdvanceJobs() {
-  bool any_worker = false;
-  for (const auto& [id, w] : workers_) any_worker = any_worker || w.matched;
   const std::vector<std::string> order = job_order_;  // Finish() removes jobs from the rotation
   for (const std::string& id : order) {
     Job& j = *jobs_[id];
     if (transport::IsTerminal(j.state)) continue;
+    if (!j.fail_reason.empty()) {
+      Fail(j, j.fail_reason);
+      continue;
+    }
     if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);
     if (!j.batch_open) {
       optim::Termination term = j.job->termination;
@@ -549,15 +595,39 @@ void Coordinator::AdvanceJobs() {
       Finish(j, optim::StopReason::kCancelled);
       continue;
     }
-    const JobState want = any_worker ? JobState::kRunning : JobState::kWaitingForWorkers;
-    if (j.state != want) {
+    // Which workers could take this job's work: reachable, of this build, not unable to do it.
+    int reachable = 0, other_build = 0, eligible = 0;
+    for (const auto& [wid, w] : workers_) {
+      if (!w.matched || w.leaving) continue;
+      ++reachable;
+      if (!w.compatible) {
+        ++other_build;
+      } else if (!j.unable.count(wid)) {
+        ++eligible;
+      }
+    }
+    if (eligible == 0 && !j.unable.empty() && reachable == other_build + static_cast<int>(j.unable.size())) {
+      // Every worker of this build has tried and said it cannot evaluate this job.
+      const auto& [wid, why] = *j.unable.begin();
+      Fail(j, "no worker can evaluate this job (" + std::to_string(j.unable.size()) + " tried; " + wid + ": " + why + ")");
+      continue;
+    }
+    const JobState want = eligible > 0 ? JobState::kRunning : JobState::kWaitingForWorkers;
+    std::string waiting;
+    if (want == JobState::kWaitingForWorkers) {
+      waiting = other_build > 0 ? "no compatible worker: " + std::to_string(other_build) +
+                                      " worker(s) score with another build (this coordinator's is " +
+                                      tuning::BuildFingerprint() + ")"
+                                : "no live worker; waiting for one to join";
+    }
+    if (j.state != want || (want == JobState::kWaitingForWorkers && j.message != waiting)) {
       j.state = want;
       if (want == JobState::kRunning && !j.started_running) {
         j.started_running = true;
         j.started = Clock::now();
       }
       if (want == JobState::kRunning && j.message.rfind("resumed", 0) != 0) j.message.clear();
-      if (want == JobState::kWaitingForWorkers) j.message = "no live worker; waiting for one to join";
+      if (want == JobState::kWaitingForWorkers) j.message = waiting;
       writes_.Post([id = j.id, state = static_cast<int>(j.state), msg = j.message](store::JobStore& s) {
         s.SetState(id, state, msg);
       });
@@ -567,69 +637,69 @@ void Coordinator::AdvanceJobs() {
 }
 
 // Round-robin over the jobs with pending candidates, one request at a time, into whichever
-// live worker has the most free capacity: every running job gets a share of every worker.
+// eligible worker has the most free capacity: every running job gets a share of every worker.
 void Coordinator::Dispatch() {
   for (;;) {
-    int free_threads = 0;
-    for (const auto& [id, w] : workers_) {
-      if (!w.matched) continue;
-      const int free = static_cast<int>(w.info.capacity) - w.in_flight;
-      if (free > 0) free_threads += static_cast<int>(std::min<uint32_t>(w.info.threads, static_cast<uint32_t>(free)));
-    }
-    if (free_threads == 0 || job_order_.empty()) return;
+    if (job_order_.empty()) return;
     Job* job = nullptr;
-    for (size_t k = 0; k < job_order_.size(); ++k) {
+    WorkerRec* target = nullptr;
+    size_t n = 0;
+    for (size_t k = 0; k < job_order_.size() && !job; ++k) {
       Job& j = *jobs_[job_order_[(rr_next_ + k) % job_order_.size()]];
-      if (transport::IsTerminal(j.state) || !j.batch_open) continue;
-      bool pending = false;
-      for (const Slot& s : j.slots) pending = pending || s.state == Slot::State::kPending;
-      if (!pending) continue;
+      if (transport::IsTerminal(j.state) || !j.batch_open || !j.fail_reason.empty()) continue;
+      size_t pending = 0;
+      for (const Slot& s : j.slots) pending += s.state == Slot::State::kPending ? 1 : 0;
+      if (pending == 0) continue;
+      int free_threads = 0;
+      for (const auto& [id, w] : workers_) {
+        if (!Eligible(w, j)) continue;
+        const int free = static_cast<int>(w.info.capacity) - w.in_flight;
+        if (free > 0) free_threads += static_cast<int>(std::min<uint32_t>(w.info.threads, static_cast<uint32_t>(free)));
+      }
+      if (free_threads == 0) continue;
+      // Request size: spread the generation over the free threads, but keep each request near
+      // kRequestSeconds of work once the cost is known, so that fast workers take more of a
+      // generation than slow ones; always a multiple of the simulation's four lanes.
+      constexpr double kRequestSeconds = 0.02;
+      const size_t spread = static_cast<size_t>(free_threads);
+      size_t size = (pending + spread - 1) / spread;
+      if (j.cost_per_candidate_s > 0) {
+        size = std::min(size, static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)));
+      } else if (j.opt->generation() == 0) {
+        size = std::min<size_t>(size, 4);  // measure the cost on small requests first
+      }
+      size = (size + 3) / 4 * 4;
+      if (j.job->batch_size > 0) size = static_cast<size_t>(j.job->batch_size);
+      size = std::min(size, pending);
+      // Queueing a second request behind a running one only pays when requests are short (it
+      // hides the round trip); long ones wait at the coordinator, so that whichever worker frees
+      // a thread first takes the next one and no worker sits idle at the end of a generation.
+      const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= 0.005;
+      int best_free = 0;
+      for (auto& [id, w] : workers_) {
+        if (!Eligible(w, j)) continue;
+        const int limit = long_requests ? static_cast<int>(std::min(w.info.threads, w.info.capacity))
+                                        : static_cast<int>(w.info.capacity);
+        const int free = limit - w.in_flight;
+        if (free > best_free) {
+          best_free = free;
+          target = &w;
+        }
+      }
+      if (!target) continue;
       job = &j;
+      n = size;
       rr_next_ = (rr_next_ + k + 1) % job_order_.size();
-      break;
     }
     if (!job) return;
-    std::vector<uint32_t> pending;
-    for (uint32_t i = 0; i < job->slots.size(); ++i) {
-      if (job->slots[i].state == Slot::State::kPending) pending.push_back(i);
-    }
-    // Request size: spread the generation over the free threads, but keep each request near
-    // kRequestSeconds of work once the cost is known, so that fast workers take more of a
-    // generation than slow ones; always a multiple of the simulation's four lanes.
-    constexpr double kRequestSeconds = 0.02;
-    const size_t spread = static_cast<size_t>(std::max(1, free_threads));
-    size_t n = (pending.size() + spread - 1) / spread;
-    if (job->cost_per_candidate_s > 0) {
-      n = std::min(n, static_cast<size_t>(std::max(1.0, kRequestSeconds / job->cost_per_candidate_s)));
-    } else if (job->opt->generation() == 0) {
-      n = std::min<size_t>(n, 4);  // measure the cost on small requests first
-    }
-    n = (n + 3) / 4 * 4;
-    if (job->job->batch_size > 0) n = static_cast<size_t>(job->job->batch_size);
-    n = std::min(n, pending.size());
-    // Queueing a second request behind a running one only pays when requests are short (it hides
-    // the round trip); long ones wait at the coordinator, so that whichever worker frees a thread
-    // first takes the next one and no worker sits idle at the end of a generation.
-    const bool long_requests = job->cost_per_candidate_s * static_cast<double>(n) >= 0.005;
-    WorkerRec* target = nullptr;
-    int best_free = 0;
-    for (auto& [id, w] : workers_) {
-      if (!w.matched) continue;
-      const int limit = long_requests ? static_cast<int>(std::min(w.info.threads, w.info.capacity))
-                                      : static_cast<int>(w.info.capacity);
-      const int free = limit - w.in_flight;
-      if (free > best_free) {
-        best_free = free;
-        target = &w;
-      }
-    }
-    if (!target) return;
     Request req;
     req.id = next_request_++;
     req.job = job->id;
     req.worker = target->info.worker_id;
     req.generation = static_cast<uint32_t>(job->opt->generation());
-    req.index.assign(pending.begin(), pending.begin() + static_cast<long>(n));
+    for (uint32_t i = 0; i < job->slots.size() && req.index.size() < n; ++i) {
+      if (job->slots[i].state == Slot::State::kPending) req.index.push_back(i);
+    }
     req.deadline = Clock::now() + options_.request_timeout;
     transport::EvalRequestMsg msg;
     msg.worker_id = req.worker;
@@ -642,8 +712,8 @@ void Coordinator::Dispatch() {
       Slot& s = job->slots[i];
       s.state = Slot::State::kAssigned;
       s.request = req.id;
-      attempt = std::max(attempt, s.attempts);
-      msg.params.insert(msg.params.end(), job->full[i].begin(), job->full[i].end());
+      attempt = std::max(attempt, s.attempts + s.losses);
+      msg.x.insert(msg.x.end(), job->batch[i].begin(), job->batch[i].end());
     }
     msg.attempt = static_cast<uint32_t>(attempt);
     try {

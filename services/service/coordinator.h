@@ -32,7 +32,13 @@ struct CoordinatorOptions {
   // A request not answered by then is given to another worker (the lease normally notices a
   // dead worker much sooner).
   std::chrono::milliseconds request_timeout{60000};
-  int max_attempts = 3;  // a candidate is scored as failed after this many lost requests
+  // A candidate that workers report they could not evaluate is retried on another worker; after
+  // this many such failures the job ends "failed" (never "done" with a made-up score).
+  int max_attempts = 3;
+  // A candidate whose requests are lost this often (their workers died, hung or left without
+  // answering) also fails the job: it may be what brings workers down. A lost request is not
+  // held against the candidate below this limit, so faults do not change a job's result.
+  int max_losses = 10;
   std::chrono::milliseconds tick{20};
 };
 
@@ -47,7 +53,8 @@ class Coordinator {
   using Clock = std::chrono::steady_clock;
   struct Slot {
     enum class State { kPending, kAssigned, kDone } state = State::kPending;
-    int attempts = 0;
+    int attempts = 0;  // failures reported by workers
+    int losses = 0;    // requests lost with their worker
     uint64_t request = 0;
   };
   struct Job {
@@ -58,8 +65,8 @@ class Coordinator {
     transport::JobState state = transport::JobState::kQueued;
     std::string message;
     bool batch_open = false;
+    std::string fingerprint;  // tuning::JobFingerprint of the resolved job
     std::vector<optim::Vector> batch;
-    std::vector<quadsim::Params> full;
     std::vector<Slot> slots;
     std::vector<optim::Evaluation> evals;
     int done = 0;
@@ -70,6 +77,11 @@ class Coordinator {
     std::chrono::steady_clock::time_point last_status{};
     double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
     bool started_running = false;
+    // Workers that reported they cannot evaluate this job, and why (they get none of its work).
+    std::map<std::string, std::string> unable;
+    uint64_t failed_requests = 0, lost_requests = 0;
+    std::map<std::string, uint64_t> failure_reasons;  // reason -> how often
+    std::string fail_reason;                           // set: the job ends "failed" with it
     int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
   };
   struct Request {
@@ -84,7 +96,9 @@ class Coordinator {
     std::string participant;  // the DDS participant that announced it: only it may answer for it
     std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
     bool matched = false;
-    bool leaving = false;  // announced capacity 0: a clean shutdown is under way
+    bool leaving = false;     // announced capacity 0: a clean shutdown is under way
+    bool compatible = false;  // announces the coordinator's scoring build
+    bool hung = false;        // let a request time out; sent nothing until it answers again
     int in_flight = 0;
     uint64_t evaluated = 0;
   };
@@ -107,8 +121,12 @@ class Coordinator {
   void StartGeneration(Job& j);
   void CompleteGeneration(Job& j);
   void Finish(Job& j, optim::StopReason reason);
-  void LoseRequest(const Request& r, bool count_attempt);
-  void ScoreFailed(Job& j, uint32_t index);
+  void Fail(Job& j, const std::string& why);
+  // Puts a request's candidates back to pending. `failure`: the worker said it could not evaluate
+  // them (counts as an attempt); otherwise the request was lost with its worker (counts as a
+  // loss) or handed back (`count` false: counts as nothing).
+  void LoseRequest(const Request& r, bool count, bool failure = false, const std::string& why = "");
+  bool Eligible(const WorkerRec& w, const Job& j) const;
   void PublishStatus(Job& j);
   void PublishSpec(const Job& j);
   double Elapsed(const Job& j) const;

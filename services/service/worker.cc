@@ -7,6 +7,7 @@
 
 #include "jobspec/jobspec.h"
 #include "service/convert.h"
+#include "tuning/fingerprint.h"
 
 namespace service {
 namespace {
@@ -66,6 +67,7 @@ void Worker::Run(const std::atomic<bool>& stop) {
   me.pid = static_cast<int32_t>(getpid());
   me.threads = static_cast<uint32_t>(options_.threads);
   me.capacity = static_cast<uint32_t>(options_.capacity);
+  me.build = options_.pretend_build.empty() ? tuning::BuildFingerprint() : options_.pretend_build;
   info_.Write(me);
   spdlog::info("worker {} ready: {} threads, capacity {}", me.worker_id, me.threads, me.capacity);
   while (!stop.load()) {
@@ -105,11 +107,16 @@ void Worker::HandleSpecs() {
     tuner::v1::JobSpec pb;
     try {
       if (!pb.ParseFromString(r.data.spec)) throw std::invalid_argument("specification bytes do not parse");
-      auto entry = std::make_shared<JobEntry>();
-      entry->job = jobspec::ToTuningJob(pb);
-      for (const auto& s : entry->job.scenarios) entry->prepared.push_back(quadsim::Prepare(s));
-      jobs_[id] = std::move(entry);
-      spdlog::info("learned job {} ({} scenarios)", id, jobs_[id]->job.scenarios.size());
+      tuning::TuningJob job = jobspec::ToTuningJob(pb);
+      // The coordinator resolved the same bytes; if this build resolves them to another job (other
+      // defaults, another objective), its scores would not be the ones the job is defined by.
+      const std::string fp = tuning::JobFingerprint(job);
+      if (fp != r.data.fingerprint) {
+        throw std::invalid_argument("this worker resolves the job to fingerprint " + fp + ", the coordinator to " +
+                                    r.data.fingerprint + ": another build");
+      }
+      jobs_[id] = std::make_shared<const JobEntry>(std::move(job));
+      spdlog::info("learned job {} ({} scenarios)", id, jobs_[id]->job().scenarios.size());
     } catch (const std::exception& e) {
       rejected_specs_[id] = e.what();
       spdlog::error("job {}: unusable specification: {}", id, e.what());
@@ -172,23 +179,21 @@ void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<cons
   const auto t0 = std::chrono::steady_clock::now();
   transport::EvalResultMsg m = ReplyTo(req, transport::EvalStatusCode::kOk);
   try {
-    if (req.params.size() != req.index.size() * quadsim::kNumParams) {
-      throw std::invalid_argument("request carries " + std::to_string(req.params.size()) + " parameters for " +
-                                  std::to_string(req.index.size()) + " candidates");
+    const size_t dim = static_cast<size_t>(job->Dim());
+    if (req.x.size() != req.index.size() * dim) {
+      throw std::invalid_argument("request carries " + std::to_string(req.x.size()) + " values for " +
+                                  std::to_string(req.index.size()) + " candidates of " + std::to_string(dim) +
+                                  " free parameters");
     }
-    std::vector<quadsim::Params> params(req.index.size());
-    for (size_t i = 0; i < params.size(); ++i) {
-      std::copy(req.params.begin() + static_cast<long>(i * quadsim::kNumParams),
-                req.params.begin() + static_cast<long>((i + 1) * quadsim::kNumParams), params[i].begin());
+    std::vector<optim::Vector> xs(req.index.size());
+    for (size_t i = 0; i < xs.size(); ++i) {
+      xs[i].assign(req.x.begin() + static_cast<long>(i * dim), req.x.begin() + static_cast<long>((i + 1) * dim));
     }
-    const size_t n_scen = job->prepared.size();
-    m.metrics.resize(params.size() * n_scen);
-    for (size_t s = 0; s < n_scen; ++s) {
-      const std::vector<quadsim::Metrics> r = quadsim::EvaluateBatch(*job->prepared[s], params);
-      for (size_t i = 0; i < r.size(); ++i) m.metrics[i * n_scen + s] = FromMetrics(r[i]);
+    for (const optim::Evaluation& e : job->EvaluateBatch(xs)) {
+      m.scores.push_back({e.f, e.violation, static_cast<int32_t>(e.status)});
     }
   } catch (const std::exception& e) {
-    m.metrics.clear();
+    m.scores.clear();
     m.status = transport::EvalStatusCode::kFailed;
     m.error = e.what();
   }

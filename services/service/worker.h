@@ -1,6 +1,7 @@
-// A worker: advertises itself, learns job specifications (including those published before it
-// started), evaluates the requests sent to its partition on a pool of threads through the
-// simulation's batch entry point, and replies with the metrics and their timing.
+// A worker: advertises itself and the fingerprint of its scoring build, learns job
+// specifications (including those published before it started), scores the requests sent to its
+// partition on a pool of threads through tuning::TuningProblem::EvaluateBatch (the function the
+// in-process runner calls), and replies with each candidate's score and the request's timing.
 #pragma once
 
 #include <atomic>
@@ -15,7 +16,6 @@
 #include <thread>
 #include <vector>
 
-#include "quadsim/evaluate.h"
 #include "transport/bus.h"
 #include "tuning/tuning_problem.h"
 
@@ -28,6 +28,9 @@ struct WorkerOptions {
   int capacity = 0;       // concurrent requests accepted; default 2 x threads
   // How long a request may wait for its job's specification to arrive.
   std::chrono::milliseconds spec_wait{10000};
+  // Announced instead of tuning::BuildFingerprint(), to see how a coordinator treats a worker of
+  // another build (tests only; the worker still scores with its own code).
+  std::string pretend_build;
 };
 
 class Worker {
@@ -39,10 +42,7 @@ class Worker {
   const std::string& id() const { return options_.worker_id; }
 
  private:
-  struct JobEntry {
-    tuning::TuningJob job;
-    std::vector<std::shared_ptr<const quadsim::PreparedScenario>> prepared;
-  };
+  using JobEntry = tuning::TuningProblem;
   struct Pending {
     transport::EvalRequestMsg req;
     std::chrono::steady_clock::time_point arrived;

@@ -2,6 +2,7 @@
 
 #include <dds/dds.h>
 
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -164,11 +165,13 @@ struct Traits<JobSpecMsg> {
     c.job_id = CStr(m.job_id);
     s.bytes.assign(m.spec.begin(), m.spec.end());
     PutSeq(c.spec, s.bytes);
+    c.fingerprint = CStr(m.fingerprint);
   }
   static JobSpecMsg FromC(const C& c) {
     JobSpecMsg m;
     m.job_id = Str(c.job_id);
     if (c.spec._buffer) m.spec.assign(reinterpret_cast<const char*>(c.spec._buffer), c.spec._length);
+    m.fingerprint = Str(c.fingerprint);
     return m;
   }
 };
@@ -187,7 +190,7 @@ struct Traits<EvalRequestMsg> {
     c.generation = m.generation;
     c.attempt = m.attempt;
     PutSeq(c.index, m.index);
-    PutSeq(c.params, m.params);
+    PutSeq(c.x, m.x);
   }
   static EvalRequestMsg FromC(const C& c) {
     EvalRequestMsg m;
@@ -197,7 +200,7 @@ struct Traits<EvalRequestMsg> {
     m.generation = c.generation;
     m.attempt = c.attempt;
     m.index = GetSeq<uint32_t>(c.index);
-    m.params = GetSeq<double>(c.params);
+    m.x = GetSeq<double>(c.x);
     return m;
   }
 };
@@ -209,7 +212,7 @@ struct Traits<EvalResultMsg> {
   static constexpr Kind kKind = Kind::kStream;
   static const dds_topic_descriptor_t* Desc() { return &tuner_EvalResult_desc; }
   struct Scratch {
-    std::vector<tuner_SimMetrics> metrics;
+    std::vector<tuner_CandidateScore> scores;
   };
   static void ToC(const EvalResultMsg& m, C& c, Scratch& s) {
     c.worker_id = CStr(m.worker_id);
@@ -219,26 +222,9 @@ struct Traits<EvalResultMsg> {
     c.status = static_cast<int32_t>(m.status);
     c.error = CStr(m.error);
     PutSeq(c.index, m.index);
-    s.metrics.resize(m.metrics.size());
-    for (size_t i = 0; i < m.metrics.size(); ++i) {
-      const SimMetricsMsg& a = m.metrics[i];
-      tuner_SimMetrics& b = s.metrics[i];
-      b.status = a.status;
-      b.cause = a.cause;
-      b.t_end_s = a.t_end_s;
-      std::memcpy(b.itae, a.itae.data(), sizeof b.itae);
-      b.energy = a.energy;
-      b.opi = a.opi;
-      b.f = a.f;
-      b.fitness = a.fitness;
-      std::memcpy(b.rms_error, a.rms_error.data(), sizeof b.rms_error);
-      std::memcpy(b.max_error, a.max_error.data(), sizeof b.max_error);
-      b.saturation_fraction = a.saturation_fraction;
-      b.max_overshoot_pct = a.max_overshoot_pct;
-      b.max_settling_s = a.max_settling_s;
-      b.peak_tilt_rad = a.peak_tilt_rad;
-    }
-    PutSeq(c.metrics, s.metrics);
+    s.scores.resize(m.scores.size());
+    for (size_t i = 0; i < m.scores.size(); ++i) s.scores[i] = {m.scores[i].f, m.scores[i].violation, m.scores[i].status};
+    PutSeq(c.scores, s.scores);
     c.eval_seconds = m.eval_seconds;
   }
   static EvalResultMsg FromC(const C& c) {
@@ -250,24 +236,9 @@ struct Traits<EvalResultMsg> {
     m.status = static_cast<EvalStatusCode>(c.status);
     m.error = Str(c.error);
     m.index = GetSeq<uint32_t>(c.index);
-    for (uint32_t i = 0; c.metrics._buffer && i < c.metrics._length; ++i) {
-      const tuner_SimMetrics& b = c.metrics._buffer[i];
-      SimMetricsMsg a;
-      a.status = b.status;
-      a.cause = b.cause;
-      a.t_end_s = b.t_end_s;
-      std::memcpy(a.itae.data(), b.itae, sizeof b.itae);
-      a.energy = b.energy;
-      a.opi = b.opi;
-      a.f = b.f;
-      a.fitness = b.fitness;
-      std::memcpy(a.rms_error.data(), b.rms_error, sizeof b.rms_error);
-      std::memcpy(a.max_error.data(), b.max_error, sizeof b.max_error);
-      a.saturation_fraction = b.saturation_fraction;
-      a.max_overshoot_pct = b.max_overshoot_pct;
-      a.max_settling_s = b.max_settling_s;
-      a.peak_tilt_rad = b.peak_tilt_rad;
-      m.metrics.push_back(a);
+    for (uint32_t i = 0; c.scores._buffer && i < c.scores._length; ++i) {
+      const tuner_CandidateScore& b = c.scores._buffer[i];
+      m.scores.push_back({b.f, b.violation, b.status});
     }
     m.eval_seconds = c.eval_seconds;
     return m;
@@ -324,7 +295,7 @@ struct Traits<JobResultMsg> {
   static constexpr Kind kKind = Kind::kDurableState;
   static const dds_topic_descriptor_t* Desc() { return &tuner_JobResult_desc; }
   struct Scratch {
-    std::vector<char*> names;
+    std::vector<char*> names, failures;
     std::vector<tuner_GenerationRecord> history;
   };
   static void ToC(const JobResultMsg& m, C& c, Scratch& s) {
@@ -347,6 +318,10 @@ struct Traits<JobResultMsg> {
     PutSeq(c.history, s.history);
     c.evaluations = m.evaluations;
     c.elapsed_s = m.elapsed_s;
+    c.failed_requests = m.failed_requests;
+    c.lost_requests = m.lost_requests;
+    for (const auto& f : m.failures) s.failures.push_back(CStr(f));
+    PutSeq(c.failures, s.failures);
   }
   static JobResultMsg FromC(const C& c) {
     JobResultMsg m;
@@ -370,6 +345,9 @@ struct Traits<JobResultMsg> {
     }
     m.evaluations = c.evaluations;
     m.elapsed_s = c.elapsed_s;
+    m.failed_requests = c.failed_requests;
+    m.lost_requests = c.lost_requests;
+    for (uint32_t i = 0; c.failures._buffer && i < c.failures._length; ++i) m.failures.push_back(Str(c.failures._buffer[i]));
     return m;
   }
 };
@@ -387,8 +365,11 @@ struct Traits<WorkerInfoMsg> {
     c.pid = m.pid;
     c.threads = m.threads;
     c.capacity = m.capacity;
+    c.build = CStr(m.build);
   }
-  static WorkerInfoMsg FromC(const C& c) { return {Str(c.worker_id), Str(c.host), c.pid, c.threads, c.capacity}; }
+  static WorkerInfoMsg FromC(const C& c) {
+    return {Str(c.worker_id), Str(c.host), c.pid, c.threads, c.capacity, Str(c.build)};
+  }
 };
 
 template <>
@@ -406,9 +387,12 @@ struct Traits<WorkerStatusMsg> {
     c.in_flight = m.in_flight;
     c.alive = m.alive;
     c.evaluated = m.evaluated;
+    c.build = CStr(m.build);
+    c.compatible = m.compatible;
   }
   static WorkerStatusMsg FromC(const C& c) {
-    return {Str(c.worker_id), Str(c.host), c.threads, c.capacity, c.in_flight, c.alive, c.evaluated};
+    return {Str(c.worker_id), Str(c.host), c.threads,        c.capacity,
+            c.in_flight,      c.alive,     c.evaluated,      Str(c.build), c.compatible};
   }
 };
 
@@ -474,6 +458,21 @@ const char* JobStateName(JobState s) {
 void ConfigureFromProfile(const std::string& profile, bool override_existing) {
   if (!override_existing && std::getenv("CYCLONEDDS_URI") != nullptr) return;
   ::setenv("CYCLONEDDS_URI", profile.c_str(), 1);
+}
+
+void AddDiscoveryTag(const std::string& tag) {
+  for (char c : tag) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') {
+      throw std::invalid_argument("discovery tag '" + tag + "': use letters, digits, '-', '_' and '.' only");
+    }
+  }
+  const std::string element = "<Discovery><Tag>" + tag + "</Tag></Discovery>";
+  const char* now = std::getenv("CYCLONEDDS_URI");
+  std::string uri = now != nullptr ? now : "";
+  if (uri.find(element) != std::string::npos) return;  // inherited from the parent process
+  // Later parts of a comma-separated configuration override earlier ones.
+  uri = uri.empty() ? element : uri + "," + element;
+  ::setenv("CYCLONEDDS_URI", uri.c_str(), 1);
 }
 
 Domain::Domain(uint32_t domain_id) {

@@ -51,6 +51,9 @@ class Domain {
 
 // Sets CYCLONEDDS_URI to `profile` (a file path or inline XML) unless the user already set it.
 void ConfigureFromProfile(const std::string& profile, bool override_existing);
+// Adds Discovery/Tag to CYCLONEDDS_URI: participants with different tags ignore each other even on
+// the same domain, so every test and every local system can have a world of its own.
+void AddDiscoveryTag(const std::string& tag);
 
 enum class InstanceState { kAlive, kDisposed, kNoWriters };
 

@@ -49,7 +49,8 @@ struct JobStatusMsg {
 
 struct JobSpecMsg {
   std::string job_id;
-  std::string spec;  // binary tuner.v1.JobSpec
+  std::string spec;         // binary tuner.v1.JobSpec
+  std::string fingerprint;  // of the job as the coordinator resolved it (tuning::JobFingerprint)
 };
 
 struct EvalRequestMsg {
@@ -58,17 +59,13 @@ struct EvalRequestMsg {
   std::string job_id;
   uint32_t generation = 0, attempt = 0;
   std::vector<uint32_t> index;
-  std::vector<double> params;  // 72 per candidate
+  std::vector<double> x;  // the free vectors of the candidates, one after the other
 };
 
-struct SimMetricsMsg {
-  int32_t status = 0, cause = 0;
-  double t_end_s = 0;
-  std::array<double, 6> itae{};
-  double energy = 0, opi = 0, f = 0, fitness = 0;
-  std::array<double, 3> rms_error{}, max_error{};
-  double saturation_fraction = 0;
-  double max_overshoot_pct = 0, max_settling_s = 0, peak_tilt_rad = 0;
+// What the optimiser is told about one candidate (optim::Evaluation).
+struct CandidateScoreMsg {
+  double f = 0, violation = 0;
+  int32_t status = 0;  // optim::EvalStatus
 };
 
 enum class EvalStatusCode : int32_t { kOk = 0, kFailed = 1, kHandedBack = 2 };
@@ -80,7 +77,7 @@ struct EvalResultMsg {
   EvalStatusCode status = EvalStatusCode::kOk;
   std::string error;
   std::vector<uint32_t> index;
-  std::vector<SimMetricsMsg> metrics;  // candidate-major, then scenario
+  std::vector<CandidateScoreMsg> scores;  // one per index
   double eval_seconds = 0;
 };
 
@@ -116,12 +113,15 @@ struct JobResultMsg {
   std::vector<GenerationRecordMsg> history;
   uint64_t evaluations = 0;
   double elapsed_s = 0;
+  uint64_t failed_requests = 0, lost_requests = 0;
+  std::vector<std::string> failures;  // "<count> x <reason>"
 };
 
 struct WorkerInfoMsg {
   std::string worker_id, host;
   int32_t pid = 0;
   uint32_t threads = 0, capacity = 0;
+  std::string build;  // tuning::BuildFingerprint() of the worker's scoring code
 };
 
 struct WorkerStatusMsg {
@@ -129,6 +129,8 @@ struct WorkerStatusMsg {
   uint32_t threads = 0, capacity = 0, in_flight = 0;
   bool alive = false;
   uint64_t evaluated = 0;
+  std::string build;
+  bool compatible = true;  // scores like the coordinator's build: only then is it sent work
 };
 
 }  // namespace transport

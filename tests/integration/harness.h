@@ -92,16 +92,22 @@ class Proc {
 class System {
  public:
   explicit System(const std::string& name) {
-    cli::ApplyDdsOptions(cli::DdsOptions{});
     static int counter = 0;
     std::random_device rd;
     domain_ = 10 + (static_cast<unsigned>(getpid()) * 7u + static_cast<unsigned>(++counter) * 13u + rd() % 5u) % 200u;
+    // The domain only spreads the load; what keeps tests apart is a discovery tag no other test
+    // can have (this process's pid and a counter), inherited by every process the test starts.
+    tag_ = "test-" + std::to_string(getpid()) + "-" + std::to_string(counter);
+    ::setenv("TUNER_DISCOVERY_TAG", tag_.c_str(), 1);
+    ::unsetenv("CYCLONEDDS_URI");
+    cli::ApplyDdsOptions(cli::DdsOptions{});
     dir_ = std::filesystem::path(TUNER_BINARY_DIR) / "test-logs" / (name + "-" + std::to_string(getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     store_ = (dir_ / "jobs.sqlite").string();
   }
   uint32_t domain() const { return domain_; }
+  const std::string& tag() const { return tag_; }
   const std::string& store() const { return store_; }
 
   std::unique_ptr<Proc> Coordinator(std::vector<std::string> extra = {}) {
@@ -119,6 +125,7 @@ class System {
 
  private:
   uint32_t domain_;
+  std::string tag_;
   std::filesystem::path dir_;
   std::string store_;
 };

@@ -124,8 +124,8 @@ int ForgeResults(Domain& d, const std::string& victim, const std::string& own, i
         m.job_id = r.data.job_id;
         m.generation = r.data.generation;
         m.index = r.data.index;
-        m.metrics.resize(r.data.index.size());
-        for (auto& x : m.metrics) x.f = x.fitness = 1e-6;
+        m.scores.resize(r.data.index.size());
+        for (auto& x : m.scores) x.f = 1e-6;
         results.Write(m);
         ++forged;
       }

@@ -7,6 +7,7 @@
 #include "harness.h"
 #include "service/client.h"
 #include "transport/bus.h"
+#include "tuning/fingerprint.h"
 
 namespace {
 
@@ -379,7 +380,7 @@ TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
       if (!r.valid || r.data.eval_seconds < 0) continue;  // our own forgeries
       transport::EvalResultMsg dup = r.data;
       dup.eval_seconds = -1;
-      for (auto& m : dup.metrics) m.f = -1e9;
+      for (auto& m : dup.scores) m.f = -1e9;
       forger.Write(dup);
       forger.Write(dup);
       ++replayed;
@@ -426,8 +427,8 @@ TEST(Service, ResultsOnlyCountFromTheAddressedWorkersOwnWriter) {
       m.job_id = r.data.job_id;
       m.generation = r.data.generation;
       m.index = r.data.index;
-      m.metrics.resize(r.data.index.size());
-      for (auto& x : m.metrics) x.f = x.fitness = 1e-6;
+      m.scores.resize(r.data.index.size());
+      for (auto& x : m.scores) x.f = 1e-6;
       same_partition.Write(m);
       own_partition.Write(m);
       ++forged;
@@ -455,7 +456,9 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   transport::Writer<transport::JobSpecMsg> specs(d);
   transport::JobSpecMsg spec;
   spec.job_id = "direct-job";
-  spec.spec = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct").SerializeAsString();
+  const tuner::v1::JobSpec pb = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct");
+  spec.spec = pb.SerializeAsString();
+  spec.fingerprint = tuning::JobFingerprint(jobspec::ToTuningJob(pb));
   specs.Write(spec);
   transport::Writer<transport::EvalRequestMsg> req(d, "tuner.worker.direct");
   transport::Reader<transport::EvalResultMsg> res(d, "tuner.worker.direct");
@@ -466,7 +469,7 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   m.request_id = 42;
   m.job_id = "direct-job";
   m.index = {0, 1};
-  m.params.assign(72 + 5, 1.0);  // two candidates announced, not 144 values
+  m.x.assign(36 + 5, 1.0);  // two candidates announced, not 72 values
   req.Write(m);
   transport::WaitSet ws(d);
   ws.Attach(res.condition());
@@ -480,7 +483,7 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   }
   ASSERT_EQ(got.size(), 1u) << w->Log();
   EXPECT_EQ(got[0].data.status, transport::EvalStatusCode::kFailed);
-  EXPECT_NE(got[0].data.error.find("77"), std::string::npos) << got[0].data.error;
+  EXPECT_NE(got[0].data.error.find("41 values for 2 candidates of 36"), std::string::npos) << got[0].data.error;
 }
 
 TEST(Tunectl, RunSubmitListResultWorkers) {

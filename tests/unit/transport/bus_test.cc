@@ -45,9 +45,9 @@ TEST(Transport, MessagesSurviveTheLoanWithStringsAndSequences) {
   m.status = EvalStatusCode::kFailed;
   m.error = "reason";
   m.index = {3, 1, 4};
-  m.metrics.resize(3);
-  m.metrics[2].itae = {1, 2, 3, 4, 5, 6};
-  m.metrics[2].f = -0.0;
+  m.scores.resize(3);
+  m.scores[2] = {-0.0, 1e-300, 2};
+  m.scores[1].f = 1.0 / 3.0;
   m.eval_seconds = 0.125;
   w.Write(m);
   const auto got = TakeWithin(r, 10s);
@@ -60,9 +60,11 @@ TEST(Transport, MessagesSurviveTheLoanWithStringsAndSequences) {
   EXPECT_EQ(g.status, EvalStatusCode::kFailed);
   EXPECT_EQ(g.error, "reason");
   EXPECT_EQ(g.index, m.index);
-  ASSERT_EQ(g.metrics.size(), 3u);
-  EXPECT_EQ(g.metrics[2].itae, m.metrics[2].itae);
-  EXPECT_TRUE(std::signbit(g.metrics[2].f));
+  ASSERT_EQ(g.scores.size(), 3u);
+  EXPECT_TRUE(std::signbit(g.scores[2].f));
+  EXPECT_EQ(g.scores[2].violation, 1e-300);
+  EXPECT_EQ(g.scores[2].status, 2);
+  EXPECT_EQ(g.scores[1].f, 1.0 / 3.0);
   EXPECT_EQ(g.eval_seconds, 0.125);
 }
 
@@ -77,7 +79,7 @@ TEST(Transport, PartitionsDirectDelivery) {
   EvalRequestMsg m;
   m.worker_id = "x";
   m.request_id = 1;
-  m.params.assign(144, 0.5);
+  m.x.assign(144, 0.5);
   to_x.Write(m);
   EXPECT_EQ(TakeWithin(at_x, 10s).size(), 1u);
   std::this_thread::sleep_for(100ms);

@@ -1,0 +1,156 @@
+#include "tuning/fingerprint.h"
+
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+
+namespace tuning {
+namespace {
+
+// Raised when a change to scoring is meant to give other results.
+constexpr int kScoringRevision = 1;
+
+// FNV-1a, 64 bits: not cryptographic (a fingerprint guards against mistakes, not against an
+// attacker; workers are authenticated by DDS Security), but stable across builds and hosts.
+class Hasher {
+ public:
+  void Bytes(const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) {
+      h_ ^= b[i];
+      h_ *= 0x100000001b3ULL;
+    }
+  }
+  void D(double v) {
+    uint64_t u;
+    std::memcpy(&u, &v, sizeof u);
+    I(u);
+  }
+  void I(uint64_t v) {
+    unsigned char b[8];
+    for (int i = 0; i < 8; ++i) b[i] = static_cast<unsigned char>(v >> (8 * i));  // byte order fixed
+    Bytes(b, 8);
+  }
+  void S(const std::string& s) {
+    I(s.size());
+    Bytes(s.data(), s.size());
+  }
+  std::string Hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+void HashAxis(Hasher& h, const quadsim::AxisReference& a) {
+  h.I(a.terms.size());
+  for (const auto& t : a.terms) {
+    h.I(static_cast<uint64_t>(t.kind));
+    h.D(t.amplitude);
+    h.D(t.t0_s);
+    h.D(t.omega_rad_s);
+    h.D(t.phase_rad);
+  }
+  h.I(a.waypoints.size());
+  for (const auto& w : a.waypoints) {
+    h.D(w.t_s);
+    h.D(w.value);
+  }
+}
+
+void HashScenario(Hasher& h, const quadsim::Scenario& s) {
+  h.S(s.name);
+  for (const auto& a : s.trajectory.axis) HashAxis(h, a);
+  h.D(s.t_final_s);
+  h.D(s.dt_s);
+  h.I(s.wind.size());
+  for (const auto& w : s.wind) {
+    h.D(w.start_s);
+    h.D(w.duration_s);
+    for (double v : w.force_W) h.D(v);
+    for (double v : w.torque_B) h.D(v);
+  }
+  h.D(s.noise.position_m);
+  h.D(s.noise.velocity_m_s);
+  h.D(s.noise.angle_rad);
+  h.D(s.noise.rate_rad_s);
+  h.I(s.noise.seed);
+  const quadsim::PlantParams& p = s.plant;
+  for (double v : {p.mass_kg, p.arm_m, p.thrust_coeff, p.drag_coeff, p.ixx, p.iyy, p.izz, p.rotor_inertia, p.drag_x,
+                   p.drag_y, p.drag_z, p.gravity, p.rotor_speed_max}) {
+    h.D(v);
+  }
+  h.D(s.controller.tilt_max_rad);
+  for (double v : s.controller.integral_max) h.D(v);
+  h.I(static_cast<uint64_t>(s.controller.control_divider));
+  h.I(static_cast<uint64_t>(s.controller.anti_windup));
+  for (double v : s.weights.itae) h.D(v);
+  h.D(s.weights.energy);
+}
+
+void HashObjective(Hasher& h, const ObjectiveSpec& o) {
+  for (double v : {o.max_overshoot_pct, o.max_settling_s, o.max_tilt_rad, o.max_saturation_fraction,
+                   o.stability_margin_per_s, o.min_damping_ratio, o.overshoot_penalty_per_pct,
+                   o.settling_penalty_per_s, o.tilt_penalty_per_rad, o.saturation_penalty}) {
+    h.D(v);
+  }
+  h.I(o.require_stable_hover ? 1 : 0);
+}
+
+std::string ComputeBuildFingerprint() {
+  TuningJob job;
+  job.name = "canary";
+  quadsim::Scenario s = quadsim::PresetScenario("helical");
+  s.t_final_s = 2.0;
+  job.scenarios = {s};
+  const TuningProblem problem(job);
+  const optim::Vector lo = problem.Lower(), hi = problem.Upper();
+  std::vector<optim::Vector> xs(2, lo);
+  for (size_t i = 0; i < lo.size(); ++i) {
+    xs[0][i] = lo[i] + 0.5 * (hi[i] - lo[i]);
+    xs[1][i] = lo[i] + 0.125 * (hi[i] - lo[i]);
+  }
+  Hasher h;
+  h.I(kScoringRevision);
+  for (const optim::Evaluation& e : problem.EvaluateBatch(xs)) {
+    h.D(e.f);
+    h.D(e.violation);
+    h.I(static_cast<uint64_t>(e.status));
+  }
+  return "s" + std::to_string(kScoringRevision) + "-" + h.Hex();
+}
+
+}  // namespace
+
+const std::string& BuildFingerprint() {
+  static const std::string fp = ComputeBuildFingerprint();
+  return fp;
+}
+
+std::string JobFingerprint(const TuningJob& job) {
+  Hasher h;
+  h.S(BuildFingerprint());
+  h.I(job.scenarios.size());
+  for (const auto& s : job.scenarios) HashScenario(h, s);
+  h.I(job.scenario_weights.size());
+  for (double w : job.scenario_weights) h.D(w);
+  h.I(static_cast<uint64_t>(job.aggregate));
+  h.I(static_cast<uint64_t>(job.worst_k));
+  h.S(job.objective.preset);
+  HashObjective(h, job.objective);
+  h.I(job.require_certificate ? 1 : 0);
+  // The tuning space through what it does: its free names and bounds, and the full vectors its
+  // bounds expand to (which carries every fixed value).
+  const quadsim::TuningSpace& sp = job.space;
+  for (const auto& n : sp.FreeNames()) h.S(n);
+  for (const auto& bound : {sp.FreeLower(), sp.FreeUpper()}) {
+    for (double v : bound) h.D(v);
+    for (double v : sp.Expand(bound)) h.D(v);
+  }
+  return h.Hex();
+}
+
+}  // namespace tuning

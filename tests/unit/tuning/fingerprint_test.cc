@@ -1,0 +1,54 @@
+// Fingerprints of the scoring build and of a resolved job (tuning/fingerprint.h).
+#include "tuning/fingerprint.h"
+
+#include <gtest/gtest.h>
+
+#include "jobspec/jobspec.h"
+
+namespace {
+
+tuning::TuningJob Resolve(const std::string& text) {
+  return jobspec::ToTuningJob(jobspec::ParseJobText(text, "test"));
+}
+
+const char* kJob = "name: \"fp\"\nscenario { trajectory { preset: \"helical\" } t_final_s: 5 }\noptimizer { population: 8 seed: 3 }\n";
+
+TEST(Fingerprint, BuildFingerprintIsTheCanaryOfThisScoringCode) {
+  const std::string& fp = tuning::BuildFingerprint();
+  EXPECT_EQ(fp, tuning::BuildFingerprint());
+  ASSERT_EQ(fp.size(), 3u + 16u) << fp;
+  EXPECT_EQ(fp.substr(0, 3), "s1-");
+  // Golden: the canary's bits under today's kernel, defaults and objective. A change of scoring
+  // that is meant must raise kScoringRevision (and this value); one that is not is a defect.
+  EXPECT_EQ(fp, "s1-7117e35bb2ca30cd");
+}
+
+TEST(Fingerprint, JobFingerprintFollowsWhatScoresNotHowItIsSearched) {
+  const std::string base = tuning::JobFingerprint(Resolve(kJob));
+  EXPECT_EQ(base.size(), 16u);
+  EXPECT_EQ(base, tuning::JobFingerprint(Resolve(kJob)));
+  // The optimiser's settings do not change how a candidate scores.
+  EXPECT_EQ(base, tuning::JobFingerprint(Resolve(
+                      "name: \"fp\"\nscenario { trajectory { preset: \"helical\" } t_final_s: 5 }\noptimizer { population: 30 seed: 9 }\n")));
+  // Everything that scores does.
+  tuning::TuningJob j = Resolve(kJob);
+  j.scenarios[0].plant.mass_kg += 1e-12;
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
+  j.scenarios[0].controller.integral_max[4] = 9;
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
+  j.objective.max_overshoot_pct = 11;
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
+  j.scenarios[0].trajectory.axis[2].terms.push_back({});
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
+  j.space.Fix(j.space.FreeIndices().front(), 1.5);
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
+  j.aggregate = tuning::Aggregate::kMax;
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+}
+
+}  // namespace
