@@ -486,6 +486,148 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   EXPECT_NE(got[0].data.error.find("41 values for 2 candidates of 36"), std::string::npos) << got[0].data.error;
 }
 
+// A participant in the test process that announces itself as a worker of this build, in its own
+// partition, and mistreats every request it gets: it answers each as failed, or never at all.
+class MisbehavingWorker {
+ public:
+  enum class Mode { kFails, kHangs };
+  MisbehavingWorker(uint32_t domain, const std::string& id, Mode mode)
+      : mode_(mode), id_(id), d_(domain), info_(d_, "tuner.worker." + id), requests_(d_, "tuner.worker." + id),
+        results_(d_, "tuner.worker." + id) {
+    transport::WorkerInfoMsg me;
+    me.worker_id = id;
+    me.host = "test";
+    me.pid = static_cast<int32_t>(getpid());
+    me.threads = 4;
+    me.capacity = 8;  // more free capacity than a real worker: it is chosen first
+    me.build = tuning::BuildFingerprint();
+    info_.Write(me);
+  }
+  // Takes the requests that arrived; answers them as the mode says. Returns how many arrived.
+  size_t Pump() {
+    size_t n = 0;
+    for (const auto& r : requests_.Take()) {
+      if (!r.valid) continue;
+      ++n;
+      if (mode_ == Mode::kHangs) continue;
+      transport::EvalResultMsg m;
+      m.worker_id = id_;
+      m.request_id = r.data.request_id;
+      m.job_id = r.data.job_id;
+      m.generation = r.data.generation;
+      m.index = r.data.index;
+      m.status = transport::EvalStatusCode::kFailed;
+      m.error = "disk on fire";
+      results_.Write(m);
+    }
+    return n;
+  }
+
+ private:
+  Mode mode_;
+  std::string id_;
+  transport::Domain d_;
+  transport::Writer<transport::WorkerInfoMsg> info_;
+  transport::Reader<transport::EvalRequestMsg> requests_;
+  transport::Writer<transport::EvalResultMsg> results_;
+};
+
+TEST(Service, FailedEvaluationsAreRetriedOnAnotherWorkerAndCounted) {
+  // A worker fails everything it is sent; a real one does the work. Nothing is scored from the
+  // failures: the result equals the in-process run, and says how many requests failed and why.
+  System sys("retried");
+  auto coord = sys.Coordinator();
+  MisbehavingWorker bad(sys.domain(), "bad", MisbehavingWorker::Mode::kFails);
+  auto good = sys.Worker("good");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s)) << coord->Log();
+  const std::string spec = harness::QuickJob(12, 4, 5, 17);
+  const std::string id = c.Submit(spec);
+  size_t sent_to_bad = 0;
+  const auto end = c.WaitForEnd(id, 120s, [&] { sent_to_bad += bad.Pump(); });
+  ASSERT_TRUE(end.has_value()) << coord->Log();
+  EXPECT_EQ(end->state, JobState::kDone) << end->message;
+  EXPECT_GT(sent_to_bad, 0u);
+  const auto r = c.Result(id);
+  ASSERT_TRUE(r.has_value());
+  ExpectSameAsReference(*r, harness::Reference(spec));
+  EXPECT_GE(r->failed_requests, 1u);
+  ASSERT_EQ(r->failures.size(), 1u);
+  EXPECT_NE(r->failures[0].find("disk on fire"), std::string::npos) << r->failures[0];
+}
+
+TEST(Service, AJobWhoseEvaluationsAllFailEndsFailedNotDone) {
+  System sys("allfail");
+  auto coord = sys.Coordinator();
+  MisbehavingWorker bad(sys.domain(), "bad", MisbehavingWorker::Mode::kFails);
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s)) << coord->Log();
+  const std::string id = c.Submit(harness::QuickJob(8, 3, 2, 5));
+  const auto end = c.WaitForEnd(id, 60s, [&] { bad.Pump(); });
+  ASSERT_TRUE(end.has_value()) << coord->Log();
+  EXPECT_EQ(end->state, JobState::kFailed);
+  EXPECT_NE(end->message.find("disk on fire"), std::string::npos) << end->message;
+  const auto r = c.Result(id);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->state, JobState::kFailed);
+  EXPECT_FALSE(r->has_best);  // no generation was scored in full: there is no best to hand back
+}
+
+TEST(Service, AHungWorkerIsDroppedAndItsWorkReassignedWithoutChangingTheResult) {
+  // A worker takes requests and never answers. After the request timeout its work goes to the
+  // real worker and it gets no more; nothing is held against the candidates, so the result is the
+  // in-process one.
+  System sys("hung");
+  auto coord = sys.Coordinator({"--request-timeout-ms", "1500"});
+  MisbehavingWorker hung(sys.domain(), "hung", MisbehavingWorker::Mode::kHangs);
+  auto good = sys.Worker("good");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s)) << coord->Log();
+  const std::string spec = harness::QuickJob(12, 4, 5, 23);
+  const std::string id = c.Submit(spec);
+  size_t sent_to_hung = 0;
+  const auto end = c.WaitForEnd(id, 120s, [&] { sent_to_hung += hung.Pump(); });
+  ASSERT_TRUE(end.has_value()) << coord->Log();
+  EXPECT_EQ(end->state, JobState::kDone) << end->message;
+  const auto r = c.Result(id);
+  ASSERT_TRUE(r.has_value());
+  ExpectSameAsReference(*r, harness::Reference(spec));
+  EXPECT_GE(sent_to_hung, 1u);
+  EXPECT_EQ(r->lost_requests, sent_to_hung);  // each of its requests was lost once, then it got none
+  EXPECT_EQ(r->failed_requests, 0u);
+}
+
+TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {
+  System sys("otherbuild");
+  auto coord = sys.Coordinator();
+  auto other = std::make_unique<Proc>(
+      std::vector<std::string>{sys.Bin("worker"), "--domain", std::to_string(sys.domain()), "--id", "other",
+                               "--pretend-build", "s0-0000000000000000"},
+      sys.LogPath("worker-other.log"));
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s)) << coord->Log();
+  EXPECT_FALSE(c.Workers().at("other").compatible);
+  EXPECT_EQ(c.Workers().at("other").build, "s0-0000000000000000");
+  const std::string spec = harness::QuickJob(8, 3, 2, 9);
+  const std::string id = c.Submit(spec);
+  ASSERT_TRUE(c.WaitUntil(
+      [&] {
+        auto s = c.Status(id);
+        return s && s->state == JobState::kWaitingForWorkers && s->message.find("another build") != std::string::npos;
+      },
+      20s))
+      << (c.Status(id) ? c.Status(id)->message : "no status");
+  auto good = sys.Worker("good");
+  const auto r = RunToEnd(c, id);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  EXPECT_TRUE(c.WaitUntil([&] { return c.Workers().count("good") && c.Workers().at("good").compatible; }, 10s));
+  EXPECT_EQ(c.Workers().at("other").evaluated, 0u);
+}
+
 TEST(Tunectl, RunSubmitListResultWorkers) {
   System sys("tunectl");
   // The all-in-one command.
