@@ -16,8 +16,24 @@ int main(int argc, char** argv) {
   app.add_option("--store", opt.store_path, "SQLite job store (created if missing)")->capture_default_str();
   app.add_option("--request-timeout-ms", timeout_ms, "Reassign a request not answered within this time")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--max-attempts", opt.max_attempts, "Lost requests before a candidate is scored as failed")
+  app.add_option("--max-attempts", opt.max_attempts,
+                 "Failed evaluations of one candidate (each on another worker) before its job fails")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--max-losses", opt.max_losses,
+                 "Requests of one candidate lost with their workers before its job fails")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  jobspec::JobLimits& lim = opt.limits;
+  app.add_option("--max-population", lim.max_population, "Largest population a job may ask for")
+      ->capture_default_str();
+  app.add_option("--max-scenarios", lim.max_scenarios, "Most scenarios (with held-out ones) per job")
+      ->capture_default_str();
+  app.add_option("--max-steps-per-candidate", lim.max_steps_per_candidate,
+                 "Most integration steps of one candidate's evaluation, over all scenarios")
+      ->capture_default_str();
+  app.add_option("--max-job-steps", lim.max_job_steps, "Most integration steps of a whole job")->capture_default_str();
+  app.add_option("--max-table-bytes", lim.max_table_bytes,
+                 "Most memory of the tables a worker prepares for one job")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   // The store holds every job's text and result: only its owner reads it (0600, journals too).
   umask(077);

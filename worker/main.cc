@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   app.add_option("--id", opt.worker_id, "Worker id (default: host-pid)");
   app.add_option("--threads", opt.threads, "Evaluation threads (default: the CPU count)")->check(CLI::PositiveNumber);
   app.add_option("--capacity", opt.capacity, "Requests accepted at once (default: 2 x threads)");
+  app.add_option("--max-table-bytes", opt.max_table_bytes,
+                 "Most memory of the tables this worker prepares for one job (a bigger job is refused)")
+      ->capture_default_str();
   app.add_option("--pretend-build", opt.pretend_build,
                  "Announce this scoring-build fingerprint instead of the real one (to test how a coordinator "
                  "treats a worker of another build)");

@@ -1,4 +1,9 @@
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/reflection.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
@@ -13,7 +18,90 @@ namespace {
   throw std::invalid_argument(os.str());
 }
 
+// Offset of the first byte that breaks UTF-8 (RFC 3629: no overlongs, no surrogates, at most
+// U+10FFFF), or npos.
+size_t FirstInvalidUtf8(const std::string& s) {
+  const auto* b = reinterpret_cast<const unsigned char*>(s.data());
+  const size_t n = s.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = b[i];
+    size_t len = 0;
+    unsigned lo = 0x80, hi = 0xBF;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    if (b[i + 1] < lo || b[i + 1] > hi) return i;
+    for (size_t k = 2; k < len; ++k) {
+      if (b[i + k] < 0x80 || b[i + k] > 0xBF) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
+void CheckString(const std::string& s, const std::string& field, size_t max_bytes) {
+  if (s.size() > max_bytes) {
+    throw std::invalid_argument(field + " is " + std::to_string(s.size()) + " bytes long; the limit is " +
+                                std::to_string(max_bytes));
+  }
+  const size_t bad = FirstInvalidUtf8(s);
+  if (bad != std::string::npos) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02x", static_cast<unsigned char>(s[bad]));
+    throw std::invalid_argument(field + " is not valid UTF-8 (byte " + hex + " at offset " + std::to_string(bad) + ")");
+  }
+}
+
 }  // namespace
+
+void CheckStrings(const google::protobuf::Message& m, const std::string& path, size_t max_bytes) {
+  using google::protobuf::FieldDescriptor;
+  const google::protobuf::Reflection* r = m.GetReflection();
+  std::vector<const FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  for (const FieldDescriptor* f : fields) {
+    const std::string name = path.empty() ? f->name() : path + "." + f->name();
+    if (f->type() == FieldDescriptor::TYPE_STRING) {
+      if (f->is_repeated()) {
+        for (int i = 0; i < r->FieldSize(m, f); ++i) {
+          CheckString(r->GetRepeatedString(m, f, i), name + "[" + std::to_string(i) + "]", max_bytes);
+        }
+      } else {
+        CheckString(r->GetString(m, f), name, max_bytes);
+      }
+    } else if (f->type() == FieldDescriptor::TYPE_MESSAGE) {
+      if (f->is_repeated()) {
+        for (int i = 0; i < r->FieldSize(m, f); ++i) {
+          CheckStrings(r->GetRepeatedMessage(m, f, i), name + "[" + std::to_string(i) + "]", max_bytes);
+        }
+      } else {
+        CheckStrings(r->GetMessage(m, f), name, max_bytes);
+      }
+    }
+  }
+}
+
+uint64_t PreparedTableBytes(const quadsim::Scenario& s) {
+  const uint64_t steps = static_cast<uint64_t>(std::max(0, s.NumSteps()));
+  const uint64_t per_step = sizeof(quadsim::PreparedScenario::RefRow) + sizeof(std::int16_t);
+  const uint64_t updates = steps / static_cast<uint64_t>(std::max(1, s.controller.control_divider)) + 1;
+  const uint64_t noise = s.noise.Enabled() ? updates * 12 * sizeof(double) : 0;
+  return steps * per_step + noise;
+}
 
 optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
   optim::OptimizerOptions opt;
@@ -109,7 +197,12 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
   return opt;
 }
 
-tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb) {
+tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& limits) {
+  CheckStrings(pb, "", limits.max_string_bytes);
+  if (static_cast<uint64_t>(pb.scenario_size()) + static_cast<uint64_t>(pb.holdout_size()) > limits.max_scenarios) {
+    Fail("scenario", "and holdout together must number at most " + std::to_string(limits.max_scenarios),
+         pb.scenario_size() + pb.holdout_size());
+  }
   tuning::TuningJob job;
   job.name = pb.name().empty() ? "job" : pb.name();
   if (pb.scenario_size() == 0) {
@@ -200,6 +293,37 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb) {
   if (pb.has_batch_size()) {
     if (pb.batch_size() == 0 || pb.batch_size() > 10000) Fail("batch_size", "must lie in 1..10000", pb.batch_size());
     job.batch_size = static_cast<int>(pb.batch_size());
+  }
+
+  // What the job costs: checked after validation, so that the numbers are the resolved ones.
+  if (static_cast<uint32_t>(job.optimizer.population) > limits.max_population) {
+    Fail("optimizer.population", "is above the limit of " + std::to_string(limits.max_population),
+         job.optimizer.population);
+  }
+  uint64_t steps = 0, table_bytes = 0;
+  for (const auto* list : {&job.scenarios, &job.holdout}) {
+    for (const quadsim::Scenario& s : *list) table_bytes += PreparedTableBytes(s);
+  }
+  for (const quadsim::Scenario& s : job.scenarios) steps += static_cast<uint64_t>(s.NumSteps());
+  if (steps > limits.max_steps_per_candidate) {
+    Fail("scenario", "steps per candidate (t_final_s / dt_s summed over the scenarios) are above the limit of " +
+                         std::to_string(limits.max_steps_per_candidate),
+         static_cast<double>(steps));
+  }
+  if (table_bytes > limits.max_table_bytes) {
+    Fail("scenario", "tables a worker would prepare (bytes) are above the limit of " +
+                         std::to_string(limits.max_table_bytes),
+         static_cast<double>(table_bytes));
+  }
+  double candidates = static_cast<double>(job.optimizer.population) * (job.optimizer.generations + 1.0);
+  if (job.termination.max_evaluations) {
+    candidates = std::min(candidates, static_cast<double>(*job.termination.max_evaluations));
+  }
+  if (candidates * static_cast<double>(steps) > limits.max_job_steps) {
+    std::ostringstream lim;
+    lim << limits.max_job_steps;
+    Fail("job", "simulation steps (candidates x steps per candidate) are above the limit of " + lim.str(),
+         candidates * static_cast<double>(steps));
   }
   return job;
 }

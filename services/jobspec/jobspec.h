@@ -3,7 +3,9 @@
 // and the value (or the line and column of a syntax error).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -33,9 +35,48 @@ quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& f
 
 namespace jobspec {
 
-// The whole job: defaults of spec §8-9 and docs/job-spec.md applied, every field validated.
-// Throws std::invalid_argument naming the field and the value.
-tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb);
+// What one job may ask of the service (docs/job-spec.md, "Limits"). A job beyond one is rejected
+// with the limit and the value named. The defaults keep a coordinator of a few hundred MB and a
+// worker within about 1 GiB per job; a coordinator can raise or lower them (its --max-* options).
+struct JobLimits {
+  uint32_t max_population = 20000;
+  uint32_t max_scenarios = 64;  // tuned-for and held-out scenarios together
+  // Integration steps of one candidate's evaluation, summed over the scenarios (5e6: 5000 s of
+  // flight at dt = 1 ms, about half a second of one core).
+  uint64_t max_steps_per_candidate = 5'000'000;
+  // Integration steps of the whole job: candidates it may evaluate (population x generations,
+  // or max_evaluations when smaller) x steps per candidate. 1e12 is about a day of 16 cores.
+  double max_job_steps = 1e12;
+  // Memory a worker prepares for the job's scenarios (reference, noise and wind tables).
+  uint64_t max_table_bytes = uint64_t{1} << 30;
+  // Every string of the job (names, presets): at most this many bytes, and valid UTF-8.
+  uint32_t max_string_bytes = 1024;
+
+  // No limit on cost: what a worker applies to the jobs a coordinator has admitted, keeping only
+  // the memory it would prepare (`table_bytes`) and the string checks.
+  static JobLimits ForWorker(uint64_t table_bytes) {
+    JobLimits l;
+    l.max_population = UINT32_MAX;
+    l.max_scenarios = UINT32_MAX;
+    l.max_steps_per_candidate = UINT64_MAX;
+    l.max_job_steps = INFINITY;
+    l.max_table_bytes = table_bytes;
+    return l;
+  }
+};
+
+// The whole job: defaults of spec §8-9 and docs/job-spec.md applied, every field validated,
+// within `limits`. The one validation that client, coordinator and worker all run. Throws
+// std::invalid_argument naming the field and the value.
+tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& limits = JobLimits{});
+
+// Throws std::invalid_argument naming the field when a string anywhere in `m` is not valid UTF-8
+// or is longer than `max_bytes` (a protobuf string that is not UTF-8 does not even parse on the
+// other side of the wire).
+void CheckStrings(const google::protobuf::Message& m, const std::string& path, size_t max_bytes);
+
+// Bytes of the tables quadsim::Prepare builds for a scenario (to check before building them).
+uint64_t PreparedTableBytes(const quadsim::Scenario& s);
 
 // The optimizer message alone, defaults applied and validated (ToTuningJob uses it).
 optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& pb);

@@ -105,7 +105,7 @@ void Coordinator::Restore() {
     j->spec_text = s.spec_text;
     try {
       j->pb = jobspec::ParseJobText(s.spec_text, s.job_id);
-      j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
+      j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb, options_.limits));
       j->fingerprint = tuning::JobFingerprint(*j->job);
       j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                   j->job->space.FreeUpper());
@@ -173,7 +173,7 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   j->submitted_unix_ms = NowUnixMs();
   try {
     j->pb = jobspec::ParseJobText(m.spec_text, "job " + m.job_id);
-    j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb));
+    j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb, options_.limits));
     j->fingerprint = tuning::JobFingerprint(*j->job);
     j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                 j->job->space.FreeUpper());

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "job.pb.h"
+#include "jobspec/jobspec.h"
 #include "optim/optimizer.h"
 #include "optim/run.h"
 #include "store/job_store.h"
@@ -40,6 +41,7 @@ struct CoordinatorOptions {
   // held against the candidate below this limit, so faults do not change a job's result.
   int max_losses = 10;
   std::chrono::milliseconds tick{20};
+  jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
 };
 
 class Coordinator {

@@ -107,7 +107,7 @@ void Worker::HandleSpecs() {
     tuner::v1::JobSpec pb;
     try {
       if (!pb.ParseFromString(r.data.spec)) throw std::invalid_argument("specification bytes do not parse");
-      tuning::TuningJob job = jobspec::ToTuningJob(pb);
+      tuning::TuningJob job = jobspec::ToTuningJob(pb, jobspec::JobLimits::ForWorker(options_.max_table_bytes));
       // The coordinator resolved the same bytes; if this build resolves them to another job (other
       // defaults, another objective), its scores would not be the ones the job is defined by.
       const std::string fp = tuning::JobFingerprint(job);

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "jobspec/jobspec.h"
 #include "transport/bus.h"
 #include "tuning/tuning_problem.h"
 
@@ -31,6 +32,8 @@ struct WorkerOptions {
   // Announced instead of tuning::BuildFingerprint(), to see how a coordinator treats a worker of
   // another build (tests only; the worker still scores with its own code).
   std::string pretend_build;
+  // The most memory of prepared tables one job may take on this worker (jobspec::JobLimits).
+  uint64_t max_table_bytes = jobspec::JobLimits{}.max_table_bytes;
 };
 
 class Worker {

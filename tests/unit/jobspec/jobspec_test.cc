@@ -165,5 +165,59 @@ TEST(ReadFile, RefusesFilesAboveTheLimit) {
             "cannot open file '/nonexistent/job.textproto'");
 }
 
+TEST(JobSpec, EveryStringMustBeUtf8AndShort) {
+  tuner::v1::JobSpec pb = ParseJobText(R"(scenario { trajectory { preset: "helical" } })", "t");
+  pb.set_name(std::string("ok\xff") + "name");
+  EXPECT_EQ(ErrorOf([&] { ToTuningJob(pb); }), "name is not valid UTF-8 (byte 0xff at offset 2)");
+  pb.set_name("caf\xc3\xa9 \xe2\x9c\x93");  // well-formed two- and three-byte sequences pass
+  EXPECT_NO_THROW(ToTuningJob(pb));
+  pb.set_name("\xed\xa0\x80");  // an encoded surrogate is not UTF-8
+  EXPECT_EQ(ErrorOf([&] { ToTuningJob(pb); }), "name is not valid UTF-8 (byte 0xed at offset 0)");
+  pb.set_name("x");
+  pb.mutable_scenario(0)->set_name(std::string(2000, 'a'));
+  EXPECT_EQ(ErrorOf([&] { ToTuningJob(pb); }), "scenario[0].name is 2000 bytes long; the limit is 1024");
+}
+
+TEST(JobSpec, CostLimitsNameTheLimitAndTheValue) {
+  EXPECT_EQ(ErrorOf([] {
+              FromText(R"(scenario { trajectory { preset: "helical" } } optimizer { population: 20001 })");
+            }),
+            "optimizer.population is above the limit of 20000, got 20001");
+  EXPECT_EQ(ErrorOf([] { FromText(R"(scenario { trajectory { preset: "helical" } t_final_s: 6000 })"); }),
+            "scenario steps per candidate (t_final_s / dt_s summed over the scenarios) are above the limit of "
+            "5000000, got 6e+06");
+  EXPECT_EQ(ErrorOf([] {
+              FromText(R"(scenario { trajectory { preset: "helical" } t_final_s: 1000 }
+                          optimizer { population: 10000 generations: 1000000 })");
+            }),
+            "job simulation steps (candidates x steps per candidate) are above the limit of 1e+12, got 1e+16");
+  // max_evaluations bounds the cost: the same job within a budget is accepted.
+  EXPECT_NO_THROW(FromText(R"(scenario { trajectory { preset: "helical" } t_final_s: 1000 }
+                              optimizer { population: 10000 generations: 1000000 }
+                              termination { max_evaluations: 100000 })"));
+  JobLimits tight;
+  tight.max_table_bytes = 1000;
+  const tuner::v1::JobSpec pb = ParseJobText(R"(scenario { trajectory { preset: "helical" } t_final_s: 1 })", "t");
+  const std::string e = ErrorOf([&] { ToTuningJob(pb, tight); });
+  EXPECT_EQ(e.rfind("scenario tables a worker would prepare (bytes) are above the limit of 1000, got ", 0), 0u) << e;
+  tight.max_scenarios = 0;
+  EXPECT_EQ(ErrorOf([&] { ToTuningJob(pb, tight); }),
+            "scenario and holdout together must number at most 0, got 1");
+  // A worker checks only memory: the coordinator has admitted the cost.
+  EXPECT_NO_THROW(ToTuningJob(ParseJobText(R"(scenario { trajectory { preset: "helical" } t_final_s: 6000 })", "t"),
+                              JobLimits::ForWorker(uint64_t{4} << 30)));
+}
+
+TEST(JobSpec, PreparedTableBytesMatchWhatPrepareBuilds) {
+  quadsim::Scenario s = quadsim::PresetScenario("helical");
+  s.t_final_s = 3;
+  s.noise = quadsim::PaperNoise(4);
+  const auto ps = quadsim::Prepare(s);
+  const uint64_t built = ps->ref.size() * sizeof(ps->ref[0]) + ps->noise.size() * sizeof(double) +
+                         ps->wind_index.size() * sizeof(ps->wind_index[0]);
+  EXPECT_GE(PreparedTableBytes(s), built);
+  EXPECT_LE(PreparedTableBytes(s), built + built / 100);
+}
+
 }  // namespace
 }  // namespace jobspec
