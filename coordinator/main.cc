@@ -22,6 +22,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-losses", opt.max_losses,
                  "Requests of one candidate lost with their workers before its job fails")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  int standby_ms = static_cast<int>(opt.standby.count());
+  app.add_option("--standby-ms", standby_ms,
+                 "If another coordinator serves the domain, wait this long for it to go, then refuse to start")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   jobspec::JobLimits& lim = opt.limits;
   app.add_option("--max-population", lim.max_population, "Largest population a job may ask for")
       ->capture_default_str();
@@ -38,6 +42,7 @@ int main(int argc, char** argv) {
   // The store holds every job's text and result: only its owner reads it (0600, journals too).
   umask(077);
   opt.request_timeout = std::chrono::milliseconds(timeout_ms);
+  opt.standby = std::chrono::milliseconds(standby_ms);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);
   return cli::ServeUntilSignalled("coordinator", [&](const std::atomic<bool>& stop) {

@@ -546,8 +546,9 @@ int main(int argc, char** argv) {
       }
       if (id.empty()) {
         const std::string text = jobspec::ReadFile(file);
-        // Catch what a local check can: the coordinator validates again and decides.
-        jobspec::ToTuningJob(jobspec::ParseJobText(text, file));
+        // Catch what a local check can: the coordinator validates again and decides, with its own
+        // limits on cost (which it may have raised), so only the structure is checked here.
+        jobspec::ToTuningJob(jobspec::ParseJobText(text, file), jobspec::JobLimits::ForWorker(UINT64_MAX));
         id = client.Submit(text);
       }
       if (!client.WaitUntil([&] { return client.Status(id).has_value(); }, timeout)) {

@@ -144,9 +144,10 @@ role_rules() {
   local role=$1 name=$2
   case $role in
     coordinator)
-      rule publish "" tuner_job_status tuner_job_spec tuner_progress tuner_job_result tuner_worker_status
+      rule publish "" tuner_job_status tuner_job_spec tuner_progress tuner_job_result tuner_worker_status \
+        tuner_coordinator
       rule publish "tuner.worker.*" tuner_eval_request
-      rule subscribe "" tuner_job_submit tuner_job_control
+      rule subscribe "" tuner_job_submit tuner_job_control tuner_coordinator
       rule subscribe "tuner.worker.*" tuner_worker_info tuner_eval_result
       ;;
     worker)

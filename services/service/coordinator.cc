@@ -2,8 +2,14 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <random>
+#include <thread>
+#include <tuple>
 
 #include "jobspec/jobspec.h"
 #include "report/report.h"
@@ -24,7 +30,11 @@ using transport::JobState;
 Coordinator::Coordinator(const CoordinatorOptions& options)
     : options_(options),
       domain_(options.domain_id),
-      store_(options.store_path),
+      presence_(domain_),
+      peers_(domain_),
+      // The domain is claimed before the store is opened: a coordinator that must not serve never
+      // touches a store (which may be the running coordinator's own file).
+      store_((ClaimDomain(), options.store_path)),
       writes_(store_, [](const std::string& e) { spdlog::error("job store write failed: {}", e); }),
       submits_(domain_),
       controls_(domain_),
@@ -57,6 +67,12 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
   spdlog::info("coordinator serving on domain {} (store {})", options_.domain_id, options_.store_path);
   while (!stop.load()) {
     waitset_.Wait(options_.tick);
+    if (const transport::CoordinatorInfoMsg* o = OlderPeer()) {
+      // Two coordinators met after all (a partition healed, or both started unseen): the younger
+      // gives way before it publishes another status or result, and its store keeps its jobs.
+      throw std::runtime_error("coordinator " + o->coordinator_id + " (" + o->host + ", pid " + std::to_string(o->pid) +
+                               ") started earlier and serves this domain too: stopping");
+    }
     HandleWorkers();
     HandleSubmits();
     HandleControls();
@@ -72,6 +88,55 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
 double Coordinator::Elapsed(const Job& j) const {
   if (!j.started_running) return j.elapsed_before_s;
   return j.elapsed_before_s + std::chrono::duration<double>(Clock::now() - j.started).count();
+}
+
+// ---- one coordinator per domain --------------------------------------------------------------
+
+const transport::CoordinatorInfoMsg* Coordinator::OlderPeer() {
+  for (const auto& r : peers_.Take()) {
+    if (r.data.coordinator_id == me_.coordinator_id) continue;
+    if (r.valid && r.state == transport::InstanceState::kAlive) {
+      peer_map_[r.data.coordinator_id] = r.data;
+    } else if (r.state != transport::InstanceState::kAlive) {
+      peer_map_.erase(r.data.coordinator_id);
+    }
+  }
+  for (const auto& [id, p] : peer_map_) {
+    if (std::tie(p.started_unix_ms, p.coordinator_id) < std::tie(me_.started_unix_ms, me_.coordinator_id)) return &p;
+  }
+  return nullptr;
+}
+
+void Coordinator::ClaimDomain() {
+  char host[256] = {0};
+  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
+  std::random_device rd;
+  me_.host = host;
+  me_.pid = static_cast<int32_t>(getpid());
+  me_.coordinator_id = me_.host + "-" + std::to_string(me_.pid) + "-" + std::to_string(rd() % 1000000);
+  me_.started_unix_ms = NowUnixMs();
+  me_.store = options_.store_path;
+  presence_.Write(me_);
+  const auto start = Clock::now();
+  bool told = false;
+  for (;;) {
+    const transport::CoordinatorInfoMsg* older = OlderPeer();
+    const auto waited = Clock::now() - start;
+    if (!older && waited >= options_.probe) return;
+    if (older) {
+      if (waited >= options_.standby) {
+        throw std::runtime_error("another coordinator serves DDS domain " + std::to_string(options_.domain_id) + ": " +
+                                 older->coordinator_id + " on " + older->host + ", pid " + std::to_string(older->pid) +
+                                 ", store " + older->store + "; stop it or use another domain");
+      }
+      if (!told) {
+        spdlog::warn("coordinator {} on {} (pid {}) serves this domain; waiting up to {} ms for it to go",
+                     older->coordinator_id, older->host, older->pid, options_.standby.count());
+        told = true;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 // ---- jobs arriving ---------------------------------------------------------------------------

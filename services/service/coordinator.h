@@ -42,6 +42,12 @@ struct CoordinatorOptions {
   int max_losses = 10;
   std::chrono::milliseconds tick{20};
   jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
+  // One coordinator per domain. At start a coordinator announces itself and listens for `probe`;
+  // if an older one (earlier start, then smaller id) is alive, it waits up to `standby` for it to
+  // go (a coordinator restarted after a crash waits for its predecessor's lease to end) and
+  // otherwise refuses to start. One that meets an older one later stops at once.
+  std::chrono::milliseconds probe{500};
+  std::chrono::milliseconds standby{10000};
 };
 
 class Coordinator {
@@ -105,6 +111,10 @@ class Coordinator {
     uint64_t evaluated = 0;
   };
 
+  // Throws std::runtime_error when another coordinator serves the domain (see `standby`).
+  void ClaimDomain();
+  // The older live coordinator among those seen so far, if any.
+  const transport::CoordinatorInfoMsg* OlderPeer();
   void Restore();
   void HandleSubmits();
   void HandleControls();
@@ -136,6 +146,10 @@ class Coordinator {
 
   CoordinatorOptions options_;
   transport::Domain domain_;
+  transport::Writer<transport::CoordinatorInfoMsg> presence_;
+  transport::Reader<transport::CoordinatorInfoMsg> peers_;
+  transport::CoordinatorInfoMsg me_;
+  std::map<std::string, transport::CoordinatorInfoMsg> peer_map_;  // live ones, by id
   store::JobStore store_;
   store::WriteBehind writes_;
   transport::Reader<transport::JobSubmitMsg> submits_;

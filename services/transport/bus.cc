@@ -373,6 +373,25 @@ struct Traits<WorkerInfoMsg> {
 };
 
 template <>
+struct Traits<CoordinatorInfoMsg> {
+  using C = tuner_CoordinatorInfo;
+  static constexpr const char* kName = "tuner_coordinator";
+  static constexpr Kind kKind = Kind::kDurableState;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_CoordinatorInfo_desc; }
+  struct Scratch {};
+  static void ToC(const CoordinatorInfoMsg& m, C& c, Scratch&) {
+    c.coordinator_id = CStr(m.coordinator_id);
+    c.host = CStr(m.host);
+    c.pid = m.pid;
+    c.started_unix_ms = m.started_unix_ms;
+    c.store = CStr(m.store);
+  }
+  static CoordinatorInfoMsg FromC(const C& c) {
+    return {Str(c.coordinator_id), Str(c.host), c.pid, c.started_unix_ms, Str(c.store)};
+  }
+};
+
+template <>
 struct Traits<WorkerStatusMsg> {
   using C = tuner_WorkerStatus;
   static constexpr const char* kName = "tuner_worker_status";
@@ -676,6 +695,7 @@ int WaitSet::Wait(Millis timeout) {
   template class Reader<M>;
 TUNER_INSTANTIATE(JobSubmitMsg)
 TUNER_INSTANTIATE(JobControlMsg)
+TUNER_INSTANTIATE(CoordinatorInfoMsg)
 TUNER_INSTANTIATE(JobStatusMsg)
 TUNER_INSTANTIATE(JobSpecMsg)
 TUNER_INSTANTIATE(EvalRequestMsg)

@@ -124,6 +124,13 @@ struct WorkerInfoMsg {
   std::string build;  // tuning::BuildFingerprint() of the worker's scoring code
 };
 
+struct CoordinatorInfoMsg {
+  std::string coordinator_id, host;
+  int32_t pid = 0;
+  int64_t started_unix_ms = 0;
+  std::string store;
+};
+
 struct WorkerStatusMsg {
   std::string worker_id, host;
   uint32_t threads = 0, capacity = 0, in_flight = 0;

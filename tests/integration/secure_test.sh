@@ -50,7 +50,7 @@ check "secured job equals the unsecured one bit for bit ($(grep -m1 best_f "$WOR
   cmp -s "$WORK/secure.fp" "$WORK/plain.fp"
 JOB_ID=$(grep -o '"job_id":"[^"]*"' "$WORK/secure.json" | head -1 | cut -d'"' -f4)
 workers=$(run h4 env TUNER_IDENTITY=m1 "$BIN/tunectl" "${P[@]}" workers)
-evaluated() { echo "$workers" | awk -v w="$1" '$1 == w {print $NF}'; }
+evaluated() { echo "$workers" | awk -v w="$1" '$1 == w {print $6}'; }
 check "both workers evaluated under security" test "$(evaluated w1)" -gt 0 -a "$(evaluated w2)" -gt 0
 
 # 2. Monitor: reads everything a client reads, writes nothing.

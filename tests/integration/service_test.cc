@@ -291,6 +291,40 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_GE(st->finished_unix_ms, st->submitted_unix_ms);
 }
 
+TEST(Service, ASecondCoordinatorRefusesToServeTheDomainAndACrashedOneIsSucceeded) {
+  System sys("second");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec1 = harness::QuickJob(12, 10, 20, 61);
+  const std::string id1 = c.Submit(spec1);
+  ASSERT_TRUE(WaitForGeneration(c, id1, 2));
+  // A second coordinator with a store of its own sees the first and refuses, without having
+  // opened its store or published anything.
+  const std::string other_store = sys.LogPath("other.sqlite");
+  Proc second({sys.Bin("coordinator"), "--domain", std::to_string(sys.domain()), "--store", other_store,
+               "--standby-ms", "1000"},
+              sys.LogPath("coordinator-second.log"));
+  EXPECT_EQ(second.Wait(30s), 1) << second.Log();
+  EXPECT_NE(second.Log().find("another coordinator serves DDS domain"), std::string::npos) << second.Log();
+  EXPECT_FALSE(std::filesystem::exists(other_store));
+  const auto r1 = RunToEnd(c, id1);
+  ExpectSameAsReference(r1, harness::Reference(spec1));
+  // A coordinator that crashed is succeeded by the next one on its store, once its lease ends.
+  const std::string spec2 = harness::QuickJob(12, 10, 20, 62);
+  const std::string id2 = c.Submit(spec2);
+  ASSERT_TRUE(WaitForGeneration(c, id2, 2));
+  coord->Signal(SIGKILL);
+  coord->Wait(10s);
+  auto next = sys.Coordinator();
+  const auto r2 = RunToEnd(c, id2);
+  ExpectSameAsReference(r2, harness::Reference(spec2));
+  // The first job's result, republished from the store, is the same result.
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Result(id1).has_value(); }, 10s));
+  ExpectSameAsReference(*c.Result(id1), harness::Reference(spec1));
+}
+
 TEST(Service, WatchingClientIsToldWhenTheCoordinatorIsLostAndWhenItIsBack) {
   // The same client watches through a coordinator crash and restart: its view of the job turns
   // to "coordinator lost" once the coordinator's lease expires, and back when it returns.
