@@ -75,7 +75,7 @@ echo "distributed best f $distributed, in-process $inproc"
 fail=0
 [ "$distributed" = "$inproc" ] || { echo "FAIL: results differ"; fail=1; }
 for w in host2 host3; do
-  evals=$(echo "$workers" | awk -v w=$w '$1 == w {print $NF}')
+  evals=$(echo "$workers" | awk -v w=$w '$1 == w {print $6}')
   [ -n "$evals" ] && [ "$evals" -gt 0 ] || { echo "FAIL: worker $w did not evaluate"; fail=1; }
 done
 if [ $fail = 0 ]; then echo "1 passed, 0 failed"; else echo "0 passed, 1 failed"; fi
