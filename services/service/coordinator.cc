@@ -73,6 +73,7 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
       throw std::runtime_error("coordinator " + o->coordinator_id + " (" + o->host + ", pid " + std::to_string(o->pid) +
                                ") started earlier and serves this domain too: stopping");
     }
+    WatchStore();
     HandleWorkers();
     HandleSubmits();
     HandleControls();
@@ -80,6 +81,7 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
     CheckDeadlines();
     AdvanceJobs();
     Dispatch();
+    PublishStored();
     PublishWorkers(false);
   }
   spdlog::info("coordinator stopping");
@@ -186,7 +188,9 @@ void Coordinator::Restore() {
       }
     } catch (const std::exception& e) {
       spdlog::error("job {} cannot be resumed: {}", s.job_id, e.what());
-      store_.Finish(s.job_id, static_cast<int>(JobState::kFailed), std::string("cannot resume: ") + e.what(), "", 0);
+      writes_.Post([id = s.job_id, why = std::string("cannot resume: ") + e.what()](store::JobStore& st) {
+        st.Finish(id, static_cast<int>(JobState::kFailed), why, "", 0);
+      });
       transport::JobStatusMsg m;
       m.job_id = s.job_id;
       m.state = JobState::kFailed;
@@ -207,6 +211,21 @@ void Coordinator::Restore() {
 }
 
 void Coordinator::HandleSubmits() {
+  // Submissions the store could not take are tried again, in order, twice a second.
+  if (!deferred_.empty() && !writes_.Failing() && Clock::now() - last_deferred_try_ >= std::chrono::milliseconds(500)) {
+    last_deferred_try_ = Clock::now();
+    std::vector<transport::JobSubmitMsg> again;
+    again.swap(deferred_);
+    sync_store_error_.clear();
+    for (const auto& m : again) {
+      if (sync_store_error_.empty()) {
+        Accept(m);
+      } else {
+        deferred_.push_back(m);
+      }
+    }
+  }
+  if (store_failing_) return;  // they wait in the reader until the store works
   for (const auto& r : submits_.Take()) {
     if (!r.valid) continue;
     if (jobs_.count(r.data.job_id)) continue;  // a repeat of a job we are running
@@ -228,8 +247,15 @@ void Coordinator::Reject(const std::string& id, const std::string& name, const s
 
 void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   if (m.job_id.empty()) return;
-  if (!store_.Insert(m.job_id, m.client_id, m.spec_text, static_cast<int>(JobState::kQueued), "")) {
-    return;  // already known: finished earlier, or a duplicate submission
+  try {
+    if (!store_.Insert(m.job_id, m.client_id, m.spec_text, static_cast<int>(JobState::kQueued), "")) {
+      return;  // already known: finished earlier, or a duplicate submission
+    }
+  } catch (const std::exception& e) {
+    // Not accepted until it is stored: the submission waits, and nothing else is accepted.
+    sync_store_error_ = e.what();
+    deferred_.push_back(m);
+    return;
   }
   auto j = std::make_unique<Job>();
   j->id = m.job_id;
@@ -281,7 +307,49 @@ void Coordinator::PublishStatus(Job& j) {
   m.submitted_unix_ms = j.submitted_unix_ms;
   m.finished_unix_ms = j.finished_unix_ms;
   m.evals_per_s = m.elapsed_s > 0 ? static_cast<double>(m.evaluations) / m.elapsed_s : 0;
+  if (store_failing_ && (!transport::IsTerminal(j.state) || j.unpublished)) {
+    m.state = JobState::kPaused;
+    m.message = "paused: the job store cannot be written (" +
+                (sync_store_error_.empty() ? writes_.LastError() : sync_store_error_) + "); resumes when it can";
+  }
   status_.Write(m);
+}
+
+void Coordinator::WatchStore() {
+  const bool failing = writes_.Failing() || !sync_store_error_.empty();
+  if (failing == store_failing_) return;
+  store_failing_ = failing;
+  if (failing) {
+    spdlog::error("job store {} cannot be written ({}): accepting no job and starting no generation until it can",
+                  options_.store_path, sync_store_error_.empty() ? writes_.LastError() : sync_store_error_);
+  } else {
+    spdlog::info("job store {} is written again: going on", options_.store_path);
+  }
+  for (auto& [id, j] : jobs_) {
+    if (!transport::IsTerminal(j->state) || j->unpublished) PublishStatus(*j);
+  }
+}
+
+void Coordinator::PublishStored() {
+  for (auto it = unpublished_.begin(); it != unpublished_.end();) {
+    auto jit = jobs_.find(*it);
+    if (jit == jobs_.end() || !jit->second->unpublished) {
+      it = unpublished_.erase(it);
+      continue;
+    }
+    Job& j = *jit->second;
+    if (!j.stored->load()) {
+      ++it;
+      continue;
+    }
+    result_.Write(*j.unpublished);
+    j.unpublished.reset();
+    PublishStatus(j);
+    transport::JobSpecMsg key;
+    key.job_id = j.id;
+    specs_.Dispose(key);
+    it = unpublished_.erase(it);
+  }
 }
 
 void Coordinator::HandleControls() {
@@ -617,13 +685,16 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
     rec.set_metrics_json(DetailedMetricsJson(*j.job, full, &text));
     rec.set_metrics_text(text);
   }
+  // The result and the final status go out once the store holds them (PublishStored): a result is
+  // never published that a restart could not give again.
+  j.stored = std::make_shared<std::atomic<bool>>(false);
   writes_.Post([id = j.id, state = static_cast<int>(j.state), msg = j.message, bytes = rec.SerializeAsString(),
-                elapsed = Elapsed(j)](store::JobStore& s) { s.Finish(id, state, msg, bytes, elapsed); });
-  result_.Write(FromRecord(rec));
-  PublishStatus(j);
-  transport::JobSpecMsg key;
-  key.job_id = j.id;
-  specs_.Dispose(key);
+                elapsed = Elapsed(j), stored = j.stored](store::JobStore& s) {
+    s.Finish(id, state, msg, bytes, elapsed);
+    stored->store(true);
+  });
+  j.unpublished = FromRecord(rec);
+  unpublished_.push_back(j.id);
   // A finished job keeps its summary; its generation buffers go, and it leaves the dispatch rotation.
   j.batch.clear();
   j.slots.clear();
@@ -643,6 +714,12 @@ void Coordinator::AdvanceJobs() {
     if (transport::IsTerminal(j.state)) continue;
     if (!j.fail_reason.empty()) {
       Fail(j, j.fail_reason);
+      continue;
+    }
+    if (store_failing_) {
+      // Paused: the open generation is completed (its checkpoint waits in the store's queue), no
+      // new one is started and no job is finished until the store can be written.
+      if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);
       continue;
     }
     if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);

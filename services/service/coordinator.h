@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -90,6 +91,9 @@ class Coordinator {
     uint64_t failed_requests = 0, lost_requests = 0;
     std::map<std::string, uint64_t> failure_reasons;  // reason -> how often
     std::string fail_reason;                           // set: the job ends "failed" with it
+    // A finished job's result waits here until the store has it: nothing is published unstored.
+    std::optional<transport::JobResultMsg> unpublished;
+    std::shared_ptr<std::atomic<bool>> stored;
     int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
   };
   struct Request {
@@ -117,6 +121,10 @@ class Coordinator {
   const transport::CoordinatorInfoMsg* OlderPeer();
   void Restore();
   void HandleSubmits();
+  // Notices the store failing or recovering, and says so in every job's status.
+  void WatchStore();
+  // Publishes the results (and final statuses) of finished jobs that the store now holds.
+  void PublishStored();
   void HandleControls();
   void HandleWorkers();
   void HandleResults();
@@ -171,6 +179,11 @@ class Coordinator {
   uint64_t next_request_ = 1;
   Clock::time_point last_worker_publish_{};
   std::set<std::string> refused_writers_;
+  bool store_failing_ = false;
+  std::string sync_store_error_;                      // a failed direct write (a submission's insert)
+  std::vector<transport::JobSubmitMsg> deferred_;     // submissions to insert once the store works
+  Clock::time_point last_deferred_try_{};
+  std::vector<std::string> unpublished_;              // ids of finished jobs awaiting their store write
 };
 
 }  // namespace service

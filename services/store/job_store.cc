@@ -149,8 +149,14 @@ std::vector<StoredJob> JobStore::LoadAll() const {
   return out;
 }
 
-WriteBehind::WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error)
-    : store_(store), on_error_(std::move(on_error)), thread_([this] { Loop(); }) {}
+WriteBehind::WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error,
+                         std::chrono::milliseconds retry_interval)
+    : store_(store), on_error_(std::move(on_error)), retry_interval_(retry_interval), thread_([this] { Loop(); }) {}
+
+std::string WriteBehind::LastError() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return last_error_;
+}
 
 WriteBehind::~WriteBehind() {
   {
@@ -174,6 +180,11 @@ void WriteBehind::Flush() {
   idle_cv_.wait(lock, [&] { return queue_.empty() && !busy_; });
 }
 
+bool WriteBehind::FlushFor(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  return idle_cv_.wait_for(lock, timeout, [&] { return queue_.empty() && !busy_; });
+}
+
 void WriteBehind::Loop() {
   std::unique_lock<std::mutex> lock(mu_);
   for (;;) {
@@ -182,16 +193,28 @@ void WriteBehind::Loop() {
       if (stop_) return;
       continue;
     }
-    auto write = std::move(queue_.front());
-    queue_.pop_front();
     busy_ = true;
     lock.unlock();
+    std::string error;
     try {
-      write(store_);
+      queue_.front()(store_);  // only this thread pops; Post appends at the back
     } catch (const std::exception& e) {
-      if (on_error_) on_error_(e.what());
+      error = e.what();
     }
     lock.lock();
+    if (error.empty()) {
+      queue_.pop_front();
+      failing_ = false;
+    } else {
+      const bool first = !failing_.exchange(true) || last_error_ != error;
+      last_error_ = error;
+      if (first && on_error_) on_error_(error);
+      if (stop_) {
+        queue_.pop_front();  // shutting down: what cannot be written now is given up
+      } else {
+        cv_.wait_for(lock, retry_interval_, [&] { return stop_; });
+      }
+    }
     busy_ = false;
     if (queue_.empty()) idle_cv_.notify_all();
   }

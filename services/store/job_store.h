@@ -5,6 +5,8 @@
 // atomic, crash-safe updates of a single file without a server (WAL journal, synchronous=NORMAL).
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -58,22 +60,32 @@ class JobStore {
 // Runs store writes on a thread of their own, in order, so that a generation's checkpoint does
 // not hold up the next one. A crash can lose the last few queued checkpoints; the job then
 // resumes from an earlier generation and, being deterministic, reaches the same result.
+// A write that fails (a full or failing disk) is kept and retried, in order, every
+// `retry_interval` until it succeeds; meanwhile Failing() is true, so the owner can stop making
+// new work that would need the store.
 class WriteBehind {
  public:
   // `on_error` receives the message of a write that failed (the previous checkpoint stays).
-  WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error);
-  ~WriteBehind();  // drains the queue
+  WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error,
+              std::chrono::milliseconds retry_interval = std::chrono::milliseconds(500));
+  ~WriteBehind();  // drains the queue (a write that still fails then is given up, with on_error)
   void Post(std::function<void(JobStore&)> write);
-  void Flush();
+  void Flush();  // waits until the queue is empty: every write so far has succeeded
+  bool FlushFor(std::chrono::milliseconds timeout);  // the same, for at most `timeout`
+  bool Failing() const { return failing_.load(); }
+  std::string LastError() const;
 
  private:
   void Loop();
   JobStore& store_;
   std::function<void(const std::string&)> on_error_;
-  std::mutex mu_;
+  mutable std::mutex mu_;
   std::condition_variable cv_, idle_cv_;
   std::deque<std::function<void(JobStore&)>> queue_;
   bool busy_ = false, stop_ = false;
+  std::chrono::milliseconds retry_interval_;
+  std::atomic<bool> failing_{false};
+  std::string last_error_;  // guarded by mu_
   std::thread thread_;
 };
 

@@ -470,6 +470,8 @@ const char* JobStateName(JobState s) {
       return "failed";
     case JobState::kCoordinatorLost:
       return "coordinator lost";
+    case JobState::kPaused:
+      return "paused";
   }
   return "?";
 }

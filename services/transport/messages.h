@@ -30,6 +30,9 @@ enum class JobState : int32_t {
   // Never published: a client's view of a job whose coordinator it can no longer reach (the
   // coordinator's lease expired or it left). The next status from the coordinator replaces it.
   kCoordinatorLost = 7,
+  // The coordinator cannot write its store (a full or failing disk): it accepts no job and starts
+  // no generation until it can; the job's own state comes back with the next status.
+  kPaused = 8,
 };
 const char* JobStateName(JobState s);
 inline bool IsTerminal(JobState s) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <fstream>
 
 #include "harness.h"
 #include "service/client.h"
@@ -323,6 +324,65 @@ TEST(Service, ASecondCoordinatorRefusesToServeTheDomainAndACrashedOneIsSucceeded
   // The first job's result, republished from the store, is the same result.
   ASSERT_TRUE(c.WaitUntil([&] { return c.Result(id1).has_value(); }, 10s));
   ExpectSameAsReference(*c.Result(id1), harness::Reference(spec1));
+}
+
+TEST(Service, AFullDiskPausesJobsAndTheyGoOnWhenThereIsRoomAgain) {
+  // The store lives on a small tmpfs of its own, which the test fills. The coordinator must pause
+  // (a clear status), accept no job, publish no result it has not stored, and go on unchanged.
+  System sys("fulldisk");
+  const std::string disk = sys.LogPath("disk");
+  std::filesystem::create_directories(disk);
+  if (geteuid() != 0 || std::system(("mount -t tmpfs -o size=4m tmpfs " + disk + " 2>/dev/null").c_str()) != 0) {
+    GTEST_SKIP() << "mounting a small tmpfs needs root";
+  }
+  struct Unmount {
+    std::string dir;
+    ~Unmount() { (void)std::system(("umount -l " + dir).c_str()); }
+  } unmount{disk};
+  const std::string store = disk + "/jobs.sqlite";
+  auto coord = std::make_unique<Proc>(
+      std::vector<std::string>{sys.Bin("coordinator"), "--domain", std::to_string(sys.domain()), "--store", store},
+      sys.LogPath("coordinator.log"));
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec1 = harness::QuickJob(12, 30, 5, 81), spec2 = harness::QuickJob(8, 4, 5, 82);
+  const std::string id1 = c.Submit(spec1);
+  ASSERT_TRUE(WaitForGeneration(c, id1, 2));
+  {
+    std::ofstream filler(disk + "/filler", std::ios::binary);
+    const std::string block(1 << 16, 'x');
+    while (filler.write(block.data(), static_cast<std::streamsize>(block.size()))) {
+    }
+  }
+  ASSERT_TRUE(c.WaitUntil(
+      [&] {
+        const auto st = c.Status(id1);
+        return st && st->state == JobState::kPaused;
+      },
+      30s))
+      << coord->Log();
+  EXPECT_NE(c.Status(id1)->message.find("cannot be written"), std::string::npos) << c.Status(id1)->message;
+  // Reads go on; a job submitted now is not accepted while nothing can be stored.
+  const std::string id2 = c.Submit(spec2);
+  EXPECT_FALSE(c.WaitUntil([&] { return c.Status(id2).has_value(); }, 1500ms));
+  EXPECT_FALSE(c.Result(id1).has_value());
+  std::filesystem::remove(disk + "/filler");
+  const auto r1 = RunToEnd(c, id1);
+  ExpectSameAsReference(r1, harness::Reference(spec1));
+  const auto r2 = RunToEnd(c, id2);
+  ExpectSameAsReference(r2, harness::Reference(spec2));
+  // Both results are in the store: a restarted coordinator gives them again.
+  coord->Signal(SIGTERM);
+  ASSERT_EQ(coord->Wait(20s), 0) << coord->Log();
+  auto again = std::make_unique<Proc>(
+      std::vector<std::string>{sys.Bin("coordinator"), "--domain", std::to_string(sys.domain()), "--store", store},
+      sys.LogPath("coordinator-again.log"));
+  service::Client c2(sys.domain());
+  ASSERT_TRUE(c2.Connect(20s));
+  ASSERT_TRUE(c2.WaitUntil([&] { return c2.Result(id1).has_value() && c2.Result(id2).has_value(); }, 20s));
+  ExpectSameAsReference(*c2.Result(id1), harness::Reference(spec1));
+  ExpectSameAsReference(*c2.Result(id2), harness::Reference(spec2));
 }
 
 TEST(Service, WatchingClientIsToldWhenTheCoordinatorIsLostAndWhenItIsBack) {
