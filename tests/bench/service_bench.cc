@@ -56,9 +56,12 @@ Outcome RunJob(const std::string& name, const std::string& spec, int workers, in
   return {r->history, r->evaluations, r->elapsed_s};
 }
 
+// The paper's objective: the default one adds a hover linearisation per candidate (about 0.1 ms),
+// which is scoring, not coordination.
 std::string NullJob(int population, int generations) {
-  return "name: \"null\"\nscenario { t_final_s: 0.001 }\noptimizer { population: " + std::to_string(population) +
-         " generations: " + std::to_string(generations) + " seed: 1 }\n";
+  return "name: \"null\"\nscenario { t_final_s: 0.001 }\nobjective { preset: \"paper-itae\" }\n"
+         "optimizer { population: " + std::to_string(population) + " generations: " + std::to_string(generations) +
+         " seed: 1 }\n";
 }
 
 double Median(std::vector<double> v) {
