@@ -151,5 +151,11 @@ int main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "quadsim: %s\n", e.what());
     return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadsim: %s\n", e.what());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "quadsim: unexpected error\n");
+    return 1;
   }
 }

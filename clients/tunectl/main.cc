@@ -735,6 +735,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "tunectl: %s\n", e.what());
     if (!children.empty()) StopAll(children);
     return kExitJobNotDone;
+  } catch (...) {
+    std::fprintf(stderr, "tunectl: unexpected error\n");
+    if (!children.empty()) StopAll(children);
+    return kExitJobNotDone;
   }
   return kExitOk;
 }

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <thread>
 
@@ -36,7 +37,14 @@ void ApplyDdsOptions(const DdsOptions& o) {
     transport::ConfigureFromProfile("file://" + o.profile, true);
   }
   const char* tag = std::getenv("TUNER_DISCOVERY_TAG");
-  if (tag != nullptr && *tag != '\0') transport::AddDiscoveryTag(tag);
+  if (tag != nullptr && *tag != '\0') {
+    try {
+      transport::AddDiscoveryTag(tag);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "TUNER_DISCOVERY_TAG: %s\n", e.what());
+      std::exit(2);
+    }
+  }
 }
 
 int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve) {
@@ -56,6 +64,9 @@ int ServeUntilSignalled(const char* program, const std::function<void(const std:
     serve(stop);
   } catch (const std::exception& e) {
     spdlog::critical("{}: {}", program, e.what());
+    rc = 1;
+  } catch (...) {
+    spdlog::critical("{}: unexpected error", program);
     rc = 1;
   }
   stop = true;

@@ -11,6 +11,7 @@
 #include <thread>
 #include <tuple>
 
+#include "common/check.h"
 #include "jobspec/jobspec.h"
 #include "report/report.h"
 #include "service/convert.h"
@@ -82,6 +83,7 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
     AdvanceJobs();
     Dispatch();
     PublishStored();
+    Resend();
     PublishWorkers(false);
   }
   spdlog::info("coordinator stopping");
@@ -161,9 +163,9 @@ void Coordinator::Restore() {
         m.best_f = rec.best_f();
         m.elapsed_s = rec.elapsed_s();
         m.generation = m.generations = static_cast<uint32_t>(rec.history().record_size());
-        result_.Write(FromRecord(rec));
+        Send("result", [&] { result_.Write(FromRecord(rec)); });
       }
-      status_.Write(m);
+      Send("status", [&] { status_.Write(m); });
       continue;
     }
     auto j = std::make_unique<Job>();
@@ -195,7 +197,7 @@ void Coordinator::Restore() {
       m.job_id = s.job_id;
       m.state = JobState::kFailed;
       m.message = std::string("cannot resume: ") + e.what();
-      status_.Write(m);
+      Send("status", [&] { status_.Write(m); });
       continue;
     }
     j->elapsed_before_s = s.elapsed_s;
@@ -241,7 +243,7 @@ void Coordinator::Reject(const std::string& id, const std::string& name, const s
   m.state = JobState::kRejected;
   m.message = why;
   m.submitted_unix_ms = m.finished_unix_ms = NowUnixMs();
-  status_.Write(m);
+  Send("status", [&] { status_.Write(m); });
   writes_.Post([id, why](store::JobStore& s) { s.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0); });
 }
 
@@ -281,12 +283,12 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   jobs_[j->id] = std::move(j);
 }
 
-void Coordinator::PublishSpec(const Job& j) {
+void Coordinator::PublishSpec(Job& j) {
   transport::JobSpecMsg s;
   s.job_id = j.id;
   s.spec = j.pb.SerializeAsString();
   s.fingerprint = j.fingerprint;
-  specs_.Write(s);
+  j.spec_dirty = !Send("job spec", [&] { specs_.Write(s); });
 }
 
 void Coordinator::PublishStatus(Job& j) {
@@ -312,7 +314,25 @@ void Coordinator::PublishStatus(Job& j) {
     m.message = "paused: the job store cannot be written (" +
                 (sync_store_error_.empty() ? writes_.LastError() : sync_store_error_) + "); resumes when it can";
   }
-  status_.Write(m);
+  j.status_dirty = !Send("status", [&] { status_.Write(m); });
+}
+
+bool Coordinator::Send(const char* what, const std::function<void()>& write) {
+  try {
+    write();
+    if (failing_writes_.erase(what)) spdlog::info("{} writes succeed again", what);
+    return true;
+  } catch (const std::exception& e) {
+    if (failing_writes_.insert(what).second) spdlog::error("cannot write a {} sample ({}); trying again", what, e.what());
+    return false;
+  }
+}
+
+void Coordinator::Resend() {
+  for (auto& [id, j] : jobs_) {
+    if (j->spec_dirty) PublishSpec(*j);
+    if (j->status_dirty) PublishStatus(*j);
+  }
 }
 
 void Coordinator::WatchStore() {
@@ -342,12 +362,15 @@ void Coordinator::PublishStored() {
       ++it;
       continue;
     }
-    result_.Write(*j.unpublished);
+    if (!Send("result", [&] { result_.Write(*j.unpublished); })) {
+      ++it;
+      continue;
+    }
     j.unpublished.reset();
     PublishStatus(j);
     transport::JobSpecMsg key;
     key.job_id = j.id;
-    specs_.Dispose(key);
+    Send("job spec", [&] { specs_.Dispose(key); });
     it = unpublished_.erase(it);
   }
 }
@@ -437,8 +460,10 @@ void Coordinator::HandleWorkers() {
     gone.worker_id = id;
     gone.host = it->second.info.host;
     gone.alive = false;
-    worker_status_.Write(gone);
-    worker_status_.Dispose(gone);
+    Send("worker status", [&] {
+      worker_status_.Write(gone);
+      worker_status_.Dispose(gone);
+    });
     workers_.erase(it);
   }
   for (auto& [id, w] : workers_) {
@@ -465,7 +490,7 @@ void Coordinator::PublishWorkers(bool force) {
     m.evaluated = w.evaluated;
     m.build = w.info.build;
     m.compatible = w.compatible;
-    worker_status_.Write(m);
+    Send("worker status", [&] { worker_status_.Write(m); });
   }
 }
 
@@ -577,6 +602,7 @@ void Coordinator::HandleResults() {
     if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) continue;
     for (size_t k = 0; k < req.index.size(); ++k) {
       const uint32_t i = req.index[k];
+      TUNER_CHECK(i < j.slots.size(), "a request names only candidates of its generation");
       Slot& s = j.slots[i];
       if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
       const transport::CandidateScoreMsg& e = m.scores[k];
@@ -608,6 +634,8 @@ void Coordinator::Checkpoint(Job& j) {
 }
 
 void Coordinator::CompleteGeneration(Job& j) {
+  TUNER_CHECK(j.done == static_cast<int>(j.slots.size()) && j.evals.size() == j.batch.size(),
+              "a generation is told to the optimiser only when every candidate is scored");
   const optim::GenerationStats s = j.opt->Tell(j.evals);
   j.batch_open = false;
   const optim::Member* best = j.opt->Best();
@@ -630,7 +658,7 @@ void Coordinator::CompleteGeneration(Job& j) {
   p.evaluations = s.evaluations;
   p.elapsed_s = elapsed;
   p.evals_per_s = elapsed > 0 ? static_cast<double>(s.evaluations) / elapsed : 0;
-  progress_.Write(p);
+  Send("progress", [&] { progress_.Write(p); });
   Checkpoint(j);
   // Progress goes out every generation; the durable status at most every 200 ms meanwhile.
   if (Clock::now() - j.last_status >= std::chrono::milliseconds(200)) PublishStatus(j);
@@ -834,6 +862,7 @@ void Coordinator::Dispatch() {
       rr_next_ = (rr_next_ + k + 1) % job_order_.size();
     }
     if (!job) return;
+    TUNER_CHECK(n > 0 && target != nullptr, "a request is sized and addressed before it is sent");
     Request req;
     req.id = next_request_++;
     req.job = job->id;

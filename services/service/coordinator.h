@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <set>
@@ -94,6 +95,7 @@ class Coordinator {
     // A finished job's result waits here until the store has it: nothing is published unstored.
     std::optional<transport::JobResultMsg> unpublished;
     std::shared_ptr<std::atomic<bool>> stored;
+    bool status_dirty = false, spec_dirty = false;  // a write failed: sent again on the next turn
     int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
   };
   struct Request {
@@ -125,6 +127,10 @@ class Coordinator {
   void WatchStore();
   // Publishes the results (and final statuses) of finished jobs that the store now holds.
   void PublishStored();
+  // Runs one DDS write; a failure is logged (once per kind until one succeeds) and reported as
+  // false, never thrown: a status or progress sample that cannot go out now is not a reason to stop.
+  bool Send(const char* what, const std::function<void()>& write);
+  void Resend();  // statuses and specs whose last write failed
   void HandleControls();
   void HandleWorkers();
   void HandleResults();
@@ -148,7 +154,7 @@ class Coordinator {
   void LoseRequest(const Request& r, bool count, bool failure = false, const std::string& why = "");
   bool Eligible(const WorkerRec& w, const Job& j) const;
   void PublishStatus(Job& j);
-  void PublishSpec(const Job& j);
+  void PublishSpec(Job& j);
   double Elapsed(const Job& j) const;
   void Checkpoint(Job& j);
 
@@ -180,6 +186,7 @@ class Coordinator {
   Clock::time_point last_worker_publish_{};
   std::set<std::string> refused_writers_;
   bool store_failing_ = false;
+  std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
   std::string sync_store_error_;                      // a failed direct write (a submission's insert)
   std::vector<transport::JobSubmitMsg> deferred_;     // submissions to insert once the store works
   Clock::time_point last_deferred_try_{};
