@@ -90,7 +90,7 @@ QS_INLINE void NlpidN(const Gains<T>& g, int c0, const T* beta, T* u) {
     for (int i = 0; i < M; ++i) {
       const int c = c0 + i / 3, j = i % 3;
       if (g.alpha_one[c][j]) continue;
-      mag[i] = Select(g.alpha[c][j] == 1.0, mag[i], PowAbs(beta[i], g.alpha[c][j]));
+      mag[i] = Select(Eq(g.alpha[c][j], 1.0), mag[i], PowAbs(beta[i], g.alpha[c][j]));
     }
   }
 #pragma GCC unroll 8
@@ -162,7 +162,7 @@ QS_INLINE T IntegrateChannel(const CascadeConfig& cfg, int c, T integ, T e, T u_
   const double imax = cfg.integral_max[c];
   const T next = Clamp(integ + e * cfg.dt_ctrl_s, Splat<T>(-imax), Splat<T>(imax));
   if (!cfg.conditional) return next;
-  const M winding = saturated & ((e * u_prev) > 0.0);
+  const M winding = saturated & Gt(e * u_prev, 0.0);
   return Select(winding, integ, next);
 }
 
@@ -197,7 +197,7 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
   st->att_ref[1] = Clamp(theta_raw, Splat<T>(-tilt), Splat<T>(tilt));
   st->att_ref[0] = Clamp(phi_raw, Splat<T>(-tilt), Splat<T>(tilt));
   st->att_ref[2] = Splat<T>(r.yaw);
-  st->tilt_clamped = (st->att_ref[1] != theta_raw) | (st->att_ref[0] != phi_raw);
+  st->tilt_clamped = Ne(st->att_ref[1], theta_raw) | Ne(st->att_ref[0], phi_raw);
   out->thrust = Max(cfg.mass_kg * (cfg.gravity + acc[2]) / (cphi * cth), Splat<T>(0.0));
   // Measured Euler rates eta' = T(eta) w: the derivative acts on measured rates.
   const T inv_cth = 1.0 / cth;

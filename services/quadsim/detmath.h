@@ -6,23 +6,27 @@
 // sequence of IEEE-754 additions, multiplications and divisions (no FMA: the project builds with
 // -ffp-contract=off), which round identically on every x86-64 CPU and in every lane width.
 //
-// Every function is a template over the lane type: `double` (one candidate) or `V4` (four
-// candidates in lockstep, GCC vector extensions). Both instantiations perform the same operations
-// lane by lane, so a candidate's result does not depend on which lane or which build computed it.
+// Every function is a template over the lane type: `double` (one candidate), `V4` or `V8` (four
+// or eight candidates in lockstep, GCC vector extensions). All instantiations perform the same
+// operations lane by lane, so a candidate's result does not depend on which lane, which lane width
+// or which build computed it.
 // Accuracy is within a few ulp over the ranges the simulation uses (tested against <cmath>).
 #pragma once
 
 #include <cstdint>
 #include <cstring>
 
-// Everything is force-inlined so that the kernel's AVX2 entry point (a target("avx2") function)
-// gets vector code for all of it, while nothing out of line is ever compiled for AVX2.
+// Everything is force-inlined so that the kernel's AVX2 and AVX-512 entry points (target(...)
+// functions) get vector code for all of it, while nothing out of line is ever compiled for them.
 #define QS_INLINE inline __attribute__((always_inline))
 
 namespace quadsim::detmath {
 
 typedef double V4 __attribute__((vector_size(32)));
 typedef std::int64_t V4i __attribute__((vector_size(32)));
+// Eight lanes: one AVX-512 register of doubles.
+typedef double V8 __attribute__((vector_size(64)));
+typedef std::int64_t V8i __attribute__((vector_size(64)));
 
 template <class T>
 struct Lane;
@@ -37,6 +41,12 @@ struct Lane<V4> {
   using Int = V4i;
   using Mask = V4i;
   static constexpr int kWidth = 4;
+};
+template <>
+struct Lane<V8> {
+  using Int = V8i;
+  using Mask = V8i;
+  static constexpr int kWidth = 8;
 };
 
 template <class T>
@@ -62,9 +72,54 @@ QS_INLINE T FromBits(typename Lane<T>::Int i) {
   return x;
 }
 
+// Lane masks of comparisons (a mask lane is all ones or all zeros; for one lane, a bool).
+//
+// Why functions rather than the operators for eight lanes: GCC 12 gives a comparison written in
+// code compiled for the baseline ISA (as these templates are) a vector-of-64-bit-booleans type.
+// AVX-512 compares into mask registers and has no instructions for such vectors, so once two
+// of them are combined with & or | and the code is inlined into the AVX-512 kernel, GCC splits
+// the combination into eight scalar compares per comparison (measured: a third of the kernel's
+// time). The empty asm turns each result into an ordinary integer vector first, which & and |
+// handle in one instruction. The lanes a comparison selects are the same either way.
+template <class T>
+QS_INLINE typename Lane<T>::Mask AsMask(typename Lane<T>::Mask m) {
+  if constexpr (Lane<T>::kWidth == 8) __asm__("" : "+v"(m));
+  return m;
+}
+template <class T, class U>
+QS_INLINE typename Lane<T>::Mask Lt(T a, U b) {
+  return AsMask<T>(a < b);
+}
+template <class T, class U>
+QS_INLINE typename Lane<T>::Mask Le(T a, U b) {
+  return AsMask<T>(a <= b);
+}
+template <class T, class U>
+QS_INLINE typename Lane<T>::Mask Gt(T a, U b) {
+  return AsMask<T>(a > b);
+}
+template <class T, class U>
+QS_INLINE typename Lane<T>::Mask Ge(T a, U b) {
+  return AsMask<T>(a >= b);
+}
+template <class T, class U>
+QS_INLINE typename Lane<T>::Mask Eq(T a, U b) {
+  return AsMask<T>(a == b);
+}
+template <class T, class U>
+QS_INLINE typename Lane<T>::Mask Ne(T a, U b) {
+  return AsMask<T>(a != b);
+}
+
+// mask ? a : b lane by lane. For eight lanes it is spelt as bit operations (one vpternlogq), for
+// the same reason as above; the chosen bits are the same either way.
 template <class T, class M>
 QS_INLINE T Select(M mask, T a, T b) {
-  return mask ? a : b;
+  if constexpr (Lane<T>::kWidth == 8) {
+    return FromBits<T>((Bits(a) & mask) | (Bits(b) & ~mask));
+  } else {
+    return mask ? a : b;
+  }
 }
 
 template <class T>
@@ -216,7 +271,7 @@ QS_INLINE T Log(T x) {
   const auto b = Bits(x);
   auto e = ((b >> 52) & 0x7ff) - 1023;
   T m = FromBits<T>((b & 0x000fffffffffffffLL) | 0x3ff0000000000000LL);  // m in [1, 2)
-  const auto big = m > kSqrt2;
+  const auto big = Gt(m, kSqrt2);
   m = Select(big, m * 0.5, m);
   if constexpr (Lane<T>::kWidth == 1) {
     e += big ? 1 : 0;
@@ -246,7 +301,7 @@ QS_INLINE T Log(T x) {
 template <class T>
 QS_INLINE T PowAbs(T x, T a) {
   const T ax = Abs(x);
-  const auto tiny = ax <= 1e-300;
+  const auto tiny = Le(ax, 1e-300);
   const T safe = Select(tiny, Splat<T>(1.0), ax);
   return Select(tiny, Splat<T>(0.0), Exp(a * Log(safe)));
 }

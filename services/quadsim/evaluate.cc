@@ -11,52 +11,88 @@ namespace quadsim {
 namespace {
 
 using detmath::V4;
+using detmath::V8;
 
-// Candidates per lockstep chunk: one AVX2 register of doubles. (Eight lanes in two registers
-// measured three times slower here: the register file overflows.)
-constexpr size_t kChunk = 4;
+// A build of the lockstep kernel: `width` candidates per pass.
+using ChunkFn = void (*)(const PreparedScenario&, const Params* const*, Metrics*);
+struct Kernel {
+  const char* name;
+  size_t width;
+  ChunkFn fn;
+};
+constexpr size_t kMaxWidth = 8;
 
 // Without AVX2, four-lane vectors of doubles split into SSE2 halves whose 64-bit compares and
 // blends are emulated; one candidate at a time is faster there. The lanes compute the same bits.
 void RunBaseline(const PreparedScenario& ps, const Params* const* p, Metrics* out) {
-  for (size_t l = 0; l < kChunk; ++l) impl::SimulateLanes<double>(ps, p + l, out + l, nullptr);
+  impl::SimulateLanes<double>(ps, p, out, nullptr);
 }
 
 // The same kernel with AVX2 enabled and FMA not: the operations and their order are identical,
-// so the results are too; only the instruction encoding is wider.
+// so the results are too; only the instruction encoding is wider. Four candidates per register.
 __attribute__((target("avx2"))) void RunAvx2(const PreparedScenario& ps, const Params* const* p,
                                              Metrics* out) {
   impl::SimulateLanes<V4>(ps, p, out, nullptr);
 }
 
-using ChunkFn = void (*)(const PreparedScenario&, const Params* const*, Metrics*);
+// Eight candidates in one AVX-512 register. The same operations again: AVX-512F has fused
+// multiply-adds, but -ffp-contract=off keeps every a * b + c a rounded product and a rounded sum,
+// and the comparisons that become mask registers here select the same lanes as AVX2's blends.
+// The 32 vector registers (16 with AVX2) hold the interleaved polynomial chains without the
+// stack traffic that made eight lanes in two AVX2 registers slower than four.
+__attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"))) void RunAvx512(
+    const PreparedScenario& ps, const Params* const* p, Metrics* out) {
+  impl::SimulateLanes<V8>(ps, p, out, nullptr);
+}
+
+constexpr Kernel kBaseline{"baseline", 1, RunBaseline};
+constexpr Kernel kAvx2{"avx2", 4, RunAvx2};
+constexpr Kernel kAvx512{"avx512", 8, RunAvx512};
 
 bool HasAvx2() {
   static const bool has = __builtin_cpu_supports("avx2");
   return has;
 }
 
-ChunkFn PickChunkFn(const char* variant) {
-  if (variant == nullptr) return HasAvx2() ? RunAvx2 : RunBaseline;
-  if (std::strcmp(variant, "baseline") == 0) return RunBaseline;
-  if (std::strcmp(variant, "avx2") == 0) {
-    if (!HasAvx2()) throw std::invalid_argument("kernel variant 'avx2' needs a CPU with AVX2");
-    return RunAvx2;
-  }
-  throw std::invalid_argument(std::string("kernel variant '") + variant +
-                              "' is unknown; expected baseline or avx2");
+// libgcc sets these only when the OS also saves the AVX-512 register state (XCR0).
+bool HasAvx512() {
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
+  return has;
 }
 
-std::vector<Metrics> RunChunks(ChunkFn fn, const PreparedScenario& ps,
+const Kernel& BestKernel() {
+  return HasAvx512() ? kAvx512 : HasAvx2() ? kAvx2 : kBaseline;
+}
+
+const Kernel& PickKernel(const char* variant) {
+  if (variant == nullptr) return BestKernel();
+  if (std::strcmp(variant, "baseline") == 0) return kBaseline;
+  if (std::strcmp(variant, "avx2") == 0) {
+    if (!HasAvx2()) throw std::invalid_argument("kernel variant 'avx2' needs a CPU with AVX2");
+    return kAvx2;
+  }
+  if (std::strcmp(variant, "avx512") == 0) {
+    if (!HasAvx512()) {
+      throw std::invalid_argument(
+          "kernel variant 'avx512' needs a CPU with AVX-512 F, DQ, VL and BW");
+    }
+    return kAvx512;
+  }
+  throw std::invalid_argument(std::string("kernel variant '") + variant +
+                              "' is unknown; expected baseline, avx2 or avx512");
+}
+
+std::vector<Metrics> RunChunks(const Kernel& k, const PreparedScenario& ps,
                                const std::vector<Params>& params) {
   std::vector<Metrics> out(params.size());
-  for (size_t i = 0; i < params.size(); i += kChunk) {
+  for (size_t i = 0; i < params.size(); i += k.width) {
     // A short last chunk repeats its last candidate in the spare lanes; lanes are independent.
-    const Params* lanes[kChunk];
-    for (size_t l = 0; l < kChunk; ++l) lanes[l] = &params[std::min(i + l, params.size() - 1)];
-    Metrics m[kChunk];
-    fn(ps, lanes, m);
-    for (size_t l = 0; l < kChunk && i + l < params.size(); ++l) out[i + l] = m[l];
+    const Params* lanes[kMaxWidth];
+    for (size_t l = 0; l < k.width; ++l) lanes[l] = &params[std::min(i + l, params.size() - 1)];
+    Metrics m[kMaxWidth];
+    k.fn(ps, lanes, m);
+    for (size_t l = 0; l < k.width && i + l < params.size(); ++l) out[i + l] = m[l];
   }
   return out;
 }
@@ -79,17 +115,17 @@ const char* DivergenceCauseName(DivergenceCause c) {
   return "?";
 }
 
-const char* KernelVariant() { return HasAvx2() ? "avx2" : "baseline"; }
+const char* KernelVariant() { return BestKernel().name; }
 
 std::vector<Metrics> EvaluateBatchWith(const char* variant, const PreparedScenario& ps,
                                        const std::vector<Params>& params) {
-  return RunChunks(PickChunkFn(variant), ps, params);
+  return RunChunks(PickKernel(variant), ps, params);
 }
 
 std::vector<Metrics> EvaluateBatch(const PreparedScenario& ps, const std::vector<Params>& params) {
-  // A lone candidate would leave three lanes idle; the scalar path gives the same bits sooner.
+  // A lone candidate would leave the other lanes idle; the scalar path gives the same bits sooner.
   if (params.size() == 1) return {EvaluateScalar(ps, params.front())};
-  return RunChunks(PickChunkFn(nullptr), ps, params);
+  return RunChunks(BestKernel(), ps, params);
 }
 
 Metrics EvaluateOne(const PreparedScenario& ps, const Params& params) {

@@ -1,11 +1,11 @@
 // Closed-loop evaluation: simulate a scenario under the cascaded NLPID controller for one or
 // many parameter vectors, and score them (spec §6).
 //
-// EvaluateBatch is the unit a worker receives. It simulates candidates four at a time in
-// lockstep so that exp, sin and cos vectorise across them; every lane performs exactly the
-// operations a lone candidate would, so each result is bit-identical to EvaluateOne and does not
-// depend on the batch, the lane, the thread or the CPU (an AVX2 build of the kernel is chosen at
-// run time and computes the same bits as the baseline one).
+// EvaluateBatch is the unit a worker receives. It simulates candidates eight (AVX-512) or four
+// (AVX2) at a time in lockstep so that exp, sin and cos vectorise across them; every lane performs
+// exactly the operations a lone candidate would, so each result is bit-identical to EvaluateOne
+// and does not depend on the batch, the lane, the thread or the CPU (the widest build of the
+// kernel that the CPU runs is chosen at run time, and every build computes the same bits).
 #pragma once
 
 #include <array>
@@ -84,9 +84,10 @@ DetailedResult EvaluateDetailed(const PreparedScenario& scenario, const Params& 
 // The scalar build of the kernel (one candidate per pass), kept as the reference that the batch
 // kernel is tested and benchmarked against.
 Metrics EvaluateScalar(const PreparedScenario& scenario, const Params& params);
-// Which build of the lockstep kernel runs on this CPU: "avx2" or "baseline".
+// Which build of the lockstep kernel runs on this CPU: "avx512", "avx2" or "baseline".
 const char* KernelVariant();
-// Runs the batch through a chosen build (for tests that compare builds bit by bit).
+// Runs the batch through a chosen build, "baseline", "avx2" or "avx512" (for tests and benchmarks
+// that compare builds); throws std::invalid_argument for an unknown name or one this CPU lacks.
 std::vector<Metrics> EvaluateBatchWith(const char* variant, const PreparedScenario& scenario,
                                        const std::vector<Params>& params);
 

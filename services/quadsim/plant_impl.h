@@ -122,8 +122,8 @@ QS_INLINE void MixLanes(const PlantParams& pp, const PlantConsts& kc, T thrust, 
   const T s13 = 0.5 * (s - zr), s24 = 0.5 * (s + zr);
   T sq[4] = {0.5 * (s13 - xr), 0.5 * (s24 - yr), 0.5 * (s13 + xr), 0.5 * (s24 + yr)};
   const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;
-  auto sat = (sq[0] < 0.0) | (sq[0] > sq_max);
-  for (int i = 1; i < 4; ++i) sat = sat | (sq[i] < 0.0) | (sq[i] > sq_max);
+  auto sat = detmath::Lt(sq[0], 0.0) | detmath::Gt(sq[0], sq_max);
+  for (int i = 1; i < 4; ++i) sat = sat | detmath::Lt(sq[i], 0.0) | detmath::Gt(sq[i], sq_max);
   out->saturated = sat;
   for (int i = 0; i < 4; ++i) {
     sq[i] = Clamp(sq[i], Splat<T>(0.0), Splat<T>(sq_max));

@@ -147,9 +147,9 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     // x * 0 is 0 for a finite x and NaN otherwise: one comparison covers the twelve states.
     T zeros = x.s[0] * 0.0;
     for (int i = 1; i < 12; ++i) zeros = zeros + x.s[i] * 0.0;
-    const M finite = zeros == 0.0;
-    const M upright = (Abs(x.s[kPhi]) <= kTiltLimit) & (Abs(x.s[kTheta]) <= kTiltLimit);
-    const M near = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) <= 1e4;
+    const M finite = Eq(zeros, 0.0);
+    const M upright = Le(Abs(x.s[kPhi]), kTiltLimit) & Le(Abs(x.s[kTheta]), kTiltLimit);
+    const M near = Le(e[0] * e[0] + e[1] * e[1] + e[2] * e[2], 1e4);
     const M ok = finite & upright & near;
     const M dying = AndNot(alive, ok);
     if (AnyLane(dying)) {
@@ -199,12 +199,12 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       const T dev_to = x.s[a] - sg.to;
       const double band = 0.02 * (sg.delta < 0 ? -sg.delta : sg.delta);
       peak_over[a] = Select(alive, Max(peak_over[a], dev_to * (1.0 / sg.delta)), peak_over[a]);
-      const M outside = Abs(dev_to) > band;
+      const M outside = Gt(Abs(dev_to), band);
       last_out[a] = Select(alive & outside, Splat<T>(t), last_out[a]);
       if (k == sg.k1 - 1) {
         const T over_pct = Max(peak_over[a], zero) * 100.0;
         max_over = Select(alive, Max(max_over, over_pct), max_over);
-        const T settled_at = Select(last_out[a] >= 0.0, last_out[a] + dt - sg.t0_s, zero);
+        const T settled_at = Select(Ge(last_out[a], 0.0), last_out[a] + dt - sg.t0_s, zero);
         const T settle = Select(outside, Splat<T>(sg.t1_s - sg.t0_s), settled_at);
         max_settle = Select(alive, Max(max_settle, settle), max_settle);
         in_seg[a] = false;

@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <fstream>
+#include <stdexcept>
 #include <sstream>
 
 #include "quadsim/evaluate.h"
@@ -68,10 +69,32 @@ void BM_BatchBaselineBuild(benchmark::State& state) {
   PerCandidate(state, state.range(1));
 }
 
+// Each build of the lockstep kernel on the same batch, in one run so that their ratios are
+// measured under the same load: range(2) 0 = baseline, 1 = avx2, 2 = avx512. A build this CPU
+// lacks is skipped (reported as an error line).
+void BM_BatchBuild(benchmark::State& state) {
+  static const char* const kBuilds[] = {"baseline", "avx2", "avx512"};
+  const char* build = kBuilds[state.range(2)];
+  const std::vector<Params> batch(static_cast<size_t>(state.range(1)), Variant(static_cast<int>(state.range(0))));
+  try {
+    EvaluateBatchWith(build, Helical(), {batch.front(), batch.front()});
+  } catch (const std::invalid_argument& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(EvaluateBatchWith(build, Helical(), batch));
+  state.SetLabel(build);
+  PerCandidate(state, state.range(1));
+}
+
 // range(0): 0 = documented nlpid-gains, 1 = pid (no exp), 2 = alpha != 1.
 BENCHMARK(BM_Scalar)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_Batch)->Args({0, 1})->Args({0, 16})->Args({1, 16})->Args({2, 16})->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_BatchBaselineBuild)->Args({0, 16})->Unit(benchmark::kMillisecond)->MinTime(1.0);
+BENCHMARK(BM_BatchBuild)
+    ->ArgsProduct({{0, 1, 2}, {16}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
 
 }  // namespace
 

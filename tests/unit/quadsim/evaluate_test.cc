@@ -146,9 +146,69 @@ TEST(Evaluate, BatchScalarAndBuildsAgreeBitForBit) {
     EXPECT_TRUE(SameBits(fast[i], base_build[i])) << i;
     EXPECT_TRUE(SameBits(fast[i], EvaluateDetailed(*ps, batch[i], false).metrics)) << i;
   }
-  if (std::strcmp(KernelVariant(), "avx2") == 0) {
+  if (std::strcmp(KernelVariant(), "baseline") != 0) {
     const std::vector<Metrics> avx = EvaluateBatchWith("avx2", *ps, batch);
     for (size_t i = 0; i < batch.size(); ++i) EXPECT_TRUE(SameBits(avx[i], base_build[i])) << i;
+  }
+}
+
+bool CpuHasAvx512() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
+}
+
+// Eight lanes in one AVX-512 register against four in AVX2, one at a time and the baseline
+// build: every lane of every width gives the same bits, including lanes that diverge while their
+// neighbours fly on, lanes on the |beta|^alpha path beside lanes on the alpha = 1 path, noise,
+// wind and a control period longer than the step.
+TEST(Evaluate, Avx512LanesAgreeBitForBitWithAvx2AndBaseline) {
+  if (!CpuHasAvx512()) GTEST_SKIP() << "this CPU has no AVX-512 (F, DQ, VL, BW)";
+  EXPECT_STREQ(KernelVariant(), "avx512");
+  const Params good = DocumentedParams(), bad = AbsurdParams();
+  for (int divider : {1, 3}) {
+    Scenario sc = PresetScenario("square");
+    sc.t_final_s = 15;
+    sc.noise = PaperNoise(7);
+    sc.wind = PaperWindPulses();
+    sc.wind[0].start_s = 4;
+    sc.controller.control_divider = divider;
+    const auto ps = Prepare(sc);
+    std::vector<Params> batch;
+    for (int i = 0; i < 19; ++i) {  // two full chunks of eight and a short one of three
+      Params p = i % 5 == 3 ? bad : good;
+      p[IndexK1(kChZ, 0)] += 0.05 * i;
+      if (i % 3 == 1) p[IndexAlpha(kChX, 1)] = 0.9 + 0.01 * i;
+      if (i % 4 == 2) p[IndexK2(kChTheta, 0)] = 0.0;
+      batch.push_back(p);
+    }
+    const std::vector<Metrics> wide = EvaluateBatchWith("avx512", *ps, batch);
+    const std::vector<Metrics> avx2 = EvaluateBatchWith("avx2", *ps, batch);
+    const std::vector<Metrics> base = EvaluateBatchWith("baseline", *ps, batch);
+    const std::vector<Metrics> best = EvaluateBatch(*ps, batch);
+    int diverged = 0;
+    for (size_t i = 0; i < batch.size(); ++i) {
+      EXPECT_TRUE(SameBits(wide[i], avx2[i])) << divider << " " << i;
+      EXPECT_TRUE(SameBits(wide[i], base[i])) << divider << " " << i;
+      EXPECT_TRUE(SameBits(wide[i], best[i])) << divider << " " << i;
+      diverged += wide[i].status == SimStatus::kDiverged;
+    }
+    EXPECT_EQ(diverged, 4) << divider;  // the absurd candidates, and only they
+  }
+  // The documented figure through the eight-lane build.
+  const auto helical = Prepare(PresetScenario("helical"));
+  const std::vector<Metrics> m = EvaluateBatchWith("avx512", *helical, {good, bad});
+  EXPECT_EQ(m[0].f, 77.201789242880466);
+  EXPECT_EQ(m[1].status, SimStatus::kDiverged);
+}
+
+TEST(Evaluate, UnknownOrMissingKernelVariantIsRefusedByName) {
+  const auto ps = Prepare(PresetScenario("helical"));
+  const std::string unknown = testutil::ErrorOf([&] { EvaluateBatchWith("avx1024", *ps, {DocumentedParams()}); });
+  EXPECT_NE(unknown.find("avx1024"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("avx512"), std::string::npos) << unknown;
+  if (!CpuHasAvx512()) {
+    const std::string missing = testutil::ErrorOf([&] { EvaluateBatchWith("avx512", *ps, {DocumentedParams()}); });
+    EXPECT_NE(missing.find("avx512"), std::string::npos) << missing;
   }
 }
 
