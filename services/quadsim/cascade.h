@@ -121,12 +121,14 @@ struct CascadeConfig {
   bool conditional;  // AntiWindup::kConditional
 };
 
-// The measured state and the sine and cosine of the measured Euler angles (the caller often has
-// them already: without noise they are those of the true angles).
+// The measured state, the sine and cosine of the measured Euler angles and 1 / cos theta (the
+// caller often has them already: without noise they are those of the true angles, which the
+// first RK4 stage needs too).
 template <class T>
 struct CascadeMeasurement {
   T pos[3], vel[3], eul[3], rate_B[3];
   T sin_eul[3], cos_eul[3];
+  T inv_cos_theta;  // 1.0 / cos_eul[1]
 };
 
 template <class T>
@@ -200,7 +202,7 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
   st->tilt_clamped = Ne(st->att_ref[1], theta_raw) | Ne(st->att_ref[0], phi_raw);
   out->thrust = Max(cfg.mass_kg * (cfg.gravity + acc[2]) / (cphi * cth), Splat<T>(0.0));
   // Measured Euler rates eta' = T(eta) w: the derivative acts on measured rates.
-  const T inv_cth = 1.0 / cth;
+  const T inv_cth = m.inv_cos_theta;
   const T tth = sth * inv_cth;
   const T* w = m.rate_B;
   const T rate[3] = {w[0] + sphi * tth * w[1] + cphi * tth * w[2], cphi * w[1] - sphi * w[2],

@@ -54,6 +54,7 @@ ControllerCommand ControllerStep(const std::array<double, kNumParams>& params, c
     m.rate_B[a] = measured[9 + a];
   }
   detmath::SinCosN<3>(m.eul, m.sin_eul, m.cos_eul);
+  m.inv_cos_theta = 1.0 / m.cos_eul[1];
   impl::CascadeState<double> st;
   for (int c = 0; c < kNumChannels; ++c) {
     st.integ[c] = state->integral[c];

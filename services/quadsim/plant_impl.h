@@ -37,9 +37,11 @@ struct LaneInput {
 
 // Spec §2: m v' = R_WB e3 ft - m g e3 - A v + f_w; eta' = T(eta) w;
 // I w' = -w x (I w) - Jr (w x e3) Omega_r + tau + tau_w.
+// `sn`, `cs`: sin and cos of (phi, theta, psi); `inv_cth`: 1.0 / cos theta.
 template <class T>
 QS_INLINE void DerivTrig(const PlantParams& pp, const PlantConsts& k, const LaneState<T>& x,
-                         const LaneInput<T>& u, const T* sn, const T* cs, LaneState<T>* dx) {
+                         const LaneInput<T>& u, const T* sn, const T* cs, T inv_cth,
+                         LaneState<T>* dx) {
   const T sphi = sn[0], cphi = cs[0], sth = sn[1], cth = cs[1], spsi = sn[2], cpsi = cs[2];
   const double inv_m = k.inv_m;
   // R_WB e3, R = Rz(psi) Ry(theta) Rx(phi) (eq. 4 corrected).
@@ -54,7 +56,6 @@ QS_INLINE void DerivTrig(const PlantParams& pp, const PlantConsts& k, const Lane
   dx->s[kVz] = (r33 * u.thrust - pp.drag_z * x.s[kVz] + u.fw[2]) * inv_m - pp.gravity;
   // ZYX Euler kinematics (eq. 3 corrected, spec §2).
   const T p = x.s[kP], q = x.s[kQ], r = x.s[kR];
-  const T inv_cth = 1.0 / cth;
   const T tth = sth * inv_cth;
   dx->s[kPhi] = p + sphi * tth * q + cphi * tth * r;
   dx->s[kTheta] = cphi * q - sphi * r;
@@ -72,16 +73,16 @@ QS_INLINE void Deriv(const PlantParams& pp, const PlantConsts& k, const LaneStat
                      const LaneInput<T>& u, LaneState<T>* dx) {
   T sn[3], cs[3];
   detmath::SinCosN<3>(&x.s[kPhi], sn, cs);
-  DerivTrig(pp, k, x, u, sn, cs, dx);
+  DerivTrig(pp, k, x, u, sn, cs, 1.0 / cs[1], dx);
 }
 
 // Classical RK4 with the input held over the step. `sn0`, `cs0` are sin and cos of the current
-// angles (phi, theta, psi), which the caller has already computed.
+// angles (phi, theta, psi) and `inv_cth0` is 1.0 / cs0[1], which the caller has already computed.
 template <class T>
 QS_INLINE void Rk4Trig(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x, const LaneInput<T>& u,
-                       double dt, const T* sn0, const T* cs0) {
+                       double dt, const T* sn0, const T* cs0, T inv_cth0) {
   LaneState<T> k1, k2, k3, k4, tmp;
-  DerivTrig(pp, kc, *x, u, sn0, cs0, &k1);
+  DerivTrig(pp, kc, *x, u, sn0, cs0, inv_cth0, &k1);
   const double h2 = 0.5 * dt;
   for (int i = 0; i < 12; ++i) tmp.s[i] = x->s[i] + h2 * k1.s[i];
   Deriv(pp, kc, tmp, u, &k2);
@@ -100,7 +101,7 @@ QS_INLINE void Rk4(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x
                    double dt) {
   T sn[3], cs[3];
   detmath::SinCosN<3>(&x->s[kPhi], sn, cs);
-  Rk4Trig(pp, kc, x, u, dt, sn, cs);
+  Rk4Trig(pp, kc, x, u, dt, sn, cs, 1.0 / cs[1]);
 }
 
 template <class T>

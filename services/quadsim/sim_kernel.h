@@ -115,10 +115,11 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   for (int k = 0; k < n; ++k) {
     const double t = k * dt;
     const PreparedScenario::RefRow& r = ps.ref[k];
-    // sin and cos of the true angles: the first RK4 stage needs them, and without measurement
-    // noise the controller measures exactly these angles.
+    // sin and cos of the true angles and 1 / cos theta: the first RK4 stage needs them, and
+    // without measurement noise the controller measures exactly these angles.
     T sn_x[3], cs_x[3];
     SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
+    T inv_cth_x = 1.0 / cs_x[1];
 
     if (k % divider == 0) {
       const double* nz = noisy ? &ps.noise[static_cast<size_t>(k / divider) * 12] : kZeroNoise;
@@ -131,11 +132,13 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       }
       if (noisy) {
         SinCosN<3>(m.eul, m.sin_eul, m.cos_eul);
+        m.inv_cos_theta = 1.0 / m.cos_eul[1];
       } else {
         for (int a = 0; a < 3; ++a) {
           m.sin_eul[a] = sn_x[a];
           m.cos_eul[a] = cs_x[a];
         }
+        m.inv_cos_theta = inv_cth_x;
       }
       CascadeStep<T>(g, cfg, r, m, mix.saturated, &cst, &cmd);
       MixLanes<T>(pp, kc, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2], &mix);
@@ -167,6 +170,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       for (int i = 0; i < 12; ++i) x.s[i] = Select(alive, x.s[i], Splat<T>(0.0));
       for (int c = 0; c < 6; ++c) cst.integ[c] = Select(alive, cst.integ[c], Splat<T>(0.0));
       SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
+      inv_cth_x = 1.0 / cs_x[1];
     }
 
     // Objective integrals (eq. 29 and spec §6), rectangle rule on the true state.
@@ -242,7 +246,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       trace->push_back(row);
     }
 
-    Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x);
+    Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x, inv_cth_x);
   }
 
   const double t_f = n * dt;
