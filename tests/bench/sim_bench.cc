@@ -3,10 +3,13 @@
 // alpha = 1), the pid preset (K_j2 = 0: no exp) and alpha != 1 (the general |beta|^alpha path).
 #include <benchmark/benchmark.h>
 
+#include <cstring>
 #include <fstream>
+#include <string>
 #include <stdexcept>
 #include <sstream>
 
+#include "quadsim/detmath.h"
 #include "quadsim/evaluate.h"
 
 namespace {
@@ -87,10 +90,86 @@ void BM_BatchBuild(benchmark::State& state) {
   PerCandidate(state, state.range(1));
 }
 
+// What one group of the kernel's elementary functions costs, as the kernel's critical path sees
+// it: each group's arguments depend on the previous group's results (a step of the simulation
+// is one long dependency chain). The groups are the kernel's: 9 exponentials of a control
+// loop's NLPID terms (eq. 27), the 9 divisions K_j2 / (1 + exp) that follow them, and the 3
+// sin/cos pairs of the Euler angles of an RK4 stage. kind: 0 = exp, 1 = division, 2 = sin/cos.
+template <class T>
+QS_INLINE double GroupChain(int kind, int64_t n) {
+  using namespace quadsim::detmath;
+  T v[9];
+  for (int i = 0; i < 9; ++i) v[i] = Splat<T>(0.1 * (i + 1));
+  for (int64_t r = 0; r < n; ++r) {
+    if (kind == 0) {
+      T x[9];
+      for (int i = 0; i < 9; ++i) x[i] = v[i] * 0.5;
+      ExpN<9>(x);  // results in (1, 2): the next arguments stay in range
+      for (int i = 0; i < 9; ++i) v[i] = x[i] - 1.0;
+    } else if (kind == 1) {
+      for (int i = 0; i < 9; ++i) v[i] = 1.5 / (1.0 + v[i]);
+    } else {
+      T s[3], c[3];
+      SinCosN<3>(v, s, c);
+      for (int i = 0; i < 3; ++i) v[i] = s[i] + c[i];
+    }
+  }
+  double sum = 0;
+  for (int i = 0; i < 9; ++i) {
+    for (int l = 0; l < Lane<T>::kWidth; ++l) {
+      if constexpr (Lane<T>::kWidth == 1) {
+        sum += v[i];
+      } else {
+        sum += v[i][l];
+      }
+    }
+  }
+  return sum;
+}
+double GroupChainBaseline(int kind, int64_t n) { return GroupChain<double>(kind, n); }
+__attribute__((target("avx2"))) double GroupChainAvx2(int kind, int64_t n) {
+  return GroupChain<quadsim::detmath::V4>(kind, n);
+}
+__attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"))) double GroupChainAvx512(int kind, int64_t n) {
+  return GroupChain<quadsim::detmath::V8>(kind, n);
+}
+
+// range(0): kind as above; range(1): 0 = baseline (one lane), 1 = avx2 (4), 2 = avx512 (8).
+void BM_ElementaryGroup(benchmark::State& state) {
+  const int kind = static_cast<int>(state.range(0)), build = static_cast<int>(state.range(1));
+  static const char* const kKinds[] = {"9 x exp", "9 x division", "3 x sin/cos"};
+  static const int kLanes[] = {1, 4, 8};
+  if (build == 2 && std::strcmp(KernelVariant(), "avx512") != 0) {
+    state.SkipWithError("this CPU has no AVX-512");
+    return;
+  }
+  if (build == 1 && std::strcmp(KernelVariant(), "baseline") == 0) {
+    state.SkipWithError("this CPU has no AVX2");
+    return;
+  }
+  constexpr int64_t kGroups = 10000;
+  for (auto _ : state) {
+    const double r = build == 0   ? GroupChainBaseline(kind, kGroups)
+                     : build == 1 ? GroupChainAvx2(kind, kGroups)
+                                  : GroupChainAvx512(kind, kGroups);
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetLabel(std::string(kKinds[kind]) + ", " + std::to_string(kLanes[build]) + " lanes");
+  // Time per group (all lanes), and per evaluation of one function for one candidate.
+  state.counters["per_group"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kGroups),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  const int per_group = kind == 2 ? 3 : 9;
+  state.counters["per_candidate_eval"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kGroups * per_group * kLanes[build]),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 // range(0): 0 = documented nlpid-gains, 1 = pid (no exp), 2 = alpha != 1.
 BENCHMARK(BM_Scalar)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_Batch)->Args({0, 1})->Args({0, 16})->Args({1, 16})->Args({2, 16})->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_BatchBaselineBuild)->Args({0, 16})->Unit(benchmark::kMillisecond)->MinTime(1.0);
+BENCHMARK(BM_ElementaryGroup)->ArgsProduct({{0, 1, 2}, {0, 1, 2}})->MinTime(0.3);
 BENCHMARK(BM_BatchBuild)
     ->ArgsProduct({{0, 1, 2}, {16}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond)
