@@ -31,9 +31,9 @@ fi
 cmake --build "$build" -j2 --target sim_bench > /dev/null
 data="$(mktemp -d)/perf.data"
 perf record -q -e cpu-clock -F 4000 -o "$data" -- \
-  "$build/bin/sim_bench" --benchmark_filter="BM_BatchBuild/0/16/$arg\$" 2>&1 | grep per_candidate
-perf report -i "$data" --no-children --sort srcline --stdio -g none 2>/dev/null | grep -v '^#' |
-  python3 - "$root/services/quadsim/" <<'EOF'
+  "$build/bin/sim_bench" --benchmark_filter="BM_BatchBuild/0/16/$arg/" 2>&1 | grep per_candidate
+# The report arrives on standard input, so the grouping script is passed with -c.
+read -r -d '' group <<'EOF' || true
 import collections, re, sys
 src = sys.argv[1]
 
@@ -56,7 +56,13 @@ parts = {
         ('exp (ExpN)', r'QS_INLINE void ExpN'), ('sin/cos (SinCosN)', r'QS_INLINE void SinCosN'),
         ('sqrt', r'QS_INLINE T Sqrt'), ('log/pow', r'QS_INLINE T Log\('), ('log/pow', r'QS_INLINE T PowAbs'),
         ('select', r'QS_INLINE T Select'), ('min/max/clamp', r'QS_INLINE T Min'),
-        ('min/max/clamp', r'QS_INLINE T Max'), ('min/max/clamp', r'QS_INLINE T Clamp')]),
+        ('min/max/clamp', r'QS_INLINE T Max'), ('min/max/clamp', r'QS_INLINE T Clamp'),
+        ('bit operations (abs, copysign, casts, masks)', r'QS_INLINE T Abs'),
+        ('bit operations (abs, copysign, casts, masks)', r'QS_INLINE T CopySign'),
+        ('bit operations (abs, copysign, casts, masks)', r'QS_INLINE typename Lane<T>::Int Bits'),
+        ('bit operations (abs, copysign, casts, masks)', r'QS_INLINE T FromBits'),
+        ('bit operations (abs, copysign, casts, masks)', r'QS_INLINE typename Lane<T>::Mask AsMask'),
+        ('broadcasts (Splat)', r'QS_INLINE T Splat')]),
     'cascade.h': ranges('cascade.h', [
         ('NLPID (eq. 27) without exp and division', r'QS_INLINE void NlpidN'),
         ('cascade (setpoints, thrust, integrators)', r'QS_INLINE void CascadeStep'),
@@ -94,3 +100,6 @@ for name, v in share.most_common():
         print(f'{v:6.1f} %  {name}')
 print(f'{rest:6.1f} %  the rest (each below 0.5 %)')
 EOF
+perf report -i "$data" --no-children --sort srcline --stdio -g none 2>/dev/null | grep -v '^#' |
+  python3 -c "$group" "$root/services/quadsim/"
+rm -r "$(dirname "$data")"
