@@ -38,8 +38,10 @@ __attribute__((target("avx2"))) void RunAvx2(const PreparedScenario& ps, const P
 // Eight candidates in one AVX-512 register. The same operations again: AVX-512F has fused
 // multiply-adds, but -ffp-contract=off keeps every a * b + c a rounded product and a rounded sum,
 // and the comparisons that become mask registers here select the same lanes as AVX2's blends.
-// The 32 vector registers (16 with AVX2) hold the interleaved polynomial chains without the
-// stack traffic that made eight lanes in two AVX2 registers slower than four.
+// A simulation step is one long dependency chain (exp, sin/cos and divisions in series), so a
+// pass costs about as long with eight lanes as with four: twice the candidates per unit of time
+// (docs/performance.md). Eight lanes as two AVX2 registers, or sixteen as two AVX-512 ones, were
+// about three times slower instead: GCC splits vectors wider than a register poorly.
 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"))) void RunAvx512(
     const PreparedScenario& ps, const Params* const* p, Metrics* out) {
   impl::SimulateLanes<V8>(ps, p, out, nullptr);
