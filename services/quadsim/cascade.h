@@ -90,7 +90,7 @@ QS_INLINE void NlpidN(const Gains<T>& g, int c0, const T* beta, T* u) {
     for (int i = 0; i < M; ++i) {
       const int c = c0 + i / 3, j = i % 3;
       if (g.alpha_one[c][j]) continue;
-      mag[i] = Select(g.alpha[c][j] == 1.0, mag[i], PowAbs(beta[i], g.alpha[c][j]));
+      mag[i] = Select(Eq(g.alpha[c][j], 1.0), mag[i], PowAbs(beta[i], g.alpha[c][j]));
     }
   }
 #pragma GCC unroll 8
@@ -121,12 +121,14 @@ struct CascadeConfig {
   bool conditional;  // AntiWindup::kConditional
 };
 
-// The measured state and the sine and cosine of the measured Euler angles (the caller often has
-// them already: without noise they are those of the true angles).
+// The measured state, the sine and cosine of the measured Euler angles and 1 / cos theta (the
+// caller often has them already: without noise they are those of the true angles, which the
+// first RK4 stage needs too).
 template <class T>
 struct CascadeMeasurement {
   T pos[3], vel[3], eul[3], rate_B[3];
   T sin_eul[3], cos_eul[3];
+  T inv_cos_theta;  // 1.0 / cos_eul[1]
 };
 
 template <class T>
@@ -162,7 +164,7 @@ QS_INLINE T IntegrateChannel(const CascadeConfig& cfg, int c, T integ, T e, T u_
   const double imax = cfg.integral_max[c];
   const T next = Clamp(integ + e * cfg.dt_ctrl_s, Splat<T>(-imax), Splat<T>(imax));
   if (!cfg.conditional) return next;
-  const M winding = saturated & ((e * u_prev) > 0.0);
+  const M winding = saturated & Gt(e * u_prev, 0.0);
   return Select(winding, integ, next);
 }
 
@@ -197,10 +199,10 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
   st->att_ref[1] = Clamp(theta_raw, Splat<T>(-tilt), Splat<T>(tilt));
   st->att_ref[0] = Clamp(phi_raw, Splat<T>(-tilt), Splat<T>(tilt));
   st->att_ref[2] = Splat<T>(r.yaw);
-  st->tilt_clamped = (st->att_ref[1] != theta_raw) | (st->att_ref[0] != phi_raw);
+  st->tilt_clamped = Ne(st->att_ref[1], theta_raw) | Ne(st->att_ref[0], phi_raw);
   out->thrust = Max(cfg.mass_kg * (cfg.gravity + acc[2]) / (cphi * cth), Splat<T>(0.0));
   // Measured Euler rates eta' = T(eta) w: the derivative acts on measured rates.
-  const T inv_cth = 1.0 / cth;
+  const T inv_cth = m.inv_cos_theta;
   const T tth = sth * inv_cth;
   const T* w = m.rate_B;
   const T rate[3] = {w[0] + sphi * tth * w[1] + cphi * tth * w[2], cphi * w[1] - sphi * w[2],

@@ -115,10 +115,11 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   for (int k = 0; k < n; ++k) {
     const double t = k * dt;
     const PreparedScenario::RefRow& r = ps.ref[k];
-    // sin and cos of the true angles: the first RK4 stage needs them, and without measurement
-    // noise the controller measures exactly these angles.
+    // sin and cos of the true angles and 1 / cos theta: the first RK4 stage needs them, and
+    // without measurement noise the controller measures exactly these angles.
     T sn_x[3], cs_x[3];
     SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
+    T inv_cth_x = 1.0 / cs_x[1];
 
     if (k % divider == 0) {
       const double* nz = noisy ? &ps.noise[static_cast<size_t>(k / divider) * 12] : kZeroNoise;
@@ -131,11 +132,13 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       }
       if (noisy) {
         SinCosN<3>(m.eul, m.sin_eul, m.cos_eul);
+        m.inv_cos_theta = 1.0 / m.cos_eul[1];
       } else {
         for (int a = 0; a < 3; ++a) {
           m.sin_eul[a] = sn_x[a];
           m.cos_eul[a] = cs_x[a];
         }
+        m.inv_cos_theta = inv_cth_x;
       }
       CascadeStep<T>(g, cfg, r, m, mix.saturated, &cst, &cmd);
       MixLanes<T>(pp, kc, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2], &mix);
@@ -147,9 +150,9 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     // x * 0 is 0 for a finite x and NaN otherwise: one comparison covers the twelve states.
     T zeros = x.s[0] * 0.0;
     for (int i = 1; i < 12; ++i) zeros = zeros + x.s[i] * 0.0;
-    const M finite = zeros == 0.0;
-    const M upright = (Abs(x.s[kPhi]) <= kTiltLimit) & (Abs(x.s[kTheta]) <= kTiltLimit);
-    const M near = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) <= 1e4;
+    const M finite = Eq(zeros, 0.0);
+    const M upright = Le(Abs(x.s[kPhi]), kTiltLimit) & Le(Abs(x.s[kTheta]), kTiltLimit);
+    const M near = Le(e[0] * e[0] + e[1] * e[1] + e[2] * e[2], 1e4);
     const M ok = finite & upright & near;
     const M dying = AndNot(alive, ok);
     if (AnyLane(dying)) {
@@ -167,6 +170,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       for (int i = 0; i < 12; ++i) x.s[i] = Select(alive, x.s[i], Splat<T>(0.0));
       for (int c = 0; c < 6; ++c) cst.integ[c] = Select(alive, cst.integ[c], Splat<T>(0.0));
       SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
+      inv_cth_x = 1.0 / cs_x[1];
     }
 
     // Objective integrals (eq. 29 and spec §6), rectangle rule on the true state.
@@ -199,12 +203,12 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       const T dev_to = x.s[a] - sg.to;
       const double band = 0.02 * (sg.delta < 0 ? -sg.delta : sg.delta);
       peak_over[a] = Select(alive, Max(peak_over[a], dev_to * (1.0 / sg.delta)), peak_over[a]);
-      const M outside = Abs(dev_to) > band;
+      const M outside = Gt(Abs(dev_to), band);
       last_out[a] = Select(alive & outside, Splat<T>(t), last_out[a]);
       if (k == sg.k1 - 1) {
         const T over_pct = Max(peak_over[a], zero) * 100.0;
         max_over = Select(alive, Max(max_over, over_pct), max_over);
-        const T settled_at = Select(last_out[a] >= 0.0, last_out[a] + dt - sg.t0_s, zero);
+        const T settled_at = Select(Ge(last_out[a], 0.0), last_out[a] + dt - sg.t0_s, zero);
         const T settle = Select(outside, Splat<T>(sg.t1_s - sg.t0_s), settled_at);
         max_settle = Select(alive, Max(max_settle, settle), max_settle);
         in_seg[a] = false;
@@ -242,7 +246,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       trace->push_back(row);
     }
 
-    Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x);
+    Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x, inv_cth_x);
   }
 
   const double t_f = n * dt;
