@@ -51,11 +51,12 @@ ThreadPoolEvaluator::ThreadPoolEvaluator(const optim::Problem& problem, int thre
 std::vector<optim::Evaluation> ThreadPoolEvaluator::Evaluate(const std::vector<optim::Vector>& candidates) {
   std::vector<optim::Evaluation> out(candidates.size());
   const int n = static_cast<int>(candidates.size());
-  // Slices of a multiple of four keep the simulation's lockstep lanes full.
+  // Slices of a multiple of eight keep the simulation's lockstep chunks full (eight lanes with
+  // AVX-512, four with AVX2).
   const int slices = std::min(n, pool_.size() * 2);
   if (slices == 0) return out;
   int per = (n + slices - 1) / slices;
-  per = (per + 3) / 4 * 4;
+  per = (per + 7) / 8 * 8;
   const int count = (n + per - 1) / per;
   pool_.ParallelFor(count, [&](int s) {
     const int begin = s * per, end = std::min(n, begin + per);

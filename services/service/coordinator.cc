@@ -829,7 +829,8 @@ void Coordinator::Dispatch() {
       if (free_threads == 0) continue;
       // Request size: spread the generation over the free threads, but keep each request near
       // kRequestSeconds of work once the cost is known, so that fast workers take more of a
-      // generation than slow ones; always a multiple of the simulation's four lanes.
+      // generation than slow ones; always a multiple of eight, which fills
+      // the simulation's lockstep chunks (eight lanes with AVX-512, four with AVX2).
       constexpr double kRequestSeconds = 0.02;
       const size_t spread = static_cast<size_t>(free_threads);
       size_t size = (pending + spread - 1) / spread;
@@ -838,7 +839,7 @@ void Coordinator::Dispatch() {
       } else if (j.opt->generation() == 0) {
         size = std::min<size_t>(size, 4);  // measure the cost on small requests first
       }
-      size = (size + 3) / 4 * 4;
+      size = (size + 7) / 8 * 8;
       if (j.job->batch_size > 0) size = static_cast<size_t>(j.job->batch_size);
       size = std::min(size, pending);
       // Queueing a second request behind a running one only pays when requests are short (it
