@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   app.add_option("--standby-ms", standby_ms,
                  "If another coordinator serves the domain, wait this long for it to go, then refuse to start")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--max-jobs", opt.max_active_jobs, "Jobs queued or running at once; more are rejected")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   jobspec::JobLimits& lim = opt.limits;
   app.add_option("--max-population", lim.max_population, "Largest population a job may ask for")
       ->capture_default_str();

@@ -249,6 +249,14 @@ void Coordinator::Reject(const std::string& id, const std::string& name, const s
 
 void Coordinator::Accept(const transport::JobSubmitMsg& m) {
   if (m.job_id.empty()) return;
+  int active = 0;
+  for (const auto& [id, j] : jobs_) active += transport::IsTerminal(j->state) ? 0 : 1;
+  if (active >= options_.max_active_jobs && !store_.Contains(m.job_id)) {
+    Reject(m.job_id, "", "the coordinator has " + std::to_string(active) +
+                             " jobs queued or running, its limit (--max-jobs " +
+                             std::to_string(options_.max_active_jobs) + "); submit it again later");
+    return;
+  }
   try {
     if (!store_.Insert(m.job_id, m.client_id, m.spec_text, static_cast<int>(JobState::kQueued), "")) {
       return;  // already known: finished earlier, or a duplicate submission

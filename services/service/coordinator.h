@@ -44,6 +44,9 @@ struct CoordinatorOptions {
   int max_losses = 10;
   std::chrono::milliseconds tick{20};
   jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
+  // Jobs queued or running at once; a submission beyond it is rejected with the limit named (each
+  // job holds its generation and optimiser state in memory).
+  int max_active_jobs = 500;
   // One coordinator per domain. At start a coordinator announces itself and listens for `probe`;
   // if an older one (earlier start, then smaller id) is alive, it waits up to `standby` for it to
   // go (a coordinator restarted after a crash waits for its predecessor's lease to end) and

@@ -90,6 +90,13 @@ bool JobStore::Insert(const std::string& job_id, const std::string& client_id, c
   return sqlite3_changes(db_) == 1;
 }
 
+bool JobStore::Contains(const std::string& job_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement s(db_, "SELECT 1 FROM jobs WHERE job_id=?");
+  s.Text(1, job_id);
+  return s.Step() == SQLITE_ROW;
+}
+
 void JobStore::SetState(const std::string& job_id, int state, const std::string& message) {
   std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "UPDATE jobs SET state=?, message=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");

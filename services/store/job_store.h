@@ -43,6 +43,7 @@ class JobStore {
   // Records a new job; returns false when the id is already known (a duplicate submission).
   bool Insert(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
               int state, const std::string& message);
+  bool Contains(const std::string& job_id) const;
   void SetState(const std::string& job_id, int state, const std::string& message);
   // The state after `generation` and that generation's record, in one transaction.
   void Checkpoint(const std::string& job_id, int generation, const std::string& optimizer_state,

@@ -385,6 +385,23 @@ TEST(Service, AFullDiskPausesJobsAndTheyGoOnWhenThereIsRoomAgain) {
   ExpectSameAsReference(*c2.Result(id2), harness::Reference(spec2));
 }
 
+TEST(Service, ASubmissionBeyondTheCoordinatorsJobLimitIsRejectedWithTheLimit) {
+  System sys("maxjobs");
+  auto coord = sys.Coordinator({"--max-jobs", "1"});
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  const std::string spec = harness::QuickJob(8, 30, 5, 91);
+  const std::string first = c.Submit(spec);
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(first).has_value(); }, 20s));
+  const std::string second = c.Submit(harness::QuickJob(8, 2, 2, 92));
+  const auto end2 = c.WaitForEnd(second, 30s);
+  ASSERT_TRUE(end2.has_value());
+  EXPECT_EQ(end2->state, JobState::kRejected);
+  EXPECT_NE(end2->message.find("its limit (--max-jobs 1)"), std::string::npos) << end2->message;
+  ExpectSameAsReference(RunToEnd(c, first), harness::Reference(spec));
+}
+
 TEST(Service, WatchingClientIsToldWhenTheCoordinatorIsLostAndWhenItIsBack) {
   // The same client watches through a coordinator crash and restart: its view of the job turns
   // to "coordinator lost" once the coordinator's lease expires, and back when it returns.
