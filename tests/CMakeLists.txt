@@ -33,6 +33,14 @@ endif()
 
 if(TUNER_BUILD_SERVICE)
   # Real coordinator and worker processes over DDS on loopback; each test on its own domain.
+  # 221 jobs from three clients on 16 workers, each equal to its solo run.
+  add_executable(load_test load/load_test.cc)
+  target_link_libraries(load_test PRIVATE GTest::gtest_main service cli)
+  target_compile_definitions(load_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(load_test coordinator worker)
+  gtest_discover_tests(load_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS load)
+
   add_executable(service_integration_test integration/service_test.cc)
   target_link_libraries(service_integration_test PRIVATE GTest::gtest_main service cli)
   target_compile_definitions(service_integration_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

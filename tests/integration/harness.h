@@ -65,6 +65,7 @@ class Proc {
     return true;
   }
   void Signal(int sig) { kill(pid_, sig); }
+  pid_t pid() const { return pid_; }
   // Waits for the process to exit (bounded); returns its exit code, or -1 on timeout/signal.
   int Wait(std::chrono::milliseconds timeout) {
     const auto end = std::chrono::steady_clock::now() + timeout;

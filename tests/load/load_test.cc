@@ -1,0 +1,94 @@
+// Load: many jobs at once through one real coordinator and 16 real worker processes over DDS on
+// loopback. 20 concurrent jobs from three clients, 200 more queued behind them, and one job of
+// population 2000, all submitted together; every one must complete and equal its solo in-process
+// run bit for bit. The coordinator's memory before, at its peak and after is printed (and kept in
+// the test's log directory), not asserted: this machine is shared.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "../integration/harness.h"
+#include "service/client.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+using transport::JobState;
+
+// VmRSS and VmHWM of a process, in kB.
+std::pair<long, long> Memory(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  long rss = -1, hwm = -1;
+  while (in >> key) {
+    if (key == "VmRSS:") in >> rss;
+    if (key == "VmHWM:") in >> hwm;
+  }
+  return {rss, hwm};
+}
+
+std::string Job(int population, int generations, double t_final, int seed) {
+  return harness::QuickJob(population, generations, t_final, seed);
+}
+
+TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSoloRuns) {
+  harness::System sys("load");
+  auto coord = sys.Coordinator();
+  std::vector<std::unique_ptr<harness::Proc>> workers;
+  for (int i = 0; i < 16; ++i) workers.push_back(sys.Worker("w" + std::to_string(i)));
+  std::vector<std::unique_ptr<service::Client>> clients;
+  for (int i = 0; i < 3; ++i) {
+    clients.push_back(std::make_unique<service::Client>(sys.domain()));
+    ASSERT_TRUE(clients.back()->Connect(30s));
+  }
+  service::Client& watch = *clients[0];
+  ASSERT_TRUE(watch.WaitUntil([&] { return watch.Workers().size() == 16; }, 60s)) << watch.Workers().size();
+  const auto before = Memory(coord->pid());
+
+  std::vector<std::pair<std::string, std::string>> jobs;  // id, spec
+  std::vector<std::string> specs;
+  for (int i = 0; i < 20; ++i) specs.push_back(Job(16, 6, 2, 1000 + i));   // the concurrent ones
+  for (int i = 0; i < 200; ++i) specs.push_back(Job(8, 2, 0.5, 2000 + i));  // the queued ones
+  specs.push_back(Job(2000, 2, 0.2, 3000));                                 // the wide one
+  for (size_t i = 0; i < specs.size(); ++i) jobs.emplace_back(clients[i % 3]->Submit(specs[i]), specs[i]);
+
+  long peak_rss = before.first;
+  const auto deadline = std::chrono::steady_clock::now() + 600s;
+  size_t ended = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    watch.Poll(200ms);
+    peak_rss = std::max(peak_rss, Memory(coord->pid()).first);
+    ended = 0;
+    for (const auto& [id, spec] : jobs) {
+      const auto st = watch.Status(id);
+      ended += st && transport::IsTerminal(st->state) ? 1 : 0;
+    }
+    if (ended == jobs.size()) break;
+  }
+  ASSERT_EQ(ended, jobs.size()) << coord->Log();
+  const auto after = Memory(coord->pid());
+
+  for (const auto& [id, spec] : jobs) {
+    ASSERT_TRUE(watch.WaitUntil([&] { return watch.Result(id).has_value(); }, 30s)) << id;
+    const transport::JobResultMsg r = *watch.Result(id);
+    EXPECT_EQ(r.state, JobState::kDone) << id << ": " << r.reason;
+    const optim::RunResult ref = harness::Reference(spec);
+    ASSERT_TRUE(r.has_best && ref.has_best) << id;
+    EXPECT_EQ(std::memcmp(&r.best_f, &ref.best.eval.f, sizeof(double)), 0) << id;
+    EXPECT_EQ(r.best_x, ref.best.x) << id;
+    EXPECT_EQ(r.evaluations, ref.evaluations) << id;
+  }
+  uint64_t evaluated = 0;
+  for (const auto& [wid, w] : watch.Workers()) evaluated += w.evaluated;
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "coordinator memory: %ld kB before, %ld kB peak RSS (%ld kB high-water), %ld kB after %zu jobs; "
+                "%llu evaluations on 16 workers\n",
+                before.first, peak_rss, after.second, after.first, jobs.size(),
+                static_cast<unsigned long long>(evaluated));
+  std::printf("%s", line);
+  std::ofstream(sys.LogPath("memory.txt")) << line;
+}
+
+}  // namespace
