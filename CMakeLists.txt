@@ -103,3 +103,9 @@ endif()
 
 # The C reference implementation of the controller (deploy/controller-c).
 add_subdirectory(deploy/controller-c)
+
+# The peer-comparison bench (pagmo2, Optuna, this service; tests/bench/peers/run.sh).
+option(TUNER_BUILD_PEERS "Build the peer-comparison bench executables (tests/bench/peers)" OFF)
+if(TUNER_BUILD_PEERS)
+  add_subdirectory(tests/bench/peers)
+endif()
