@@ -138,6 +138,7 @@ int main(int argc, char** argv) {
     w.BeginObject();
     w.Field("algorithm", algorithm).Field("bfe", bfe_name).Field("threads", threads);
     w.Field("evaluations", static_cast<unsigned long long>(timed->evaluations()));
+    w.Field("infeasible", static_cast<unsigned long long>(timed->infeasible()));
     w.Field("pagmo_fevals", static_cast<unsigned long long>(pop->get_problem().get_fevals()));
     w.Field("run_s", run_s).Field("sim_s", timed->sim_seconds());
     w.Field("champion_penalised_f", pop->champion_f()[0]);

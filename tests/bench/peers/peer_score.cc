@@ -73,6 +73,7 @@ int RunInProcess(const peers::TimedProblem& problem, int threads) {
   common::JsonWriter w;
   w.BeginObject();
   w.Field("evaluations", static_cast<unsigned long long>(problem.evaluations()));
+  w.Field("infeasible", static_cast<unsigned long long>(problem.infeasible()));
   w.Field("run_evaluations", static_cast<unsigned long long>(r.evaluations));
   w.Field("generations", r.generations).Field("run_s", run_s).Field("sim_s", problem.sim_seconds());
   w.Field("has_best", r.has_best);

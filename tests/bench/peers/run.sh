@@ -13,6 +13,8 @@
 #   POPULATION=20 GENERATIONS=25 SEED=1    the budget: POPULATION x GENERATIONS evaluations per method
 #   THREADS=2         evaluation slots (threads, processes) of every parallel method
 #   OPTUNA_WORKERS=2  Optuna processes sharing the study
+#   OPTUNA_TRIALS=N   Optuna's trials in all (default POPULATION x GENERATIONS, the same budget; each
+#                     trial costs seconds of storage work on SQLite, so this row takes the longest)
 #   DOMAIN=225        first DDS domain of the service runs (one per run: DOMAIN .. DOMAIN+2); the
 #                     default lies outside the ranges the tests (10-209) and a bare `tunectl run`
 #                     (100-219) pick, and the runs also carry a discovery tag of their own
@@ -46,7 +48,10 @@ done
 ((DOMAIN + 2 <= 230)) || die "DOMAIN must leave room for three domains up to 230 (the tools' limit), got $DOMAIN"
 [[ -f $JOB ]] || die "JOB '$JOB' is not a file"
 TRIALS=$((POPULATION * GENERATIONS))
-((TRIALS % OPTUNA_WORKERS == 0)) || die "POPULATION x GENERATIONS ($TRIALS) must divide among OPTUNA_WORKERS ($OPTUNA_WORKERS)"
+OPTUNA_TRIALS=${OPTUNA_TRIALS:-$TRIALS}
+[[ $OPTUNA_TRIALS =~ ^[0-9]+$ ]] && ((OPTUNA_TRIALS >= OPTUNA_WORKERS)) ||
+  die "OPTUNA_TRIALS must be a whole number of at least OPTUNA_WORKERS, got '$OPTUNA_TRIALS'"
+((OPTUNA_TRIALS % OPTUNA_WORKERS == 0)) || die "OPTUNA_TRIALS ($OPTUNA_TRIALS) must divide among OPTUNA_WORKERS ($OPTUNA_WORKERS)"
 
 # ---- Packages (Debian only) and build -------------------------------------------------------
 missing=()
@@ -82,10 +87,11 @@ make_job() {  # ALGORITHM OUT
   grep -v '^[[:space:]]*optimizer[[:space:]]*{' "$JOB" > "$2"
   echo "optimizer { algorithm: \"$1\" population: $POPULATION generations: $GENERATIONS seed: $SEED }" >> "$2"
 }
+opt_lines=$(grep -c '^[[:space:]]*optimizer[[:space:]]*{' "$JOB" || true)
+((opt_lines == 0)) || { ((opt_lines == 1)) && grep '^[[:space:]]*optimizer[[:space:]]*{' "$JOB" | grep -q '}'; } ||
+  die "JOB '$JOB' must have its optimizer message on one line of its own"
 make_job pso "$WORK/pso.textproto"
 make_job gwo "$WORK/gwo.textproto"
-grep -q '^[[:space:]]*optimizer' "$JOB" && (($(grep -c 'optimizer' "$JOB") == 1)) ||
-  die "JOB must have its optimizer message on one line of its own"
 
 # A private Cyclone discovery tag besides the private domains: nothing else on this machine
 # matches the service runs' participants.
@@ -115,11 +121,16 @@ t0=$(now)
 "$BIN/tunebench" --problem quad --job "$WORK/pso.textproto" --algorithms pso --seeds 1 --first-seed "$SEED" \
   --threads "$THREADS" --per-seed "$R/tunebench-pso.csv" --quiet > "$R/tunebench-pso.txt"
 record tunebench-pso "in-process PSO (tunebench)" "optim::Run + thread pool, batch lanes" tunebench "$THREADS" "$t0" \
-  "$R/tunebench-pso.csv"
+  inproc-pso "$R/tunebench-pso.csv"
 
 t0=$(now)
 "$BIN/peer_score" --job "$WORK/pso.textproto" --run --threads "$THREADS" > "$R/inproc-pso.json"
 record inproc-pso "in-process PSO (timed)" "optim::Run + thread pool, batch lanes" inproc "$THREADS" "$t0" "$R/inproc-pso.json"
+
+# One thread: the simulation time of the one-thread service run's candidates.
+t0=$(now)
+"$BIN/peer_score" --job "$WORK/pso.textproto" --run --threads 1 > "$R/inproc-pso-1t.json"
+record inproc-pso-1t "in-process PSO (timed), 1 thread" "optim::Run, serial evaluator, batch lanes" inproc 1 "$t0" "$R/inproc-pso-1t.json"
 
 t0=$(now)
 "$BIN/peer_score" --job "$WORK/gwo.textproto" --run --threads "$THREADS" > "$R/inproc-gwo.json"
@@ -149,7 +160,7 @@ pids=() outs=()
 for ((w = 0; w < OPTUNA_WORKERS; ++w)); do
   outs+=("$R/optuna-$w.json")
   "$PY" "$HERE/optuna_worker.py" --scorer "$BIN/peer_score" --job "$WORK/pso.textproto" --storage "$STORAGE" \
-    --study peers --trials $((TRIALS / OPTUNA_WORKERS)) --seed $((SEED + w)) --out "$R/optuna-$w.json" \
+    --study peers --trials $((OPTUNA_TRIALS / OPTUNA_WORKERS)) --seed $((SEED + w)) --out "$R/optuna-$w.json" \
     2> "$WORK/logs/optuna-$w.log" &
   pids+=($!)
 done
@@ -160,17 +171,20 @@ record optuna "Optuna TPE, $OPTUNA_WORKERS processes, SQLite" "trial -> pipe -> 
   "${outs[@]}"
 
 # ---- This service: coordinator + local workers over DDS ------------------------------------------
-service() {  # KEY WORKERS THREADS DOMAIN
+# Workers time their simulations but do not report that time to clients; the service evaluates
+# the in-process runs' candidates (the same f bits, checked in the table's notes), so the
+# simulation time of a service run is taken from the in-process run with as many threads.
+service() {  # KEY WORKERS THREADS DOMAIN TWIN
   local t0
   t0=$(now)
   "$BIN/tunectl" run "$WORK/pso.textproto" --workers "$2" --threads "$3" --domain "$4" --profile "$WORK/cyclonedds.xml" \
     --logs "$WORK/logs/$1" --json --quiet > "$R/$1.json" 2> "$WORK/logs/$1.stderr" ||
     { cat "$WORK/logs/$1.stderr" >&2; die "tunectl run ($1) failed"; }
-  record "$1" "service PSO, $2 worker(s) x $3 thread(s)" "coordinator -> DDS -> workers, batch lanes" service $(($2 * $3)) "$t0" "$R/$1.json"
+  record "$1" "service PSO, $2 worker(s) x $3 thread(s)" "coordinator -> DDS -> workers, batch lanes" service $(($2 * $3)) "$t0" "$5" "$R/$1.json"
 }
-service service-1x1 1 1 "$DOMAIN"
-service service-1x2 1 "$THREADS" $((DOMAIN + 1))
-service service-2x1 2 1 $((DOMAIN + 2))
+service service-1x1 1 1 "$DOMAIN" inproc-pso-1t
+service "service-1x$THREADS" 1 "$THREADS" $((DOMAIN + 1)) inproc-pso
+service "service-${THREADS}x1" "$THREADS" 1 $((DOMAIN + 2)) inproc-pso
 
 # The reference once more at the end: how far the machine drifted during the run.
 t0=$(now)
@@ -179,5 +193,5 @@ record inproc-pso-end "in-process PSO (timed), again at the end" "optim::Run + t
   "$R/inproc-pso-end.json"
 
 mkdir -p "$(dirname "$OUT_CSV")"
-"$PY" "$HERE/report.py" --manifest "$MANIFEST" --reference tunebench-pso --twin inproc-pso --csv "$OUT_CSV"
+"$PY" "$HERE/report.py" --manifest "$MANIFEST" --reference tunebench-pso --csv "$OUT_CSV"
 echo "peers: wrote $OUT_CSV" >&2

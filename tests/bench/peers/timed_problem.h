@@ -41,29 +41,32 @@ class TimedProblem : public optim::Problem {
   optim::Evaluation Evaluate(const optim::Vector& x) const override {
     const auto t0 = std::chrono::steady_clock::now();
     optim::Evaluation e = inner_->Evaluate(x);
-    Account(t0, 1);
+    Account(t0, {e});
     return e;
   }
   std::vector<optim::Evaluation> EvaluateBatch(const std::vector<optim::Vector>& xs) const override {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<optim::Evaluation> e = inner_->EvaluateBatch(xs);
-    Account(t0, xs.size());
+    Account(t0, e);
     return e;
   }
 
   double sim_seconds() const { return static_cast<double>(sim_ns_.load()) * 1e-9; }
   std::uint64_t evaluations() const { return evaluations_.load(); }
+  // Under the paper's objective these are the diverged flights, which end early and cost less.
+  std::uint64_t infeasible() const { return infeasible_.load(); }
   const tuning::TuningProblem& inner() const { return *inner_; }
 
  private:
-  void Account(std::chrono::steady_clock::time_point t0, size_t n) const {
+  void Account(std::chrono::steady_clock::time_point t0, const std::vector<optim::Evaluation>& e) const {
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0);
     sim_ns_ += static_cast<std::uint64_t>(ns.count());
-    evaluations_ += n;
+    evaluations_ += e.size();
+    for (const auto& one : e) infeasible_ += one.Feasible() ? 0 : 1;
   }
   std::shared_ptr<const tuning::TuningProblem> inner_;
   // Counters only: they change no result, and Problem's contract (concurrent const calls) holds.
-  mutable std::atomic<std::uint64_t> sim_ns_{0}, evaluations_{0};
+  mutable std::atomic<std::uint64_t> sim_ns_{0}, evaluations_{0}, infeasible_{0};
 };
 
 }  // namespace peers
