@@ -132,6 +132,24 @@ t0=$(now)
 "$BIN/peer_score" --job "$WORK/pso.textproto" --run --threads 1 > "$R/inproc-pso-1t.json"
 record inproc-pso-1t "in-process PSO (timed), 1 thread" "optim::Run, serial evaluator, batch lanes" inproc 1 "$t0" "$R/inproc-pso-1t.json"
 
+# ---- This service: coordinator + local workers over DDS ------------------------------------------
+# Right after the in-process runs whose simulation time they use, so that the machine has drifted
+# least in between.
+# Workers time their simulations but do not report that time to clients; the service evaluates
+# the in-process runs' candidates (the same f bits, checked in the table's notes), so the
+# simulation time of a service run is taken from the in-process run with as many threads.
+service() {  # KEY WORKERS THREADS DOMAIN TWIN
+  local t0
+  t0=$(now)
+  "$BIN/tunectl" run "$WORK/pso.textproto" --workers "$2" --threads "$3" --domain "$4" --profile "$WORK/cyclonedds.xml" \
+    --logs "$WORK/logs/$1" --json --quiet > "$R/$1.json" 2> "$WORK/logs/$1.stderr" ||
+    { cat "$WORK/logs/$1.stderr" >&2; die "tunectl run ($1) failed"; }
+  record "$1" "service PSO, $2 worker(s) x $3 thread(s)" "coordinator -> DDS -> workers, batch lanes" service $(($2 * $3)) "$t0" "$5" "$R/$1.json"
+}
+service service-1x1 1 1 "$DOMAIN" inproc-pso-1t
+service "service-1x$THREADS" 1 "$THREADS" $((DOMAIN + 1)) inproc-pso
+service "service-${THREADS}x1" "$THREADS" 1 $((DOMAIN + 2)) inproc-pso
+
 t0=$(now)
 "$BIN/peer_score" --job "$WORK/gwo.textproto" --run --threads "$THREADS" > "$R/inproc-gwo.json"
 record inproc-gwo "in-process GWO (timed)" "optim::Run + thread pool, batch lanes" inproc "$THREADS" "$t0" "$R/inproc-gwo.json"
@@ -170,22 +188,6 @@ done
 record optuna "Optuna TPE, $OPTUNA_WORKERS processes, SQLite" "trial -> pipe -> peer_score: scalar kernel" optuna "$OPTUNA_WORKERS" "$t0" \
   "${outs[@]}"
 
-# ---- This service: coordinator + local workers over DDS ------------------------------------------
-# Workers time their simulations but do not report that time to clients; the service evaluates
-# the in-process runs' candidates (the same f bits, checked in the table's notes), so the
-# simulation time of a service run is taken from the in-process run with as many threads.
-service() {  # KEY WORKERS THREADS DOMAIN TWIN
-  local t0
-  t0=$(now)
-  "$BIN/tunectl" run "$WORK/pso.textproto" --workers "$2" --threads "$3" --domain "$4" --profile "$WORK/cyclonedds.xml" \
-    --logs "$WORK/logs/$1" --json --quiet > "$R/$1.json" 2> "$WORK/logs/$1.stderr" ||
-    { cat "$WORK/logs/$1.stderr" >&2; die "tunectl run ($1) failed"; }
-  record "$1" "service PSO, $2 worker(s) x $3 thread(s)" "coordinator -> DDS -> workers, batch lanes" service $(($2 * $3)) "$t0" "$5" "$R/$1.json"
-}
-service service-1x1 1 1 "$DOMAIN" inproc-pso-1t
-service "service-1x$THREADS" 1 "$THREADS" $((DOMAIN + 1)) inproc-pso
-service "service-${THREADS}x1" "$THREADS" 1 $((DOMAIN + 2)) inproc-pso
-
 # The reference once more at the end: how far the machine drifted during the run.
 t0=$(now)
 "$BIN/peer_score" --job "$WORK/pso.textproto" --run --threads "$THREADS" > "$R/inproc-pso-end.json"
@@ -193,5 +195,5 @@ record inproc-pso-end "in-process PSO (timed), again at the end" "optim::Run + t
   "$R/inproc-pso-end.json"
 
 mkdir -p "$(dirname "$OUT_CSV")"
-"$PY" "$HERE/report.py" --manifest "$MANIFEST" --reference tunebench-pso --csv "$OUT_CSV"
+"$PY" "$HERE/report.py" --manifest "$MANIFEST" --reference inproc-pso --csv "$OUT_CSV"
 echo "peers: wrote $OUT_CSV" >&2
