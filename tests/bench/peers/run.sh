@@ -69,8 +69,10 @@ fi
 
 gen=()
 [[ -f $BUILD/CMakeCache.txt ]] || gen=(-G Ninja)
-cmake -S "$ROOT" -B "$BUILD" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release -DTUNER_BUILD_PEERS=ON >/dev/null
-cmake --build "$BUILD" -j2 --target peer_score peer_pagmo tunebench tunectl coordinator worker >/dev/null
+mkdir -p "$BUILD"
+cmake -S "$ROOT" -B "$BUILD" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release -DTUNER_BUILD_PEERS=ON > "$BUILD/peers-build.log" 2>&1 &&
+  cmake --build "$BUILD" -j2 --target peer_score peer_pagmo tunebench tunectl coordinator worker >> "$BUILD/peers-build.log" 2>&1 ||
+  { tail -40 "$BUILD/peers-build.log" >&2; die "configuring or building in $BUILD failed (log: $BUILD/peers-build.log)"; }
 BIN=$BUILD/bin
 for b in peer_score peer_pagmo tunebench tunectl coordinator worker; do
   [[ -x $BIN/$b ]] || die "$BIN/$b was not built"
