@@ -79,8 +79,17 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
     EXPECT_EQ(r.best_x, ref.best.x) << id;
     EXPECT_EQ(r.evaluations, ref.evaluations) << id;
   }
-  uint64_t evaluated = 0;
-  for (const auto& [wid, w] : watch.Workers()) evaluated += w.evaluated;
+  uint64_t evaluations = 0, evaluated = 0;
+  for (const auto& [id, spec] : jobs) evaluations += watch.Result(id)->evaluations;
+  // The workers' counts are republished twice a second: wait for the last of them.
+  watch.WaitUntil(
+      [&] {
+        evaluated = 0;
+        for (const auto& [wid, w] : watch.Workers()) evaluated += w.evaluated;
+        return evaluated >= evaluations;
+      },
+      10s);
+  EXPECT_EQ(evaluated, evaluations);
   char line[256];
   std::snprintf(line, sizeof line,
                 "coordinator memory: %ld kB before, %ld kB peak RSS (%ld kB high-water), %ld kB after %zu jobs; "
