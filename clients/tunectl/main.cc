@@ -636,7 +636,7 @@ int main(int argc, char** argv) {
       }
       if (!state_filter.empty()) {
         static const char* kStates[] = {"queued", "waiting", "running", "done", "rejected", "cancelled", "failed",
-                                        "coordinator lost"};
+                                        "coordinator lost", "paused"};
         bool known = false;
         for (const char* k : kStates) known = known || std::string(k).rfind(state_filter, 0) == 0;
         if (!known) throw std::invalid_argument("--state: '" + state_filter + "' is not a job state");
