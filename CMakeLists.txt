@@ -17,6 +17,23 @@ option(TUNER_BUILD_TESTS "Build the unit and integration tests" ON)
 option(TUNER_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
 option(TUNER_BUILD_SERVICE "Build the DDS service (coordinator, worker, tunectl)" ON)
 
+# Sanitizer and fuzzing builds (docs/testing.md), each in a build directory of its own.
+# TUNER_SANITIZE: AddressSanitizer and UndefinedBehaviorSanitizer on everything (GCC or clang);
+# any undefined behaviour aborts the test that caused it.
+option(TUNER_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# TUNER_FUZZ: the libFuzzer targets of tests/fuzz (clang only), the code under ASan and UBSan.
+option(TUNER_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(TUNER_SANITIZE OR TUNER_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TUNER_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "TUNER_FUZZ needs clang: configure with -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 find_package(CLI11 REQUIRED)
@@ -103,3 +120,7 @@ endif()
 
 # The C reference implementation of the controller (deploy/controller-c).
 add_subdirectory(deploy/controller-c)
+
+if(TUNER_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

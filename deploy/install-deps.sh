@@ -19,5 +19,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
 # charting library from npm (deploy/vendor-web.sh).
 $SUDO apt-get install -y -qq --no-install-recommends \
   libcpp-httplib-dev openssl ca-certificates chromium chromium-driver librsvg2-bin fonts-dejavu-core >/dev/null
+# The fuzzing build (docs/testing.md): clang and its libFuzzer and sanitizer runtimes.
+$SUDO apt-get install -y -qq --no-install-recommends clang libclang-rt-14-dev >/dev/null
 if ! command -v npm >/dev/null; then $SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null; fi
 echo "dependencies installed"

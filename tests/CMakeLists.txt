@@ -1,10 +1,14 @@
 include(GoogleTest)
 
+# `unit_tests` builds only the unit tests, and `ctest -L unit` runs only them (the sanitizer
+# build, docs/testing.md).
+add_custom_target(unit_tests)
 function(tuner_unit_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE GTest::gtest_main ${TUNER_TEST_LIBS})
   target_compile_definitions(${name} PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  add_dependencies(unit_tests ${name})
 endfunction()
 
 set(TUNER_TEST_LIBS quadsim)

@@ -1,0 +1,63 @@
+// Optimiser checkpoints (tuner.v1.OptimizerState, jobspec::DecodeState) as the coordinator
+// resumes a job from its store: decode, restore into the job's optimiser (Optimizer::Restore
+// refuses a state that does not fit), and run on. The first byte picks the optimiser the state
+// is restored into; the rest is the checkpoint. A restored optimiser must continue exactly as
+// the one it was saved from.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "fuzz_util.h"
+#include "jobspec/jobspec.h"
+#include "optim/optimizer.h"
+#include "optimizer_state_configs.h"
+
+namespace {
+
+bool SameBits(const std::vector<optim::Vector>& a, const std::vector<optim::Vector>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (a[i].size() != b[i].size()) return false;
+    for (size_t d = 0; d < a[i].size(); ++d) {
+      if (std::memcmp(&a[i][d], &b[i][d], sizeof(double)) != 0) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  if (size < 1) return 0;
+  const fuzz::StateConfig& cfg = fuzz::kStateConfigs[data[0] % fuzz::kNumStateConfigs];
+  optim::Optimizer opt = fuzz::MakeOptimizer(cfg);
+  try {
+    optim::OptimizerState state = jobspec::DecodeState(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
+    state.awaiting_results = false;  // as the coordinator resumes: checkpoints are between generations
+    opt.Restore(state);
+  } catch (const std::invalid_argument&) {
+    return 0;  // refused: the coordinator fails the job with this message
+  }
+  for (int k = 0; k < 2 && !opt.Finished(); ++k) {
+    const std::vector<optim::Vector>& xs = opt.Ask();
+    if (xs.size() != static_cast<size_t>(cfg.population)) fuzz::Broken("Ask() returned a batch of the wrong size");
+    for (const auto& x : xs) {
+      if (x.size() != static_cast<size_t>(cfg.dim)) fuzz::Broken("Ask() returned a candidate of the wrong dimension");
+    }
+    opt.Tell(fuzz::Score(xs));
+  }
+  if (opt.Finished()) return 0;
+  // Save, store, load, restore: the copy proposes the same next batch, bit for bit.
+  optim::Optimizer copy = fuzz::MakeOptimizer(cfg);
+  try {
+    copy.Restore(jobspec::DecodeState(jobspec::EncodeState(opt.Save())));
+  } catch (const std::invalid_argument& e) {
+    fuzz::Broken(std::string("a saved state is refused on restore: ") + e.what());
+  }
+  const std::vector<optim::Vector> a = opt.Ask();
+  if (!SameBits(a, copy.Ask())) fuzz::Broken("a restored optimiser proposes a different batch");
+  return 0;
+}
