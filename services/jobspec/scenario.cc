@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "jobspec/jobspec.h"
 
@@ -47,6 +48,68 @@ std::string SourceLine(const std::string& text, int line) {
   return s.size() > 120 ? s.substr(0, 120) + "..." : s;
 }
 
+// Where `s` stops being UTF-8 (RFC 3629: no overlong forms, surrogates or code points past
+// U+10FFFF), or npos.
+size_t InvalidUtf8At(const std::string& s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const size_t n = s.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned char c = p[i];
+    size_t len = 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // the range of the second byte
+    if (c < 0x80) {
+      len = 1;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    for (size_t k = 1; k < len; ++k) {
+      const unsigned char b = p[i + k];
+      if (k == 1 ? (b < lo || b > hi) : (b < 0x80 || b > 0xBF)) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
+// Text format takes any bytes in a string field, but the binary form the coordinator sends to the
+// workers refuses a string that is not UTF-8: such a job would be accepted and then fail on every
+// worker. Every string field, at any depth, is checked here and refused by its path.
+void RequireUtf8(const google::protobuf::Message& msg, const std::string& path, const std::string& origin) {
+  using google::protobuf::FieldDescriptor;
+  const google::protobuf::Reflection* r = msg.GetReflection();
+  std::vector<const FieldDescriptor*> fields;
+  r->ListFields(msg, &fields);
+  for (const FieldDescriptor* f : fields) {
+    const std::string name = path.empty() ? f->name() : path + "." + f->name();
+    const int count = f->is_repeated() ? r->FieldSize(msg, f) : 1;
+    for (int i = 0; i < count; ++i) {
+      const std::string at = f->is_repeated() ? name + "[" + std::to_string(i) + "]" : name;
+      if (f->type() == FieldDescriptor::TYPE_STRING) {
+        std::string scratch;
+        const std::string& v = f->is_repeated() ? r->GetRepeatedStringReference(msg, f, i, &scratch)
+                                                : r->GetStringReference(msg, f, &scratch);
+        const size_t bad = InvalidUtf8At(v);
+        if (bad != std::string::npos) {
+          throw std::invalid_argument(origin + ": " + at + " is not valid UTF-8 (at byte " + std::to_string(bad) + ")");
+        }
+      } else if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+        RequireUtf8(f->is_repeated() ? r->GetRepeatedMessage(msg, f, i) : r->GetMessage(msg, f), at, origin);
+      }
+    }
+  }
+}
+
 template <class Msg>
 Msg ParseText(const std::string& text, const std::string& origin) {
   Msg msg;
@@ -58,6 +121,7 @@ Msg ParseText(const std::string& text, const std::string& origin) {
     const std::string src = SourceLine(text, errors.line());
     throw std::invalid_argument(src.empty() ? errors.first() : errors.first() + " (in: " + src + ")");
   }
+  RequireUtf8(msg, "", origin);
   return msg;
 }
 

@@ -484,9 +484,32 @@ void Optimizer::Restore(const OptimizerState& s) {
       if (r.size() != dim) Fail(std::string("saved state has a ") + what + " row of the wrong dimension");
     }
   };
-  if (s.generation > 0 || s.awaiting_results) check_rows(s.positions, n, "positions");
+  auto check_members = [&](const std::vector<Member>& ms, size_t expect, const char* what) {
+    std::vector<Vector> rows;
+    for (const Member& m : ms) rows.push_back(m.x);
+    check_rows(rows, expect, what);
+  };
+  // Everything Ask and Tell index into, with the shapes this optimiser gives it: a stored
+  // checkpoint that does not fit (another job's, a damaged one) is refused, not run out of bounds.
+  if (s.generation < 0 || s.last_improvement_generation < 0 || s.last_improvement_generation > s.generation) {
+    Fail("saved state has generation " + std::to_string(s.generation) + " and last improvement at " +
+         std::to_string(s.last_improvement_generation));
+  }
+  const bool pso = options_.algorithm == Algorithm::kPso;
+  const bool proposed = s.generation > 0 || s.awaiting_results;
+  // Before the first Ask the batch and the velocities are drawn afresh: only their shape counts.
+  check_rows(s.positions, proposed ? n : s.positions.size(), "positions");
+  check_rows(s.velocities, pso && proposed ? n : s.velocities.size(), "velocities");
+  // After the first Tell: PSO keeps every particle's best and the global best; the wolves keep
+  // the best three (the population is at least 4).
+  check_members(s.pbest, pso && s.generation > 0 ? n : 0, "personal bests");
+  check_members(s.leaders, s.generation == 0 ? 0 : pso ? 1 : 3, "leaders");
   if (s.box.lower.size() != dim || s.box.upper.size() != dim) Fail("saved state has a box of the wrong dimension");
-  if (s.generation > 0 && s.leaders.empty()) Fail("saved state has evaluated generations but no leaders");
+  for (size_t d = 0; d < dim; ++d) {
+    if (!(lower_[d] <= s.box.lower[d] && s.box.lower[d] <= s.box.upper[d] && s.box.upper[d] <= upper_[d])) {
+      Fail("saved state has a box outside the bounds in dimension " + std::to_string(d));
+    }
+  }
   std::istringstream is(s.rng);
   std::mt19937_64 rng;
   is >> rng;

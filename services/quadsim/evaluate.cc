@@ -131,9 +131,8 @@ std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& ps,
       m.t_start_s = times[s];
       m.t_end_s = s + 1 < times.size() ? times[s + 1] : ps.scenario.t_final_s;
       if (m.t_start_s > t_last) break;
-      const int k0 = static_cast<int>(std::llround(m.t_start_s / dt));
-      const int k1 = std::min<int>(static_cast<int>(std::llround(m.t_end_s / dt)),
-                                   static_cast<int>(trace.size()));
+      const int k0 = StepIndex(m.t_start_s, dt, static_cast<int>(trace.size()));
+      const int k1 = StepIndex(m.t_end_s, dt, static_cast<int>(trace.size()));
       if (k0 >= k1) continue;
       double from, v, a;
       tr.axis[axis].Eval(m.t_start_s - 0.5 * dt, &from, &v, &a);

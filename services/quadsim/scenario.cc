@@ -124,8 +124,8 @@ std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario) {
       PreparedScenario::StepSegment seg;
       seg.axis = axis;
       const double t0 = times[s], t1 = s + 1 < times.size() ? times[s + 1] : scenario.t_final_s;
-      seg.k0 = static_cast<int>(std::llround(t0 / dt));
-      seg.k1 = std::min<int>(static_cast<int>(std::llround(t1 / dt)), n);
+      seg.k0 = StepIndex(t0, dt, n);
+      seg.k1 = StepIndex(t1, dt, n);
       if (seg.k0 >= seg.k1) continue;
       seg.t0_s = t0;
       seg.t1_s = t1;

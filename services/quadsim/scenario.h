@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -86,5 +87,12 @@ struct PreparedScenario {
 };
 
 std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario);
+
+// The integration step at time t, within [0, n]: a step term may lie before the start or far
+// beyond the end (t / dt past any int), and both ends of a segment are found with this.
+inline int StepIndex(double t, double dt, int n) {
+  const double k = std::round(t / dt);
+  return k <= 0 ? 0 : k >= n ? n : static_cast<int>(k);
+}
 
 }  // namespace quadsim

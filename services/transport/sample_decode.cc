@@ -92,9 +92,13 @@ SamplePtr Decode(const Codec& c, const unsigned char* bytes, size_t size, uint32
   uint16_t id;
   std::memcpy(&id, bytes, 2);
   const uint16_t options = static_cast<uint16_t>((bytes[2] << 8) | bytes[3]);
-  if (!CDR_ENC_IS_VALID(id)) return SamplePtr(nullptr, {c.desc->m_ops});
-  const bool bswap = !CDR_ENC_IS_NATIVE(id);
+  // The identifiers a reader accepts for user data (PL_CDR of XCDR1 is for discovery data only);
+  // Cyclone refuses the others before it looks further.
   const uint16_t native = CDR_ENC_TO_NATIVE(id);
+  if (native != CDR_LE && native != CDR2_LE && native != D_CDR2_LE && native != PL_CDR2_LE) {
+    return SamplePtr(nullptr, {c.desc->m_ops});
+  }
+  const bool bswap = !CDR_ENC_IS_NATIVE(id);
   *xcdr_version = ddsi_sertype_enc_id_xcdr_version(native);
   if (ddsi_sertype_enc_id_enc_format(native) != c.type.encoding_format) return SamplePtr(nullptr, {c.desc->m_ops});
   const uint32_t pad = options & 3u;

@@ -40,7 +40,9 @@ inline void ExerciseJob(const tuning::TuningJob& job) {
   std::vector<optim::Vector> first;
   try {
     optim::Optimizer opt(job.optimizer, job.space.FreeLower(), job.space.FreeUpper());
-    if (static_cast<long>(job.optimizer.population) * job.space.NumFree() <= 100000) first = {opt.Ask().front()};
+    if (!opt.Finished() && static_cast<long>(job.optimizer.population) * job.space.NumFree() <= 100000) {
+      first = {opt.Ask().front()};
+    }
   } catch (const std::invalid_argument& e) {
     Broken(std::string("a validated job's optimiser cannot be built: ") + e.what());
   }

@@ -90,6 +90,31 @@ TEST(JobSpec, ErrorsNameTheFieldAndTheValue) {
   EXPECT_NE(budget.find("max_evaluations"), std::string::npos) << budget;
 }
 
+// A string that is not UTF-8 reads from text but not from the binary form the workers receive
+// (found by tests/fuzz, regressions/job_text/scenario-name-not-utf8): refused at parsing, with
+// its field, at any depth, whether written as raw bytes or as an escape.
+TEST(JobSpec, StringsThatAreNotUtf8AreRefusedWithTheirField) {
+  const std::string raw = ErrorOf([] { FromText("scenario { name: \"ok\xff\" trajectory { preset: \"helical\" } }"); });
+  EXPECT_NE(raw.find("scenario[0].name is not valid UTF-8"), std::string::npos) << raw;
+  const std::string escaped = ErrorOf([] {
+    FromText("scenario { } tuning { param { name: \"x.K11\" } param { name: \"x.K12\\xc3\" fixed: 1 } }");
+  });
+  EXPECT_NE(escaped.find("tuning.param[1].name is not valid UTF-8"), std::string::npos) << escaped;
+  // Overlong forms and UTF-16 surrogates are not UTF-8 either.
+  for (const char* bad : {"\\xc0\\xaf", "\\xed\\xa0\\x80", "\\xf4\\x90\\x80\\x80"}) {
+    EXPECT_NE(ErrorOf([&] { FromText(std::string("name: \"") + bad + "\" scenario { }"); }).find("name is not valid UTF-8"),
+              std::string::npos)
+        << bad;
+  }
+  // Real UTF-8 is accepted and survives the binary form.
+  const tuner::v1::JobSpec pb = ParseJobText("name: \"Überflug ✈ 𝛼\" scenario { name: \"Fall 1\" }", "job");
+  tuner::v1::JobSpec wire;
+  ASSERT_TRUE(wire.ParseFromString(pb.SerializeAsString()));
+  EXPECT_EQ(ToTuningJob(wire).name, "Überflug ✈ 𝛼");
+  EXPECT_NE(ErrorOf([] { ParseScenarioText("name: \"\\xff\"", "s.textproto"); }).find("s.textproto: name is not valid UTF-8"),
+            std::string::npos);
+}
+
 TEST(JobSpec, OptimizerReadingsAreOptionsWithDefaults) {
   const auto defaults = FromText("scenario { }").optimizer;
   EXPECT_EQ(defaults.contraction, optim::OptimizerOptions::Contraction::kGuarded);

@@ -164,6 +164,48 @@ TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
   }
 }
 
+// A checkpoint that does not fit the optimiser is refused with a reason, never run: before,
+// a PSO state without velocities or personal bests, or a wolves' state with fewer than three
+// leaders, was indexed out of bounds by the next Ask (found by tests/fuzz,
+// regressions/optimizer_state/).
+TEST(Optimizer, RestoreRefusesAStateOfTheWrongShape) {
+  Constrained c;
+  for (Algorithm a : kAll) {
+    const OptimizerOptions o = Options(a, 3, 6, 20);
+    SerialEvaluator ev(c);
+    Optimizer saved(o, c.Lower(), c.Upper());
+    RunAndRecord(saved, ev, 4);
+    const OptimizerState good = saved.Save();
+    using Edit = void (*)(OptimizerState&);
+    std::vector<std::pair<const char*, Edit>> edits = {
+        {"leaders", [](OptimizerState& s) { s.leaders.pop_back(); }},
+        {"leaders", [](OptimizerState& s) { s.leaders.front().x.pop_back(); }},
+        {"positions", [](OptimizerState& s) { s.positions.back().push_back(0); }},
+        {"box", [](OptimizerState& s) { s.box.upper[1] = 6; }},
+        {"box", [](OptimizerState& s) { std::swap(s.box.lower[0], s.box.upper[0]); }},
+        {"generation", [](OptimizerState& s) { s.generation = -2; }},
+        {"last improvement", [](OptimizerState& s) { s.last_improvement_generation = s.generation + 1; }},
+    };
+    if (a == Algorithm::kPso) {
+      edits.push_back({"velocities", [](OptimizerState& s) { s.velocities.clear(); }});
+      edits.push_back({"personal bests", [](OptimizerState& s) { s.pbest.pop_back(); }});
+      edits.push_back({"personal bests", [](OptimizerState& s) { s.pbest[2].x.clear(); }});
+    } else {
+      edits.push_back({"leaders", [](OptimizerState& s) { s.leaders.push_back(s.leaders.front()); }});
+    }
+    for (const auto& [what, edit] : edits) {
+      OptimizerState bad = good;
+      edit(bad);
+      Optimizer target(o, c.Lower(), c.Upper());
+      const std::string err = testutil::ErrorOf([&] { target.Restore(bad); });
+      EXPECT_NE(err.find(what), std::string::npos) << AlgorithmName(a) << ": " << what << " -> '" << err << "'";
+    }
+    Optimizer fits(o, c.Lower(), c.Upper());
+    fits.Restore(good);
+    EXPECT_TRUE(RunAndRecord(fits, ev) == RunAndRecord(saved, ev)) << AlgorithmName(a);
+  }
+}
+
 // Feasibility decided by the test between generations: feasible everywhere (f = distance to
 // (3, 3)), infeasible everywhere, or failed everywhere.
 class Switchable : public Problem {

@@ -68,6 +68,40 @@ TEST(Evaluate, TransientMetricsMatchTheStepSegments) {
   }
 }
 
+// Step terms before the start or long after the end of the flight (found by tests/fuzz,
+// regressions/scenario_text/step-before-start): before, StepMetrics read the trace before its
+// first row, and the kernel converted t0 / dt past the range of int, so that a step 2^32 steps
+// after the end was tracked as a segment that starts within the flight.
+TEST(Evaluate, StepsOutsideTheFlightAreSegmentsOfItsSteps) {
+  using K = TrajectoryTerm::Kind;
+  Scenario s;
+  s.dt_s = 1.0 / 1024;  // exact: 4194305 s is 2^32 + 1024 steps
+  s.t_final_s = 4;
+  s.trajectory.axis[kAxisZ].terms = {{K::kStep, 1.0, 0.0, 0, 0}};
+  const Metrics plain = EvaluateOne(*Prepare(s), DocumentedParams());
+  Scenario late = s;
+  late.trajectory.axis[kAxisZ].terms.push_back({K::kStep, 0.5, 4194305.0, 0, 0});
+  // Beyond the horizon: the reference in flight is the same, and so is every metric.
+  EXPECT_TRUE(SameBits(EvaluateOne(*Prepare(late), DocumentedParams()), plain));
+  EXPECT_EQ(EvaluateDetailed(*Prepare(late), DocumentedParams(), true).steps.size(), 1u);
+
+  Scenario early = s;
+  early.trajectory.axis[kAxisZ].terms = {{K::kStep, 1.0, -0.5, 0, 0}, {K::kStep, -0.5, 2.0, 0, 0}};
+  const DetailedResult r = EvaluateDetailed(*Prepare(early), DocumentedParams(), true);
+  ASSERT_EQ(r.steps.size(), 2u);
+  EXPECT_EQ(r.steps[0].t_start_s, -0.5);  // from the start of the flight, from rest at 0
+  EXPECT_EQ(r.steps[0].from, 0.0);
+  double over = 0, settle = 0;
+  for (const auto& st : r.steps) {
+    over = std::max(over, st.overshoot_pct);
+    settle = std::max(settle, st.settling_time_s < 0 ? st.t_end_s - st.t_start_s : st.settling_time_s);
+  }
+  EXPECT_GT(settle, 0.0);
+  // The kernel tracks both segments too.
+  EXPECT_NEAR(r.metrics.max_overshoot_pct, over, 1e-9);
+  EXPECT_NEAR(r.metrics.max_settling_s, settle, 1e-9);
+}
+
 TEST(Evaluate, DocumentedParametersTrackHelical) {
   const auto ps = Prepare(PresetScenario("helical"));
   const DetailedResult r = EvaluateDetailed(*ps, DocumentedParams(), true);
