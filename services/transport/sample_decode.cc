@@ -105,15 +105,21 @@ SamplePtr Decode(const Codec& c, const unsigned char* bytes, size_t size, uint32
   uint32_t body = static_cast<uint32_t>(size - 4);
   if (body < pad) return SamplePtr(nullptr, {c.desc->m_ops});
   body -= pad;
-  // A private, exactly sized copy: normalize swaps in place, and an out-of-bounds read past the
-  // payload is then a sanitizer error instead of a read of the neighbouring bytes.
-  std::unique_ptr<unsigned char[]> buf(new unsigned char[body > 0 ? body : 1]);
+  // A private copy (normalize swaps in place) with kSlack zero bytes after the payload: Cyclone
+  // 0.10.2's normalize accepts an XCDR2 sample whose last 8-byte member is cut short by up to 4
+  // bytes, reports a size beyond the payload and, byte swapping, writes past it (a flaw of the
+  // library, tests/fuzz/regressions/dds_sample/xcdr2-cut-last-member-*). The slack keeps that
+  // inside this buffer, and such a sample counts as refused here, so that the fuzzer goes on to
+  // look for what else there is.
+  constexpr uint32_t kSlack = 8;
+  std::unique_ptr<unsigned char[]> buf(new unsigned char[body + kSlack]());
   std::memcpy(buf.get(), bytes + 4, body);
   uint32_t actual = 0;
   if (!dds_stream_normalize(buf.get(), body, bswap, *xcdr_version, &c.type, false, &actual)) {
     return SamplePtr(nullptr, {c.desc->m_ops});
   }
-  if (actual > body) Broken(c.name, "normalize reports more bytes than it was given");
+  if (actual > body + kSlack) Broken(c.name, "normalize reports a size beyond its slack");
+  if (actual > body) return SamplePtr(nullptr, {c.desc->m_ops});
   if (c.desc->m_nkeys > 0) {
     // The reader derives the instance key from the data.
     dds_istream_t is;

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <google/protobuf/stubs/logging.h>
+
 #include "jobspec/jobspec.h"
 #include "optim/optimizer.h"
 #include "quadsim/evaluate.h"
@@ -19,6 +21,13 @@ namespace fuzz {
 // more steps are valid (up to the limits of the job spec); they are only too slow to fuzz.
 constexpr long kMaxPreparedSteps = 20000;
 constexpr long kMaxSimulatedSteps = 4000;
+
+// libprotobuf logs every string that is not UTF-8 it meets while parsing binary input; a fuzzer
+// meets millions. Refusals are the targets' business, so the log is silenced.
+inline const bool kQuietProtobuf = [] {
+  google::protobuf::SetLogHandler([](google::protobuf::LogLevel, const char*, int, const std::string&) {});
+  return true;
+}();
 
 // An invariant the fuzz target checks failed: report and abort (libFuzzer keeps the input).
 [[noreturn]] inline void Broken(const std::string& what) {

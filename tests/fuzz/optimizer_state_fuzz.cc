@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -15,7 +16,54 @@
 #include "optim/optimizer.h"
 #include "optimizer_state_configs.h"
 
+extern "C" size_t LLVMFuzzerMutate(uint8_t* data, size_t size, size_t max_size);
+
 namespace {
+
+template <class T>
+void EditRows(std::vector<T>& rows, std::minstd_rand& rng) {
+  if (!rows.empty() && rng() % 2 == 0) {
+    rows.erase(rows.begin() + rng() % rows.size());
+  } else if (!rows.empty()) {
+    rows.push_back(rows[rng() % rows.size()]);
+  } else {
+    rows.emplace_back();
+  }
+}
+
+// Edits a decoded checkpoint the way a damaged or foreign one differs: a row or a member too
+// many or too few, an array emptied, a counter or a box edge moved. Byte-level mutation rarely
+// removes exactly one protobuf field, so half of the mutations are these.
+bool EditState(optim::OptimizerState& s, std::minstd_rand& rng) {
+  switch (rng() % 7) {
+    case 0:
+      EditRows(s.positions, rng);
+      break;
+    case 1:
+      EditRows(s.velocities, rng);
+      break;
+    case 2:
+      EditRows(s.pbest, rng);
+      break;
+    case 3:
+      EditRows(s.leaders, rng);
+      break;
+    case 4:
+      (rng() % 2 ? s.velocities.clear() : s.pbest.clear());
+      break;
+    case 5:
+      s.generation += static_cast<int>(rng() % 5) - 2;
+      s.last_improvement_generation += static_cast<int>(rng() % 5) - 2;
+      break;
+    default: {
+      optim::Vector& edge = rng() % 2 ? s.box.lower : s.box.upper;
+      if (edge.empty()) return false;
+      edge[rng() % edge.size()] += static_cast<double>(rng() % 9) - 4.0;
+    }
+  }
+  return true;
+}
+
 
 bool SameBits(const std::vector<optim::Vector>& a, const std::vector<optim::Vector>& b) {
   if (a.size() != b.size()) return false;
@@ -60,4 +108,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::vector<optim::Vector> a = opt.Ask();
   if (!SameBits(a, copy.Ask())) fuzz::Broken("a restored optimiser proposes a different batch");
   return 0;
+}
+
+extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max_size, unsigned int seed) {
+  std::minstd_rand rng(seed);
+  if (size >= 1 && rng() % 2 == 0) {
+    try {
+      optim::OptimizerState s = jobspec::DecodeState(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
+      if (EditState(s, rng)) {
+        const std::string bytes = jobspec::EncodeState(s);
+        if (bytes.size() + 1 <= max_size) {
+          std::memcpy(data + 1, bytes.data(), bytes.size());
+          return bytes.size() + 1;
+        }
+      }
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  return LLVMFuzzerMutate(data, size, max_size);
 }

@@ -35,7 +35,7 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 max_len() {
   case $1 in
-    job_text) echo 8192 ;;
+    job_text | optimizer_state) echo 8192 ;;
     *) echo 4096 ;;
   esac
 }
