@@ -129,7 +129,7 @@ std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& ps,
       StepSegmentMetrics m;
       m.axis = axis;
       m.t_start_s = times[s];
-      m.t_end_s = s + 1 < times.size() ? times[s + 1] : ps.scenario.t_final_s;
+      m.t_end_s = s + 1 < times.size() ? std::min(times[s + 1], ps.scenario.t_final_s) : ps.scenario.t_final_s;
       if (m.t_start_s > t_last) break;
       const int k0 = StepIndex(m.t_start_s, dt, static_cast<int>(trace.size()));
       const int k1 = StepIndex(m.t_end_s, dt, static_cast<int>(trace.size()));

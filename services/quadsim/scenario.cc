@@ -123,7 +123,9 @@ std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario) {
     for (size_t s = 0; s < times.size(); ++s) {
       PreparedScenario::StepSegment seg;
       seg.axis = axis;
-      const double t0 = times[s], t1 = s + 1 < times.size() ? times[s + 1] : scenario.t_final_s;
+      // A segment ends at the next step or at the end of the flight, whichever comes first.
+      const double t0 = times[s];
+      const double t1 = s + 1 < times.size() ? std::min(times[s + 1], scenario.t_final_s) : scenario.t_final_s;
       seg.k0 = StepIndex(t0, dt, n);
       seg.k1 = StepIndex(t1, dt, n);
       if (seg.k0 >= seg.k1) continue;

@@ -71,7 +71,9 @@ TEST(Evaluate, TransientMetricsMatchTheStepSegments) {
 // Step terms before the start or long after the end of the flight (found by tests/fuzz,
 // regressions/scenario_text/step-before-start): before, StepMetrics read the trace before its
 // first row, and the kernel converted t0 / dt past the range of int, so that a step 2^32 steps
-// after the end was tracked as a segment that starts within the flight.
+// after the end was tracked as a segment that starts within the flight; and the segment before
+// such a step lasted until it, so that an unsettled one counted a settling time longer than the
+// flight.
 TEST(Evaluate, StepsOutsideTheFlightAreSegmentsOfItsSteps) {
   using K = TrajectoryTerm::Kind;
   Scenario s;
