@@ -484,10 +484,22 @@ void Optimizer::Restore(const OptimizerState& s) {
       if (r.size() != dim) Fail(std::string("saved state has a ") + what + " row of the wrong dimension");
     }
   };
+  // Every point the optimiser has proposed lies in the bounds (the box is inside them); a point
+  // outside, or not finite, would move the box off the bounds when it contracts around it.
+  auto check_inside = [&](const std::vector<Vector>& rows, const char* what) {
+    for (const Vector& r : rows) {
+      for (size_t d = 0; d < dim; ++d) {
+        if (!(r[d] >= lower_[d] && r[d] <= upper_[d])) {
+          Fail(std::string("saved state has ") + what + " outside the bounds in dimension " + std::to_string(d));
+        }
+      }
+    }
+  };
   auto check_members = [&](const std::vector<Member>& ms, size_t expect, const char* what) {
     std::vector<Vector> rows;
     for (const Member& m : ms) rows.push_back(m.x);
     check_rows(rows, expect, what);
+    check_inside(rows, what);
   };
   // Everything Ask and Tell index into, with the shapes this optimiser gives it: a stored
   // checkpoint that does not fit (another job's, a damaged one) is refused, not run out of bounds.
@@ -500,6 +512,12 @@ void Optimizer::Restore(const OptimizerState& s) {
   // Before the first Ask the batch and the velocities are drawn afresh: only their shape counts.
   check_rows(s.positions, proposed ? n : s.positions.size(), "positions");
   check_rows(s.velocities, pso && proposed ? n : s.velocities.size(), "velocities");
+  if (proposed) check_inside(s.positions, "positions");
+  for (const Vector& v : s.velocities) {
+    for (double x : v) {
+      if (!std::isfinite(x)) Fail("saved state has velocities that are not finite");
+    }
+  }
   // After the first Tell: PSO keeps every particle's best and the global best; the wolves keep
   // the best three (the population is at least 4).
   check_members(s.pbest, pso && s.generation > 0 ? n : 0, "personal bests");

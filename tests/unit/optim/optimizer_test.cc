@@ -166,8 +166,8 @@ TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
 
 // A checkpoint that does not fit the optimiser is refused with a reason, never run: before,
 // a PSO state without velocities or personal bests, or a wolves' state with fewer than three
-// leaders, was indexed out of bounds by the next Ask (found by tests/fuzz,
-// regressions/optimizer_state/).
+// leaders, was indexed out of bounds by the next Ask, and a leader outside the bounds moved the
+// box off them when it contracted (found by tests/fuzz, regressions/optimizer_state/).
 TEST(Optimizer, RestoreRefusesAStateOfTheWrongShape) {
   Constrained c;
   for (Algorithm a : kAll) {
@@ -185,11 +185,14 @@ TEST(Optimizer, RestoreRefusesAStateOfTheWrongShape) {
         {"box", [](OptimizerState& s) { std::swap(s.box.lower[0], s.box.upper[0]); }},
         {"generation", [](OptimizerState& s) { s.generation = -2; }},
         {"last improvement", [](OptimizerState& s) { s.last_improvement_generation = s.generation + 1; }},
+        {"leaders outside the bounds", [](OptimizerState& s) { s.leaders[0].x[2] = 5.5; }},
+        {"positions outside the bounds", [](OptimizerState& s) { s.positions[1][0] = NAN; }},
     };
     if (a == Algorithm::kPso) {
       edits.push_back({"velocities", [](OptimizerState& s) { s.velocities.clear(); }});
       edits.push_back({"personal bests", [](OptimizerState& s) { s.pbest.pop_back(); }});
       edits.push_back({"personal bests", [](OptimizerState& s) { s.pbest[2].x.clear(); }});
+      edits.push_back({"velocities that are not finite", [](OptimizerState& s) { s.velocities[0][1] = INFINITY; }});
     } else {
       edits.push_back({"leaders", [](OptimizerState& s) { s.leaders.push_back(s.leaders.front()); }});
     }
