@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "jobspec/jobspec.h"
 
@@ -47,6 +48,17 @@ std::string SourceLine(const std::string& text, int line) {
   return s.size() > 120 ? s.substr(0, 120) + "..." : s;
 }
 
+// Text format takes any bytes in a string field, but the binary form the coordinator sends to the
+// workers refuses a string that is not UTF-8: such a job would be accepted and then fail on every
+// worker. So every string, at any depth, is checked where the text is read, and refused by path.
+void RequireUtf8(const google::protobuf::Message& msg, const std::string& origin) {
+  try {
+    CheckStrings(msg, "", JobLimits{}.max_string_bytes);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(origin + ": " + e.what());
+  }
+}
+
 template <class Msg>
 Msg ParseText(const std::string& text, const std::string& origin) {
   Msg msg;
@@ -58,6 +70,7 @@ Msg ParseText(const std::string& text, const std::string& origin) {
     const std::string src = SourceLine(text, errors.line());
     throw std::invalid_argument(src.empty() ? errors.first() : errors.first() + " (in: " + src + ")");
   }
+  RequireUtf8(msg, origin);
   return msg;
 }
 
