@@ -83,7 +83,10 @@ QS_INLINE T FromBits(typename Lane<T>::Int i) {
 // handle in one instruction. The lanes a comparison selects are the same either way.
 template <class T>
 QS_INLINE typename Lane<T>::Mask AsMask(typename Lane<T>::Mask m) {
+#if defined(__GNUC__) && !defined(__clang__)
+  // GCC only: clang has no such split, and refuses a 512-bit "v" operand outside AVX-512 code.
   if constexpr (Lane<T>::kWidth == 8) __asm__("" : "+v"(m));
+#endif
   return m;
 }
 template <class T, class U>
