@@ -68,7 +68,13 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
   spdlog::info("coordinator serving on domain {} (store {})", options_.domain_id, options_.store_path);
   while (!stop.load()) {
     waitset_.Wait(options_.tick);
-    if (const transport::CoordinatorInfoMsg* o = OlderPeer()) {
+    // Peers are looked at a few times a second, not on every wake-up of the event loop.
+    const transport::CoordinatorInfoMsg* o = nullptr;
+    if (Clock::now() - last_peer_check_ >= std::chrono::milliseconds(100)) {
+      last_peer_check_ = Clock::now();
+      o = OlderPeer();
+    }
+    if (o != nullptr) {
       // Two coordinators met after all (a partition healed, or both started unseen): the younger
       // gives way before it publishes another status or result, and its store keeps its jobs.
       throw std::runtime_error("coordinator " + o->coordinator_id + " (" + o->host + ", pid " + std::to_string(o->pid) +
@@ -296,7 +302,11 @@ void Coordinator::PublishSpec(Job& j) {
   s.job_id = j.id;
   s.spec = j.pb.SerializeAsString();
   s.fingerprint = j.fingerprint;
-  j.spec_dirty = !Send("job spec", [&] { specs_.Write(s); });
+  if (Send("job spec", [&] { specs_.Write(s); })) {
+    spec_to_resend_.erase(j.id);
+  } else {
+    spec_to_resend_.insert(j.id);
+  }
 }
 
 void Coordinator::PublishStatus(Job& j) {
@@ -322,7 +332,11 @@ void Coordinator::PublishStatus(Job& j) {
     m.message = "paused: the job store cannot be written (" +
                 (sync_store_error_.empty() ? writes_.LastError() : sync_store_error_) + "); resumes when it can";
   }
-  j.status_dirty = !Send("status", [&] { status_.Write(m); });
+  if (Send("status", [&] { status_.Write(m); })) {
+    status_to_resend_.erase(j.id);
+  } else {
+    status_to_resend_.insert(j.id);
+  }
 }
 
 bool Coordinator::Send(const char* what, const std::function<void()>& write) {
@@ -337,10 +351,9 @@ bool Coordinator::Send(const char* what, const std::function<void()>& write) {
 }
 
 void Coordinator::Resend() {
-  for (auto& [id, j] : jobs_) {
-    if (j->spec_dirty) PublishSpec(*j);
-    if (j->status_dirty) PublishStatus(*j);
-  }
+  // Copies: a write that fails again puts its job back in the set.
+  for (const std::string& id : std::set<std::string>(spec_to_resend_)) PublishSpec(*jobs_.at(id));
+  for (const std::string& id : std::set<std::string>(status_to_resend_)) PublishStatus(*jobs_.at(id));
 }
 
 void Coordinator::WatchStore() {

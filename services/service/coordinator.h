@@ -98,7 +98,6 @@ class Coordinator {
     // A finished job's result waits here until the store has it: nothing is published unstored.
     std::optional<transport::JobResultMsg> unpublished;
     std::shared_ptr<std::atomic<bool>> stored;
-    bool status_dirty = false, spec_dirty = false;  // a write failed: sent again on the next turn
     int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
   };
   struct Request {
@@ -190,6 +189,9 @@ class Coordinator {
   std::set<std::string> refused_writers_;
   bool store_failing_ = false;
   std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
+  // Jobs whose last status or spec write failed: sent again on the next turn.
+  std::set<std::string> status_to_resend_, spec_to_resend_;
+  Clock::time_point last_peer_check_{};
   std::string sync_store_error_;                      // a failed direct write (a submission's insert)
   std::vector<transport::JobSubmitMsg> deferred_;     // submissions to insert once the store works
   Clock::time_point last_deferred_try_{};
