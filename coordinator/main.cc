@@ -28,6 +28,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--max-jobs", opt.max_active_jobs, "Jobs queued or running at once; more are rejected")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  int linger_ms = static_cast<int>(opt.result_linger.count());
+  app.add_option("--result-linger-ms", linger_ms,
+                 "How long a finished job's result stays published; later it is read from the store on request")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--max-served-results", opt.max_served_results, "Most results published at once")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--max-listed-finished", opt.max_listed_finished,
+                 "Statuses of the most recent finished jobs kept published for listings")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   jobspec::JobLimits& lim = opt.limits;
   app.add_option("--max-population", lim.max_population, "Largest population a job may ask for")
       ->capture_default_str();
@@ -45,6 +54,7 @@ int main(int argc, char** argv) {
   umask(077);
   opt.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.standby = std::chrono::milliseconds(standby_ms);
+  opt.result_linger = std::chrono::milliseconds(linger_ms);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);
   return cli::ServeUntilSignalled("coordinator", [&](const std::atomic<bool>& stop) {

@@ -464,6 +464,7 @@ int main(int argc, char** argv) {
 
   const auto timeout = std::chrono::seconds(timeout_s);
   std::vector<pid_t> children;
+  bool made_temp_dir = false;  // `run` made its private directory itself (and removes it after a job done)
   try {
     if (*run) {
       if (file.empty() == resume_id.empty()) {
@@ -489,6 +490,7 @@ int main(int argc, char** argv) {
       // The run's directory, store and logs are its user's alone (0700 / 0600), and the default
       // directory has a name no one can guess or take first (mkdtemp).
       umask(077);
+      made_temp_dir = log_dir.empty() && store_path.empty();
       if (log_dir.empty()) {
         std::string tmpl = (std::filesystem::temp_directory_path() / "tunectl-run-XXXXXX").string();
         if (mkdtemp(tmpl.data()) == nullptr) {
@@ -595,8 +597,17 @@ int main(int argc, char** argv) {
       }
       if (*run) {
         StopAll(children);
-        std::fprintf(stderr, "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",
-                     id.c_str(), store_path.c_str(), argv[0], id.c_str(), store_path.c_str());
+        if (made_temp_dir && end && end->state == JobState::kDone) {
+          // A job that ended well needs nothing of the run's private directory any more.
+          std::error_code ec;
+          std::filesystem::remove_all(log_dir, ec);
+          std::fprintf(stderr, "removed %s (keep the store and logs with --store FILE or --logs DIR)\n",
+                       log_dir.c_str());
+        } else {
+          std::fprintf(stderr,
+                       "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",
+                       id.c_str(), store_path.c_str(), argv[0], id.c_str(), store_path.c_str());
+        }
       }
       return rc;
     }
@@ -663,14 +674,19 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     auto fetch = [&](const std::string& id) -> std::optional<transport::JobResultMsg> {
-      // A finished job's result follows its status; an unfinished one has none to wait for.
+      // An unfinished job has no result. A finished one's result is published for a while after
+      // it ends; later (and for jobs too old to be listed) the coordinator reads it from its
+      // store when asked.
       client.WaitUntil(
           [&] {
             auto s = client.Status(id);
-            return client.Result(id).has_value() || (s && !transport::IsTerminal(s->state)) ||
-                   (s && s->state == JobState::kRejected);
+            if (client.Result(id) || (s && (!transport::IsTerminal(s->state) || s->state == JobState::kRejected))) {
+              return true;
+            }
+            client.RequestResult(id);
+            return false;
           },
-          3s);
+          5s);
       auto r = client.Result(id);
       if (!r) {
         auto s = client.Status(id);

@@ -147,7 +147,7 @@ role_rules() {
       rule publish "" tuner_job_status tuner_job_spec tuner_progress tuner_job_result tuner_worker_status \
         tuner_coordinator
       rule publish "tuner.worker.*" tuner_eval_request
-      rule subscribe "" tuner_job_submit tuner_job_control tuner_coordinator
+      rule subscribe "" tuner_job_submit tuner_job_control tuner_result_request tuner_coordinator
       rule subscribe "tuner.worker.*" tuner_worker_info tuner_eval_result
       ;;
     worker)
@@ -156,10 +156,11 @@ role_rules() {
       rule subscribe "" tuner_job_spec
       ;;
     client)
-      rule publish "" tuner_job_submit tuner_job_control
+      rule publish "" tuner_job_submit tuner_job_control tuner_result_request
       rule subscribe "" tuner_job_status tuner_progress tuner_job_result tuner_worker_status
       ;;
     monitor)
+      rule publish "" tuner_result_request
       rule subscribe "" tuner_job_status tuner_progress tuner_job_result tuner_worker_status
       ;;
   esac

@@ -55,6 +55,21 @@ void Model::OnWorker(const transport::WorkerStatusMsg& m, bool alive) {
   ++version_;
 }
 
+std::vector<std::string> Model::RecentWithoutResult(size_t n) const {
+  std::vector<std::pair<int64_t, std::string>> ended;
+  for (const auto& [id, v] : jobs_) {
+    const transport::JobState st = v.status.state;
+    if (v.result || !transport::IsTerminal(st) || st == transport::JobState::kRejected) continue;
+    ended.emplace_back(v.status.finished_unix_ms, id);
+  }
+  const size_t k = std::min(n, ended.size());
+  std::partial_sort(ended.begin(), ended.begin() + static_cast<std::ptrdiff_t>(k), ended.end(),
+                    [](const auto& a, const auto& b) { return a > b; });
+  std::vector<std::string> out;
+  for (size_t i = 0; i < k; ++i) out.push_back(ended[i].second);
+  return out;
+}
+
 const JobView* Model::Job(const std::string& id) const {
   auto it = jobs_.find(id);
   return it == jobs_.end() ? nullptr : &it->second;

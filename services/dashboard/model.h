@@ -42,6 +42,9 @@ class Model {
   // Every job and worker, as the page's state object (docs/interface.md).
   std::string StateJson(int64_t now_ns) const;
   const JobView* Job(const std::string& id) const;
+  // The `n` most recently finished jobs (done, cancelled or failed) whose result has not arrived:
+  // the monitor asks the coordinator to send them again.
+  std::vector<std::string> RecentWithoutResult(size_t n) const;
   // Bumped on every change; the server pushes a new state when it moves.
   uint64_t version() const { return version_; }
 

@@ -4,6 +4,9 @@
 #include "jobspec/jobspec.h"
 
 namespace dashboard {
+namespace {
+constexpr size_t kRecentResults = 20;
+}  // namespace
 
 Monitor::Monitor(uint32_t domain_id)
     : domain_(domain_id),
@@ -51,6 +54,21 @@ bool Monitor::Drain(Model* model) {
     } catch (const std::exception&) {
       // The coordinator validated it; a spec this build cannot read only loses the response plots.
     }
+  }
+  // Results of jobs that ended before the dashboard came: asked for, a few at a time, for the
+  // most recent ones (every five seconds, three times at most).
+  const auto now = std::chrono::steady_clock::now();
+  for (const std::string& id : model->RecentWithoutResult(kRecentResults)) {
+    auto& [tries, last] = asked_[id];
+    if (tries >= 3 || (tries > 0 && now - last < std::chrono::seconds(5))) continue;
+    try {
+      if (!requests_) requests_ = std::make_unique<transport::Writer<transport::ResultRequestMsg>>(domain_);
+      requests_->WriteOnce(transport::ResultRequestMsg{id, "dashboard"});
+    } catch (const std::exception&) {
+      // A monitor whose credentials do not allow the request just lacks those plots.
+    }
+    ++tries;
+    last = now;
   }
   return any;
 }

@@ -1,10 +1,13 @@
 // The dashboard's view of the DDS domain: readers of the status, progress, result, worker and
-// job-spec topics, and no writer. It never publishes, so it cannot change what the service does
-// (the monitor role).
+// job-spec topics. Its only writer asks the coordinator to send again the results of recently
+// finished jobs (tuner_result_request), which changes nothing the service does (the monitor role).
 #pragma once
 
 #include <chrono>
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
 
 #include "dashboard/model.h"
 #include "transport/bus.h"
@@ -27,6 +30,8 @@ class Monitor {
   transport::Reader<transport::WorkerStatusMsg> workers_;
   transport::Reader<transport::JobSpecMsg> specs_;
   transport::WaitSet waitset_;
+  std::unique_ptr<transport::Writer<transport::ResultRequestMsg>> requests_;
+  std::map<std::string, std::pair<int, std::chrono::steady_clock::time_point>> asked_;  // tries, last
 };
 
 }  // namespace dashboard

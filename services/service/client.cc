@@ -38,6 +38,7 @@ std::string Client::Submit(const std::string& spec_text) {
   if (!submit_) submit_ = std::make_unique<transport::Writer<transport::JobSubmitMsg>>(domain_);
   submit_->WaitForReaders(1, std::chrono::seconds(10));
   submit_->Write(m);
+  submitted_.insert(m.job_id);
   return m.job_id;
 }
 
@@ -45,6 +46,32 @@ void Client::Cancel(const std::string& job_id) {
   if (!control_) control_ = std::make_unique<transport::Writer<transport::JobControlMsg>>(domain_);
   control_->WaitForReaders(1, std::chrono::seconds(10));
   control_->Write(transport::JobControlMsg{job_id, transport::JobCommand::kCancel});
+}
+
+void Client::RequestResult(const std::string& job_id) {
+  const auto now = Clock::now();
+  auto [it, fresh] = requested_.try_emplace(job_id, now);
+  if (!fresh && now - it->second < std::chrono::seconds(2)) return;
+  it->second = now;
+  if (!result_request_) {
+    result_request_ = std::make_unique<transport::Writer<transport::ResultRequestMsg>>(domain_);
+    // The topic is volatile: a request written before the coordinator's reader matched is lost
+    // (and asked again two seconds later).
+    result_request_->WaitForReaders(1, std::chrono::seconds(5));
+  }
+  result_request_->WriteOnce(transport::ResultRequestMsg{job_id, client_id_});
+}
+
+std::optional<transport::JobResultMsg> Client::FetchResult(const std::string& job_id,
+                                                           std::chrono::milliseconds timeout) {
+  WaitUntil(
+      [&] {
+        if (Result(job_id)) return true;
+        RequestResult(job_id);
+        return false;
+      },
+      timeout);
+  return Result(job_id);
 }
 
 bool Client::Connect(std::chrono::milliseconds timeout) {
@@ -78,13 +105,25 @@ void Client::Poll(std::chrono::milliseconds timeout) {
   bool status_writer_gone = false;
   for (auto& r : status_.Take()) {
     if (r.valid) {
+      // The coordinator has stored a job it publishes a status of: its submission is no longer
+      // needed on the durable topic (which would otherwise hold every job this client submitted).
+      if (submit_ && submitted_.erase(r.data.job_id) > 0) {
+        try {
+          submit_->Unregister(transport::JobSubmitMsg{r.data.job_id, client_id_, ""});
+        } catch (const std::exception&) {
+          // Kept on the topic: the coordinator drops a repeat by id.
+        }
+      }
       statuses_[r.data.job_id] = r.data;
       auto [it, fresh] = status_times_.try_emplace(r.data.job_id, r.source_time_ns, r.source_time_ns);
       if (!fresh) it->second.second = r.source_time_ns;
       had_coordinator_ = true;
       coordinator_lost_ = false;
     } else if (r.state == transport::InstanceState::kNoWriters) {
-      status_writer_gone = true;
+      // The coordinator lets go of the statuses of old finished jobs; only the loss of an
+      // unfinished job's writer says that the coordinator is gone.
+      auto it = statuses_.find(r.data.job_id);
+      if (it == statuses_.end() || !transport::IsTerminal(it->second.state)) status_writer_gone = true;
     }
   }
   // The statuses' writer is the coordinator: once it had been seen, losing it (its lease ran out
@@ -142,13 +181,18 @@ std::optional<transport::JobResultMsg> Client::Result(const std::string& job_id)
 
 std::optional<transport::JobStatusMsg> Client::WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
                                                           const std::function<void()>& on_poll) {
+  std::optional<Clock::time_point> ended_at;
   WaitUntil(
       [&] {
         if (on_poll) on_poll();
         auto s = Status(job_id);
         if (!s || !transport::IsTerminal(s->state)) return false;
-        // A finished job's result follows its final status; a rejected one has none.
-        return s->state == transport::JobState::kRejected || Result(job_id).has_value();
+        // A finished job's result follows its final status; a rejected one has none. A job that
+        // ended before this client came has its result sent again on request.
+        if (s->state == transport::JobState::kRejected || Result(job_id)) return true;
+        if (!ended_at) ended_at = Clock::now();
+        if (Clock::now() - *ended_at >= std::chrono::seconds(1)) RequestResult(job_id);
+        return false;
       },
       timeout);
   return Status(job_id);

@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,13 @@ class Client {
   std::optional<transport::JobStatusMsg> Status(const std::string& job_id) const;
   std::optional<transport::ProgressMsg> Progress(const std::string& job_id) const;
   std::optional<transport::JobResultMsg> Result(const std::string& job_id) const;
+  // Asks the coordinator to publish a finished job's result again (it stays on the topic only for
+  // a while after the job ends; later the coordinator reads it from its store). Repeated asks for
+  // one job are sent at most every two seconds.
+  void RequestResult(const std::string& job_id);
+  // The result of a finished job, asked for as needed, waiting up to `timeout`; nullopt when
+  // none came (the job is unknown, was rejected, or the coordinator did not answer).
+  std::optional<transport::JobResultMsg> FetchResult(const std::string& job_id, std::chrono::milliseconds timeout);
   std::map<std::string, transport::WorkerStatusMsg> Workers() const { return workers_; }
   // When the coordinator wrote the first and the latest status of a job that this client has seen
   // (nanoseconds since the Unix epoch, the coordinator's clock); 0 when none was seen.
@@ -54,6 +62,9 @@ class Client {
   // never asks for a writer.
   std::unique_ptr<transport::Writer<transport::JobSubmitMsg>> submit_;
   std::unique_ptr<transport::Writer<transport::JobControlMsg>> control_;
+  std::unique_ptr<transport::Writer<transport::ResultRequestMsg>> result_request_;
+  std::map<std::string, std::chrono::steady_clock::time_point> requested_;  // job -> last ask
+  std::set<std::string> submitted_;  // jobs whose submission is on the topic until the coordinator has them
   transport::Reader<transport::JobStatusMsg> status_;
   transport::Reader<transport::ProgressMsg> progress_;
   transport::Reader<transport::JobResultMsg> result_;

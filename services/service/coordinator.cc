@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -39,6 +40,7 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
       writes_(store_, [](const std::string& e) { spdlog::error("job store write failed: {}", e); }),
       submits_(domain_),
       controls_(domain_),
+      result_requests_(domain_),
       // Workers write their presence and results in their own partitions; one wildcard reader
       // each, and every sample is checked against the partition of the worker it speaks for.
       results_(domain_, WorkerPartition("*")),
@@ -51,6 +53,7 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
       waitset_(domain_) {
   waitset_.Attach(submits_.condition());
   waitset_.Attach(controls_.condition());
+  waitset_.Attach(result_requests_.condition());
   waitset_.Attach(results_.condition());
   waitset_.Attach(worker_info_.condition());
   // Request ids are unique across restarts, so a reply to a request of an earlier coordinator
@@ -90,6 +93,9 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
     Dispatch();
     PublishStored();
     Resend();
+    RetireFinished();
+    HandleResultRequests();
+    ExpireServed();
     PublishWorkers(false);
   }
   spdlog::info("coordinator stopping");
@@ -152,28 +158,34 @@ void Coordinator::ClaimDomain() {
 // ---- jobs arriving ---------------------------------------------------------------------------
 
 void Coordinator::Restore() {
-  for (const store::StoredJob& s : store_.LoadAll()) {
+  // One pass over the store: a finished job only republishes its status (its result is read
+  // again when a client asks for it); an unfinished one is resumed. Finished jobs are not held.
+  std::vector<store::StoredJob> unfinished;
+  store_.ForEach([&](store::StoredJob& s) {
     const JobState st = static_cast<JobState>(s.state);
-    if (transport::IsTerminal(st)) {
-      // Republish what is durable so clients can still ask for it.
-      transport::JobStatusMsg m;
-      m.job_id = s.job_id;
-      m.state = st;
-      m.message = s.message;
-      m.submitted_unix_ms = s.created_unix_ms;
-      m.finished_unix_ms = s.updated_unix_ms;
-      tuner::v1::JobRecord rec;
-      if (!s.result.empty() && rec.ParseFromString(s.result)) {
-        m.name = rec.name();
-        m.evaluations = rec.evaluations();
-        m.best_f = rec.best_f();
-        m.elapsed_s = rec.elapsed_s();
-        m.generation = m.generations = static_cast<uint32_t>(rec.history().record_size());
-        Send("result", [&] { result_.Write(FromRecord(rec)); });
-      }
-      Send("status", [&] { status_.Write(m); });
-      continue;
+    if (!transport::IsTerminal(st)) {
+      unfinished.push_back(std::move(s));
+      return;
     }
+    transport::JobStatusMsg m;
+    m.job_id = s.job_id;
+    m.state = st;
+    m.message = s.message;
+    m.submitted_unix_ms = s.created_unix_ms;
+    m.finished_unix_ms = s.updated_unix_ms;
+    tuner::v1::JobRecord rec;
+    if (!s.result.empty() && rec.ParseFromString(s.result)) {
+      m.name = rec.name();
+      m.evaluations = rec.evaluations();
+      m.best_f = rec.best_f();
+      m.elapsed_s = rec.elapsed_s();
+      m.generation = m.generations = static_cast<uint32_t>(rec.history().record_size());
+    }
+    Send("status", [&] { status_.Write(m); });
+    ListFinished(s.job_id);
+  });
+  for (store::StoredJob& s : unfinished) {
+    s.generations = store_.Generations(s.job_id, s.checkpoint_generation);
     auto j = std::make_unique<Job>();
     j->id = s.job_id;
     j->client = s.client_id;
@@ -204,6 +216,7 @@ void Coordinator::Restore() {
       m.state = JobState::kFailed;
       m.message = std::string("cannot resume: ") + e.what();
       Send("status", [&] { status_.Write(m); });
+      ListFinished(s.job_id);
       continue;
     }
     j->elapsed_before_s = s.elapsed_s;
@@ -250,6 +263,7 @@ void Coordinator::Reject(const std::string& id, const std::string& name, const s
   m.message = why;
   m.submitted_unix_ms = m.finished_unix_ms = NowUnixMs();
   Send("status", [&] { status_.Write(m); });
+  ListFinished(id);
   writes_.Post([id, why](store::JobStore& s) { s.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0); });
 }
 
@@ -392,7 +406,95 @@ void Coordinator::PublishStored() {
     transport::JobSpecMsg key;
     key.job_id = j.id;
     Send("job spec", [&] { specs_.Dispose(key); });
+    served_[j.id] = Clock::now() + options_.result_linger;
+    ListFinished(j.id);
+    retiring_.push_back(j.id);
     it = unpublished_.erase(it);
+  }
+}
+
+void Coordinator::RetireFinished() {
+  for (auto it = retiring_.begin(); it != retiring_.end();) {
+    if (status_to_resend_.count(*it) || spec_to_resend_.count(*it)) {
+      ++it;
+      continue;
+    }
+    // The job's last progress sample and its disposed spec leave the writers' histories too (the
+    // result carries the whole history): nothing of a finished job stays but its listed status.
+    transport::ProgressMsg progress_key;
+    progress_key.job_id = *it;
+    Send("progress", [&] { progress_.Unregister(progress_key); });
+    transport::JobSpecMsg spec_key;
+    spec_key.job_id = *it;
+    Send("job spec", [&] { specs_.Unregister(spec_key); });
+    jobs_.erase(*it);
+    it = retiring_.erase(it);
+    ++retired_since_trim_;
+  }
+  // What finished jobs held goes back to the system, not only to the allocator: a coordinator
+  // that has run thousands of jobs is as small as one that has run a few. At most once a second.
+  if (retired_since_trim_ > 0 && Clock::now() - last_trim_ >= std::chrono::seconds(1)) {
+    malloc_trim(0);
+    retired_since_trim_ = 0;
+    last_trim_ = Clock::now();
+  }
+}
+
+void Coordinator::ListFinished(const std::string& job_id) {
+  listed_finished_.push_back(job_id);
+  while (listed_finished_.size() > static_cast<size_t>(std::max(0, options_.max_listed_finished))) {
+    const std::string old = listed_finished_.front();
+    listed_finished_.pop_front();
+    transport::JobStatusMsg key;
+    key.job_id = old;
+    Send("status", [&] { status_.Unregister(key); });
+  }
+}
+
+void Coordinator::Serve(const std::string& job_id, Clock::time_point now) {
+  auto it = served_.find(job_id);
+  if (it != served_.end()) {
+    it->second = now + options_.result_linger;  // still on the topic: a late reader gets it from history
+    return;
+  }
+  std::optional<store::StoredJob> s;
+  try {
+    s = store_.Load(job_id);
+  } catch (const std::exception& e) {
+    spdlog::warn("result of job {} cannot be read from the store: {}", job_id, e.what());
+    return;
+  }
+  tuner::v1::JobRecord rec;
+  if (!s || s->result.empty() || !rec.ParseFromString(s->result)) return;  // unknown, rejected or unfinished
+  if (Send("result", [&] { result_.Write(FromRecord(rec)); })) served_[job_id] = now + options_.result_linger;
+}
+
+void Coordinator::HandleResultRequests() {
+  const auto now = Clock::now();
+  for (const auto& r : result_requests_.Take()) {
+    if (!r.valid || r.data.job_id.empty()) continue;
+    if (jobs_.count(r.data.job_id)) continue;  // running, or its result goes out once stored
+    Serve(r.data.job_id, now);
+  }
+}
+
+void Coordinator::ExpireServed() {
+  const auto now = Clock::now();
+  if (now - last_expiry_ < std::chrono::milliseconds(100)) return;
+  last_expiry_ = now;
+  auto drop = [&](std::map<std::string, Clock::time_point>::iterator it) {
+    transport::JobResultMsg key;
+    key.job_id = it->first;
+    // Unregistered, the result leaves the writer's history (and this process's memory); readers
+    // that have it keep it.
+    Send("result", [&] { result_.Unregister(key); });
+    return served_.erase(it);
+  };
+  for (auto it = served_.begin(); it != served_.end();) it = it->second <= now ? drop(it) : std::next(it);
+  while (served_.size() > static_cast<size_t>(std::max(1, options_.max_served_results))) {
+    auto oldest = std::min_element(served_.begin(), served_.end(),
+                                   [](const auto& a, const auto& b) { return a.second < b.second; });
+    drop(oldest);
   }
 }
 
@@ -910,7 +1012,7 @@ void Coordinator::Dispatch() {
     }
     msg.attempt = static_cast<uint32_t>(attempt);
     try {
-      target->writer->Write(msg);
+      target->writer->WriteOnce(msg);
     } catch (const transport::Error& e) {
       spdlog::error("sending request {} to {}: {}", req.id, req.worker, e.what());
       for (uint32_t i : req.index) job->slots[i].state = Slot::State::kPending;

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <functional>
 #include <memory>
@@ -53,6 +54,16 @@ struct CoordinatorOptions {
   // otherwise refuses to start. One that meets an older one later stops at once.
   std::chrono::milliseconds probe{500};
   std::chrono::milliseconds standby{10000};
+  // A finished job leaves memory once its result is stored and published. Its result stays on
+  // the durable result topic for `result_linger` (so that a client that is watching, or comes
+  // soon, has it), then goes; afterwards it is read from the store when a client asks
+  // (tuner_result_request) and lingers again. At most `max_served_results` results are held at
+  // once (the least recently asked for go first).
+  std::chrono::milliseconds result_linger{60000};
+  int max_served_results = 256;
+  // The statuses of the most recent finished jobs that stay published for `tunectl list`; older
+  // ones go from the topic (their results stay fetchable by id).
+  int max_listed_finished = 1000;
 };
 
 class Coordinator {
@@ -134,6 +145,14 @@ class Coordinator {
   bool Send(const char* what, const std::function<void()>& write);
   void Resend();  // statuses and specs whose last write failed
   void HandleControls();
+  // Writes again the stored results that clients ask for, and lets go of those no one asked for
+  // lately, and of the statuses of old finished jobs.
+  void HandleResultRequests();
+  void ExpireServed();
+  void Serve(const std::string& job_id, Clock::time_point now);
+  // A finished job whose result and status are out leaves memory (once no write of it is pending).
+  void RetireFinished();
+  void ListFinished(const std::string& job_id);
   void HandleWorkers();
   void HandleResults();
   void CheckDeadlines();
@@ -170,6 +189,7 @@ class Coordinator {
   store::WriteBehind writes_;
   transport::Reader<transport::JobSubmitMsg> submits_;
   transport::Reader<transport::JobControlMsg> controls_;
+  transport::Reader<transport::ResultRequestMsg> result_requests_;
   transport::Reader<transport::EvalResultMsg> results_;
   transport::Reader<transport::WorkerInfoMsg> worker_info_;
   transport::Writer<transport::JobStatusMsg> status_;
@@ -196,6 +216,12 @@ class Coordinator {
   std::vector<transport::JobSubmitMsg> deferred_;     // submissions to insert once the store works
   Clock::time_point last_deferred_try_{};
   std::vector<std::string> unpublished_;              // ids of finished jobs awaiting their store write
+  std::vector<std::string> retiring_;                 // finished, published: leave memory when no write is pending
+  std::map<std::string, Clock::time_point> served_;   // results on the result topic, and until when
+  std::deque<std::string> listed_finished_;           // finished jobs whose status is published, oldest first
+  Clock::time_point last_expiry_{};
+  int retired_since_trim_ = 0;
+  Clock::time_point last_trim_{};
 };
 
 }  // namespace service

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <stdexcept>
+#include <string>
 
 namespace store {
 namespace {
@@ -127,32 +128,58 @@ void JobStore::Finish(const std::string& job_id, int state, const std::string& m
   s.Int(1, state).Text(2, message).Blob(3, result).Real(4, elapsed_s).Text(5, job_id).Step();
 }
 
-std::vector<StoredJob> JobStore::LoadAll() const {
+namespace {
+constexpr const char* kJobColumns =
+    "SELECT job_id, client_id, spec_text, state, message, checkpoint, checkpoint_generation, result,"
+    " elapsed_s, CAST(strftime('%s', created) AS INTEGER), CAST(strftime('%s', updated) AS INTEGER) FROM jobs";
+
+StoredJob RowToJob(Statement& s) {
+  StoredJob j;
+  j.job_id = s.Column(0);
+  j.client_id = s.Column(1);
+  j.spec_text = s.Column(2);
+  j.state = s.ColumnInt(3);
+  j.message = s.Column(4);
+  j.checkpoint = s.Column(5);
+  j.checkpoint_generation = s.ColumnInt(6);
+  j.result = s.Column(7);
+  j.elapsed_s = s.ColumnReal(8);
+  j.created_unix_ms = static_cast<int64_t>(s.ColumnReal(9)) * 1000;
+  j.updated_unix_ms = static_cast<int64_t>(s.ColumnReal(10)) * 1000;
+  return j;
+}
+}  // namespace
+
+void JobStore::ForEach(const std::function<void(StoredJob&)>& fn) const {
   std::lock_guard<std::mutex> lock(mu_);
-  std::vector<StoredJob> out;
-  Statement s(db_, "SELECT job_id, client_id, spec_text, state, message, checkpoint, checkpoint_generation, result,"
-                   " elapsed_s, CAST(strftime('%s', created) AS INTEGER), CAST(strftime('%s', updated) AS INTEGER)"
-                   " FROM jobs ORDER BY rowid");
+  Statement s(db_, (std::string(kJobColumns) + " ORDER BY rowid").c_str());
   while (s.Step() == SQLITE_ROW) {
-    StoredJob j;
-    j.job_id = s.Column(0);
-    j.client_id = s.Column(1);
-    j.spec_text = s.Column(2);
-    j.state = s.ColumnInt(3);
-    j.message = s.Column(4);
-    j.checkpoint = s.Column(5);
-    j.checkpoint_generation = s.ColumnInt(6);
-    j.result = s.Column(7);
-    j.elapsed_s = s.ColumnReal(8);
-    j.created_unix_ms = static_cast<int64_t>(s.ColumnReal(9)) * 1000;
-    j.updated_unix_ms = static_cast<int64_t>(s.ColumnReal(10)) * 1000;
-    out.push_back(std::move(j));
+    StoredJob j = RowToJob(s);
+    fn(j);
   }
-  for (StoredJob& j : out) {
-    Statement g(db_, "SELECT record FROM generations WHERE job_id=? AND generation<=? ORDER BY generation");
-    g.Text(1, j.job_id).Int(2, j.checkpoint_generation);
-    while (g.Step() == SQLITE_ROW) j.generations.push_back(g.Column(0));
-  }
+}
+
+std::optional<StoredJob> JobStore::Load(const std::string& job_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement s(db_, (std::string(kJobColumns) + " WHERE job_id=?").c_str());
+  s.Text(1, job_id);
+  if (s.Step() != SQLITE_ROW) return std::nullopt;
+  return RowToJob(s);
+}
+
+std::vector<std::string> JobStore::Generations(const std::string& job_id, int up_to) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::string> out;
+  Statement g(db_, "SELECT record FROM generations WHERE job_id=? AND generation<=? ORDER BY generation");
+  g.Text(1, job_id).Int(2, up_to);
+  while (g.Step() == SQLITE_ROW) out.push_back(g.Column(0));
+  return out;
+}
+
+std::vector<StoredJob> JobStore::LoadAll() const {
+  std::vector<StoredJob> out;
+  ForEach([&](StoredJob& j) { out.push_back(std::move(j)); });
+  for (StoredJob& j : out) j.generations = Generations(j.job_id, j.checkpoint_generation);
   return out;
 }
 

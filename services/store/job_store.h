@@ -12,6 +12,7 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -50,6 +51,14 @@ class JobStore {
                   const std::string& record, double elapsed_s);
   void Finish(const std::string& job_id, int state, const std::string& message, const std::string& result,
               double elapsed_s);
+  // Every job, in arrival order, one at a time (without its generation records): a store of many
+  // finished jobs is scanned without holding them all. `fn` must not call back into the store.
+  void ForEach(const std::function<void(StoredJob&)>& fn) const;
+  // One job without its generation records; nullopt if the id is unknown.
+  std::optional<StoredJob> Load(const std::string& job_id) const;
+  // A job's generation records up to and including `up_to`, in order.
+  std::vector<std::string> Generations(const std::string& job_id, int up_to) const;
+  // Every job with its generation records up to its checkpoint.
   std::vector<StoredJob> LoadAll() const;
 
  private:

@@ -112,6 +112,20 @@ struct Traits<JobControlMsg> {
 };
 
 template <>
+struct Traits<ResultRequestMsg> {
+  using C = tuner_ResultRequest;
+  static constexpr const char* kName = "tuner_result_request";
+  static constexpr Kind kKind = Kind::kStream;
+  static const dds_topic_descriptor_t* Desc() { return &tuner_ResultRequest_desc; }
+  struct Scratch {};
+  static void ToC(const ResultRequestMsg& m, C& c, Scratch&) {
+    c.job_id = CStr(m.job_id);
+    c.client_id = CStr(m.client_id);
+  }
+  static ResultRequestMsg FromC(const C& c) { return {Str(c.job_id), Str(c.client_id)}; }
+};
+
+template <>
 struct Traits<JobStatusMsg> {
   using C = tuner_JobStatus;
   static constexpr const char* kName = "tuner_job_status";
@@ -567,6 +581,15 @@ void Writer<M>::Write(const M& m) {
 }
 
 template <class M>
+void Writer<M>::WriteOnce(const M& m) {
+  typename Traits<M>::C c{};
+  typename Traits<M>::Scratch s;
+  Traits<M>::ToC(m, c, s);
+  Check(dds_write(writer_, &c), "dds_write");
+  Check(dds_unregister_instance(writer_, &c), "dds_unregister_instance");
+}
+
+template <class M>
 void Writer<M>::Dispose(const M& key) {
   typename Traits<M>::C c{};
   typename Traits<M>::Scratch s;
@@ -697,6 +720,7 @@ int WaitSet::Wait(Millis timeout) {
   template class Reader<M>;
 TUNER_INSTANTIATE(JobSubmitMsg)
 TUNER_INSTANTIATE(JobControlMsg)
+TUNER_INSTANTIATE(ResultRequestMsg)
 TUNER_INSTANTIATE(CoordinatorInfoMsg)
 TUNER_INSTANTIATE(JobStatusMsg)
 TUNER_INSTANTIATE(JobSpecMsg)

@@ -85,6 +85,10 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
   void Write(const M& m);
+  // Writes a sample that is an instance of its own (a request, a result) and lets go of the
+  // instance at once: readers free it when they have taken the sample, instead of keeping one
+  // instance per sample for as long as this writer lives.
+  void WriteOnce(const M& m);
   void Dispose(const M& key);     // the instance ends (readers see kDisposed)
   void Unregister(const M& key);
   int MatchedReaders() const;

@@ -19,6 +19,10 @@ struct JobControlMsg {
   JobCommand command = JobCommand::kCancel;
 };
 
+struct ResultRequestMsg {
+  std::string job_id, client_id;
+};
+
 enum class JobState : int32_t {
   kQueued = 0,
   kWaitingForWorkers = 1,

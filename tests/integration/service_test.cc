@@ -292,6 +292,60 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_GE(st->finished_unix_ms, st->submitted_unix_ms);
 }
 
+TEST(Service, FinishedJobsLeaveMemoryAndTheirResultsAreServedFromTheStore) {
+  System sys("served");
+  // Results stay published for 300 ms, and only the two most recent finished jobs stay listed.
+  auto coord = sys.Coordinator({"--result-linger-ms", "300", "--max-listed-finished", "2"});
+  auto w = sys.Worker("w");
+  std::vector<std::string> ids;
+  std::vector<transport::JobResultMsg> first;
+  {
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    for (int seed : {21, 22, 23}) {
+      ids.push_back(c.Submit(harness::QuickJob(8, 3, 4, seed)));
+      first.push_back(RunToEnd(c, ids.back()));
+      ASSERT_TRUE(first.back().has_best);
+    }
+  }
+  std::this_thread::sleep_for(1s);  // well past the linger
+  auto same = [](const transport::JobResultMsg& a, const transport::JobResultMsg& b) {
+    EXPECT_EQ(std::memcmp(&a.best_f, &b.best_f, sizeof(double)), 0);
+    EXPECT_EQ(a.best_x, b.best_x);
+    EXPECT_EQ(a.history.size(), b.history.size());
+    EXPECT_EQ(a.metrics_json, b.metrics_json);
+    EXPECT_EQ(a.state, b.state);
+  };
+  {
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    c.Poll(500ms);
+    // Nothing of the finished jobs' results is held on the topic any more, and the oldest job is
+    // no longer listed; all three are still in the store.
+    for (const auto& id : ids) EXPECT_FALSE(c.Result(id).has_value()) << id;
+    EXPECT_FALSE(c.Status(ids[0]).has_value());
+    EXPECT_TRUE(c.Status(ids[1]).has_value());
+    EXPECT_TRUE(c.Status(ids[2]).has_value());
+    for (size_t k = 0; k < ids.size(); ++k) {
+      auto r = c.FetchResult(ids[k], 20s);
+      ASSERT_TRUE(r.has_value()) << ids[k] << "\n" << coord->Log();
+      same(*r, first[k]);
+    }
+    EXPECT_FALSE(c.FetchResult("no-such-job", 3s).has_value());
+  }
+  // A restarted coordinator publishes no result at all until asked, and serves them as before.
+  coord->Signal(SIGTERM);
+  EXPECT_EQ(coord->Wait(20s), 0);
+  auto again = sys.Coordinator({"--result-linger-ms", "300", "--max-listed-finished", "2"});
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  c.Poll(500ms);
+  for (const auto& id : ids) EXPECT_FALSE(c.Result(id).has_value()) << id;
+  auto r = c.FetchResult(ids[0], 20s);
+  ASSERT_TRUE(r.has_value()) << again->Log();
+  same(*r, first[0]);
+}
+
 TEST(Service, ASecondCoordinatorRefusesToServeTheDomainAndACrashedOneIsSucceeded) {
   System sys("second");
   auto coord = sys.Coordinator();
@@ -372,7 +426,7 @@ TEST(Service, AFullDiskPausesJobsAndTheyGoOnWhenThereIsRoomAgain) {
   ExpectSameAsReference(r1, harness::Reference(spec1));
   const auto r2 = RunToEnd(c, id2);
   ExpectSameAsReference(r2, harness::Reference(spec2));
-  // Both results are in the store: a restarted coordinator gives them again.
+  // Both results are in the store: a restarted coordinator gives them again when asked.
   coord->Signal(SIGTERM);
   ASSERT_EQ(coord->Wait(20s), 0) << coord->Log();
   auto again = std::make_unique<Proc>(
@@ -380,7 +434,8 @@ TEST(Service, AFullDiskPausesJobsAndTheyGoOnWhenThereIsRoomAgain) {
       sys.LogPath("coordinator-again.log"));
   service::Client c2(sys.domain());
   ASSERT_TRUE(c2.Connect(20s));
-  ASSERT_TRUE(c2.WaitUntil([&] { return c2.Result(id1).has_value() && c2.Result(id2).has_value(); }, 20s));
+  ASSERT_TRUE(c2.FetchResult(id1, 20s).has_value()) << again->Log();
+  ASSERT_TRUE(c2.FetchResult(id2, 20s).has_value()) << again->Log();
   ExpectSameAsReference(*c2.Result(id1), harness::Reference(spec1));
   ExpectSameAsReference(*c2.Result(id2), harness::Reference(spec2));
 }

@@ -192,6 +192,39 @@ TEST_F(TunectlCli, OptionsListsExportsAndExitCodes) {
   EXPECT_EQ(Exec({Tunectl(), "result", id_a, "--export", "xml", "--domain", Domain()}, 0, 30s).code, 2);
 }
 
+TEST_F(TunectlCli, RunRemovesItsPrivateDirectoryAfterAJobDoneAndKeepsItOtherwise) {
+  // The run's private directories go under a temporary directory of this test's own.
+  const std::filesystem::path tmp = sys_->LogPath("tmp");
+  std::filesystem::create_directories(tmp);
+  ::setenv("TMPDIR", tmp.c_str(), 1);
+  auto run_dirs = [&] {
+    std::vector<std::filesystem::path> v;
+    for (const auto& e : std::filesystem::directory_iterator(tmp)) v.push_back(e.path());
+    return v;
+  };
+  const Outcome done = Exec({Tunectl(), "run", WriteJob("quick", harness::QuickJob(6, 2, 2, 5)), "--workers", "1",
+                             "--domain", Domain()},
+                            0, 120s);
+  EXPECT_EQ(done.code, 0) << done.out;
+  EXPECT_NE(done.out.find("removed " + tmp.string() + "/tunectl-run-"), std::string::npos) << done.out;
+  EXPECT_TRUE(run_dirs().empty());
+  // A job that does not end done (here the coordinator rejects a population beyond its limit)
+  // keeps the directory, private to its user, with the store and the logs.
+  const Outcome rejected = Exec({Tunectl(), "run", WriteJob("big", harness::QuickJob(30000, 2, 2, 5)), "--workers",
+                                 "1", "--domain", Domain()},
+                                0, 120s);
+  EXPECT_NE(rejected.code, 0) << rejected.out;
+  EXPECT_NE(rejected.out.find("above the limit"), std::string::npos) << rejected.out;
+  const auto kept = run_dirs();
+  ASSERT_EQ(kept.size(), 1u) << rejected.out;
+  EXPECT_EQ(std::filesystem::status(kept[0]).permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_all);
+  EXPECT_TRUE(std::filesystem::exists(kept[0] / "jobs.sqlite"));
+  EXPECT_TRUE(std::filesystem::exists(kept[0] / "coordinator.log"));
+  EXPECT_NE(rejected.out.find("is stored in " + (kept[0] / "jobs.sqlite").string()), std::string::npos) << rejected.out;
+  ::unsetenv("TMPDIR");
+}
+
 TEST_F(TunectlCli, CtrlCOnRunSaysHowToResumeAndTheResumeFinishesTheJob) {
   const std::string job = WriteJob("long", harness::QuickJob(10, 200, 20, 4));
   const std::string store = sys_->LogPath("run.sqlite");

@@ -34,7 +34,9 @@ std::string Job(int population, int generations, double t_final, int seed) {
 
 TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSoloRuns) {
   harness::System sys("load");
-  auto coord = sys.Coordinator();
+  // Finished jobs leave memory once stored; their results stay published for 5 s here (60 s by
+  // default), so the memory after that is what the coordinator keeps for good.
+  auto coord = sys.Coordinator({"--result-linger-ms", "5000", "--max-listed-finished", "0"});
   std::vector<std::unique_ptr<harness::Proc>> workers;
   for (int i = 0; i < 16; ++i) workers.push_back(sys.Worker("w" + std::to_string(i)));
   std::vector<std::unique_ptr<service::Client>> clients;
@@ -90,12 +92,48 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
       },
       10s);
   EXPECT_EQ(evaluated, evaluations);
-  char line[256];
+  std::this_thread::sleep_for(7s);  // past the results' linger
+  const auto settled = Memory(coord->pid());
+  // Two more waves of 221 jobs like the first: what the coordinator keeps must not grow with the
+  // number of jobs it has finished.
+  std::vector<long> settled_after;
+  size_t wave_jobs = 0;
+  for (int wave = 2; wave <= 3; ++wave) {
+    std::vector<std::string> ids;
+    for (size_t i = 0; i < specs.size(); ++i) ids.push_back(clients[i % 3]->Submit(specs[i]));
+    wave_jobs = ids.size();
+    ASSERT_TRUE(watch.WaitUntil(
+        [&] {
+          for (const auto& id : ids) {
+            const auto st = watch.Status(id);
+            if (!st || !transport::IsTerminal(st->state)) return false;
+          }
+          return true;
+        },
+        600s));
+    for (size_t i = 0; i < ids.size(); ++i) {
+      ASSERT_TRUE(watch.WaitUntil([&] { return watch.Result(ids[i]).has_value(); }, 30s)) << ids[i];
+      EXPECT_EQ(watch.Result(ids[i])->best_x, watch.Result(jobs[i].first)->best_x) << ids[i];
+    }
+    std::this_thread::sleep_for(7s);
+    settled_after.push_back(Memory(coord->pid()).first);
+    std::printf("wave %d: %ld kB\n", wave, settled_after.back());
+  }
+  // Every result is still there for whoever asks, read from the store.
+  service::Client late(sys.domain());
+  ASSERT_TRUE(late.Connect(30s));
+  for (const auto& id : {jobs.front().first, jobs[100].first, jobs.back().first}) {
+    auto r = late.FetchResult(id, 20s);
+    ASSERT_TRUE(r.has_value()) << id;
+    EXPECT_EQ(r->best_x, watch.Result(id)->best_x) << id;
+  }
+  char line[400];
   std::snprintf(line, sizeof line,
-                "coordinator memory: %ld kB before, %ld kB peak RSS (%ld kB high-water), %ld kB after %zu jobs; "
-                "%llu evaluations on 16 workers\n",
-                before.first, peak_rss, after.second, after.first, jobs.size(),
-                static_cast<unsigned long long>(evaluated));
+                "coordinator memory: %ld kB before, %ld kB peak RSS (%ld kB high-water), %ld kB when all %zu jobs "
+                "ended, %ld kB once their results left the topic, %ld and %ld kB after a second and a third "
+                "wave of %zu; %llu evaluations on 16 workers in the first wave\n",
+                before.first, peak_rss, after.second, after.first, jobs.size(), settled.first, settled_after[0],
+                settled_after[1], wave_jobs, static_cast<unsigned long long>(evaluated));
   std::printf("%s", line);
   std::ofstream(sys.LogPath("memory.txt")) << line;
 }

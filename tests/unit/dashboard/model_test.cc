@@ -80,3 +80,29 @@ TEST(DashboardModel, FeasibleShareNeedsThePopulationAndLateJobsGetAnEstimatedSta
 }
 
 }  // namespace
+
+namespace {
+
+TEST(DashboardModel, AsksForTheResultsOfTheMostRecentlyFinishedJobsOnly) {
+  dashboard::Model m;
+  auto status = [&](const std::string& id, JobState st, int64_t finished_ms) {
+    transport::JobStatusMsg s;
+    s.job_id = id;
+    s.state = st;
+    s.finished_unix_ms = finished_ms;
+    m.OnStatus(s, 1);
+  };
+  status("old", JobState::kDone, 1000);
+  status("newer", JobState::kFailed, 3000);
+  status("newest", JobState::kCancelled, 4000);
+  status("rejected", JobState::kRejected, 5000);  // has no result to ask for
+  status("running", JobState::kRunning, 0);
+  status("has-result", JobState::kDone, 6000);
+  transport::JobResultMsg r;
+  r.job_id = "has-result";
+  m.OnResult(r);
+  EXPECT_EQ(m.RecentWithoutResult(2), (std::vector<std::string>{"newest", "newer"}));
+  EXPECT_EQ(m.RecentWithoutResult(10), (std::vector<std::string>{"newest", "newer", "old"}));
+}
+
+}  // namespace

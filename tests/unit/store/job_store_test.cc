@@ -103,4 +103,28 @@ TEST(JobStore, UnopenablePathIsAClearError) {
 }
 
 }  // namespace
+TEST(JobStore, ScansJobsOneAtATimeAndLoadsOneById) {
+  const std::string path = FreshPath("store-scan");
+  JobStore s(path);
+  ASSERT_TRUE(s.Insert("a", "c", "spec a", 0, ""));
+  ASSERT_TRUE(s.Insert("b", "c", "spec b", 0, ""));
+  s.Checkpoint("a", 1, "st1", "rec1", 0.1);
+  s.Checkpoint("a", 2, "st2", "rec2", 0.2);
+  s.Finish("b", 3, "generations", "result bytes", 1.5);
+  std::vector<std::string> seen;
+  s.ForEach([&](StoredJob& j) {
+    seen.push_back(j.job_id);
+    EXPECT_TRUE(j.generations.empty());  // records are loaded on demand
+  });
+  EXPECT_EQ(seen, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(s.Generations("a", 2), (std::vector<std::string>{"rec1", "rec2"}));
+  EXPECT_EQ(s.Generations("a", 1), (std::vector<std::string>{"rec1"}));
+  const auto b = s.Load("b");
+  ASSERT_TRUE(b.has_value());
+  EXPECT_EQ(b->state, 3);
+  EXPECT_EQ(b->result, "result bytes");
+  EXPECT_DOUBLE_EQ(b->elapsed_s, 1.5);
+  EXPECT_FALSE(s.Load("nope").has_value());
+}
+
 }  // namespace store
