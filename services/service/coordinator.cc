@@ -756,34 +756,45 @@ void Coordinator::Checkpoint(Job& j) {
   });
 }
 
+void Coordinator::PublishProgress(Job& j) {
+  const transport::GenerationRecordMsg& rec = j.history.back();
+  const optim::Member* best = j.opt->Best();
+  transport::ProgressMsg p;
+  p.job_id = j.id;
+  p.generation = rec.generation;
+  p.generations = static_cast<uint32_t>(j.job->optimizer.generations);
+  p.best_f = rec.best_f;
+  p.best_feasible = j.best_feasible;
+  p.mean_f = rec.mean_f;
+  p.std_f = rec.std_f;
+  p.infeasible = rec.infeasible;
+  if (best) p.best_x = best->x;
+  p.box_lower = j.opt->box().lower;
+  p.box_upper = j.opt->box().upper;
+  p.evaluations = rec.evaluations;
+  p.elapsed_s = rec.elapsed_s;
+  p.evals_per_s = rec.elapsed_s > 0 ? static_cast<double>(rec.evaluations) / rec.elapsed_s : 0;
+  j.last_progress = Clock::now();
+  j.progress_sent = rec.generation;
+  Send("progress", [&] { progress_.Write(p); });
+}
+
 void Coordinator::CompleteGeneration(Job& j) {
   TUNER_CHECK(j.done == static_cast<int>(j.slots.size()) && j.evals.size() == j.batch.size(),
               "a generation is told to the optimiser only when every candidate is scored");
   const optim::GenerationStats s = j.opt->Tell(j.evals);
   j.batch_open = false;
-  const optim::Member* best = j.opt->Best();
   const double elapsed = Elapsed(j);
   transport::GenerationRecordMsg rec{static_cast<uint32_t>(s.generation), s.best_f, s.mean_f, s.std_f,
                                      s.evaluations, elapsed, static_cast<uint32_t>(s.infeasible)};
   j.history.push_back(rec);
-  transport::ProgressMsg p;
-  p.job_id = j.id;
-  p.generation = rec.generation;
-  p.generations = static_cast<uint32_t>(j.job->optimizer.generations);
-  p.best_f = s.best_f;
-  p.best_feasible = s.best_feasible;
-  p.mean_f = s.mean_f;
-  p.std_f = s.std_f;
-  p.infeasible = rec.infeasible;
-  p.best_x = best->x;
-  p.box_lower = j.opt->box().lower;
-  p.box_upper = j.opt->box().upper;
-  p.evaluations = s.evaluations;
-  p.elapsed_s = elapsed;
-  p.evals_per_s = elapsed > 0 ? static_cast<double>(s.evaluations) / elapsed : 0;
-  Send("progress", [&] { progress_.Write(p); });
+  j.best_feasible = s.best_feasible;
+  // A watcher needs a few samples a second, not one per generation of a fast job: progress goes
+  // out for the first generation and then at most every `progress_interval` (the last one when the
+  // job ends, in Finish), which takes a DDS write off most generations' critical path.
+  if (j.progress_sent == 0 || Clock::now() - j.last_progress >= options_.progress_interval) PublishProgress(j);
   Checkpoint(j);
-  // Progress goes out every generation; the durable status at most every 200 ms meanwhile.
+  // The durable status goes out at most every 200 ms meanwhile.
   if (Clock::now() - j.last_status >= std::chrono::milliseconds(200)) PublishStatus(j);
 }
 
@@ -813,6 +824,7 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
       ++it;
     }
   }
+  if (!j.history.empty() && j.progress_sent != j.history.back().generation) PublishProgress(j);
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
   rec.set_name(j.job->name);

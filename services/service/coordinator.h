@@ -44,6 +44,9 @@ struct CoordinatorOptions {
   // held against the candidate below this limit, so faults do not change a job's result.
   int max_losses = 10;
   std::chrono::milliseconds tick{20};
+  // Progress samples of a job go out for its first generation, then at most this often, and for
+  // its last one.
+  std::chrono::milliseconds progress_interval{50};
   jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
   // Jobs queued or running at once; a submission beyond it is rejected with the limit named (each
   // job holds its generation and optimiser state in memory).
@@ -110,6 +113,9 @@ class Coordinator {
     std::optional<transport::JobResultMsg> unpublished;
     std::shared_ptr<std::atomic<bool>> stored;
     int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
+    bool best_feasible = false;                           // of the last completed generation
+    uint32_t progress_sent = 0;                           // generation of the last progress sample
+    Clock::time_point last_progress{};
   };
   struct Request {
     uint64_t id = 0;
@@ -175,6 +181,7 @@ class Coordinator {
   void LoseRequest(const Request& r, bool count, bool failure = false, const std::string& why = "");
   bool Eligible(const WorkerRec& w, const Job& j) const;
   void PublishStatus(Job& j);
+  void PublishProgress(Job& j);  // of the last completed generation
   void PublishSpec(Job& j);
   double Elapsed(const Job& j) const;
   void Checkpoint(Job& j);

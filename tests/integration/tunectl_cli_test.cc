@@ -231,11 +231,10 @@ TEST_F(TunectlCli, CtrlCOnRunSaysHowToResumeAndTheResumeFinishesTheJob) {
   const Outcome interrupted = Exec({Tunectl(), "run", job, "--workers", "1", "--domain", Domain(), "--store", store,
                                 "--logs", sys_->LogPath("run-logs")},
                                0, 120s, [](const std::string& out, pid_t pid) {
-                                 // Interrupt once a tenth of the job is done.
-                                 if (out.find("% gen ") == std::string::npos ||
-                                     out.find("10.0% gen") == std::string::npos) {
-                                   return false;
-                                 }
+                                 // Interrupt once a tenth of the job is done (progress lines come a
+                                 // few times a second, so any of them from 10 % on).
+                                 static const std::regex tenth(R"(\b([1-9][0-9])\.[0-9]% gen )");
+                                 if (!std::regex_search(out, tenth)) return false;
                                  kill(pid, SIGINT);
                                  return true;
                                });
