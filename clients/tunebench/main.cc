@@ -327,7 +327,9 @@ int main(int argc, char** argv) {
     bool have_runs = true;
     for (const auto& r : all_runs) have_runs = have_runs && r.has_best;
     if (compare && have_runs && !all_runs.empty()) {
-      const std::vector<bench::Summary> summary = bench::Compare(all_runs, fail_above, reference);
+      // Without named variants the algorithms are the variants, and are compared with each other.
+      const std::vector<bench::Summary> summary =
+          bench::Compare(all_runs, fail_above, reference, variant_specs.empty() && alg_names.size() > 1);
       if (!summary_file.empty()) report::WriteTextFile(summary_file, bench::SummaryCsv(summary));
       const std::string md = bench::SummaryMarkdown(summary, fail_above);
       if (!summary_md_file.empty()) report::WriteTextFile(summary_md_file, md);

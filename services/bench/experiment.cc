@@ -73,7 +73,8 @@ std::vector<SeedRun> RunSeeds(const optim::Problem& problem, const std::string& 
   return out;
 }
 
-std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference) {
+std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference,
+                             bool across_algorithms) {
   // Groups and variants in order of first appearance.
   std::vector<std::pair<std::string, std::string>> groups;
   std::map<std::pair<std::string, std::string>, std::vector<std::string>> variants;
@@ -83,11 +84,11 @@ std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above
       throw std::invalid_argument("run " + r.problem + "/" + r.variant + " seed " + std::to_string(r.seed) +
                                   " has no result to compare");
     }
-    const auto g = std::make_pair(r.problem, r.algorithm);
+    const auto g = std::make_pair(r.problem, across_algorithms ? std::string() : r.algorithm);
     if (!variants.count(g)) groups.push_back(g);
     auto& vs = variants[g];
     if (std::find(vs.begin(), vs.end(), r.variant) == vs.end()) vs.push_back(r.variant);
-    by[{r.problem, r.algorithm, r.variant}].push_back(&r);
+    by[{g.first, g.second, r.variant}].push_back(&r);
   }
   std::vector<Summary> out;
   for (const auto& g : groups) {
@@ -102,7 +103,7 @@ std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above
       const auto& rs = by[{g.first, g.second, v}];
       Summary s;
       s.problem = g.first;
-      s.algorithm = g.second;
+      s.algorithm = rs.front()->algorithm;
       s.variant = v;
       s.reference_name = ref;
       s.reference = v == ref;

@@ -65,8 +65,11 @@ struct Summary {
 // Groups runs by (problem, algorithm) in order of first appearance; the reference of a group is
 // the variant named `reference` if it is in the group, else the group's first variant. A run
 // counts as "above" when it is infeasible or, when fail_above is finite, its f exceeds it. Runs
-// without a best (zero generations) are refused: there is nothing to compare.
-std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference);
+// without a best (zero generations) are refused: there is nothing to compare. With
+// `across_algorithms`, runs are grouped by problem only, so that algorithms (each a variant) are
+// compared with each other.
+std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference,
+                             bool across_algorithms = false);
 
 // problem,algorithm,variant,seed,f,feasible,evaluations,generations,wall_s,evaluations_to_target,
 // contractions,expansions,final_box_fraction

@@ -99,5 +99,30 @@ TEST(Experiment, TablesHaveOneLinePerRunOrVariant) {
   EXPECT_NE(PerSeedCsv(runs).find("F1,pso,b,2,"), std::string::npos);
 }
 
+TEST(Experiment, AlgorithmsAreComparedWithEachOtherWhenAskedTo) {
+  auto f = optim::MakeBenchmark("F1", 5);
+  optim::SerialEvaluator ev(*f);
+  auto runs = RunSeeds(*f, "F1", ev, Make("dgwoa", optim::Algorithm::kDgwoa), {}, 1, 6, 0);
+  const auto pso = RunSeeds(*f, "F1", ev, Make("pso", optim::Algorithm::kPso), {}, 1, 6, 0);
+  runs.insert(runs.end(), pso.begin(), pso.end());
+  // Grouped by algorithm, each is its own reference; across algorithms PSO is compared with DGWOA.
+  for (const Summary& s : Compare(runs, NAN, "")) EXPECT_TRUE(s.reference) << s.variant;
+  const auto across = Compare(runs, NAN, "dgwoa", true);
+  ASSERT_EQ(across.size(), 2u);
+  EXPECT_TRUE(across[0].reference);
+  EXPECT_EQ(across[0].algorithm, "dgwoa");
+  EXPECT_FALSE(across[1].reference);
+  EXPECT_EQ(across[1].algorithm, "pso");
+  EXPECT_EQ(across[1].reference_name, "dgwoa");
+  EXPECT_EQ(across[1].paired, 6);
+  std::vector<double> a, b;
+  for (int i = 0; i < 6; ++i) {
+    a.push_back(pso[i].f);
+    b.push_back(runs[i].f);
+  }
+  EXPECT_DOUBLE_EQ(across[1].a12, stats::VarghaDelaneyA12(a, b));
+  EXPECT_DOUBLE_EQ(across[1].p_wilcoxon, stats::WilcoxonSignedRank(a, b).p);
+}
+
 }  // namespace
 }  // namespace bench
