@@ -21,6 +21,7 @@
 #include "optim/run.h"
 #include "parallel/thread_pool_evaluator.h"
 #include "report/report.h"
+#include "report/reproduction.h"
 #include "report/svg_plot.h"
 #include "tuning/tuning_problem.h"
 
@@ -91,7 +92,30 @@ int main(int argc, char** argv) {
   app.add_option("--summary-md", summary_md_file, "Write the comparison table (Markdown)");
   app.add_flag("--json", json, "Print the summary as JSON");
   app.add_flag("--quiet", quiet, "No progress bar");
+  // `tunebench report`: the reproduction report from the data deploy/reproduce.sh keeps.
+  auto* report_cmd = app.add_subcommand("report", "Write the reproduction report from the kept per-run data");
+  std::string report_data, report_out, report_plan = "full";
+  int report_seeds = 0;
+  report_cmd->add_option("--data", report_data, "The plan's data folder (one folder per experiment)")->required();
+  report_cmd->add_option("--out", report_out, "The report (Markdown); its pictures go to img/ beside it")->required();
+  report_cmd->add_option("--plan", report_plan, "The plan's name: full or quick")->capture_default_str();
+  report_cmd->add_option("--seeds", report_seeds, "Seeds per algorithm the plan runs (default: 30 full, 5 quick)");
   CLI11_PARSE(app, argc, argv);
+
+  if (*report_cmd) {
+    try {
+      if (report_plan != "full" && report_plan != "quick") {
+        throw std::invalid_argument("--plan must be full or quick, got '" + report_plan + "'");
+      }
+      if (report_seeds <= 0) report_seeds = report_plan == "full" ? 30 : 5;
+      report::WriteReproductionReport(report::ReadExperiments(report_data), report_plan, report_seeds, report_data,
+                                      report_out);
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tunebench report: %s\n", e.what());
+      return 2;
+    }
+  }
 
   try {
     std::vector<std::string> problem_names = Split(problems);

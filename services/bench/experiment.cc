@@ -168,6 +168,57 @@ std::string PerSeedCsv(const std::vector<SeedRun>& runs) {
   return os.str();
 }
 
+std::vector<SeedRun> ReadPerSeedCsv(const std::string& text, const std::string& origin) {
+  std::istringstream in(text);
+  std::string line;
+  std::vector<SeedRun> out;
+  std::map<std::string, size_t> col;
+  int line_no = 0;
+  for (; std::getline(in, line); ++line_no) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+    if (!cells.empty() && cells[0] == "problem") {  // a header (each concatenated file has one)
+      col.clear();
+      for (size_t i = 0; i < cells.size(); ++i) col[cells[i]] = i;
+      for (const char* need : {"problem", "algorithm", "variant", "seed", "f", "feasible", "evaluations",
+                               "generations", "wall_s", "evaluations_to_target"}) {
+        if (!col.count(need)) throw std::invalid_argument(origin + ":" + std::to_string(line_no + 1) + ": no column " + need);
+      }
+      continue;
+    }
+    const std::string where = origin + ":" + std::to_string(line_no + 1);
+    if (col.empty()) throw std::invalid_argument(where + ": a row before the header");
+    auto cell = [&](const char* name) -> const std::string& {
+      const size_t i = col.at(name);
+      if (i >= cells.size()) throw std::invalid_argument(where + ": no value for " + name);
+      return cells[i];
+    };
+    SeedRun r;
+    try {
+      r.problem = cell("problem");
+      r.algorithm = cell("algorithm");
+      r.variant = cell("variant");
+      r.seed = std::stoull(cell("seed"));
+      r.f = std::stod(cell("f"));
+      r.has_best = std::isfinite(r.f);
+      r.feasible = cell("feasible") == "1";
+      r.evaluations = std::stoull(cell("evaluations"));
+      r.generations = std::stoi(cell("generations"));
+      r.wall_s = std::stod(cell("wall_s"));
+      r.evaluations_to_target = std::stoull(cell("evaluations_to_target"));
+    } catch (const std::invalid_argument& e) {
+      if (std::string(e.what()).rfind(origin, 0) == 0) throw;
+      throw std::invalid_argument(where + ": a value does not parse");
+    } catch (const std::out_of_range&) {
+      throw std::invalid_argument(where + ": a value is out of range");
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
 std::string SummaryCsv(const std::vector<Summary>& rows) {
   std::ostringstream os;
   os << "problem,algorithm,variant,reference,runs,median,q1,q3,mean,std,best,worst,above,paired,"

@@ -74,6 +74,10 @@ std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above
 // problem,algorithm,variant,seed,f,feasible,evaluations,generations,wall_s,evaluations_to_target,
 // contractions,expansions,final_box_fraction
 std::string PerSeedCsv(const std::vector<SeedRun>& runs);
+// Reads runs back from that form (several files may be concatenated, each with its header); the
+// curves and best vectors are not in it. Throws std::invalid_argument naming the line of a row
+// that does not parse.
+std::vector<SeedRun> ReadPerSeedCsv(const std::string& text, const std::string& origin);
 std::string SummaryCsv(const std::vector<Summary>& rows);
 // A Markdown table of the same, for docs/.
 std::string SummaryMarkdown(const std::vector<Summary>& rows, double fail_above);

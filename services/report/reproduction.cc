@@ -1,0 +1,342 @@
+#include "report/reproduction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "report/report.h"
+#include "stats/stats.h"
+
+namespace report {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The paper's numbers (Priya & Kamlu 2023), as printed.
+// Table 3, rise times of the x, y and z steps: DGWOA and the reference method [4].
+struct PaperRise {
+  const char* axis;
+  double dgwoa_s, reference_s;
+  double abstract_percent;  // the abstract's "(z, y, x) improved by 92.87, 96.95, 99.69 %"
+};
+constexpr PaperRise kPaperRise[] = {
+    {"z", 48.294e-3, 0.677, 92.87},
+    {"y", 47.867e-3, 1.572, 96.95},
+    {"x", 3.553e-3, 1.15, 99.69},
+};
+// Fig. 4 and section V: the iteration at which each algorithm converges.
+// The fixed bar of "evaluations to target": about 1.4 times the best f of Case 1 under the paper's
+// objective at Table 6's budget (docs/optimizers.md), reached by a good run but not by a poor one.
+constexpr double kTarget = 60;
+
+constexpr struct {
+  const char* algorithm;
+  int iteration;
+} kPaperConvergence[] = {{"dgwoa", 7}, {"gwo", 15}, {"pso", 30}};
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::invalid_argument("cannot read '" + p.string() + "'");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+std::string Fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string Upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+const AlgorithmCurves* CurvesOf(const ExperimentData& e, const std::string& algorithm) {
+  for (const auto& c : e.curves) {
+    if (c.name == algorithm) return &c;
+  }
+  return nullptr;
+}
+
+std::string MedianIqr(std::vector<double> v, const char* f = "%.4g") {
+  if (v.empty()) return "-";
+  const stats::Quartiles q = stats::QuartilesOf(v);
+  return Fmt(f, q.median) + " [" + Fmt(f, q.q1) + ", " + Fmt(f, q.q3) + "]";
+}
+
+}  // namespace
+
+RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
+  RiseTimeBound b;
+  b.horizontal_accel = 4.0 * plant.thrust_coeff * plant.rotor_speed_max * plant.rotor_speed_max / plant.mass_kg;
+  b.vertical_accel = b.horizontal_accel - plant.gravity;
+  const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_m));
+  b.horizontal_rise_s = b.horizontal_accel > 0 ? k / std::sqrt(b.horizontal_accel) : INFINITY;
+  b.vertical_rise_s = b.vertical_accel > 0 ? k / std::sqrt(b.vertical_accel) : INFINITY;
+  return b;
+}
+
+double ImprovementPercent(double reference, double ours) { return 100.0 * (reference - ours) / reference; }
+
+int GenerationsToWithin(const std::vector<double>& curve, double reference, double fraction) {
+  const double bar = reference >= 0 ? reference * (1 + fraction) : reference * (1 - fraction);
+  for (size_t g = 0; g < curve.size(); ++g) {
+    if (curve[g] <= bar) return static_cast<int>(g) + 1;
+  }
+  return 0;
+}
+
+std::vector<ExperimentData> ReadExperiments(const std::string& data_dir) {
+  if (!fs::is_directory(data_dir)) throw std::invalid_argument("no data in '" + data_dir + "' (run the plan first)");
+  std::vector<fs::path> dirs;
+  for (const auto& d : fs::directory_iterator(data_dir)) {
+    if (d.is_directory()) dirs.push_back(d.path());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  std::vector<ExperimentData> out;
+  for (const fs::path& dir : dirs) {
+    std::vector<fs::path> files;
+    for (const auto& f : fs::directory_iterator(dir)) files.push_back(f.path());
+    std::sort(files.begin(), files.end());
+    ExperimentData e;
+    e.name = dir.filename().string();
+    std::string curves;
+    bool header = false;
+    for (const fs::path& f : files) {
+      const std::string name = f.filename().string();
+      const auto ends = [&](const std::string& s) {
+        return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
+      };
+      if (ends(".curves.csv")) {
+        // One file per run: keep the first header only.
+        std::string text = Read(f);
+        const size_t nl = text.find('\n');
+        if (header && nl != std::string::npos) text = text.substr(nl + 1);
+        header = true;
+        curves += text;
+      } else if (ends(".csv")) {
+        for (bench::SeedRun& r : bench::ReadPerSeedCsv(Read(f), f.string())) e.runs.push_back(std::move(r));
+      }
+    }
+    if (!curves.empty()) e.curves = ReadCurvesCsv(curves, dir.string());
+    if (!e.runs.empty()) out.push_back(std::move(e));
+  }
+  return out;
+}
+
+void WriteReproductionReport(const std::vector<ExperimentData>& experiments, const std::string& plan,
+                             int seeds_planned, const std::string& data_dir_shown, const std::string& out_path) {
+  const fs::path out(out_path);
+  const fs::path img_dir = out.parent_path() / "img";
+  fs::create_directories(img_dir);
+  std::ostringstream md, summary;
+  double compute_s = 0;
+  size_t total_runs = 0;
+
+  const RiseTimeBound bound = StepRiseBound(quadsim::PlantParams{});
+
+  md << "## The headline percentages\n\n"
+     << "The abstract says that \"(z, y, x) has been improved with (92.87, 96.95, and 99.69) percentage\". "
+     << "Those are the reductions of the **rise time** of DGWOA's steps against the reference method [4] in "
+     << "Table 3, 100 (t_ref - t_DGWOA) / t_ref, computed here from the table:\n\n"
+     << "| axis | Table 3, DGWOA | Table 3, reference [4] | reduction | abstract |\n|---|---|---|---|---|\n";
+  bool headline_matches = true;
+  for (const PaperRise& r : kPaperRise) {
+    const double pct = ImprovementPercent(r.reference_s, r.dgwoa_s);
+    headline_matches = headline_matches && std::abs(pct - r.abstract_percent) < 0.01;
+    md << "| " << r.axis << " | " << Fmt("%.4g", r.dgwoa_s * 1e3) << " ms | " << Fmt("%.4g", r.reference_s) << " s | "
+       << Fmt("%.2f", pct) << " % | " << Fmt("%.2f", r.abstract_percent) << " % |\n";
+  }
+  md << "\nNo controller of this plant can show such a rise time. Its four rotors give at most T_max = 4 b "
+     << "Omega_max^2, so a horizontal acceleration is at most T_max / m = " << Fmt("%.2f", bound.horizontal_accel)
+     << " m/s^2 at any tilt, and a vertical one at most T_max / m - g = " << Fmt("%.2f", bound.vertical_accel)
+     << " m/s^2. From rest, a vehicle whose acceleration is bounded by a reaches 10 % and 90 % of a 1 m step at "
+     << "the earliest at sqrt(0.2/a) and sqrt(1.8/a), so its 10-90 % rise time is at least:\n\n"
+     << "| axis | bound from the model | Table 3, DGWOA | ratio |\n|---|---|---|---|\n";
+  for (const PaperRise& r : kPaperRise) {
+    const double b = std::string(r.axis) == "z" ? bound.vertical_rise_s : bound.horizontal_rise_s;
+    md << "| " << r.axis << " | " << Fmt("%.3f", b) << " s | " << Fmt("%.4g", r.dgwoa_s * 1e3) << " ms | "
+       << Fmt("%.0f", b / r.dgwoa_s) << "x |\n";
+  }
+  md << "\n(Drag and the attitude loop's lag only make a rise slower. `report::StepRiseBound` computes the bound "
+     << "from the plant's parameters, and a test flies random gain sets and the tuned ones through the square "
+     << "case's steps and checks that no measured rise is faster.) The percentages therefore compare rise times "
+     << "that this plant cannot have, and say nothing about tracking error.\n\n";
+  summary << "| the abstract's \"(z, y, x) improved by 92.87, 96.95, 99.69 %\" | rise-time reductions against [4] | "
+          << (headline_matches ? "the same three numbers, computed from Table 3's rise times" : "Table 3 does not give them")
+          << "; the rise times they come from (3.6-48 ms) are "
+          << Fmt("%.0f", bound.horizontal_rise_s / kPaperRise[2].dgwoa_s) << "x (x) and "
+          << Fmt("%.0f", bound.vertical_rise_s / kPaperRise[0].dgwoa_s) << "x (z) below what this plant allows | "
+          << "explained; not reproducible on this plant |\n";
+
+  for (const ExperimentData& e : experiments) {
+    std::map<std::string, std::vector<const bench::SeedRun*>> by_alg;
+    std::vector<std::string> algs;
+    for (const bench::SeedRun& r : e.runs) {
+      if (!by_alg.count(r.algorithm)) algs.push_back(r.algorithm);
+      by_alg[r.algorithm].push_back(&r);
+      compute_s += r.wall_s;
+      ++total_runs;
+    }
+    size_t fewest = SIZE_MAX;
+    for (const auto& a : algs) fewest = std::min(fewest, by_alg[a].size());
+    const bool complete = fewest >= static_cast<size_t>(seeds_planned);
+    const std::string status = complete ? "" : " (incomplete: " + std::to_string(fewest) + " of " +
+                                                   std::to_string(seeds_planned) + " runs of some algorithm so far)";
+    int population = 0, generations = 0;
+    if (!e.runs.empty()) {
+      generations = e.runs.front().generations;
+      population = generations > 0 ? static_cast<int>(e.runs.front().evaluations / generations) : 0;
+    }
+    // The best f any run reached: the common reference of "within x %".
+    double best_any = INFINITY;
+    for (const bench::SeedRun& r : e.runs) best_any = std::min(best_any, r.f);
+
+    const std::string what = e.name == "helical-algorithms" ? "Case 1 with the paper's objective (ITAE, eq. 29)"
+                                                             : "Experiment " + e.name;
+    md << "## " << e.name << status << "\n\n"
+       << what << ", population " << population << ", " << generations
+       << " generations (" << e.runs.front().evaluations << " evaluations per run), the same initial population "
+       << "for every algorithm of a seed. Final f per algorithm: median [interquartile range], and the "
+       << "comparison with DGWOA by Wilcoxon's signed-rank test on the runs paired by seed and by "
+       << "Mann-Whitney's U, both Holm-corrected, with Vargha and Delaney's A12 (below 0.5: the algorithm "
+       << "tends to end lower than DGWOA).\n\n";
+    const std::vector<bench::Summary> cmp = bench::Compare(e.runs, 200, "dgwoa", true);
+    md << "| algorithm | runs | median f [IQR] | mean | std | best | worst | runs above 200 | p Wilcoxon (Holm) | "
+          "p Mann-Whitney (Holm) | A12 | median wall time |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    const bench::Summary* dg = nullptr;
+    bool dg_best = true, other_better = false;
+    for (const bench::Summary& s : cmp) {
+      std::vector<double> walls;
+      for (const auto* r : by_alg[s.algorithm]) walls.push_back(r->wall_s);
+      md << "| " << Upper(s.algorithm) << " | " << s.runs << " | " << Fmt("%.4g", s.median) << " [" << Fmt("%.4g", s.q1)
+         << ", " << Fmt("%.4g", s.q3) << "] | " << Fmt("%.4g", s.mean) << " | " << Fmt("%.3g", s.std) << " | "
+         << Fmt("%.4g", s.best) << " | " << Fmt("%.4g", s.worst) << " | " << s.above << " | "
+         << (s.reference ? "-" : Fmt("%.3g", s.p_wilcoxon_holm)) << " | "
+         << (s.reference ? "-" : Fmt("%.3g", s.p_mann_whitney_holm)) << " | "
+         << (s.reference ? "-" : Fmt("%.2f", s.a12)) << " | " << Fmt("%.1f", stats::Median(walls)) << " s |\n";
+      if (s.reference) dg = &s;
+    }
+    for (const bench::Summary& s : cmp) {
+      if (s.reference || !dg) continue;
+      const bool significant = s.p_wilcoxon_holm < 0.05;
+      if (!(dg->median < s.median && significant)) dg_best = false;
+      if (s.median < dg->median && significant) other_better = true;
+    }
+    md << "\n";
+
+    // Convergence: three definitions, since the paper gives none.
+    md << "**Convergence** (Fig. 4: the paper has DGWOA converge at iteration 7, GWO at 15 and PSO at 30, and "
+       << "defines neither the criterion nor the measure). Per run, three measures:\n\n"
+       << "- *flat*: the generation from which the run's best f stays within 1 % (or 10 %, or a factor 2) of its "
+       << "own final value (the curve looks flat from there on, at the scale of a plot: what a convergence figure "
+       << "on a log axis shows);\n"
+       << "- *near the best*: the generation at which its best f comes within 5 % of the best f any run of any "
+       << "algorithm reached here (" << Fmt("%.4g", best_any) << "), 0 when never;\n"
+       << "- *target*: the evaluations to reach f <= " << Fmt("%.4g", kTarget) << " (" << Fmt("%.2f", kTarget / best_any)
+       << " times that best), a fixed bar for every algorithm.\n\n"
+       << "| algorithm | paper's iteration | flat (1 %): median [IQR] | flat (10 %) | flat (2x) | near the best: runs "
+          "reaching | near the best: median generation | target: runs reaching | target: median evaluations |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
+    std::map<std::string, double> flat_median, knee_median;
+    for (const std::string& a : algs) {
+      const AlgorithmCurves* c = CurvesOf(e, a);
+      std::vector<double> flat, flat10, flat2x, near, evals;
+      if (c) {
+        for (const auto& run : c->runs) {
+          if (run.empty()) continue;
+          flat.push_back(GenerationsToWithin(run, run.back(), 0.01));
+          flat10.push_back(GenerationsToWithin(run, run.back(), 0.10));
+          flat2x.push_back(GenerationsToWithin(run, run.back(), 1.0));
+          const int g = GenerationsToWithin(run, best_any, 0.05);
+          if (g > 0) near.push_back(g);
+          const int t = GenerationsToWithin(run, kTarget, 0.0);
+          if (t > 0) evals.push_back(static_cast<double>(t) * population);
+        }
+      }
+      int paper = 0;
+      for (const auto& p : kPaperConvergence) {
+        if (a == p.algorithm) paper = p.iteration;
+      }
+      flat_median[a] = flat.empty() ? NAN : stats::Median(flat);
+      knee_median[a] = flat2x.empty() ? NAN : stats::Median(flat2x);
+      md << "| " << Upper(a) << " | " << (paper ? std::to_string(paper) : "-") << " | " << MedianIqr(flat, "%.0f") << " | "
+         << MedianIqr(flat10, "%.0f") << " | " << MedianIqr(flat2x, "%.0f") << " | "
+         << near.size() << " of " << by_alg[a].size() << " | " << (near.empty() ? "-" : Fmt("%.0f", stats::Median(near)))
+         << " | " << evals.size() << " of " << by_alg[a].size() << " | "
+         << (evals.empty() ? "-" : Fmt("%.0f", stats::Median(evals))) << " |\n";
+    }
+    const std::string svg_name = "repro-" + plan + "-" + e.name + "-convergence.svg";
+    WriteTextFile((img_dir / svg_name).string(),
+                  ConvergenceBandsSvg(e.curves, "Case 1, paper objective: best f, median and interquartile band",
+                                      "generation"));
+    md << "\n![convergence: median and interquartile band of the best f per generation](img/"
+       << svg_name.substr(0, svg_name.size() - 4) << ".png)\n\n"
+       << "(SVG: [img/" << svg_name << "](img/" << svg_name << "))\n\n";
+
+    // The claims this experiment speaks to.
+    // What a log-axis convergence figure shows is the knee (within a factor 2 of the final value);
+    // the order of the algorithms there is the figure's claim.
+    const bool order = knee_median.count("dgwoa") && knee_median.count("gwo") && knee_median.count("pso") &&
+                       knee_median["dgwoa"] < knee_median["gwo"] && knee_median["gwo"] < knee_median["pso"];
+    auto shown = [](std::map<std::string, double>& m, const char* a) {
+      return m.count(a) ? Fmt("%.0f", m[a]) : std::string("-");
+    };
+    summary << "| Fig. 4: DGWOA converges first (iteration 7; GWO 15, PSO 30) | 7 / 15 / 30 | median generation at "
+            << "which the curve comes within a factor 2 of its final value (the knee of a log plot): "
+            << shown(knee_median, "dgwoa") << " / " << shown(knee_median, "gwo") << " / " << shown(knee_median, "pso")
+            << "; within 1 % of it: " << shown(flat_median, "dgwoa") << " / " << shown(flat_median, "gwo") << " / "
+            << shown(flat_median, "pso") << " | "
+            << (!complete ? "incomplete" : order ? "the order holds at the knee"
+                                                  : "not reproduced: the order at the knee differs")
+            << " |\n";
+    summary << "| Table 4 and the text: DGWOA reaches the lowest objective (ITAE) | DGWOA lowest | median f ";
+    for (const bench::Summary& s : cmp) summary << Upper(s.algorithm) << " " << Fmt("%.4g", s.median) << ", ";
+    summary << "over " << fewest << " seeds per algorithm | "
+            << (!complete ? "incomplete"
+                : dg_best ? "reproduced (lower than both, Wilcoxon-Holm p < 0.05)"
+                : other_better ? "not reproduced: another algorithm ends significantly lower"
+                               : "not shown: no significant difference from DGWOA")
+            << " |\n";
+  }
+
+  // Links to the other docs, from wherever the report is written under docs/.
+  std::string docs = "";
+  {
+    const fs::path abs = fs::absolute(out).parent_path();
+    for (fs::path p = abs; !p.empty() && p != p.root_path(); p = p.parent_path()) {
+      if (p.filename() == "docs") {
+        docs = fs::relative(p, abs).string();
+        docs = docs == "." ? "" : docs + "/";
+        break;
+      }
+    }
+  }
+  const std::string wall = compute_s >= 3600 ? Fmt("%.1f hours", compute_s / 3600) : Fmt("%.0f minutes", compute_s / 60);
+  std::ofstream f(out_path);
+  if (!f) throw std::invalid_argument("cannot write '" + out_path + "'");
+  f << "# Reproducing the paper\n\n"
+    << "What Priya and Kamlu (2023) claim, beside what this project measures on the same model "
+    << "([model.md](" << docs << "model.md)) with the same three algorithms ([optimizers.md](" << docs
+    << "optimizers.md)). Every number "
+    << "below is computed from the per-run data in `" << data_dir_shown << "` (one row and one convergence curve "
+    << "per run) and from the model's parameters. `bash deploy/reproduce.sh` runs what is missing of the plan and "
+    << "writes this page; `bash deploy/reproduce.sh --from-data` only writes it again; `--quick` runs a small "
+    << "plan for a first look.\n\n"
+    << "Plan \"" << plan << "\": " << seeds_planned << " seeds of each algorithm. " << total_runs << " runs, "
+    << wall << " of wall time in all.\n\n"
+    << "## Summary\n\n| the paper's claim | the paper | this project | verdict |\n|---|---|---|---|\n"
+    << summary.str()
+    << "| Table 3 (rise, settling, overshoot, max, min per axis), Table 4 per axis, Fig. 8 (control effort), "
+       "Fig. 9 (wind and noise) | | not measured in this report yet | open |\n\n"
+    << md.str();
+}
+
+}  // namespace report

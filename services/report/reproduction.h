@@ -1,0 +1,51 @@
+// The reproduction report: the paper's claims beside what this project measures, from the raw
+// per-run data that deploy/reproduce.sh keeps (one per-seed row and one convergence curve per run,
+// in docs/data/repro/PLAN/EXPERIMENT/). Everything in the report is computed here from that data and
+// from the model: nothing is rerun, so the report regenerates from the data alone.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bench/experiment.h"
+#include "quadsim/plant.h"
+#include "report/plots.h"
+
+namespace report {
+
+// The smallest 10-90 % rise time of a step of height h from rest that the plant's limits allow.
+// With the acceleration bounded by a_max the vehicle covers 10 % and 90 % of h at the earliest at
+// sqrt(0.2 h / a_max) and sqrt(1.8 h / a_max), so rise >= (sqrt(1.8) - sqrt(0.2)) sqrt(h / a_max).
+// The rotors give at most T_max = 4 b Omega_max^2: horizontally, at any tilt, a <= T_max / m;
+// vertically a <= T_max / m - g. Drag and the attitude loop's lag only slow a rise further.
+struct RiseTimeBound {
+  double horizontal_accel = 0, vertical_accel = 0;  // [m/s^2]
+  double horizontal_rise_s = 0, vertical_rise_s = 0;
+};
+RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m = 1.0);
+
+// The percentage by which `ours` is below `reference` (100 (ref - ours) / ref).
+double ImprovementPercent(double reference, double ours);
+
+// One experiment's data: every run's final result and its convergence curve.
+struct ExperimentData {
+  std::string name;
+  std::vector<bench::SeedRun> runs;
+  std::vector<AlgorithmCurves> curves;
+};
+
+// Reads EXPERIMENT/*.csv and EXPERIMENT/*.curves.csv under `data_dir`, one experiment per folder,
+// in name order. Throws std::invalid_argument naming a file that does not parse.
+std::vector<ExperimentData> ReadExperiments(const std::string& data_dir);
+
+// Generations a run needs to come within `fraction` of `reference` (best f <= (1 + fraction) *
+// reference), counting from 1; 0 when it never does.
+int GenerationsToWithin(const std::vector<double>& curve, double reference, double fraction);
+
+// Writes the report (Markdown) to `out_path` and its pictures (SVG) beside it, in `out_path`'s
+// folder under img/. `plan` names the plan ("full" or "quick"), `seeds_planned` how many seeds
+// of each algorithm the plan runs (an experiment with fewer is reported as incomplete).
+void WriteReproductionReport(const std::vector<ExperimentData>& experiments, const std::string& plan,
+                             int seeds_planned, const std::string& data_dir_shown, const std::string& out_path);
+
+}  // namespace report
