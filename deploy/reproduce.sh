@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The reproduction of the paper's claims: runs the experiment plan, one run (algorithm, seed) at a
 # time, keeping each run's result in docs/data/repro/PLAN/ as it ends, so an interrupted plan goes on
-# where it stopped and a finished run is never run again; then writes docs/results.md (or the quick
-# plan's report) and its pictures from that data alone.
+# where it stopped and a finished run is never run again (its result, convergence curve and tuned
+# gains are kept); then writes docs/results.md (or the quick plan's report) and its pictures from
+# that data alone.
 #
 #   deploy/reproduce.sh [--quick] [--from-data] [--threads N] [--bin DIR]
 #
@@ -45,7 +46,7 @@ if [ "$from_data" = 0 ]; then
       for seed in $(seq 1 "$seeds"); do
         k=$((k + 1))
         run="$data/$name/$alg-seed$(printf %02d "$seed")"
-        if [ -s "$run.csv" ] && [ -s "$run.curves.csv" ]; then continue; fi
+        if [ -s "$run.csv" ] && [ -s "$run.curves.csv" ] && [ -s "$run.params" ]; then continue; fi
         # ETA from the runs made in this invocation.
         eta=""
         if [ "$ran" -gt 0 ]; then
@@ -55,8 +56,9 @@ if [ "$from_data" = 0 ]; then
         printf '[%3d/%d] %s %s seed %d%s\n' "$k" "$total" "$name" "$alg" "$seed" "$eta" >&2
         "$bin/tunebench" --problem quad --job "$job" --algorithms "$alg" --first-seed "$seed" --seeds 1 \
             --population "$population" --generations "$generations" --threads "$threads" --quiet \
-            --per-seed "$run.csv.part" --curves "$run.curves.csv.part" > /dev/null
-        # A run counts once both its files are whole.
+            --per-seed "$run.csv.part" --curves "$run.curves.csv.part" --best-params "$run.params.part" > /dev/null
+        # A run counts once its three files are whole: its result, its curve and its tuned gains.
+        mv "$run.params.part" "$run.params"
         mv "$run.curves.csv.part" "$run.curves.csv"
         mv "$run.csv.part" "$run.csv"
         ran=$((ran + 1))

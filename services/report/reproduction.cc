@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "quadsim/scenario.h"
+#include "quadsim/tuning_space.h"
 #include "report/report.h"
 #include "stats/stats.h"
 
@@ -30,6 +32,21 @@ constexpr PaperRise kPaperRise[] = {
     {"x", 3.553e-3, 1.15, 99.69},
 };
 // Fig. 4 and section V: the iteration at which each algorithm converges.
+// Table 4: ITAE of x, y and z per algorithm.
+constexpr struct {
+  const char* algorithm;
+  double itae[3];
+} kPaperItae[] = {{"gwo", {0.0136, 270, 8.699}}, {"pso", {0.0321, 301, 8.689}}, {"dgwoa", {0.0263, 263, 8.06}}};
+// Table 3: rise time [s], settling time [s] and overshoot [%] of x, y and z per algorithm.
+constexpr struct {
+  const char* algorithm;
+  double rise[3], settling[3], overshoot[3];
+} kPaperSteps[] = {
+    {"pso", {1.988e-3, 143.25e-3, 1.921e-3}, {0.12, 2.3, 8.8}, {0.502, 44.203, 0.556}},
+    {"gwo", {3.678e-3, 10.566e-3, 86.726e-3}, {0.755, 0.755, 1.206}, {0.447, 2.66, 0.505}},
+    {"dgwoa", {3.553e-3, 47.867e-3, 48.294e-3}, {1.53, 1.21, 1.688}, {1.3068, 1.3068, 1.4368}},
+};
+
 // The fixed bar of "evaluations to target": about 1.4 times the best f of Case 1 under the paper's
 // objective at Table 6's budget (docs/optimizers.md), reached by a good run but not by a poor one.
 constexpr double kTarget = 60;
@@ -123,6 +140,18 @@ std::vector<ExperimentData> ReadExperiments(const std::string& data_dir) {
         curves += text;
       } else if (ends(".csv")) {
         for (bench::SeedRun& r : bench::ReadPerSeedCsv(Read(f), f.string())) e.runs.push_back(std::move(r));
+      } else if (ends(".params")) {
+        const size_t at = name.rfind("-seed");
+        if (at == std::string::npos) throw std::invalid_argument(f.string() + ": not named ALGORITHM-seedNN.params");
+        const std::uint64_t seed = std::stoull(name.substr(at + 5));
+        std::istringstream in(Read(f));
+        std::vector<double> v;
+        for (std::string line; std::getline(in, line);) {
+          std::istringstream ls(line.substr(0, line.find('#')));
+          for (double x; ls >> x;) v.push_back(x);
+        }
+        e.params[{name.substr(0, at), seed}] =
+            quadsim::ParseParameterVector(quadsim::TuningSpace::Preset("nlpid-gains"), v);
       }
     }
     if (!curves.empty()) e.curves = ReadCurvesCsv(curves, dir.string());
@@ -140,6 +169,18 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
   double compute_s = 0;
   size_t total_runs = 0;
 
+  // Links to the other docs, from wherever the report is written under docs/.
+  std::string docs = "";
+  {
+    const fs::path abs = fs::absolute(out).parent_path();
+    for (fs::path p = abs; !p.empty() && p != p.root_path(); p = p.parent_path()) {
+      if (p.filename() == "docs") {
+        docs = fs::relative(p, abs).string();
+        docs = docs == "." ? "" : docs + "/";
+        break;
+      }
+    }
+  }
   const RiseTimeBound bound = StepRiseBound(quadsim::PlantParams{});
 
   md << "## The headline percentages\n\n"
@@ -281,6 +322,123 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
        << svg_name.substr(0, svg_name.size() - 4) << ".png)\n\n"
        << "(SVG: [img/" << svg_name << "](img/" << svg_name << "))\n\n";
 
+    // Tables 3 and 4: every run's tuned gains flown again, on Case 1 for the ITAE per axis (Table 4)
+    // and on Case 3, the square, for the time-domain metrics of its first step on each axis (Table 3).
+    struct Flown {
+      std::array<double, 3> itae{};
+      std::array<double, 3> rise{}, settling{}, overshoot{};
+    };
+    std::map<std::string, std::map<std::uint64_t, Flown>> flown;
+    if (!e.params.empty()) {
+      const auto helical = quadsim::Prepare(quadsim::PresetScenario("helical"));
+      const auto square = quadsim::Prepare(quadsim::PresetScenario("square"));
+      for (const auto& [key, p] : e.params) {
+        Flown fl;
+        const quadsim::Metrics m = quadsim::EvaluateOne(*helical, p);
+        for (int a = 0; a < 3; ++a) fl.itae[a] = m.itae[a];
+        std::array<bool, 3> seen{};
+        fl.rise.fill(NAN);
+        fl.settling.fill(NAN);
+        fl.overshoot.fill(NAN);
+        for (const quadsim::StepSegmentMetrics& st : quadsim::EvaluateDetailed(*square, p, false).steps) {
+          if (st.axis > 2 || seen[st.axis]) continue;
+          seen[st.axis] = true;
+          fl.rise[st.axis] = st.rise_time_s >= 0 ? st.rise_time_s : NAN;
+          fl.settling[st.axis] = st.settling_time_s >= 0 ? st.settling_time_s : NAN;
+          fl.overshoot[st.axis] = st.overshoot_pct;
+        }
+        flown[key.first][key.second] = fl;
+      }
+    }
+    const char* kAxis[3] = {"x", "y", "z"};
+    std::string table4_verdict;
+    if (!flown.empty()) {
+      md << "**Table 4: ITAE per axis.** Every run's tuned gains flown again on Case 1; median [IQR] over the runs, "
+         << "and Wilcoxon's test of each algorithm against DGWOA paired by seed (Holm over the six comparisons).\n\n"
+         << "| axis | paper: DGWOA / GWO / PSO |";
+      for (const auto& a : algs) md << " " << Upper(a) << " |";
+      md << " p GWO vs DGWOA | p PSO vs DGWOA |\n|---|---|";
+      for (size_t k = 0; k < algs.size(); ++k) md << "---|";
+      md << "---|---|\n";
+      std::vector<double> ps;
+      std::vector<std::array<double, 2>> axis_p(3, {NAN, NAN});
+      std::vector<std::array<bool, 2>> axis_lower(3, {false, false});
+      for (int ax = 0; ax < 3; ++ax) {
+        for (int k = 0; k < 2; ++k) {
+          const std::string other = k == 0 ? "gwo" : "pso";
+          std::vector<double> a, b;
+          for (const auto& [seed, fl] : flown["dgwoa"]) {
+            auto it = flown[other].find(seed);
+            if (it == flown[other].end()) continue;
+            a.push_back(it->second.itae[ax]);
+            b.push_back(fl.itae[ax]);
+          }
+          if (a.size() >= 2) {
+            axis_p[ax][k] = stats::WilcoxonSignedRank(a, b).p;
+            axis_lower[ax][k] = stats::Median(b) < stats::Median(a);
+            ps.push_back(axis_p[ax][k]);
+          }
+        }
+      }
+      const std::vector<double> holm = stats::Holm(ps);
+      size_t hi = 0;
+      for (int ax = 0; ax < 3; ++ax) {
+        for (int k = 0; k < 2; ++k) {
+          if (!std::isnan(axis_p[ax][k])) axis_p[ax][k] = holm[hi++];
+        }
+      }
+      std::string reproduced, not_reproduced;
+      for (int ax = 0; ax < 3; ++ax) {
+        md << "| " << kAxis[ax] << " | ";
+        for (const char* pa : {"dgwoa", "gwo", "pso"}) {
+          for (const auto& row : kPaperItae) {
+            if (std::string(row.algorithm) == pa) md << Fmt("%.4g", row.itae[ax]) << (std::string(pa) == "pso" ? "" : " / ");
+          }
+        }
+        md << " |";
+        for (const auto& a : algs) {
+          std::vector<double> v;
+          for (const auto& [seed, fl] : flown[a]) v.push_back(fl.itae[ax]);
+          md << " " << MedianIqr(v) << " |";
+        }
+        md << " " << Fmt("%.3g", axis_p[ax][0]) << " | " << Fmt("%.3g", axis_p[ax][1]) << " |\n";
+        const bool lowest = axis_lower[ax][0] && axis_lower[ax][1] && axis_p[ax][0] < 0.05 && axis_p[ax][1] < 0.05;
+        std::string& list = lowest ? reproduced : not_reproduced;
+        list += (list.empty() ? "" : ", ") + std::string(kAxis[ax]);
+      }
+      md << "\n";
+      table4_verdict = !complete              ? "incomplete"
+                       : not_reproduced.empty() ? "reproduced on every axis"
+                       : reproduced.empty()     ? "not shown on any axis (DGWOA not significantly lowest)"
+                                                : "DGWOA significantly lowest on " + reproduced + " only";
+
+      md << "**Table 3: the first step of each axis on Case 3** (the square: z steps at 0 s, y at 10 s, x at 30 s), "
+         << "median over the runs of the 10-90 % rise time, the settling time into the 2 % band and the "
+         << "overshoot; the paper's values beside.\n\n"
+         << "| algorithm | axis | rise (paper) | settling (paper) | overshoot (paper) |\n|---|---|---|---|---|\n";
+      for (const auto& a : algs) {
+        for (int ax = 0; ax < 3; ++ax) {
+          std::vector<double> r, st, ov;
+          for (const auto& [seed, fl] : flown[a]) {
+            if (!std::isnan(fl.rise[ax])) r.push_back(fl.rise[ax]);
+            if (!std::isnan(fl.settling[ax])) st.push_back(fl.settling[ax]);
+            if (!std::isnan(fl.overshoot[ax])) ov.push_back(fl.overshoot[ax]);
+          }
+          const auto* paper = &kPaperSteps[0];
+          for (const auto& row : kPaperSteps) {
+            if (a == row.algorithm) paper = &row;
+          }
+          md << "| " << Upper(a) << " | " << kAxis[ax] << " | "
+             << (r.empty() ? "-" : Fmt("%.3g s", stats::Median(r))) << " (" << Fmt("%.3g s", paper->rise[ax]) << ") | "
+             << (st.empty() ? "-" : Fmt("%.3g s", stats::Median(st))) << " (" << Fmt("%.3g s", paper->settling[ax])
+             << ") | " << (ov.empty() ? "-" : Fmt("%.3g %%", stats::Median(ov))) << " ("
+             << Fmt("%.3g %%", paper->overshoot[ax]) << ") |\n";
+        }
+      }
+      md << "\nThese gains were tuned for Case 1's ITAE alone (the paper's objective), which does not see the "
+         << "overshoot of a step; the project's default objective does ([model.md](" << docs << "model.md)).\n\n";
+    }
+
     // The claims this experiment speaks to.
     // What a log-axis convergence figure shows is the knee (within a factor 2 of the final value);
     // the order of the algorithms there is the figure's claim.
@@ -305,20 +463,13 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
                 : other_better ? "not reproduced: another algorithm ends significantly lower"
                                : "not shown: no significant difference from DGWOA")
             << " |\n";
-  }
-
-  // Links to the other docs, from wherever the report is written under docs/.
-  std::string docs = "";
-  {
-    const fs::path abs = fs::absolute(out).parent_path();
-    for (fs::path p = abs; !p.empty() && p != p.root_path(); p = p.parent_path()) {
-      if (p.filename() == "docs") {
-        docs = fs::relative(p, abs).string();
-        docs = docs == "." ? "" : docs + "/";
-        break;
-      }
+    if (!table4_verdict.empty()) {
+      summary << "| Table 4: DGWOA has the lowest ITAE on x, y and z | x 0.0263, y 263, z 8.06 (lowest on y, z) | "
+              << "medians of every run's gains flown on Case 1, Wilcoxon-Holm against GWO and PSO (section below) | "
+              << table4_verdict << " |\n";
     }
   }
+
   const std::string wall = compute_s >= 3600 ? Fmt("%.1f hours", compute_s / 3600) : Fmt("%.0f minutes", compute_s / 60);
   std::ofstream f(out_path);
   if (!f) throw std::invalid_argument("cannot write '" + out_path + "'");
@@ -334,8 +485,10 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     << wall << " of wall time in all.\n\n"
     << "## Summary\n\n| the paper's claim | the paper | this project | verdict |\n|---|---|---|---|\n"
     << summary.str()
-    << "| Table 3 (rise, settling, overshoot, max, min per axis), Table 4 per axis, Fig. 8 (control effort), "
-       "Fig. 9 (wind and noise) | | not measured in this report yet | open |\n\n"
+    << "| Table 3's attitude rows (phi, theta, psi steps), Fig. 8 (control effort and rotor saturation), Fig. 9 "
+       "(wind pulses and noise), ablations of DGWOA, shifted and rotated benchmark functions, NLPID against "
+       "linear PID, robust against single-scenario tuning | | not in this report yet (docs/optimizers.md and "
+       "docs/model.md hold earlier measurements at smaller budgets) | open |\n\n"
     << md.str();
 }
 

@@ -4,10 +4,14 @@
 // from the model: nothing is rerun, so the report regenerates from the data alone.
 #pragma once
 
+#include <cstdint>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/experiment.h"
+#include "quadsim/evaluate.h"
 #include "quadsim/plant.h"
 #include "report/plots.h"
 
@@ -32,6 +36,8 @@ struct ExperimentData {
   std::string name;
   std::vector<bench::SeedRun> runs;
   std::vector<AlgorithmCurves> curves;
+  // Each run's tuned gains (ALGORITHM-seedNN.params, the form quadsim reads), by algorithm and seed.
+  std::map<std::pair<std::string, std::uint64_t>, quadsim::Params> params;
 };
 
 // Reads EXPERIMENT/*.csv and EXPERIMENT/*.curves.csv under `data_dir`, one experiment per folder,

@@ -122,8 +122,19 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
       EXPECT_EQ(back[i].algorithm, runs[i].algorithm);
     }
   }
+  // Every run's tuned gains beside it (here the same shipped set for each), flown again for Tables 3 and 4.
+  for (const char* name : {"dgwoa", "gwo", "pso"}) {
+    for (int seed = 1; seed <= 4; ++seed) {
+      fs::copy_file(std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-paper-itae.txt",
+                    dir / "data" / "f10" / (std::string(name) + "-seed0" + std::to_string(seed) + ".params"));
+    }
+  }
   const auto experiments = ReadExperiments((dir / "data").string());
   ASSERT_EQ(experiments.size(), 1u);
+  ASSERT_EQ(experiments[0].params.size(), 12u);
+  const quadsim::Params shipped =
+      ReadParams(std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-paper-itae.txt");
+  EXPECT_EQ(experiments[0].params.at({"gwo", 3}), shipped);
   EXPECT_EQ(experiments[0].runs.size(), 12u);
   ASSERT_EQ(experiments[0].curves.size(), 3u);
   EXPECT_EQ(experiments[0].curves[0].runs.size(), 4u);
@@ -135,6 +146,14 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   EXPECT_NE(text.str().find("## Summary"), std::string::npos);
   EXPECT_NE(text.str().find("| DGWOA | 4 |"), std::string::npos) << text.str();
   EXPECT_EQ(text.str().find("incomplete"), std::string::npos);  // every planned run is there
+  // Table 4's x column is the ITAE of those gains flown on Case 1 (every run has the same gains, so the
+  // median and both quartiles are that value).
+  const quadsim::Metrics m =
+      quadsim::EvaluateOne(*quadsim::Prepare(quadsim::PresetScenario("helical")), shipped);
+  char itae_x[64];
+  std::snprintf(itae_x, sizeof itae_x, "| %.4g [%.4g, %.4g] |", m.itae[0], m.itae[0], m.itae[0]);
+  EXPECT_NE(text.str().find(itae_x), std::string::npos) << itae_x << "\n" << text.str();
+  EXPECT_NE(text.str().find("Table 3: the first step of each axis"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "img" / "repro-quick-f10-convergence.svg"));
   // Asked for more seeds than the data holds, the report says so instead of a verdict.
   WriteReproductionReport(experiments, "quick", 30, "data", out);
