@@ -964,8 +964,10 @@ void Coordinator::Dispatch() {
       if (free_threads == 0) continue;
       // Request size: spread the generation over the free threads, but keep each request near
       // kRequestSeconds of work once the cost is known, so that fast workers take more of a
-      // generation than slow ones; always a multiple of eight, which fills
-      // the simulation's lockstep chunks (eight lanes with AVX-512, four with AVX2).
+      // generation than slow ones; a multiple of eight, which fills the simulation's lockstep
+      // chunks (eight lanes with AVX-512, four with AVX2), unless rounding up would leave free
+      // threads without a request (256 candidates rounded to 32 requests of 8 kept half of 64
+      // workers idle: 41 % efficiency instead of the 50 % a generation of two rounds allows).
       constexpr double kRequestSeconds = 0.02;
       const size_t spread = static_cast<size_t>(free_threads);
       size_t size = (pending + spread - 1) / spread;
@@ -974,7 +976,8 @@ void Coordinator::Dispatch() {
       } else if (j.opt->generation() == 0) {
         size = std::min<size_t>(size, 4);  // measure the cost on small requests first
       }
-      size = (size + 7) / 8 * 8;
+      const size_t rounded = (size + 7) / 8 * 8;
+      if ((pending + rounded - 1) / rounded >= spread) size = rounded;
       if (j.job->batch_size > 0) size = static_cast<size_t>(j.job->batch_size);
       size = std::min(size, pending);
       // Queueing a second request behind a running one only pays when requests are short (it
