@@ -295,6 +295,16 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
     job.batch_size = static_cast<int>(pb.batch_size());
   }
 
+  if (pb.has_bench_sleep_ms()) {
+    const double ms = pb.bench_sleep_ms();
+    if (!(ms >= 0 && ms <= tuning::kMaxBenchSleepMs)) {
+      std::ostringstream lim;
+      lim << tuning::kMaxBenchSleepMs;
+      Fail("bench_sleep_ms", "must lie in [0, " + lim.str() + "] (milliseconds per candidate; benchmark only)", ms);
+    }
+    job.bench_sleep_ms = ms;
+  }
+
   // What the job costs: checked after validation, so that the numbers are the resolved ones.
   if (static_cast<uint32_t>(job.optimizer.population) > limits.max_population) {
     Fail("optimizer.population", "is above the limit of " + std::to_string(limits.max_population),

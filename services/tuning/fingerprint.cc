@@ -150,6 +150,13 @@ std::string JobFingerprint(const TuningJob& job) {
     for (double v : bound) h.D(v);
     for (double v : sp.Expand(bound)) h.D(v);
   }
+  // The benchmark kind scores by another function. Hashed only when set, so that every other
+  // job keeps the fingerprint it had before the kind existed (workers of earlier builds still
+  // agree on them, and disagree on a benchmark job, which they would simulate).
+  if (job.bench_sleep_ms) {
+    h.S("bench-sleep");
+    h.D(*job.bench_sleep_ms);
+  }
   return h.Hex();
 }
 

@@ -1,10 +1,13 @@
 #include "tuning/tuning_problem.h"
 
 #include <algorithm>
+#include <chrono>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
+#include "common/check.h"
 #include "stability/stability.h"
 
 namespace tuning {
@@ -153,7 +156,36 @@ TuningProblem::TuningProblem(TuningJob job) : job_(std::move(job)) {
 
 optim::Evaluation TuningProblem::Evaluate(const optim::Vector& x) const { return EvaluateBatch({x}).front(); }
 
+optim::Evaluation BenchSphere(const optim::Vector& x, const optim::Vector& lower, const optim::Vector& upper) {
+  TUNER_CHECK(x.size() == lower.size() && x.size() == upper.size(), "a candidate has one value per free parameter");
+  double f = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double z = 2.0 * (x[i] - 0.5 * (lower[i] + upper[i])) / (upper[i] - lower[i]);
+    f += z * z;
+  }
+  optim::Evaluation e;
+  e.f = f;
+  e.violation = 0;
+  e.status = optim::EvalStatus::kOk;
+  return e;
+}
+
 std::vector<optim::Evaluation> TuningProblem::EvaluateBatch(const std::vector<optim::Vector>& xs) const {
+  if (job_.bench_sleep_ms) {
+    // Candidate i is done at t0 + (i + 1) x the cost: a deadline per candidate rather than one
+    // sleep per candidate, so that the scheduler's lateness does not add up along a request.
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::chrono::duration<double, std::milli> cost(*job_.bench_sleep_ms);
+    const optim::Vector lo = job_.space.FreeLower(), hi = job_.space.FreeUpper();
+    std::vector<optim::Evaluation> out;
+    out.reserve(xs.size());
+    for (size_t i = 0; i < xs.size(); ++i) {
+      out.push_back(BenchSphere(xs[i], lo, hi));
+      std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                             cost * static_cast<double>(i + 1)));
+    }
+    return out;
+  }
   std::vector<quadsim::Params> params;
   params.reserve(xs.size());
   for (const auto& x : xs) params.push_back(job_.space.Expand(x));

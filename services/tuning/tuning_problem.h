@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,7 +66,21 @@ struct TuningJob {
   optim::OptimizerOptions optimizer;
   optim::Termination termination;
   int batch_size = 0;  // candidates per worker request; 0 = chosen from the worker's capacity
+  // Benchmark only (scaling benchmarks of the service): when set, EvaluateBatch simulates nothing.
+  // It waits this many milliseconds per candidate, one candidate after the other as a simulation
+  // would take them, and scores each by BenchSphere. Scenarios, objective and certificate do not
+  // score then.
+  std::optional<double> bench_sleep_ms;
 };
+
+// Upper bound of TuningJob::bench_sleep_ms: a request of a few candidates stays well inside the
+// coordinator's request timeout.
+constexpr double kMaxBenchSleepMs = 1000;
+
+// The benchmark kind's score: the sphere function of the free vector scaled to the box,
+// f = sum_i (2 (x_i - m_i) / (u_i - l_i))^2 with m the box's centre (0 at the centre, 1 per
+// dimension at a face), always feasible. Deterministic: a fixed order of summation.
+optim::Evaluation BenchSphere(const optim::Vector& x, const optim::Vector& lower, const optim::Vector& upper);
 
 // f and violation of one candidate from its per-scenario metrics (spec §9): infeasible when a
 // simulation diverged (violation: the lost fraction of the horizon), when the certificate is

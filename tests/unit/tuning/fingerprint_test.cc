@@ -49,6 +49,28 @@ TEST(Fingerprint, JobFingerprintFollowsWhatScoresNotHowItIsSearched) {
   j = Resolve(kJob);
   j.aggregate = tuning::Aggregate::kMax;
   EXPECT_NE(base, tuning::JobFingerprint(j));
+  // The benchmark kind scores by another function, and its cost is part of the job.
+  j = Resolve(kJob);
+  j.bench_sleep_ms = 10;
+  const std::string bench = tuning::JobFingerprint(j);
+  EXPECT_NE(base, bench);
+  j.bench_sleep_ms = 0;
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  EXPECT_NE(bench, tuning::JobFingerprint(j));
+}
+
+// Golden, like the build's: a job's fingerprint is what a worker must agree on with the
+// coordinator, so it changes only on purpose. This value was computed by the build before the
+// benchmark kind (bench_sleep_ms) existed: the kind is hashed only when set, and every other job
+// keeps its fingerprint (workers of that build still serve them).
+TEST(Fingerprint, JobFingerprintIsStableForJobsWithoutTheBenchmarkKind) {
+  tuning::TuningJob job;
+  job.name = "golden";
+  quadsim::Scenario s = quadsim::PresetScenario("helical");
+  s.t_final_s = 5;
+  job.scenarios = {s};
+  job.scenario_weights = {1.0};
+  EXPECT_EQ(tuning::JobFingerprint(job), "23283daab4a5e964");
 }
 
 }  // namespace

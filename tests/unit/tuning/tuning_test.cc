@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 
@@ -119,6 +120,64 @@ TEST(Objective, BadValuesNameTheField) {
   EXPECT_NE(ErrorOf([] { Job("aggregate: \"worst-k\" worst_k: 3"); }).find("worst_k must lie in [1, number of scenarios = 1]"),
             std::string::npos);
   EXPECT_NE(ErrorOf([] { Job("holdout { trajectory { preset: \"helix\" } }"); }).find("holdout[0]"), std::string::npos);
+}
+
+// The benchmark kind (bench_sleep_ms): refused out of range with the field and the value named.
+TEST(BenchSleep, OutOfRangeValuesNameTheField) {
+  using testutil::ErrorOf;
+  EXPECT_EQ(ErrorOf([] { Job("bench_sleep_ms: -1"); }),
+            "bench_sleep_ms must lie in [0, 1000] (milliseconds per candidate; benchmark only), got -1");
+  EXPECT_EQ(ErrorOf([] { Job("bench_sleep_ms: 1000.5"); }),
+            "bench_sleep_ms must lie in [0, 1000] (milliseconds per candidate; benchmark only), got 1000.5");
+  EXPECT_NE(ErrorOf([] { Job("bench_sleep_ms: nan"); }).find("bench_sleep_ms must lie in [0, 1000]"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { Job("bench_sleep_ms: inf"); }).find("got inf"), std::string::npos);
+  EXPECT_EQ(ErrorOf([] { Job("bench_sleep_ms: 0"); }), "");
+  EXPECT_EQ(ErrorOf([] { Job("bench_sleep_ms: 1000"); }), "");
+  EXPECT_FALSE(Job("").bench_sleep_ms.has_value());
+  EXPECT_EQ(*Job("bench_sleep_ms: 2.5").bench_sleep_ms, 2.5);
+}
+
+// It scores by the scaled sphere, not by simulation: 0 at the box centre, 1 per dimension at a
+// face, the same bits whether candidates come one at a time or in a batch.
+TEST(BenchSleep, ScoresTheScaledSphereDeterministically) {
+  const TuningProblem problem(Job("bench_sleep_ms: 0"));
+  const optim::Vector lo = problem.Lower(), hi = problem.Upper();
+  const size_t dim = lo.size();
+  optim::Vector centre(dim), face = lo, mixed(dim);
+  double expected = 0;
+  for (size_t i = 0; i < dim; ++i) {
+    centre[i] = 0.5 * (lo[i] + hi[i]);
+    mixed[i] = lo[i] + (0.1 + 0.8 * static_cast<double>(i) / static_cast<double>(dim)) * (hi[i] - lo[i]);
+    const double z = 2.0 * (mixed[i] - centre[i]) / (hi[i] - lo[i]);
+    expected += z * z;
+  }
+  const std::vector<optim::Evaluation> batch = problem.EvaluateBatch({centre, face, mixed});
+  ASSERT_EQ(batch.size(), 3u);
+  EXPECT_EQ(batch[0].f, 0.0);
+  EXPECT_DOUBLE_EQ(batch[1].f, static_cast<double>(dim));
+  EXPECT_DOUBLE_EQ(batch[2].f, expected);
+  for (const optim::Evaluation& e : batch) {
+    EXPECT_EQ(e.status, optim::EvalStatus::kOk);
+    EXPECT_EQ(e.violation, 0.0);
+  }
+  EXPECT_EQ(problem.Evaluate(mixed).f, batch[2].f);
+  EXPECT_EQ(BenchSphere(mixed, lo, hi).f, batch[2].f);
+  // Not the simulation's score: the same candidate simulated scores otherwise.
+  const TuningProblem simulated(Job(""));
+  EXPECT_NE(simulated.Evaluate(mixed).f, batch[2].f);
+}
+
+// Each candidate costs at least the set time, one after the other (a lower bound only: the
+// scheduler may wake the thread late, never early).
+TEST(BenchSleep, EachCandidateTakesAtLeastTheSetTime) {
+  const TuningProblem problem(Job("bench_sleep_ms: 10"));
+  const std::vector<optim::Vector> xs(4, problem.Lower());
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<optim::Evaluation> out = problem.EvaluateBatch(xs);
+  const double elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(out.size(), 4u);
+  EXPECT_GE(elapsed_ms, 40.0);
 }
 
 }  // namespace
