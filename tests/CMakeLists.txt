@@ -144,3 +144,18 @@ endif()
 
 set(TUNER_TEST_LIBS quadsim nlpid_cascade_c)
 tuner_unit_test(controller_c_test unit/controller_c/controller_c_test.cc)
+
+if(TUNER_BUILD_SERVICE AND TUNER_BUILD_BENCHMARKS)
+  # Efficiency and bytes per evaluation with 1-64 workers (tests/bench/scaling_bench.sh runs it
+  # across network namespaces). The ctest entry is its small loopback form: 1 and 2 workers,
+  # 1-ms benchmark evaluations, and the same bits from both.
+  add_executable(scaling_bench bench/scaling_bench.cc)
+  target_link_libraries(scaling_bench PRIVATE service cli)
+  target_compile_definitions(scaling_bench PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TUNER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(scaling_bench coordinator worker)
+  add_test(NAME Scaling.LoopbackOneAndTwoWorkersAgree
+           COMMAND scaling_bench --bin ${CMAKE_BINARY_DIR}/bin --loopback --workers 1,2 --populations 32
+                   --generations 3 --sleep-ms 1 --even-split)
+  set_tests_properties(Scaling.LoopbackOneAndTwoWorkersAgree PROPERTIES TIMEOUT 120 LABELS integration)
+endif()
