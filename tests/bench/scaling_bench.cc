@@ -17,7 +17,11 @@
 //
 // Usage: scaling_bench --bin DIR [--profile FILE --hub NS --remote NS,NS,...] [--loopback]
 //          [--workers 1,2,4] [--populations 256] [--generations 6] [--sleep-ms 10]
-//          [--even-split] [--domain D] [--idle-s 4] [--csv FILE] [--logs DIR]
+//          [--even-split] [--batch-sizes K,...] [--domain D] [--idle-s 4] [--csv FILE] [--label TEXT]
+//          [--logs DIR]
+// Each population runs with the coordinator's own request sizing, then with --even-split's
+// batch_size = ceil(population / N), then with each of --batch-sizes. --csv appends the rows to
+// FILE (with a header when it is new), each starting with --label.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -40,8 +44,10 @@ using Clock = std::chrono::steady_clock;
 
 struct Options {
   std::string bin, profile, hub, logs, csv;
+  std::string label = "loopback";  // first column of the CSV: which set-up measured the row
   std::vector<std::string> remote;
   bool loopback = false, even_split = false;
+  std::vector<int> batch_sizes;  // further request sizings to run (the job's batch_size)
   std::vector<int> workers = {1, 2, 4, 8, 16, 32, 64};
   std::vector<int> populations = {256};
   int generations = 6;
@@ -171,6 +177,7 @@ std::string JobText(const Options& o, int population, int batch_size) {
 }
 
 struct Row {
+  std::string label;
   int workers = 0, local = 0, remote = 0, population = 0, batch_size = 0, generations = 0;
   double sleep_ms = 0, gen_ms_mean = 0, gen_ms_median = 0, gen_ms_max = 0, ideal_ms = 0, efficiency = 0;
   int active_workers = 0;
@@ -188,7 +195,7 @@ std::string Hex(double v) {
 }
 
 void PrintCsvHeader(std::ostream& out) {
-  out << "workers,local_workers,remote_workers,population,batch_size,generations,sleep_ms,gen_ms_mean,"
+  out << "setup,workers,local_workers,remote_workers,population,batch_size,generations,sleep_ms,gen_ms_mean,"
          "gen_ms_median,gen_ms_max,ideal_gen_ms,efficiency,active_workers,evaluations,remote_evaluations,"
          "bytes_job,bytes_background,bytes_per_eval,link_bytes_per_remote_eval,idle_bytes_per_s,"
          "discovery_bytes,best_f\n";
@@ -197,8 +204,8 @@ void PrintCsvHeader(std::ostream& out) {
 void PrintCsvRow(std::ostream& out, const Row& r) {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "%d,%d,%d,%d,%s,%d,%g,%.2f,%.2f,%.2f,%.1f,%.4f,%d,%llu,%llu,%.0f,%.0f,%.1f,%.1f,%.0f,%.0f,%.17g\n",
-                r.workers, r.local, r.remote, r.population,
+                "%s,%d,%d,%d,%d,%s,%d,%g,%.2f,%.2f,%.2f,%.1f,%.4f,%d,%llu,%llu,%.0f,%.0f,%.1f,%.1f,%.0f,%.0f,%.17g\n",
+                r.label.c_str(), r.workers, r.local, r.remote, r.population,
                 r.batch_size > 0 ? std::to_string(r.batch_size).c_str() : "auto", r.generations, r.sleep_ms,
                 r.gen_ms_mean, r.gen_ms_median, r.gen_ms_max, r.ideal_ms, r.efficiency, r.active_workers,
                 static_cast<unsigned long long>(r.evaluations), static_cast<unsigned long long>(r.remote_evaluations),
@@ -259,6 +266,7 @@ std::vector<Row> RunWorkers(const Options& o, const Net& net, int n, const std::
     std::vector<int> sizings = {0};
     // Requests of an even share of the generation: ceil(population / N) candidates each.
     if (o.even_split) sizings.push_back((population + n - 1) / n);
+    sizings.insert(sizings.end(), o.batch_sizes.begin(), o.batch_sizes.end());
     for (int batch_size : sizings) {
       const auto evaluated_before = client.Workers();
       const Counters a = net.counting() ? net.Read() : Counters{};
@@ -287,6 +295,7 @@ std::vector<Row> RunWorkers(const Options& o, const Net& net, int n, const std::
           },
           5s);
       Row row;
+      row.label = o.label;
       row.workers = n;
       row.remote = remote;
       row.local = n - remote;
@@ -362,6 +371,8 @@ int main(int argc, char** argv) {
         o.loopback = true;
       } else if (a == "--even-split") {
         o.even_split = true;
+      } else if (a == "--batch-sizes") {
+        o.batch_sizes = IntList(next());
       } else if (a == "--workers") {
         o.workers = IntList(next());
       } else if (a == "--populations") {
@@ -374,6 +385,8 @@ int main(int argc, char** argv) {
         o.idle_s = std::stod(next());
       } else if (a == "--domain") {
         o.domain = std::stoi(next());
+      } else if (a == "--label") {
+        o.label = next();
       } else if (a == "--csv") {
         o.csv = next();
       } else if (a == "--logs") {
@@ -407,8 +420,10 @@ int main(int argc, char** argv) {
       }
     }
     if (!o.csv.empty()) {
-      std::ofstream out(o.csv);
-      PrintCsvHeader(out);
+      // Rows are appended to an existing file, so that several set-ups make one table.
+      const bool fresh = !std::filesystem::exists(o.csv) || std::filesystem::file_size(o.csv) == 0;
+      std::ofstream out(o.csv, std::ios::app);
+      if (fresh) PrintCsvHeader(out);
       for (const Row& r : rows) PrintCsvRow(out, r);
     }
     // Same job, same seed: the same bits whatever the number of workers and the request sizing.

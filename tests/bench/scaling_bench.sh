@@ -66,5 +66,5 @@ XML
 esac
 
 run hub "$BIN/scaling_bench" --bin "$BIN" --profile "$WORK/profile.xml" --domain "${SCALING_DOMAIN:-230}" \
-  --hub "$TAG-hub" --remote "$TAG-r1,$TAG-r2,$TAG-r3,$TAG-r4" --logs "$WORK/logs" \
+  --label "${SCALING_DISCOVERY:-multicast}-lease-${SCALING_LEASE:-2s}" --hub "$TAG-hub" --remote "$TAG-r1,$TAG-r2,$TAG-r3,$TAG-r4" --logs "$WORK/logs" \
   --workers 1,2,4,8,16,32,64 --populations 64,256,1024 --generations 6 --sleep-ms 10 --even-split "$@"
