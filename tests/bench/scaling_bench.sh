@@ -65,6 +65,10 @@ XML
   *) echo "SCALING_DISCOVERY must be multicast or unicast" >&2; exit 2 ;;
 esac
 
+# In the background with `wait`, so that a signal to this script is handled at once (bash runs
+# traps only between foreground commands) and the EXIT trap ends everything in the namespaces.
 run hub "$BIN/scaling_bench" --bin "$BIN" --profile "$WORK/profile.xml" --domain "${SCALING_DOMAIN:-230}" \
   --label "${SCALING_DISCOVERY:-multicast}-lease-${SCALING_LEASE:-2s}" --hub "$TAG-hub" --remote "$TAG-r1,$TAG-r2,$TAG-r3,$TAG-r4" --logs "$WORK/logs" \
-  --workers 1,2,4,8,16,32,64 --populations 64,256,1024 --generations 6 --sleep-ms 10 --even-split "$@"
+  --workers 1,2,4,8,16,32,64 --populations 64,256,1024 --generations 6 --sleep-ms 10 --even-split "$@" &
+bench=$!
+wait "$bench"
