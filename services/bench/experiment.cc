@@ -73,7 +73,8 @@ std::vector<SeedRun> RunSeeds(const optim::Problem& problem, const std::string& 
   return out;
 }
 
-std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference) {
+std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference,
+                             bool across_algorithms) {
   // Groups and variants in order of first appearance.
   std::vector<std::pair<std::string, std::string>> groups;
   std::map<std::pair<std::string, std::string>, std::vector<std::string>> variants;
@@ -83,11 +84,11 @@ std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above
       throw std::invalid_argument("run " + r.problem + "/" + r.variant + " seed " + std::to_string(r.seed) +
                                   " has no result to compare");
     }
-    const auto g = std::make_pair(r.problem, r.algorithm);
+    const auto g = std::make_pair(r.problem, across_algorithms ? std::string() : r.algorithm);
     if (!variants.count(g)) groups.push_back(g);
     auto& vs = variants[g];
     if (std::find(vs.begin(), vs.end(), r.variant) == vs.end()) vs.push_back(r.variant);
-    by[{r.problem, r.algorithm, r.variant}].push_back(&r);
+    by[{g.first, g.second, r.variant}].push_back(&r);
   }
   std::vector<Summary> out;
   for (const auto& g : groups) {
@@ -102,7 +103,7 @@ std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above
       const auto& rs = by[{g.first, g.second, v}];
       Summary s;
       s.problem = g.first;
-      s.algorithm = g.second;
+      s.algorithm = rs.front()->algorithm;
       s.variant = v;
       s.reference_name = ref;
       s.reference = v == ref;
@@ -165,6 +166,57 @@ std::string PerSeedCsv(const std::vector<SeedRun>& runs) {
        << Num(r.final_box_fraction, "%.6g") << '\n';
   }
   return os.str();
+}
+
+std::vector<SeedRun> ReadPerSeedCsv(const std::string& text, const std::string& origin) {
+  std::istringstream in(text);
+  std::string line;
+  std::vector<SeedRun> out;
+  std::map<std::string, size_t> col;
+  int line_no = 0;
+  for (; std::getline(in, line); ++line_no) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+    if (!cells.empty() && cells[0] == "problem") {  // a header (each concatenated file has one)
+      col.clear();
+      for (size_t i = 0; i < cells.size(); ++i) col[cells[i]] = i;
+      for (const char* need : {"problem", "algorithm", "variant", "seed", "f", "feasible", "evaluations",
+                               "generations", "wall_s", "evaluations_to_target"}) {
+        if (!col.count(need)) throw std::invalid_argument(origin + ":" + std::to_string(line_no + 1) + ": no column " + need);
+      }
+      continue;
+    }
+    const std::string where = origin + ":" + std::to_string(line_no + 1);
+    if (col.empty()) throw std::invalid_argument(where + ": a row before the header");
+    auto cell = [&](const char* name) -> const std::string& {
+      const size_t i = col.at(name);
+      if (i >= cells.size()) throw std::invalid_argument(where + ": no value for " + name);
+      return cells[i];
+    };
+    SeedRun r;
+    try {
+      r.problem = cell("problem");
+      r.algorithm = cell("algorithm");
+      r.variant = cell("variant");
+      r.seed = std::stoull(cell("seed"));
+      r.f = std::stod(cell("f"));
+      r.has_best = std::isfinite(r.f);
+      r.feasible = cell("feasible") == "1";
+      r.evaluations = std::stoull(cell("evaluations"));
+      r.generations = std::stoi(cell("generations"));
+      r.wall_s = std::stod(cell("wall_s"));
+      r.evaluations_to_target = std::stoull(cell("evaluations_to_target"));
+    } catch (const std::invalid_argument& e) {
+      if (std::string(e.what()).rfind(origin, 0) == 0) throw;
+      throw std::invalid_argument(where + ": a value does not parse");
+    } catch (const std::out_of_range&) {
+      throw std::invalid_argument(where + ": a value is out of range");
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 std::string SummaryCsv(const std::vector<Summary>& rows) {
