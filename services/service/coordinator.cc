@@ -968,7 +968,7 @@ void Coordinator::Dispatch() {
       // chunks (eight lanes with AVX-512, four with AVX2), unless rounding up would leave free
       // threads without a request (256 candidates rounded to 32 requests of 8 kept half of 64
       // workers idle: 41 % efficiency instead of the 50 % a generation of two rounds allows).
-      constexpr double kRequestSeconds = 0.02;
+      constexpr double kRequestSeconds = 0.05;
       const size_t spread = static_cast<size_t>(free_threads);
       size_t size = (pending + spread - 1) / spread;
       if (j.cost_per_candidate_s > 0) {
