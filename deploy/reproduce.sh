@@ -42,8 +42,9 @@ if [ "$from_data" = 0 ]; then
   for e in "${experiments[@]}"; do
     read -r name job <<<"$e"
     mkdir -p "$data/$name"
-    for alg in "${algorithms[@]}"; do
-      for seed in $(seq 1 "$seeds"); do
+    # Seed by seed, every algorithm of a seed in turn: an unfinished plan holds paired runs.
+    for seed in $(seq 1 "$seeds"); do
+      for alg in "${algorithms[@]}"; do
         k=$((k + 1))
         run="$data/$name/$alg-seed$(printf %02d "$seed")"
         if [ -s "$run.csv" ] && [ -s "$run.curves.csv" ] && [ -s "$run.params" ]; then continue; fi
