@@ -47,6 +47,12 @@ constexpr struct {
     {"dgwoa", {3.553e-3, 47.867e-3, 48.294e-3}, {1.53, 1.21, 1.688}, {1.3068, 1.3068, 1.4368}},
 };
 
+// Section V: mean and standard deviation of the objective and the computation time per algorithm.
+constexpr struct {
+  const char* algorithm;
+  double mean, std, seconds;
+} kPaperObjective[] = {{"dgwoa", 2.7379, 0.0796, 0.1456}, {"gwo", 3.8135, 0.081, 0.1726}, {"pso", 4.6513, 0.0733, 1.6483}};
+
 // The fixed bar of "evaluations to target": about 1.4 times the best f of Case 1 under the paper's
 // objective at Table 6's budget (docs/optimizers.md), reached by a good run but not by a poor one.
 constexpr double kTarget = 60;
@@ -272,6 +278,41 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
       if (s.median < dg->median && significant) other_better = true;
     }
     md << "\n";
+
+    // Section V's mean, standard deviation and computation time, beside ours.
+    {
+      md << "**Mean, standard deviation and time** (section V gives them per algorithm, for an objective and a "
+         << "budget it does not state):\n\n| algorithm | paper: mean / std / time | here: mean / std of the final f | "
+            "here: median wall time per run | here: per evaluation |\n|---|---|---|---|---|\n";
+      std::string order_paper, order_here;
+      for (const bench::Summary& s : cmp) {
+        std::vector<double> walls;
+        for (const auto* r : by_alg[s.algorithm]) walls.push_back(r->wall_s);
+        const double evals = static_cast<double>(by_alg[s.algorithm].front()->evaluations);
+        for (const auto& row : kPaperObjective) {
+          if (s.algorithm != row.algorithm) continue;
+          md << "| " << Upper(s.algorithm) << " | " << Fmt("%.4g", row.mean) << " / " << Fmt("%.3g", row.std) << " / "
+             << Fmt("%.4g s", row.seconds) << " | " << Fmt("%.4g", s.mean) << " / " << Fmt("%.3g", s.std) << " | "
+             << Fmt("%.1f s", stats::Median(walls)) << " | " << Fmt("%.2f ms", 1e3 * stats::Median(walls) / evals)
+             << " |\n";
+        }
+      }
+      const double evals = static_cast<double>(e.runs.front().evaluations);
+      md << "\nAt Table 6's budget a run is " << Fmt("%.0f", evals) << " evaluations, each a closed-loop flight of "
+         << "100 s; the paper's 0.1456 s for DGWOA would be " << Fmt("%.1f us", 1e6 * 0.1456 / evals)
+         << " per flight: " << Fmt("%.2f ns", 1e9 * 0.1456 / evals / 1e5) << " per step of the 10^5 RK4 steps of a "
+         << "100-s flight at 1 ms, less than one clock cycle of any processor. Its times, and "
+         << "its means (2.7-4.7, far below the ITAE sums of Table 4), belong to a run this page cannot identify.\n\n";
+      std::vector<double> walls_all;
+      summary << "| Section V: mean / std of the objective 2.74 / 0.080 (DGWOA), 3.81 / 0.081 (GWO), 4.65 / 0.073 (PSO); "
+              << "time 0.146 s (DGWOA), 0.173 s (GWO), 1.65 s (PSO) | DGWOA lowest mean, and fastest | mean / std ";
+      for (const bench::Summary& s : cmp) {
+        summary << Upper(s.algorithm) << " " << Fmt("%.4g", s.mean) << " / " << Fmt("%.3g", s.std) << ", ";
+      }
+      summary << "at " << Fmt("%.0f", evals) << " evaluations per run; a run takes the same time with every algorithm "
+              << "(the flights dominate) | " << (complete ? "the times cannot be for this budget; see the section" : "incomplete")
+              << " |\n";
+    }
 
     // Convergence: three definitions, since the paper gives none.
     md << "**Convergence** (Fig. 4: the paper has DGWOA converge at iteration 7, GWO at 15 and PSO at 30, and "
