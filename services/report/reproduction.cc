@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -56,6 +57,8 @@ constexpr struct {
 // The fixed bar of "evaluations to target": about 1.4 times the best f of Case 1 under the paper's
 // objective at Table 6's budget (docs/optimizers.md), reached by a good run but not by a poor one.
 constexpr double kTarget = 60;
+// Fig. 9's recovery: back within 1 cm of the undisturbed flight.
+constexpr double kWindBand = 0.01;
 
 constexpr struct {
   const char* algorithm;
@@ -368,15 +371,42 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     struct Flown {
       std::array<double, 3> itae{};
       std::array<double, 3> rise{}, settling{}, overshoot{};
+      double energy = 0, saturation = 0;
+      // Fig. 9: the paper's wind pulses (x at 30 s, y at 80 s): the largest deviation from the same
+      // flight without wind, and the time from the pulse's start until it stays within kWindBand.
+      std::array<double, 2> wind_peak{}, wind_recovery{};
     };
     std::map<std::string, std::map<std::uint64_t, Flown>> flown;
     if (!e.params.empty()) {
       const auto helical = quadsim::Prepare(quadsim::PresetScenario("helical"));
       const auto square = quadsim::Prepare(quadsim::PresetScenario("square"));
+      quadsim::Scenario windy_sc = quadsim::PresetScenario("helical");
+      windy_sc.wind = quadsim::PaperWindPulses();
+      const auto windy = quadsim::Prepare(windy_sc);
       for (const auto& [key, p] : e.params) {
         Flown fl;
-        const quadsim::Metrics m = quadsim::EvaluateOne(*helical, p);
+        const quadsim::DetailedResult calm = quadsim::EvaluateDetailed(*helical, p, true);
+        const quadsim::Metrics& m = calm.metrics;
         for (int a = 0; a < 3; ++a) fl.itae[a] = m.itae[a];
+        fl.energy = m.energy;
+        fl.saturation = m.saturation_fraction;
+        const quadsim::DetailedResult gust = quadsim::EvaluateDetailed(*windy, p, true);
+        for (int k = 0; k < 2; ++k) {
+          const quadsim::WindPulse& w = windy_sc.wind[k];
+          const int axis = w.force_W[0] != 0 ? 0 : 1;
+          const double t_end = k + 1 < static_cast<int>(windy_sc.wind.size()) ? windy_sc.wind[k + 1].start_s : 1e300;
+          double peak = 0, last_out = w.start_s;
+          const size_t n = std::min(calm.trace.size(), gust.trace.size());
+          for (size_t i = 0; i < n; ++i) {
+            const double t = calm.trace[i].t;
+            if (t < w.start_s || t >= t_end) continue;
+            const double dev = std::abs(gust.trace[i].state[axis] - calm.trace[i].state[axis]);
+            peak = std::max(peak, dev);
+            if (dev > kWindBand) last_out = t;
+          }
+          fl.wind_peak[k] = gust.metrics.status == quadsim::SimStatus::kOk ? peak : NAN;
+          fl.wind_recovery[k] = gust.metrics.status == quadsim::SimStatus::kOk ? last_out - w.start_s : NAN;
+        }
         std::array<bool, 3> seen{};
         fl.rise.fill(NAN);
         fl.settling.fill(NAN);
@@ -480,6 +510,89 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
          << "overshoot of a step; the project's default objective does ([model.md](" << docs << "model.md)).\n\n";
     }
 
+    // Fig. 8 and Fig. 9 from the same flights: medians per algorithm, and Wilcoxon against DGWOA
+    // paired by seed (Holm over the comparisons of each table).
+    std::string fig8_verdict, fig9_verdict;
+    if (!flown.empty()) {
+      struct Column {
+        std::string name;
+        std::function<double(const Flown&)> get;
+        const char* fmt;
+      };
+      auto table = [&](const std::vector<Column>& cols, std::vector<std::pair<bool, double>>* dg_vs) {
+        md << "| algorithm |";
+        for (const auto& c : cols) md << " " << c.name << " |";
+        md << "\n|---|";
+        for (size_t k = 0; k < cols.size(); ++k) md << "---|";
+        md << "\n";
+        std::vector<double> ps;
+        std::vector<bool> lower;
+        for (const auto& c : cols) {
+          for (const char* other : {"gwo", "pso"}) {
+            std::vector<double> a, b;
+            for (const auto& [seed, fl] : flown["dgwoa"]) {
+              auto it = flown[other].find(seed);
+              if (it == flown[other].end() || std::isnan(c.get(fl)) || std::isnan(c.get(it->second))) continue;
+              a.push_back(c.get(it->second));
+              b.push_back(c.get(fl));
+            }
+            ps.push_back(a.size() >= 2 ? stats::WilcoxonSignedRank(a, b).p : 1.0);
+            lower.push_back(a.size() >= 2 && stats::Median(b) < stats::Median(a));
+          }
+        }
+        const std::vector<double> holm = stats::Holm(ps);
+        for (size_t k = 0; k < holm.size(); ++k) dg_vs->push_back({lower[k], holm[k]});
+        for (const auto& a : algs) {
+          md << "| " << Upper(a) << " |";
+          for (size_t c = 0; c < cols.size(); ++c) {
+            std::vector<double> v;
+            for (const auto& [seed, fl] : flown[a]) {
+              if (!std::isnan(cols[c].get(fl))) v.push_back(cols[c].get(fl));
+            }
+            md << " " << MedianIqr(v, cols[c].fmt);
+            if (a != "dgwoa") {
+              const size_t k = 2 * c + (a == "gwo" ? 0 : 1);
+              if (k < holm.size()) md << " (p " << Fmt("%.2g", holm[k]) << ")";
+            }
+            md << " |";
+          }
+          md << "\n";
+        }
+        md << "\n";
+      };
+      auto verdict = [&](const std::vector<std::pair<bool, double>>& v) {
+        bool all = true, none = true;
+        for (const auto& [lower, p] : v) {
+          const bool ok = lower && p < 0.05;
+          all = all && ok;
+          none = none && !ok;
+        }
+        return !complete ? std::string("incomplete")
+               : all     ? std::string("reproduced (DGWOA significantly lowest in every column)")
+               : none    ? std::string("not shown (DGWOA not significantly lowest in any column)")
+                         : std::string("in part (DGWOA significantly lowest in some columns only)");
+      };
+      md << "**Fig. 8: control effort** on Case 1: the energy E of eq. 30 and the fraction of steps with a "
+         << "clamped rotor; median [IQR], p of Wilcoxon against DGWOA (Holm).\n\n";
+      std::vector<std::pair<bool, double>> v8;
+      table({{"energy E", [](const Flown& f) { return f.energy; }, "%.4g"},
+             {"rotor saturation", [](const Flown& f) { return f.saturation; }, "%.3g"}},
+            &v8);
+      fig8_verdict = verdict(v8);
+      md << "**Fig. 9: the paper's wind pulses** (1 N along x at 30 s for 1 s, along y at 80 s) on Case 1: the "
+         << "largest deviation from the same flight without wind, and the time from the pulse until the "
+         << "deviation stays within " << Fmt("%.0f cm", kWindBand * 100) << " (a recovery as long as the rest of "
+         << "the window, 50 s for x and 20 s for y, means it was still outside the band when the next pulse came or "
+         << "the flight ended).\n\n";
+      std::vector<std::pair<bool, double>> v9;
+      table({{"x peak [m]", [](const Flown& f) { return f.wind_peak[0]; }, "%.3g"},
+             {"x recovery [s]", [](const Flown& f) { return f.wind_recovery[0]; }, "%.3g"},
+             {"y peak [m]", [](const Flown& f) { return f.wind_peak[1]; }, "%.3g"},
+             {"y recovery [s]", [](const Flown& f) { return f.wind_recovery[1]; }, "%.3g"}},
+            &v9);
+      fig9_verdict = verdict(v9);
+    }
+
     // The claims this experiment speaks to.
     // What a log-axis convergence figure shows is the knee (within a factor 2 of the final value);
     // the order of the algorithms there is the figure's claim.
@@ -504,6 +617,13 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
                 : other_better ? "not reproduced: another algorithm ends significantly lower"
                                : "not shown: no significant difference from DGWOA")
             << " |\n";
+    if (!fig8_verdict.empty()) {
+      summary << "| Fig. 8: DGWOA's control signal fluctuates less than PSO's; PSO spends much control energy | "
+              << "DGWOA least effort | energy E and rotor saturation of every run's gains on Case 1 (section below) | "
+              << fig8_verdict << " |\n";
+      summary << "| Fig. 9: DGWOA attenuates wind pulses quickly with tiny peaks | DGWOA smallest, quickest | "
+              << "peak deviation and recovery after the paper's pulses (section below) | " << fig9_verdict << " |\n";
+    }
     if (!table4_verdict.empty()) {
       summary << "| Table 4: DGWOA has the lowest ITAE on x, y and z | x 0.0263, y 263, z 8.06 (lowest on y, z) | "
               << "medians of every run's gains flown on Case 1, Wilcoxon-Holm against GWO and PSO (section below) | "
@@ -526,8 +646,8 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     << wall << " of wall time in all.\n\n"
     << "## Summary\n\n| the paper's claim | the paper | this project | verdict |\n|---|---|---|---|\n"
     << summary.str()
-    << "| Table 3's attitude rows (phi, theta, psi steps), Fig. 8 (control effort and rotor saturation), Fig. 9 "
-       "(wind pulses and noise), ablations of DGWOA, shifted and rotated benchmark functions, NLPID against "
+    << "| Table 3's attitude rows (phi, theta, psi steps), Fig. 9's measurement noise, the other cases, "
+       "ablations of DGWOA, shifted and rotated benchmark functions, NLPID against "
        "linear PID, robust against single-scenario tuning | | not in this report yet (docs/optimizers.md and "
        "docs/model.md hold earlier measurements at smaller budgets) | open |\n\n"
     << md.str();
