@@ -1,5 +1,6 @@
 #include "optim/benchmarks.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -207,7 +208,75 @@ class Benchmark : public Problem {
   int dim_;
 };
 
+// A function moved off the origin and turned: F(x) = f(x* + R (x - o)), with f's minimiser x*, an
+// orthonormal R and a shift o inside the middle 80 % of the box, so that F's minimum is f's, at o.
+// On the origin-centred functions an algorithm that pulls its population towards the origin (GWO
+// does: its leaders' moves are multiplicative about 0) looks better than it is; this shows it.
+// R and o come from the function's number alone (seed 1000 + n), drawn from our own uniform and
+// Box-Muller so they are the same bits with every standard library.
+class ShiftedRotated : public Problem {
+ public:
+  ShiftedRotated(std::unique_ptr<Problem> base, std::string name, double minimiser, std::uint64_t seed)
+      : base_(std::move(base)), name_(std::move(name)), minimiser_(minimiser) {
+    const int n = base_->Dim();
+    std::uint64_t state = seed * 0x9e3779b97f4a7c15ULL + 1;
+    auto uniform = [&] {  // splitmix64
+      std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+      z ^= z >> 31;
+      return (static_cast<double>(z >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    };
+    const Vector lo = base_->Lower(), hi = base_->Upper();
+    shift_.resize(n);
+    for (int d = 0; d < n; ++d) shift_[d] = lo[d] + (0.1 + 0.8 * uniform()) * (hi[d] - lo[d]);
+    // Gaussian rows, then modified Gram-Schmidt: a uniformly random rotation (or reflection).
+    rot_.assign(static_cast<size_t>(n) * n, 0.0);
+    for (auto& v : rot_) v = std::sqrt(-2 * std::log(uniform())) * std::cos(2 * kPi * uniform());
+    for (int i = 0; i < n; ++i) {
+      double* ri = &rot_[static_cast<size_t>(i) * n];
+      for (int j = 0; j < i; ++j) {
+        const double* rj = &rot_[static_cast<size_t>(j) * n];
+        double dot = 0;
+        for (int k = 0; k < n; ++k) dot += ri[k] * rj[k];
+        for (int k = 0; k < n; ++k) ri[k] -= dot * rj[k];
+      }
+      double norm = 0;
+      for (int k = 0; k < n; ++k) norm += ri[k] * ri[k];
+      norm = std::sqrt(norm);
+      for (int k = 0; k < n; ++k) ri[k] /= norm;
+    }
+  }
+  std::string Name() const override { return name_; }
+  int Dim() const override { return base_->Dim(); }
+  Vector Lower() const override { return base_->Lower(); }
+  Vector Upper() const override { return base_->Upper(); }
+  Evaluation Evaluate(const Vector& x) const override {
+    const int n = Dim();
+    Vector y(n, minimiser_);
+    for (int i = 0; i < n; ++i) {
+      const double* ri = &rot_[static_cast<size_t>(i) * n];
+      for (int k = 0; k < n; ++k) y[i] += ri[k] * (x[k] - shift_[k]);
+    }
+    return base_->Evaluate(y);
+  }
+  bool HasKnownMinimum() const override { return true; }
+  double KnownMinimum() const override { return base_->KnownMinimum(); }
+  const Vector& shift() const { return shift_; }
+
+ private:
+  std::unique_ptr<Problem> base_;
+  std::string name_;
+  double minimiser_;
+  Vector shift_;
+  std::vector<double> rot_;  // row-major n x n
+};
+
 }  // namespace
+
+std::vector<std::string> ShiftedRotatedNames() {
+  return {"F1sr", "F2sr", "F3sr", "F4sr", "F5sr", "F6sr", "F7sr", "F9sr", "F10sr", "F11sr", "F12sr", "F13sr"};
+}
 
 std::vector<BenchmarkInfo> BenchmarkList() {
   return {
@@ -227,6 +296,18 @@ std::vector<BenchmarkInfo> BenchmarkList() {
 }
 
 std::unique_ptr<Problem> MakeBenchmark(const std::string& name, int dim) {
+  if (name.size() > 2 && name.compare(name.size() - 2, 2, "sr") == 0) {
+    const std::string base = name.substr(0, name.size() - 2);
+    const auto names = ShiftedRotatedNames();
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      throw std::invalid_argument("benchmark function '" + name + "' has no shifted and rotated form; expected one of "
+                                  "F1sr-F7sr, F9sr-F13sr");
+    }
+    const int n = std::stoi(base.substr(1));
+    // f's minimiser on every axis: Rosenbrock's and F13's at 1, F12's at -1, the others' at 0.
+    const double minimiser = n == 5 || n == 13 ? 1.0 : n == 12 ? -1.0 : 0.0;
+    return std::make_unique<ShiftedRotated>(MakeBenchmark(base, dim), name, minimiser, 1000 + n);
+  }
   const auto list = BenchmarkList();
   for (size_t i = 0; i < list.size(); ++i) {
     if (list[i].name != name) continue;

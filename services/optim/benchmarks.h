@@ -19,6 +19,10 @@ struct BenchmarkInfo {
 };
 
 std::vector<BenchmarkInfo> BenchmarkList();
+// The shifted and rotated forms "F1sr" ... "F13sr" (not F8, whose minimum lies on the box edge's
+// side of an unbounded function): F(x) = f(x* + R (x - o)), minimum f_min at a shift o inside the
+// box, R a fixed random rotation per function. MakeBenchmark builds them by these names.
+std::vector<std::string> ShiftedRotatedNames();
 // `dim` 0 takes the default; a fixed-dimension function refuses another. Throws
 // std::invalid_argument for an unknown name or a bad dimension.
 std::unique_ptr<Problem> MakeBenchmark(const std::string& name, int dim = 0);

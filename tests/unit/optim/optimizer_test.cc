@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "../test_util.h"
 
 #include <cmath>
@@ -670,6 +672,62 @@ TEST(Benchmarks, KnownMinimaAtKnownOptima) {
   EXPECT_EQ(BenchmarkList().size(), 23u);
   EXPECT_THROW(MakeBenchmark("F14", 5), std::invalid_argument);
   EXPECT_THROW(MakeBenchmark("F99"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace optim
+
+namespace optim {
+namespace {
+
+TEST(Benchmarks, ShiftedAndRotatedFormsKeepTheMinimumAndMoveIt) {
+  for (const std::string& name : ShiftedRotatedNames()) {
+    SCOPED_TRACE(name);
+    auto f = MakeBenchmark(name, 10);
+    auto again = MakeBenchmark(name, 10);
+    const auto base = MakeBenchmark(name.substr(0, name.size() - 2), 10);
+    EXPECT_EQ(f->Name(), name);
+    EXPECT_EQ(f->Lower(), base->Lower());
+    EXPECT_EQ(f->KnownMinimum(), base->KnownMinimum());
+    // The minimum is where the shift puts it, and not at the origin any more: search for it along
+    // the coordinates from the origin finds nothing as good.
+    std::mt19937_64 rng(7);
+    Vector x(10);
+    const Vector lo = f->Lower(), hi = f->Upper();
+    for (int k = 0; k < 200; ++k) {
+      for (int d = 0; d < 10; ++d) x[d] = std::uniform_real_distribution<double>(lo[d], hi[d])(rng);
+      EXPECT_EQ(f->Evaluate(x).f, again->Evaluate(x).f);  // the same rotation and shift every time
+      if (name != "F7sr") EXPECT_GE(f->Evaluate(x).f, f->KnownMinimum() - 1e-9);
+    }
+    const double at_origin = f->Evaluate(Vector(10, 0.0)).f;
+    EXPECT_GT(at_origin, f->KnownMinimum() + 1e-6);
+  }
+  EXPECT_THROW(MakeBenchmark("F8sr", 10), std::invalid_argument);
+  EXPECT_THROW(MakeBenchmark("F14sr"), std::invalid_argument);
+}
+
+TEST(Benchmarks, ShiftedRotatedSphereIsTheDistanceToTheShift) {
+  // F1 is sum x^2: after a rotation (an isometry) F1sr(x) = |x - o|^2, so two points at the same
+  // distance from the minimiser score the same, and the minimiser scores 0.
+  auto f = MakeBenchmark("F1sr", 6);
+  // Find o: minimise along each axis in turn (F1sr is a quadratic, so exact after one sweep per
+  // axis with the 1-D vertex formula).
+  Vector o(6, 0.0);
+  for (int sweep = 0; sweep < 40; ++sweep) {
+    for (int d = 0; d < 6; ++d) {
+      Vector a = o, b = o, c = o;
+      a[d] -= 1;
+      c[d] += 1;
+      const double fa = f->Evaluate(a).f, fb = f->Evaluate(b).f, fc = f->Evaluate(c).f;
+      o[d] = b[d] - (fc - fa) / (2 * (fa - 2 * fb + fc));
+    }
+  }
+  EXPECT_NEAR(f->Evaluate(o).f, 0.0, 1e-6);
+  Vector p = o, q = o;
+  p[0] += 3;
+  q[4] -= 3;
+  EXPECT_NEAR(f->Evaluate(p).f, 9.0, 1e-6);
+  EXPECT_NEAR(f->Evaluate(q).f, 9.0, 1e-6);
 }
 
 }  // namespace
