@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
   CLI::Option* algorithms_opt =
       app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso")->capture_default_str();
   app.add_option("--problem", problems,
-                 "Comma-separated benchmark functions (F1..F23, 'all'), or 'quad' for the job of --job")
+                 "Comma-separated benchmark functions (F1..F23, 'all'; F1sr..F13sr shifted and rotated), or 'quad' "
+                 "for the job of --job")
       ->capture_default_str();
   app.add_option("--job", job_file, "Tuning job file (protobuf text format) for --problem quad");
   app.add_option("--dim", dim, "Dimension of F1-F13 (default 30)");
