@@ -65,7 +65,17 @@ constexpr struct {
   int iteration;
 } kPaperConvergence[] = {{"dgwoa", 7}, {"gwo", 15}, {"pso", 30}};
 
+// A run's files are kilobytes; anything far larger is not one of them (and is not read whole).
+constexpr std::uintmax_t kMaxDataFileBytes = 16u << 20;
+
 std::string Read(const fs::path& p) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(p, ec);
+  if (ec || !fs::is_regular_file(p)) throw std::invalid_argument("cannot read '" + p.string() + "': not a regular file");
+  if (size > kMaxDataFileBytes) {
+    throw std::invalid_argument("'" + p.string() + "' is " + std::to_string(size) + " bytes, above the limit of " +
+                                std::to_string(kMaxDataFileBytes) + " for a run's data file");
+  }
   std::ifstream in(p, std::ios::binary);
   if (!in) throw std::invalid_argument("cannot read '" + p.string() + "'");
   std::ostringstream os;
