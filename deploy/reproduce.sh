@@ -12,7 +12,8 @@
 #   --threads N  evaluation threads per run (default: the machine's cores)
 #
 # The full plan runs at Table 6's budget (population 50, 200 generations): 30 seeds of each
-# algorithm on Case 1 (the paper's "helical" case) with the paper's objective (ITAE, eq. 29).
+# algorithm on Case 1 (the paper's "helical" case) with the paper's objective (ITAE, eq. 29); and
+# the benchmark functions F1-F13 origin-centred and shifted and rotated, 30 seeds each.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$root/build/bin" plan=full from_data=0 threads="$(nproc)"
@@ -32,16 +33,31 @@ case "$plan" in
 esac
 data="$root/docs/data/repro/$plan"
 algorithms=(dgwoa gwo pso)
-# experiment name, job file
-experiments=("helical-algorithms $root/tests/bench/jobs/helical-dgwoa-paper.textproto")
+# kind, experiment name, job file (quad) or functions (bench)
+experiments=("quad helical-algorithms $root/tests/bench/jobs/helical-dgwoa-paper.textproto"
+             "bench benchmarks-shifted-rotated F1,F2,F3,F4,F5,F6,F7,F9,F10,F11,F12,F13,F1sr,F2sr,F3sr,F4sr,F5sr,F6sr,F7sr,F9sr,F10sr,F11sr,F12sr,F13sr")
 
 [ -x "$bin/tunebench" ] || { echo "reproduce.sh: $bin/tunebench is not built (bash deploy/build.sh)" >&2; exit 2; }
 
 if [ "$from_data" = 0 ]; then
   total=$(( ${#experiments[@]} * ${#algorithms[@]} * seeds )) k=0 started=$(date +%s) ran=0
   for e in "${experiments[@]}"; do
-    read -r name job <<<"$e"
+    read -r kind name job <<<"$e"
     mkdir -p "$data/$name"
+    if [ "$kind" = bench ]; then
+      # Benchmark functions at their own protocol (30 agents, 500 iterations): a few seconds per
+      # algorithm for every function and seed, kept per algorithm.
+      for alg in "${algorithms[@]}"; do
+        k=$((k + seeds))
+        run="$data/$name/$alg"
+        if [ -s "$run.csv" ]; then continue; fi
+        printf '[%3d/%d] %s %s, %d seeds\n' "$k" "$total" "$name" "$alg" "$seeds" >&2
+        "$bin/tunebench" --problem "$job" --algorithms "$alg" --seeds "$seeds" --threads "$threads" --quiet \
+            --per-seed "$run.csv.part" > /dev/null
+        mv "$run.csv.part" "$run.csv"
+      done
+      continue
+    fi
     # Seed by seed, every algorithm of a seed in turn: an unfinished plan holds paired runs.
     for seed in $(seq 1 "$seeds"); do
       for alg in "${algorithms[@]}"; do

@@ -107,6 +107,83 @@ std::string MedianIqr(std::vector<double> v, const char* f = "%.4g") {
   return Fmt(f, q.median) + " [" + Fmt(f, q.q1) + ", " + Fmt(f, q.q3) + "]";
 }
 
+// The benchmark functions, origin-centred (Fn) and shifted and rotated (Fnsr): median final f per
+// algorithm, the best of each row in bold, and how often each algorithm is best. Returns the wall
+// time of its runs.
+double BenchmarkSection(const ExperimentData& e, int seeds_planned, std::ostringstream& md,
+                        std::ostringstream& summary) {
+  std::map<std::pair<std::string, std::string>, std::vector<double>> f;  // (problem, algorithm) -> runs
+  std::vector<std::string> problems, algs;
+  double wall = 0;
+  for (const bench::SeedRun& r : e.runs) {
+    if (std::find(problems.begin(), problems.end(), r.problem) == problems.end()) problems.push_back(r.problem);
+    if (std::find(algs.begin(), algs.end(), r.algorithm) == algs.end()) algs.push_back(r.algorithm);
+    f[{r.problem, r.algorithm}].push_back(r.f);
+    wall += r.wall_s;
+  }
+  size_t fewest = SIZE_MAX;
+  for (const auto& [k, v] : f) fewest = std::min(fewest, v.size());
+  const bool complete = fewest >= static_cast<size_t>(seeds_planned) && algs.size() >= 3;
+  std::vector<std::string> plain;
+  for (const auto& p : problems) {
+    if (p.size() < 2 || p.compare(p.size() - 2, 2, "sr") != 0) plain.push_back(p);
+  }
+  md << "## " << e.name << (complete ? "" : " (incomplete)") << "\n\n"
+     << "The benchmark functions as the paper's field uses them (origin-centred) and shifted and rotated "
+     << "(`F1sr`-`F13sr`: the minimiser moved to a fixed random point inside the box and the function turned, "
+     << "docs/optimizers.md), " << fewest << " seeds each; median final f, the best of each row in bold.\n\n"
+     << "| function |";
+  for (const auto& a : algs) md << " " << Upper(a) << " |";
+  md << " shifted and rotated:";
+  for (const auto& a : algs) md << " " << Upper(a) << " |";
+  md << "\n|---|";
+  for (size_t k = 0; k < 2 * algs.size(); ++k) md << "---|";
+  md << "\n";
+  std::map<std::string, int> wins, wins_sr;
+  auto row = [&](const std::string& p, std::map<std::string, int>& w) {
+    double best = INFINITY;
+    for (const auto& a : algs) {
+      if (f.count({p, a})) best = std::min(best, stats::Median(f[{p, a}]));
+    }
+    for (const auto& a : algs) {
+      if (!f.count({p, a})) {
+        md << " - |";
+        continue;
+      }
+      const double m = stats::Median(f[{p, a}]);
+      if (m == best) ++w[a];
+      md << " " << (m == best ? "**" + Fmt("%.3g", m) + "**" : Fmt("%.3g", m)) << " |";
+    }
+  };
+  for (const auto& p : plain) {
+    md << "| " << p << " |";
+    row(p, wins);
+    if (std::find(problems.begin(), problems.end(), p + "sr") != problems.end()) {
+      row(p + "sr", wins_sr);
+    } else {
+      for (size_t k = 0; k < algs.size(); ++k) md << " |";
+    }
+    md << "\n";
+  }
+  auto counts = [&](std::map<std::string, int>& w) {
+    std::string out;
+    for (const auto& a : algs) out += (out.empty() ? "" : ", ") + Upper(a) + " " + std::to_string(w[a]);
+    return out;
+  };
+  md << "\nBest median per row (ties count for each): origin-centred " << counts(wins) << "; shifted and rotated "
+     << counts(wins_sr) << ". Per-seed values: `" << e.name << "/` in the data folder.\n\n";
+  const bool pso_sr = wins_sr["pso"] > wins_sr["dgwoa"] && wins_sr["pso"] > wins_sr["gwo"];
+  summary << "| The premise: PSO explores poorly and GWO sticks in local optima; DGWOA overcomes both | DGWOA better "
+          << "than GWO and PSO | best median of " << plain.size() << " benchmark functions: origin-centred "
+          << counts(wins) << "; shifted and rotated " << counts(wins_sr) << " | "
+          << (!complete ? "incomplete"
+              : pso_sr  ? "not supported: away from the origin PSO is best, and GWO's lead on the origin-centred "
+                          "functions comes from its pull towards the origin"
+                        : "see the section")
+          << " |\n";
+  return wall;
+}
+
 }  // namespace
 
 RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
@@ -237,6 +314,11 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
           << "explained; not reproducible on this plant |\n";
 
   for (const ExperimentData& e : experiments) {
+    if (!e.runs.empty() && e.runs.front().problem != "quad") {
+      compute_s += BenchmarkSection(e, seeds_planned, md, summary);
+      total_runs += e.runs.size();
+      continue;
+    }
     std::map<std::string, std::vector<const bench::SeedRun*>> by_alg;
     std::vector<std::string> algs;
     for (const bench::SeedRun& r : e.runs) {
@@ -657,7 +739,7 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     << "## Summary\n\n| the paper's claim | the paper | this project | verdict |\n|---|---|---|---|\n"
     << summary.str()
     << "| Table 3's attitude rows (phi, theta, psi steps), Fig. 9's measurement noise, the other cases, "
-       "ablations of DGWOA, shifted and rotated benchmark functions, NLPID against "
+       "ablations of DGWOA, NLPID against "
        "linear PID, robust against single-scenario tuning | | not in this report yet (docs/optimizers.md and "
        "docs/model.md hold earlier measurements at smaller budgets) | open |\n\n"
     << md.str();
