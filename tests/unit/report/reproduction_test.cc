@@ -96,7 +96,10 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("repro-test-" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  fs::create_directories(dir / "data" / "f10");
+  // The same runs twice: as a benchmark experiment (problem F10) and relabelled "quad", so that the
+  // quadcopter sections (which fly the kept gains) are built from them too.
+  fs::create_directories(dir / "data" / "bench");
+  fs::create_directories(dir / "data" / "quadlike");
   auto f = optim::MakeBenchmark("F10", 5);
   optim::SerialEvaluator ev(*f);
   for (const auto& [name, alg] : {std::pair{"dgwoa", optim::Algorithm::kDgwoa}, {"gwo", optim::Algorithm::kGwo},
@@ -105,9 +108,11 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
     v.options.algorithm = alg;
     v.options.population = 10;
     v.options.generations = 15;
-    const auto runs = bench::RunSeeds(*f, "F10", ev, v, {}, 1, 4, 0);
-    std::ofstream(dir / "data" / "f10" / (std::string(name) + ".csv")) << bench::PerSeedCsv(runs);
-    std::ofstream curves(dir / "data" / "f10" / (std::string(name) + ".curves.csv"));
+    auto runs = bench::RunSeeds(*f, "F10", ev, v, {}, 1, 4, 0);
+    std::ofstream(dir / "data" / "bench" / (std::string(name) + ".csv")) << bench::PerSeedCsv(runs);
+    for (auto& r : runs) r.problem = "quad";
+    std::ofstream(dir / "data" / "quadlike" / (std::string(name) + ".csv")) << bench::PerSeedCsv(runs);
+    std::ofstream curves(dir / "data" / "quadlike" / (std::string(name) + ".curves.csv"));
     curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
     for (const auto& r : runs) {
       for (size_t g = 0; g < r.curve.size(); ++g) {
@@ -126,18 +131,20 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   for (const char* name : {"dgwoa", "gwo", "pso"}) {
     for (int seed = 1; seed <= 4; ++seed) {
       fs::copy_file(std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-paper-itae.txt",
-                    dir / "data" / "f10" / (std::string(name) + "-seed0" + std::to_string(seed) + ".params"));
+                    dir / "data" / "quadlike" / (std::string(name) + "-seed0" + std::to_string(seed) + ".params"));
     }
   }
   const auto experiments = ReadExperiments((dir / "data").string());
-  ASSERT_EQ(experiments.size(), 1u);
-  ASSERT_EQ(experiments[0].params.size(), 12u);
+  ASSERT_EQ(experiments.size(), 2u);
+  EXPECT_EQ(experiments[0].name, "bench");
+  EXPECT_TRUE(experiments[0].params.empty());
+  ASSERT_EQ(experiments[1].params.size(), 12u);
   const quadsim::Params shipped =
       ReadParams(std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-paper-itae.txt");
-  EXPECT_EQ(experiments[0].params.at({"gwo", 3}), shipped);
-  EXPECT_EQ(experiments[0].runs.size(), 12u);
-  ASSERT_EQ(experiments[0].curves.size(), 3u);
-  EXPECT_EQ(experiments[0].curves[0].runs.size(), 4u);
+  EXPECT_EQ(experiments[1].params.at({"gwo", 3}), shipped);
+  EXPECT_EQ(experiments[1].runs.size(), 12u);
+  ASSERT_EQ(experiments[1].curves.size(), 3u);
+  EXPECT_EQ(experiments[1].curves[0].runs.size(), 4u);
   const std::string out = (dir / "results.md").string();
   WriteReproductionReport(experiments, "quick", 4, "data", out);
   std::ifstream in(out);
@@ -154,7 +161,10 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   std::snprintf(itae_x, sizeof itae_x, "| %.4g [%.4g, %.4g] |", m.itae[0], m.itae[0], m.itae[0]);
   EXPECT_NE(text.str().find(itae_x), std::string::npos) << itae_x << "\n" << text.str();
   EXPECT_NE(text.str().find("Table 3: the first step of each axis"), std::string::npos);
-  EXPECT_TRUE(fs::exists(dir / "img" / "repro-quick-f10-convergence.svg"));
+  EXPECT_TRUE(fs::exists(dir / "img" / "repro-quick-quadlike-convergence.svg"));
+  // The benchmark section: F10's medians, the best in bold (one row, so one of them).
+  EXPECT_NE(text.str().find("| F10 |"), std::string::npos);
+  EXPECT_NE(text.str().find("origin-centred"), std::string::npos);
   // Asked for more seeds than the data holds, the report says so instead of a verdict.
   WriteReproductionReport(experiments, "quick", 30, "data", out);
   std::ifstream again(out);
