@@ -707,8 +707,18 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
             << (!complete ? "incomplete"
                 : dg_best ? "reproduced (lower than both, Wilcoxon-Holm p < 0.05)"
                 : other_better ? "not reproduced: another algorithm ends significantly lower"
-                               : "not shown: no significant difference from DGWOA")
-            << " |\n";
+                               : "in part: DGWOA is not significantly lower than every other");
+    // Each comparison as it came out, so that "in part" says against which.
+    if (complete && dg) {
+      for (const bench::Summary& s : cmp) {
+        if (s.reference) continue;
+        const bool sig = s.p_wilcoxon_holm < 0.05;
+        summary << "; against " << Upper(s.algorithm) << ": "
+                << (sig ? (dg->median < s.median ? "DGWOA lower" : "DGWOA higher") : "no significant difference")
+                << " (p " << Fmt("%.2g", s.p_wilcoxon_holm) << ", A12 " << Fmt("%.2f", s.a12) << ")";
+      }
+    }
+    summary << " |\n";
     if (!fig8_verdict.empty()) {
       summary << "| Fig. 8: DGWOA's control signal fluctuates less than PSO's; PSO spends much control energy | "
               << "DGWOA least effort | energy E and rotor saturation of every run's gains on Case 1 (section below) | "
