@@ -404,8 +404,10 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
       for (const bench::Summary& s : cmp) {
         summary << Upper(s.algorithm) << " " << Fmt("%.4g", s.mean) << " / " << Fmt("%.3g", s.std) << ", ";
       }
-      summary << "at " << Fmt("%.0f", evals) << " evaluations per run; a run takes the same time with every algorithm "
-              << "(the flights dominate) | " << (complete ? "the times cannot be for this budget; see the section" : "incomplete")
+      summary << "at " << Fmt("%.0f", evals) << " evaluations per run; a run's time is its " << Fmt("%.0f", evals)
+              << " flights (the algorithms' own arithmetic is well under 1 % of it), so it measures the machine's load "
+              << "when the run was made, not the algorithm | "
+              << (complete ? "the times cannot be for this budget; see the section" : "incomplete")
               << " |\n";
     }
 
