@@ -13,6 +13,7 @@
 #include <memory>
 #include <sstream>
 
+#include "common/strings.h"
 #include "bench/experiment.h"
 #include "common/json_writer.h"
 #include "common/progress.h"
@@ -38,16 +39,6 @@ struct Row {
   std::vector<double> best_x;  // of the best seed
   std::vector<std::vector<double>> curves;  // best f per generation, per seed
 };
-
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -119,13 +110,13 @@ int main(int argc, char** argv) {
   }
 
   try {
-    std::vector<std::string> problem_names = Split(problems);
+    std::vector<std::string> problem_names = common::SplitList(problems);
     if (problem_names.size() == 1 && problem_names[0] == "all") {
       problem_names.clear();
       for (const auto& b : optim::BenchmarkList()) problem_names.push_back(b.name);
     }
     std::vector<std::string> alg_names;
-    for (const auto& a : Split(algorithms)) alg_names.push_back(optim::AlgorithmName(optim::ParseAlgorithm(a)));
+    for (const auto& a : common::SplitList(algorithms)) alg_names.push_back(optim::AlgorithmName(optim::ParseAlgorithm(a)));
 
     // Named variants: optimizer fields merged onto the base options of each problem.
     struct NamedSpec {

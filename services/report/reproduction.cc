@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "jobspec/jobspec.h"
 #include "quadsim/scenario.h"
 #include "quadsim/tuning_space.h"
 #include "report/report.h"
@@ -65,23 +66,8 @@ constexpr struct {
   int iteration;
 } kPaperConvergence[] = {{"dgwoa", 7}, {"gwo", 15}, {"pso", 30}};
 
-// A run's files are kilobytes; anything far larger is not one of them (and is not read whole).
-constexpr std::uintmax_t kMaxDataFileBytes = 16u << 20;
-
-std::string Read(const fs::path& p) {
-  std::error_code ec;
-  const std::uintmax_t size = fs::file_size(p, ec);
-  if (ec || !fs::is_regular_file(p)) throw std::invalid_argument("cannot read '" + p.string() + "': not a regular file");
-  if (size > kMaxDataFileBytes) {
-    throw std::invalid_argument("'" + p.string() + "' is " + std::to_string(size) + " bytes, above the limit of " +
-                                std::to_string(kMaxDataFileBytes) + " for a run's data file");
-  }
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::invalid_argument("cannot read '" + p.string() + "'");
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+// A run's files are kilobytes; they are read through the project's capped reader (16 MiB).
+std::string Read(const fs::path& p) { return jobspec::ReadFile(p.string()); }
 
 std::string Fmt(const char* f, double v) {
   char buf[64];

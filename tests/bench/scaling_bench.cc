@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "common/strings.h"
 #include "../integration/harness.h"
 #include "service/client.h"
 
@@ -64,16 +65,6 @@ std::vector<int> IntList(const std::string& s) {
     const int v = std::stoi(item);
     if (v < 1) throw std::invalid_argument("list value " + item + " must be >= 1");
     out.push_back(v);
-  }
-  return out;
-}
-
-std::vector<std::string> StringList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
   }
   return out;
 }
@@ -366,7 +357,7 @@ int main(int argc, char** argv) {
       } else if (a == "--hub") {
         o.hub = next();
       } else if (a == "--remote") {
-        o.remote = StringList(next());
+        o.remote = common::SplitList(next());
       } else if (a == "--loopback") {
         o.loopback = true;
       } else if (a == "--even-split") {
