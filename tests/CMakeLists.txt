@@ -110,6 +110,12 @@ add_test(NAME Units.VerifyAndExposureAtMost3
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/units_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(Units.VerifyAndExposureAtMost3 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS deploy)
 
+# deploy/reproduce.sh end to end at a toy budget: every experiment, resumed, and regenerated from data.
+add_test(NAME Reproduction.PipelineRunsResumesAndRegenerates
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/reproduce_test.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(Reproduction.PipelineRunsResumesAndRegenerates PROPERTIES TIMEOUT 300 LABELS deploy)
+
 set(TUNER_TEST_LIBS stats)
 tuner_unit_test(stats_test unit/stats/stats_test.cc)
 

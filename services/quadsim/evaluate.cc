@@ -153,6 +153,41 @@ DetailedResult EvaluateDetailed(const PreparedScenario& ps, const Params& params
   return r;
 }
 
+StepSegmentMetrics MeasureStep(double t_start_s, const std::vector<double>& t, const std::vector<double>& y,
+                               double from, double to, double dt) {
+  StepSegmentMetrics m;
+  m.from = from;
+  m.to = to;
+  m.t_start_s = t_start_s;
+  if (t.empty() || t.size() != y.size()) return m;
+  m.t_end_s = t.back() + dt;
+  const double delta = to - from;
+  if (delta == 0) return m;
+  double t10 = -1, t90 = -1, last_out = m.t_start_s;
+  bool ever_out = false;
+  m.max = m.min = y.front();
+  for (size_t k = 0; k < y.size(); ++k) {
+    const double frac = (y[k] - from) / delta;
+    if (t10 < 0 && frac >= 0.1) t10 = t[k];
+    if (t90 < 0 && frac >= 0.9) t90 = t[k];
+    if (std::abs(y[k] - to) > 0.02 * std::abs(delta)) {
+      last_out = t[k];
+      ever_out = true;
+    }
+    m.max = std::max(m.max, y[k]);
+    m.min = std::min(m.min, y[k]);
+  }
+  if (t10 >= 0 && t90 >= 0) m.rise_time_s = t90 - t10;
+  // Settled when the segment's last sample is inside the band; the time is measured from the step
+  // to the last exit from the band.
+  if (std::abs(y.back() - to) <= 0.02 * std::abs(delta)) {
+    m.settling_time_s = ever_out ? last_out + dt - m.t_start_s : 0.0;
+  }
+  const double peak = delta > 0 ? m.max : m.min;
+  m.overshoot_pct = std::max(0.0, (peak - to) / delta) * 100.0;
+  return m;
+}
+
 std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& ps,
                                             const std::vector<TraceRow>& trace) {
   std::vector<StepSegmentMetrics> out;
@@ -177,36 +212,65 @@ std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& ps,
       if (m.t_start_s <= 0) from = 0.0;  // the vehicle starts at rest at the origin
       tr.axis[axis].Eval(m.t_start_s, &m.to, &v, &a);
       m.from = from;
-      const double delta = m.to - m.from;
-      if (delta == 0) continue;
-      double t10 = -1, t90 = -1, last_out = m.t_start_s;
-      bool ever_out = false;
-      m.max = m.min = trace[k0].state[axis];
+      if (m.to == m.from) continue;
+      std::vector<double> t, y;
       for (int k = k0; k < k1; ++k) {
-        const double y = trace[k].state[axis];
-        const double frac = (y - m.from) / delta;
-        if (t10 < 0 && frac >= 0.1) t10 = trace[k].t;
-        if (t90 < 0 && frac >= 0.9) t90 = trace[k].t;
-        if (std::abs(y - m.to) > 0.02 * std::abs(delta)) {
-          last_out = trace[k].t;
-          ever_out = true;
-        }
-        m.max = std::max(m.max, y);
-        m.min = std::min(m.min, y);
+        t.push_back(trace[k].t);
+        y.push_back(trace[k].state[axis]);
       }
-      if (t10 >= 0 && t90 >= 0) m.rise_time_s = t90 - t10;
-      // Settled when the segment's last sample is inside the band; the time is measured from
-      // the step to the last exit from the band.
-      const double y_end = trace[k1 - 1].state[axis];
-      if (std::abs(y_end - m.to) <= 0.02 * std::abs(delta)) {
-        m.settling_time_s = ever_out ? last_out + dt - m.t_start_s : 0.0;
-      }
-      const double peak = delta > 0 ? m.max : m.min;
-      m.overshoot_pct = std::max(0.0, (peak - m.to) / delta) * 100.0;
+      const StepSegmentMetrics measured = MeasureStep(m.t_start_s, t, y, m.from, m.to, dt);
+      m.rise_time_s = measured.rise_time_s;
+      m.settling_time_s = measured.settling_time_s;
+      m.overshoot_pct = measured.overshoot_pct;
+      m.max = measured.max;
+      m.min = measured.min;
       out.push_back(m);
     }
   }
   return out;
+}
+
+StepSegmentMetrics AttitudeStep(const Params& params, const PlantParams& plant, const ControllerOptions& options,
+                                int angle, double height_rad, double duration_s, double dt_s) {
+  if (angle < 0 || angle > 2) throw std::invalid_argument("AttitudeStep: angle must be 0, 1 or 2, got " + std::to_string(angle));
+  if (angle < 2 && !(std::abs(height_rad) <= options.tilt_max_rad)) {
+    throw std::invalid_argument("AttitudeStep: a tilt step of " + std::to_string(height_rad) +
+                                " rad is beyond tilt_max_rad " + std::to_string(options.tilt_max_rad));
+  }
+  if (!(dt_s > 0) || !(duration_s > dt_s)) throw std::invalid_argument("AttitudeStep: duration and dt must be positive");
+  Params p = params;
+  for (int c : {kChX, kChY}) {
+    for (int j = 0; j < 3; ++j) p[IndexK1(c, j)] = p[IndexK2(c, j)] = 0.0;
+  }
+  ControlSetpoint sp{};
+  if (angle == 1) sp.acc[0] = plant.gravity * height_rad;   // theta_ref = a_x cos(psi) / g
+  if (angle == 0) sp.acc[1] = -plant.gravity * height_rad;  // phi_ref = -a_y cos(psi) / g
+  if (angle == 2) sp.yaw = height_rad;
+  State x{};
+  ControllerState cs;
+  bool saturated = false;
+  const int steps = static_cast<int>(std::llround(duration_s / dt_s));
+  std::vector<double> t(steps), y(steps);
+  for (int k = 0; k < steps; ++k) {
+    t[k] = k * dt_s;
+    y[k] = x[kPhi + angle];
+    const ControllerCommand cmd = ControllerStep(p, plant, options, dt_s, sp, x, saturated, &cs);
+    const MixerOutput mix = Mix(plant, cmd.thrust_N, cmd.torque_B);
+    saturated = mix.saturated;
+    PlantInput u;
+    u.thrust_N = mix.thrust_N;
+    u.torque_B = mix.torque_B;
+    u.rotor_speed_sum = mix.rotor_speed_sum;
+    x = Rk4Step(plant, x, u, dt_s);
+    for (double v : x) {
+      if (!std::isfinite(v)) {
+        StepSegmentMetrics diverged = MeasureStep(0.0, {}, {}, 0.0, height_rad, dt_s);
+        diverged.overshoot_pct = NAN;
+        return diverged;
+      }
+    }
+  }
+  return MeasureStep(0.0, t, y, 0.0, height_rad, dt_s);
 }
 
 }  // namespace quadsim

@@ -91,6 +91,23 @@ const char* KernelVariant();
 std::vector<Metrics> EvaluateBatchWith(const char* variant, const PreparedScenario& scenario,
                                        const std::vector<Params>& params);
 
+// Table 3's metrics of one step from `from` to `to` at t_start_s, measured on the samples y[k] at
+// times t[k] of its segment (sampled every dt): the 10-90 % rise time, the settling time into the
+// 2 % band (-1 when the last sample is outside it) and the overshoot.
+StepSegmentMetrics MeasureStep(double t_start_s, const std::vector<double>& t, const std::vector<double>& y,
+                               double from, double to, double dt);
+
+// The attitude loop's own step response (Table 3's phi, theta and psi rows): the vehicle hovers at
+// the origin and one angle's setpoint steps by height_rad at t = 0 (angle 0 phi, 1 theta, 2 psi).
+// The cascade of the simulation runs unchanged with the x and y channels' gains set to zero, and
+// the tilt step is commanded through the acceleration feed-forward that the small-angle inversion
+// turns into it (theta_ref = a_x / g, phi_ref = -a_y / g at psi = 0), so what is measured is the
+// inner loop and the z loop that holds the height, integrated by the same RK4 and mixer.
+// height_rad must lie within +-tilt_max for phi and theta. A response that diverges has rise and
+// settling -1 and overshoot NaN.
+StepSegmentMetrics AttitudeStep(const Params& params, const PlantParams& plant, const ControllerOptions& options,
+                                int angle, double height_rad, double duration_s = 10.0, double dt_s = 1e-3);
+
 std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& scenario,
                                             const std::vector<TraceRow>& trace);
 

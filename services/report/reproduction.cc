@@ -1,12 +1,14 @@
 #include "report/reproduction.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -39,14 +41,24 @@ constexpr struct {
   const char* algorithm;
   double itae[3];
 } kPaperItae[] = {{"gwo", {0.0136, 270, 8.699}}, {"pso", {0.0321, 301, 8.689}}, {"dgwoa", {0.0263, 263, 8.06}}};
-// Table 3: rise time [s], settling time [s] and overshoot [%] of x, y and z per algorithm.
+// Table 3: rise time [s], settling time [s] and overshoot [%] of x, y, z, phi, theta and psi per
+// algorithm.
 constexpr struct {
   const char* algorithm;
-  double rise[3], settling[3], overshoot[3];
+  double rise[6], settling[6], overshoot[6];
 } kPaperSteps[] = {
-    {"pso", {1.988e-3, 143.25e-3, 1.921e-3}, {0.12, 2.3, 8.8}, {0.502, 44.203, 0.556}},
-    {"gwo", {3.678e-3, 10.566e-3, 86.726e-3}, {0.755, 0.755, 1.206}, {0.447, 2.66, 0.505}},
-    {"dgwoa", {3.553e-3, 47.867e-3, 48.294e-3}, {1.53, 1.21, 1.688}, {1.3068, 1.3068, 1.4368}},
+    {"pso",
+     {1.988e-3, 143.25e-3, 1.921e-3, 1.921e-3, 1.05914e-3, 1.117},
+     {0.12, 2.3, 8.8, 2.507e-3, 0.95, 15.6125},
+     {0.502, 44.203, 0.556, 0.5, 14.368, 10.556}},
+    {"gwo",
+     {3.678e-3, 10.566e-3, 86.726e-3, 2.492e-3, 19.25e-3, 102.03e-3},
+     {0.755, 0.755, 1.206, 3.304e-3, 0.625, 2.25},
+     {0.447, 2.66, 0.505, 0.386, 3.804, 3.646}},
+    {"dgwoa",
+     {3.553e-3, 47.867e-3, 48.294e-3, 3.2292e-3, 7.543e-3, 16.637e-3},
+     {1.53, 1.21, 1.688, 0.311, 1.71, 0.38},
+     {1.3068, 1.3068, 1.4368, 1.3068, 1.46, 1.4368}},
 };
 
 // Section V: mean and standard deviation of the objective and the computation time per algorithm.
@@ -91,6 +103,141 @@ std::string MedianIqr(std::vector<double> v, const char* f = "%.4g") {
   if (v.empty()) return "-";
   const stats::Quartiles q = stats::QuartilesOf(v);
   return Fmt(f, q.median) + " [" + Fmt(f, q.q1) + ", " + Fmt(f, q.q3) + "]";
+}
+
+// The height of the attitude steps of Table 3's phi, theta and psi rows: well inside the tilt
+// clamp (0.5 rad), small enough that the inner loop acts nearly linearly.
+constexpr double kAttitudeStep = 0.1;  // [rad]
+
+// What the report measures of one tuned gain set, flown again on the model.
+struct Flown {
+  std::array<double, 3> itae{};  // Case 1, x y z (Table 4)
+  // The first step of each axis on Case 3 (Table 3's position rows) and the attitude loop's own
+  // step of kAttitudeStep in phi, theta, psi (its attitude rows): rise, settling, overshoot.
+  std::array<double, 6> rise{}, settling{}, overshoot{};
+  double energy = 0, saturation = 0;  // Case 1 (Fig. 8)
+  // Fig. 9: the paper's wind pulses (x at 30 s, y at 80 s): the largest deviation from the same
+  // flight without wind, and the time from the pulse's start until it stays within kWindBand.
+  std::array<double, 2> wind_peak{}, wind_recovery{};
+  // Fig. 9's noise (spec §3's preset on every measurement, one fixed sequence): the RMS distance of
+  // the position from the same flight without noise, and the energy E it costs.
+  double noise_rms = 0, noise_energy = 0;
+  // The held-out scenarios of robust tuning (Case 1 and Case 3 with the paper's wind and noise):
+  // ITAE sum x + y + z of each, the largest step overshoot on Case 3, and how many diverged.
+  std::array<double, 2> holdout_itae{};
+  double holdout_overshoot = 0;
+  int holdout_diverged = 0;
+};
+
+// The scenarios the gains are flown on, prepared once.
+struct Flights {
+  Flights()
+      : helical(quadsim::Prepare(quadsim::PresetScenario("helical"))),
+        square(quadsim::Prepare(quadsim::PresetScenario("square"))),
+        windy_sc(quadsim::PresetScenario("helical")),
+        noisy_sc(quadsim::PresetScenario("helical")) {
+    windy_sc.wind = quadsim::PaperWindPulses();
+    windy = quadsim::Prepare(windy_sc);
+    noisy_sc.noise = quadsim::PaperNoise(1);
+    noisy = quadsim::Prepare(noisy_sc);
+    for (const char* preset : {"helical", "square"}) {
+      quadsim::Scenario h = quadsim::PresetScenario(preset);
+      h.wind = quadsim::PaperWindPulses();
+      h.noise = quadsim::PaperNoise(1);
+      holdout.push_back(quadsim::Prepare(h));
+    }
+  }
+  std::shared_ptr<const quadsim::PreparedScenario> helical, square;
+  quadsim::Scenario windy_sc, noisy_sc;
+  std::shared_ptr<const quadsim::PreparedScenario> windy, noisy;
+  std::vector<std::shared_ptr<const quadsim::PreparedScenario>> holdout;
+};
+
+Flown Fly(const Flights& fl, const quadsim::Params& p) {
+  Flown out;
+  const quadsim::DetailedResult calm = quadsim::EvaluateDetailed(*fl.helical, p, true);
+  const quadsim::Metrics& m = calm.metrics;
+  for (int a = 0; a < 3; ++a) out.itae[a] = m.itae[a];
+  out.energy = m.energy;
+  out.saturation = m.saturation_fraction;
+  const quadsim::DetailedResult gust = quadsim::EvaluateDetailed(*fl.windy, p, true);
+  const auto& wind = fl.windy_sc.wind;
+  for (int k = 0; k < 2; ++k) {
+    const quadsim::WindPulse& w = wind[k];
+    const int axis = w.force_W[0] != 0 ? 0 : 1;
+    const double t_end = k + 1 < static_cast<int>(wind.size()) ? wind[k + 1].start_s : 1e300;
+    double peak = 0, last_out = w.start_s;
+    const size_t n = std::min(calm.trace.size(), gust.trace.size());
+    for (size_t i = 0; i < n; ++i) {
+      const double t = calm.trace[i].t;
+      if (t < w.start_s || t >= t_end) continue;
+      const double dev = std::abs(gust.trace[i].state[axis] - calm.trace[i].state[axis]);
+      peak = std::max(peak, dev);
+      if (dev > kWindBand) last_out = t;
+    }
+    out.wind_peak[k] = gust.metrics.status == quadsim::SimStatus::kOk ? peak : NAN;
+    out.wind_recovery[k] = gust.metrics.status == quadsim::SimStatus::kOk ? last_out - w.start_s : NAN;
+  }
+  const quadsim::DetailedResult noisy = quadsim::EvaluateDetailed(*fl.noisy, p, true);
+  if (noisy.metrics.status == quadsim::SimStatus::kOk && calm.metrics.status == quadsim::SimStatus::kOk) {
+    const size_t n = std::min(calm.trace.size(), noisy.trace.size());
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) sum += std::pow(noisy.trace[i].state[a] - calm.trace[i].state[a], 2);
+    }
+    out.noise_rms = n ? std::sqrt(sum / static_cast<double>(n)) : NAN;
+    out.noise_energy = noisy.metrics.energy;
+  } else {
+    out.noise_rms = out.noise_energy = NAN;
+  }
+  std::array<bool, 3> seen{};
+  out.rise.fill(NAN);
+  out.settling.fill(NAN);
+  out.overshoot.fill(NAN);
+  auto keep = [&](int row, const quadsim::StepSegmentMetrics& st) {
+    out.rise[row] = st.rise_time_s >= 0 ? st.rise_time_s : NAN;
+    out.settling[row] = st.settling_time_s >= 0 ? st.settling_time_s : NAN;
+    out.overshoot[row] = st.overshoot_pct;
+  };
+  for (const quadsim::StepSegmentMetrics& st : quadsim::EvaluateDetailed(*fl.square, p, false).steps) {
+    if (st.axis > 2 || seen[st.axis]) continue;
+    seen[st.axis] = true;
+    keep(st.axis, st);
+  }
+  for (int a = 0; a < 3; ++a) {
+    keep(3 + a, quadsim::AttitudeStep(p, fl.helical->scenario.plant, fl.helical->scenario.controller, a, kAttitudeStep));
+  }
+  for (size_t h = 0; h < fl.holdout.size(); ++h) {
+    const quadsim::Metrics hm = quadsim::EvaluateOne(*fl.holdout[h], p);
+    const bool ok = hm.status == quadsim::SimStatus::kOk;
+    out.holdout_itae[h] = ok ? hm.itae[0] + hm.itae[1] + hm.itae[2] : NAN;
+    out.holdout_diverged += ok ? 0 : 1;
+    if (h == 1) out.holdout_overshoot = ok ? hm.max_overshoot_pct : NAN;
+  }
+  return out;
+}
+
+// Every run's gains of an experiment flown, by arm and seed.
+std::map<std::string, std::map<std::uint64_t, Flown>> FlyAll(const ExperimentData& e, const Flights& fl) {
+  std::map<std::string, std::map<std::uint64_t, Flown>> out;
+  for (const auto& [key, p] : e.params) out[key.first][key.second] = Fly(fl, p);
+  return out;
+}
+
+// "a / b / c": the median rise time of one Table 3 row for DGWOA, GWO and PSO, in ms.
+std::string MedianOfRow(const std::map<std::string, std::map<std::uint64_t, Flown>>& flown,
+                        const std::vector<std::string>& algs, int row) {
+  std::string out;
+  for (const char* a : {"dgwoa", "gwo", "pso"}) {
+    std::vector<double> v;
+    if (flown.count(a) && std::find(algs.begin(), algs.end(), a) != algs.end()) {
+      for (const auto& [seed, fl] : flown.at(a)) {
+        if (!std::isnan(fl.rise[row])) v.push_back(fl.rise[row]);
+      }
+    }
+    out += (out.empty() ? "" : " / ") + (v.empty() ? std::string("-") : Fmt("%.0f", 1e3 * stats::Median(v)));
+  }
+  return out + " ms";
 }
 
 // The benchmark functions, origin-centred (Fn) and shifted and rotated (Fnsr): median final f per
@@ -170,6 +317,395 @@ double BenchmarkSection(const ExperimentData& e, int seeds_planned, std::ostring
   return wall;
 }
 
+// Runs grouped by arm (the run's variant: an algorithm, or a named variant), in order of appearance.
+struct Arms {
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<const bench::SeedRun*>> runs;
+  size_t fewest = 0;
+  double wall_s = 0;
+};
+Arms ArmsOf(const ExperimentData& e) {
+  Arms a;
+  for (const bench::SeedRun& r : e.runs) {
+    if (!a.runs.count(r.variant)) a.names.push_back(r.variant);
+    a.runs[r.variant].push_back(&r);
+    a.wall_s += r.wall_s;
+  }
+  a.fewest = a.names.empty() ? 0 : SIZE_MAX;
+  for (const auto& n : a.names) a.fewest = std::min(a.fewest, a.runs[n].size());
+  return a;
+}
+
+std::string Incomplete(const Arms& a, int seeds_planned) {
+  return a.fewest >= static_cast<size_t>(seeds_planned)
+             ? ""
+             : " (incomplete: " + std::to_string(a.fewest) + " of " + std::to_string(seeds_planned) +
+                   " runs of some arm so far)";
+}
+
+// The table of final f per arm against `reference`: median [IQR], mean, std, best, worst, runs above
+// 200, Wilcoxon (paired by seed) and Mann-Whitney p (Holm), A12 and the median wall time.
+std::vector<bench::Summary> ArmsTable(const ExperimentData& e, const Arms& arms, const std::string& reference,
+                                      std::ostringstream& md) {
+  const std::vector<bench::Summary> cmp = bench::Compare(e.runs, 200, reference, true);
+  md << "| arm | runs | median f [IQR] | mean | std | best | worst | runs above 200 | p Wilcoxon (Holm) | "
+        "p Mann-Whitney (Holm) | A12 | median wall time |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const bench::Summary& s : cmp) {
+    std::vector<double> walls;
+    for (const auto* r : arms.runs.at(s.variant)) walls.push_back(r->wall_s);
+    md << "| " << Upper(s.variant) << " | " << s.runs << " | " << Fmt("%.4g", s.median) << " [" << Fmt("%.4g", s.q1)
+       << ", " << Fmt("%.4g", s.q3) << "] | " << Fmt("%.4g", s.mean) << " | " << Fmt("%.3g", s.std) << " | "
+       << Fmt("%.4g", s.best) << " | " << Fmt("%.4g", s.worst) << " | " << s.above << " | "
+       << (s.reference ? "-" : Fmt("%.3g", s.p_wilcoxon_holm)) << " | "
+       << (s.reference ? "-" : Fmt("%.3g", s.p_mann_whitney_holm)) << " | "
+       << (s.reference ? "-" : Fmt("%.2f", s.a12)) << " | " << Fmt("%.1f", stats::Median(walls)) << " s |\n";
+  }
+  md << "\n";
+  return cmp;
+}
+
+// "lower / higher / no significant difference (p, A12)" of one arm against the reference.
+std::string AgainstReference(const bench::Summary& s, const bench::Summary& ref, const std::string& who) {
+  const bool sig = s.p_wilcoxon_holm < 0.05;
+  return Upper(s.variant) + ": " +
+         (sig ? (s.median < ref.median ? "lower than " + who : "higher than " + who) : "no significant difference") +
+         " (median " + Fmt("%.4g", s.median) + ", p " + Fmt("%.2g", s.p_wilcoxon_holm) + ", A12 " + Fmt("%.2f", s.a12) +
+         ")";
+}
+
+// A convergence picture of the arms, median and interquartile band per generation.
+void ConvergencePicture(const ExperimentData& e, const std::string& plan, const std::string& title,
+                        const fs::path& img_dir, std::ostringstream& md) {
+  if (e.curves.empty()) return;
+  const std::string svg_name = "repro-" + plan + "-" + e.name + "-convergence.svg";
+  WriteTextFile((img_dir / svg_name).string(), ConvergenceBandsSvg(e.curves, title, "generation"));
+  md << "![" << title << "](img/" << svg_name.substr(0, svg_name.size() - 4) << ".png)\n\n"
+     << "(SVG: [img/" << svg_name << "](img/" << svg_name << "))\n\n";
+}
+
+std::string Budget(const ExperimentData& e) {
+  if (e.runs.empty()) return "";
+  const int g = e.runs.front().generations;
+  const auto pop = g > 0 ? e.runs.front().evaluations / static_cast<std::uint64_t>(g) : 0;
+  return std::to_string(pop) + " x " + std::to_string(g) + " (" + std::to_string(e.runs.front().evaluations) +
+         " evaluations per run" + (e.runs.front().evaluations < 10000 ? ", below Table 6's 10,000" : "") + ")";
+}
+
+// Cases 2 and 3: does DGWOA reach the lowest tracking error there too?
+void OtherCaseSection(const ExperimentData& e, const std::string& label, const std::string& plan, int seeds_planned,
+                      const fs::path& img_dir, std::ostringstream& md, std::ostringstream& summary) {
+  const Arms arms = ArmsOf(e);
+  const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
+  md << "## " << e.name << Incomplete(arms, seeds_planned) << "\n\n"
+     << label << " with the paper's objective (ITAE, eq. 29), at " << Budget(e) << ", the same initial population "
+     << "for every algorithm of a seed. The paper says DGWOA follows this path with the least error. Final f "
+     << "(the ITAE sum on this case) against DGWOA:\n\n";
+  const std::vector<bench::Summary> cmp = ArmsTable(e, arms, "dgwoa", md);
+  ConvergencePicture(e, plan, label + ", paper objective: best f, median and interquartile band", img_dir, md);
+  const bench::Summary* ref = nullptr;
+  for (const auto& s : cmp) {
+    if (s.reference) ref = &s;
+  }
+  bool lowest = ref != nullptr, beaten = false;
+  std::string each;
+  for (const auto& s : cmp) {
+    if (s.reference || !ref) continue;
+    const bool sig = s.p_wilcoxon_holm < 0.05;
+    lowest = lowest && sig && ref->median < s.median;
+    beaten = beaten || (sig && s.median < ref->median);
+    each += (each.empty() ? "" : "; ") + AgainstReference(s, *ref, "DGWOA");
+  }
+  summary << "| " << label << ": DGWOA follows the path with the least error | DGWOA lowest | median f DGWOA "
+          << (ref ? Fmt("%.4g", ref->median) : "-") << "; " << each << "; " << Budget(e) << " | "
+          << (!complete ? "incomplete"
+              : lowest  ? "reproduced at this budget"
+              : beaten  ? "not reproduced: another algorithm ends significantly lower"
+                        : "in part: DGWOA is not significantly lower than every other")
+          << " |\n";
+}
+
+// Wilcoxon (paired by seed, when both arms have the seed) or Mann-Whitney p, and A12, of one
+// per-run quantity of arm `b` against arm `a` (A12 below 0.5: b tends to be lower).
+struct Pairwise {
+  double median_a = NAN, median_b = NAN, p = NAN, a12 = NAN;
+  size_t n_a = 0, n_b = 0;
+};
+Pairwise ComparePerRun(const std::map<std::uint64_t, double>& a, const std::map<std::uint64_t, double>& b, bool paired) {
+  Pairwise out;
+  std::vector<double> va, vb, pa, pb;
+  for (const auto& [seed, v] : a) {
+    if (!std::isnan(v)) va.push_back(v);
+  }
+  for (const auto& [seed, v] : b) {
+    if (std::isnan(v)) continue;
+    vb.push_back(v);
+    auto it = a.find(seed);
+    if (it != a.end() && !std::isnan(it->second)) {
+      pa.push_back(it->second);
+      pb.push_back(v);
+    }
+  }
+  out.n_a = va.size();
+  out.n_b = vb.size();
+  if (va.empty() || vb.empty()) return out;
+  out.median_a = stats::Median(va);
+  out.median_b = stats::Median(vb);
+  out.a12 = stats::VarghaDelaneyA12(vb, va);
+  if (paired && pa.size() >= 2) {
+    out.p = stats::WilcoxonSignedRank(pb, pa).p;
+  } else if (va.size() >= 2 && vb.size() >= 2) {
+    out.p = stats::MannWhitneyU(vb, va).p;
+  }
+  return out;
+}
+
+using FlownRuns = std::map<std::uint64_t, Flown>;
+std::map<std::uint64_t, double> Column(const FlownRuns& runs, const std::function<double(const Flown&)>& get) {
+  std::map<std::uint64_t, double> out;
+  for (const auto& [seed, fl] : runs) out[seed] = get(fl);
+  return out;
+}
+std::map<std::uint64_t, double> FinalF(const ExperimentData& e, const std::string& arm) {
+  std::map<std::uint64_t, double> out;
+  for (const bench::SeedRun& r : e.runs) {
+    if (r.variant == arm) out[r.seed] = r.f;
+  }
+  return out;
+}
+
+// One table of quantities, arm a against arm b, each with its own test; Holm over the rows.
+struct Row {
+  std::string name;
+  std::map<std::uint64_t, double> a, b;
+  const char* fmt;
+};
+std::vector<Pairwise> PairTable(const std::string& a_name, const std::string& b_name, std::vector<Row> rows,
+                                bool paired, std::ostringstream& md) {
+  std::vector<Pairwise> out;
+  std::vector<double> ps;
+  for (const Row& r : rows) {
+    out.push_back(ComparePerRun(r.a, r.b, paired));
+    ps.push_back(std::isnan(out.back().p) ? 1.0 : out.back().p);
+  }
+  const std::vector<double> holm = stats::Holm(ps);
+  md << "| quantity | " << a_name << ": median [IQR] | " << b_name << ": median [IQR] | p "
+     << (paired ? "Wilcoxon" : "Mann-Whitney") << " (Holm) | A12 (" << b_name << " lower below 0.5) |\n"
+     << "|---|---|---|---|---|\n";
+  for (size_t k = 0; k < rows.size(); ++k) {
+    auto values = [](const std::map<std::uint64_t, double>& m) {
+      std::vector<double> v;
+      for (const auto& [seed, x] : m) {
+        if (!std::isnan(x)) v.push_back(x);
+      }
+      return v;
+    };
+    out[k].p = holm[k];
+    md << "| " << rows[k].name << " | " << MedianIqr(values(rows[k].a), rows[k].fmt) << " | "
+       << MedianIqr(values(rows[k].b), rows[k].fmt) << " | " << Fmt("%.2g", holm[k]) << " | " << Fmt("%.2f", out[k].a12)
+       << " |\n";
+  }
+  md << "\n";
+  return out;
+}
+
+std::vector<Row> FlightRows(const FlownRuns& a, const FlownRuns& b) {
+  auto both = [&](const std::string& name, const std::function<double(const Flown&)>& get, const char* fmt) {
+    return Row{name, Column(a, get), Column(b, get), fmt};
+  };
+  return {both("Case 1 ITAE x + y + z", [](const Flown& f) { return f.itae[0] + f.itae[1] + f.itae[2]; }, "%.4g"),
+          both("Case 3 x step overshoot [%]", [](const Flown& f) { return f.overshoot[0]; }, "%.3g"),
+          both("Case 3 z step settling [s]", [](const Flown& f) { return f.settling[2]; }, "%.3g"),
+          both("Case 1 energy E", [](const Flown& f) { return f.energy; }, "%.4g"),
+          both("Case 1 with noise: position RMS deviation [cm]", [](const Flown& f) { return 100 * f.noise_rms; }, "%.3g"),
+          both("x wind pulse: recovery into 1 cm [s]", [](const Flown& f) { return f.wind_recovery[0]; }, "%.3g")};
+}
+
+// NLPID (eq. 27, 36 free gains: helical-algorithms' DGWOA runs) against a linear PID (18 gains), both
+// tuned by DGWOA on Case 1 with the paper's objective at the same budget.
+void PidSection(const ExperimentData& pid, const ExperimentData* nlpid, int seeds_planned, const Flights& flights,
+                std::ostringstream& md, std::ostringstream& summary) {
+  const Arms arms = ArmsOf(pid);
+  md << "## NLPID against linear PID" << Incomplete(arms, seeds_planned) << "\n\n"
+     << "The paper's controller is the nonlinear PID of eq. 27: per term a gain that varies with the error, "
+     << "K1 + K2 / (1 + exp(mu beta^2)), and a power alpha; 12 parameters a channel, of which the tuning space "
+     << "`nlpid-gains` frees the 36 gains and powers. A linear PID (`pid`: K2 = 0, alpha = 1, 18 gains) is the "
+     << "baseline it has to beat, and the paper does not report it. Both tuned by DGWOA on Case 1 with the paper's "
+     << "objective at " << Budget(pid) << "; the NLPID runs are helical-algorithms' DGWOA runs. The two spaces "
+     << "have different dimensions, so the runs are independent (Mann-Whitney), not paired by seed. Every run's "
+     << "gains are flown again for the rows below the first.\n\n";
+  if (!nlpid) {
+    md << "(No NLPID runs in the data.)\n\n";
+    return;
+  }
+  const std::map<std::uint64_t, Flown> empty;
+  const auto fl_pid = FlyAll(pid, flights);
+  const auto fl_nl = FlyAll(*nlpid, flights);
+  const FlownRuns& a = fl_nl.count("dgwoa") ? fl_nl.at("dgwoa") : empty;
+  const FlownRuns& b = fl_pid.count("pid") ? fl_pid.at("pid") : empty;
+  std::vector<Row> rows = {{"final f (paper objective)", FinalF(*nlpid, "dgwoa"), FinalF(pid, "pid"), "%.4g"}};
+  for (Row& r : FlightRows(a, b)) rows.push_back(std::move(r));
+  const std::vector<Pairwise> res = PairTable("NLPID", "PID", rows, false, md);
+  const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned) && res[0].n_a >= static_cast<size_t>(seeds_planned);
+  const Pairwise& f = res[0];
+  const bool nl_better = f.p < 0.05 && f.median_a < f.median_b;
+  const bool pid_better = f.p < 0.05 && f.median_b < f.median_a;
+  summary << "| The nonlinear PID of eq. 27 is the controller to tune (the paper does not compare it with a linear "
+             "PID) | implied | median f NLPID "
+          << Fmt("%.4g", f.median_a) << ", linear PID " << Fmt("%.4g", f.median_b) << " (p " << Fmt("%.2g", f.p)
+          << ", A12 " << Fmt("%.2f", f.a12) << "), " << Budget(pid) << " | "
+          << (!complete    ? "incomplete"
+              : nl_better  ? "NLPID lower at equal budget"
+              : pid_better ? "not supported: the linear PID ends lower at equal budget"
+                           : "no benefit shown: no significant difference at equal budget")
+          << " |\n";
+}
+
+// DGWOA's parts, one changed at a time from the paper's reading, against it.
+void AblationSection(const ExperimentData& e, const std::string& plan, int seeds_planned, const fs::path& img_dir,
+                     std::ostringstream& md, std::ostringstream& summary) {
+  const Arms arms = ArmsOf(e);
+  const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
+  md << "## DGWOA's parts on the quadcopter" << Incomplete(arms, seeds_planned) << "\n\n"
+     << "DGWOA as the project runs it by default (`default`: the paper's log schedule of eq. 22 with mu = kappa "
+     << "and adaptive weights of eq. 26, and the guarded contraction of the search box that replaces the paper's "
+     << "literal rule, docs/optimizers.md) against the same with one part changed: GWO's linear "
+     << "schedule (eq. 21), eq. 22 with each leader's mu (`leader-mu-schedule`), Table 6's fixed weights, the "
+     << "paper's literal contraction rule, and no contraction. Case 1, paper objective, " << Budget(e)
+     << "; runs paired by seed (the same initial population).\n\n";
+  const std::vector<bench::Summary> cmp = ArmsTable(e, arms, "default", md);
+  ConvergencePicture(e, plan, "DGWOA's parts, Case 1: best f, median and interquartile band", img_dir, md);
+  const bench::Summary* ref = nullptr;
+  for (const auto& s : cmp) {
+    if (s.reference) ref = &s;
+  }
+  std::string helps, hurts, neutral;
+  for (const auto& s : cmp) {
+    if (s.reference || !ref) continue;
+    const bool sig = s.p_wilcoxon_holm < 0.05;
+    std::string& list = !sig ? neutral : s.median > ref->median ? helps : hurts;
+    list += (list.empty() ? "" : ", ") + s.variant + " (" + Fmt("%.4g", s.median) + ", p " +
+            Fmt("%.2g", s.p_wilcoxon_holm) + ")";
+  }
+  summary << "| DGWOA's parts (eq. 22's schedule, eq. 26's weights, the contraction) make it better than GWO | "
+          << "each part helps | Case 1, median f of `default` " << (ref ? Fmt("%.4g", ref->median) : "-") << " at "
+          << Budget(e) << "; significantly worse with the part changed: " << (helps.empty() ? "none" : helps)
+          << "; significantly better: " << (hurts.empty() ? "none" : hurts)
+          << "; no significant difference: " << (neutral.empty() ? "none" : neutral) << " | "
+          << (!complete         ? "incomplete"
+              : hurts.empty() && neutral.empty() ? "every part helps at this budget"
+              : helps.empty()   ? "not shown: no part is needed at this budget"
+                                : "in part")
+          << " |\n";
+}
+
+// Robust tuning (several scenarios, mean of the worst two) against Case 1 alone, both flown on
+// held-out scenarios neither was tuned on.
+void RobustSection(const ExperimentData& e, int seeds_planned, const Flights& flights, std::ostringstream& md,
+                   std::ostringstream& summary) {
+  const Arms arms = ArmsOf(e);
+  const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
+  md << "## Robust against single-scenario tuning" << Incomplete(arms, seeds_planned) << "\n\n"
+     << "DGWOA with the project's default objective on Case 1 alone (`single`) against "
+     << "`deploy/jobs/robust-dgwoa.textproto` (`robust`: the three cases, a 20 % heavier and a 20 % lighter "
+     << "vehicle and a 3 m step, f the mean of the two worst), " << Budget(e) << ". Their tuned f measure "
+     << "different things; what counts is how each tuned set flies where neither was tuned: Case 1 and Case 3 "
+     << "with the paper's wind pulses and measurement noise. Paired by seed.\n\n";
+  const std::map<std::uint64_t, Flown> empty;
+  const auto fl = FlyAll(e, flights);
+  const FlownRuns& a = fl.count("single") ? fl.at("single") : empty;
+  const FlownRuns& b = fl.count("robust") ? fl.at("robust") : empty;
+  auto both = [&](const std::string& name, const std::function<double(const Flown&)>& get, const char* fmt) {
+    return Row{name, Column(a, get), Column(b, get), fmt};
+  };
+  const auto worst = [](const Flown& f) {
+    return f.holdout_diverged ? INFINITY : std::max(f.holdout_itae[0], f.holdout_itae[1]);
+  };
+  const std::vector<Pairwise> res = PairTable(
+      "single", "robust",
+      {both("held out, worst ITAE x + y + z", worst, "%.4g"),
+       both("Case 1 + wind + noise: ITAE x + y + z", [](const Flown& f) { return f.holdout_itae[0]; }, "%.4g"),
+       both("Case 3 + wind + noise: ITAE x + y + z", [](const Flown& f) { return f.holdout_itae[1]; }, "%.4g"),
+       both("Case 3 + wind + noise: largest step overshoot [%]", [](const Flown& f) { return f.holdout_overshoot; },
+            "%.3g")},
+      true, md);
+  int div_a = 0, div_b = 0;
+  for (const auto& [seed, f] : a) div_a += f.holdout_diverged ? 1 : 0;
+  for (const auto& [seed, f] : b) div_b += f.holdout_diverged ? 1 : 0;
+  md << "Runs with a held-out divergence (counted as infinite worst ITAE): single " << div_a << " of " << a.size()
+     << ", robust " << div_b << " of " << b.size() << ".\n\n";
+  const Pairwise& w = res[0];
+  summary << "| (the project's claim, not the paper's) robust tuning gives gains that hold on scenarios they were "
+             "not tuned for | - | worst held-out ITAE, median single "
+          << Fmt("%.4g", w.median_a) << ", robust " << Fmt("%.4g", w.median_b) << " (p " << Fmt("%.2g", w.p) << ", A12 "
+          << Fmt("%.2f", w.a12) << "); held-out divergences " << div_a << " / " << div_b << "; " << Budget(e) << " | "
+          << (!complete                                ? "incomplete"
+              : w.p < 0.05 && w.median_b < w.median_a ? "shown at this budget"
+              : w.p < 0.05                             ? "not shown: single-scenario tuning holds better"
+                                                       : "not shown: no significant difference")
+          << " |\n";
+}
+
+// DGWOA's parts on the benchmark functions: median per variant and function, the best in bold, and
+// per variant the functions on which it is significantly better or worse than the paper's reading.
+void BenchmarkAblationSection(const ExperimentData& e, int seeds_planned, std::ostringstream& md,
+                              std::ostringstream& summary) {
+  const Arms arms = ArmsOf(e);
+  const std::vector<bench::Summary> cmp = bench::Compare(e.runs, INFINITY, "default");
+  std::vector<std::string> problems;
+  std::map<std::pair<std::string, std::string>, const bench::Summary*> at;
+  for (const bench::Summary& s : cmp) {
+    if (std::find(problems.begin(), problems.end(), s.problem) == problems.end()) problems.push_back(s.problem);
+    at[{s.problem, s.variant}] = &s;
+  }
+  size_t fewest = SIZE_MAX;
+  for (const auto& s : cmp) fewest = std::min(fewest, static_cast<size_t>(s.runs));
+  const bool complete = !cmp.empty() && fewest >= static_cast<size_t>(seeds_planned);
+  md << "## DGWOA's parts on the benchmark functions" << (complete ? "" : " (incomplete)") << "\n\n"
+     << "The same variants as on the quadcopter, on F1-F13 origin-centred and shifted and rotated (30 agents, 500 "
+     << "iterations, " << (fewest == SIZE_MAX ? 0 : fewest) << " seeds): median final f, the best of each row in "
+     << "bold; a variant's cell is marked + where it is significantly better than `default` (Wilcoxon paired by seed, "
+     << "Holm over the variants of the function) and - where significantly worse.\n\n| function |";
+  for (const auto& v : arms.names) md << " " << v << " |";
+  md << "\n|---|";
+  for (size_t k = 0; k < arms.names.size(); ++k) md << "---|";
+  md << "\n";
+  std::map<std::string, std::array<int, 2>> tally;  // variant -> {better, worse}
+  for (const auto& p : problems) {
+    double best = INFINITY;
+    for (const auto& v : arms.names) {
+      if (at.count({p, v})) best = std::min(best, at[{p, v}]->median);
+    }
+    md << "| " << p << " |";
+    for (const auto& v : arms.names) {
+      if (!at.count({p, v})) {
+        md << " - |";
+        continue;
+      }
+      const bench::Summary& s = *at[{p, v}];
+      const double ref = at.count({p, "default"}) ? at[{p, "default"}]->median : NAN;
+      std::string mark;
+      if (!s.reference && s.p_wilcoxon_holm < 0.05) {
+        mark = s.median < ref ? " +" : s.median > ref ? " -" : "";
+        if (mark == " +") ++tally[v][0];
+        if (mark == " -") ++tally[v][1];
+      }
+      const std::string cell = Fmt("%.3g", s.median) + mark;
+      md << " " << (s.median == best ? "**" + cell + "**" : cell) << " |";
+    }
+    md << "\n";
+  }
+  std::string counts;
+  for (const auto& v : arms.names) {
+    if (v == "default") continue;
+    counts += (counts.empty() ? "" : "; ") + v + " better on " + std::to_string(tally[v][0]) + ", worse on " +
+              std::to_string(tally[v][1]);
+  }
+  md << "\nAgainst `default`, of " << problems.size() << " functions: " << counts << ".\n\n";
+  summary << "| DGWOA's parts on the benchmark functions | each part helps | against the default, of "
+          << problems.size() << " functions: " << counts << " | " << (complete ? "see the section" : "incomplete")
+          << " |\n";
+}
+
 }  // namespace
 
 RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
@@ -179,6 +715,17 @@ RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) 
   const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_m));
   b.horizontal_rise_s = b.horizontal_accel > 0 ? k / std::sqrt(b.horizontal_accel) : INFINITY;
   b.vertical_rise_s = b.vertical_accel > 0 ? k / std::sqrt(b.vertical_accel) : INFINITY;
+  return b;
+}
+
+AttitudeRiseBound AttitudeStepRiseBound(const quadsim::PlantParams& plant, double height_rad) {
+  AttitudeRiseBound b;
+  const double w2 = plant.rotor_speed_max * plant.rotor_speed_max;
+  b.roll_pitch_accel = plant.arm_m * plant.thrust_coeff * w2 / std::min(plant.ixx, plant.iyy);
+  b.yaw_accel = 2.0 * plant.drag_coeff * w2 / plant.izz;
+  const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_rad));
+  b.roll_pitch_rise_s = k / std::sqrt(b.roll_pitch_accel);
+  b.yaw_rise_s = k / std::sqrt(b.yaw_accel);
   return b;
 }
 
@@ -226,14 +773,22 @@ std::vector<ExperimentData> ReadExperiments(const std::string& data_dir) {
         const size_t at = name.rfind("-seed");
         if (at == std::string::npos) throw std::invalid_argument(f.string() + ": not named ALGORITHM-seedNN.params");
         const std::uint64_t seed = std::stoull(name.substr(at + 5));
-        std::istringstream in(Read(f));
+        const std::string text = Read(f);
+        // The first line names the tuning space the values belong to ("# tuning space pid, ...").
+        std::string space = "nlpid-gains";
+        const std::string tag = "# tuning space ";
+        if (text.compare(0, tag.size(), tag) == 0) {
+          const size_t end = text.find_first_of(", \n", tag.size());
+          space = text.substr(tag.size(), end == std::string::npos ? std::string::npos : end - tag.size());
+        }
+        std::istringstream in(text);
         std::vector<double> v;
         for (std::string line; std::getline(in, line);) {
           std::istringstream ls(line.substr(0, line.find('#')));
           for (double x; ls >> x;) v.push_back(x);
         }
         e.params[{name.substr(0, at), seed}] =
-            quadsim::ParseParameterVector(quadsim::TuningSpace::Preset("nlpid-gains"), v);
+            quadsim::ParseParameterVector(quadsim::TuningSpace::Preset(space), v);
       }
     }
     if (!curves.empty()) e.curves = ReadCurvesCsv(curves, dir.string());
@@ -299,7 +854,52 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
           << Fmt("%.0f", bound.vertical_rise_s / kPaperRise[0].dgwoa_s) << "x (z) below what this plant allows | "
           << "explained; not reproducible on this plant |\n";
 
+  const Flights flights;
+  // The sections in the order of the argument: the paper's main experiment, its other cases, then
+  // what the paper assumes without measuring it, then the benchmark functions.
+  const std::vector<std::string> order = {"helical-algorithms", "circular-algorithms", "square-algorithms",
+                                          "helical-pid",        "helical-ablations",   "robust-vs-single",
+                                          "benchmarks-shifted-rotated", "benchmarks-ablations"};
+  auto rank = [&](const ExperimentData* e) {
+    const auto it = std::find(order.begin(), order.end(), e->name);
+    return it == order.end() ? order.size() : static_cast<size_t>(it - order.begin());
+  };
+  std::vector<const ExperimentData*> sorted;
+  const ExperimentData* helical = nullptr;
   for (const ExperimentData& e : experiments) {
+    sorted.push_back(&e);
+    if (e.name == "helical-algorithms") helical = &e;
+  }
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [&](const ExperimentData* a, const ExperimentData* b) { return rank(a) < rank(b); });
+  for (const ExperimentData* ep : sorted) {
+    const ExperimentData& e = *ep;
+    if (e.name == "helical-pid" || e.name == "helical-ablations" || e.name == "robust-vs-single" ||
+        e.name == "circular-algorithms" || e.name == "square-algorithms" || e.name == "benchmarks-ablations") {
+      for (const bench::SeedRun& r : e.runs) compute_s += r.wall_s;
+      total_runs += e.runs.size();
+    }
+    if (e.name == "helical-pid") {
+      PidSection(e, helical, seeds_planned, flights, md, summary);
+      continue;
+    }
+    if (e.name == "helical-ablations") {
+      AblationSection(e, plan, seeds_planned, img_dir, md, summary);
+      continue;
+    }
+    if (e.name == "robust-vs-single") {
+      RobustSection(e, seeds_planned, flights, md, summary);
+      continue;
+    }
+    if (e.name == "circular-algorithms" || e.name == "square-algorithms") {
+      OtherCaseSection(e, e.name == "circular-algorithms" ? "Case 2 (circular)" : "Case 3 (square)", plan,
+                       seeds_planned, img_dir, md, summary);
+      continue;
+    }
+    if (e.name == "benchmarks-ablations") {
+      BenchmarkAblationSection(e, seeds_planned, md, summary);
+      continue;
+    }
     if (!e.runs.empty() && e.runs.front().problem != "quad") {
       compute_s += BenchmarkSection(e, seeds_planned, md, summary);
       total_runs += e.runs.size();
@@ -336,20 +936,10 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
        << "comparison with DGWOA by Wilcoxon's signed-rank test on the runs paired by seed and by "
        << "Mann-Whitney's U, both Holm-corrected, with Vargha and Delaney's A12 (below 0.5: the algorithm "
        << "tends to end lower than DGWOA).\n\n";
-    const std::vector<bench::Summary> cmp = bench::Compare(e.runs, 200, "dgwoa", true);
-    md << "| algorithm | runs | median f [IQR] | mean | std | best | worst | runs above 200 | p Wilcoxon (Holm) | "
-          "p Mann-Whitney (Holm) | A12 | median wall time |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    const std::vector<bench::Summary> cmp = ArmsTable(e, ArmsOf(e), "dgwoa", md);
     const bench::Summary* dg = nullptr;
     bool dg_best = true, other_better = false;
     for (const bench::Summary& s : cmp) {
-      std::vector<double> walls;
-      for (const auto* r : by_alg[s.algorithm]) walls.push_back(r->wall_s);
-      md << "| " << Upper(s.algorithm) << " | " << s.runs << " | " << Fmt("%.4g", s.median) << " [" << Fmt("%.4g", s.q1)
-         << ", " << Fmt("%.4g", s.q3) << "] | " << Fmt("%.4g", s.mean) << " | " << Fmt("%.3g", s.std) << " | "
-         << Fmt("%.4g", s.best) << " | " << Fmt("%.4g", s.worst) << " | " << s.above << " | "
-         << (s.reference ? "-" : Fmt("%.3g", s.p_wilcoxon_holm)) << " | "
-         << (s.reference ? "-" : Fmt("%.3g", s.p_mann_whitney_holm)) << " | "
-         << (s.reference ? "-" : Fmt("%.2f", s.a12)) << " | " << Fmt("%.1f", stats::Median(walls)) << " s |\n";
       if (s.reference) dg = &s;
     }
     for (const bench::Summary& s : cmp) {
@@ -358,7 +948,6 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
       if (!(dg->median < s.median && significant)) dg_best = false;
       if (s.median < dg->median && significant) other_better = true;
     }
-    md << "\n";
 
     // Section V's mean, standard deviation and computation time, beside ours.
     {
@@ -446,63 +1035,10 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
        << svg_name.substr(0, svg_name.size() - 4) << ".png)\n\n"
        << "(SVG: [img/" << svg_name << "](img/" << svg_name << "))\n\n";
 
-    // Tables 3 and 4: every run's tuned gains flown again, on Case 1 for the ITAE per axis (Table 4)
-    // and on Case 3, the square, for the time-domain metrics of its first step on each axis (Table 3).
-    struct Flown {
-      std::array<double, 3> itae{};
-      std::array<double, 3> rise{}, settling{}, overshoot{};
-      double energy = 0, saturation = 0;
-      // Fig. 9: the paper's wind pulses (x at 30 s, y at 80 s): the largest deviation from the same
-      // flight without wind, and the time from the pulse's start until it stays within kWindBand.
-      std::array<double, 2> wind_peak{}, wind_recovery{};
-    };
-    std::map<std::string, std::map<std::uint64_t, Flown>> flown;
-    if (!e.params.empty()) {
-      const auto helical = quadsim::Prepare(quadsim::PresetScenario("helical"));
-      const auto square = quadsim::Prepare(quadsim::PresetScenario("square"));
-      quadsim::Scenario windy_sc = quadsim::PresetScenario("helical");
-      windy_sc.wind = quadsim::PaperWindPulses();
-      const auto windy = quadsim::Prepare(windy_sc);
-      for (const auto& [key, p] : e.params) {
-        Flown fl;
-        const quadsim::DetailedResult calm = quadsim::EvaluateDetailed(*helical, p, true);
-        const quadsim::Metrics& m = calm.metrics;
-        for (int a = 0; a < 3; ++a) fl.itae[a] = m.itae[a];
-        fl.energy = m.energy;
-        fl.saturation = m.saturation_fraction;
-        const quadsim::DetailedResult gust = quadsim::EvaluateDetailed(*windy, p, true);
-        for (int k = 0; k < 2; ++k) {
-          const quadsim::WindPulse& w = windy_sc.wind[k];
-          const int axis = w.force_W[0] != 0 ? 0 : 1;
-          const double t_end = k + 1 < static_cast<int>(windy_sc.wind.size()) ? windy_sc.wind[k + 1].start_s : 1e300;
-          double peak = 0, last_out = w.start_s;
-          const size_t n = std::min(calm.trace.size(), gust.trace.size());
-          for (size_t i = 0; i < n; ++i) {
-            const double t = calm.trace[i].t;
-            if (t < w.start_s || t >= t_end) continue;
-            const double dev = std::abs(gust.trace[i].state[axis] - calm.trace[i].state[axis]);
-            peak = std::max(peak, dev);
-            if (dev > kWindBand) last_out = t;
-          }
-          fl.wind_peak[k] = gust.metrics.status == quadsim::SimStatus::kOk ? peak : NAN;
-          fl.wind_recovery[k] = gust.metrics.status == quadsim::SimStatus::kOk ? last_out - w.start_s : NAN;
-        }
-        std::array<bool, 3> seen{};
-        fl.rise.fill(NAN);
-        fl.settling.fill(NAN);
-        fl.overshoot.fill(NAN);
-        for (const quadsim::StepSegmentMetrics& st : quadsim::EvaluateDetailed(*square, p, false).steps) {
-          if (st.axis > 2 || seen[st.axis]) continue;
-          seen[st.axis] = true;
-          fl.rise[st.axis] = st.rise_time_s >= 0 ? st.rise_time_s : NAN;
-          fl.settling[st.axis] = st.settling_time_s >= 0 ? st.settling_time_s : NAN;
-          fl.overshoot[st.axis] = st.overshoot_pct;
-        }
-        flown[key.first][key.second] = fl;
-      }
-    }
+    // Tables 3 and 4, Figs. 8 and 9: every run's tuned gains flown again (see Fly).
+    std::map<std::string, std::map<std::uint64_t, Flown>> flown = FlyAll(e, flights);
     const char* kAxis[3] = {"x", "y", "z"};
-    std::string table4_verdict;
+    std::string table4_verdict, table3_attitude;
     if (!flown.empty()) {
       md << "**Table 4: ITAE per axis.** Every run's tuned gains flown again on Case 1; median [IQR] over the runs, "
          << "and Wilcoxon's test of each algorithm against DGWOA paired by seed (Holm over the six comparisons).\n\n"
@@ -563,12 +1099,18 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
                        : reproduced.empty()     ? "not shown on any axis (DGWOA not significantly lowest)"
                                                 : "DGWOA significantly lowest on " + reproduced + " only";
 
-      md << "**Table 3: the first step of each axis on Case 3** (the square: z steps at 0 s, y at 10 s, x at 30 s), "
-         << "median over the runs of the 10-90 % rise time, the settling time into the 2 % band and the "
-         << "overshoot; the paper's values beside.\n\n"
+      const AttitudeRiseBound att_bound = AttitudeStepRiseBound(quadsim::PlantParams{}, kAttitudeStep);
+      md << "**Table 3: the first step of each axis on Case 3** (the square: z steps at 0 s, y at 10 s, x at 30 s) "
+         << "and the attitude loop's own step of " << Fmt("%.1f", kAttitudeStep) << " rad in phi, theta and psi from "
+         << "hover (the paper: \"the position and attitude control parameters have step inputs\"; "
+         << "`quadsim::AttitudeStep` runs the simulation's cascade with the horizontal gains at zero and commands "
+         << "the tilt through the feed-forward that the small-angle inversion turns into it). Median over the runs "
+         << "of the 10-90 % rise time, the settling time into the 2 % band and the overshoot; the paper's values "
+         << "beside.\n\n"
          << "| algorithm | axis | rise (paper) | settling (paper) | overshoot (paper) |\n|---|---|---|---|---|\n";
+      const char* kRow[6] = {"x", "y", "z", "phi", "theta", "psi"};
       for (const auto& a : algs) {
-        for (int ax = 0; ax < 3; ++ax) {
+        for (int ax = 0; ax < 6; ++ax) {
           std::vector<double> r, st, ov;
           for (const auto& [seed, fl] : flown[a]) {
             if (!std::isnan(fl.rise[ax])) r.push_back(fl.rise[ax]);
@@ -579,13 +1121,36 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
           for (const auto& row : kPaperSteps) {
             if (a == row.algorithm) paper = &row;
           }
-          md << "| " << Upper(a) << " | " << kAxis[ax] << " | "
+          md << "| " << Upper(a) << " | " << kRow[ax] << " | "
              << (r.empty() ? "-" : Fmt("%.3g s", stats::Median(r))) << " (" << Fmt("%.3g s", paper->rise[ax]) << ") | "
              << (st.empty() ? "-" : Fmt("%.3g s", stats::Median(st))) << " (" << Fmt("%.3g s", paper->settling[ax])
              << ") | " << (ov.empty() ? "-" : Fmt("%.3g %%", stats::Median(ov))) << " ("
              << Fmt("%.3g %%", paper->overshoot[ax]) << ") |\n";
         }
       }
+      // The attitude rows' bound: the fastest rise the rotors allow for a step of any height up to
+      // the paper's apparent unit step (its Max column is about 1), against its fastest attitude rise.
+      double paper_fastest_att = INFINITY;
+      for (const auto& row : kPaperSteps) {
+        for (int ax = 3; ax < 6; ++ax) paper_fastest_att = std::min(paper_fastest_att, row.rise[ax]);
+      }
+      const AttitudeRiseBound unit = AttitudeStepRiseBound(quadsim::PlantParams{}, 1.0);
+      md << "\nThe rotors bound the attitude loop too: one rotor at Omega_max and its opposite stopped give a roll or "
+         << "pitch acceleration of at most l b Omega_max^2 / I = " << Fmt("%.0f", att_bound.roll_pitch_accel)
+         << " rad/s^2, and two rotors against the other two a yaw acceleration of at most 2 d Omega_max^2 / I_z = "
+         << Fmt("%.1f", att_bound.yaw_accel) << " rad/s^2. A " << Fmt("%.1f", kAttitudeStep) << " rad step therefore "
+         << "rises in no less than " << Fmt("%.1f ms", 1e3 * att_bound.roll_pitch_rise_s) << " (roll, pitch) and "
+         << Fmt("%.0f ms", 1e3 * att_bound.yaw_rise_s) << " (yaw), a 1 rad step in no less than "
+         << Fmt("%.0f ms", 1e3 * unit.roll_pitch_rise_s) << " and " << Fmt("%.0f ms", 1e3 * unit.yaw_rise_s)
+         << "; the paper's attitude rise times go down to " << Fmt("%.2f ms", 1e3 * paper_fastest_att)
+         << ", a step of at most " << Fmt("%.2g", std::pow(paper_fastest_att / unit.roll_pitch_rise_s, 2))
+         << " rad if it were the fastest roll the rotors allow. (A test flies random gain sets and checks that "
+         << "no simulated attitude step rises faster than the bound.)\n";
+      table3_attitude = "attitude steps of " + Fmt("%.1f", kAttitudeStep) + " rad rise in " +
+                        MedianOfRow(flown, algs, 3) + " (phi), " + MedianOfRow(flown, algs, 4) + " (theta), " +
+                        MedianOfRow(flown, algs, 5) + " (psi) for DGWOA / GWO / PSO; the rotors allow no less than " +
+                        Fmt("%.1f ms", 1e3 * att_bound.roll_pitch_rise_s) + " (roll, pitch) and " +
+                        Fmt("%.0f ms", 1e3 * att_bound.yaw_rise_s) + " (yaw)";
       md << "\nThese gains were tuned for Case 1's ITAE alone (the paper's objective), which does not see the "
          << "overshoot of a step; the project's default objective does ([model.md](" << docs << "model.md)).\n\n";
     }
@@ -663,12 +1228,16 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
          << "largest deviation from the same flight without wind, and the time from the pulse until the "
          << "deviation stays within " << Fmt("%.0f cm", kWindBand * 100) << " (a recovery as long as the rest of "
          << "the window, 50 s for x and 20 s for y, means it was still outside the band when the next pulse came or "
-         << "the flight ended).\n\n";
+         << "the flight ended). Then the measurement noise of spec §3 (0.01 m, 0.01 m/s, 0.001 rad, 0.001 rad/s, one "
+         << "fixed sequence for every run) on Case 1 without wind: the RMS distance of the position from the flight "
+         << "without noise, and the energy E the controller spends on it (Fig. 8's fluctuating control signal).\n\n";
       std::vector<std::pair<bool, double>> v9;
       table({{"x peak [m]", [](const Flown& f) { return f.wind_peak[0]; }, "%.3g"},
              {"x recovery [s]", [](const Flown& f) { return f.wind_recovery[0]; }, "%.3g"},
              {"y peak [m]", [](const Flown& f) { return f.wind_peak[1]; }, "%.3g"},
-             {"y recovery [s]", [](const Flown& f) { return f.wind_recovery[1]; }, "%.3g"}},
+             {"y recovery [s]", [](const Flown& f) { return f.wind_recovery[1]; }, "%.3g"},
+             {"noise: position RMS [cm]", [](const Flown& f) { return 100 * f.noise_rms; }, "%.3g"},
+             {"noise: energy E", [](const Flown& f) { return f.noise_energy; }, "%.4g"}},
             &v9);
       fig9_verdict = verdict(v9);
     }
@@ -714,6 +1283,24 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
       summary << "| Fig. 9: DGWOA attenuates wind pulses quickly with tiny peaks | DGWOA smallest, quickest | "
               << "peak deviation and recovery after the paper's pulses (section below) | " << fig9_verdict << " |\n";
     }
+    if (!table3_attitude.empty()) {
+      double fastest = INFINITY, slowest = 0;
+      for (const auto& row : kPaperSteps) {
+        for (int ax = 3; ax < 6; ++ax) {
+          fastest = std::min(fastest, row.rise[ax]);
+          slowest = std::max(slowest, row.rise[ax]);
+        }
+      }
+      // The paper's steps look like unit steps (its Max column is about 1): below the bound for
+      // 1 rad, its rise times cannot be this plant's.
+      const bool below = fastest < AttitudeStepRiseBound(quadsim::PlantParams{}, 1.0).roll_pitch_rise_s;
+      summary << "| Table 3's attitude rows: phi, theta and psi rise in " << Fmt("%.3g ms", 1e3 * fastest) << " to "
+              << Fmt("%.3g s", slowest) << " | as printed | " << table3_attitude << " | "
+              << (!complete ? "incomplete"
+                  : below   ? "not reproducible on this plant: the paper's fastest are below what the rotors allow"
+                            : "see the section")
+              << " |\n";
+    }
     if (!table4_verdict.empty()) {
       summary << "| Table 4: DGWOA has the lowest ITAE on x, y and z | x 0.0263, y 263, z 8.06 (lowest on y, z) | "
               << "medians of every run's gains flown on Case 1, Wilcoxon-Holm against GWO and PSO (section below) | "
@@ -735,11 +1322,9 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     << "Plan \"" << plan << "\": " << seeds_planned << " seeds of each algorithm. " << total_runs << " runs, "
     << wall << " of wall time in all.\n\n"
     << "## Summary\n\n| the paper's claim | the paper | this project | verdict |\n|---|---|---|---|\n"
-    << summary.str()
-    << "| Table 3's attitude rows (phi, theta, psi steps), Fig. 9's measurement noise, the other cases, "
-       "ablations of DGWOA, NLPID against "
-       "linear PID, robust against single-scenario tuning | | not in this report yet (docs/optimizers.md and "
-       "docs/model.md hold earlier measurements at smaller budgets) | open |\n\n"
+    << summary.str() << "\n"
+    << "Where a row's budget is below Table 6's 10,000 evaluations per run, the plan ran it at that reduced "
+       "budget to keep the whole plan within a few hours on two cores; its verdict holds for that budget only.\n\n"
     << md.str();
 }
 

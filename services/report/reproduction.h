@@ -28,6 +28,17 @@ struct RiseTimeBound {
 };
 RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m = 1.0);
 
+// The same bound for the attitude loop's step of height_rad: one rotor at Omega_max and its
+// opposite stopped give at most l b Omega_max^2 of roll or pitch torque, two rotors against the
+// other two at most 2 d Omega_max^2 of yaw torque (a rotation about one axis from rest, where the
+// gyroscopic and cross-coupling terms vanish); divided by the inertia (the smaller of Ixx and
+// Iyy for roll and pitch) that bounds the angular acceleration, and the rise as above.
+struct AttitudeRiseBound {
+  double roll_pitch_accel = 0, yaw_accel = 0;  // [rad/s^2]
+  double roll_pitch_rise_s = 0, yaw_rise_s = 0;
+};
+AttitudeRiseBound AttitudeStepRiseBound(const quadsim::PlantParams& plant, double height_rad);
+
 // The percentage by which `ours` is below `reference` (100 (ref - ours) / ref).
 double ImprovementPercent(double reference, double ours);
 

@@ -350,3 +350,69 @@ TEST(TuningSpace, PresetsHaveTheSpecifiedFreeParameters) {
 
 }  // namespace
 }  // namespace quadsim
+
+namespace quadsim {
+namespace {
+
+// With a linear PD law on one angle (K_j2 = 0, alpha = 1, no integral), the inner loop of a pure
+// pitch or yaw motion is exactly angle'' = Kp e - Kd angle' (the gyroscopic and cross terms vanish
+// while the other two angles stay zero), a second-order system with omega_n = sqrt(Kp) and
+// zeta = Kd / (2 sqrt(Kp)). The simulated step must show its closed-form rise time and overshoot.
+TEST(Evaluate, AttitudeStepMatchesTheSecondOrderResponseOfALinearLoop) {
+  const double kp = 100, kd = 10;  // omega_n 10 rad/s, zeta 0.5
+  const double wn = std::sqrt(kp), zeta = kd / (2 * wn), wd = wn * std::sqrt(1 - zeta * zeta);
+  const double analytic_overshoot = 100 * std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta));
+  // 10-90 % rise of y(t) = 1 - e^(-zeta wn t) (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t).
+  double t10 = -1, t90 = -1;
+  for (double t = 0; t < 2 && t90 < 0; t += 1e-6) {
+    const double y = 1 - std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
+    if (t10 < 0 && y >= 0.1) t10 = t;
+    if (y >= 0.9) t90 = t;
+  }
+  const double analytic_rise = t90 - t10;
+  Params p = DocumentedParams();
+  for (int c : {kChTheta, kChPsi}) {
+    for (int j = 0; j < 3; ++j) {
+      p[IndexK2(c, j)] = 0;
+      p[IndexAlpha(c, j)] = 1;
+    }
+    p[IndexK1(c, 0)] = kp;
+    p[IndexK1(c, 1)] = kd;
+    p[IndexK1(c, 2)] = 0;
+  }
+  for (int angle : {1, 2}) {
+    const StepSegmentMetrics s = AttitudeStep(p, PlantParams{}, ControllerOptions{}, angle, 0.1);
+    SCOPED_TRACE(angle);
+    EXPECT_NEAR(s.overshoot_pct, analytic_overshoot, 0.3);  // 16.3 %
+    EXPECT_NEAR(s.rise_time_s, analytic_rise, 0.01 * analytic_rise + 1e-3);
+    EXPECT_GT(s.settling_time_s, 0);
+    EXPECT_LT(s.settling_time_s, 1.5);
+  }
+  // An underdamped, then a heavily damped loop: the overshoot follows zeta.
+  p[IndexK1(kChTheta, 1)] = 4;  // zeta 0.2: 52.7 %
+  EXPECT_NEAR(AttitudeStep(p, PlantParams{}, ControllerOptions{}, 1, 0.1).overshoot_pct,
+              100 * std::exp(-M_PI * 0.2 / std::sqrt(1 - 0.04)), 0.5);
+  p[IndexK1(kChTheta, 1)] = 30;  // zeta 1.5: no overshoot
+  EXPECT_LT(AttitudeStep(p, PlantParams{}, ControllerOptions{}, 1, 0.1).overshoot_pct, 0.01);
+  // A tilt step beyond the clamp is refused, naming it.
+  EXPECT_THROW(AttitudeStep(p, PlantParams{}, ControllerOptions{}, 0, 0.6), std::invalid_argument);
+}
+
+// MeasureStep on a sampled first-order response: its rise time is ln 9 tau and it settles into
+// the 2 % band at ln 50 tau.
+TEST(Evaluate, MeasureStepOfAFirstOrderResponse) {
+  const double tau = 0.5, dt = 1e-3;
+  std::vector<double> t, y;
+  for (int k = 0; k < 10000; ++k) {
+    t.push_back(5 + k * dt);
+    y.push_back(2 - 3 * std::exp(-k * dt / tau));  // from -1 to 2, starting at t = 5
+  }
+  const StepSegmentMetrics m = MeasureStep(5, t, y, -1, 2, dt);
+  EXPECT_NEAR(m.rise_time_s, std::log(9.0) * tau, 2 * dt);
+  EXPECT_NEAR(m.settling_time_s, std::log(50.0) * tau, 2 * dt);
+  EXPECT_EQ(m.overshoot_pct, 0);
+  EXPECT_EQ(m.min, -1);
+}
+
+}  // namespace
+}  // namespace quadsim

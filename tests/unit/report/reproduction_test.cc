@@ -87,6 +87,67 @@ TEST(Reproduction, NoSimulatedStepRisesFasterThanTheBound) {
   std::printf("%d steps from rest checked; the fastest rose in %.2f times the bound\n", checked, closest);
 }
 
+TEST(Reproduction, TheAttitudeBoundFollowsFromTheRotorTorques) {
+  const quadsim::PlantParams p;
+  const AttitudeRiseBound b = AttitudeStepRiseBound(p, 1.0);
+  const double w2 = p.rotor_speed_max * p.rotor_speed_max;
+  EXPECT_DOUBLE_EQ(b.roll_pitch_accel, p.arm_m * p.thrust_coeff * w2 / p.ixx);
+  EXPECT_DOUBLE_EQ(b.yaw_accel, 2 * p.drag_coeff * w2 / p.izz);
+  EXPECT_NEAR(b.roll_pitch_rise_s, std::sqrt(1.8 / b.roll_pitch_accel) - std::sqrt(0.2 / b.roll_pitch_accel), 1e-12);
+  EXPECT_NEAR(AttitudeStepRiseBound(p, 0.25).yaw_rise_s, 0.5 * b.yaw_rise_s, 1e-12);
+}
+
+// The same claim for Table 3's attitude rows, against simulation: random gain sets over Table 6's
+// box, the shipped tuned sets and deliberately aggressive linear loops that saturate the rotors
+// step each angle from hover, and no step rises faster than the rotors allow.
+TEST(Reproduction, NoSimulatedAttitudeStepRisesFasterThanTheBound) {
+  const quadsim::PlantParams plant;
+  const quadsim::ControllerOptions options;
+  const quadsim::TuningSpace full = quadsim::TuningSpace::Preset("nlpid-full");
+  std::vector<quadsim::Params> sets;
+  std::mt19937_64 rng(7);
+  for (int k = 0; k < 10; ++k) {
+    std::vector<double> x;
+    const auto lo = full.FreeLower(), hi = full.FreeUpper();
+    for (size_t d = 0; d < lo.size(); ++d) x.push_back(std::uniform_real_distribution<double>(lo[d], hi[d])(rng));
+    sets.push_back(full.Expand(x));
+  }
+  const quadsim::Params shipped = ReadParams(std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-paper-itae.txt");
+  sets.push_back(shipped);
+  for (double kp : {1e3, 1e4, 1e5}) {
+    quadsim::Params p = shipped;
+    for (int c = quadsim::kChPhi; c <= quadsim::kChPsi; ++c) {
+      for (int j = 0; j < 3; ++j) {
+        p[quadsim::IndexK2(c, j)] = 0;
+        p[quadsim::IndexAlpha(c, j)] = 1;
+      }
+      p[quadsim::IndexK1(c, 0)] = kp;
+      p[quadsim::IndexK1(c, 1)] = 2 * std::sqrt(kp);  // critically damped while unsaturated
+      p[quadsim::IndexK1(c, 2)] = 0;
+    }
+    sets.push_back(p);
+  }
+  int checked = 0;
+  double closest = INFINITY;
+  for (const quadsim::Params& p : sets) {
+    for (int angle = 0; angle < 3; ++angle) {
+      for (double h : {0.1, 0.4}) {
+        const quadsim::StepSegmentMetrics s = quadsim::AttitudeStep(p, plant, options, angle, h, 3.0);
+        if (s.rise_time_s < 0) continue;
+        const AttitudeRiseBound b = AttitudeStepRiseBound(plant, h);
+        const double bound = angle == 2 ? b.yaw_rise_s : b.roll_pitch_rise_s;
+        EXPECT_GE(s.rise_time_s, bound - 2e-3) << "angle " << angle << ", step " << h;
+        closest = std::min(closest, s.rise_time_s / bound);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 30);
+  // The aggressive loops come close: the bound is not loose by orders of magnitude.
+  EXPECT_LT(closest, 2.0);
+  std::printf("%d attitude steps checked; the fastest rose in %.2f times the bound\n", checked, closest);
+}
+
 TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   EXPECT_EQ(GenerationsToWithin({100, 50, 12, 10.5, 10}, 10, 0.1), 4);
   EXPECT_EQ(GenerationsToWithin({100, 50, 12, 10.5, 10}, 10, 1.0), 3);
