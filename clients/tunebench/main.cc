@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -100,8 +101,9 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("--plan must be full or quick, got '" + report_plan + "'");
       }
       if (report_seeds <= 0) report_seeds = report_plan == "full" ? 30 : 5;
+      // The per-run table goes into the data folder, beside the experiments' folders it is made from.
       report::WriteReproductionReport(report::ReadExperiments(report_data), report_plan, report_seeds, report_data,
-                                      report_out);
+                                      report_out, (std::filesystem::path(report_data) / "runs.csv").string());
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tunebench report: %s\n", e.what());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <stdexcept>
 
 #include "quadsim/sim_kernel.h"
@@ -230,6 +231,33 @@ std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& ps,
   return out;
 }
 
+bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerOptions& options, double dt_s,
+               int steps, const std::function<ControlSetpoint(double)>& setpoint,
+               const std::function<void(double, const State&, const ControllerState&)>& visit) {
+  State x{};
+  ControllerState cs;
+  MixerOutput mix;
+  const int divider = std::max(1, options.control_divider);
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * dt_s;
+    visit(t, x, cs);
+    if (k % divider == 0) {
+      const ControllerCommand cmd =
+          ControllerStep(params, plant, options, divider * dt_s, setpoint(t), x, mix.saturated, &cs);
+      mix = Mix(plant, cmd.thrust_N, cmd.torque_B);
+    }
+    PlantInput u;
+    u.thrust_N = mix.thrust_N;
+    u.torque_B = mix.torque_B;
+    u.rotor_speed_sum = mix.rotor_speed_sum;
+    x = Rk4Step(plant, x, u, dt_s);
+    for (double v : x) {
+      if (!std::isfinite(v)) return false;
+    }
+  }
+  return true;
+}
+
 StepSegmentMetrics AttitudeStep(const Params& params, const PlantParams& plant, const ControllerOptions& options,
                                 int angle, double height_rad, double duration_s, double dt_s) {
   if (angle < 0 || angle > 2) throw std::invalid_argument("AttitudeStep: angle must be 0, 1 or 2, got " + std::to_string(angle));
@@ -246,29 +274,18 @@ StepSegmentMetrics AttitudeStep(const Params& params, const PlantParams& plant, 
   if (angle == 1) sp.acc[0] = plant.gravity * height_rad;   // theta_ref = a_x cos(psi) / g
   if (angle == 0) sp.acc[1] = -plant.gravity * height_rad;  // phi_ref = -a_y cos(psi) / g
   if (angle == 2) sp.yaw = height_rad;
-  State x{};
-  ControllerState cs;
-  bool saturated = false;
-  const int steps = static_cast<int>(std::llround(duration_s / dt_s));
-  std::vector<double> t(steps), y(steps);
-  for (int k = 0; k < steps; ++k) {
-    t[k] = k * dt_s;
-    y[k] = x[kPhi + angle];
-    const ControllerCommand cmd = ControllerStep(p, plant, options, dt_s, sp, x, saturated, &cs);
-    const MixerOutput mix = Mix(plant, cmd.thrust_N, cmd.torque_B);
-    saturated = mix.saturated;
-    PlantInput u;
-    u.thrust_N = mix.thrust_N;
-    u.torque_B = mix.torque_B;
-    u.rotor_speed_sum = mix.rotor_speed_sum;
-    x = Rk4Step(plant, x, u, dt_s);
-    for (double v : x) {
-      if (!std::isfinite(v)) {
-        StepSegmentMetrics diverged = MeasureStep(0.0, {}, {}, 0.0, height_rad, dt_s);
-        diverged.overshoot_pct = NAN;
-        return diverged;
-      }
-    }
+  std::vector<double> t, y;
+  const bool ok = FlyScalar(
+      p, plant, options, dt_s, static_cast<int>(std::llround(duration_s / dt_s)),
+      [&](double) { return sp; },
+      [&](double tk, const State& x, const ControllerState&) {
+        t.push_back(tk);
+        y.push_back(x[kPhi + angle]);
+      });
+  if (!ok) {
+    StepSegmentMetrics diverged = MeasureStep(0.0, {}, {}, 0.0, height_rad, dt_s);
+    diverged.overshoot_pct = NAN;
+    return diverged;
   }
   return MeasureStep(0.0, t, y, 0.0, height_rad, dt_s);
 }

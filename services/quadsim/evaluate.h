@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -96,6 +97,16 @@ std::vector<Metrics> EvaluateBatchWith(const char* variant, const PreparedScenar
 // 2 % band (-1 when the last sample is outside it) and the overshoot.
 StepSegmentMetrics MeasureStep(double t_start_s, const std::vector<double>& t, const std::vector<double>& y,
                                double from, double to, double dt);
+
+// The closed loop flown one integration step at a time through the scalar controller
+// (ControllerStep every options.control_divider steps, the mixer, RK4 with zero-order hold), from
+// rest at the origin, without wind or noise: `setpoint(t)` is what the controller follows and
+// `visit(t, x, controller)` sees the state before each step. The lockstep kernel runs the same
+// arithmetic; this is for analyses that need the controller's own state (integrators) along a
+// flight. Returns false, and stops, when the state stops being finite.
+bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerOptions& options, double dt_s,
+               int steps, const std::function<ControlSetpoint(double)>& setpoint,
+               const std::function<void(double, const State&, const ControllerState&)>& visit);
 
 // The attitude loop's own step response (Table 3's phi, theta and psi rows): the vehicle hovers at
 // the origin and one angle's setpoint steps by height_rad at t = 0 (angle 0 phi, 1 theta, 2 psi).

@@ -41,6 +41,8 @@ constexpr struct {
   const char* algorithm;
   double itae[3];
 } kPaperItae[] = {{"gwo", {0.0136, 270, 8.699}}, {"pso", {0.0321, 301, 8.689}}, {"dgwoa", {0.0263, 263, 8.06}}};
+// Table 4's row of the reference method [4].
+constexpr double kReferenceItae[3] = {14.285931, 7.498694, 0.059225};
 // Table 3: rise time [s], settling time [s] and overshoot [%] of x, y, z, phi, theta and psi per
 // algorithm.
 constexpr struct {
@@ -224,6 +226,29 @@ std::map<std::string, std::map<std::uint64_t, Flown>> FlyAll(const ExperimentDat
   return out;
 }
 
+using FlownByArm = std::map<std::string, std::map<std::uint64_t, Flown>>;
+
+// Each experiment's runs flown once, whichever sections and the per-run table need them.
+class FlownCache {
+ public:
+  explicit FlownCache(const Flights& flights) : flights_(flights) {}
+  const FlownByArm& Of(const ExperimentData& e) {
+    auto it = by_experiment_.find(e.name);
+    if (it == by_experiment_.end()) it = by_experiment_.emplace(e.name, FlyAll(e, flights_)).first;
+    return it->second;
+  }
+  const Flown* Find(const std::string& experiment, const std::string& arm, std::uint64_t seed) const {
+    const auto e = by_experiment_.find(experiment);
+    if (e == by_experiment_.end() || !e->second.count(arm)) return nullptr;
+    const auto r = e->second.at(arm).find(seed);
+    return r == e->second.at(arm).end() ? nullptr : &r->second;
+  }
+
+ private:
+  const Flights& flights_;
+  std::map<std::string, FlownByArm> by_experiment_;
+};
+
 // "a / b / c": the median rise time of one Table 3 row for DGWOA, GWO and PSO, in ms.
 std::string MedianOfRow(const std::map<std::string, std::map<std::uint64_t, Flown>>& flown,
                         const std::vector<std::string>& algs, int row) {
@@ -317,6 +342,37 @@ double BenchmarkSection(const ExperimentData& e, int seeds_planned, std::ostring
   return wall;
 }
 
+// Table 3's rows (the first steps of x, y, z on Case 3, and the attitude steps) per algorithm:
+// the medians over the runs, with the paper's values beside when `with_paper`.
+void Table3Rows(const FlownByArm& flown, const std::vector<std::string>& algs, bool with_paper, std::ostringstream& md) {
+  const char* kRow[6] = {"x", "y", "z", "phi", "theta", "psi"};
+  md << (with_paper ? "| algorithm | axis | rise (paper) | settling (paper) | overshoot (paper) |\n"
+                    : "| algorithm | axis | rise | settling | overshoot |\n")
+     << "|---|---|---|---|---|\n";
+  for (const auto& a : algs) {
+    if (!flown.count(a)) continue;
+    const auto* paper = &kPaperSteps[0];
+    for (const auto& row : kPaperSteps) {
+      if (a == row.algorithm) paper = &row;
+    }
+    for (int ax = 0; ax < 6; ++ax) {
+      std::vector<double> r, st, ov;
+      for (const auto& [seed, fl] : flown.at(a)) {
+        if (!std::isnan(fl.rise[ax])) r.push_back(fl.rise[ax]);
+        if (!std::isnan(fl.settling[ax])) st.push_back(fl.settling[ax]);
+        if (!std::isnan(fl.overshoot[ax])) ov.push_back(fl.overshoot[ax]);
+      }
+      auto cell = [&](const std::vector<double>& v, const char* f, double paper_value) {
+        std::string c = v.empty() ? "-" : Fmt(f, stats::Median(v));
+        return with_paper ? c + " (" + Fmt(f, paper_value) + ")" : c;
+      };
+      md << "| " << Upper(a) << " | " << kRow[ax] << " | " << cell(r, "%.3g s", paper->rise[ax]) << " | "
+         << cell(st, "%.3g s", paper->settling[ax]) << " | " << cell(ov, "%.3g %%", paper->overshoot[ax]) << " |\n";
+    }
+  }
+  md << "\n";
+}
+
 // Runs grouped by arm (the run's variant: an algorithm, or a named variant), in order of appearance.
 struct Arms {
   std::vector<std::string> names;
@@ -393,7 +449,8 @@ std::string Budget(const ExperimentData& e) {
 
 // Cases 2 and 3: does DGWOA reach the lowest tracking error there too?
 void OtherCaseSection(const ExperimentData& e, const std::string& label, const std::string& plan, int seeds_planned,
-                      const fs::path& img_dir, std::ostringstream& md, std::ostringstream& summary) {
+                      const fs::path& img_dir, FlownCache& flights, std::ostringstream& md,
+                      std::ostringstream& summary) {
   const Arms arms = ArmsOf(e);
   const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
   md << "## " << e.name << Incomplete(arms, seeds_planned) << "\n\n"
@@ -402,6 +459,9 @@ void OtherCaseSection(const ExperimentData& e, const std::string& label, const s
      << "(the ITAE sum on this case) against DGWOA:\n\n";
   const std::vector<bench::Summary> cmp = ArmsTable(e, arms, "dgwoa", md);
   ConvergencePicture(e, plan, label + ", paper objective: best f, median and interquartile band", img_dir, md);
+  md << "**Table 3 for the gains tuned on this case**: the first step of each axis on Case 3 and the attitude "
+     << "steps of " << Fmt("%.1f", kAttitudeStep) << " rad, as for Case 1 above; medians over the runs.\n\n";
+  Table3Rows(flights.Of(e), arms.names, false, md);
   const bench::Summary* ref = nullptr;
   for (const auto& s : cmp) {
     if (s.reference) ref = &s;
@@ -522,7 +582,7 @@ std::vector<Row> FlightRows(const FlownRuns& a, const FlownRuns& b) {
 
 // NLPID (eq. 27, 36 free gains: helical-algorithms' DGWOA runs) against a linear PID (18 gains), both
 // tuned by DGWOA on Case 1 with the paper's objective at the same budget.
-void PidSection(const ExperimentData& pid, const ExperimentData* nlpid, int seeds_planned, const Flights& flights,
+void PidSection(const ExperimentData& pid, const ExperimentData* nlpid, int seeds_planned, FlownCache& flights,
                 std::ostringstream& md, std::ostringstream& summary) {
   const Arms arms = ArmsOf(pid);
   md << "## NLPID against linear PID" << Incomplete(arms, seeds_planned) << "\n\n"
@@ -538,8 +598,8 @@ void PidSection(const ExperimentData& pid, const ExperimentData* nlpid, int seed
     return;
   }
   const std::map<std::uint64_t, Flown> empty;
-  const auto fl_pid = FlyAll(pid, flights);
-  const auto fl_nl = FlyAll(*nlpid, flights);
+  const FlownByArm& fl_pid = flights.Of(pid);
+  const FlownByArm& fl_nl = flights.Of(*nlpid);
   const FlownRuns& a = fl_nl.count("dgwoa") ? fl_nl.at("dgwoa") : empty;
   const FlownRuns& b = fl_pid.count("pid") ? fl_pid.at("pid") : empty;
   std::vector<Row> rows = {{"final f (paper objective)", FinalF(*nlpid, "dgwoa"), FinalF(pid, "pid"), "%.4g"}};
@@ -549,12 +609,21 @@ void PidSection(const ExperimentData& pid, const ExperimentData* nlpid, int seed
   const Pairwise& f = res[0];
   const bool nl_better = f.p < 0.05 && f.median_a < f.median_b;
   const bool pid_better = f.p < 0.05 && f.median_b < f.median_a;
+  // What the objective does not see: the flown quantities on which the linear PID is lower.
+  std::string pid_lower;
+  for (size_t k = 1; k < res.size(); ++k) {
+    if (res[k].p < 0.05 && res[k].median_b < res[k].median_a) {
+      pid_lower += (pid_lower.empty() ? "" : ", ") + rows[k].name;
+    }
+  }
+  md << "Significantly lower with the linear PID: " << (pid_lower.empty() ? "nothing" : pid_lower) << ".\n\n";
   summary << "| The nonlinear PID of eq. 27 is the controller to tune (the paper does not compare it with a linear "
              "PID) | implied | median f NLPID "
           << Fmt("%.4g", f.median_a) << ", linear PID " << Fmt("%.4g", f.median_b) << " (p " << Fmt("%.2g", f.p)
-          << ", A12 " << Fmt("%.2f", f.a12) << "), " << Budget(pid) << " | "
+          << ", A12 " << Fmt("%.2f", f.a12) << "), " << Budget(pid) << "; the linear PID's gains are lower on: "
+          << (pid_lower.empty() ? "nothing" : pid_lower) << " | "
           << (!complete    ? "incomplete"
-              : nl_better  ? "NLPID lower at equal budget"
+              : nl_better  ? "NLPID lower on the objective at equal budget"
               : pid_better ? "not supported: the linear PID ends lower at equal budget"
                            : "no benefit shown: no significant difference at equal budget")
           << " |\n";
@@ -600,7 +669,7 @@ void AblationSection(const ExperimentData& e, const std::string& plan, int seeds
 
 // Robust tuning (several scenarios, mean of the worst two) against Case 1 alone, both flown on
 // held-out scenarios neither was tuned on.
-void RobustSection(const ExperimentData& e, int seeds_planned, const Flights& flights, std::ostringstream& md,
+void RobustSection(const ExperimentData& e, int seeds_planned, FlownCache& flights, std::ostringstream& md,
                    std::ostringstream& summary) {
   const Arms arms = ArmsOf(e);
   const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
@@ -611,7 +680,7 @@ void RobustSection(const ExperimentData& e, int seeds_planned, const Flights& fl
      << "different things; what counts is how each tuned set flies where neither was tuned: Case 1 and Case 3 "
      << "with the paper's wind pulses and measurement noise. Paired by seed.\n\n";
   const std::map<std::uint64_t, Flown> empty;
-  const auto fl = FlyAll(e, flights);
+  const FlownByArm& fl = flights.Of(e);
   const FlownRuns& a = fl.count("single") ? fl.at("single") : empty;
   const FlownRuns& b = fl.count("robust") ? fl.at("robust") : empty;
   auto both = [&](const std::string& name, const std::function<double(const Flown&)>& get, const char* fmt) {
@@ -706,6 +775,52 @@ void BenchmarkAblationSection(const ExperimentData& e, int seeds_planned, std::o
           << " |\n";
 }
 
+// One row per run of the plan: what it was, its final result, and what the report measured when it
+// flew the run's gains (blank for the benchmark functions).
+void WriteRunsCsv(const std::vector<ExperimentData>& experiments, FlownCache& cache, const std::string& path) {
+  std::ostringstream csv;
+  const char* kRow[6] = {"x", "y", "z", "phi", "theta", "psi"};
+  csv << "experiment,arm,algorithm,problem,seed,population,generations,evaluations,f,feasible,wall_s,"
+         "evaluations_to_target,itae_x,itae_y,itae_z,energy,saturation";
+  for (const char* what : {"rise_s", "settling_s", "overshoot_pct"}) {
+    for (const char* r : kRow) csv << ',' << what << '_' << r;
+  }
+  csv << ",wind_peak_x_m,wind_recovery_x_s,wind_peak_y_m,wind_recovery_y_s,noise_rms_m,noise_energy,"
+         "holdout_helical_itae,holdout_square_itae,holdout_square_overshoot_pct,holdout_diverged\n";
+  auto num = [](double v) { return std::isnan(v) ? std::string() : Fmt("%.10g", v); };
+  for (const ExperimentData& e : experiments) {
+    const bool quad = !e.runs.empty() && e.runs.front().problem == "quad";
+    if (quad) cache.Of(e);
+    for (const bench::SeedRun& r : e.runs) {
+      const std::string problem =
+          !quad ? r.problem
+          : e.name.rfind("circular", 0) == 0 ? "circular"
+          : e.name.rfind("square", 0) == 0   ? "square"
+          : r.variant == "robust"            ? "robust-dgwoa scenarios"
+                                             : "helical";
+      csv << e.name << ',' << r.variant << ',' << r.algorithm << ',' << problem << ',' << r.seed << ','
+          << (r.generations > 0 ? r.evaluations / static_cast<std::uint64_t>(r.generations) : 0) << ','
+          << r.generations << ',' << r.evaluations << ',' << num(r.f) << ',' << (r.feasible ? 1 : 0) << ','
+          << num(r.wall_s) << ',' << r.evaluations_to_target;
+      const Flown* f = quad ? cache.Find(e.name, r.variant, r.seed) : nullptr;
+      if (!f) {
+        csv << std::string(5 + 18 + 10, ',') << '\n';
+        continue;
+      }
+      csv << ',' << num(f->itae[0]) << ',' << num(f->itae[1]) << ',' << num(f->itae[2]) << ',' << num(f->energy)
+          << ',' << num(f->saturation);
+      for (const auto* v : {&f->rise, &f->settling, &f->overshoot}) {
+        for (double x : *v) csv << ',' << num(x);
+      }
+      csv << ',' << num(f->wind_peak[0]) << ',' << num(f->wind_recovery[0]) << ',' << num(f->wind_peak[1]) << ','
+          << num(f->wind_recovery[1]) << ',' << num(f->noise_rms) << ',' << num(f->noise_energy) << ','
+          << num(f->holdout_itae[0]) << ',' << num(f->holdout_itae[1]) << ',' << num(f->holdout_overshoot) << ','
+          << f->holdout_diverged << '\n';
+    }
+  }
+  WriteTextFile(path, csv.str());
+}
+
 }  // namespace
 
 RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
@@ -798,7 +913,8 @@ std::vector<ExperimentData> ReadExperiments(const std::string& data_dir) {
 }
 
 void WriteReproductionReport(const std::vector<ExperimentData>& experiments, const std::string& plan,
-                             int seeds_planned, const std::string& data_dir_shown, const std::string& out_path) {
+                             int seeds_planned, const std::string& data_dir_shown, const std::string& out_path,
+                             const std::string& runs_csv_path) {
   const fs::path out(out_path);
   const fs::path img_dir = out.parent_path() / "img";
   fs::create_directories(img_dir);
@@ -855,6 +971,7 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
           << "explained; not reproducible on this plant |\n";
 
   const Flights flights;
+  FlownCache cache(flights);
   // The sections in the order of the argument: the paper's main experiment, its other cases, then
   // what the paper assumes without measuring it, then the benchmark functions.
   const std::vector<std::string> order = {"helical-algorithms", "circular-algorithms", "square-algorithms",
@@ -880,7 +997,7 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
       total_runs += e.runs.size();
     }
     if (e.name == "helical-pid") {
-      PidSection(e, helical, seeds_planned, flights, md, summary);
+      PidSection(e, helical, seeds_planned, cache, md, summary);
       continue;
     }
     if (e.name == "helical-ablations") {
@@ -888,12 +1005,12 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
       continue;
     }
     if (e.name == "robust-vs-single") {
-      RobustSection(e, seeds_planned, flights, md, summary);
+      RobustSection(e, seeds_planned, cache, md, summary);
       continue;
     }
     if (e.name == "circular-algorithms" || e.name == "square-algorithms") {
       OtherCaseSection(e, e.name == "circular-algorithms" ? "Case 2 (circular)" : "Case 3 (square)", plan,
-                       seeds_planned, img_dir, md, summary);
+                       seeds_planned, img_dir, cache, md, summary);
       continue;
     }
     if (e.name == "benchmarks-ablations") {
@@ -1036,15 +1153,15 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
        << "(SVG: [img/" << svg_name << "](img/" << svg_name << "))\n\n";
 
     // Tables 3 and 4, Figs. 8 and 9: every run's tuned gains flown again (see Fly).
-    std::map<std::string, std::map<std::uint64_t, Flown>> flown = FlyAll(e, flights);
+    FlownByArm flown = cache.Of(e);
     const char* kAxis[3] = {"x", "y", "z"};
     std::string table4_verdict, table3_attitude;
     if (!flown.empty()) {
       md << "**Table 4: ITAE per axis.** Every run's tuned gains flown again on Case 1; median [IQR] over the runs, "
          << "and Wilcoxon's test of each algorithm against DGWOA paired by seed (Holm over the six comparisons).\n\n"
-         << "| axis | paper: DGWOA / GWO / PSO |";
+         << "| axis | paper: DGWOA / GWO / PSO | paper: [4] |";
       for (const auto& a : algs) md << " " << Upper(a) << " |";
-      md << " p GWO vs DGWOA | p PSO vs DGWOA |\n|---|---|";
+      md << " p GWO vs DGWOA | p PSO vs DGWOA |\n|---|---|---|";
       for (size_t k = 0; k < algs.size(); ++k) md << "---|";
       md << "---|---|\n";
       std::vector<double> ps;
@@ -1082,7 +1199,7 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
             if (std::string(row.algorithm) == pa) md << Fmt("%.4g", row.itae[ax]) << (std::string(pa) == "pso" ? "" : " / ");
           }
         }
-        md << " |";
+        md << " | " << Fmt("%.4g", kReferenceItae[ax]) << " |";
         for (const auto& a : algs) {
           std::vector<double> v;
           for (const auto& [seed, fl] : flown[a]) v.push_back(fl.itae[ax]);
@@ -1106,28 +1223,8 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
          << "`quadsim::AttitudeStep` runs the simulation's cascade with the horizontal gains at zero and commands "
          << "the tilt through the feed-forward that the small-angle inversion turns into it). Median over the runs "
          << "of the 10-90 % rise time, the settling time into the 2 % band and the overshoot; the paper's values "
-         << "beside.\n\n"
-         << "| algorithm | axis | rise (paper) | settling (paper) | overshoot (paper) |\n|---|---|---|---|---|\n";
-      const char* kRow[6] = {"x", "y", "z", "phi", "theta", "psi"};
-      for (const auto& a : algs) {
-        for (int ax = 0; ax < 6; ++ax) {
-          std::vector<double> r, st, ov;
-          for (const auto& [seed, fl] : flown[a]) {
-            if (!std::isnan(fl.rise[ax])) r.push_back(fl.rise[ax]);
-            if (!std::isnan(fl.settling[ax])) st.push_back(fl.settling[ax]);
-            if (!std::isnan(fl.overshoot[ax])) ov.push_back(fl.overshoot[ax]);
-          }
-          const auto* paper = &kPaperSteps[0];
-          for (const auto& row : kPaperSteps) {
-            if (a == row.algorithm) paper = &row;
-          }
-          md << "| " << Upper(a) << " | " << kRow[ax] << " | "
-             << (r.empty() ? "-" : Fmt("%.3g s", stats::Median(r))) << " (" << Fmt("%.3g s", paper->rise[ax]) << ") | "
-             << (st.empty() ? "-" : Fmt("%.3g s", stats::Median(st))) << " (" << Fmt("%.3g s", paper->settling[ax])
-             << ") | " << (ov.empty() ? "-" : Fmt("%.3g %%", stats::Median(ov))) << " ("
-             << Fmt("%.3g %%", paper->overshoot[ax]) << ") |\n";
-        }
-      }
+         << "beside.\n\n";
+      Table3Rows(flown, algs, true, md);
       // The attitude rows' bound: the fastest rise the rotors allow for a step of any height up to
       // the paper's apparent unit step (its Max column is about 1), against its fastest attitude rise.
       double paper_fastest_att = INFINITY;
@@ -1316,7 +1413,8 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     << "([model.md](" << docs << "model.md)) with the same three algorithms ([optimizers.md](" << docs
     << "optimizers.md)). Every number "
     << "below is computed from the per-run data in `" << data_dir_shown << "` (one row and one convergence curve "
-    << "per run) and from the model's parameters. `bash deploy/reproduce.sh` runs what is missing of the plan and "
+    << "per run) and from the model's parameters; `" << data_dir_shown << "/runs.csv` has one row per run with "
+    << "every quantity measured here. `bash deploy/reproduce.sh` runs what is missing of the plan and "
     << "writes this page; `bash deploy/reproduce.sh --from-data` only writes it again; `--quick` runs a small "
     << "plan for a first look.\n\n"
     << "Plan \"" << plan << "\": " << seeds_planned << " seeds of each algorithm. " << total_runs << " runs, "
@@ -1326,6 +1424,7 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
     << "Where a row's budget is below Table 6's 10,000 evaluations per run, the plan ran it at that reduced "
        "budget to keep the whole plan within a few hours on two cores; its verdict holds for that budget only.\n\n"
     << md.str();
+  if (!runs_csv_path.empty()) WriteRunsCsv(experiments, cache, runs_csv_path);
 }
 
 }  // namespace report

@@ -62,7 +62,10 @@ int GenerationsToWithin(const std::vector<double>& curve, double reference, doub
 // Writes the report (Markdown) to `out_path` and its pictures (SVG) beside it, in `out_path`'s
 // folder under img/. `plan` names the plan ("full" or "quick"), `seeds_planned` how many seeds
 // of each algorithm the plan runs (an experiment with fewer is reported as incomplete).
+// With `runs_csv_path`, also writes one row per run there: the run, its final result and every
+// quantity the report measured by flying its gains again (a table for scripts).
 void WriteReproductionReport(const std::vector<ExperimentData>& experiments, const std::string& plan,
-                             int seeds_planned, const std::string& data_dir_shown, const std::string& out_path);
+                             int seeds_planned, const std::string& data_dir_shown, const std::string& out_path,
+                             const std::string& runs_csv_path = "");
 
 }  // namespace report

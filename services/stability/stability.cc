@@ -78,7 +78,7 @@ LinearAnalysis Eigenstructure(const Eigen::MatrixXd& jac, double t_s) {
 
 LinearAnalysis LinearizeAt(const quadsim::Scenario& sc, const quadsim::Params& p,
                            const quadsim::ControlSetpoint& sp, const std::array<double, 12>& x0,
-                           double t_s, const LinearOptions& opt) {
+                           const std::array<double, 6>& integ0, double t_s, const LinearOptions& opt) {
   std::vector<int> integ_channels;
   for (int c = 0; c < kNumChannels; ++c) {
     if (IntegratorActs(sc, p, c)) integ_channels.push_back(c);
@@ -97,6 +97,7 @@ LinearAnalysis LinearizeAt(const quadsim::Scenario& sc, const quadsim::Params& p
   };
   Eigen::VectorXd z0 = Eigen::VectorXd::Zero(n);
   for (int i = 0; i < 12; ++i) z0[i] = x0[i];
+  for (size_t k = 0; k < integ_channels.size(); ++k) z0[12 + k] = integ0[integ_channels[k]];
   Eigen::MatrixXd jac(n, n);
   for (int i = 0; i < n; ++i) {
     const double h = opt.step * std::max(1.0, std::abs(z0[i]));
@@ -136,7 +137,7 @@ std::array<double, 18> ClosedLoopDerivative(const quadsim::Scenario& sc, const q
 
 LinearAnalysis LinearizeAtHover(const quadsim::Scenario& sc, const quadsim::Params& p, const LinearOptions& opt) {
   const quadsim::ControlSetpoint sp{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
-  return LinearizeAt(sc, p, sp, {}, -1, opt);
+  return LinearizeAt(sc, p, sp, {}, {}, -1, opt);
 }
 
 LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsim::Params& p, double t_s,
@@ -156,7 +157,36 @@ LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsi
   x[quadsim::kTheta] = std::clamp((sp.acc[0] * c + sp.acc[1] * s) / g, -tilt, tilt);
   x[quadsim::kPhi] = std::clamp((sp.acc[0] * s - sp.acc[1] * c) / g, -tilt, tilt);
   x[quadsim::kPsi] = sp.yaw;
-  return LinearizeAt(sc, p, sp, x, t_s, opt);
+  return LinearizeAt(sc, p, sp, x, {}, t_s, opt);
+}
+
+namespace {
+// What the controller follows at t: the reference's position, rate and acceleration, and yaw.
+quadsim::ControlSetpoint SetpointAt(const quadsim::Scenario& sc, double t_s) {
+  quadsim::ControlSetpoint sp;
+  for (int a = 0; a < 3; ++a) sc.trajectory.axis[a].Eval(t_s, &sp.pos[a], &sp.vel[a], &sp.acc[a]);
+  double yaw_rate, yaw_acc;
+  sc.trajectory.axis[quadsim::kAxisYaw].Eval(t_s, &sp.yaw, &yaw_rate, &yaw_acc);
+  return sp;
+}
+}  // namespace
+
+LinearAnalysis LinearizeAlongFlight(const quadsim::Scenario& sc, const quadsim::Params& p, double t_s,
+                                    const LinearOptions& opt) {
+  if (!(t_s >= 0) || t_s > sc.t_final_s) {
+    throw std::invalid_argument("LinearizeAlongFlight: t_s must lie in [0, t_final_s], got " + std::to_string(t_s));
+  }
+  std::array<double, 12> x{};
+  std::array<double, 6> integ{};
+  const int steps = static_cast<int>(std::llround(t_s / sc.dt_s)) + 1;
+  const bool ok = quadsim::FlyScalar(
+      p, sc.plant, sc.controller, sc.dt_s, steps, [&](double t) { return SetpointAt(sc, t); },
+      [&](double, const quadsim::State& s, const quadsim::ControllerState& cs) {
+        x = s;
+        integ = cs.integral;
+      });
+  if (!ok) throw std::invalid_argument("LinearizeAlongFlight: the flight diverges before t = " + std::to_string(t_s));
+  return LinearizeAt(sc, p, SetpointAt(sc, t_s), x, integ, t_s, opt);
 }
 
 std::array<ChannelPolynomial, 4> ChannelPolynomials(const quadsim::Scenario& sc, const quadsim::Params& p) {

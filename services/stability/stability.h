@@ -83,6 +83,16 @@ LinearAnalysis LinearizeAtHover(const quadsim::Scenario& scenario, const quadsim
 LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& scenario, const quadsim::Params& params,
                                        double t_s, const LinearOptions& options = {});
 
+// Linearisation at the flown closed loop at time t (frozen time): the state and the integrators
+// that the nominal flight (quadsim::FlyScalar, no wind or noise) has at t, and the reference's
+// setpoint there. Unlike the point on the reference, it includes the tracking error and what the
+// integrators carry (drag compensation, the error's integral), at which the NLPID's gain
+// K(beta) = K1 + K2 / (1 + exp(mu beta^2)) is no longer K1 + K2 / 2: it is the linearisation that
+// predicts how a small perturbation given at t grows or decays. Throws std::invalid_argument for
+// a t outside the flight or a flight that diverges before t.
+LinearAnalysis LinearizeAlongFlight(const quadsim::Scenario& scenario, const quadsim::Params& params, double t_s,
+                                    const LinearOptions& options = {});
+
 // The four channel polynomials at hover (effective gains K_j1 + K_j2 / 2, the linear part of
 // eq. 27 at zero error).
 std::array<ChannelPolynomial, 4> ChannelPolynomials(const quadsim::Scenario& scenario,

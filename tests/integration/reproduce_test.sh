@@ -27,6 +27,11 @@ for section in "## Summary" "## helical-algorithms" "## circular-algorithms" "##
                "| theta |" "noise: position RMS"; do
   grep -qF "$section" "$report" || { echo "the report lacks '$section'"; exit 1; }
 done
+# The per-run table: a header and one row per run of every experiment, all with the same columns.
+runs=$(( $(find "$work/data" -mindepth 2 -name '*-seed*.csv' ! -name '*.curves.csv' | wc -l) + \
+         $(cat "$work"/data/benchmarks-*/*.csv | grep -vc '^problem,') ))
+[ "$(($(wc -l < "$work/data/runs.csv") - 1))" = "$runs" ] || { echo "runs.csv has not one row per run ($runs)"; exit 1; }
+[ "$(awk -F, '{print NF}' "$work/data/runs.csv" | sort -u | wc -l)" = 1 ] || { echo "runs.csv rows differ in width"; exit 1; }
 if grep -q "incomplete" "$report"; then echo "a complete toy plan is reported as incomplete"; exit 1; fi
 cp "$report" "$work/first.md"
 

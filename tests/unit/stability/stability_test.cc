@@ -4,6 +4,7 @@
 
 #include "../test_util.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -186,6 +187,63 @@ TEST(Linearisation, AlongTheReferenceAndExactness) {
   Params p = DocumentedParams();
   p[IndexAlpha(kChX, 0)] = 1.2;
   EXPECT_FALSE(Analyze(sc, p).exact);
+}
+
+// Frozen-time points along the reference: the linearisation at the reference's point at t* says
+// how a small perturbation given there grows or decays. The simulation shows it as the difference
+// between the flight with a tiny pulse of force and torque at t* and the same flight without it
+// (identical bits before t*, so the difference is the perturbation's own response, far above
+// rounding and far below the nonlinear range), on Case 1 and on Case 2 whose reference moves. The
+// fit starts once the faster modes have died out, so that it measures the slowest.
+TEST(Linearisation, FrozenPointsAlongTheReferencePredictSimulatedDecay) {
+  struct Case {
+    const char* name;
+    Params p;
+    const char* preset;
+    double t_star;
+  };
+  for (const Case& c : {Case{"tame-pid", TamePid(), "helical", 10}, Case{"tame-pid", TamePid(), "circular", 25},
+                        Case{"documented", DocumentedParams(), "helical", 10},
+                        Case{"documented", DocumentedParams(), "circular", 25}}) {
+    const Scenario nominal = PresetScenario(c.preset);
+    Scenario pushed = nominal;
+    WindPulse w;
+    w.start_s = c.t_star;
+    w.duration_s = 1.0;
+    w.force_W = {2e-3, 2e-3, 2e-3};
+    w.torque_B = {2e-6, 2e-6, 2e-6};
+    pushed.wind = {w};
+    const DetailedResult a = EvaluateDetailed(*Prepare(nominal), c.p, true);
+    const DetailedResult b = EvaluateDetailed(*Prepare(pushed), c.p, true);
+    ASSERT_EQ(a.metrics.status, SimStatus::kOk) << c.name;
+    ASSERT_EQ(a.trace.size(), b.trace.size());
+    // The perturbation's response as a trace whose "error" FittedRate measures.
+    std::vector<TraceRow> diff(a.trace.size());
+    for (size_t k = 0; k < a.trace.size(); ++k) {
+      diff[k] = TraceRow{};
+      diff[k].t = a.trace[k].t;
+      for (int i = 0; i < 12; ++i) diff[k].state[i] = b.trace[k].state[i] - a.trace[k].state[i];
+    }
+    // What the product reports (the point on the reference), and the linearisation at the state and
+    // integrators the flight really has there: on these references they agree, so the point on the
+    // reference is representative of the flight.
+    const LinearAnalysis lin = LinearizeAlongReference(nominal, c.p, c.t_star);
+    const LinearAnalysis flown = LinearizeAlongFlight(nominal, c.p, c.t_star);
+    EXPECT_NEAR(flown.spectral_abscissa, lin.spectral_abscissa, 0.005) << c.name << " on " << c.preset;
+    const std::complex<double> dom = lin.eigenvalues.front();
+    // The envelope's window: one period of the dominant mode when it oscillates, within [0.5, 10] s.
+    const double period = std::abs(dom.imag()) > 1e-3 ? 2 * M_PI / std::abs(dom.imag()) : 1.0;
+    // Fit after the faster modes have died out: from a few of the slowest mode's time constants
+    // past the pulse (at most 20 s: the flight ends at 100 s).
+    const double t_from = c.t_star + std::min(40.0, 3.0 / std::max(0.05, -lin.spectral_abscissa));
+    const double fitted = FittedRate(diff, std::clamp(period, 0.5, 10.0), t_from, nominal.dt_s);
+    const double predicted = lin.spectral_abscissa;
+    EXPECT_LE(std::abs(fitted - predicted), std::max(0.1 * std::abs(predicted), 0.02))
+        << c.name << " on " << c.preset << " at t = " << c.t_star << " s: predicted " << predicted
+        << " 1/s, fitted " << fitted << " 1/s";
+    std::printf("%s, %s at t = %.0f s: on the reference %.4f 1/s (along the flight %.4f), fitted %.4f 1/s\n",
+                c.name, c.preset, c.t_star, predicted, flown.spectral_abscissa, fitted);
+  }
 }
 
 }  // namespace
