@@ -20,6 +20,9 @@
 #   helical-algorithms   DGWOA, GWO, PSO on Case 1, paper objective (eq. 29), Table 6's 50 x 200
 #   helical-pid          DGWOA tuning a linear PID on Case 1, paper objective, 50 x 200 (against
 #                        helical-algorithms' DGWOA, which tunes the NLPID)
+#   helical-engineering  deploy/jobs/helical-dgwoa.textproto as shipped (the default objective, with
+#                        Case 3 and a 3 m step as guards), DGWOA, 50 x 200: the tuned sets checked
+#                        against the paper objective's
 #   circular-algorithms  DGWOA, GWO, PSO on Case 2, paper objective, 20 x 50 (reduced budget)
 #   square-algorithms    the same on Case 3, 20 x 50 (reduced budget)
 #   helical-ablations    DGWOA's parts one at a time on Case 1, paper objective, 20 x 50 (reduced)
@@ -40,7 +43,7 @@ while [ $# -gt 0 ]; do
     --budget) budget_arg="$2"; shift 2 ;;
     --data) data="$2"; shift 2 ;;
     --report) report="$2"; shift 2 ;;
-    -h|--help) sed -n '2,29p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -73,6 +76,7 @@ ablations=('default=algorithm: "dgwoa"'
 quad_experiments=(
   "helical-algorithms $table6 dgwoa|$jobs/helical-dgwoa-paper.textproto| gwo|$jobs/helical-dgwoa-paper.textproto| pso|$jobs/helical-dgwoa-paper.textproto|"
   "helical-pid $table6 pid|$jobs/helical-pid-paper.textproto|algorithm:\"dgwoa\""
+  "helical-engineering $table6 dgwoa|$root/deploy/jobs/helical-dgwoa.textproto|"
   "circular-algorithms $reduced dgwoa|$jobs/circular-paper.textproto| gwo|$jobs/circular-paper.textproto| pso|$jobs/circular-paper.textproto|"
   "square-algorithms $reduced dgwoa|$jobs/square-paper.textproto| gwo|$jobs/square-paper.textproto| pso|$jobs/square-paper.textproto|"
   "helical-ablations $reduced ABLATIONS"

@@ -16,6 +16,7 @@
 #include "quadsim/scenario.h"
 #include "quadsim/tuning_space.h"
 #include "report/report.h"
+#include "stability/stability.h"
 #include "stats/stats.h"
 
 namespace report {
@@ -129,6 +130,13 @@ struct Flown {
   std::array<double, 2> holdout_itae{};
   double holdout_overshoot = 0;
   int holdout_diverged = 0;
+  // What an engineer checks before flying it: the overshoot of Case 1's own x step, the closed
+  // loop at hover (spectral abscissa, least damping ratio), and a 3 m step (diverged or not, and
+  // its largest overshoot).
+  double case1_x_overshoot = 0;
+  double hover_abscissa = 0, hover_damping = 0;
+  bool step3m_ok = false;
+  double step3m_overshoot = 0;
 };
 
 // The scenarios the gains are flown on, prepared once.
@@ -148,11 +156,23 @@ struct Flights {
       h.noise = quadsim::PaperNoise(1);
       holdout.push_back(quadsim::Prepare(h));
     }
+    // deploy/scenarios/step-3m.textproto: 3 m along x and 1 m up at t = 0, 40 s.
+    quadsim::Scenario big = quadsim::PresetScenario("helical");
+    for (auto& a : big.trajectory.axis) a = quadsim::AxisReference{};
+    quadsim::TrajectoryTerm step;
+    step.kind = quadsim::TrajectoryTerm::Kind::kStep;
+    step.amplitude = 3;
+    big.trajectory.axis[0].terms = {step};
+    step.amplitude = 1;
+    big.trajectory.axis[2].terms = {step};
+    big.t_final_s = 40;
+    step3m = quadsim::Prepare(big);
   }
   std::shared_ptr<const quadsim::PreparedScenario> helical, square;
   quadsim::Scenario windy_sc, noisy_sc;
   std::shared_ptr<const quadsim::PreparedScenario> windy, noisy;
   std::vector<std::shared_ptr<const quadsim::PreparedScenario>> holdout;
+  std::shared_ptr<const quadsim::PreparedScenario> step3m;
 };
 
 Flown Fly(const Flights& fl, const quadsim::Params& p) {
@@ -209,6 +229,19 @@ Flown Fly(const Flights& fl, const quadsim::Params& p) {
   for (int a = 0; a < 3; ++a) {
     keep(3 + a, quadsim::AttitudeStep(p, fl.helical->scenario.plant, fl.helical->scenario.controller, a, kAttitudeStep));
   }
+  out.case1_x_overshoot = NAN;
+  for (const quadsim::StepSegmentMetrics& st : calm.steps) {
+    if (st.axis == 0) {
+      out.case1_x_overshoot = st.overshoot_pct;
+      break;
+    }
+  }
+  const stability::LinearAnalysis hover = stability::LinearizeAtHover(fl.helical->scenario, p);
+  out.hover_abscissa = hover.spectral_abscissa;
+  out.hover_damping = hover.min_damping_ratio;
+  const quadsim::Metrics big = quadsim::EvaluateOne(*fl.step3m, p);
+  out.step3m_ok = big.status == quadsim::SimStatus::kOk;
+  out.step3m_overshoot = out.step3m_ok ? big.max_overshoot_pct : NAN;
   for (size_t h = 0; h < fl.holdout.size(); ++h) {
     const quadsim::Metrics hm = quadsim::EvaluateOne(*fl.holdout[h], p);
     const bool ok = hm.status == quadsim::SimStatus::kOk;
@@ -775,6 +808,92 @@ void BenchmarkAblationSection(const ExperimentData& e, int seeds_planned, std::o
           << " |\n";
 }
 
+// The project's default (engineering) objective against the paper's, both DGWOA at Table 6's
+// budget on Case 1: what an engineer checks before flying the tuned set, run by run.
+void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, int seeds_planned, FlownCache& flights,
+                        std::ostringstream& md, std::ostringstream& summary) {
+  const Arms arms = ArmsOf(eng);
+  const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
+  md << "## The default objective against the paper's" << Incomplete(arms, seeds_planned) << "\n\n"
+     << "`deploy/jobs/helical-dgwoa.textproto` as shipped (Case 1 with the project's default objective: hover "
+     << "stable with a margin of 0.02 1/s, damping ratio at least 0.1, step overshoot at most 10 %, with Case 3 "
+     << "and a 3 m step as guards of weight 0; docs/model.md) against Case 1 with the paper's objective "
+     << "(helical-algorithms' DGWOA runs), both DGWOA at " << Budget(eng) << ". Every run's gains are flown "
+     << "again and checked; the ITAE bar is 1.2 times the median ITAE of the paper objective's runs.\n\n";
+  const std::map<std::uint64_t, Flown> empty;
+  const FlownByArm& fe = flights.Of(eng);
+  const FlownRuns& e = fe.count("dgwoa") ? fe.at("dgwoa") : empty;
+  const FlownRuns* pp = nullptr;
+  if (paper) {
+    const FlownByArm& fp = flights.Of(*paper);
+    if (fp.count("dgwoa")) pp = &fp.at("dgwoa");
+  }
+  const FlownRuns& p = pp ? *pp : empty;
+  std::vector<double> paper_itae;
+  for (const auto& [seed, f] : p) paper_itae.push_back(f.itae[0] + f.itae[1] + f.itae[2]);
+  const double bar = paper_itae.empty() ? NAN : 1.2 * stats::Median(paper_itae);
+  struct Check {
+    std::string name;
+    std::function<bool(const Flown&)> holds;
+    std::function<double(const Flown&)> value;
+    const char* fmt;
+  };
+  const std::vector<Check> checks = {
+      {"closed loop at hover: spectral abscissa < -0.02 1/s", [](const Flown& f) { return f.hover_abscissa < -0.02; },
+       [](const Flown& f) { return f.hover_abscissa; }, "%.3g"},
+      {"least damping ratio at hover >= 0.1", [](const Flown& f) { return f.hover_damping >= 0.1; },
+       [](const Flown& f) { return f.hover_damping; }, "%.3g"},
+      {"Case 1's x step overshoots at most 10 % [%]", [](const Flown& f) { return f.case1_x_overshoot <= 10; },
+       [](const Flown& f) { return f.case1_x_overshoot; }, "%.3g"},
+      {"Case 3 with wind and noise: no divergence, largest overshoot [%]",
+       [](const Flown& f) { return !std::isnan(f.holdout_itae[1]); }, [](const Flown& f) { return f.holdout_overshoot; },
+       "%.3g"},
+      {"Case 1 with wind and noise: no divergence, ITAE x + y + z", [](const Flown& f) { return !std::isnan(f.holdout_itae[0]); },
+       [](const Flown& f) { return f.holdout_itae[0]; }, "%.4g"},
+      {"3 m step: no divergence, largest overshoot [%]", [](const Flown& f) { return f.step3m_ok; },
+       [](const Flown& f) { return f.step3m_overshoot; }, "%.3g"},
+      {"Case 1 ITAE x + y + z within 1.2x of the paper objective's median (" + Fmt("%.4g", bar) + ")",
+       [bar](const Flown& f) { return f.itae[0] + f.itae[1] + f.itae[2] <= bar; },
+       [](const Flown& f) { return f.itae[0] + f.itae[1] + f.itae[2]; }, "%.4g"},
+  };
+  md << "| check | default objective: runs that pass | median [IQR] | paper objective: runs that pass | median [IQR] |\n"
+     << "|---|---|---|---|---|\n";
+  auto tally = [](const FlownRuns& runs, const Check& c, std::vector<double>* values) {
+    int n = 0;
+    for (const auto& [seed, f] : runs) {
+      n += c.holds(f) ? 1 : 0;
+      if (!std::isnan(c.value(f))) values->push_back(c.value(f));
+    }
+    return n;
+  };
+  int all_pass = 0;
+  for (const auto& [seed, f] : e) {
+    bool ok = true;
+    for (size_t k = 0; k + 1 < checks.size(); ++k) ok = ok && checks[k].holds(f);
+    all_pass += ok ? 1 : 0;
+  }
+  std::vector<int> passes;
+  for (const Check& c : checks) {
+    std::vector<double> ve, vp;
+    const int ne = tally(e, c, &ve), np = tally(p, c, &vp);
+    passes.push_back(ne);
+    md << "| " << c.name << " | " << ne << " of " << e.size() << " | " << MedianIqr(ve, c.fmt) << " | " << np << " of "
+       << p.size() << " | " << MedianIqr(vp, c.fmt) << " |\n";
+  }
+  md << "\nEvery check but the ITAE bar: " << all_pass << " of " << e.size() << " runs of the default objective.\n\n";
+  summary << "| (the project's default objective, not the paper's) the tuned set is one an engineer can fly: stable at "
+             "hover with margin, Case 1's x step within 10 %, no divergence on Case 3 with wind and noise or on a 3 m "
+             "step, and an ITAE sum within 1.2x of the paper objective's | - | every check but the ITAE bar in "
+          << all_pass << " of " << e.size() << " runs; ITAE within " << Fmt("%.4g", bar) << " in " << passes.back() << " of "
+          << e.size() << "; " << Budget(eng) << " | "
+          << (!complete ? "incomplete"
+              : all_pass == static_cast<int>(e.size()) && passes.back() == static_cast<int>(e.size())
+                  ? "holds in every run"
+                  : all_pass == static_cast<int>(e.size()) ? "the checks hold in every run; the ITAE bar does not"
+                                                           : "not in every run (see the section)")
+          << " |\n";
+}
+
 // One row per run of the plan: what it was, its final result, and what the report measured when it
 // flew the run's gains (blank for the benchmark functions).
 void WriteRunsCsv(const std::vector<ExperimentData>& experiments, FlownCache& cache, const std::string& path) {
@@ -786,7 +905,8 @@ void WriteRunsCsv(const std::vector<ExperimentData>& experiments, FlownCache& ca
     for (const char* r : kRow) csv << ',' << what << '_' << r;
   }
   csv << ",wind_peak_x_m,wind_recovery_x_s,wind_peak_y_m,wind_recovery_y_s,noise_rms_m,noise_energy,"
-         "holdout_helical_itae,holdout_square_itae,holdout_square_overshoot_pct,holdout_diverged\n";
+         "holdout_helical_itae,holdout_square_itae,holdout_square_overshoot_pct,holdout_diverged,"
+         "case1_x_overshoot_pct,hover_spectral_abscissa,hover_min_damping,step3m_ok,step3m_overshoot_pct\n";
   auto num = [](double v) { return std::isnan(v) ? std::string() : Fmt("%.10g", v); };
   for (const ExperimentData& e : experiments) {
     const bool quad = !e.runs.empty() && e.runs.front().problem == "quad";
@@ -804,7 +924,7 @@ void WriteRunsCsv(const std::vector<ExperimentData>& experiments, FlownCache& ca
           << num(r.wall_s) << ',' << r.evaluations_to_target;
       const Flown* f = quad ? cache.Find(e.name, r.variant, r.seed) : nullptr;
       if (!f) {
-        csv << std::string(5 + 18 + 10, ',') << '\n';
+        csv << std::string(5 + 18 + 10 + 5, ',') << '\n';
         continue;
       }
       csv << ',' << num(f->itae[0]) << ',' << num(f->itae[1]) << ',' << num(f->itae[2]) << ',' << num(f->energy)
@@ -815,7 +935,8 @@ void WriteRunsCsv(const std::vector<ExperimentData>& experiments, FlownCache& ca
       csv << ',' << num(f->wind_peak[0]) << ',' << num(f->wind_recovery[0]) << ',' << num(f->wind_peak[1]) << ','
           << num(f->wind_recovery[1]) << ',' << num(f->noise_rms) << ',' << num(f->noise_energy) << ','
           << num(f->holdout_itae[0]) << ',' << num(f->holdout_itae[1]) << ',' << num(f->holdout_overshoot) << ','
-          << f->holdout_diverged << '\n';
+          << f->holdout_diverged << ',' << num(f->case1_x_overshoot) << ',' << num(f->hover_abscissa) << ','
+          << num(f->hover_damping) << ',' << (f->step3m_ok ? 1 : 0) << ',' << num(f->step3m_overshoot) << '\n';
     }
   }
   WriteTextFile(path, csv.str());
@@ -975,8 +1096,9 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
   // The sections in the order of the argument: the paper's main experiment, its other cases, then
   // what the paper assumes without measuring it, then the benchmark functions.
   const std::vector<std::string> order = {"helical-algorithms", "circular-algorithms", "square-algorithms",
-                                          "helical-pid",        "helical-ablations",   "robust-vs-single",
-                                          "benchmarks-shifted-rotated", "benchmarks-ablations"};
+                                          "helical-pid",        "helical-ablations",   "helical-engineering",
+                                          "robust-vs-single",   "benchmarks-shifted-rotated",
+                                          "benchmarks-ablations"};
   auto rank = [&](const ExperimentData* e) {
     const auto it = std::find(order.begin(), order.end(), e->name);
     return it == order.end() ? order.size() : static_cast<size_t>(it - order.begin());
@@ -992,12 +1114,17 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
   for (const ExperimentData* ep : sorted) {
     const ExperimentData& e = *ep;
     if (e.name == "helical-pid" || e.name == "helical-ablations" || e.name == "robust-vs-single" ||
+        e.name == "helical-engineering" ||
         e.name == "circular-algorithms" || e.name == "square-algorithms" || e.name == "benchmarks-ablations") {
       for (const bench::SeedRun& r : e.runs) compute_s += r.wall_s;
       total_runs += e.runs.size();
     }
     if (e.name == "helical-pid") {
       PidSection(e, helical, seeds_planned, cache, md, summary);
+      continue;
+    }
+    if (e.name == "helical-engineering") {
+      EngineeringSection(e, helical, seeds_planned, cache, md, summary);
       continue;
     }
     if (e.name == "helical-ablations") {

@@ -11,7 +11,7 @@ trap 'rm -rf "$work"' EXIT
 args=(--seeds 2 --budget 4x2 --threads 1 --bin "$bin" --data "$work/data" --report "$work/results.md")
 
 bash "$src/deploy/reproduce.sh" "${args[@]}" 2> "$work/first.log"
-for e in helical-algorithms helical-pid circular-algorithms square-algorithms helical-ablations robust-vs-single \
+for e in helical-algorithms helical-pid helical-engineering circular-algorithms square-algorithms helical-ablations robust-vs-single \
          benchmarks-shifted-rotated benchmarks-ablations; do
   [ -d "$work/data/$e" ] || { echo "no data for experiment $e"; exit 1; }
 done
@@ -23,6 +23,7 @@ done
 report="$work/results.md"
 for section in "## Summary" "## helical-algorithms" "## circular-algorithms" "## square-algorithms" \
                "## NLPID against linear PID" "## DGWOA's parts on the quadcopter" \
+               "## The default objective against the paper's" \
                "## Robust against single-scenario tuning" "## DGWOA's parts on the benchmark functions" \
                "| theta |" "noise: position RMS"; do
   grep -qF "$section" "$report" || { echo "the report lacks '$section'"; exit 1; }
