@@ -30,7 +30,14 @@ std::string Num(double v) {
 
 
 void RenderChart(std::ostringstream& o, const Chart& ch, int x0, int y0, int width, int chart_height) {
-  const int left = 70, right = 190, top = 30, bottom = 45;
+  // The legend sits right of the plot: wide enough for its longest line (DejaVu Sans at 12 px is
+  // about 7 px a character), at least 190 px.
+  size_t longest = 0;
+  for (const Band& b : ch.bands) longest = std::max(longest, b.name.size());
+  for (const Series& s : ch.series) longest = std::max(longest, s.name.size());
+  for (const HLine& h : ch.hlines) longest = std::max(longest, h.name.size());
+  for (const std::string& n : ch.notes) longest = std::max(longest, n.size());
+  const int left = 70, right = std::max(190, 50 + 7 * static_cast<int>(longest)), top = 30, bottom = 45;
   const int pw = width - left - right, ph = chart_height - top - bottom;
   double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
   bool log_y = ch.log_y;
