@@ -662,7 +662,7 @@ void PidSection(const ExperimentData& pid, const ExperimentData* nlpid, int seed
           << " |\n";
 }
 
-// DGWOA's parts, one changed at a time from the paper's reading, against it.
+// DGWOA's parts, one changed at a time from the project's default, against it.
 void AblationSection(const ExperimentData& e, const std::string& plan, int seeds_planned, const fs::path& img_dir,
                      std::ostringstream& md, std::ostringstream& summary) {
   const Arms arms = ArmsOf(e);
