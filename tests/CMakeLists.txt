@@ -145,6 +145,7 @@ if(TUNER_BUILD_SERVICE)
 
   set(TUNER_TEST_LIBS cli)
   tuner_unit_test(terminal_progress_test unit/cli/terminal_progress_test.cc)
+  tuner_unit_test(process_test unit/cli/process_test.cc)
   set(TUNER_TEST_LIBS dashboard)
   tuner_unit_test(dashboard_test unit/dashboard/model_test.cc)
 endif()

@@ -5,8 +5,6 @@
 #include <cerrno>
 #include <sys/stat.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -25,6 +23,7 @@
 #include <ctime>
 
 #include "cli/dds_options.h"
+#include "cli/process.h"
 #include "cli/terminal_progress.h"
 #include "common/json_writer.h"
 #include "jobspec/jobspec.h"
@@ -281,40 +280,19 @@ int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& 
 
 std::filesystem::path SelfDir() { return std::filesystem::read_symlink("/proc/self/exe").parent_path(); }
 
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    // The local system lives as long as this tunectl: if it is killed, its children are stopped.
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
-    FILE* f = std::fopen(log.c_str(), "a");
-    if (f) {
-      dup2(fileno(f), 1);
-      dup2(fileno(f), 2);
-    }
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    std::perror("execv");
-    _exit(127);
-  }
-  if (pid < 0) throw std::runtime_error("fork failed");
-  return pid;
+cli::Child Spawn(const std::vector<std::string>& args, const std::string& log) {
+  cli::SpawnOptions o;
+  o.log = log;
+  o.stop_signal = SIGTERM;
+  return cli::Child(args, o);
 }
 
-void StopAll(const std::vector<pid_t>& pids) {
-  for (pid_t p : pids) kill(p, SIGTERM);
-  for (pid_t p : pids) {
-    int status = 0;
-    for (int i = 0; i < 100; ++i) {
-      if (waitpid(p, &status, WNOHANG) == p) break;
-      std::this_thread::sleep_for(50ms);
-      if (i == 99) {
-        kill(p, SIGKILL);
-        waitpid(p, &status, 0);
-      }
-    }
-  }
+// The local system's processes stop together: SIGTERM to all (each shuts down cleanly: a worker
+// hands back what it has not started, the coordinator flushes its store), then up to 5 s each.
+void StopAll(std::vector<cli::Child>& children) {
+  for (cli::Child& c : children) c.Signal(SIGTERM);
+  for (cli::Child& c : children) c.Stop(std::chrono::seconds(5));
+  children.clear();
 }
 
 // A stored job's metrics for one scenario: f and the ITAE per axis (NaN where absent).
@@ -397,6 +375,7 @@ int Compare(const transport::JobResultMsg& a, const transport::JobResultMsg& b) 
 }  // namespace
 
 int main(int argc, char** argv) {
+  cli::DieWithParent();
   CLI::App app{"tunectl: submit controller-tuning jobs, watch them, fetch their results."};
   app.require_subcommand(1);
   // --domain, --profile and --timeout may also follow the subcommand.
@@ -463,7 +442,8 @@ int main(int argc, char** argv) {
   }
 
   const auto timeout = std::chrono::seconds(timeout_s);
-  std::vector<pid_t> children;
+  // The local system lives as long as this tunectl: if it is killed, its children are stopped.
+  std::vector<cli::Child> children;
   bool made_temp_dir = false;  // `run` made its private directory itself (and removes it after a job done)
   try {
     if (*run) {

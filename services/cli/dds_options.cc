@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "cli/loopback_profile.h"
+#include "cli/process.h"
 #include "transport/bus.h"
 
 namespace cli {
@@ -48,6 +49,7 @@ void ApplyDdsOptions(const DdsOptions& o) {
 }
 
 int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve) {
+  DieWithParent();
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);

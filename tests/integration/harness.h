@@ -3,7 +3,6 @@
 #pragma once
 
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +17,7 @@
 #include <vector>
 
 #include "cli/dds_options.h"
+#include "cli/process.h"
 #include "jobspec/jobspec.h"
 #include "optim/run.h"
 #include "tuning/tuning_problem.h"
@@ -26,55 +26,16 @@ namespace harness {
 
 using namespace std::chrono_literals;
 
-// One started process; SIGKILLed on destruction if still running.
+// One started process (cli::Child: posix_spawn, stopped with the test if the test dies), its
+// output appended to `log`; SIGKILLed on destruction if still running.
 class Proc {
  public:
-  Proc(std::vector<std::string> args, const std::string& log) : log_(log) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGKILL);  // no process outlives a crashed test
-
-      FILE* f = std::fopen(log.c_str(), "a");
-      if (f) {
-        dup2(fileno(f), 1);
-        dup2(fileno(f), 2);
-      }
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  ~Proc() {
-    if (running()) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  Proc(const Proc&) = delete;
-  Proc& operator=(const Proc&) = delete;
-  bool running() {
-    if (exited_) return false;
-    int st = 0;
-    if (waitpid(pid_, &st, WNOHANG) == pid_) {
-      exited_ = true;
-      status_ = st;
-      return false;
-    }
-    return true;
-  }
-  void Signal(int sig) { kill(pid_, sig); }
-  pid_t pid() const { return pid_; }
+  Proc(std::vector<std::string> args, const std::string& log) : log_(log), child_(args, Options(log)) {}
+  bool running() { return child_.Running(); }
+  void Signal(int sig) { child_.Signal(sig); }
+  pid_t pid() const { return child_.pid(); }
   // Waits for the process to exit (bounded); returns its exit code, or -1 on timeout/signal.
-  int Wait(std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (running()) {
-      if (std::chrono::steady_clock::now() > end) return -1;
-      std::this_thread::sleep_for(20ms);
-    }
-    return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
-  }
+  int Wait(std::chrono::milliseconds timeout) { return child_.Wait(timeout); }
   std::string Log() const {
     std::ifstream in(log_);
     std::stringstream ss;
@@ -83,10 +44,13 @@ class Proc {
   }
 
  private:
-  pid_t pid_ = -1;
+  static cli::SpawnOptions Options(const std::string& log) {
+    cli::SpawnOptions o;
+    o.log = log;
+    return o;
+  }
   std::string log_;
-  bool exited_ = false;
-  int status_ = 0;
+  cli::Child child_;
 };
 
 // A private domain and log directory per test.

@@ -3,7 +3,7 @@
 // codes, list/compare/workers --json, exports, and Ctrl-C on `tunectl run` with its resume command.
 #include <gtest/gtest.h>
 #include <poll.h>
-#include <pty.h>
+#include <fcntl.h>
 #include <sys/ioctl.h>
 
 #include <regex>
@@ -24,35 +24,33 @@ struct Outcome {
 // `columns` columns. `on_output` may send a signal once the output says something.
 Outcome Exec(const std::vector<std::string>& args, int columns, std::chrono::seconds limit,
          const std::function<bool(const std::string&, pid_t)>& on_output = nullptr) {
-  int fd = -1;
-  pid_t pid;
+  // The reading end stays here; the writing end (a pipe's, or the pseudo-terminal's slave) goes to
+  // the child as its stdout and stderr (and stdin, for the terminal).
+  int fd = -1, child_end = -1;
   if (columns > 0) {
+    fd = posix_openpt(O_RDWR | O_NOCTTY);
+    if (fd < 0 || grantpt(fd) != 0 || unlockpt(fd) != 0) return {};
+    child_end = open(ptsname(fd), O_RDWR | O_NOCTTY);
     winsize ws{};
     ws.ws_col = static_cast<unsigned short>(columns);
     ws.ws_row = 40;
-    pid = forkpty(&fd, nullptr, nullptr, &ws);
+    ioctl(child_end, TIOCSWINSZ, &ws);
   } else {
     int p[2];
     if (pipe(p) != 0) return {};
-    pid = fork();
-    if (pid == 0) {
-      dup2(p[1], 1);
-      dup2(p[1], 2);
-      close(p[0]);
-      close(p[1]);
-    } else {
-      close(p[1]);
-      fd = p[0];
-    }
+    fd = p[0];
+    child_end = p[1];
   }
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
+  // Neither end may stay open in what the child starts in turn (tunectl's coordinator and workers),
+  // or the reader would not see the end of the output until they exit: the child has its copies on
+  // 0, 1 and 2 only.
+  fcntl(fd, F_SETFD, FD_CLOEXEC);
+  fcntl(child_end, F_SETFD, FD_CLOEXEC);
+  cli::SpawnOptions o;
+  o.output_fd = child_end;
+  o.terminal = columns > 0;
+  cli::Child child(args, o);
+  close(child_end);
   Outcome r;
   const auto end = std::chrono::steady_clock::now() + limit;
   bool signalled = false;
@@ -64,17 +62,15 @@ Outcome Exec(const std::vector<std::string>& args, int columns, std::chrono::sec
       const ssize_t got = read(fd, buf, sizeof buf);
       if (got <= 0) break;  // EOF (pipe) or EIO (the pty's last writer is gone)
       r.out.append(buf, static_cast<size_t>(got));
-      if (on_output && !signalled) signalled = on_output(r.out, pid);
+      if (on_output && !signalled) signalled = on_output(r.out, child.pid());
     }
     if (std::chrono::steady_clock::now() > end) {
-      kill(pid, SIGKILL);
+      child.Signal(SIGKILL);
       break;
     }
   }
   close(fd);
-  int st = 0;
-  waitpid(pid, &st, 0);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.code = child.Wait(std::chrono::seconds(30));
   return r;
 }
 
