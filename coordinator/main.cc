@@ -57,8 +57,9 @@ int main(int argc, char** argv) {
   opt.result_linger = std::chrono::milliseconds(linger_ms);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);
-  return cli::ServeUntilSignalled("coordinator", [&](const std::atomic<bool>& stop) {
+  return cli::ServeUntilSignalled("coordinator", [&](cli::Shutdown& shutdown) {
     service::Coordinator coordinator(opt);
-    coordinator.Run(stop);
+    const auto woken = shutdown.OnStop([&] { coordinator.Wake(); });
+    coordinator.Run(shutdown.flag());
   });
 }

@@ -24,8 +24,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);
-  return cli::ServeUntilSignalled("worker", [&](const std::atomic<bool>& stop) {
+  return cli::ServeUntilSignalled("worker", [&](cli::Shutdown& shutdown) {
     service::Worker worker(opt);
-    worker.Run(stop);
+    const auto woken = shutdown.OnStop([&] { worker.Wake(); });
+    worker.Run(shutdown.flag());
   });
 }

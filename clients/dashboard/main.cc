@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
   cli::ApplyDdsOptions(dds);
   opt.domain = dds.domain;
 
-  return cli::ServeUntilSignalled("dashboard", [&](const std::atomic<bool>& stop) {
+  return cli::ServeUntilSignalled("dashboard", [&](cli::Shutdown& shutdown) {
+    const std::atomic<bool>& stop = shutdown.flag();
     dashboard::Monitor monitor(dds.domain);
     dashboard::Server server(opt);
     server.Start();

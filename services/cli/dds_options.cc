@@ -1,8 +1,10 @@
 #include "cli/dds_options.h"
 
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
@@ -12,11 +14,6 @@
 #include "transport/bus.h"
 
 namespace cli {
-namespace {
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
-}  // namespace
-
 const char* LoopbackProfileXml() { return kLoopbackProfileXml; }
 
 void AddDdsOptions(CLI::App& app, DdsOptions* o) {
@@ -48,22 +45,49 @@ void ApplyDdsOptions(const DdsOptions& o) {
   }
 }
 
-int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve) {
+std::shared_ptr<void> Shutdown::OnStop(std::function<void()> wake) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const int id = next_++;
+  wakes_[id] = std::move(wake);
+  if (stop_) wakes_[id]();  // asked to stop before it registered: wake it now
+  return std::shared_ptr<void>(nullptr, [this, id](void*) {
+    std::lock_guard<std::mutex> lock(mu_);
+    wakes_.erase(id);
+  });
+}
+
+void Shutdown::Request() {
+  std::lock_guard<std::mutex> lock(mu_);
+  stop_ = true;
+  for (auto& [id, wake] : wakes_) wake();
+}
+
+int ServeUntilSignalled(const char* program, const std::function<void(Shutdown&)>& serve) {
   DieWithParent();
-  struct sigaction sa {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::atomic<bool> stop{false};
-  // The handler only sets a flag; this thread turns it into the atomic the service loop polls.
-  std::thread watcher([&] {
-    while (!g_stop && !stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    stop = true;
+  // SIGUSR1 only ends the signal thread when the service returns by itself.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGUSR1);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  Shutdown shutdown;
+  std::atomic<bool> served{false};
+  std::thread taker([&] {
+    for (;;) {
+      int sig = 0;
+      if (sigwait(&signals, &sig) != 0) continue;
+      if (served) return;
+      if (sig == SIGINT || sig == SIGTERM) {
+        spdlog::info("{}: {} received, stopping", program, sig == SIGINT ? "SIGINT" : "SIGTERM");
+        shutdown.Request();
+        return;
+      }
+    }
   });
   int rc = 0;
   try {
-    serve(stop);
+    serve(shutdown);
   } catch (const std::exception& e) {
     spdlog::critical("{}: {}", program, e.what());
     rc = 1;
@@ -71,8 +95,9 @@ int ServeUntilSignalled(const char* program, const std::function<void(const std:
     spdlog::critical("{}: unexpected error", program);
     rc = 1;
   }
-  stop = true;
-  watcher.join();
+  served = true;
+  pthread_kill(taker.native_handle(), SIGUSR1);
+  taker.join();
   return rc;
 }
 

@@ -7,6 +7,9 @@
 #include <atomic>
 #include <csignal>
 #include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <cstdint>
 #include <string>
 
@@ -23,7 +26,28 @@ void ApplyDdsOptions(const DdsOptions& o);
 // The built-in loopback profile (deploy/cyclonedds-loopback.xml).
 const char* LoopbackProfileXml();
 
-// Runs `serve(stop)` until SIGINT or SIGTERM sets `stop`; returns 1 (after logging) if it threw.
-int ServeUntilSignalled(const char* program, const std::function<void(const std::atomic<bool>&)>& serve);
+// A service process's stop request. SIGINT and SIGTERM are blocked in every thread and one thread
+// takes them with sigwait (so no handler runs in a thread that holds a lock, and no flag is read
+// without synchronisation); it sets the flag and calls every registered wake-up at once, so that
+// a loop blocked in its wait set returns now instead of at its next timeout.
+class Shutdown {
+ public:
+  const std::atomic<bool>& flag() const { return stop_; }
+  // `wake` is called (from the signal thread) when stop is requested; registered until the
+  // returned handle goes, which must happen before what `wake` touches goes.
+  [[nodiscard]] std::shared_ptr<void> OnStop(std::function<void()> wake);
+  // Requests the stop: the flag, then every wake-up (what the signal thread calls).
+  void Request();
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::mutex mu_;
+  std::map<int, std::function<void()>> wakes_;
+  int next_ = 0;
+};
+
+// Runs `serve(shutdown)` until SIGINT or SIGTERM requests the stop; returns 1 (after logging) if it
+// threw. Call it before any thread starts: the threads started inside inherit the blocked signals.
+int ServeUntilSignalled(const char* program, const std::function<void(Shutdown&)>& serve);
 
 }  // namespace cli

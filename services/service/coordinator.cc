@@ -50,7 +50,9 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
       progress_(domain_),
       result_(domain_),
       worker_status_(domain_),
-      waitset_(domain_) {
+      waitset_(domain_),
+      wake_(domain_) {
+  waitset_.Attach(wake_.handle());
   waitset_.Attach(submits_.condition());
   waitset_.Attach(controls_.condition());
   waitset_.Attach(result_requests_.condition());

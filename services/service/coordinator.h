@@ -73,8 +73,10 @@ class Coordinator {
  public:
   explicit Coordinator(const CoordinatorOptions& options);
   ~Coordinator();
-  // Serves until `stop` becomes true (checked at least every tick).
+  // Serves until `stop` becomes true (checked at least every tick, and at once after Wake()).
   void Run(const std::atomic<bool>& stop);
+  // Wakes Run's wait from another thread (a stop request). Thread-safe.
+  void Wake() { wake_.Trigger(); }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -205,6 +207,7 @@ class Coordinator {
   transport::Writer<transport::JobResultMsg> result_;
   transport::Writer<transport::WorkerStatusMsg> worker_status_;
   transport::WaitSet waitset_;
+  transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
 
   std::map<std::string, std::unique_ptr<Job>> jobs_;
   std::vector<std::string> job_order_;  // arrival order, for fair round-robin dispatch

@@ -43,7 +43,9 @@ Worker::Worker(const WorkerOptions& options)
       specs_(domain_),
       requests_(domain_, WorkerPartition(options_.worker_id)),
       results_(domain_, WorkerPartition(options_.worker_id)),
-      waitset_(domain_) {
+      waitset_(domain_),
+      wake_(domain_) {
+  waitset_.Attach(wake_.handle());
   waitset_.Attach(specs_.condition());
   waitset_.Attach(requests_.condition());
   for (int i = 0; i < options_.threads; ++i) pool_.emplace_back([this] { Loop(); });

@@ -42,6 +42,8 @@ class Worker {
   ~Worker();
   // Serves until `stop`; then hands back queued requests, finishes running ones and leaves.
   void Run(const std::atomic<bool>& stop);
+  // Wakes Run's wait from another thread (a stop request), so that it stops now. Thread-safe.
+  void Wake() { wake_.Trigger(); }
   const std::string& id() const { return options_.worker_id; }
 
  private:
@@ -65,6 +67,7 @@ class Worker {
   transport::Reader<transport::EvalRequestMsg> requests_;
   transport::Writer<transport::EvalResultMsg> results_;
   transport::WaitSet waitset_;
+  transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
 
   std::map<std::string, std::shared_ptr<const JobEntry>> jobs_;
   std::map<std::string, std::string> rejected_specs_;  // job id -> why the spec was unusable
