@@ -1,2 +1,2 @@
 add_executable(coordinator main.cc)
-target_link_libraries(coordinator PRIVATE service cli)
+target_link_libraries(coordinator PRIVATE service_coordinator cli)

@@ -1,2 +1,2 @@
 add_executable(worker main.cc)
-target_link_libraries(worker PRIVATE service cli)
+target_link_libraries(worker PRIVATE service_worker cli)

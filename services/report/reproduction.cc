@@ -719,8 +719,11 @@ void RobustSection(const ExperimentData& e, int seeds_planned, FlownCache& fligh
   auto both = [&](const std::string& name, const std::function<double(const Flown&)>& get, const char* fmt) {
     return Row{name, Column(a, get), Column(b, get), fmt};
   };
+  // A held-out divergence is the worst outcome: it ranks below every flight that ends (the rank
+  // tests need finite values, so it counts as kDiverged).
+  constexpr double kDiverged = 1e9;
   const auto worst = [](const Flown& f) {
-    return f.holdout_diverged ? INFINITY : std::max(f.holdout_itae[0], f.holdout_itae[1]);
+    return f.holdout_diverged ? kDiverged : std::max(f.holdout_itae[0], f.holdout_itae[1]);
   };
   const std::vector<Pairwise> res = PairTable(
       "single", "robust",
@@ -733,7 +736,7 @@ void RobustSection(const ExperimentData& e, int seeds_planned, FlownCache& fligh
   int div_a = 0, div_b = 0;
   for (const auto& [seed, f] : a) div_a += f.holdout_diverged ? 1 : 0;
   for (const auto& [seed, f] : b) div_b += f.holdout_diverged ? 1 : 0;
-  md << "Runs with a held-out divergence (counted as infinite worst ITAE): single " << div_a << " of " << a.size()
+  md << "Runs with a held-out divergence (their worst ITAE counted as 1e9, below any flight that ends): single " << div_a << " of " << a.size()
      << ", robust " << div_b << " of " << b.size() << ".\n\n";
   const Pairwise& w = res[0];
   summary << "| (the project's claim, not the paper's) robust tuning gives gains that hold on scenarios they were "

@@ -1,5 +1,19 @@
-# The coordinator and worker logic that the executables compose.
+# The coordinator and worker logic that the executables compose, one library per side so that each
+# executable links only what it runs: the worker does not link the store (SQLite), the client
+# neither store nor optimiser.
 find_package(spdlog REQUIRED)
-add_library(service coordinator.cc worker.cc convert.cc client.cc)
-target_include_directories(service PUBLIC ${PROJECT_SOURCE_DIR}/services)
-target_link_libraries(service PUBLIC transport store jobspec report tuning spdlog::spdlog Threads::Threads)
+# What both sides share: conversions between wire messages, results and the store's records.
+add_library(service_convert convert.cc)
+target_include_directories(service_convert PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(service_convert PUBLIC transport report tuning tuner_proto)
+add_library(service_worker worker.cc)
+target_link_libraries(service_worker PUBLIC service_convert jobspec spdlog::spdlog Threads::Threads)
+# The only side that holds the durable store.
+add_library(service_coordinator coordinator.cc)
+target_link_libraries(service_coordinator PUBLIC service_convert store jobspec spdlog::spdlog Threads::Threads)
+add_library(service_client client.cc)
+target_include_directories(service_client PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(service_client PUBLIC transport spdlog::spdlog Threads::Threads)
+# All of it, for the tools and tests that start or talk to every side.
+add_library(service INTERFACE)
+target_link_libraries(service INTERFACE service_coordinator service_worker service_client)
