@@ -11,6 +11,7 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "jobspec/jobspec.h"
 #include "quadsim/scenario.h"
@@ -680,10 +681,11 @@ void AblationSection(const ExperimentData& e, const std::string& plan, int seeds
   for (const auto& s : cmp) {
     if (s.reference) ref = &s;
   }
-  std::string helps, hurts, neutral;
+  std::string helps, hurts, neutral, helps_names;
   for (const auto& s : cmp) {
     if (s.reference || !ref) continue;
     const bool sig = s.p_wilcoxon_holm < 0.05;
+    if (sig && s.median > ref->median) helps_names += (helps_names.empty() ? "" : ", ") + s.variant;
     std::string& list = !sig ? neutral : s.median > ref->median ? helps : hurts;
     list += (list.empty() ? "" : ", ") + s.variant + " (" + Fmt("%.4g", s.median) + ", p " +
             Fmt("%.2g", s.p_wilcoxon_holm) + ")";
@@ -693,10 +695,11 @@ void AblationSection(const ExperimentData& e, const std::string& plan, int seeds
           << Budget(e) << "; significantly worse with the part changed: " << (helps.empty() ? "none" : helps)
           << "; significantly better: " << (hurts.empty() ? "none" : hurts)
           << "; no significant difference: " << (neutral.empty() ? "none" : neutral) << " | "
-          << (!complete         ? "incomplete"
+          << (!complete                          ? "incomplete"
               : hurts.empty() && neutral.empty() ? "every part helps at this budget"
-              : helps.empty()   ? "not shown: no part is needed at this budget"
-                                : "in part")
+              : helps.empty()                    ? "not shown: no part is needed at this budget"
+                                                 : "in part: significantly worse only as " + helps_names +
+                                                       "; no significant difference with the other changes")
           << " |\n";
 }
 
@@ -799,15 +802,45 @@ void BenchmarkAblationSection(const ExperimentData& e, int seeds_planned, std::o
     }
     md << "\n";
   }
+  // A variant whose every run ends where the default's does: the part never acted here.
+  std::map<std::tuple<std::string, std::string, std::uint64_t>, double> f_of;
+  for (const bench::SeedRun& r : e.runs) f_of[{r.problem, r.variant, r.seed}] = r.f;
+  std::string identical;
+  for (const auto& v : arms.names) {
+    if (v == "default") continue;
+    bool same = true;
+    for (const bench::SeedRun& r : e.runs) {
+      if (r.variant != v) continue;
+      const auto it = f_of.find({r.problem, "default", r.seed});
+      same = same && it != f_of.end() && it->second == r.f;
+    }
+    if (same) identical += (identical.empty() ? "" : ", ") + v;
+  }
   std::string counts;
   for (const auto& v : arms.names) {
     if (v == "default") continue;
     counts += (counts.empty() ? "" : "; ") + v + " better on " + std::to_string(tally[v][0]) + ", worse on " +
               std::to_string(tally[v][1]);
   }
-  md << "\nAgainst `default`, of " << problems.size() << " functions: " << counts << ".\n\n";
+  md << "\nAgainst `default`, of " << problems.size() << " functions: " << counts << ".";
+  if (!identical.empty()) {
+    md << " Every run of " << identical << " ends where the default's does, to the last bit: the search box "
+       << "contracts only on generations with infeasible candidates, and the benchmark functions have none.";
+  }
+  md << "\n\n";
+  int better_total = 0, worse_total = 0;
+  for (const auto& [v, t] : tally) {
+    better_total += t[0];
+    worse_total += t[1];
+  }
   summary << "| DGWOA's parts on the benchmark functions | each part helps | against the default, of "
-          << problems.size() << " functions: " << counts << " | " << (complete ? "see the section" : "incomplete")
+          << problems.size() << " functions: " << counts
+          << (identical.empty() ? "" : " (" + identical + ": identical runs, the part never acts here)") << " | "
+          << (!complete                          ? "incomplete"
+              : better_total == 0 && worse_total > 0 ? "every changed part does worse"
+              : better_total > 0 && worse_total > 0  ? "mixed: each change helps on some functions and hurts on others"
+              : better_total > 0                     ? "not shown: changing a part only helps"
+                                                     : "no part makes a difference here")
           << " |\n";
 }
 
