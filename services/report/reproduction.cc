@@ -733,7 +733,8 @@ void RobustSection(const ExperimentData& e, int seeds_planned, FlownCache& fligh
       {both("held out, worst ITAE x + y + z", worst, "%.4g"),
        both("Case 1 + wind + noise: ITAE x + y + z", [](const Flown& f) { return f.holdout_itae[0]; }, "%.4g"),
        both("Case 3 + wind + noise: ITAE x + y + z", [](const Flown& f) { return f.holdout_itae[1]; }, "%.4g"),
-       both("Case 3 + wind + noise: largest step overshoot [%]", [](const Flown& f) { return f.holdout_overshoot; },
+       both("Case 3 + wind + noise: largest step overshoot, disturbances included [%]",
+            [](const Flown& f) { return f.holdout_overshoot; },
             "%.3g")},
       true, md);
   int div_a = 0, div_b = 0;
@@ -881,7 +882,7 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
        [](const Flown& f) { return f.hover_damping; }, "%.3g"},
       {"Case 1's x step overshoots at most 10 % [%]", [](const Flown& f) { return f.case1_x_overshoot <= 10; },
        [](const Flown& f) { return f.case1_x_overshoot; }, "%.3g"},
-      {"Case 3 with wind and noise: no divergence, largest overshoot [%]",
+      {"Case 3 with wind and noise: no divergence; largest step overshoot, disturbances included [%]",
        [](const Flown& f) { return !std::isnan(f.holdout_itae[1]); }, [](const Flown& f) { return f.holdout_overshoot; },
        "%.3g"},
       {"Case 1 with wind and noise: no divergence, ITAE x + y + z", [](const Flown& f) { return !std::isnan(f.holdout_itae[0]); },
