@@ -28,6 +28,20 @@ quadsim::Params ReadParams(const std::string& path) {
   return quadsim::ParseParameterVector(quadsim::TuningSpace::Preset("nlpid-gains"), v);
 }
 
+// `n` parameter sets drawn uniformly over the whole of Table 6's box (every parameter free).
+std::vector<quadsim::Params> RandomOverTheBox(int n, std::uint64_t seed) {
+  const quadsim::TuningSpace full = quadsim::TuningSpace::Preset("nlpid-full");
+  const auto lo = full.FreeLower(), hi = full.FreeUpper();
+  std::mt19937_64 rng(seed);
+  std::vector<quadsim::Params> sets;
+  for (int k = 0; k < n; ++k) {
+    std::vector<double> x;
+    for (size_t d = 0; d < lo.size(); ++d) x.push_back(std::uniform_real_distribution<double>(lo[d], hi[d])(rng));
+    sets.push_back(full.Expand(x));
+  }
+  return sets;
+}
+
 TEST(Reproduction, TheAbstractsPercentagesAreTable3sRiseTimeReductions) {
   EXPECT_NEAR(ImprovementPercent(0.677, 48.294e-3), 92.87, 0.005);
   EXPECT_NEAR(ImprovementPercent(1.572, 47.867e-3), 96.95, 0.01);
@@ -52,15 +66,7 @@ TEST(Reproduction, TheRiseBoundFollowsFromTheRotorLimit) {
 TEST(Reproduction, NoSimulatedStepRisesFasterThanTheBound) {
   const quadsim::Scenario sc = quadsim::PresetScenario("square");
   const auto prepared = quadsim::Prepare(sc);
-  const quadsim::TuningSpace full = quadsim::TuningSpace::Preset("nlpid-full");
-  std::vector<quadsim::Params> sets;
-  std::mt19937_64 rng(2023);
-  for (int k = 0; k < 12; ++k) {
-    std::vector<double> x;
-    const auto lo = full.FreeLower(), hi = full.FreeUpper();
-    for (size_t d = 0; d < lo.size(); ++d) x.push_back(std::uniform_real_distribution<double>(lo[d], hi[d])(rng));
-    sets.push_back(full.Expand(x));
-  }
+  std::vector<quadsim::Params> sets = RandomOverTheBox(12, 2023);
   for (const char* f : {"helical-engineering.txt", "helical-paper-itae.txt", "helical-nlpid-gains.txt"}) {
     sets.push_back(ReadParams(std::string(TUNER_SOURCE_DIR) + "/deploy/params/" + f));
   }
@@ -103,15 +109,7 @@ TEST(Reproduction, TheAttitudeBoundFollowsFromTheRotorTorques) {
 TEST(Reproduction, NoSimulatedAttitudeStepRisesFasterThanTheBound) {
   const quadsim::PlantParams plant;
   const quadsim::ControllerOptions options;
-  const quadsim::TuningSpace full = quadsim::TuningSpace::Preset("nlpid-full");
-  std::vector<quadsim::Params> sets;
-  std::mt19937_64 rng(7);
-  for (int k = 0; k < 10; ++k) {
-    std::vector<double> x;
-    const auto lo = full.FreeLower(), hi = full.FreeUpper();
-    for (size_t d = 0; d < lo.size(); ++d) x.push_back(std::uniform_real_distribution<double>(lo[d], hi[d])(rng));
-    sets.push_back(full.Expand(x));
-  }
+  std::vector<quadsim::Params> sets = RandomOverTheBox(10, 7);
   const quadsim::Params shipped = ReadParams(std::string(TUNER_SOURCE_DIR) + "/deploy/params/helical-paper-itae.txt");
   sets.push_back(shipped);
   for (double kp : {1e3, 1e4, 1e5}) {
