@@ -21,8 +21,9 @@
 #   helical-pid          DGWOA tuning a linear PID on Case 1, paper objective, 50 x 200 (against
 #                        helical-algorithms' DGWOA, which tunes the NLPID)
 #   helical-engineering  deploy/jobs/helical-dgwoa.textproto as shipped (the default objective, with
-#                        Case 3 and a 3 m step as guards), DGWOA, 50 x 200: the tuned sets checked
-#                        against the paper objective's
+#                        Case 3 and a 3 m step as guards, the model feed-forward), DGWOA, 50 x 200,
+#                        and the same job with the paper's objective (paper-model): the tuned sets
+#                        checked against the paper objective's
 #   circular-algorithms  DGWOA, GWO, PSO on Case 2, paper objective, 20 x 50 (reduced budget)
 #   square-algorithms    the same on Case 3, 20 x 50 (reduced budget)
 #   helical-ablations    DGWOA's parts one at a time on Case 1, paper objective, 20 x 50 (reduced)
@@ -76,7 +77,7 @@ ablations=('default=algorithm: "dgwoa"'
 quad_experiments=(
   "helical-algorithms $table6 dgwoa|$jobs/helical-dgwoa-paper.textproto| gwo|$jobs/helical-dgwoa-paper.textproto| pso|$jobs/helical-dgwoa-paper.textproto|"
   "helical-pid $table6 pid|$jobs/helical-pid-paper.textproto|algorithm:\"dgwoa\""
-  "helical-engineering $table6 dgwoa|$root/deploy/jobs/helical-dgwoa.textproto|"
+  "helical-engineering $table6 dgwoa|$root/deploy/jobs/helical-dgwoa.textproto| paper-model|$jobs/helical-dgwoa-paper-model.textproto|algorithm:\"dgwoa\""
   "circular-algorithms $reduced dgwoa|$jobs/circular-paper.textproto| gwo|$jobs/circular-paper.textproto| pso|$jobs/circular-paper.textproto|"
   "square-algorithms $reduced dgwoa|$jobs/square-paper.textproto| gwo|$jobs/square-paper.textproto| pso|$jobs/square-paper.textproto|"
   "helical-ablations $reduced ABLATIONS"
@@ -101,6 +102,9 @@ run_quad() {  # run_quad NAME BUDGET ARM...
       local job="${rest%%|*}" fields="${rest#*|}"
       local run
       run="$data/$name/$arm-seed$(printf %02d "$seed")"
+      # The job the arm is tuned with, kept beside its runs: the report flies the tuned gains under
+      # its controller options.
+      [ -s "$data/$name/$arm.job.textproto" ] || cp "$job" "$data/$name/$arm.job.textproto"
       if [ -s "$run.csv" ] && [ -s "$run.curves.csv" ] && [ -s "$run.params" ]; then continue; fi
       local eta=""
       if [ "$ran" -gt 0 ]; then

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Simulate the quadcopter under the cascaded NLPID controller and score it (ITAE, "
                "energy, Table 3 metrics, stability certificate)."};
   std::string preset = "helical", scenario_file, tuning = "nlpid-gains", params_text, params_file;
-  std::string trace_file, plot_file, wind, noise;
+  std::string trace_file, plot_file, wind, noise, feedforward;
   bool json = false;
   int trace_every = 10, reference_points = 21;
   double t_final = 0, dt = 0;
@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   app.add_option("--wind", wind, "Add a wind preset: paper (1 N pulses at 30 s and 80 s)");
   app.add_option("--noise", noise, "Add a noise preset: paper");
   app.add_option("--noise-seed", noise_seed, "Seed of the measurement noise");
+  app.add_option("--feedforward", feedforward,
+                 "Controller feed-forward: reference (eq. 31, the default) or model (also drag, tilt and yaw rates)");
   app.add_option("--t-final", t_final, "Override t_f [s]");
   app.add_option("--dt", dt, "Override the integration step [s]");
   app.add_flag("--json", json, "Print the result as JSON");
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
     // Given is given: --dt 0 is refused by the scenario's validation, not ignored.
     if (app.count("--t-final") > 0) pb.set_t_final_s(t_final);
     if (app.count("--dt") > 0) pb.set_dt_s(dt);
+    if (!feedforward.empty()) pb.mutable_controller()->set_feedforward(feedforward);
     const quadsim::Scenario scenario = jobspec::ToScenario(pb, "scenario");
 
     if (params_text.empty() == params_file.empty()) {
@@ -113,6 +116,7 @@ int main(int argc, char** argv) {
       in.control_divider = static_cast<unsigned>(scenario.controller.control_divider);
       in.dt_s = scenario.dt_s;
       in.anti_windup = quadsim::AntiWindupName(scenario.controller.anti_windup);
+      in.feedforward = quadsim::FeedforwardName(scenario.controller.feedforward);
       common::JsonWriter mw;
       mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
       report::WriteDetailedJson(mw, r);

@@ -73,8 +73,23 @@ void nlpid_cascade_step(const double params[NLPID_CASCADE_NUM_PARAMS],
   const double sphi = sin(eul[0]), cphi = cos(eul[0]);
   const double sth = sin(eul[1]), cth = cos(eul[1]);
   const double spsi = sin(eul[2]), cpsi = cos(eul[2]);
+  const int model = config->feedforward == NLPID_FEEDFORWARD_MODEL;
   double acc[3], rate[3], theta_raw, phi_raw, inv_cth, tth;
-  int a;
+  double acc_ff[3], dacc_ff[3] = {0, 0, 0}, ddacc_ff[3] = {0, 0, 0};
+  double rate_ref[3] = {0, 0, 0}, att_acc_ff[3] = {0, 0, 0};
+  int a, theta_clamped, phi_clamped;
+
+  /* The feed-forward: the reference's acceleration, and with the model feed-forward the drag
+   * that the reference meets, with the first two derivatives of that acceleration. */
+  for (a = 0; a < 3; ++a) {
+    acc_ff[a] = setpoint->acc_m_s2[a];
+    if (model) {
+      const double d = config->drag_per_mass[a];
+      acc_ff[a] = setpoint->acc_m_s2[a] + d * setpoint->vel_m_s[a];
+      dacc_ff[a] = setpoint->jerk_m_s3[a] + d * setpoint->acc_m_s2[a];
+      ddacc_ff[a] = setpoint->snap_m_s4[a] + d * setpoint->jerk_m_s3[a];
+    }
+  }
 
   /* Outer loop, eq. 31 with the integral term: U = r'' + NLPID(e, e-dot, int e), a desired
    * acceleration. x and y saturate through the tilt clamp, z through the rotors. */
@@ -84,7 +99,7 @@ void nlpid_cascade_step(const double params[NLPID_CASCADE_NUM_PARAMS],
     state->integral[a] = integrate(config, a, state->integral[a], e, state->u_prev[a], saturated);
     out->error[a] = e;
     out->u[a] = nlpid_channel(params, a, e, setpoint->vel_m_s[a] - vel[a], state->integral[a]);
-    acc[a] = setpoint->acc_m_s2[a] + out->u[a];
+    acc[a] = acc_ff[a] + out->u[a];
   }
 
   /* Attitude setpoints by small-angle inversion about the measured yaw, clamped to +-tilt_max;
@@ -94,7 +109,24 @@ void nlpid_cascade_step(const double params[NLPID_CASCADE_NUM_PARAMS],
   state->attitude_ref_rad[1] = clamp(theta_raw, -tilt, tilt);
   state->attitude_ref_rad[0] = clamp(phi_raw, -tilt, tilt);
   state->attitude_ref_rad[2] = setpoint->yaw_rad;
-  state->tilt_clamped = state->attitude_ref_rad[1] != theta_raw || state->attitude_ref_rad[0] != phi_raw;
+  theta_clamped = state->attitude_ref_rad[1] != theta_raw;
+  phi_clamped = state->attitude_ref_rad[0] != phi_raw;
+  state->tilt_clamped = theta_clamped || phi_clamped;
+  /* Model feed-forward: the tilt feed-forward's rate and acceleration (the inversion above
+   * differentiated at the measured yaw, yaw-rate terms left out), none for a clamped tilt; the yaw
+   * reference's own. */
+  if (model) {
+    if (!theta_clamped) {
+      rate_ref[1] = (dacc_ff[0] * cpsi + dacc_ff[1] * spsi) * inv_g;
+      att_acc_ff[1] = (ddacc_ff[0] * cpsi + ddacc_ff[1] * spsi) * inv_g;
+    }
+    if (!phi_clamped) {
+      rate_ref[0] = (dacc_ff[0] * spsi - dacc_ff[1] * cpsi) * inv_g;
+      att_acc_ff[0] = (ddacc_ff[0] * spsi - ddacc_ff[1] * cpsi) * inv_g;
+    }
+    rate_ref[2] = setpoint->yaw_rate_rad_s;
+    att_acc_ff[2] = setpoint->yaw_acc_rad_s2;
+  }
   out->thrust_N = config->mass_kg * (config->gravity_m_s2 + acc[2]) / (cphi * cth);
   if (!(out->thrust_N > 0.0)) out->thrust_N = 0.0;
 
@@ -110,8 +142,8 @@ void nlpid_cascade_step(const double params[NLPID_CASCADE_NUM_PARAMS],
     const double e = state->attitude_ref_rad[a] - eul[a];
     state->integral[c] = integrate(config, c, state->integral[c], e, state->u_prev[c], rotor_saturated);
     out->error[c] = e;
-    out->u[c] = nlpid_channel(params, c, e, 0.0 - rate[a], state->integral[c]);
-    out->torque_Nm[a] = config->inertia_kg_m2[a] * out->u[c];
+    out->u[c] = nlpid_channel(params, c, e, rate_ref[a] - rate[a], state->integral[c]);
+    out->torque_Nm[a] = config->inertia_kg_m2[a] * (model ? att_acc_ff[a] + out->u[c] : out->u[c]);
   }
   for (a = 0; a < NLPID_CASCADE_NUM_CHANNELS; ++a) state->u_prev[a] = out->u[a];
 }

@@ -43,6 +43,15 @@ typedef enum {
   NLPID_ANTI_WINDUP_CONDITIONAL = 1
 } nlpid_anti_windup;
 
+typedef enum {
+  /* U = r'' + NLPID (eq. 31 as spec §4 reads it); the inner loop's rate reference is 0. */
+  NLPID_FEEDFORWARD_REFERENCE = 0,
+  /* Also the drag at the reference's speed (U gets drag_per_mass v_ref), and as the inner loop's
+   * references the rate and acceleration of the tilt that this feed-forward asks for (from the
+   * reference's jerk and snap) and of the yaw reference. */
+  NLPID_FEEDFORWARD_MODEL = 1
+} nlpid_feedforward;
+
 typedef struct {
   double mass_kg;
   double gravity_m_s2;
@@ -52,6 +61,8 @@ typedef struct {
   double integral_max[NLPID_CASCADE_NUM_CHANNELS];
   double dt_s; /* control period: the integrators' step (0 leaves them unchanged) */
   nlpid_anti_windup anti_windup;
+  nlpid_feedforward feedforward;
+  double drag_per_mass[3]; /* A / m per axis [1/s]: read by NLPID_FEEDFORWARD_MODEL only */
 } nlpid_cascade_config;
 
 typedef struct {
@@ -59,6 +70,11 @@ typedef struct {
   double vel_m_s[3];
   double acc_m_s2[3]; /* feed-forward; zero for a step */
   double yaw_rad;
+  /* Read by NLPID_FEEDFORWARD_MODEL only (zero for steps, ramps and waypoints). */
+  double jerk_m_s3[3];
+  double snap_m_s4[3];
+  double yaw_rate_rad_s;
+  double yaw_acc_rad_s2;
 } nlpid_setpoint;
 
 /* What persists between updates. nlpid_cascade_reset gives the state at rest. */

@@ -208,9 +208,14 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
   if (pb.scenario_size() == 0) {
     throw std::invalid_argument("job.scenario is missing: give at least one scenario");
   }
+  // The job's controller { } is every scenario's starting point (the controller is the design's,
+  // not a scenario's); a scenario's own controller { } fields override it.
+  quadsim::ControllerOptions controller;
+  ApplyControllerOptions(pb.controller(), "", &controller);
+  controller.Validate();
   for (int i = 0; i < pb.scenario_size(); ++i) {
     const std::string field = "scenario[" + std::to_string(i) + "]";
-    job.scenarios.push_back(ToScenario(pb.scenario(i), field));
+    job.scenarios.push_back(ToScenario(pb.scenario(i), field, controller));
     const double w = pb.scenario(i).has_weight() ? pb.scenario(i).weight() : 1.0;
     if (!std::isfinite(w) || w < 0) Fail(field + ".weight", "must be >= 0", w);
     job.scenario_weights.push_back(w);
@@ -232,7 +237,7 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
     job.worst_k = static_cast<int>(pb.worst_k());
   }
   for (int i = 0; i < pb.holdout_size(); ++i) {
-    job.holdout.push_back(ToScenario(pb.holdout(i), "holdout[" + std::to_string(i) + "]"));
+    job.holdout.push_back(ToScenario(pb.holdout(i), "holdout[" + std::to_string(i) + "]", controller));
   }
   {
     const auto& ob = pb.objective();

@@ -24,8 +24,14 @@ constexpr size_t kMaxInputFileBytes = size_t{16} << 20;
 // larger than max_bytes.
 std::string ReadFile(const std::string& path, size_t max_bytes = kMaxInputFileBytes);
 
-// Applies the defaults of spec §2-6 and validates; `field` prefixes error messages.
-quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field);
+// Applies the defaults of spec §2-6 and validates; `field` prefixes error messages. The scenario's
+// controller { } starts from `controller_defaults` (a job's own controller { }).
+quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field,
+                             const quadsim::ControllerOptions& controller_defaults = {});
+// Sets the controller options that `c` gives; `owner` ("scenario[i]", or empty for a job's own
+// controller { }) prefixes error messages.
+void ApplyControllerOptions(const tuner::v1::ControllerOptions& c, const std::string& owner,
+                            quadsim::ControllerOptions* out);
 
 }  // namespace jobspec
 

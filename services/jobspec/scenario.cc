@@ -140,8 +140,34 @@ std::string ReadFile(const std::string& path, size_t max_bytes) {
   return out;
 }
 
-quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field) {
+// Sets the options that `c` gives and keeps the others. `owner` is "scenario[i]", or empty for the
+// job's own controller { }.
+void ApplyControllerOptions(const tuner::v1::ControllerOptions& c, const std::string& owner,
+                            quadsim::ControllerOptions* out) {
+  const std::string field = owner.empty() ? "controller" : owner + ".controller";
+  const std::string prefix = owner.empty() ? "" : owner + ".";
+  if (c.has_tilt_max_rad()) out->tilt_max_rad = c.tilt_max_rad();
+  if (c.integral_max_size() == 1) {
+    out->integral_max.fill(c.integral_max(0));
+  } else if (c.integral_max_size() == 6) {
+    for (int i = 0; i < 6; ++i) out->integral_max[i] = c.integral_max(i);
+  } else if (c.integral_max_size() != 0) {
+    throw std::invalid_argument(field + ".integral_max has " + std::to_string(c.integral_max_size()) +
+                                " values; give 1 (every channel) or 6");
+  }
+  if (c.has_control_divider()) out->control_divider = static_cast<int>(c.control_divider());
+  try {
+    if (!c.anti_windup().empty()) out->anti_windup = quadsim::ParseAntiWindup(c.anti_windup());
+    if (!c.feedforward().empty()) out->feedforward = quadsim::ParseFeedforward(c.feedforward());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(prefix + e.what());
+  }
+}
+
+quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& field,
+                             const quadsim::ControllerOptions& controller_defaults) {
   quadsim::Scenario s;
+  s.controller = controller_defaults;
   s.name = pb.name().empty() ? (pb.trajectory().preset().empty() ? "custom" : pb.trajectory().preset())
                              : pb.name();
   try {
@@ -207,25 +233,7 @@ quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& f
   TUNER_PLANT_FIELD(rotor_speed_max)
 #undef TUNER_PLANT_FIELD
 
-  const auto& c = pb.controller();
-  if (c.has_tilt_max_rad()) s.controller.tilt_max_rad = c.tilt_max_rad();
-  if (c.integral_max_size() == 1) {
-    s.controller.integral_max.fill(c.integral_max(0));
-  } else if (c.integral_max_size() == 6) {
-    for (int i = 0; i < 6; ++i) s.controller.integral_max[i] = c.integral_max(i);
-  } else if (c.integral_max_size() != 0) {
-    throw std::invalid_argument(field + ".controller.integral_max has " +
-                                std::to_string(c.integral_max_size()) +
-                                " values; give 1 (every channel) or 6");
-  }
-  if (c.has_control_divider()) s.controller.control_divider = static_cast<int>(c.control_divider());
-  if (!c.anti_windup().empty()) {
-    try {
-      s.controller.anti_windup = quadsim::ParseAntiWindup(c.anti_windup());
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(field + "." + e.what());
-    }
-  }
+  ApplyControllerOptions(pb.controller(), field, &s.controller);
 
   const auto& w = pb.weights();
   if (w.has_itae_x()) s.weights.itae[0] = w.itae_x();

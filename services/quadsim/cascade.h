@@ -110,7 +110,9 @@ struct CascadeConfig {
         inv_g(1.0 / pp.gravity),
         mass_kg(pp.mass_kg),
         inertia{pp.ixx, pp.iyy, pp.izz},
-        conditional(co.anti_windup == AntiWindup::kConditional) {
+        conditional(co.anti_windup == AntiWindup::kConditional),
+        model_ff(co.feedforward == Feedforward::kModel),
+        drag_per_mass{pp.drag_x / pp.mass_kg, pp.drag_y / pp.mass_kg, pp.drag_z / pp.mass_kg} {
     for (int c = 0; c < 6; ++c) integral_max[c] = co.integral_max[c];
   }
   double dt_ctrl_s;
@@ -119,6 +121,8 @@ struct CascadeConfig {
   double inertia[3];
   double integral_max[6];
   bool conditional;  // AntiWindup::kConditional
+  bool model_ff;     // Feedforward::kModel
+  double drag_per_mass[3];  // A / m per axis: the drag the model feed-forward carries
 };
 
 // The measured state, the sine and cosine of the measured Euler angles and 1 / cos theta (the
@@ -190,7 +194,19 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
   }
   NlpidN<3>(g, kChX, beta, u);
   T acc[3];
-  for (int a = 0; a < 3; ++a) acc[a] = r.acc[a] + u[a];
+  // The feed-forward of eq. 31 (model: plus the drag A v_ref / m that the reference meets, and the
+  // first two derivatives of that acceleration, which the tilt feed-forward below needs).
+  double acc_ff[3], dacc_ff[3] = {0, 0, 0}, ddacc_ff[3] = {0, 0, 0};
+  for (int a = 0; a < 3; ++a) acc_ff[a] = r.acc[a];
+  if (cfg.model_ff) {
+    for (int a = 0; a < 3; ++a) {
+      const double d = cfg.drag_per_mass[a];
+      acc_ff[a] = r.acc[a] + d * r.vel[a];
+      dacc_ff[a] = r.jerk[a] + d * r.acc[a];
+      ddacc_ff[a] = r.snap[a] + d * r.jerk[a];
+    }
+  }
+  for (int a = 0; a < 3; ++a) acc[a] = acc_ff[a] + u[a];
   const T sphi = m.sin_eul[0], cphi = m.cos_eul[0], sth = m.sin_eul[1], cth = m.cos_eul[1];
   const T spsi = m.sin_eul[2], cpsi = m.cos_eul[2];
   const double tilt = cfg.tilt_max_rad;
@@ -199,7 +215,23 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
   st->att_ref[1] = Clamp(theta_raw, Splat<T>(-tilt), Splat<T>(tilt));
   st->att_ref[0] = Clamp(phi_raw, Splat<T>(-tilt), Splat<T>(tilt));
   st->att_ref[2] = Splat<T>(r.yaw);
-  st->tilt_clamped = Ne(st->att_ref[1], theta_raw) | Ne(st->att_ref[0], phi_raw);
+  const Mk theta_clamped = Ne(st->att_ref[1], theta_raw), phi_clamped = Ne(st->att_ref[0], phi_raw);
+  st->tilt_clamped = theta_clamped | phi_clamped;
+  // The inner loop's rate and angular-acceleration references: 0 (spec §4), or with the model
+  // feed-forward those of the tilt the acceleration feed-forward asks for (its small-angle
+  // inversion differentiated at the measured yaw; yaw-rate terms are left out, as the inversion
+  // itself is a small-angle one) and of the yaw reference. A clamped tilt setpoint does not move.
+  T rate_ref[3] = {Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0)};
+  T att_acc_ff[3] = {Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0)};
+  if (cfg.model_ff) {
+    const T zero = Splat<T>(0.0);
+    rate_ref[1] = Select(theta_clamped, zero, (dacc_ff[0] * cpsi + dacc_ff[1] * spsi) * cfg.inv_g);
+    rate_ref[0] = Select(phi_clamped, zero, (dacc_ff[0] * spsi - dacc_ff[1] * cpsi) * cfg.inv_g);
+    att_acc_ff[1] = Select(theta_clamped, zero, (ddacc_ff[0] * cpsi + ddacc_ff[1] * spsi) * cfg.inv_g);
+    att_acc_ff[0] = Select(phi_clamped, zero, (ddacc_ff[0] * spsi - ddacc_ff[1] * cpsi) * cfg.inv_g);
+    rate_ref[2] = Splat<T>(r.yaw_rate);
+    att_acc_ff[2] = Splat<T>(r.yaw_acc);
+  }
   out->thrust = Max(cfg.mass_kg * (cfg.gravity + acc[2]) / (cphi * cth), Splat<T>(0.0));
   // Measured Euler rates eta' = T(eta) w: the derivative acts on measured rates.
   const T inv_cth = m.inv_cos_theta;
@@ -213,11 +245,15 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
     st->integ[c] = IntegrateChannel(cfg, c, st->integ[c], e, st->u_prev[c], rotor_saturated);
     out->err[c] = e;
     beta[3 * a] = e;
-    beta[3 * a + 1] = 0.0 - rate[a];
+    beta[3 * a + 1] = cfg.model_ff ? rate_ref[a] - rate[a] : 0.0 - rate[a];
     beta[3 * a + 2] = st->integ[c];
   }
   NlpidN<3>(g, kChPhi, beta, u + 3);
-  for (int a = 0; a < 3; ++a) out->torque[a] = cfg.inertia[a] * u[3 + a];
+  if (cfg.model_ff) {
+    for (int a = 0; a < 3; ++a) out->torque[a] = cfg.inertia[a] * (att_acc_ff[a] + u[3 + a]);
+  } else {
+    for (int a = 0; a < 3; ++a) out->torque[a] = cfg.inertia[a] * u[3 + a];
+  }
   for (int c = 0; c < 6; ++c) st->u_prev[c] = out->u[c] = u[c];
 }
 

@@ -38,6 +38,14 @@ AntiWindup ParseAntiWindup(const std::string& name) {
   throw std::invalid_argument("controller.anti_windup must be 'clamp' or 'conditional', got '" + name + "'");
 }
 
+const char* FeedforwardName(Feedforward f) { return f == Feedforward::kReference ? "reference" : "model"; }
+
+Feedforward ParseFeedforward(const std::string& name) {
+  if (name == "reference") return Feedforward::kReference;
+  if (name == "model") return Feedforward::kModel;
+  throw std::invalid_argument("controller.feedforward must be 'reference' or 'model', got '" + name + "'");
+}
+
 ControllerCommand ControllerStep(const std::array<double, kNumParams>& params, const PlantParams& plant,
                                  const ControllerOptions& options, double dt_ctrl_s,
                                  const ControlSetpoint& setpoint, const std::array<double, 12>& measured,

@@ -21,6 +21,17 @@ enum class AntiWindup {
 const char* AntiWindupName(AntiWindup a);
 AntiWindup ParseAntiWindup(const std::string& name);  // throws std::invalid_argument
 
+// What the cascade takes from the reference besides its position (spec §4 fixes only the first).
+enum class Feedforward {
+  kReference,  // eq. 31 as the spec reads it: U = r'' + NLPID; the attitude loop's rate reference
+               // is 0 (the default; the paper's reading)
+  kModel,      // also what the model says the reference needs: the drag it meets (U gets A v_ref / m),
+               // and the rate and acceleration of the tilt that feed-forward asks for (from the
+               // reference's jerk and snap) and of the yaw reference, as the inner loop's references
+};
+const char* FeedforwardName(Feedforward f);
+Feedforward ParseFeedforward(const std::string& name);  // throws std::invalid_argument
+
 // Options of the cascade (spec §4). Defaults are the job specification's defaults.
 struct ControllerOptions {
   double tilt_max_rad = 0.5;  // clamp on the attitude setpoints phi_ref, theta_ref
@@ -29,14 +40,17 @@ struct ControllerOptions {
   std::array<double, kNumChannels> integral_max{10, 10, 10, 10, 10, 10};
   int control_divider = 1;  // the controller runs every `control_divider` integration steps
   AntiWindup anti_windup = AntiWindup::kClamp;
+  Feedforward feedforward = Feedforward::kReference;
 
   void Validate() const;
 };
 
 // What the controller is asked to follow at one instant: position, its analytic rate and
-// acceleration (feed-forward, zero for steps), and yaw.
+// acceleration (feed-forward, zero for steps), and yaw. The higher derivatives are read by the
+// model feed-forward only (Feedforward::kModel).
 struct ControlSetpoint {
-  double pos[3], vel[3], acc[3], yaw;
+  double pos[3]{}, vel[3]{}, acc[3]{}, yaw = 0;
+  double jerk[3]{}, snap[3]{}, yaw_rate = 0, yaw_acc = 0;
 };
 
 // The controller's own state (integrators, last setpoints, what anti-windup remembers). Starts

@@ -95,6 +95,16 @@ NoiseSpec PaperNoise(std::uint64_t seed) {
   return n;
 }
 
+ControlSetpoint ReferenceAt(const Trajectory& trajectory, double t) {
+  ControlSetpoint r;
+  for (int a = 0; a < 3; ++a) {
+    trajectory.axis[a].Eval(t, &r.pos[a], &r.vel[a], &r.acc[a]);
+    trajectory.axis[a].EvalHigher(t, &r.jerk[a], &r.snap[a]);
+  }
+  trajectory.axis[kAxisYaw].Eval(t, &r.yaw, &r.yaw_rate, &r.yaw_acc);
+  return r;
+}
+
 std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario) {
   scenario.Validate();
   auto out = std::make_shared<PreparedScenario>();
@@ -105,10 +115,7 @@ std::shared_ptr<const PreparedScenario> Prepare(const Scenario& scenario) {
   out->wind_index.assign(n, -1);
   for (int k = 0; k < n; ++k) {
     const double t = k * scenario.dt_s;
-    PreparedScenario::RefRow& r = out->ref[k];
-    for (int a = 0; a < 3; ++a) scenario.trajectory.axis[a].Eval(t, &r.pos[a], &r.vel[a], &r.acc[a]);
-    double yv, ya;
-    scenario.trajectory.axis[kAxisYaw].Eval(t, &r.yaw, &yv, &ya);
+    out->ref[k] = ReferenceAt(scenario.trajectory, t);
     // The last pulse that covers t wins where pulses overlap.
     for (size_t i = 0; i < scenario.wind.size(); ++i) {
       const WindPulse& w = scenario.wind[i];

@@ -66,6 +66,10 @@ std::vector<WindPulse> PaperWindPulses();
 // The paper's noise preset (spec §3).
 NoiseSpec PaperNoise(std::uint64_t seed);
 
+// What the controller follows at t: the reference's position and derivatives, and yaw with its
+// rate and acceleration.
+ControlSetpoint ReferenceAt(const Trajectory& trajectory, double t);
+
 // The per-step tables that every candidate of a scenario shares: reference, feed-forward, wind
 // and the noise sequence (common random numbers). Immutable once built; share it between threads.
 struct PreparedScenario {

@@ -99,6 +99,25 @@ void AxisReference::Eval(double t, double* pos, double* vel, double* acc) const 
   *acc = a;
 }
 
+void AxisReference::EvalHigher(double t, double* jerk, double* snap) const {
+  double j = 0, s = 0;
+  for (const TrajectoryTerm& term : terms) {
+    if (term.kind != TrajectoryTerm::Kind::kSine && term.kind != TrajectoryTerm::Kind::kCosine) continue;
+    double sn, cs;
+    detmath::SinCos(term.omega_rad_s * t + term.phase_rad, &sn, &cs);
+    const double w3 = term.amplitude * term.omega_rad_s * term.omega_rad_s * term.omega_rad_s;
+    if (term.kind == TrajectoryTerm::Kind::kSine) {
+      j -= w3 * cs;
+      s += w3 * term.omega_rad_s * sn;
+    } else {
+      j += w3 * sn;
+      s += w3 * term.omega_rad_s * cs;
+    }
+  }
+  *jerk = j;
+  *snap = s;
+}
+
 bool AxisReference::IsStepSignal() const {
   if (!waypoints.empty()) return false;
   bool has_step = false;

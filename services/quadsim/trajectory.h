@@ -30,6 +30,9 @@ struct AxisReference {
 
   void Validate(const std::string& field) const;
   void Eval(double t, double* pos, double* vel, double* acc) const;
+  // The third and fourth derivatives (zero for every term but sine and cosine; waypoints and
+  // ramps have none between their corners), which the model feed-forward reads.
+  void EvalHigher(double t, double* jerk, double* snap) const;
   // True when the axis is piecewise constant (constants and steps only): the axes whose step
   // segments get the Table 3 time-domain metrics.
   bool IsStepSignal() const;

@@ -237,6 +237,7 @@ tuner::v1::ControllerExport MakeExport(const ExportSource& in) {
     c->set_control_divider(in.control_divider);
     c->set_dt_s(in.dt_s);
     c->set_anti_windup(in.anti_windup);
+    c->set_feedforward(in.feedforward);
   }
   if (!in.metrics_json.empty()) {
     const auto st = pb::util::JsonStringToMessage(in.metrics_json, e.mutable_metrics());
@@ -315,10 +316,12 @@ std::string ExportCHeader(const tuner::v1::ControllerExport& e) {
     o += "#define NLPID_CONTROL_PERIOD_S (" + Shortest(c.dt_s() * c.control_divider()) + ")\n";
     o += "/* anti-windup: " + CommentSafe(c.anti_windup()) +
          " (clamp: |int e| <= integral_max; conditional: also no integration while saturated) */\n";
+    o += "/* feed-forward: " + CommentSafe(c.feedforward()) +
+         " (reference: U = r'' + NLPID; model: also drag, tilt and yaw rate and acceleration) */\n";
   } else {
-    o += "\n/* The job's scenario controller { } options apply as well: tilt_max (default 0.5 rad),\n";
-    o += " * integral_max per channel (default 10), anti_windup (default clamp) and the control period\n";
-    o += " * (default dt = 1 ms). */\n";
+    o += "\n/* The job's controller { } options apply as well: tilt_max (default 0.5 rad), integral_max\n";
+    o += " * per channel (default 10), anti_windup (default clamp), feedforward (default reference) and\n";
+    o += " * the control period (default dt = 1 ms). */\n";
   }
   o += "\n#endif /* " + guard + " */\n";
   return o;

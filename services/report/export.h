@@ -29,6 +29,7 @@ struct ExportSource {
   std::vector<double> integral_max;
   unsigned control_divider = 1;
   std::string anti_windup;
+  std::string feedforward;
 };
 
 // Throws std::invalid_argument when `params` does not hold 72 values or metrics_json is not JSON.

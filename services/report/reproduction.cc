@@ -140,25 +140,26 @@ struct Flown {
   double step3m_overshoot = 0;
 };
 
-// The scenarios the gains are flown on, prepared once.
+// The scenarios the gains are flown on, prepared once, under the controller options the gains
+// were tuned with.
 struct Flights {
-  Flights()
-      : helical(quadsim::Prepare(quadsim::PresetScenario("helical"))),
-        square(quadsim::Prepare(quadsim::PresetScenario("square"))),
-        windy_sc(quadsim::PresetScenario("helical")),
-        noisy_sc(quadsim::PresetScenario("helical")) {
+  explicit Flights(const quadsim::ControllerOptions& co)
+      : helical(quadsim::Prepare(With(quadsim::PresetScenario("helical"), co))),
+        square(quadsim::Prepare(With(quadsim::PresetScenario("square"), co))),
+        windy_sc(With(quadsim::PresetScenario("helical"), co)),
+        noisy_sc(With(quadsim::PresetScenario("helical"), co)) {
     windy_sc.wind = quadsim::PaperWindPulses();
     windy = quadsim::Prepare(windy_sc);
     noisy_sc.noise = quadsim::PaperNoise(1);
     noisy = quadsim::Prepare(noisy_sc);
     for (const char* preset : {"helical", "square"}) {
-      quadsim::Scenario h = quadsim::PresetScenario(preset);
+      quadsim::Scenario h = With(quadsim::PresetScenario(preset), co);
       h.wind = quadsim::PaperWindPulses();
       h.noise = quadsim::PaperNoise(1);
       holdout.push_back(quadsim::Prepare(h));
     }
     // deploy/scenarios/step-3m.textproto: 3 m along x and 1 m up at t = 0, 40 s.
-    quadsim::Scenario big = quadsim::PresetScenario("helical");
+    quadsim::Scenario big = With(quadsim::PresetScenario("helical"), co);
     for (auto& a : big.trajectory.axis) a = quadsim::AxisReference{};
     quadsim::TrajectoryTerm step;
     step.kind = quadsim::TrajectoryTerm::Kind::kStep;
@@ -168,6 +169,10 @@ struct Flights {
     big.trajectory.axis[2].terms = {step};
     big.t_final_s = 40;
     step3m = quadsim::Prepare(big);
+  }
+  static quadsim::Scenario With(quadsim::Scenario s, const quadsim::ControllerOptions& co) {
+    s.controller = co;
+    return s;
   }
   std::shared_ptr<const quadsim::PreparedScenario> helical, square;
   quadsim::Scenario windy_sc, noisy_sc;
@@ -253,22 +258,22 @@ Flown Fly(const Flights& fl, const quadsim::Params& p) {
   return out;
 }
 
-// Every run's gains of an experiment flown, by arm and seed.
-std::map<std::string, std::map<std::uint64_t, Flown>> FlyAll(const ExperimentData& e, const Flights& fl) {
-  std::map<std::string, std::map<std::uint64_t, Flown>> out;
-  for (const auto& [key, p] : e.params) out[key.first][key.second] = Fly(fl, p);
-  return out;
-}
-
 using FlownByArm = std::map<std::string, std::map<std::uint64_t, Flown>>;
 
-// Each experiment's runs flown once, whichever sections and the per-run table need them.
+// Each experiment's runs flown once, whichever sections and the per-run table need them, each arm
+// under the controller options of the job it was tuned with.
 class FlownCache {
  public:
-  explicit FlownCache(const Flights& flights) : flights_(flights) {}
   const FlownByArm& Of(const ExperimentData& e) {
     auto it = by_experiment_.find(e.name);
-    if (it == by_experiment_.end()) it = by_experiment_.emplace(e.name, FlyAll(e, flights_)).first;
+    if (it == by_experiment_.end()) {
+      FlownByArm flown;
+      for (const auto& [key, p] : e.params) {
+        const auto c = e.controller.find(key.first);
+        flown[key.first][key.second] = Fly(FlightsFor(c == e.controller.end() ? quadsim::ControllerOptions{} : c->second), p);
+      }
+      it = by_experiment_.emplace(e.name, std::move(flown)).first;
+    }
     return it->second;
   }
   const Flown* Find(const std::string& experiment, const std::string& arm, std::uint64_t seed) const {
@@ -279,7 +284,16 @@ class FlownCache {
   }
 
  private:
-  const Flights& flights_;
+  const Flights& FlightsFor(const quadsim::ControllerOptions& co) {
+    std::string key = std::string(quadsim::FeedforwardName(co.feedforward)) + " " +
+                      quadsim::AntiWindupName(co.anti_windup) + " " + Fmt("%.17g", co.tilt_max_rad) + " " +
+                      std::to_string(co.control_divider);
+    for (double v : co.integral_max) key += " " + Fmt("%.17g", v);
+    auto it = flights_.find(key);
+    if (it == flights_.end()) it = flights_.emplace(key, std::make_unique<Flights>(co)).first;
+    return *it->second;
+  }
+  std::map<std::string, std::unique_ptr<Flights>> flights_;
   std::map<std::string, FlownByArm> by_experiment_;
 };
 
@@ -851,30 +865,45 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
                         std::ostringstream& md, std::ostringstream& summary) {
   const Arms arms = ArmsOf(eng);
   const bool complete = arms.fewest >= static_cast<size_t>(seeds_planned);
+  auto feedforward = [](const ExperimentData* e, const std::string& arm) {
+    if (!e) return std::string("-");
+    const auto it = e->controller.find(arm);
+    return std::string(quadsim::FeedforwardName(it == e->controller.end() ? quadsim::Feedforward::kReference
+                                                                          : it->second.feedforward));
+  };
   md << "## The default objective against the paper's" << Incomplete(arms, seeds_planned) << "\n\n"
      << "`deploy/jobs/helical-dgwoa.textproto` as shipped (Case 1 with the project's default objective: hover "
      << "stable with a margin of 0.02 1/s, damping ratio at least 0.1, step overshoot at most 10 %, with Case 3 "
-     << "and a 3 m step as guards of weight 0; docs/model.md) against Case 1 with the paper's objective "
-     << "(helical-algorithms' DGWOA runs), both DGWOA at " << Budget(eng) << ". Every run's gains are flown "
-     << "again and checked; the ITAE bar is 1.2 times the median ITAE of the paper objective's runs.\n\n";
-  const std::map<std::uint64_t, Flown> empty;
+     << "and a 3 m step as guards of weight 0; the controller's feed-forward `" << feedforward(&eng, "dgwoa")
+     << "`; docs/model.md), against the same job with the paper's objective (`paper-model`, "
+     << "`tests/bench/jobs/helical-dgwoa-paper-model.textproto`: only divergence is a constraint), and against "
+     << "Case 1 alone with the paper's objective and eq. 31's feed-forward (`" << feedforward(paper, "dgwoa")
+     << "`; helical-algorithms' DGWOA runs), all DGWOA at " << Budget(eng) << ". Every run's gains are flown "
+     << "again, under the controller options of the job they were tuned with, and checked; each ITAE bar is 1.2 "
+     << "times the median ITAE of the paper objective's runs it names.\n\n";
+  const FlownRuns empty;
   const FlownByArm& fe = flights.Of(eng);
   const FlownRuns& e = fe.count("dgwoa") ? fe.at("dgwoa") : empty;
+  const FlownRuns& pm = fe.count("paper-model") ? fe.at("paper-model") : empty;
   const FlownRuns* pp = nullptr;
   if (paper) {
     const FlownByArm& fp = flights.Of(*paper);
     if (fp.count("dgwoa")) pp = &fp.at("dgwoa");
   }
   const FlownRuns& p = pp ? *pp : empty;
-  std::vector<double> paper_itae;
-  for (const auto& [seed, f] : p) paper_itae.push_back(f.itae[0] + f.itae[1] + f.itae[2]);
-  const double bar = paper_itae.empty() ? NAN : 1.2 * stats::Median(paper_itae);
+  auto itae_bar = [](const FlownRuns& runs) {
+    std::vector<double> v;
+    for (const auto& [seed, f] : runs) v.push_back(f.itae[0] + f.itae[1] + f.itae[2]);
+    return v.empty() ? NAN : 1.2 * stats::Median(v);
+  };
+  const double bar_same = itae_bar(pm), bar_paper = itae_bar(p);
   struct Check {
     std::string name;
     std::function<bool(const Flown&)> holds;
     std::function<double(const Flown&)> value;
     const char* fmt;
   };
+  const auto itae_sum = [](const Flown& f) { return f.itae[0] + f.itae[1] + f.itae[2]; };
   const std::vector<Check> checks = {
       {"closed loop at hover: spectral abscissa < -0.02 1/s", [](const Flown& f) { return f.hover_abscissa < -0.02; },
        [](const Flown& f) { return f.hover_abscissa; }, "%.3g"},
@@ -889,12 +918,16 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
        [](const Flown& f) { return f.holdout_itae[0]; }, "%.4g"},
       {"3 m step: no divergence, largest overshoot [%]", [](const Flown& f) { return f.step3m_ok; },
        [](const Flown& f) { return f.step3m_overshoot; }, "%.3g"},
-      {"Case 1 ITAE x + y + z within 1.2x of the paper objective's median (" + Fmt("%.4g", bar) + ")",
-       [bar](const Flown& f) { return f.itae[0] + f.itae[1] + f.itae[2] <= bar; },
-       [](const Flown& f) { return f.itae[0] + f.itae[1] + f.itae[2]; }, "%.4g"},
+      {"Case 1 ITAE x + y + z within 1.2x of the paper objective's median on the same job (" + Fmt("%.4g", bar_same) + ")",
+       [bar_same, itae_sum](const Flown& f) { return itae_sum(f) <= bar_same; }, itae_sum, "%.4g"},
+      {"Case 1 ITAE x + y + z within 1.2x of the paper objective's median with eq. 31's feed-forward (" +
+           Fmt("%.4g", bar_paper) + ")",
+       [bar_paper, itae_sum](const Flown& f) { return itae_sum(f) <= bar_paper; }, itae_sum, "%.4g"},
   };
-  md << "| check | default objective: runs that pass | median [IQR] | paper objective: runs that pass | median [IQR] |\n"
-     << "|---|---|---|---|---|\n";
+  const size_t n_itae_bars = 2;
+  md << "| check | default objective: runs that pass | median [IQR] | paper objective, same job: runs that pass | "
+        "median [IQR] | paper objective, eq. 31's feed-forward: runs that pass | median [IQR] |\n"
+     << "|---|---|---|---|---|---|---|\n";
   auto tally = [](const FlownRuns& runs, const Check& c, std::vector<double>* values) {
     int n = 0;
     for (const auto& [seed, f] : runs) {
@@ -906,28 +939,35 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
   int all_pass = 0;
   for (const auto& [seed, f] : e) {
     bool ok = true;
-    for (size_t k = 0; k + 1 < checks.size(); ++k) ok = ok && checks[k].holds(f);
+    for (size_t k = 0; k + n_itae_bars < checks.size(); ++k) ok = ok && checks[k].holds(f);
     all_pass += ok ? 1 : 0;
   }
   std::vector<int> passes;
   for (const Check& c : checks) {
-    std::vector<double> ve, vp;
-    const int ne = tally(e, c, &ve), np = tally(p, c, &vp);
-    passes.push_back(ne);
-    md << "| " << c.name << " | " << ne << " of " << e.size() << " | " << MedianIqr(ve, c.fmt) << " | " << np << " of "
-       << p.size() << " | " << MedianIqr(vp, c.fmt) << " |\n";
+    md << "| " << c.name;
+    for (const FlownRuns* runs : {&e, &pm, &p}) {
+      std::vector<double> v;
+      const int n = tally(*runs, c, &v);
+      if (runs == &e) passes.push_back(n);
+      md << " | " << n << " of " << runs->size() << " | " << MedianIqr(v, c.fmt);
+    }
+    md << " |\n";
   }
-  md << "\nEvery check but the ITAE bar: " << all_pass << " of " << e.size() << " runs of the default objective.\n\n";
+  const int n = static_cast<int>(e.size());
+  const int within_same = passes[checks.size() - 2], within_paper = passes[checks.size() - 1];
+  md << "\nEvery check but the ITAE bars: " << all_pass << " of " << n << " runs of the default objective.\n\n";
   summary << "| (the project's default objective, not the paper's) the tuned set is one an engineer can fly: stable at "
              "hover with margin, Case 1's x step within 10 %, no divergence on Case 3 with wind and noise or on a 3 m "
-             "step, and an ITAE sum within 1.2x of the paper objective's | - | every check but the ITAE bar in "
-          << all_pass << " of " << e.size() << " runs; ITAE within " << Fmt("%.4g", bar) << " in " << passes.back() << " of "
-          << e.size() << "; " << Budget(eng) << " | "
+             "step, and an ITAE sum within 1.2x of the paper objective's on the same job | - | every check but the "
+             "ITAE bars in "
+          << all_pass << " of " << n << " runs; ITAE within " << Fmt("%.4g", bar_same) << " (the same job) in "
+          << within_same << " of " << n << ", within " << Fmt("%.4g", bar_paper)
+          << " (the paper objective with eq. 31's feed-forward) in " << within_paper << " of " << n << "; "
+          << Budget(eng) << " | "
           << (!complete ? "incomplete"
-              : all_pass == static_cast<int>(e.size()) && passes.back() == static_cast<int>(e.size())
-                  ? "holds in every run"
-                  : all_pass == static_cast<int>(e.size()) ? "the checks hold in every run; the ITAE bar does not"
-                                                           : "not in every run (see the section)")
+              : all_pass == n && within_same == n ? "holds in every run"
+              : all_pass == n ? "the checks hold in every run; the ITAE bar does not"
+                              : "not in every run (see the section)")
           << " |\n";
 }
 
@@ -1042,6 +1082,11 @@ std::vector<ExperimentData> ReadExperiments(const std::string& data_dir) {
         curves += text;
       } else if (ends(".csv")) {
         for (bench::SeedRun& r : bench::ReadPerSeedCsv(Read(f), f.string())) e.runs.push_back(std::move(r));
+      } else if (ends(".job.textproto")) {
+        // The job an arm was tuned with (reproduce.sh keeps a copy): its gains are flown under its
+        // controller options.
+        const tuning::TuningJob job = jobspec::ToTuningJob(jobspec::ParseJobText(Read(f), f.string()));
+        e.controller[name.substr(0, name.size() - std::string(".job.textproto").size())] = job.scenarios.at(0).controller;
       } else if (ends(".params")) {
         const size_t at = name.rfind("-seed");
         if (at == std::string::npos) throw std::invalid_argument(f.string() + ": not named ALGORITHM-seedNN.params");
@@ -1128,8 +1173,7 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
           << Fmt("%.0f", bound.vertical_rise_s / kPaperRise[0].dgwoa_s) << "x (z) below what this plant allows | "
           << "explained; not reproducible on this plant |\n";
 
-  const Flights flights;
-  FlownCache cache(flights);
+  FlownCache cache;
   // The sections in the order of the argument: the paper's main experiment, its other cases, then
   // what the paper assumes without measuring it, then the benchmark functions.
   const std::vector<std::string> order = {"helical-algorithms", "circular-algorithms", "square-algorithms",

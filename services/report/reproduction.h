@@ -49,6 +49,9 @@ struct ExperimentData {
   std::vector<AlgorithmCurves> curves;
   // Each run's tuned gains (ALGORITHM-seedNN.params, the form quadsim reads), by algorithm and seed.
   std::map<std::pair<std::string, std::uint64_t>, quadsim::Params> params;
+  // The controller options of the job each arm was tuned with (ARM.job.textproto); an arm without
+  // one was tuned with the defaults.
+  std::map<std::string, quadsim::ControllerOptions> controller;
 };
 
 // Reads EXPERIMENT/*.csv and EXPERIMENT/*.curves.csv under `data_dir`, one experiment per folder,

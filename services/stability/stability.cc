@@ -142,10 +142,7 @@ LinearAnalysis LinearizeAtHover(const quadsim::Scenario& sc, const quadsim::Para
 
 LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsim::Params& p, double t_s,
                                        const LinearOptions& opt) {
-  quadsim::ControlSetpoint sp;
-  for (int a = 0; a < 3; ++a) sc.trajectory.axis[a].Eval(t_s, &sp.pos[a], &sp.vel[a], &sp.acc[a]);
-  double yaw_rate, yaw_acc;
-  sc.trajectory.axis[quadsim::kAxisYaw].Eval(t_s, &sp.yaw, &yaw_rate, &yaw_acc);
+  const quadsim::ControlSetpoint sp = quadsim::ReferenceAt(sc.trajectory, t_s);
   std::array<double, 12> x{};
   for (int a = 0; a < 3; ++a) {
     x[a] = sp.pos[a];
@@ -154,22 +151,15 @@ LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsi
   // The attitude the controller trims to with zero error (spec §4's small-angle inversion).
   const double g = sc.plant.gravity, tilt = sc.controller.tilt_max_rad;
   const double c = std::cos(sp.yaw), s = std::sin(sp.yaw);
-  x[quadsim::kTheta] = std::clamp((sp.acc[0] * c + sp.acc[1] * s) / g, -tilt, tilt);
-  x[quadsim::kPhi] = std::clamp((sp.acc[0] * s - sp.acc[1] * c) / g, -tilt, tilt);
+  // The model feed-forward also asks for the tilt that carries the drag at the reference's speed.
+  const bool model = sc.controller.feedforward == quadsim::Feedforward::kModel;
+  const double ux = sp.acc[0] + (model ? sc.plant.drag_x / sc.plant.mass_kg * sp.vel[0] : 0.0);
+  const double uy = sp.acc[1] + (model ? sc.plant.drag_y / sc.plant.mass_kg * sp.vel[1] : 0.0);
+  x[quadsim::kTheta] = std::clamp((ux * c + uy * s) / g, -tilt, tilt);
+  x[quadsim::kPhi] = std::clamp((ux * s - uy * c) / g, -tilt, tilt);
   x[quadsim::kPsi] = sp.yaw;
   return LinearizeAt(sc, p, sp, x, {}, t_s, opt);
 }
-
-namespace {
-// What the controller follows at t: the reference's position, rate and acceleration, and yaw.
-quadsim::ControlSetpoint SetpointAt(const quadsim::Scenario& sc, double t_s) {
-  quadsim::ControlSetpoint sp;
-  for (int a = 0; a < 3; ++a) sc.trajectory.axis[a].Eval(t_s, &sp.pos[a], &sp.vel[a], &sp.acc[a]);
-  double yaw_rate, yaw_acc;
-  sc.trajectory.axis[quadsim::kAxisYaw].Eval(t_s, &sp.yaw, &yaw_rate, &yaw_acc);
-  return sp;
-}
-}  // namespace
 
 LinearAnalysis LinearizeAlongFlight(const quadsim::Scenario& sc, const quadsim::Params& p, double t_s,
                                     const LinearOptions& opt) {
@@ -180,13 +170,13 @@ LinearAnalysis LinearizeAlongFlight(const quadsim::Scenario& sc, const quadsim::
   std::array<double, 6> integ{};
   const int steps = static_cast<int>(std::llround(t_s / sc.dt_s)) + 1;
   const bool ok = quadsim::FlyScalar(
-      p, sc.plant, sc.controller, sc.dt_s, steps, [&](double t) { return SetpointAt(sc, t); },
+      p, sc.plant, sc.controller, sc.dt_s, steps, [&](double t) { return quadsim::ReferenceAt(sc.trajectory, t); },
       [&](double, const quadsim::State& s, const quadsim::ControllerState& cs) {
         x = s;
         integ = cs.integral;
       });
   if (!ok) throw std::invalid_argument("LinearizeAlongFlight: the flight diverges before t = " + std::to_string(t_s));
-  return LinearizeAt(sc, p, SetpointAt(sc, t_s), x, integ, t_s, opt);
+  return LinearizeAt(sc, p, quadsim::ReferenceAt(sc.trajectory, t_s), x, integ, t_s, opt);
 }
 
 std::array<ChannelPolynomial, 4> ChannelPolynomials(const quadsim::Scenario& sc, const quadsim::Params& p) {

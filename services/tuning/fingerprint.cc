@@ -87,6 +87,13 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
   for (double v : s.controller.integral_max) h.D(v);
   h.I(static_cast<uint64_t>(s.controller.control_divider));
   h.I(static_cast<uint64_t>(s.controller.anti_windup));
+  // Hashed only when it is not the default: every other job keeps the fingerprint it had before the
+  // option existed, and a worker of a build without it, which would score a "model" job as
+  // "reference", resolves such a job to another fingerprint and refuses it.
+  if (s.controller.feedforward != quadsim::Feedforward::kReference) {
+    h.S("feedforward");
+    h.I(static_cast<uint64_t>(s.controller.feedforward));
+  }
   for (double v : s.weights.itae) h.D(v);
   h.D(s.weights.energy);
 }

@@ -74,6 +74,11 @@ nlpid_cascade_config CConfig(const Scenario& sc) {
   cfg.anti_windup = sc.controller.anti_windup == AntiWindup::kConditional ? NLPID_ANTI_WINDUP_CONDITIONAL
                                                                           : NLPID_ANTI_WINDUP_CLAMP;
   cfg.dt_s = sc.dt_s * sc.controller.control_divider;
+  cfg.feedforward = sc.controller.feedforward == Feedforward::kModel ? NLPID_FEEDFORWARD_MODEL
+                                                                     : NLPID_FEEDFORWARD_REFERENCE;
+  cfg.drag_per_mass[0] = sc.plant.drag_x / sc.plant.mass_kg;
+  cfg.drag_per_mass[1] = sc.plant.drag_y / sc.plant.mass_kg;
+  cfg.drag_per_mass[2] = sc.plant.drag_z / sc.plant.mass_kg;
   return cfg;
 }
 
@@ -83,8 +88,12 @@ nlpid_setpoint CSetpoint(const ControlSetpoint& r) {
     s.pos_m[a] = r.pos[a];
     s.vel_m_s[a] = r.vel[a];
     s.acc_m_s2[a] = r.acc[a];
+    s.jerk_m_s3[a] = r.jerk[a];
+    s.snap_m_s4[a] = r.snap[a];
   }
   s.yaw_rad = r.yaw;
+  s.yaw_rate_rad_s = r.yaw_rate;
+  s.yaw_acc_rad_s2 = r.yaw_acc;
   return s;
 }
 
@@ -170,7 +179,7 @@ struct Case {
   bool disturbed;  // paper noise and wind, rotors limited to 700 rad/s, controller every 2 steps
 };
 
-Scenario MakeScenario(const Case& c, AntiWindup aw) {
+Scenario MakeScenario(const Case& c, AntiWindup aw, Feedforward ff) {
   Scenario sc = PresetScenario(c.scenario);
   if (c.disturbed) {
     sc.name += "+noise+saturation";
@@ -180,6 +189,7 @@ Scenario MakeScenario(const Case& c, AntiWindup aw) {
     sc.controller.control_divider = 2;
   }
   sc.controller.anti_windup = aw;
+  sc.controller.feedforward = ff;
   return sc;
 }
 
@@ -187,12 +197,15 @@ TEST(ControllerC, MatchesTheSimulatorsControllerOnRecordedRuns) {
   const std::vector<Case> cases = {{"square", false}, {"helical", false}, {"helical", true}};
   const std::vector<std::pair<const char*, Params>> sets = {
       {"documented", DocumentedParams()}, {"nonlinear", NonlinearParams()}, {"linear", LinearParams()}};
+  const std::vector<std::pair<AntiWindup, Feedforward>> options = {
+      {AntiWindup::kClamp, Feedforward::kReference}, {AntiWindup::kConditional, Feedforward::kReference},
+      {AntiWindup::kClamp, Feedforward::kModel}, {AntiWindup::kConditional, Feedforward::kModel}};
   double worst_overall = 0;
   for (const Case& cs : cases) {
-    for (AntiWindup aw : {AntiWindup::kClamp, AntiWindup::kConditional}) {
+    for (const auto& [aw, ff] : options) {
       for (const auto& [set_name, p] : sets) {
-        const Scenario sc = MakeScenario(cs, aw);
-        SCOPED_TRACE(sc.name + " " + AntiWindupName(aw) + " " + set_name);
+        const Scenario sc = MakeScenario(cs, aw, ff);
+        SCOPED_TRACE(sc.name + " " + AntiWindupName(aw) + " " + FeedforwardName(ff) + " " + set_name);
         const ReplayResult r = Replay(sc, p);
         EXPECT_EQ(r.updates, sc.NumSteps() / sc.controller.control_divider);
         EXPECT_LE(r.worst.diff, kTolerance)
@@ -201,9 +214,9 @@ TEST(ControllerC, MatchesTheSimulatorsControllerOnRecordedRuns) {
           EXPECT_GT(r.saturated_updates, 0);
           EXPECT_GT(r.tilt_clamped_updates, 0);
         }
-        std::printf("%-28s %-11s %-10s updates %6ld saturated %6ld tilt-clamped %6ld  max diff %.3g\n",
-                    sc.name.c_str(), AntiWindupName(aw), set_name, r.updates, r.saturated_updates,
-                    r.tilt_clamped_updates, r.worst.diff);
+        std::printf("%-28s %-11s %-9s %-10s updates %6ld saturated %6ld tilt-clamped %6ld  max diff %.3g\n",
+                    sc.name.c_str(), AntiWindupName(aw), FeedforwardName(ff), set_name, r.updates,
+                    r.saturated_updates, r.tilt_clamped_updates, r.worst.diff);
         worst_overall = std::max(worst_overall, r.worst.diff);
       }
     }

@@ -58,6 +58,32 @@ TEST(JobSpec, OverridesAreApplied) {
   EXPECT_EQ(*job.termination.max_evaluations, 1000u);
 }
 
+// The job's controller { } is where every scenario's and holdout's controller starts; a
+// scenario's own fields override it one by one.
+TEST(JobSpec, TheJobsControllerOptionsReachEveryScenario) {
+  const tuning::TuningJob job = FromText(R"(
+    controller { feedforward: "model" anti_windup: "conditional" integral_max: 4 }
+    scenario { trajectory { preset: "helical" } }
+    scenario { trajectory { preset: "square" } controller { feedforward: "reference" tilt_max_rad: 0.3 } }
+    holdout { trajectory { preset: "circular" } }
+  )");
+  EXPECT_EQ(job.scenarios[0].controller.feedforward, quadsim::Feedforward::kModel);
+  EXPECT_EQ(job.scenarios[0].controller.anti_windup, quadsim::AntiWindup::kConditional);
+  EXPECT_EQ(job.scenarios[0].controller.integral_max[5], 4.0);
+  EXPECT_EQ(job.scenarios[1].controller.feedforward, quadsim::Feedforward::kReference);
+  EXPECT_EQ(job.scenarios[1].controller.anti_windup, quadsim::AntiWindup::kConditional);
+  EXPECT_EQ(job.scenarios[1].controller.tilt_max_rad, 0.3);
+  EXPECT_EQ(job.holdout[0].controller.feedforward, quadsim::Feedforward::kModel);
+  const tuning::TuningJob plain = FromText(R"(scenario { trajectory { preset: "helical" } })");
+  EXPECT_EQ(plain.scenarios[0].controller.feedforward, quadsim::Feedforward::kReference);
+  EXPECT_EQ(ErrorOf([] { FromText(R"(controller { feedforward: "ideal" } scenario { })"); }),
+            "controller.feedforward must be 'reference' or 'model', got 'ideal'");
+  EXPECT_EQ(ErrorOf([] { FromText(R"(scenario { controller { feedforward: "ideal" } })"); }),
+            "scenario[0].controller.feedforward must be 'reference' or 'model', got 'ideal'");
+  EXPECT_NE(ErrorOf([] { FromText(R"(controller { tilt_max_rad: 2 } scenario { })"); }).find("controller.tilt_max_rad"),
+            std::string::npos);
+}
+
 TEST(JobSpec, ErrorsNameTheFieldAndTheValue) {
   EXPECT_NE(ErrorOf([] { FromText("scenario { trajectory { preset: \"helical\" } } colour: 3"); })
                 .find("colour"),

@@ -7,6 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <tuple>
+#include <vector>
+#include <cstdio>
 
 namespace quadsim {
 namespace {
@@ -130,13 +134,21 @@ TEST(ControllerStep, ConditionalIntegrationStopsWindUp) {
 }
 
 // The simulation runs this very step: replaying ControllerStep over a trace's true states (no
-// noise) reproduces the kernel's requested wrench bit for bit, with either anti-windup rule.
+// noise) reproduces the kernel's requested wrench bit for bit, with either anti-windup rule and
+// either feed-forward (the model's on Case 1, whose sinusoids give it work).
 TEST(ControllerStep, ReplayReproducesTheKernelsCommands) {
-  for (AntiWindup aw : {AntiWindup::kClamp, AntiWindup::kConditional}) {
-    Scenario sc = PresetScenario("square");
+  // Rotor limits that saturate now and then, so that conditional integration acts.
+  const std::vector<std::tuple<AntiWindup, Feedforward, const char*, double>> runs = {
+      {AntiWindup::kClamp, Feedforward::kReference, "square", 700},
+      {AntiWindup::kConditional, Feedforward::kReference, "square", 700},
+      {AntiWindup::kConditional, Feedforward::kModel, "helical", 680}};
+  for (const auto& [aw, ff, preset, rotor_max] : runs) {
+    SCOPED_TRACE(std::string(preset) + " " + AntiWindupName(aw) + " " + FeedforwardName(ff));
+    Scenario sc = PresetScenario(preset);
     sc.t_final_s = 20;
     sc.controller.anti_windup = aw;
-    sc.plant.rotor_speed_max = 700;  // saturate now and then so conditional integration acts
+    sc.controller.feedforward = ff;
+    sc.plant.rotor_speed_max = rotor_max;
     const auto ps = Prepare(sc);
     auto p = Gains(4, 3, 1);
     for (int c = 3; c < 6; ++c) {
@@ -161,6 +173,62 @@ TEST(ControllerStep, ReplayReproducesTheKernelsCommands) {
     }
     EXPECT_GT(saturated_updates, 0);
   }
+}
+
+// With every gain at zero the controller is feed-forward alone. A vehicle started on the reference
+// (position, velocity, the trim tilt and its rate) then stays on it only as far as the feed-forward
+// supplies what the plant needs: eq. 31's r'' leaves the drag A v / m unsupplied and the tilt rate
+// and acceleration of the inner loop at zero, so it drifts off; the model feed-forward supplies
+// them, and what is left is second order in the tilt (small-angle inversion, thrust direction).
+TEST(ControllerStep, ModelFeedforwardAloneFliesTheReference) {
+  using K = TrajectoryTerm::Kind;
+  Trajectory tr;
+  tr.axis[kAxisX].terms = {TrajectoryTerm{K::kSine, 0.6, 0, 0.5, 0}};
+  tr.axis[kAxisY].terms = {TrajectoryTerm{K::kCosine, 0.6, 0, 0.5, 0}};
+  tr.axis[kAxisZ].terms = {TrajectoryTerm{K::kSine, 0.2, 0, 0.5, 0.3}, TrajectoryTerm{K::kRamp, 0.1, 0, 0, 0}};
+  const PlantParams plant;
+  const auto zero = Gains(0, 0, 0);
+  const double dt = 1e-3, duration = 5.0;
+  auto drift = [&](Feedforward ff) {
+    ControllerOptions opt;
+    opt.feedforward = ff;
+    const ControlSetpoint r0 = ReferenceAt(tr, 0.0);
+    // The trim at t = 0: what the model feed-forward asks for, so both runs start alike.
+    const double d = plant.drag_x / plant.mass_kg;
+    const double ux = r0.acc[0] + d * r0.vel[0], uy = r0.acc[1] + d * r0.vel[1];
+    const double dux = r0.jerk[0] + d * r0.acc[0], duy = r0.jerk[1] + d * r0.acc[1];
+    State x{};
+    for (int a = 0; a < 3; ++a) {
+      x[kX + a] = r0.pos[a];
+      x[kVx + a] = r0.vel[a];
+    }
+    x[kTheta] = ux / plant.gravity;
+    x[kPhi] = -uy / plant.gravity;
+    const double phi_dot = -duy / plant.gravity, theta_dot = dux / plant.gravity;
+    x[kP] = phi_dot;  // body rates of these Euler rates at zero yaw rate
+    x[kQ] = std::cos(x[kPhi]) * theta_dot;
+    x[kR] = -std::sin(x[kPhi]) * theta_dot;
+    ControllerState st;
+    MixerOutput mix;
+    double worst = 0;
+    for (int k = 0; k < static_cast<int>(duration / dt); ++k) {
+      const ControlSetpoint r = ReferenceAt(tr, k * dt);
+      for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(x[kX + a] - r.pos[a]));
+      const ControllerCommand c = ControllerStep(zero, plant, opt, dt, r, x, mix.saturated, &st);
+      mix = Mix(plant, c.thrust_N, c.torque_B);
+      PlantInput u;
+      u.thrust_N = mix.thrust_N;
+      u.torque_B = mix.torque_B;
+      u.rotor_speed_sum = mix.rotor_speed_sum;
+      x = Rk4Step(plant, x, u, dt);
+    }
+    return worst;
+  };
+  const double model = drift(Feedforward::kModel), reference = drift(Feedforward::kReference);
+  std::printf("largest position error over %.0f s with the gains at zero: model %.4g m, reference %.4g m\n",
+              duration, model, reference);
+  EXPECT_LT(model, 0.02);
+  EXPECT_GT(reference, 0.5);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include "../test_util.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -120,6 +121,31 @@ TEST(Evaluate, DocumentedParametersTrackHelical) {
   EXPECT_LT(r.metrics.rms_error[kAxisY], 0.2);
   EXPECT_LT(r.metrics.rms_error[kAxisZ], 0.2);
   EXPECT_EQ(r.metrics.f, r.metrics.itae[0] + r.metrics.itae[1] + r.metrics.itae[2]);
+}
+
+// The model feed-forward on Case 1 (docs/model.md): once the start's transient has gone, the error
+// on the sinusoids of y and z is what the gains leave of the drag and of the tilt's lag; with the
+// model supplying both it is several times smaller.
+TEST(Evaluate, ModelFeedforwardCutsTheTrackingErrorOnCase1) {
+  auto late_rms = [](Feedforward ff, int axis) {
+    Scenario sc = PresetScenario("helical");
+    sc.controller.feedforward = ff;
+    const DetailedResult r = EvaluateDetailed(*Prepare(sc), DocumentedParams(), true);
+    EXPECT_EQ(r.metrics.status, SimStatus::kOk);
+    double sum = 0;
+    int n = 0;
+    for (const TraceRow& row : r.trace) {
+      if (row.t < 40) continue;
+      sum += std::pow(row.ref[axis] - row.state[axis], 2);
+      ++n;
+    }
+    return std::sqrt(sum / n);
+  };
+  for (int axis : {kAxisY, kAxisZ}) {
+    const double reference = late_rms(Feedforward::kReference, axis), model = late_rms(Feedforward::kModel, axis);
+    std::printf("axis %d, RMS error over [40, 100] s: reference %.3g m, model %.3g m\n", axis, reference, model);
+    EXPECT_LT(model, reference / 3) << "axis " << axis;
+  }
 }
 
 TEST(Evaluate, DocumentedParametersTrackSquare) {

@@ -49,6 +49,9 @@ TEST(Fingerprint, JobFingerprintFollowsWhatScoresNotHowItIsSearched) {
   j = Resolve(kJob);
   j.aggregate = tuning::Aggregate::kMax;
   EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
+  j.scenarios[0].controller.feedforward = quadsim::Feedforward::kModel;
+  EXPECT_NE(base, tuning::JobFingerprint(j));
   // The benchmark kind scores by another function, and its cost is part of the job.
   j = Resolve(kJob);
   j.bench_sleep_ms = 10;
