@@ -955,17 +955,22 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
   }
   const int n = static_cast<int>(e.size());
   const int within_same = passes[checks.size() - 2], within_paper = passes[checks.size() - 1];
-  md << "\nEvery check but the ITAE bars: " << all_pass << " of " << n << " runs of the default objective.\n\n";
+  // The bar on the typical run: the default objective's median ITAE over the paper objective's.
+  const double ratio_same = itae_bar(e) / bar_same, ratio_paper = itae_bar(e) / bar_paper;
+  md << "\nEvery check but the ITAE bars: " << all_pass << " of " << n << " runs of the default objective. "
+     << "Median ITAE of the default objective over the paper objective's: " << Fmt("%.3g", ratio_same)
+     << " on the same job, " << Fmt("%.3g", ratio_paper) << " against eq. 31's feed-forward.\n\n";
   summary << "| (the project's default objective, not the paper's) the tuned set is one an engineer can fly: stable at "
              "hover with margin, Case 1's x step within 10 %, no divergence on Case 3 with wind and noise or on a 3 m "
              "step, and an ITAE sum within 1.2x of the paper objective's on the same job | - | every check but the "
              "ITAE bars in "
-          << all_pass << " of " << n << " runs; ITAE within " << Fmt("%.4g", bar_same) << " (the same job) in "
-          << within_same << " of " << n << ", within " << Fmt("%.4g", bar_paper)
-          << " (the paper objective with eq. 31's feed-forward) in " << within_paper << " of " << n << "; "
-          << Budget(eng) << " | "
+          << all_pass << " of " << n << " runs; median ITAE " << Fmt("%.3g", ratio_same)
+          << " x the paper objective's on the same job (each run within 1.2 x of its median in " << within_same << " of "
+          << n << "), " << Fmt("%.3g", ratio_paper) << " x that of the paper objective with eq. 31's feed-forward (within "
+          << "1.2 x in " << within_paper << " of " << n << "); " << Budget(eng) << " | "
           << (!complete ? "incomplete"
               : all_pass == n && within_same == n ? "holds in every run"
+              : all_pass == n && ratio_same <= 1.2 ? "the checks hold in every run, the ITAE bar on the median run"
               : all_pass == n ? "the checks hold in every run; the ITAE bar does not"
                               : "not in every run (see the section)")
           << " |\n";

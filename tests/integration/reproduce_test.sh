@@ -20,7 +20,12 @@ for f in "$work"/data/helical-pid/pid-seed01 "$work"/data/robust-vs-single/robus
          "$work"/data/helical-ablations/no-contraction-seed01 "$work"/data/square-algorithms/pso-seed02; do
   for ext in csv curves.csv params; do [ -s "$f.$ext" ] || { echo "missing $f.$ext"; exit 1; }; done
 done
+# Each arm keeps the job it was tuned with, and the report flies its gains under that job's
+# controller: the shipped job's model feed-forward for the default objective's runs.
+grep -q 'feedforward: "model"' "$work/data/helical-engineering/dgwoa.job.textproto" || { echo "no job kept for helical-engineering"; exit 1; }
+[ -s "$work/data/helical-algorithms/pso.job.textproto" ] || { echo "no job kept for helical-algorithms"; exit 1; }
 report="$work/results.md"
+grep -qF 'the controller'"'"'s feed-forward `model`' "$report" || { echo "the report does not name the tuned job's feed-forward"; exit 1; }
 for section in "## Summary" "## helical-algorithms" "## circular-algorithms" "## square-algorithms" \
                "## NLPID against linear PID" "## DGWOA's parts on the quadcopter" \
                "## The default objective against the paper's" \
