@@ -74,6 +74,11 @@ if(TUNER_BUILD_SERVICE)
 endif()
 
 if(TUNER_BUILD_SERVICE)
+  set(TUNER_TEST_LIBS service_dispatch)
+  tuner_unit_test(dispatcher_test unit/service/dispatcher_test.cc)
+endif()
+
+if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS transport cli)
   tuner_unit_test(transport_test unit/transport/bus_test.cc)
 endif()

@@ -25,6 +25,23 @@ int64_t NowUnixMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
+
+// Request ids are unique across restarts, so a reply to a request of an earlier coordinator is
+// recognised as unknown and ignored.
+uint64_t FirstRequestId() {
+  return static_cast<uint64_t>(
+             std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+                 .count())
+         << 4;
+}
+
+DispatchLimits LimitsOf(const CoordinatorOptions& o) {
+  DispatchLimits l;
+  l.request_timeout = o.request_timeout;
+  l.max_attempts = o.max_attempts;
+  l.max_losses = o.max_losses;
+  return l;
+}
 }  // namespace
 
 using transport::JobState;
@@ -51,19 +68,14 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
       result_(domain_),
       worker_status_(domain_),
       waitset_(domain_),
-      wake_(domain_) {
+      wake_(domain_),
+      dispatch_(LimitsOf(options), FirstRequestId()) {
   waitset_.Attach(wake_.handle());
   waitset_.Attach(submits_.condition());
   waitset_.Attach(controls_.condition());
   waitset_.Attach(result_requests_.condition());
   waitset_.Attach(results_.condition());
   waitset_.Attach(worker_info_.condition());
-  // Request ids are unique across restarts, so a reply to a request of an earlier coordinator
-  // is recognised as unknown and ignored.
-  next_request_ = static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                            std::chrono::system_clock::now().time_since_epoch())
-                                            .count())
-                  << 4;
   Restore();
 }
 
@@ -228,7 +240,7 @@ void Coordinator::Restore() {
     spdlog::info("job {} resumed at generation {}", j->id, j->opt->generation());
     PublishSpec(*j);
     PublishStatus(*j);
-    job_order_.push_back(j->id);
+    dispatch_.AddJob(j->id, j->job->batch_size);
     jobs_[j->id] = std::move(j);
   }
 }
@@ -309,7 +321,7 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
                optim::AlgorithmName(j->job->optimizer.algorithm));
   PublishSpec(*j);
   PublishStatus(*j);
-  job_order_.push_back(j->id);
+  dispatch_.AddJob(j->id, j->job->batch_size);
   jobs_[j->id] = std::move(j);
 }
 
@@ -527,73 +539,54 @@ void Coordinator::HandleWorkers() {
     const std::string& id = r.data.worker_id;
     if (!FromWorkerPartition(r.writer, id, "a presence sample")) continue;
     if (r.valid && r.state == transport::InstanceState::kAlive) {
-      auto it = workers_.find(id);
-      if (it != workers_.end() && it->second.participant != r.writer.participant) {
-        // The same id from another participant: the worker was restarted (under DDS Security
-        // only a holder of the worker's certificate can do that). What the old one had is lost.
+      const bool compatible = r.data.build == tuning::BuildFingerprint();
+      const Dispatcher::Announcement a =
+          dispatch_.Announced(id, r.writer.participant, r.data.threads, r.data.capacity, compatible);
+      if (a.kind == Dispatcher::Announcement::Kind::kRestarted) {
         spdlog::warn("worker {} restarted (new participant {}); reassigning its {} requests", id,
-                     r.writer.participant, it->second.in_flight);
-        std::vector<Request> lost;
-        for (const auto& [rid, req] : requests_) {
-          if (req.worker == id) lost.push_back(req);
-        }
-        for (const Request& req : lost) LoseRequest(req, true);
-        it->second.participant = r.writer.participant;
-        it->second.hung = false;
+                     r.writer.participant, a.lost);
       }
-      if (it == workers_.end()) {
-        WorkerRec w;
-        w.info = r.data;
-        w.participant = r.writer.participant;
-        w.compatible = r.data.build == tuning::BuildFingerprint();
-        if (!w.compatible) {
+      if (a.kind == Dispatcher::Announcement::Kind::kNew) {
+        if (!compatible) {
           spdlog::warn("worker {} scores with build {}, this coordinator with {}: it gets no work", id,
                        r.data.build.empty() ? "(none announced)" : r.data.build, tuning::BuildFingerprint());
         }
         // Directed delivery: a publisher in the worker's own partition reaches only it.
-        w.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
+        WorkerLink link;
+        link.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
         spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host, r.data.threads,
                      r.data.capacity);
-        workers_[id] = std::move(w);
-      } else {
-        it->second.info = r.data;
-        it->second.compatible = r.data.build == tuning::BuildFingerprint();
-        if (r.data.capacity == 0 && !it->second.leaving) {
-          it->second.leaving = true;
-          spdlog::info("worker {} is shutting down", id);
-        }
+        links_[id] = std::move(link);
       }
+      links_[id].info = r.data;
+      if (a.now_leaving) spdlog::info("worker {} is shutting down", id);
       PublishWorkers(true);
       continue;
     }
     if (r.state == transport::InstanceState::kAlive) continue;
-    auto it = workers_.find(id);
-    if (it == workers_.end()) continue;
-    if (it->second.participant != r.writer.participant) continue;  // an earlier incarnation's end
     // A worker that leaves cleanly announces it (capacity 0) and disposes its presence; one that
     // dies shows up as "no writers" when its lease expires.
-    const bool clean = it->second.leaving || r.state == transport::InstanceState::kDisposed;
-    spdlog::warn("worker {} left ({}); reassigning its {} requests", id, clean ? "clean exit" : "lost, lease expired",
-                 it->second.in_flight);
-    std::vector<Request> lost;
-    for (const auto& [rid, req] : requests_) {
-      if (req.worker == id) lost.push_back(req);
+    const bool leaving = dispatch_.workers().count(id) && dispatch_.workers().at(id).leaving;
+    size_t lost = 0;
+    if (!dispatch_.Left(id, r.writer.participant, r.state == transport::InstanceState::kDisposed, &lost)) {
+      continue;  // unknown, or an earlier incarnation's end
     }
-    for (const Request& req : lost) LoseRequest(req, !clean);
-    for (auto& [jid, job] : jobs_) job->unable.erase(id);  // a worker that returns may be another build
+    const bool clean = leaving || r.state == transport::InstanceState::kDisposed;
+    spdlog::warn("worker {} left ({}); reassigning its {} requests", id, clean ? "clean exit" : "lost, lease expired",
+                 lost);
     transport::WorkerStatusMsg gone;
     gone.worker_id = id;
-    gone.host = it->second.info.host;
+    gone.host = links_[id].info.host;
     gone.alive = false;
     Send("worker status", [&] {
       worker_status_.Write(gone);
       worker_status_.Dispose(gone);
     });
-    workers_.erase(it);
+    links_.erase(id);
   }
-  for (auto& [id, w] : workers_) {
-    if (!w.matched && w.writer->MatchedReaders() > 0) {
-      w.matched = true;
+  for (const auto& [id, w] : dispatch_.workers()) {
+    if (!w.matched && links_.at(id).writer->MatchedReaders() > 0) {
+      dispatch_.Matched(id);
       PublishWorkers(true);
     }
   }
@@ -603,70 +596,26 @@ void Coordinator::PublishWorkers(bool force) {
   const auto now = Clock::now();
   if (!force && now - last_worker_publish_ < std::chrono::milliseconds(500)) return;
   last_worker_publish_ = now;
-  for (const auto& [id, w] : workers_) {
+  for (const auto& [id, w] : dispatch_.workers()) {
     if (!w.matched) continue;  // listed once requests can reach it
+    const transport::WorkerInfoMsg& info = links_.at(id).info;
     transport::WorkerStatusMsg m;
     m.worker_id = id;
-    m.host = w.info.host;
-    m.threads = w.info.threads;
-    m.capacity = w.info.capacity;
+    m.host = info.host;
+    m.threads = info.threads;
+    m.capacity = info.capacity;
     m.in_flight = static_cast<uint32_t>(w.in_flight);
     m.alive = true;
     m.evaluated = w.evaluated;
-    m.build = w.info.build;
+    m.build = info.build;
     m.compatible = w.compatible;
     Send("worker status", [&] { worker_status_.Write(m); });
   }
 }
 
-// A request that will not be answered: its candidates go back to pending, to be sent to another
-// worker. Failures reported by workers and losses are counted per candidate, against separate
-// limits; past either the job fails, with the reason.
-void Coordinator::LoseRequest(const Request& req, bool count, bool failure, const std::string& why) {
-  requests_.erase(req.id);
-  auto wit = workers_.find(req.worker);
-  if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
-  auto jit = jobs_.find(req.job);
-  if (jit == jobs_.end()) return;
-  Job& j = *jit->second;
-  if (count) ++(failure ? j.failed_requests : j.lost_requests);
-  if (failure) ++j.failure_reasons[why];
-  if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) return;
-  for (uint32_t i : req.index) {
-    Slot& s = j.slots[i];
-    if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
-    s.state = Slot::State::kPending;
-    if (!count || !j.fail_reason.empty()) continue;
-    const std::string where = "candidate " + std::to_string(i) + " of generation " + std::to_string(req.generation + 1);
-    if (failure && ++s.attempts >= options_.max_attempts) {
-      j.fail_reason = where + " could not be evaluated on " + std::to_string(s.attempts) + " attempts; last: " + why;
-    } else if (!failure && ++s.losses >= options_.max_losses) {
-      j.fail_reason = where + " was lost " + std::to_string(s.losses) +
-                      " times with the workers evaluating it (they died, hung or left)";
-    }
-  }
-}
-
-bool Coordinator::Eligible(const WorkerRec& w, const Job& j) const {
-  return w.matched && w.compatible && !w.hung && !w.leaving && !j.unable.count(w.info.worker_id);
-}
-
 void Coordinator::CheckDeadlines() {
-  const auto now = Clock::now();
-  std::vector<Request> late;
-  for (const auto& [id, req] : requests_) {
-    if (now > req.deadline) late.push_back(req);
-  }
-  for (const Request& req : late) {
-    // A worker that accepts work and does not answer is taken out of the rotation until it says
-    // something again; what it had goes to the others.
-    auto wit = workers_.find(req.worker);
-    if (wit != workers_.end() && !wit->second.hung) {
-      wit->second.hung = true;
-      spdlog::warn("worker {} did not answer request {} in time: no more work for it until it answers", req.worker,
-                   req.id);
-    }
-    LoseRequest(req, true);
+  for (const std::string& w : dispatch_.Expire(Clock::now())) {
+    spdlog::warn("worker {} did not answer a request in time: no more work for it until it answers", w);
   }
 }
 
@@ -674,66 +623,43 @@ void Coordinator::HandleResults() {
   for (const auto& r : results_.Take()) {
     if (!r.valid) continue;
     const transport::EvalResultMsg& m = r.data;
-    auto rit = requests_.find(m.request_id);
-    if (rit == requests_.end()) continue;  // late, duplicate, or from before a restart: ignore
-    if (rit->second.worker != m.worker_id) continue;  // not from the worker it was sent to
+    const Dispatcher::Request* sent = dispatch_.FindRequest(m.request_id);
+    if (!sent || sent->worker != m.worker_id) continue;  // late, duplicate, from before a restart, misaddressed
     // The claim in the message is the sender's to choose; what counts is who wrote it: a writer in
     // the addressed worker's partition, of the participant that announced that worker.
     if (!FromWorkerPartition(r.writer, m.worker_id, "a result")) continue;
-    auto owner = workers_.find(m.worker_id);
-    if (owner == workers_.end() || owner->second.participant != r.writer.participant) {
+    const bool handed_back = m.status == transport::EvalStatusCode::kHandedBack;
+    bool ok = m.status == transport::EvalStatusCode::kOk && m.index == sent->index && m.scores.size() == sent->index.size();
+    for (size_t k = 0; ok && k < m.scores.size(); ++k) {
+      ok = m.scores[k].status >= 0 && m.scores[k].status <= static_cast<int32_t>(optim::EvalStatus::kFailed);
+    }
+    std::string failure;
+    if (!handed_back && !ok) {
+      failure = m.status == transport::EvalStatusCode::kOk ? "malformed result" : m.error;
+      if (failure.empty()) failure = "failed without a reason";
+    }
+    const Dispatcher::Outcome o =
+        dispatch_.Answered(m.request_id, m.worker_id, r.writer.participant, handed_back, failure, m.eval_seconds);
+    if (o.kind == Dispatcher::Outcome::Kind::kWrongParticipant) {
       if (refused_writers_.insert(r.writer.participant + " result").second) {
         spdlog::warn("ignoring results for worker {} from participant {}, which is not the one that announced it",
                      m.worker_id, r.writer.participant);
       }
       continue;
     }
-    if (owner->second.hung) {
-      owner->second.hung = false;
-      spdlog::info("worker {} answers again", m.worker_id);
-    }
-    const Request req = rit->second;
-    if (m.status == transport::EvalStatusCode::kHandedBack) {
-      LoseRequest(req, false);
+    if (o.answered_again) spdlog::info("worker {} answers again", m.worker_id);
+    if (o.kind == Dispatcher::Outcome::Kind::kFailed) {
+      spdlog::warn("worker {} could not evaluate request {} of job {}: {}", m.worker_id, m.request_id, o.request.job,
+                   failure);
       continue;
     }
-    auto jit = jobs_.find(req.job);
-    bool ok = m.status == transport::EvalStatusCode::kOk && m.index == req.index &&
-              m.scores.size() == req.index.size();
-    for (size_t k = 0; ok && k < m.scores.size(); ++k) {
-      ok = m.scores[k].status >= 0 && m.scores[k].status <= static_cast<int32_t>(optim::EvalStatus::kFailed);
-    }
-    if (!ok) {
-      const std::string why = m.status == transport::EvalStatusCode::kOk ? "malformed result" : m.error;
-      spdlog::warn("worker {} could not evaluate request {} of job {}: {}", m.worker_id, m.request_id, req.job, why);
-      // What a worker cannot do for a job (its spec is unusable there, a request it cannot read)
-      // it will not do on a retry: the job's work goes to the others.
-      if (jit != jobs_.end()) jit->second->unable[m.worker_id] = why;
-      LoseRequest(req, true, true, why);
-      continue;
-    }
-    requests_.erase(rit);
-    auto wit = workers_.find(req.worker);
-    if (wit != workers_.end()) {
-      wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
-      wit->second.evaluated += req.index.size();
-    }
+    if (o.kind != Dispatcher::Outcome::Kind::kScored) continue;
+    auto jit = jobs_.find(o.request.job);
     if (jit == jobs_.end()) continue;
     Job& j = *jit->second;
-    if (!req.index.empty()) {
-      const double c = m.eval_seconds / static_cast<double>(req.index.size());
-      j.cost_per_candidate_s = j.cost_per_candidate_s == 0 ? c : 0.8 * j.cost_per_candidate_s + 0.2 * c;
-    }
-    if (!j.batch_open || req.generation != static_cast<uint32_t>(j.opt->generation())) continue;
-    for (size_t k = 0; k < req.index.size(); ++k) {
-      const uint32_t i = req.index[k];
-      TUNER_CHECK(i < j.slots.size(), "a request names only candidates of its generation");
-      Slot& s = j.slots[i];
-      if (s.state != Slot::State::kAssigned || s.request != req.id) continue;
+    for (size_t k : o.accepted) {
       const transport::CandidateScoreMsg& e = m.scores[k];
-      j.evals[i] = optim::Evaluation{e.f, e.violation, static_cast<optim::EvalStatus>(e.status)};
-      s.state = Slot::State::kDone;
-      ++j.done;
+      j.evals[o.request.index[k]] = optim::Evaluation{e.f, e.violation, static_cast<optim::EvalStatus>(e.status)};
     }
   }
 }
@@ -742,10 +668,9 @@ void Coordinator::HandleResults() {
 
 void Coordinator::StartGeneration(Job& j) {
   j.batch = j.opt->Ask();
-  j.slots.assign(j.batch.size(), Slot{});
   j.evals.assign(j.batch.size(), optim::Evaluation{});
-  j.done = 0;
   j.batch_open = true;
+  dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.batch.size());
 }
 
 void Coordinator::Checkpoint(Job& j) {
@@ -782,10 +707,11 @@ void Coordinator::PublishProgress(Job& j) {
 }
 
 void Coordinator::CompleteGeneration(Job& j) {
-  TUNER_CHECK(j.done == static_cast<int>(j.slots.size()) && j.evals.size() == j.batch.size(),
+  TUNER_CHECK(dispatch_.Complete(j.id) && j.evals.size() == j.batch.size(),
               "a generation is told to the optimiser only when every candidate is scored");
   const optim::GenerationStats s = j.opt->Tell(j.evals);
   j.batch_open = false;
+  dispatch_.CloseGeneration(j.id);
   const double elapsed = Elapsed(j);
   transport::GenerationRecordMsg rec{static_cast<uint32_t>(s.generation), s.best_f, s.mean_f, s.std_f,
                                      s.evaluations, elapsed, static_cast<uint32_t>(s.infeasible)};
@@ -816,24 +742,17 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
                    : reason == optim::StopReason::kCancelled ? JobState::kCancelled : JobState::kDone;
   j.finished_unix_ms = NowUnixMs();
   j.message = failed ? j.fail_reason : optim::StopReasonName(reason);
-  // Drop what is still out; late replies will not find their requests.
-  for (auto it = requests_.begin(); it != requests_.end();) {
-    if (it->second.job == j.id) {
-      auto wit = workers_.find(it->second.worker);
-      if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
-      it = requests_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  const Dispatcher::Work work = dispatch_.WorkOf(j.id);
+  // Drop what is still out (late replies will not find their requests), and leave the rotation.
+  dispatch_.RemoveJob(j.id);
   if (!j.history.empty() && j.progress_sent != j.history.back().generation) PublishProgress(j);
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
   rec.set_name(j.job->name);
   rec.set_reason(j.message);
-  rec.set_failed_requests(j.failed_requests);
-  rec.set_lost_requests(j.lost_requests);
-  for (const auto& [why, n] : j.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
+  rec.set_failed_requests(work.failed_requests);
+  rec.set_lost_requests(work.lost_requests);
+  for (const auto& [why, n] : work.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
   rec.set_state(static_cast<int>(j.state));
   rec.set_tuning_preset(j.job->space.preset());
   for (const auto& n : j.job->space.FreeNames()) rec.add_free_names(n);
@@ -860,23 +779,21 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   });
   j.unpublished = FromRecord(rec);
   unpublished_.push_back(j.id);
-  // A finished job keeps its summary; its generation buffers go, and it leaves the dispatch rotation.
+  // A finished job keeps its summary; its generation buffers go.
   j.batch.clear();
-  j.slots.clear();
   j.evals.clear();
-  job_order_.erase(std::remove(job_order_.begin(), job_order_.end(), j.id), job_order_.end());
-  if (rr_next_ >= job_order_.size()) rr_next_ = 0;
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
                "workers, best f {}",
                j.id, transport::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
-               Elapsed(j), 1e3 * j.cost_per_candidate_s, rec.has_best() ? rec.best_f() : NAN);
+               Elapsed(j), 1e3 * work.cost_per_candidate_s, rec.has_best() ? rec.best_f() : NAN);
 }
 
 void Coordinator::AdvanceJobs() {
-  const std::vector<std::string> order = job_order_;  // Finish() removes jobs from the rotation
+  const std::vector<std::string> order = dispatch_.jobs();  // Finish() removes jobs from the rotation
   for (const std::string& id : order) {
     Job& j = *jobs_[id];
     if (transport::IsTerminal(j.state)) continue;
+    if (j.fail_reason.empty()) j.fail_reason = dispatch_.WorkOf(id).fail_reason;
     if (!j.fail_reason.empty()) {
       Fail(j, j.fail_reason);
       continue;
@@ -884,10 +801,10 @@ void Coordinator::AdvanceJobs() {
     if (store_failing_) {
       // Paused: the open generation is completed (its checkpoint waits in the store's queue), no
       // new one is started and no job is finished until the store can be written.
-      if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);
+      if (j.batch_open && dispatch_.Complete(id)) CompleteGeneration(j);
       continue;
     }
-    if (j.batch_open && j.done == static_cast<int>(j.slots.size())) CompleteGeneration(j);
+    if (j.batch_open && dispatch_.Complete(id)) CompleteGeneration(j);
     if (!j.batch_open) {
       optim::Termination term = j.job->termination;
       std::atomic<bool> cancelled{j.cancel};
@@ -903,20 +820,13 @@ void Coordinator::AdvanceJobs() {
       continue;
     }
     // Which workers could take this job's work: reachable, of this build, not unable to do it.
-    int reachable = 0, other_build = 0, eligible = 0;
-    for (const auto& [wid, w] : workers_) {
-      if (!w.matched || w.leaving) continue;
-      ++reachable;
-      if (!w.compatible) {
-        ++other_build;
-      } else if (!j.unable.count(wid)) {
-        ++eligible;
-      }
-    }
-    if (eligible == 0 && !j.unable.empty() && reachable == other_build + static_cast<int>(j.unable.size())) {
+    const Dispatcher::Reach reach = dispatch_.ReachOf(id);
+    const int reachable = reach.reachable, other_build = reach.other_build, eligible = reach.eligible;
+    const auto& unable = dispatch_.WorkOf(id).unable;
+    if (eligible == 0 && !unable.empty() && reachable == other_build + static_cast<int>(unable.size())) {
       // Every worker of this build has tried and said it cannot evaluate this job.
-      const auto& [wid, why] = *j.unable.begin();
-      Fail(j, "no worker can evaluate this job (" + std::to_string(j.unable.size()) + " tried; " + wid + ": " + why + ")");
+      const auto& [wid, why] = *unable.begin();
+      Fail(j, "no worker can evaluate this job (" + std::to_string(unable.size()) + " tried; " + wid + ": " + why + ")");
       continue;
     }
     const JobState want = eligible > 0 ? JobState::kRunning : JobState::kWaitingForWorkers;
@@ -943,100 +853,28 @@ void Coordinator::AdvanceJobs() {
   }
 }
 
-// Round-robin over the jobs with pending candidates, one request at a time, into whichever
-// eligible worker has the most free capacity: every running job gets a share of every worker.
+// The dispatcher chooses the requests (dispatcher.h); here they become DDS writes.
 void Coordinator::Dispatch() {
-  for (;;) {
-    if (job_order_.empty()) return;
-    Job* job = nullptr;
-    WorkerRec* target = nullptr;
-    size_t n = 0;
-    for (size_t k = 0; k < job_order_.size() && !job; ++k) {
-      Job& j = *jobs_[job_order_[(rr_next_ + k) % job_order_.size()]];
-      if (transport::IsTerminal(j.state) || !j.batch_open || !j.fail_reason.empty()) continue;
-      size_t pending = 0;
-      for (const Slot& s : j.slots) pending += s.state == Slot::State::kPending ? 1 : 0;
-      if (pending == 0) continue;
-      int free_threads = 0;
-      for (const auto& [id, w] : workers_) {
-        if (!Eligible(w, j)) continue;
-        const int free = static_cast<int>(w.info.capacity) - w.in_flight;
-        if (free > 0) free_threads += static_cast<int>(std::min<uint32_t>(w.info.threads, static_cast<uint32_t>(free)));
-      }
-      if (free_threads == 0) continue;
-      // Request size: spread the generation over the free threads, but keep each request near
-      // kRequestSeconds of work once the cost is known, so that fast workers take more of a
-      // generation than slow ones; a multiple of eight, which fills the simulation's lockstep
-      // chunks (eight lanes with AVX-512, four with AVX2), unless rounding up would leave free
-      // threads without a request (256 candidates rounded to 32 requests of 8 kept half of 64
-      // workers idle: 41 % efficiency instead of the 50 % a generation of two rounds allows).
-      constexpr double kRequestSeconds = 0.05;
-      const size_t spread = static_cast<size_t>(free_threads);
-      size_t size = (pending + spread - 1) / spread;
-      if (j.cost_per_candidate_s > 0) {
-        size = std::min(size, static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)));
-      } else if (j.opt->generation() == 0) {
-        size = std::min<size_t>(size, 4);  // measure the cost on small requests first
-      }
-      const size_t rounded = (size + 7) / 8 * 8;
-      if ((pending + rounded - 1) / rounded >= spread) size = rounded;
-      if (j.job->batch_size > 0) size = static_cast<size_t>(j.job->batch_size);
-      size = std::min(size, pending);
-      // Queueing a second request behind a running one only pays when requests are short (it
-      // hides the round trip); long ones wait at the coordinator, so that whichever worker frees
-      // a thread first takes the next one and no worker sits idle at the end of a generation.
-      const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= 0.005;
-      int best_free = 0;
-      for (auto& [id, w] : workers_) {
-        if (!Eligible(w, j)) continue;
-        const int limit = long_requests ? static_cast<int>(std::min(w.info.threads, w.info.capacity))
-                                        : static_cast<int>(w.info.capacity);
-        const int free = limit - w.in_flight;
-        if (free > best_free) {
-          best_free = free;
-          target = &w;
-        }
-      }
-      if (!target) continue;
-      job = &j;
-      n = size;
-      rr_next_ = (rr_next_ + k + 1) % job_order_.size();
-    }
-    if (!job) return;
-    TUNER_CHECK(n > 0 && target != nullptr, "a request is sized and addressed before it is sent");
-    Request req;
-    req.id = next_request_++;
-    req.job = job->id;
-    req.worker = target->info.worker_id;
-    req.generation = static_cast<uint32_t>(job->opt->generation());
-    for (uint32_t i = 0; i < job->slots.size() && req.index.size() < n; ++i) {
-      if (job->slots[i].state == Slot::State::kPending) req.index.push_back(i);
-    }
-    req.deadline = Clock::now() + options_.request_timeout;
+  const std::vector<Dispatcher::Request> out = dispatch_.Next(Clock::now());
+  for (size_t k = 0; k < out.size(); ++k) {
+    const Dispatcher::Request& req = out[k];
+    const Job& job = *jobs_.at(req.job);
     transport::EvalRequestMsg msg;
     msg.worker_id = req.worker;
     msg.request_id = req.id;
-    msg.job_id = job->id;
+    msg.job_id = req.job;
     msg.generation = req.generation;
     msg.index = req.index;
-    int attempt = 0;
-    for (uint32_t i : req.index) {
-      Slot& s = job->slots[i];
-      s.state = Slot::State::kAssigned;
-      s.request = req.id;
-      attempt = std::max(attempt, s.attempts + s.losses);
-      msg.x.insert(msg.x.end(), job->batch[i].begin(), job->batch[i].end());
-    }
-    msg.attempt = static_cast<uint32_t>(attempt);
+    msg.attempt = req.attempt;
+    for (uint32_t i : req.index) msg.x.insert(msg.x.end(), job.batch[i].begin(), job.batch[i].end());
     try {
-      target->writer->WriteOnce(msg);
+      links_.at(req.worker).writer->WriteOnce(msg);
     } catch (const transport::Error& e) {
       spdlog::error("sending request {} to {}: {}", req.id, req.worker, e.what());
-      for (uint32_t i : req.index) job->slots[i].state = Slot::State::kPending;
+      // This one and the rest go back: they are chosen again on the next turn.
+      for (size_t r = k; r < out.size(); ++r) dispatch_.Unsent(out[r]);
       return;
     }
-    target->in_flight += 1;
-    requests_[req.id] = std::move(req);
   }
 }
 

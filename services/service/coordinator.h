@@ -24,6 +24,7 @@
 #include "jobspec/jobspec.h"
 #include "optim/optimizer.h"
 #include "optim/run.h"
+#include "service/dispatcher.h"
 #include "store/job_store.h"
 #include "transport/bus.h"
 #include "tuning/tuning_problem.h"
@@ -80,12 +81,8 @@ class Coordinator {
 
  private:
   using Clock = std::chrono::steady_clock;
-  struct Slot {
-    enum class State { kPending, kAssigned, kDone } state = State::kPending;
-    int attempts = 0;  // failures reported by workers
-    int losses = 0;    // requests lost with their worker
-    uint64_t request = 0;
-  };
+  // A job: its specification, optimiser and record. Who evaluates its open generation is the
+  // dispatcher's (dispatcher.h).
   struct Job {
     std::string id, client, spec_text;
     tuner::v1::JobSpec pb;
@@ -96,21 +93,14 @@ class Coordinator {
     bool batch_open = false;
     std::string fingerprint;  // tuning::JobFingerprint of the resolved job
     std::vector<optim::Vector> batch;
-    std::vector<Slot> slots;
-    std::vector<optim::Evaluation> evals;
-    int done = 0;
+    std::vector<optim::Evaluation> evals;  // by candidate index, as the dispatcher accepts scores
     std::vector<transport::GenerationRecordMsg> history;
     Clock::time_point started;
     double elapsed_before_s = 0;
     bool cancel = false;
     std::chrono::steady_clock::time_point last_status{};
-    double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
     bool started_running = false;
-    // Workers that reported they cannot evaluate this job, and why (they get none of its work).
-    std::map<std::string, std::string> unable;
-    uint64_t failed_requests = 0, lost_requests = 0;
-    std::map<std::string, uint64_t> failure_reasons;  // reason -> how often
-    std::string fail_reason;                           // set: the job ends "failed" with it
+    std::string fail_reason;  // set: the job ends "failed" with it
     // A finished job's result waits here until the store has it: nothing is published unstored.
     std::optional<transport::JobResultMsg> unpublished;
     std::shared_ptr<std::atomic<bool>> stored;
@@ -119,23 +109,11 @@ class Coordinator {
     uint32_t progress_sent = 0;                           // generation of the last progress sample
     Clock::time_point last_progress{};
   };
-  struct Request {
-    uint64_t id = 0;
-    std::string job, worker;
-    uint32_t generation = 0;
-    std::vector<uint32_t> index;
-    Clock::time_point deadline;
-  };
-  struct WorkerRec {
+  // What the coordinator holds of a worker besides the dispatcher's record: what it announced, and
+  // the writer that reaches only it.
+  struct WorkerLink {
     transport::WorkerInfoMsg info;
-    std::string participant;  // the DDS participant that announced it: only it may answer for it
     std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
-    bool matched = false;
-    bool leaving = false;     // announced capacity 0: a clean shutdown is under way
-    bool compatible = false;  // announces the coordinator's scoring build
-    bool hung = false;        // let a request time out; sent nothing until it answers again
-    int in_flight = 0;
-    uint64_t evaluated = 0;
   };
 
   // Throws std::runtime_error when another coordinator serves the domain (see `standby`).
@@ -177,11 +155,6 @@ class Coordinator {
   void CompleteGeneration(Job& j);
   void Finish(Job& j, optim::StopReason reason);
   void Fail(Job& j, const std::string& why);
-  // Puts a request's candidates back to pending. `failure`: the worker said it could not evaluate
-  // them (counts as an attempt); otherwise the request was lost with its worker (counts as a
-  // loss) or handed back (`count` false: counts as nothing).
-  void LoseRequest(const Request& r, bool count, bool failure = false, const std::string& why = "");
-  bool Eligible(const WorkerRec& w, const Job& j) const;
   void PublishStatus(Job& j);
   void PublishProgress(Job& j);  // of the last completed generation
   void PublishSpec(Job& j);
@@ -210,11 +183,8 @@ class Coordinator {
   transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
 
   std::map<std::string, std::unique_ptr<Job>> jobs_;
-  std::vector<std::string> job_order_;  // arrival order, for fair round-robin dispatch
-  size_t rr_next_ = 0;
-  std::map<std::string, WorkerRec> workers_;
-  std::map<uint64_t, Request> requests_;
-  uint64_t next_request_ = 1;
+  Dispatcher dispatch_;  // unfinished jobs' generations, workers and requests
+  std::map<std::string, WorkerLink> links_;
   Clock::time_point last_worker_publish_{};
   std::set<std::string> refused_writers_;
   bool store_failing_ = false;

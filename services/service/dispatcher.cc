@@ -1,0 +1,348 @@
+#include "service/dispatcher.h"
+
+#include <algorithm>
+
+#include "common/check.h"
+
+namespace service {
+
+Dispatcher::Dispatcher(const DispatchLimits& limits, uint64_t first_request_id)
+    : limits_(limits), next_request_(first_request_id) {}
+
+// ---- jobs ------------------------------------------------------------------------------------
+
+void Dispatcher::AddJob(const std::string& job, int batch_size) {
+  if (jobs_.count(job)) return;
+  jobs_[job].batch_size = batch_size;
+  order_.push_back(job);
+}
+
+void Dispatcher::RemoveJob(const std::string& job) {
+  for (auto it = requests_.begin(); it != requests_.end();) {
+    if (it->second.job == job) {
+      auto w = workers_.find(it->second.worker);
+      if (w != workers_.end()) w->second.in_flight = std::max(0, w->second.in_flight - 1);
+      it = requests_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  jobs_.erase(job);
+  order_.erase(std::remove(order_.begin(), order_.end(), job), order_.end());
+  if (rr_next_ >= order_.size()) rr_next_ = 0;
+}
+
+void Dispatcher::OpenGeneration(const std::string& job, uint32_t generation, size_t candidates) {
+  Work& w = jobs_.at(job);
+  w.open = true;
+  w.generation = generation;
+  w.candidates.assign(candidates, Work::Candidate{});
+  w.done = 0;
+}
+
+void Dispatcher::CloseGeneration(const std::string& job) {
+  Work& w = jobs_.at(job);
+  w.open = false;
+  w.candidates.clear();
+  w.done = 0;
+}
+
+bool Dispatcher::Complete(const std::string& job) const {
+  const Work& w = jobs_.at(job);
+  return w.open && w.done == w.candidates.size();
+}
+
+const Dispatcher::Work& Dispatcher::WorkOf(const std::string& job) const { return jobs_.at(job); }
+
+// ---- workers ---------------------------------------------------------------------------------
+
+std::vector<Dispatcher::Request> Dispatcher::RequestsOf(const std::string& worker) const {
+  std::vector<Request> out;
+  for (const auto& [id, r] : requests_) {
+    if (r.worker == worker) out.push_back(r);
+  }
+  return out;
+}
+
+Dispatcher::Announcement Dispatcher::Announced(const std::string& id, const std::string& participant,
+                                               uint32_t threads, uint32_t capacity, bool compatible) {
+  Announcement a;
+  auto it = workers_.find(id);
+  if (it == workers_.end()) {
+    Worker w;
+    w.participant = participant;
+    w.threads = threads;
+    w.capacity = capacity;
+    w.compatible = compatible;
+    workers_[id] = w;
+    return a;
+  }
+  Worker& w = it->second;
+  a.kind = Announcement::Kind::kKnown;
+  if (w.participant != participant) {
+    // Under DDS Security only a holder of the worker's certificate can announce its id, so this
+    // is the worker restarted: what its previous incarnation had will not be answered.
+    a.kind = Announcement::Kind::kRestarted;
+    const std::vector<Request> lost = RequestsOf(id);
+    for (const Request& r : lost) Lose(r, true);
+    a.lost = lost.size();
+    w.participant = participant;
+    w.hung = false;
+  }
+  w.threads = threads;
+  w.capacity = capacity;
+  w.compatible = compatible;
+  if (capacity == 0 && !w.leaving) {
+    w.leaving = true;
+    a.now_leaving = true;
+  }
+  return a;
+}
+
+void Dispatcher::Matched(const std::string& id) {
+  auto it = workers_.find(id);
+  if (it != workers_.end()) it->second.matched = true;
+}
+
+bool Dispatcher::Left(const std::string& id, const std::string& participant, bool clean, size_t* lost) {
+  auto it = workers_.find(id);
+  if (it == workers_.end() || it->second.participant != participant) return false;
+  const bool counted = !(clean || it->second.leaving);
+  const std::vector<Request> out = RequestsOf(id);
+  for (const Request& r : out) Lose(r, counted);
+  if (lost) *lost = out.size();
+  for (auto& [job, w] : jobs_) w.unable.erase(id);
+  workers_.erase(it);
+  return true;
+}
+
+// ---- results ---------------------------------------------------------------------------------
+
+const Dispatcher::Request* Dispatcher::FindRequest(uint64_t id) const {
+  const auto it = requests_.find(id);
+  return it == requests_.end() ? nullptr : &it->second;
+}
+
+// A request that will not be answered: its candidates go back to pending, to be sent to another
+// worker. Failures reported by workers and losses are counted per candidate, against separate
+// limits; past either the job cannot go on, and its fail reason says why.
+void Dispatcher::Lose(const Request& req, bool count, bool failure, const std::string& why) {
+  requests_.erase(req.id);
+  auto wit = workers_.find(req.worker);
+  if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
+  auto jit = jobs_.find(req.job);
+  if (jit == jobs_.end()) return;
+  Work& j = jit->second;
+  if (count) ++(failure ? j.failed_requests : j.lost_requests);
+  if (failure) ++j.failure_reasons[why];
+  if (!j.open || req.generation != j.generation) return;
+  for (uint32_t i : req.index) {
+    Work::Candidate& s = j.candidates[i];
+    if (s.state != Work::Slot::kAssigned || s.request != req.id) continue;
+    s.state = Work::Slot::kPending;
+    if (!count || !j.fail_reason.empty()) continue;
+    const std::string where = "candidate " + std::to_string(i) + " of generation " + std::to_string(req.generation + 1);
+    if (failure && ++s.attempts >= limits_.max_attempts) {
+      j.fail_reason = where + " could not be evaluated on " + std::to_string(s.attempts) + " attempts; last: " + why;
+    } else if (!failure && ++s.losses >= limits_.max_losses) {
+      j.fail_reason = where + " was lost " + std::to_string(s.losses) +
+                      " times with the workers evaluating it (they died, hung or left)";
+    }
+  }
+}
+
+Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker, const std::string& participant,
+                                         bool handed_back, const std::string& failure, double eval_seconds) {
+  Outcome out;
+  auto rit = requests_.find(id);
+  if (rit == requests_.end() || rit->second.worker != worker) return out;
+  auto owner = workers_.find(worker);
+  if (owner == workers_.end() || owner->second.participant != participant) {
+    out.kind = Outcome::Kind::kWrongParticipant;
+    return out;
+  }
+  if (owner->second.hung) {
+    owner->second.hung = false;
+    out.answered_again = true;
+  }
+  out.request = rit->second;
+  const Request& req = out.request;
+  if (handed_back) {
+    out.kind = Outcome::Kind::kHandedBack;
+    Lose(req, false);
+    return out;
+  }
+  auto jit = jobs_.find(req.job);
+  if (!failure.empty()) {
+    out.kind = Outcome::Kind::kFailed;
+    // What a worker cannot do for a job (its spec is unusable there, a request it cannot read) it
+    // will not do on a retry: the job's work goes to the others.
+    if (jit != jobs_.end()) jit->second.unable[worker] = failure;
+    Lose(req, true, true, failure);
+    return out;
+  }
+  out.kind = Outcome::Kind::kScored;
+  requests_.erase(rit);
+  owner->second.in_flight = std::max(0, owner->second.in_flight - 1);
+  owner->second.evaluated += req.index.size();
+  if (jit == jobs_.end()) return out;
+  Work& j = jit->second;
+  if (!req.index.empty()) {
+    const double c = eval_seconds / static_cast<double>(req.index.size());
+    j.cost_per_candidate_s = j.cost_per_candidate_s == 0 ? c : 0.8 * j.cost_per_candidate_s + 0.2 * c;
+  }
+  if (!j.open || req.generation != j.generation) return out;
+  for (size_t k = 0; k < req.index.size(); ++k) {
+    const uint32_t i = req.index[k];
+    TUNER_CHECK(i < j.candidates.size(), "a request names only candidates of its generation");
+    Work::Candidate& s = j.candidates[i];
+    if (s.state != Work::Slot::kAssigned || s.request != req.id) continue;
+    s.state = Work::Slot::kDone;
+    ++j.done;
+    out.accepted.push_back(k);
+  }
+  return out;
+}
+
+// ---- time ------------------------------------------------------------------------------------
+
+std::vector<std::string> Dispatcher::Expire(Time now) {
+  std::vector<Request> late;
+  for (const auto& [id, req] : requests_) {
+    if (now > req.deadline) late.push_back(req);
+  }
+  std::vector<std::string> hung;
+  for (const Request& req : late) {
+    // A worker that accepts work and does not answer is taken out of the rotation until it says
+    // something again; what it had goes to the others.
+    auto wit = workers_.find(req.worker);
+    if (wit != workers_.end() && !wit->second.hung) {
+      wit->second.hung = true;
+      hung.push_back(req.worker);
+    }
+    Lose(req, true);
+  }
+  return hung;
+}
+
+// ---- dispatch --------------------------------------------------------------------------------
+
+bool Dispatcher::Eligible(const Worker& w, const std::string& worker_id, const Work& work) const {
+  return w.matched && w.compatible && !w.hung && !w.leaving && !work.unable.count(worker_id);
+}
+
+Dispatcher::Reach Dispatcher::ReachOf(const std::string& job) const {
+  const Work& j = jobs_.at(job);
+  Reach r;
+  for (const auto& [id, w] : workers_) {
+    if (!w.matched || w.leaving) continue;
+    ++r.reachable;
+    if (!w.compatible) {
+      ++r.other_build;
+    } else if (!j.unable.count(id)) {
+      ++r.eligible;
+    }
+  }
+  return r;
+}
+
+std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
+  std::vector<Request> out;
+  for (;;) {
+    if (order_.empty()) return out;
+    Work* job = nullptr;
+    const std::string* job_id = nullptr;
+    Worker* target = nullptr;
+    const std::string* target_id = nullptr;
+    size_t n = 0;
+    for (size_t k = 0; k < order_.size() && !job; ++k) {
+      const std::string& jid = order_[(rr_next_ + k) % order_.size()];
+      Work& j = jobs_.at(jid);
+      if (!j.open || !j.fail_reason.empty()) continue;
+      size_t pending = 0;
+      for (const Work::Candidate& s : j.candidates) pending += s.state == Work::Slot::kPending ? 1 : 0;
+      if (pending == 0) continue;
+      int free_threads = 0;
+      for (const auto& [id, w] : workers_) {
+        if (!Eligible(w, id, j)) continue;
+        const int free = static_cast<int>(w.capacity) - w.in_flight;
+        if (free > 0) free_threads += static_cast<int>(std::min<uint32_t>(w.threads, static_cast<uint32_t>(free)));
+      }
+      if (free_threads == 0) continue;
+      // Request size: spread the generation over the free threads, but keep each request near
+      // kRequestSeconds of work once the cost is known, so that fast workers take more of a
+      // generation than slow ones; a multiple of eight, which fills the simulation's lockstep
+      // chunks (eight lanes with AVX-512, four with AVX2), unless rounding up would leave free
+      // threads without a request (256 candidates rounded to 32 requests of 8 kept half of 64
+      // workers idle: 41 % efficiency instead of the 50 % a generation of two rounds allows).
+      constexpr double kRequestSeconds = 0.05;
+      const size_t spread = static_cast<size_t>(free_threads);
+      size_t size = (pending + spread - 1) / spread;
+      if (j.cost_per_candidate_s > 0) {
+        size = std::min(size, static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)));
+      } else if (j.generation == 0) {
+        size = std::min<size_t>(size, 4);  // measure the cost on small requests first
+      }
+      const size_t rounded = (size + 7) / 8 * 8;
+      if ((pending + rounded - 1) / rounded >= spread) size = rounded;
+      if (j.batch_size > 0) size = static_cast<size_t>(j.batch_size);
+      size = std::min(size, pending);
+      // Queueing a second request behind a running one only pays when requests are short (it
+      // hides the round trip); long ones wait at the coordinator, so that whichever worker frees
+      // a thread first takes the next one and no worker sits idle at the end of a generation.
+      const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= 0.005;
+      int best_free = 0;
+      for (auto& [id, w] : workers_) {
+        if (!Eligible(w, id, j)) continue;
+        const int limit = long_requests ? static_cast<int>(std::min(w.threads, w.capacity)) : static_cast<int>(w.capacity);
+        const int free = limit - w.in_flight;
+        if (free > best_free) {
+          best_free = free;
+          target = &w;
+          target_id = &id;
+        }
+      }
+      if (!target) continue;
+      job = &j;
+      job_id = &jid;
+      n = size;
+      rr_next_ = (rr_next_ + k + 1) % order_.size();
+    }
+    if (!job) return out;
+    TUNER_CHECK(n > 0 && target != nullptr, "a request is sized and addressed before it is sent");
+    Request req;
+    req.id = next_request_++;
+    req.job = *job_id;
+    req.worker = *target_id;
+    req.generation = job->generation;
+    for (uint32_t i = 0; i < job->candidates.size() && req.index.size() < n; ++i) {
+      if (job->candidates[i].state == Work::Slot::kPending) req.index.push_back(i);
+    }
+    req.deadline = now + limits_.request_timeout;
+    int attempt = 0;
+    for (uint32_t i : req.index) {
+      Work::Candidate& s = job->candidates[i];
+      s.state = Work::Slot::kAssigned;
+      s.request = req.id;
+      attempt = std::max(attempt, s.attempts + s.losses);
+    }
+    req.attempt = static_cast<uint32_t>(attempt);
+    target->in_flight += 1;
+    requests_[req.id] = req;
+    out.push_back(std::move(req));
+  }
+}
+
+void Dispatcher::Unsent(const Request& req) {
+  requests_.erase(req.id);
+  auto w = workers_.find(req.worker);
+  if (w != workers_.end()) w->second.in_flight = std::max(0, w->second.in_flight - 1);
+  auto jit = jobs_.find(req.job);
+  if (jit == jobs_.end() || !jit->second.open || jit->second.generation != req.generation) return;
+  for (uint32_t i : req.index) {
+    Work::Candidate& s = jit->second.candidates[i];
+    if (s.state == Work::Slot::kAssigned && s.request == req.id) s.state = Work::Slot::kPending;
+  }
+}
+
+}  // namespace service

@@ -1,0 +1,168 @@
+// Who evaluates what: the coordinator's bookkeeping of open generations, workers and requests.
+// It knows no DDS and reads no clock (the time is an argument), so its rules have unit tests with
+// virtual time: request deadlines and reassignment, the attempt and loss limits, hand-back,
+// round-robin fairness between jobs, request sizing, and a worker restarted under the same id.
+// The coordinator (coordinator.h) turns samples into these calls and the requests it returns into
+// DDS writes; the optimiser, the store and the statuses stay there.
+//
+// Determinism does not depend on anything here: a candidate's score is placed by its index, and a
+// generation is told to the optimiser only when every candidate has one, whoever scored it when.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace service {
+
+struct DispatchLimits {
+  // A request not answered by then is given to another worker (the lease normally notices a dead
+  // worker much sooner), and its worker gets no more work until it answers again.
+  std::chrono::milliseconds request_timeout{60000};
+  // A candidate that workers report they could not evaluate is retried elsewhere; at this many
+  // such failures its job fails (never "done" with a made-up score).
+  int max_attempts = 3;
+  // A candidate whose requests are lost this often (their workers died, hung or left without
+  // answering) fails its job too: it may be what brings workers down. Below the limit a loss is
+  // not held against it, so faults do not change a job's result.
+  int max_losses = 10;
+};
+
+class Dispatcher {
+ public:
+  using Time = std::chrono::steady_clock::time_point;
+
+  struct Worker {
+    std::string participant;  // the DDS participant that announced it: only it may answer for it
+    uint32_t threads = 1, capacity = 1;
+    bool matched = false;     // requests can reach it
+    bool leaving = false;     // announced capacity 0: a clean shutdown is under way
+    bool compatible = false;  // scores with the coordinator's build
+    bool hung = false;        // let a request time out; gets nothing until it answers again
+    int in_flight = 0;
+    uint64_t evaluated = 0;
+  };
+  struct Request {
+    uint64_t id = 0;
+    std::string job, worker;
+    uint32_t generation = 0;
+    std::vector<uint32_t> index;  // the candidates of the generation it carries
+    uint32_t attempt = 0;         // the most tries any of them has had before
+    Time deadline{};
+  };
+  // One job's side of dispatch: its open generation and what its requests met.
+  struct Work {
+    enum class Slot { kPending, kAssigned, kDone };
+    struct Candidate {
+      Slot state = Slot::kPending;
+      int attempts = 0;  // failures reported by workers
+      int losses = 0;    // requests lost with their worker
+      uint64_t request = 0;
+    };
+    int batch_size = 0;  // the job's fixed request size; 0: chosen here
+    bool open = false;
+    uint32_t generation = 0;
+    std::vector<Candidate> candidates;
+    size_t done = 0;
+    double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
+    // Workers that reported they cannot evaluate this job, and why (they get none of its work).
+    std::map<std::string, std::string> unable;
+    uint64_t failed_requests = 0, lost_requests = 0;
+    std::map<std::string, uint64_t> failure_reasons;  // reason -> how often
+    std::string fail_reason;                           // set: the job cannot go on
+  };
+
+  // Request ids start at `first_request_id` (the coordinator makes them unique across restarts,
+  // so that a reply to an earlier coordinator's request is recognised as unknown).
+  Dispatcher(const DispatchLimits& limits, uint64_t first_request_id);
+
+  // ---- jobs, in arrival order (the round-robin order) ----
+  void AddJob(const std::string& job, int batch_size);
+  // Leaves the rotation; what is still out for it is dropped (late replies find no request).
+  void RemoveJob(const std::string& job);
+  void OpenGeneration(const std::string& job, uint32_t generation, size_t candidates);
+  void CloseGeneration(const std::string& job);
+  // The open generation has a score for every candidate.
+  bool Complete(const std::string& job) const;
+  const Work& WorkOf(const std::string& job) const;  // the job must have been added
+  const std::vector<std::string>& jobs() const { return order_; }
+
+  // ---- workers ----
+  struct Announcement {
+    enum class Kind { kNew, kKnown, kRestarted } kind = Kind::kNew;
+    bool now_leaving = false;  // this announcement began a clean shutdown
+    size_t lost = 0;           // requests of the worker's previous incarnation, now lost
+  };
+  // A presence sample. The same id from another participant is a restarted worker: what its
+  // previous incarnation had is lost at once (counted), without waiting for the deadline.
+  Announcement Announced(const std::string& id, const std::string& participant, uint32_t threads,
+                         uint32_t capacity, bool compatible);
+  void Matched(const std::string& id);
+  // The worker's presence ended: cleanly (it said it was leaving, or disposed its presence) or by
+  // a lost lease. Returns false, and does nothing, for an unknown worker or the end of an earlier
+  // incarnation. Its requests are lost (counted unless clean) and jobs forget that it was unable
+  // (a worker that comes back may be another build).
+  bool Left(const std::string& id, const std::string& participant, bool clean, size_t* lost = nullptr);
+  const std::map<std::string, Worker>& workers() const { return workers_; }
+
+  // ---- results ----
+  const Request* FindRequest(uint64_t id) const;
+  struct Outcome {
+    enum class Kind {
+      kIgnored,          // late, duplicate, from before a restart, or not from the addressee
+      kWrongParticipant, // the addressee's id, but not the participant that announced it
+      kHandedBack,       // the worker gave it back unevaluated (it is shutting down): no count
+      kFailed,           // the worker could not evaluate it: an attempt, and the job's work avoids it
+      kScored,
+    } kind = Kind::kIgnored;
+    bool answered_again = false;  // a hung worker spoke: it gets work again
+    Request request;              // a copy of what was answered (kHandedBack, kFailed, kScored)
+    // kScored: the positions k in request.index whose candidates take this answer's scores (the
+    // others were scored already or belong to a generation that is over).
+    std::vector<size_t> accepted;
+  };
+  // An answer to request `id` from worker `worker` (as the sample claims) written by
+  // `participant`. `failure` empty: it carries a score per candidate of the request, each
+  // evaluated in `eval_seconds` over all; otherwise it says why the worker could not.
+  Outcome Answered(uint64_t id, const std::string& worker, const std::string& participant,
+                   bool handed_back, const std::string& failure, double eval_seconds);
+
+  // ---- time ----
+  // Requests past their deadline are lost (counted) and their workers marked hung; returns the
+  // workers newly marked.
+  std::vector<std::string> Expire(Time now);
+
+  // ---- dispatch ----
+  // Round-robin over the jobs with pending candidates, one request at a time, into whichever
+  // eligible worker has the most free capacity: every running job gets a share of every worker.
+  // The candidates of the returned requests are assigned; the caller sends them in order.
+  std::vector<Request> Next(Time now);
+  // A request that could not be sent: its candidates go back to pending and it is forgotten.
+  void Unsent(const Request& request);
+
+  // Which workers could take a job's work: reachable (requests reach it and it is not leaving),
+  // of another build, eligible (of this build and not unable to do the job).
+  struct Reach {
+    int reachable = 0, other_build = 0, eligible = 0;
+  };
+  Reach ReachOf(const std::string& job) const;
+  bool Eligible(const Worker& w, const std::string& worker_id, const Work& work) const;
+
+ private:
+  // Puts a request's candidates back to pending. `count`: the loss (or, with `failure`, the
+  // attempt) counts against the candidates' limits; a hand-back counts as nothing.
+  void Lose(const Request& request, bool count, bool failure = false, const std::string& why = "");
+  std::vector<Request> RequestsOf(const std::string& worker) const;
+
+  DispatchLimits limits_;
+  std::map<std::string, Work> jobs_;
+  std::vector<std::string> order_;  // arrival order
+  size_t rr_next_ = 0;
+  std::map<std::string, Worker> workers_;
+  std::map<uint64_t, Request> requests_;
+  uint64_t next_request_;
+};
+
+}  // namespace service

@@ -1,0 +1,339 @@
+// The coordinator's dispatch rules with virtual time: no DDS, no processes, no sleeping. The
+// clock is a time point the test moves; workers and answers are calls.
+#include "service/dispatcher.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+namespace service {
+namespace {
+
+using std::chrono::milliseconds;
+using Kind = Dispatcher::Outcome::Kind;
+
+struct Fixture {
+  DispatchLimits limits;
+  Dispatcher::Time now{};  // virtual time
+  Dispatcher d{limits, 1};
+
+  Fixture() = default;
+  explicit Fixture(DispatchLimits l) : limits(l), d(l, 1) {}
+  void Join(const std::string& id, uint32_t threads = 1, uint32_t capacity = 2, const std::string& participant = "") {
+    d.Announced(id, participant.empty() ? id + "-p1" : participant, threads, capacity, true);
+    d.Matched(id);
+  }
+  // Answers every request with scores; returns how many candidates were accepted.
+  size_t ScoreAll(const std::vector<Dispatcher::Request>& rs, double seconds_per_candidate = 0.001) {
+    size_t n = 0;
+    for (const auto& r : rs) {
+      const auto& w = d.workers().at(r.worker);
+      n += d.Answered(r.id, r.worker, w.participant, false, "", seconds_per_candidate * r.index.size()).accepted.size();
+    }
+    return n;
+  }
+};
+
+size_t Candidates(const std::vector<Dispatcher::Request>& rs) {
+  size_t n = 0;
+  for (const auto& r : rs) n += r.index.size();
+  return n;
+}
+
+TEST(Dispatcher, AGenerationIsCompleteOnceEveryCandidateIsScored) {
+  Fixture f;
+  f.Join("w1", 2, 4);
+  f.d.AddJob("j", 0);
+  f.d.OpenGeneration("j", 0, 10);
+  const auto rs = f.d.Next(f.now);
+  EXPECT_EQ(Candidates(rs), 10u);
+  EXPECT_FALSE(f.d.Complete("j"));
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // nothing pending
+  EXPECT_EQ(f.ScoreAll(rs), 10u);
+  EXPECT_TRUE(f.d.Complete("j"));
+  // A duplicate answer finds no request.
+  EXPECT_EQ(f.d.Answered(rs[0].id, rs[0].worker, "w1-p1", false, "", 0).kind, Kind::kIgnored);
+}
+
+// A request past its deadline goes to another worker; its worker is out of the rotation until it
+// answers; the loss is counted but does not fail the job; the late answer is ignored.
+TEST(Dispatcher, ALateRequestIsReassignedAndItsWorkerSetAside) {
+  DispatchLimits l;
+  l.request_timeout = milliseconds(1000);
+  Fixture f(l);
+  f.Join("slow", 1, 1);
+  f.d.AddJob("j", 4);
+  f.d.OpenGeneration("j", 0, 4);
+  const auto first = f.d.Next(f.now);
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(first[0].worker, "slow");
+  f.Join("fast", 1, 1);
+  f.now += milliseconds(999);
+  EXPECT_TRUE(f.d.Expire(f.now).empty());
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // not late yet: still out
+  f.now += milliseconds(2);
+  EXPECT_EQ(f.d.Expire(f.now), std::vector<std::string>{"slow"});
+  EXPECT_TRUE(f.d.workers().at("slow").hung);
+  const auto again = f.d.Next(f.now);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].worker, "fast");
+  EXPECT_EQ(again[0].index, first[0].index);
+  EXPECT_EQ(again[0].attempt, 1u);  // the candidates have been out once before
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests, 1u);
+  EXPECT_TRUE(f.d.WorkOf("j").fail_reason.empty());
+  EXPECT_EQ(f.d.Answered(first[0].id, "slow", "slow-p1", false, "", 0).kind, Kind::kIgnored);
+  EXPECT_EQ(f.ScoreAll(again), 4u);
+  EXPECT_TRUE(f.d.Complete("j"));
+}
+
+TEST(Dispatcher, AHungWorkerThatAnswersGetsWorkAgain) {
+  DispatchLimits l;
+  l.request_timeout = milliseconds(10);
+  Fixture f(l);
+  f.Join("w", 1, 2);
+  f.d.AddJob("a", 1);
+  f.d.OpenGeneration("a", 0, 1);
+  const auto ra = f.d.Next(f.now);
+  ASSERT_EQ(ra.size(), 1u);
+  f.now += milliseconds(5);
+  f.d.AddJob("b", 1);
+  f.d.OpenGeneration("b", 0, 1);
+  const auto rb = f.d.Next(f.now);
+  ASSERT_EQ(rb.size(), 1u);
+  f.now += milliseconds(6);  // a's request is late, b's is not
+  EXPECT_EQ(f.d.Expire(f.now), std::vector<std::string>{"w"});
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // its only worker is set aside
+  EXPECT_EQ(f.d.ReachOf("a").eligible, 1);  // of this build and able: set aside only for now
+  const auto o = f.d.Answered(rb[0].id, "w", "w-p1", false, "", 0.001);
+  EXPECT_TRUE(o.answered_again);
+  EXPECT_EQ(o.accepted.size(), 1u);
+  const auto again = f.d.Next(f.now);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].job, "a");
+}
+
+// Failures that workers report count against the candidate: at max_attempts the job cannot go on,
+// and the reason names the candidate and the last error. Each failing worker is set aside for the job.
+TEST(Dispatcher, ReportedFailuresFailTheJobAtMaxAttempts) {
+  DispatchLimits l;
+  l.max_attempts = 3;
+  Fixture f(l);
+  for (const char* w : {"a", "b", "c", "d"}) f.Join(w, 1, 1);
+  f.d.AddJob("j", 1);
+  f.d.OpenGeneration("j", 0, 1);
+  std::set<std::string> tried;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const auto rs = f.d.Next(f.now);
+    ASSERT_EQ(rs.size(), 1u);
+    EXPECT_EQ(rs[0].attempt, static_cast<uint32_t>(attempt));
+    EXPECT_TRUE(tried.insert(rs[0].worker).second) << "a worker that could not do the job got it again";
+    const auto o = f.d.Answered(rs[0].id, rs[0].worker, rs[0].worker + "-p1", false, "spec unusable", 0);
+    EXPECT_EQ(o.kind, Kind::kFailed);
+  }
+  const auto& w = f.d.WorkOf("j");
+  EXPECT_EQ(w.fail_reason, "candidate 0 of generation 1 could not be evaluated on 3 attempts; last: spec unusable");
+  EXPECT_EQ(w.failed_requests, 3u);
+  EXPECT_EQ(w.failure_reasons.at("spec unusable"), 3u);
+  EXPECT_EQ(w.unable.size(), 3u);
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // a job that cannot go on gets no more requests
+}
+
+TEST(Dispatcher, LossesFailTheJobAtMaxLosses) {
+  DispatchLimits l;
+  l.max_losses = 2;
+  l.request_timeout = milliseconds(5);
+  Fixture f(l);
+  f.d.AddJob("j", 1);
+  f.d.OpenGeneration("j", 0, 1);
+  for (int k = 0; k < 2; ++k) {
+    f.Join("w" + std::to_string(k), 1, 1);
+    const auto rs = f.d.Next(f.now);
+    ASSERT_EQ(rs.size(), 1u);
+    f.now += milliseconds(6);
+    f.d.Expire(f.now);
+  }
+  EXPECT_EQ(f.d.WorkOf("j").fail_reason,
+            "candidate 0 of generation 1 was lost 2 times with the workers evaluating it (they died, hung or left)");
+}
+
+// A worker shutting down hands its request back: the candidates go to another worker, and nothing
+// is counted against them or the job.
+TEST(Dispatcher, AHandBackCountsAsNothing) {
+  Fixture f;
+  f.Join("leaving", 1, 1);
+  f.d.AddJob("j", 3);
+  f.d.OpenGeneration("j", 0, 3);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  const auto a = f.d.Announced("leaving", "leaving-p1", 1, 0, true);
+  EXPECT_TRUE(a.now_leaving);
+  EXPECT_EQ(f.d.Answered(rs[0].id, "leaving", "leaving-p1", true, "", 0).kind, Kind::kHandedBack);
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // a leaving worker gets nothing
+  f.Join("other", 1, 1);
+  const auto again = f.d.Next(f.now);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].worker, "other");
+  EXPECT_EQ(again[0].attempt, 0u);
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests + f.d.WorkOf("j").failed_requests, 0u);
+  // Its presence then ends cleanly: nothing is counted either.
+  size_t lost = 99;
+  EXPECT_TRUE(f.d.Left("leaving", "leaving-p1", false, &lost));
+  EXPECT_EQ(lost, 0u);
+}
+
+// Jobs take turns: with one worker thread free at a time, requests alternate between two jobs.
+TEST(Dispatcher, JobsShareWorkersRoundRobin) {
+  Fixture f;
+  f.Join("w", 1, 1);
+  f.d.AddJob("a", 2);
+  f.d.AddJob("b", 2);
+  f.d.OpenGeneration("a", 0, 8);
+  f.d.OpenGeneration("b", 0, 8);
+  std::vector<std::string> order;
+  for (int k = 0; k < 8; ++k) {
+    const auto rs = f.d.Next(f.now);
+    ASSERT_EQ(rs.size(), 1u);  // capacity 1: one request out at a time
+    order.push_back(rs[0].job);
+    f.ScoreAll(rs);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"a", "b", "a", "b", "a", "b", "a", "b"}));
+  EXPECT_TRUE(f.d.Complete("a"));
+  EXPECT_TRUE(f.d.Complete("b"));
+}
+
+// Request sizing: the generation spread over the free threads, at most about 50 ms of work per
+// request once the cost is known, rounded up to a multiple of eight (the kernel's lockstep chunks)
+// unless that would leave a free thread without a request; long requests (>= 5 ms) wait at the
+// coordinator, short ones queue up to the worker's capacity; a job's batch_size overrides it all.
+TEST(Dispatcher, RequestsAreSizedByCostAndFreeThreads) {
+  Fixture f;
+  f.Join("w", 4, 8);
+  f.d.AddJob("j", 0);
+  f.d.OpenGeneration("j", 0, 64);
+  // No cost known: 64 over 4 threads is 16, at most 4 before the cost is measured, rounded up to 8
+  // (eight requests of 8 still give every thread one); short until known, so up to capacity.
+  auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 8u);
+  for (const auto& r : rs) EXPECT_EQ(r.index.size(), 8u);
+  f.ScoreAll(rs, 0.010);  // 10 ms a candidate
+  EXPECT_NEAR(f.d.WorkOf("j").cost_per_candidate_s, 0.010, 1e-12);
+  EXPECT_TRUE(f.d.Complete("j"));
+  f.d.CloseGeneration("j");
+  f.d.OpenGeneration("j", 1, 64);
+  // Known cost: 16 capped at 5 (50 ms), rounded up to 8; 80 ms requests are long: one per thread.
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 4u);
+  for (const auto& r : rs) EXPECT_EQ(r.index.size(), 8u);
+  f.ScoreAll(rs, 0.010);
+  EXPECT_EQ(f.d.Next(f.now).size(), 4u);  // one per thread again, once they are free
+  // Cheap candidates (0.1 ms): the first request takes 64 / 4 = 16; the short requests then queue
+  // up to the capacity of 8, each sized for the threads still free.
+  Fixture g;
+  g.Join("w", 4, 8);
+  g.d.AddJob("cheap", 0);
+  g.d.OpenGeneration("cheap", 0, 4);
+  g.ScoreAll(g.d.Next(g.now), 0.0001);
+  g.d.CloseGeneration("cheap");
+  g.d.OpenGeneration("cheap", 1, 64);
+  rs = g.d.Next(g.now);
+  ASSERT_EQ(rs.size(), 8u);
+  EXPECT_EQ(rs[0].index.size(), 16u);
+  EXPECT_EQ(Candidates(rs), 64u);
+  // batch_size wins: requests of 3, the last one what is left.
+  Fixture h;
+  h.Join("w", 4, 8);
+  h.d.AddJob("fixed", 3);
+  h.d.OpenGeneration("fixed", 0, 10);
+  rs = h.d.Next(h.now);
+  ASSERT_EQ(rs.size(), 4u);
+  EXPECT_EQ(rs[0].index.size(), 3u);
+  EXPECT_EQ(rs[3].index.size(), 1u);
+}
+
+// A worker restarted under the same id (a new participant) lost what it had: the requests of its
+// previous incarnation go back at once, without waiting for their deadline, and the old
+// incarnation's answers and the end of its presence are not taken for the new one's.
+TEST(Dispatcher, AWorkerRestartedUnderTheSameIdLosesItsRequestsAtOnce) {
+  Fixture f;
+  f.Join("w", 1, 1, "first");
+  f.d.AddJob("j", 5);
+  f.d.OpenGeneration("j", 0, 5);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  const auto a = f.d.Announced("w", "second", 1, 1, true);
+  EXPECT_EQ(a.kind, Dispatcher::Announcement::Kind::kRestarted);
+  EXPECT_EQ(a.lost, 1u);
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests, 1u);
+  const auto again = f.d.Next(f.now);  // no time has passed
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].index, rs[0].index);
+  // The old incarnation's answer to its request: the request is gone.
+  EXPECT_EQ(f.d.Answered(rs[0].id, "w", "first", false, "", 0).kind, Kind::kIgnored);
+  // Its answer to the new request, written by the old participant: refused.
+  EXPECT_EQ(f.d.Answered(again[0].id, "w", "first", false, "", 0).kind, Kind::kWrongParticipant);
+  // The old incarnation's lease ends: not the new one's.
+  EXPECT_FALSE(f.d.Left("w", "first", false));
+  EXPECT_EQ(f.d.workers().count("w"), 1u);
+  EXPECT_EQ(f.d.Answered(again[0].id, "w", "second", false, "", 0).accepted.size(), 5u);
+}
+
+// A worker whose lease ends loses its requests (counted); jobs forget that it could not do them.
+TEST(Dispatcher, AWorkerLostWithItsLeaseLosesItsRequestsCounted) {
+  Fixture f;
+  f.Join("w", 1, 2);
+  f.Join("other", 1, 2);
+  f.d.AddJob("j", 1);
+  f.d.OpenGeneration("j", 0, 4);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 4u);
+  const auto mine = std::count_if(rs.begin(), rs.end(), [](const auto& r) { return r.worker == "w"; });
+  size_t lost = 0;
+  EXPECT_TRUE(f.d.Left("w", "w-p1", false, &lost));
+  EXPECT_EQ(lost, static_cast<size_t>(mine));
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests, static_cast<uint64_t>(mine));
+  EXPECT_EQ(f.d.workers().count("w"), 0u);
+}
+
+TEST(Dispatcher, AnswersForAGenerationThatIsOverAreNotTakenAndARemovedJobDropsItsRequests) {
+  Fixture f;
+  f.Join("w", 1, 4);
+  f.d.AddJob("j", 2);
+  f.d.OpenGeneration("j", 0, 4);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 2u);
+  f.d.CloseGeneration("j");
+  f.d.OpenGeneration("j", 1, 4);
+  const auto o = f.d.Answered(rs[0].id, "w", "w-p1", false, "", 0.01);
+  EXPECT_EQ(o.kind, Kind::kScored);
+  EXPECT_TRUE(o.accepted.empty());  // generation 0 is over
+  EXPECT_EQ(f.d.workers().at("w").in_flight, 1);
+  f.d.RemoveJob("j");
+  EXPECT_EQ(f.d.workers().at("w").in_flight, 0);
+  EXPECT_EQ(f.d.FindRequest(rs[1].id), nullptr);
+  EXPECT_TRUE(f.d.jobs().empty());
+}
+
+// A worker of another build gets no work, and the reach says why the job waits.
+TEST(Dispatcher, AWorkerOfAnotherBuildGetsNothing) {
+  Fixture f;
+  f.d.Announced("old", "old-p1", 4, 8, false);
+  f.d.Matched("old");
+  f.d.AddJob("j", 0);
+  f.d.OpenGeneration("j", 0, 8);
+  EXPECT_TRUE(f.d.Next(f.now).empty());
+  const auto r = f.d.ReachOf("j");
+  EXPECT_EQ(r.reachable, 1);
+  EXPECT_EQ(r.other_build, 1);
+  EXPECT_EQ(r.eligible, 0);
+  // A request that could not be sent goes back to pending.
+  f.Join("new", 1, 1);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  f.d.Unsent(rs[0]);
+  EXPECT_EQ(f.d.workers().at("new").in_flight, 0);
+  EXPECT_EQ(Candidates(f.d.Next(f.now)), rs[0].index.size());
+}
+
+}  // namespace
+}  // namespace service
