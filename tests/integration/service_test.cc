@@ -113,6 +113,70 @@ TEST(Service, IdenticalResultsWithOneTwoAndFourWorkers) {
   }
 }
 
+// A job over several scenarios (Case 1 and Case 3, each shortened, with the model feed-forward)
+// scores every candidate through the same TuningProblem on the workers as in process: the result
+// is the in-process run's, bit for bit, with 1, 2 and 4 workers, after a worker is killed and
+// after the coordinator is killed and started again.
+TEST(Service, ASeveralScenarioJobEqualsItsInProcessRunWhateverTheWorkersAndFaults) {
+  const std::string spec =
+      "name: \"two-cases\"\n"
+      "scenario { name: \"helical\" trajectory { preset: \"helical\" } t_final_s: 4 }\n"
+      "scenario { name: \"square\" trajectory { preset: \"square\" } t_final_s: 12 weight: 0.5 }\n"
+      "controller { feedforward: \"model\" }\n"
+      "optimizer { algorithm: \"dgwoa\" population: 12 generations: 40 seed: 7 }\n";
+  const optim::RunResult ref = harness::Reference(spec);
+  for (int n : {1, 2, 4}) {
+    SCOPED_TRACE("workers: " + std::to_string(n));
+    System sys("cases" + std::to_string(n));
+    auto coord = sys.Coordinator();
+    std::vector<std::unique_ptr<Proc>> workers;
+    for (int i = 0; i < n; ++i) workers.push_back(sys.Worker("w" + std::to_string(i)));
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    ExpectSameAsReference(RunToEnd(c, c.Submit(spec)), ref);
+  }
+  {
+    SCOPED_TRACE("a worker killed");
+    System sys("cases-kill");
+    auto coord = sys.Coordinator();
+    auto steady = sys.Worker("steady");
+    auto victim = sys.Worker("victim");
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    const std::string id = c.Submit(spec);
+    ASSERT_TRUE(WaitForGeneration(c, id, 2)) << coord->Log();
+    victim->Signal(SIGKILL);
+    ASSERT_FALSE(transport::IsTerminal(c.Status(id)->state));  // killed mid-job
+    const auto r = RunToEnd(c, id, 180s);
+    EXPECT_EQ(r.state, JobState::kDone);
+    ExpectSameAsReference(r, ref);
+    // The coordinator saw it go (its status is withdrawn from the worker list).
+    EXPECT_TRUE(c.WaitUntil([&] { return c.Workers().count("victim") == 0 && c.Workers().count("steady") == 1; }, 15s));
+  }
+  {
+    SCOPED_TRACE("the coordinator killed and started again");
+    System sys("cases-restart");
+    auto coord = sys.Coordinator();
+    auto w = sys.Worker("w");
+    std::string id;
+    {
+      service::Client c(sys.domain());
+      ASSERT_TRUE(c.Connect(20s));
+      id = c.Submit(spec);
+      ASSERT_TRUE(WaitForGeneration(c, id, 3));
+      coord->Signal(SIGKILL);
+      coord->Wait(10s);
+      ASSERT_LT(c.Progress(id)->generation, 40u);  // killed mid-job
+    }
+    auto again = sys.Coordinator();
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    const auto r = RunToEnd(c, id, 120s);
+    EXPECT_EQ(r.state, JobState::kDone);
+    ExpectSameAsReference(r, ref);
+  }
+}
+
 TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
   System sys("sigkill");
   auto coord = sys.Coordinator();
