@@ -121,6 +121,13 @@ add_test(NAME Reproduction.PipelineRunsResumesAndRegenerates
                  ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(Reproduction.PipelineRunsResumesAndRegenerates PROPERTIES TIMEOUT 300 LABELS deploy)
 
+# The published figures, recomputed to the last bit (about a minute on two cores: not a unit test,
+# and not run under the sanitizers).
+add_executable(golden_test golden/golden_test.cc)
+target_link_libraries(golden_test PRIVATE GTest::gtest_main jobspec tuning parallel bench optim)
+target_compile_definitions(golden_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(golden_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS golden TIMEOUT 900)
+
 set(TUNER_TEST_LIBS stats)
 tuner_unit_test(stats_test unit/stats/stats_test.cc)
 

@@ -32,12 +32,8 @@ namespace {
 struct Row {
   std::string algorithm, problem;
   int dim = 0, seeds = 0, population = 0, generations = 0;
-  double mean = 0, std = 0, median = 0, best = 0, worst = 0;
   double target = 0;
-  int reached = 0;
-  double mean_evals_to_target = 0;
-  double mean_wall_s = 0;
-  std::vector<double> best_x;  // of the best seed
+  bench::Row stats;
   std::vector<std::vector<double>> curves;  // best f per generation, per seed
 };
 
@@ -232,8 +228,7 @@ int main(int argc, char** argv) {
                                      std::to_string(r.stats.generation) + " best " + std::to_string(r.stats.best_f));
           }
         };
-        std::vector<double> finals;
-        double evals_sum = 0, wall_sum = 0, best_seen = INFINITY;
+        std::vector<bench::SeedRun> runs;
         for (int s = 0; s < seeds; ++s) {
           const std::vector<bench::SeedRun> one =
               bench::RunSeeds(*problem, pname, *evaluator, variant, term,
@@ -241,16 +236,7 @@ int main(int argc, char** argv) {
           ++runs_done;
           const bench::SeedRun& res = one.front();
           row.curves.push_back(res.curve);
-          finals.push_back(res.f);
-          if (res.has_best && res.f < best_seen) {
-            best_seen = res.f;
-            row.best_x = res.best_x;
-          }
-          wall_sum += res.wall_s;
-          if (res.evaluations_to_target > 0) {
-            ++row.reached;
-            evals_sum += static_cast<double>(res.evaluations_to_target);
-          }
+          runs.push_back(res);
           all_runs.push_back(res);
           if (!quiet) {
             const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -260,20 +246,7 @@ int main(int argc, char** argv) {
                                      "  ETA " + std::to_string(static_cast<int>(eta)) + " s");
           }
         }
-        std::vector<double> sorted = finals;
-        std::sort(sorted.begin(), sorted.end());
-        double sum = 0;
-        for (double f : finals) sum += f;
-        row.mean = sum / finals.size();
-        double var = 0;
-        for (double f : finals) var += (f - row.mean) * (f - row.mean);
-        row.std = finals.size() > 1 ? std::sqrt(var / (finals.size() - 1)) : 0.0;
-        row.median = sorted.size() % 2 ? sorted[sorted.size() / 2]
-                                       : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
-        row.best = sorted.front();
-        row.worst = sorted.back();
-        row.mean_evals_to_target = row.reached > 0 ? evals_sum / row.reached : 0;
-        row.mean_wall_s = wall_sum / seeds;
+        row.stats = bench::Tabulate(runs);
         rows.push_back(row);
       }
     }
@@ -291,15 +264,8 @@ int main(int argc, char** argv) {
           if (r.problem != pname) continue;
           report::Series s;
           s.name = r.algorithm;
-          size_t len = 0;
-          for (const auto& cv : r.curves) len = std::max(len, cv.size());
-          for (size_t g = 0; g < len; ++g) {
-            std::vector<double> at;
-            for (const auto& cv : r.curves) at.push_back(g < cv.size() ? cv[g] : cv.back());
-            std::sort(at.begin(), at.end());
-            s.x.push_back(static_cast<double>((g + 1) * r.population));
-            s.y.push_back(at[at.size() / 2]);
-          }
+          s.y = bench::MedianCurve(r.curves);
+          for (size_t g = 0; g < s.y.size(); ++g) s.x.push_back(static_cast<double>((g + 1) * r.population));
           c.series.push_back(s);
         }
         charts.push_back(c);
@@ -309,11 +275,11 @@ int main(int argc, char** argv) {
     if (!params_out.empty() && quad) {
       const Row* best = nullptr;
       for (const auto& r : rows) {
-        if (r.problem == "quad" && (!best || r.best < best->best)) best = &r;
+        if (r.problem == "quad" && (!best || r.stats.best < best->stats.best)) best = &r;
       }
       if (best) {
         std::ofstream out(params_out);
-        out << report::ParameterFile(quad_job.space, best->best_x);
+        out << report::ParameterFile(quad_job.space, best->stats.best_x);
       }
     }
     if (json) {
@@ -323,10 +289,11 @@ int main(int argc, char** argv) {
         w.BeginObject();
         w.Field("problem", r.problem).Field("algorithm", r.algorithm).Field("dim", r.dim);
         w.Field("seeds", r.seeds).Field("population", r.population).Field("generations", r.generations);
-        w.Field("mean", r.mean).Field("std", r.std).Field("median", r.median).Field("best", r.best);
-        w.Field("worst", r.worst).Field("target", r.target).Field("reached", r.reached);
-        w.Field("mean_evaluations_to_target", r.mean_evals_to_target).Field("mean_wall_s", r.mean_wall_s);
-        w.ArrayField("best_x", r.best_x);
+        const bench::Row& t = r.stats;
+        w.Field("mean", t.mean).Field("std", t.std).Field("median", t.median).Field("best", t.best);
+        w.Field("worst", t.worst).Field("target", r.target).Field("reached", t.reached);
+        w.Field("mean_evaluations_to_target", t.mean_evaluations_to_target).Field("mean_wall_s", t.mean_wall_s);
+        w.ArrayField("best_x", t.best_x);
         w.EndObject();
       }
       w.EndArray();
@@ -335,9 +302,10 @@ int main(int argc, char** argv) {
       std::printf("%-5s %-6s %4s %12s %12s %12s %12s %9s %12s %9s\n", "prob", "alg", "dim", "mean", "std",
                   "median", "best", "reached", "evals->tgt", "wall [s]");
       for (const auto& r : rows) {
+        const bench::Row& t = r.stats;
         std::printf("%-5s %-6s %4d %12.5g %12.5g %12.5g %12.5g %4d/%-4d %12.0f %9.3f\n", r.problem.c_str(),
-                    r.algorithm.c_str(), r.dim, r.mean, r.std, r.median, r.best, r.reached, r.seeds,
-                    r.mean_evals_to_target, r.mean_wall_s);
+                    r.algorithm.c_str(), r.dim, t.mean, t.std, t.median, t.best, t.reached, r.seeds,
+                    t.mean_evaluations_to_target, t.mean_wall_s);
       }
     }
     if (!per_seed_file.empty()) report::WriteTextFile(per_seed_file, bench::PerSeedCsv(all_runs));

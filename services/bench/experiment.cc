@@ -257,4 +257,54 @@ std::string SummaryMarkdown(const std::vector<Summary>& rows, double fail_above)
   return os.str();
 }
 
+Row Tabulate(const std::vector<SeedRun>& runs) {
+  Row row;
+  row.runs = static_cast<int>(runs.size());
+  if (runs.empty()) return row;
+  std::vector<double> finals;
+  double evals_sum = 0, wall_sum = 0, best_seen = INFINITY;
+  for (const SeedRun& r : runs) {
+    finals.push_back(r.f);
+    if (r.has_best && r.f < best_seen) {
+      best_seen = r.f;
+      row.best_x = r.best_x;
+    }
+    wall_sum += r.wall_s;
+    if (r.evaluations_to_target > 0) {
+      ++row.reached;
+      evals_sum += static_cast<double>(r.evaluations_to_target);
+    }
+  }
+  std::vector<double> sorted = finals;
+  std::sort(sorted.begin(), sorted.end());
+  double sum = 0;
+  for (double f : finals) sum += f;
+  row.mean = sum / static_cast<double>(finals.size());
+  double var = 0;
+  for (double f : finals) var += (f - row.mean) * (f - row.mean);
+  row.std = finals.size() > 1 ? std::sqrt(var / static_cast<double>(finals.size() - 1)) : 0.0;
+  row.median = sorted.size() % 2 ? sorted[sorted.size() / 2]
+                                 : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+  row.best = sorted.front();
+  row.worst = sorted.back();
+  row.mean_evaluations_to_target = row.reached > 0 ? evals_sum / row.reached : 0;
+  row.mean_wall_s = wall_sum / static_cast<double>(runs.size());
+  return row;
+}
+
+std::vector<double> MedianCurve(const std::vector<std::vector<double>>& curves) {
+  size_t len = 0;
+  for (const auto& cv : curves) len = std::max(len, cv.size());
+  std::vector<double> out;
+  for (size_t g = 0; g < len; ++g) {
+    std::vector<double> at;
+    for (const auto& cv : curves) {
+      if (!cv.empty()) at.push_back(g < cv.size() ? cv[g] : cv.back());
+    }
+    std::sort(at.begin(), at.end());
+    out.push_back(at[at.size() / 2]);
+  }
+  return out;
+}
+
 }  // namespace bench

@@ -71,6 +71,23 @@ struct Summary {
 std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above, const std::string& reference,
                              bool across_algorithms = false);
 
+// One variant's row of tunebench's table over its runs (in seed order): the final f's mean, sample
+// standard deviation, median, best and worst; the runs that reached the target and their mean
+// evaluations to it; the mean wall time; the best run's vector (the first of equal ones).
+struct Row {
+  int runs = 0;
+  double mean = 0, std = 0, median = 0, best = 0, worst = 0;
+  int reached = 0;
+  double mean_evaluations_to_target = 0;  // over the runs that reached it; 0 when none did
+  double mean_wall_s = 0;
+  optim::Vector best_x;
+};
+Row Tabulate(const std::vector<SeedRun>& runs);
+
+// The median over runs of the best f after each generation; a run that stopped early keeps its
+// last value (the upper median for an even number of runs, as the convergence plots draw it).
+std::vector<double> MedianCurve(const std::vector<std::vector<double>>& curves);
+
 // problem,algorithm,variant,seed,f,feasible,evaluations,generations,wall_s,evaluations_to_target,
 // contractions,expansions,final_box_fraction
 std::string PerSeedCsv(const std::vector<SeedRun>& runs);

@@ -124,5 +124,37 @@ TEST(Experiment, AlgorithmsAreComparedWithEachOtherWhenAskedTo) {
   EXPECT_DOUBLE_EQ(across[1].p_wilcoxon, stats::WilcoxonSignedRank(a, b).p);
 }
 
+// tunebench's row: mean, sample std, median (the mean of the middle two for an even count), best,
+// worst, the target's reach, the mean wall time and the best run's vector (the first of equals).
+TEST(Tabulate, ComputesTheTablesRow) {
+  std::vector<SeedRun> runs(4);
+  const double f[4] = {3, 1, 4, 1};
+  for (int k = 0; k < 4; ++k) {
+    runs[k].has_best = true;
+    runs[k].f = f[k];
+    runs[k].wall_s = 0.5 * (k + 1);
+    runs[k].best_x = {static_cast<double>(k)};
+    runs[k].evaluations_to_target = k % 2 ? 100 * k : 0;
+  }
+  const Row r = Tabulate(runs);
+  EXPECT_EQ(r.runs, 4);
+  EXPECT_EQ(r.mean, 2.25);
+  EXPECT_DOUBLE_EQ(r.std, std::sqrt((0.75 * 0.75 + 1.25 * 1.25 + 1.75 * 1.75 + 1.25 * 1.25) / 3));
+  EXPECT_EQ(r.median, 2.0);
+  EXPECT_EQ(r.best, 1.0);
+  EXPECT_EQ(r.worst, 4.0);
+  EXPECT_EQ(r.reached, 2);
+  EXPECT_EQ(r.mean_evaluations_to_target, 200.0);  // (100 + 300) / 2
+  EXPECT_EQ(r.mean_wall_s, 1.25);
+  EXPECT_EQ(r.best_x, optim::Vector{1.0});  // the first run with f = 1
+  EXPECT_EQ(Tabulate({}).runs, 0);
+}
+
+TEST(MedianCurve, TakesTheUpperMedianAndHoldsShortRunsAtTheirLastValue) {
+  const std::vector<double> m = MedianCurve({{5, 4, 3}, {9, 1}, {7, 6, 2}, {8, 8, 8}});
+  // generation 1: {5, 9, 7, 8} -> 8; 2: {4, 1, 6, 8} -> 6; 3: {3, 1, 2, 8} -> 3.
+  EXPECT_EQ(m, (std::vector<double>{8, 6, 3}));
+}
+
 }  // namespace
 }  // namespace bench
