@@ -27,6 +27,7 @@
 #include "cli/terminal_progress.h"
 #include "common/json_writer.h"
 #include "jobspec/jobspec.h"
+#include "quadsim/tuning_space.h"
 #include "report/export.h"
 #include "report/svg_plot.h"
 #include "service/client.h"
@@ -164,13 +165,10 @@ uint64_t TotalEvaluations(const std::string& file) {
 void WriteParams(const transport::JobResultMsg& r, const std::string& path) {
   std::ofstream out(path);
   if (!out) throw std::invalid_argument("cannot write '" + path + "'");
-  static const char* kSlots[12] = {"K11", "K12", "K21", "K22", "K31", "K32",
-                                   "alpha1", "alpha2", "alpha3", "mu1", "mu2", "mu3"};
-  static const char* kCh[6] = {"x", "y", "z", "phi", "theta", "psi"};
   out << "# job " << r.job_id << " (" << r.name << "), best f = " << Fmt("%.9g", r.best_f)
       << "; all 72 parameters, for quadsim --params-file\n";
   for (size_t i = 0; i < r.best_params.size(); ++i) {
-    out << Fmt("%.17g", r.best_params[i]) << "  # " << kCh[i / 12] << "." << kSlots[i % 12] << "\n";
+    out << Fmt("%.17g", r.best_params[i]) << "  # " << quadsim::ParamName(static_cast<int>(i)) << "\n";
   }
 }
 
@@ -358,12 +356,9 @@ int Compare(const transport::JobResultMsg& a, const transport::JobResultMsg& b) 
   }
   std::printf("\n%-22s %24s %24s %12s\n", "parameter", a.job_id.c_str(), b.job_id.c_str(), "b - a");
   if (a.best_params.size() == b.best_params.size() && a.has_best && b.has_best) {
-    static const char* kSlots[12] = {"K11", "K12", "K21", "K22", "K31", "K32",
-                                     "alpha1", "alpha2", "alpha3", "mu1", "mu2", "mu3"};
-    static const char* kCh[6] = {"x", "y", "z", "phi", "theta", "psi"};
     for (size_t i = 0; i < a.best_params.size(); ++i) {
       if (a.best_params[i] == b.best_params[i]) continue;
-      const std::string n = std::string(kCh[i / 12]) + "." + kSlots[i % 12];
+      const std::string n = quadsim::ParamName(static_cast<int>(i));
       std::printf("%-22s %24.9g %24.9g %12.4g\n", n.c_str(), a.best_params[i], b.best_params[i],
                   b.best_params[i] - a.best_params[i]);
     }
