@@ -48,6 +48,7 @@ add_subdirectory(services/bench)
 add_subdirectory(services/parallel)
 add_subdirectory(services/tuning)
 add_subdirectory(services/jobspec)
+add_subdirectory(services/checkpoint)
 add_subdirectory(services/report)
 add_subdirectory(clients)
 

@@ -21,7 +21,7 @@ tuner_unit_test(quadsim_test
 set(TUNER_TEST_LIBS stability)
 tuner_unit_test(stability_test unit/stability/stability_test.cc)
 
-set(TUNER_TEST_LIBS optim parallel jobspec)
+set(TUNER_TEST_LIBS optim parallel jobspec checkpoint)
 tuner_unit_test(optim_test unit/optim/optimizer_test.cc)
 
 set(TUNER_TEST_LIBS jobspec)

@@ -89,8 +89,4 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& pb);
 // Parses the text format of an OptimizerSpec (the inside of `optimizer { ... }`).
 tuner::v1::OptimizerSpec ParseOptimizerText(const std::string& text, const std::string& origin);
 
-// The optimiser state as bytes (tuner.v1.OptimizerState), for the job store and for tests.
-std::string EncodeState(const optim::OptimizerState& s);
-optim::OptimizerState DecodeState(const std::string& bytes);
-
 }  // namespace jobspec

@@ -14,7 +14,7 @@ add_library(service_dispatch dispatcher.cc)
 target_include_directories(service_dispatch PUBLIC ${PROJECT_SOURCE_DIR}/services)
 # The only side that holds the durable store.
 add_library(service_coordinator coordinator.cc)
-target_link_libraries(service_coordinator PUBLIC service_dispatch service_convert store jobspec spdlog::spdlog
+target_link_libraries(service_coordinator PUBLIC service_dispatch service_convert store jobspec checkpoint spdlog::spdlog
                       Threads::Threads)
 add_library(service_client client.cc)
 target_include_directories(service_client PUBLIC ${PROJECT_SOURCE_DIR}/services)

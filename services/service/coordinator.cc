@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "checkpoint/checkpoint.h"
 #include "common/check.h"
 #include "jobspec/jobspec.h"
 #include "report/report.h"
@@ -211,7 +212,7 @@ void Coordinator::Restore() {
       j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                   j->job->space.FreeUpper());
       if (!s.checkpoint.empty()) {
-        optim::OptimizerState state = jobspec::DecodeState(s.checkpoint);
+        optim::OptimizerState state = checkpoint::DecodeState(s.checkpoint);
         state.awaiting_results = false;  // checkpoints are taken between generations
         j->opt->Restore(state);
       }
@@ -675,7 +676,7 @@ void Coordinator::StartGeneration(Job& j) {
 
 void Coordinator::Checkpoint(Job& j) {
   const int generation = j.opt->generation();
-  std::string state = jobspec::EncodeState(j.opt->Save());
+  std::string state = checkpoint::EncodeState(j.opt->Save());
   std::string record = ToRecord(j.history.back()).SerializeAsString();
   const double elapsed = Elapsed(j);
   writes_.Post([id = j.id, generation, state = std::move(state), record = std::move(record), elapsed](store::JobStore& s) {

@@ -9,7 +9,7 @@ function(tuner_fuzzer name)
 endfunction()
 
 add_custom_target(fuzzers)
-set(TUNER_FUZZ_LIBS jobspec tuning)
+set(TUNER_FUZZ_LIBS jobspec tuning checkpoint)
 tuner_fuzzer(fuzz_job_text job_text_fuzz.cc)
 tuner_fuzzer(fuzz_job_spec_sample job_spec_sample_fuzz.cc)
 tuner_fuzzer(fuzz_scenario_text scenario_text_fuzz.cc)
@@ -18,7 +18,7 @@ set(TUNER_FUZZ_LIBS transport_fuzz)
 tuner_fuzzer(fuzz_dds_sample dds_sample_fuzz.cc)
 
 add_executable(fuzz_seeds seeds.cc)
-target_link_libraries(fuzz_seeds PRIVATE jobspec transport_fuzz)
+target_link_libraries(fuzz_seeds PRIVATE jobspec checkpoint transport_fuzz)
 add_dependencies(fuzzers fuzz_seeds)
 
 # A short run of every target (the smoke run of .ci/run): `ctest --test-dir build-fuzz -L fuzz`.

@@ -1,4 +1,4 @@
-// Optimiser checkpoints (tuner.v1.OptimizerState, jobspec::DecodeState) as the coordinator
+// Optimiser checkpoints (tuner.v1.OptimizerState, checkpoint::DecodeState) as the coordinator
 // resumes a job from its store: decode, restore into the job's optimiser (Optimizer::Restore
 // refuses a state that does not fit), and run on. The first byte picks the optimiser the state
 // is restored into; the rest is the checkpoint. A restored optimiser must continue exactly as
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fuzz_util.h"
+#include "checkpoint/checkpoint.h"
 #include "jobspec/jobspec.h"
 #include "optim/optimizer.h"
 #include "optimizer_state_configs.h"
@@ -83,7 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const fuzz::StateConfig& cfg = fuzz::kStateConfigs[data[0] % fuzz::kNumStateConfigs];
   optim::Optimizer opt = fuzz::MakeOptimizer(cfg);
   try {
-    optim::OptimizerState state = jobspec::DecodeState(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
+    optim::OptimizerState state = checkpoint::DecodeState(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
     state.awaiting_results = false;  // as the coordinator resumes: checkpoints are between generations
     opt.Restore(state);
   } catch (const std::invalid_argument&) {
@@ -101,7 +102,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // Save, store, load, restore: the copy proposes the same next batch, bit for bit.
   optim::Optimizer copy = fuzz::MakeOptimizer(cfg);
   try {
-    copy.Restore(jobspec::DecodeState(jobspec::EncodeState(opt.Save())));
+    copy.Restore(checkpoint::DecodeState(checkpoint::EncodeState(opt.Save())));
   } catch (const std::invalid_argument& e) {
     fuzz::Broken(std::string("a saved state is refused on restore: ") + e.what());
   }
@@ -114,9 +115,9 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
   std::minstd_rand rng(seed);
   if (size >= 1 && rng() % 2 == 0) {
     try {
-      optim::OptimizerState s = jobspec::DecodeState(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
+      optim::OptimizerState s = checkpoint::DecodeState(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
       if (EditState(s, rng)) {
-        const std::string bytes = jobspec::EncodeState(s);
+        const std::string bytes = checkpoint::EncodeState(s);
         if (bytes.size() + 1 <= max_size) {
           std::memcpy(data + 1, bytes.data(), bytes.size());
           return bytes.size() + 1;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "checkpoint/checkpoint.h"
 #include "jobspec/jobspec.h"
 #include "optimizer_state_configs.h"
 #include "sample_decode.h"
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
       optim::Optimizer opt = fuzz::MakeOptimizer(fuzz::kStateConfigs[c]);
       for (int g = 0; g <= 4; ++g) {
         Write(out / "optimizer_state" / ("config" + std::to_string(c) + "-gen" + std::to_string(g)),
-              std::string(1, static_cast<char>(c)) + jobspec::EncodeState(opt.Save()));
+              std::string(1, static_cast<char>(c)) + checkpoint::EncodeState(opt.Save()));
         ++n;
         opt.Tell(fuzz::Score(opt.Ask()));
       }

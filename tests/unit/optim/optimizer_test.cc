@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "checkpoint/checkpoint.h"
 #include "jobspec/jobspec.h"
 #include "optim/benchmarks.h"
 #include "optim/run.h"
@@ -154,9 +155,9 @@ TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
         Optimizer first(o, c.Lower(), c.Upper());
         History part = RunAndRecord(first, ev, 9);
         if (mid_generation) first.Ask();  // saved between Ask and Tell
-        const std::string bytes = jobspec::EncodeState(first.Save());
+        const std::string bytes = checkpoint::EncodeState(first.Save());
         Optimizer resumed(o, c.Lower(), c.Upper());
-        resumed.Restore(jobspec::DecodeState(bytes));
+        resumed.Restore(checkpoint::DecodeState(bytes));
         const History rest = RunAndRecord(resumed, ev);
         part.batches.insert(part.batches.end(), rest.batches.begin(), rest.batches.end());
         part.best.insert(part.best.end(), rest.best.begin(), rest.best.end());
