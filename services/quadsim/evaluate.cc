@@ -233,8 +233,9 @@ std::vector<StepSegmentMetrics> StepMetrics(const PreparedScenario& ps,
 
 bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerOptions& options, double dt_s,
                int steps, const std::function<ControlSetpoint(double)>& setpoint,
-               const std::function<void(double, const State&, const ControllerState&)>& visit) {
-  State x{};
+               const std::function<void(double, const State&, const ControllerState&)>& visit,
+               const State& initial) {
+  State x = initial;
   ControllerState cs;
   MixerOutput mix;
   const int divider = std::max(1, options.control_divider);

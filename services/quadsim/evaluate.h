@@ -100,13 +100,14 @@ StepSegmentMetrics MeasureStep(double t_start_s, const std::vector<double>& t, c
 
 // The closed loop flown one integration step at a time through the scalar controller
 // (ControllerStep every options.control_divider steps, the mixer, RK4 with zero-order hold), from
-// rest at the origin, without wind or noise: `setpoint(t)` is what the controller follows and
+// `initial` (default: rest at the origin), without wind or noise: `setpoint(t)` is what the controller follows and
 // `visit(t, x, controller)` sees the state before each step. The lockstep kernel runs the same
 // arithmetic; this is for analyses that need the controller's own state (integrators) along a
 // flight. Returns false, and stops, when the state stops being finite.
 bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerOptions& options, double dt_s,
                int steps, const std::function<ControlSetpoint(double)>& setpoint,
-               const std::function<void(double, const State&, const ControllerState&)>& visit);
+               const std::function<void(double, const State&, const ControllerState&)>& visit,
+               const State& initial = State{});
 
 // The attitude loop's own step response (Table 3's phi, theta and psi rows): the vehicle hovers at
 // the origin and one angle's setpoint steps by height_rad at t = 0 (angle 0 phi, 1 theta, 2 psi).

@@ -208,20 +208,15 @@ TEST(ControllerStep, ModelFeedforwardAloneFliesTheReference) {
     x[kP] = phi_dot;  // body rates of these Euler rates at zero yaw rate
     x[kQ] = std::cos(x[kPhi]) * theta_dot;
     x[kR] = -std::sin(x[kPhi]) * theta_dot;
-    ControllerState st;
-    MixerOutput mix;
     double worst = 0;
-    for (int k = 0; k < static_cast<int>(duration / dt); ++k) {
-      const ControlSetpoint r = ReferenceAt(tr, k * dt);
-      for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(x[kX + a] - r.pos[a]));
-      const ControllerCommand c = ControllerStep(zero, plant, opt, dt, r, x, mix.saturated, &st);
-      mix = Mix(plant, c.thrust_N, c.torque_B);
-      PlantInput u;
-      u.thrust_N = mix.thrust_N;
-      u.torque_B = mix.torque_B;
-      u.rotor_speed_sum = mix.rotor_speed_sum;
-      x = Rk4Step(plant, x, u, dt);
-    }
+    const bool flew = FlyScalar(
+        zero, plant, opt, dt, static_cast<int>(duration / dt), [&](double t) { return ReferenceAt(tr, t); },
+        [&](double t, const State& s, const ControllerState&) {
+          const ControlSetpoint r = ReferenceAt(tr, t);
+          for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(s[kX + a] - r.pos[a]));
+        },
+        x);
+    EXPECT_TRUE(flew);
     return worst;
   };
   const double model = drift(Feedforward::kModel), reference = drift(Feedforward::kReference);
