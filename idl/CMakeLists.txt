@@ -1,6 +1,6 @@
 # Every byte that crosses a process boundary or reaches disk is defined here.
 find_package(Protobuf REQUIRED)
-add_library(tuner_proto STATIC job.proto store.proto)
+add_library(tuner_proto STATIC job.proto service.proto store.proto)
 protobuf_generate(TARGET tuner_proto LANGUAGE cpp)
 target_include_directories(tuner_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(tuner_proto PUBLIC protobuf::libprotobuf)

@@ -1,31 +1,29 @@
-// tunectl: the command-line client of the tuning service.
+// tunectl: the command-line client of the tuning service, one function per subcommand.
 #include <CLI/CLI.hpp>
-#include <cstdlib>
-#include <cstring>
-#include <cerrno>
-#include <sys/stat.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <random>
 #include <thread>
 
-#include <google/protobuf/struct.pb.h>
-#include <google/protobuf/util/json_util.h>
-
-#include <algorithm>
-#include <ctime>
-
 #include "cli/dds_options.h"
 #include "cli/process.h"
 #include "cli/terminal_progress.h"
-#include "common/json_writer.h"
 #include "jobspec/jobspec.h"
 #include "quadsim/tuning_space.h"
 #include "report/export.h"
@@ -35,7 +33,7 @@
 namespace {
 
 using namespace std::chrono_literals;
-using transport::JobState;
+using tuner::v1::Job;
 
 // Exit codes (docs/interface.md): the same meaning in every subcommand.
 constexpr int kExitOk = 0;           // the command did what was asked (a job: it ended done)
@@ -46,6 +44,38 @@ constexpr int kExitInterrupted = 130;  // Ctrl-C
 
 volatile std::sig_atomic_t g_interrupted = 0;
 void OnInterrupt(int) { g_interrupted = 1; }
+
+// Every option of every subcommand; each subcommand reads its own.
+struct Options {
+  cli::DdsOptions dds;
+  bool domain_given = false;  // --domain on the command line
+  std::chrono::seconds timeout{10};
+  std::string file, job_id, params_out, plot, store_path, log_dir, export_format, export_out, state_filter,
+      name_filter, resume_id;
+  std::vector<std::string> compare_ids;
+  bool wait = false, json = false, quiet = false, with_dashboard = false;
+  int workers = 2, threads = 1, dashboard_port = 8080;
+  double wait_limit_s = 86400;
+  std::string argv0;
+};
+
+// A record as JSON, from its schema (idl/service.proto): field names as there, every field shown.
+std::string ToJson(const google::protobuf::Message& m) {
+  google::protobuf::util::JsonPrintOptions o;
+  o.preserve_proto_field_names = true;
+  o.always_print_primitive_fields = true;
+  std::string out;
+  const auto st = google::protobuf::util::MessageToJsonString(m, &out, o);
+  if (!st.ok()) throw std::runtime_error("cannot write a " + m.GetTypeName() + " as JSON: " + std::string(st.message()));
+  return out;
+}
+
+template <class Records>
+void PrintJsonArray(const Records& records) {
+  std::string out = "[";
+  for (const auto& r : records) out += (out.size() > 1 ? "," : "") + ToJson(r);
+  std::cout << out << "]\n";
+}
 
 std::string Clock(int64_t ms) {
   if (ms <= 0) return "-";
@@ -68,49 +98,42 @@ std::string Duration(double s) {
   return buf;
 }
 
-// Submission and end of a job in wall-clock milliseconds: the coordinator's own record when the
-// status carries it (it is kept in the store); from a coordinator that does not send it, the write
-// times of the statuses this client saw (a job seen queued was seen at its submission; otherwise
-// it started elapsed_s before its latest status was written).
-struct JobTimes {
-  int64_t started_ms = 0, finished_ms = 0;
-};
-JobTimes TimesOf(const service::Client& c, const transport::JobStatusMsg& s) {
-  JobTimes t;
-  const int64_t last = c.LastStatusTimeNs(s.job_id) / 1000000;
-  if (s.state == JobState::kQueued || s.state == JobState::kWaitingForWorkers) {
-    t.started_ms = c.FirstStatusTimeNs(s.job_id) / 1000000;
-  } else {
-    t.started_ms = last - static_cast<int64_t>(s.elapsed_s * 1000);
-  }
-  if (transport::IsTerminal(s.state)) t.finished_ms = last;
-  if (s.submitted_unix_ms > 0) t.started_ms = s.submitted_unix_ms;
-  if (s.finished_unix_ms > 0) t.finished_ms = s.finished_unix_ms;
-  return t;
-}
-
 std::string Fmt(const char* fmt, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, fmt, v);
   return buf;
 }
 
-void PrintStatusTable(const service::Client& c, const std::vector<transport::JobStatusMsg>& st) {
+// A status with its submission and end times filled in: the coordinator's own record when the
+// status carries it (it is kept in the store); otherwise the write times of the statuses this
+// client saw (a job seen queued was seen at its submission; otherwise it started elapsed_s before
+// its latest status was written).
+tuner::v1::JobStatus WithTimes(const service::Client& c, tuner::v1::JobStatus s) {
+  const int64_t last = c.LastStatusTimeNs(s.job_id()) / 1000000;
+  if (s.submitted_unix_ms() <= 0) {
+    const bool from_start = s.state() == Job::QUEUED || s.state() == Job::WAITING_FOR_WORKERS;
+    s.set_submitted_unix_ms(from_start ? c.FirstStatusTimeNs(s.job_id()) / 1000000
+                                       : last - static_cast<int64_t>(s.elapsed_s() * 1000));
+  }
+  if (s.finished_unix_ms() <= 0 && transport::IsTerminal(s.state())) s.set_finished_unix_ms(last);
+  return s;
+}
+
+void PrintStatusTable(const std::vector<tuner::v1::JobStatus>& st) {
   std::printf("%-14s %-22s %-11s %-6s %11s %13s %11s %-19s %-19s  %s\n", "job", "name", "state", "algo",
               "generation", "best f", "evaluations", "started", "finished", "message");
   for (const auto& s : st) {
-    const JobTimes t = TimesOf(c, s);
-    std::printf("%-14s %-22s %-11s %-6s %5u/%-5u %13.6g %11llu %-19s %-19s  %s\n", s.job_id.c_str(), s.name.c_str(),
-                transport::JobStateName(s.state), s.algorithm.c_str(), s.generation, s.generations, s.best_f,
-                static_cast<unsigned long long>(s.evaluations), Clock(t.started_ms).c_str(),
-                Clock(t.finished_ms).c_str(), s.message.c_str());
+    std::printf("%-14s %-22s %-11s %-6s %5u/%-5u %13.6g %11llu %-19s %-19s  %s\n", s.job_id().c_str(),
+                s.name().c_str(), transport::JobStateName(s.state()), s.algorithm().c_str(), s.generation(),
+                s.generations(), s.best_f(), static_cast<unsigned long long>(s.evaluations()),
+                Clock(s.submitted_unix_ms()).c_str(), Clock(s.finished_unix_ms()).c_str(), s.message().c_str());
   }
 }
 
 // A live progress line until the job ends (or Ctrl-C); returns its final status. `total_evals`
 // is 0 when the job's size is not known here.
-std::optional<transport::JobStatusMsg> Watch(service::Client& c, const std::string& id, bool quiet,
-                                             std::chrono::milliseconds timeout, uint64_t total_evals) {
+std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string& id, bool quiet,
+                                          std::chrono::milliseconds timeout, uint64_t total_evals) {
   cli::TerminalProgress bar = cli::TerminalProgress::ForStderr(10);
   const auto t0 = std::chrono::steady_clock::now();
   auto draw = [&] {
@@ -122,26 +145,25 @@ std::optional<transport::JobStatusMsg> Watch(service::Client& c, const std::stri
       bar.Update(0, "job " + id + ": waiting for the coordinator");
       return;
     }
-    const uint32_t gen = std::max(p ? p->generation : 0u, st->generation);
-    const uint32_t total = std::max<uint32_t>(1, st->generations);
-    const uint64_t evals = std::max(p ? p->evaluations : 0ull, static_cast<unsigned long long>(st->evaluations));
+    const tuner::v1::GenerationRecord latest = p ? p->latest() : tuner::v1::GenerationRecord{};
+    const uint32_t gen = std::max(latest.generation(), st->generation());
+    const uint32_t total = std::max<uint32_t>(1, st->generations());
+    const uint64_t evals = std::max<uint64_t>(latest.evaluations(), st->evaluations());
     // Most important first: a narrow terminal drops the last parts.
     std::vector<std::string> parts = {"gen " + std::to_string(gen) + "/" + std::to_string(total),
                                       "evals " + std::to_string(evals) +
                                           (total_evals ? "/" + std::to_string(total_evals) : ""),
                                       Duration(wall), std::to_string(c.Workers().size()) + " workers"};
-    if (st->state != JobState::kRunning) parts.push_back("[" + std::string(transport::JobStateName(st->state)) + "]");
-    if (p) parts.push_back("best f " + Fmt("%.6g", p->best_f));
-    if (p && gen > 0 && gen < total) parts.push_back("ETA " + Duration(p->elapsed_s / gen * (total - gen)));
-    bar.Update(static_cast<double>(gen) / total, parts, transport::JobStateName(st->state));
+    if (st->state() != Job::RUNNING) parts.push_back("[" + std::string(transport::JobStateName(st->state())) + "]");
+    if (p) parts.push_back("best f " + Fmt("%.6g", latest.best_f()));
+    if (p && gen > 0 && gen < total) parts.push_back("ETA " + Duration(latest.elapsed_s() / gen * (total - gen)));
+    bar.Update(static_cast<double>(gen) / total, parts, transport::JobStateName(st->state()));
   };
-  std::optional<transport::JobStatusMsg> end;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   // Short waits so that Ctrl-C is noticed within a fraction of a second.
   while (!g_interrupted && std::chrono::steady_clock::now() < deadline) {
-    end = c.WaitForEnd(id, 250ms, draw);
-    if (end && transport::IsTerminal(end->state) &&
-        (end->state == JobState::kRejected || c.Result(id).has_value())) {
+    const auto end = c.WaitForEnd(id, 250ms, draw);
+    if (end && transport::IsTerminal(end->state()) && (end->state() == Job::REJECTED || c.Result(id).has_value())) {
       break;
     }
   }
@@ -162,29 +184,29 @@ uint64_t TotalEvaluations(const std::string& file) {
   }
 }
 
-void WriteParams(const transport::JobResultMsg& r, const std::string& path) {
+void WriteParams(const tuner::v1::JobRecord& r, const std::string& path) {
   std::ofstream out(path);
   if (!out) throw std::invalid_argument("cannot write '" + path + "'");
-  out << "# job " << r.job_id << " (" << r.name << "), best f = " << Fmt("%.9g", r.best_f)
+  out << "# job " << r.job_id() << " (" << r.name() << "), best f = " << Fmt("%.9g", r.best_f())
       << "; all 72 parameters, for quadsim --params-file\n";
-  for (size_t i = 0; i < r.best_params.size(); ++i) {
-    out << Fmt("%.17g", r.best_params[i]) << "  # " << quadsim::ParamName(static_cast<int>(i)) << "\n";
+  for (int i = 0; i < r.best_params_size(); ++i) {
+    out << Fmt("%.17g", r.best_params(i)) << "  # " << quadsim::ParamName(i) << "\n";
   }
 }
 
-void WriteConvergencePlot(const transport::JobResultMsg& r, const std::string& path) {
+void WriteConvergencePlot(const tuner::v1::JobRecord& r, const std::string& path) {
   report::Series best, mean;
   best.name = "best so far";
   mean.name = "generation mean";
   mean.dashed = true;
-  for (const auto& h : r.history) {
-    best.x.push_back(h.generation);
-    best.y.push_back(h.best_f);
-    mean.x.push_back(h.generation);
-    mean.y.push_back(h.mean_f);
+  for (const auto& h : r.history().record()) {
+    best.x.push_back(h.generation());
+    best.y.push_back(h.best_f());
+    mean.x.push_back(h.generation());
+    mean.y.push_back(h.mean_f());
   }
   report::Chart c;
-  c.title = "job " + r.job_id + " (" + r.name + "): convergence";
+  c.title = "job " + r.job_id() + " (" + r.name() + "): convergence";
   c.x_label = "generation";
   c.y_label = "objective f";
   c.log_y = true;
@@ -192,124 +214,79 @@ void WriteConvergencePlot(const transport::JobResultMsg& r, const std::string& p
   report::WriteTextFile(path, report::RenderSvg({c}));
 }
 
-tuner::v1::ControllerExport ExportOf(const transport::JobResultMsg& r) {
+tuner::v1::ControllerExport ExportOf(const tuner::v1::JobRecord& r) {
   report::ExportSource in;
   in.source = "tunectl";
-  in.job_id = r.job_id;
-  in.name = r.name;
-  in.tuning_preset = r.tuning_preset;
-  in.best_f = r.best_f;
-  in.evaluations = r.evaluations;
-  in.params = r.best_params;
-  in.free_names = r.free_names;
-  in.metrics_json = r.metrics_json;
+  in.job_id = r.job_id();
+  in.name = r.name();
+  in.tuning_preset = r.tuning_preset();
+  in.best_f = r.best_f();
+  in.evaluations = r.evaluations();
+  in.params.assign(r.best_params().begin(), r.best_params().end());
+  in.free_names.assign(r.free_names().begin(), r.free_names().end());
+  if (r.has_metrics()) in.metrics_json = ToJson(r.metrics());
   return report::MakeExport(in);
 }
 
-int PrintResult(const transport::JobResultMsg& r, bool json, const std::string& params_out,
-                const std::string& plot, const std::string& export_format = "", const std::string& export_out = "") {
-  if (!params_out.empty()) WriteParams(r, params_out);
-  if (!plot.empty()) WriteConvergencePlot(r, plot);
-  if (!export_format.empty()) {
-    const auto format = report::ParseExportFormat(export_format, "--export");
-    if (!r.has_best) throw std::invalid_argument("job " + r.job_id + " has no evaluated candidate to export");
+// A finished job's result: as JSON (the record itself), as an export, or as text; and the files
+// asked for beside it.
+int PrintResult(const tuner::v1::JobRecord& r, const Options& o) {
+  if (!o.params_out.empty()) WriteParams(r, o.params_out);
+  if (!o.plot.empty()) WriteConvergencePlot(r, o.plot);
+  if (!o.export_format.empty()) {
+    const auto format = report::ParseExportFormat(o.export_format, "--export");
+    if (!r.has_best()) throw std::invalid_argument("job " + r.job_id() + " has no evaluated candidate to export");
     const std::string text = report::RenderExport(ExportOf(r), format);
-    if (export_out.empty()) {
+    if (o.export_out.empty()) {
       std::cout << text;
     } else {
-      report::WriteTextFile(export_out, text);
-      std::fprintf(stderr, "%s export written to %s\n", export_format.c_str(), export_out.c_str());
+      report::WriteTextFile(o.export_out, text);
+      std::fprintf(stderr, "%s export written to %s\n", o.export_format.c_str(), o.export_out.c_str());
     }
-    return 0;
+    return kExitOk;
   }
-  if (json) {
-    common::JsonWriter w;
-    w.BeginObject();
-    w.Field("job_id", r.job_id).Field("name", r.name).Field("state", transport::JobStateName(r.state));
-    w.Field("termination", r.reason).Field("has_best", r.has_best).Field("best_f", r.best_f);
-    w.Field("evaluations", r.evaluations).Field("elapsed_s", r.elapsed_s);
-    w.Field("tuning_preset", r.tuning_preset);
-    w.Field("failed_requests", r.failed_requests).Field("lost_requests", r.lost_requests);
-    w.Key("failures").BeginArray();
-    for (const auto& f : r.failures) w.Value(f);
-    w.EndArray();
-    w.Key("best_parameters").BeginObject();
-    for (size_t i = 0; i < r.best_x.size() && i < r.free_names.size(); ++i) w.Field(r.free_names[i], r.best_x[i]);
-    w.EndObject();
-    w.ArrayField("best_params_72", r.best_params);
-    w.Key("history").BeginArray();
-    for (const auto& h : r.history) {
-      w.BeginObject();
-      w.Field("generation", h.generation).Field("best_f", h.best_f).Field("mean_f", h.mean_f);
-      w.Field("std_f", h.std_f).Field("evaluations", h.evaluations).Field("elapsed_s", h.elapsed_s);
-      w.Field("infeasible", h.infeasible);
-      w.EndObject();
-    }
-    w.EndArray();
-    w.RawField("metrics", r.metrics_json);
-    w.EndObject();
-    std::cout << w.str() << "\n";
-    return 0;
+  if (o.json) {
+    std::cout << ToJson(r) << "\n";
+    return kExitOk;
   }
-  std::printf("job %s (%s): %s, %s\n", r.job_id.c_str(), r.name.c_str(), transport::JobStateName(r.state),
-              r.reason.c_str());
-  std::printf("%llu evaluations in %.1f s (%.0f evals/s), %zu generations\n",
-              static_cast<unsigned long long>(r.evaluations), r.elapsed_s,
-              r.elapsed_s > 0 ? r.evaluations / r.elapsed_s : 0.0, r.history.size());
-  if (r.failed_requests > 0 || r.lost_requests > 0) {
+  std::printf("job %s (%s): %s, %s\n", r.job_id().c_str(), r.name().c_str(), transport::JobStateName(r.state()),
+              r.reason().c_str());
+  std::printf("%llu evaluations in %.1f s (%.0f evals/s), %d generations\n",
+              static_cast<unsigned long long>(r.evaluations()), r.elapsed_s(),
+              r.elapsed_s() > 0 ? r.evaluations() / r.elapsed_s() : 0.0, r.history().record_size());
+  if (r.failed_requests() > 0 || r.lost_requests() > 0) {
     std::printf("%llu requests could not be evaluated and were retried elsewhere, %llu were lost with their workers "
                 "and reassigned\n",
-                static_cast<unsigned long long>(r.failed_requests), static_cast<unsigned long long>(r.lost_requests));
-    for (const auto& f : r.failures) std::printf("  %s\n", f.c_str());
+                static_cast<unsigned long long>(r.failed_requests()),
+                static_cast<unsigned long long>(r.lost_requests()));
+    for (const auto& f : r.failures()) std::printf("  %s\n", f.c_str());
   }
-  if (!r.has_best) {
+  if (!r.has_best()) {
     std::printf("no candidate was evaluated\n");
-    return 0;
+    return kExitOk;
   }
-  std::printf("best f = %.9g\n\nbest parameters (%s):\n", r.best_f, r.tuning_preset.c_str());
-  for (size_t i = 0; i < r.best_x.size() && i < r.free_names.size(); ++i) {
-    std::printf("  %-12s %12.6f%s", r.free_names[i].c_str(), r.best_x[i], i % 3 == 2 ? "\n" : "   ");
+  std::printf("best f = %.9g\n\nbest parameters (%s):\n", r.best_f(), r.tuning_preset().c_str());
+  for (int i = 0; i < r.best_x_size() && i < r.free_names_size(); ++i) {
+    std::printf("  %-12s %12.6f%s", r.free_names(i).c_str(), r.best_x(i), i % 3 == 2 ? "\n" : "   ");
   }
-  std::printf("\n\n%s", r.metrics_text.c_str());
-  if (!params_out.empty()) std::printf("parameters written to %s (quadsim --params-file)\n", params_out.c_str());
-  if (!plot.empty()) std::printf("convergence plot written to %s\n", plot.c_str());
-  return 0;
+  std::printf("\n\n%s", r.metrics_text().c_str());
+  if (!o.params_out.empty()) std::printf("parameters written to %s (quadsim --params-file)\n", o.params_out.c_str());
+  if (!o.plot.empty()) std::printf("convergence plot written to %s\n", o.plot.c_str());
+  return kExitOk;
 }
 
-std::filesystem::path SelfDir() { return std::filesystem::read_symlink("/proc/self/exe").parent_path(); }
-
-cli::Child Spawn(const std::vector<std::string>& args, const std::string& log) {
-  cli::SpawnOptions o;
-  o.log = log;
-  o.stop_signal = SIGTERM;
-  return cli::Child(args, o);
-}
-
-// The local system's processes stop together: SIGTERM to all (each shuts down cleanly: a worker
-// hands back what it has not started, the coordinator flushes its store), then up to 5 s each.
-void StopAll(std::vector<cli::Child>& children) {
-  for (cli::Child& c : children) c.Signal(SIGTERM);
-  for (cli::Child& c : children) c.Stop(std::chrono::seconds(5));
-  children.clear();
-}
-
-// A stored job's metrics for one scenario: f and the ITAE per axis (NaN where absent).
+// A stored job's metrics for one scenario: f and the ITAE and RMS error per axis (NaN where absent).
 struct ScenarioSummary {
   std::string name;
   double f = NAN, itae[3] = {NAN, NAN, NAN}, rms[3] = {NAN, NAN, NAN};
 };
-std::vector<ScenarioSummary> Summaries(const std::string& metrics_json) {
+std::vector<ScenarioSummary> Summaries(const google::protobuf::ListValue& metrics) {
   std::vector<ScenarioSummary> out;
-  google::protobuf::Value v;
-  if (metrics_json.empty() || !google::protobuf::util::JsonStringToMessage(metrics_json, &v).ok() ||
-      !v.has_list_value()) {
-    return out;
-  }
   auto num = [](const google::protobuf::Struct& s, const std::string& k) {
     auto it = s.fields().find(k);
     return it != s.fields().end() && it->second.has_number_value() ? it->second.number_value() : NAN;
   };
-  for (const auto& e : v.list_value().values()) {
+  for (const auto& e : metrics.values()) {
     if (!e.has_struct_value()) continue;
     ScenarioSummary ss;
     const auto& f = e.struct_value().fields();
@@ -331,21 +308,21 @@ std::vector<ScenarioSummary> Summaries(const std::string& metrics_json) {
   return out;
 }
 
-int Compare(const transport::JobResultMsg& a, const transport::JobResultMsg& b) {
+int PrintComparison(const tuner::v1::JobRecord& a, const tuner::v1::JobRecord& b) {
   auto row = [](const std::string& k, const std::string& x, const std::string& y) {
     std::printf("%-22s %24s %24s\n", k.c_str(), x.c_str(), y.c_str());
   };
   auto g = [](double v) { return std::isfinite(v) ? Fmt("%.6g", v) : std::string("-"); };
-  row("", a.job_id, b.job_id);
-  row("name", a.name, b.name);
-  row("state", transport::JobStateName(a.state), transport::JobStateName(b.state));
-  row("termination", a.reason, b.reason);
-  row("best f", a.has_best ? g(a.best_f) : "-", b.has_best ? g(b.best_f) : "-");
-  row("evaluations", std::to_string(a.evaluations), std::to_string(b.evaluations));
-  row("generations", std::to_string(a.history.size()), std::to_string(b.history.size()));
-  row("elapsed [s]", Fmt("%.1f", a.elapsed_s), Fmt("%.1f", b.elapsed_s));
-  row("tuning space", a.tuning_preset, b.tuning_preset);
-  const auto sa = Summaries(a.metrics_json), sb = Summaries(b.metrics_json);
+  row("", a.job_id(), b.job_id());
+  row("name", a.name(), b.name());
+  row("state", transport::JobStateName(a.state()), transport::JobStateName(b.state()));
+  row("termination", a.reason(), b.reason());
+  row("best f", a.has_best() ? g(a.best_f()) : "-", b.has_best() ? g(b.best_f()) : "-");
+  row("evaluations", std::to_string(a.evaluations()), std::to_string(b.evaluations()));
+  row("generations", std::to_string(a.history().record_size()), std::to_string(b.history().record_size()));
+  row("elapsed [s]", Fmt("%.1f", a.elapsed_s()), Fmt("%.1f", b.elapsed_s()));
+  row("tuning space", a.tuning_preset(), b.tuning_preset());
+  const auto sa = Summaries(a.metrics()), sb = Summaries(b.metrics());
   for (size_t i = 0; i < std::max(sa.size(), sb.size()); ++i) {
     const ScenarioSummary ea = i < sa.size() ? sa[i] : ScenarioSummary{}, eb = i < sb.size() ? sb[i] : ScenarioSummary{};
     const std::string sc = !ea.name.empty() ? ea.name : eb.name;
@@ -354,15 +331,325 @@ int Compare(const transport::JobResultMsg& a, const transport::JobResultMsg& b) 
     for (int k = 0; k < 3; ++k) row("[" + sc + "] ITAE " + ax[k], g(ea.itae[k]), g(eb.itae[k]));
     for (int k = 0; k < 3; ++k) row("[" + sc + "] RMS " + std::string(ax[k]) + " [m]", g(ea.rms[k]), g(eb.rms[k]));
   }
-  std::printf("\n%-22s %24s %24s %12s\n", "parameter", a.job_id.c_str(), b.job_id.c_str(), "b - a");
-  if (a.best_params.size() == b.best_params.size() && a.has_best && b.has_best) {
-    for (size_t i = 0; i < a.best_params.size(); ++i) {
-      if (a.best_params[i] == b.best_params[i]) continue;
-      const std::string n = quadsim::ParamName(static_cast<int>(i));
-      std::printf("%-22s %24.9g %24.9g %12.4g\n", n.c_str(), a.best_params[i], b.best_params[i],
-                  b.best_params[i] - a.best_params[i]);
+  std::printf("\n%-22s %24s %24s %12s\n", "parameter", a.job_id().c_str(), b.job_id().c_str(), "b - a");
+  if (a.best_params_size() == b.best_params_size() && a.has_best() && b.has_best()) {
+    for (int i = 0; i < a.best_params_size(); ++i) {
+      if (a.best_params(i) == b.best_params(i)) continue;
+      const std::string n = quadsim::ParamName(i);
+      std::printf("%-22s %24.9g %24.9g %12.4g\n", n.c_str(), a.best_params(i), b.best_params(i),
+                  b.best_params(i) - a.best_params(i));
     }
     std::printf("(parameters equal in both are not listed)\n");
+  }
+  return kExitOk;
+}
+
+// Connects to the coordinator of the options' domain; nullptr (and a line on stderr) when none
+// answers.
+std::unique_ptr<service::Client> Connect(const Options& o, std::chrono::milliseconds timeout) {
+  cli::ApplyDdsOptions(o.dds);
+  auto client = std::make_unique<service::Client>(o.dds.domain);
+  if (!client->Connect(timeout)) {
+    std::fprintf(stderr, "tunectl: no coordinator answered on DDS domain %u\n", o.dds.domain);
+    return nullptr;
+  }
+  return client;
+}
+
+// A finished job's result. A finished one's result is published for a while after it ends;
+// later (and for jobs too old to be listed) the coordinator reads it from its store when asked.
+// An unfinished job has none (nullopt, with a line on stderr); an unknown one is a usage error.
+std::optional<tuner::v1::JobRecord> Fetch(service::Client& client, const std::string& id) {
+  client.WaitUntil(
+      [&] {
+        auto s = client.Status(id);
+        if (client.Result(id) || (s && (!transport::IsTerminal(s->state()) || s->state() == Job::REJECTED))) {
+          return true;
+        }
+        client.RequestResult(id);
+        return false;
+      },
+      5s);
+  auto r = client.Result(id);
+  if (!r) {
+    auto s = client.Status(id);
+    if (!s) throw std::invalid_argument("job '" + id + "' is unknown");
+    std::fprintf(stderr, "job %s has no result yet (%s %s)\n", id.c_str(), transport::JobStateName(s->state()),
+                 s->message().c_str());
+  }
+  return r;
+}
+
+void CatchInterrupts() {
+  struct sigaction sa {};
+  sa.sa_handler = OnInterrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+// The coordinator and workers that `run` starts on this machine. They stop together when it
+// goes: SIGTERM to all (each shuts down cleanly: a worker hands back what it has not started, the
+// coordinator flushes its store), then up to 5 s each.
+struct LocalSystem {
+  std::vector<cli::Child> children;
+  std::string log_dir, store_path;
+  bool made_temp_dir = false;  // the run's private directory, removed after a job done
+
+  ~LocalSystem() { Stop(); }
+  void Stop() {
+    for (cli::Child& c : children) c.Signal(SIGTERM);
+    for (cli::Child& c : children) c.Stop(std::chrono::seconds(5));
+    children.clear();
+  }
+  void Spawn(const std::vector<std::string>& args, const std::string& log) {
+    cli::SpawnOptions so;
+    so.log = log;
+    so.stop_signal = SIGTERM;
+    children.emplace_back(args, so);
+  }
+};
+
+// Starts `run`'s system in a world of its own (its own discovery tag, and its own domain unless
+// one was given), with a private directory for the store and the logs.
+void StartLocalSystem(Options& o, LocalSystem& sys) {
+  std::random_device rd;
+  if (!o.domain_given && std::getenv("TUNER_DOMAIN") == nullptr) o.dds.domain = 100 + rd() % 120;
+  if (std::getenv("TUNER_DISCOVERY_TAG") == nullptr) {
+    const std::string tag = "run-" + std::to_string(getpid()) + "-" + std::to_string(rd());
+    ::setenv("TUNER_DISCOVERY_TAG", tag.c_str(), 1);  // the children inherit it
+  }
+  // The run's directory, store and logs are its user's alone (0700 / 0600), and the default
+  // directory has a name no one can guess or take first (mkdtemp).
+  umask(077);
+  sys.log_dir = o.log_dir;
+  sys.store_path = o.store_path;
+  sys.made_temp_dir = sys.log_dir.empty() && sys.store_path.empty();
+  if (sys.log_dir.empty()) {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "tunectl-run-XXXXXX").string();
+    if (mkdtemp(tmpl.data()) == nullptr) {
+      throw std::runtime_error("cannot create a private directory in " +
+                               std::filesystem::temp_directory_path().string() + ": " + std::strerror(errno));
+    }
+    sys.log_dir = tmpl;
+  }
+  std::filesystem::create_directories(sys.log_dir);
+  if (sys.store_path.empty()) sys.store_path = sys.log_dir + "/jobs.sqlite";
+  sys.store_path = std::filesystem::absolute(sys.store_path).string();
+  const std::string dir = std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
+  const std::string domain = std::to_string(o.dds.domain);
+  auto with_profile = [&](std::vector<std::string> a) {
+    if (!o.dds.profile.empty()) a.insert(a.end(), {"--profile", o.dds.profile});
+    return a;
+  };
+  sys.Spawn(with_profile({dir + "/coordinator", "--domain", domain, "--store", sys.store_path}),
+            sys.log_dir + "/coordinator.log");
+  for (int i = 0; i < o.workers; ++i) {
+    sys.Spawn(with_profile({dir + "/worker", "--domain", domain, "--id", "local-" + std::to_string(i), "--threads",
+                            std::to_string(o.threads)}),
+              sys.log_dir + "/worker-" + std::to_string(i) + ".log");
+  }
+  std::fprintf(stderr, "started a coordinator and %d worker(s) on DDS domain %u, discovery tag %s (logs in %s)\n",
+               o.workers, o.dds.domain, std::getenv("TUNER_DISCOVERY_TAG"), sys.log_dir.c_str());
+  if (o.with_dashboard) {
+    sys.Spawn(with_profile({dir + "/dashboard", "--domain", domain, "--port", std::to_string(o.dashboard_port)}),
+              sys.log_dir + "/dashboard.log");
+    std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", o.dashboard_port,
+                 sys.log_dir.c_str());
+  }
+}
+
+// Submits the job file (or finds --resume's job), shows its progress until it ends and prints its
+// result. `sys` is the local system of `run`, or nullptr for `submit --wait`.
+int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys) {
+  std::string id = o.resume_id;
+  if (id.empty()) {
+    const std::string text = jobspec::ReadFile(o.file);
+    // Catch what a local check can: the coordinator validates again and decides, with its own
+    // limits on cost (which it may have raised), so only the structure is checked here.
+    jobspec::ToTuningJob(jobspec::ParseJobText(text, o.file), jobspec::JobLimits::ForWorker(UINT64_MAX));
+    id = client.Submit(text);
+  }
+  if (!client.WaitUntil([&] { return client.Status(id).has_value(); }, o.timeout)) {
+    throw std::runtime_error(o.resume_id.empty() ? "the coordinator did not acknowledge job " + id
+                                                 : "job '" + id + "' is not in " + sys->store_path);
+  }
+  if (sys == nullptr && !o.wait) {
+    std::printf("%s\n", id.c_str());
+    return kExitOk;
+  }
+  std::fprintf(stderr, "job %s %s\n", id.c_str(), o.resume_id.empty() ? "submitted" : "found in the store");
+  const uint64_t total = o.file.empty() ? 0 : TotalEvaluations(o.file);
+  const auto end =
+      Watch(client, id, o.quiet, std::chrono::milliseconds(static_cast<long long>(o.wait_limit_s * 1000)), total);
+  if (g_interrupted && !(end && transport::IsTerminal(end->state()))) {
+    if (sys != nullptr) {
+      sys->Stop();
+      std::fprintf(stderr,
+                   "\ninterrupted: job %s (generation %u of %u) is stored in %s\n"
+                   "resume it with:\n  %s run --resume %s --store %s --workers %d\n",
+                   id.c_str(), end ? end->generation() : 0, end ? end->generations() : 0, sys->store_path.c_str(),
+                   o.argv0.c_str(), id.c_str(), sys->store_path.c_str(), std::max(1, o.workers));
+    } else {
+      std::fprintf(stderr, "\ninterrupted: job %s goes on; follow it with:\n  %s watch %s --domain %u\n", id.c_str(),
+                   o.argv0.c_str(), id.c_str(), o.dds.domain);
+    }
+    return kExitInterrupted;
+  }
+  int rc = kExitOk;
+  if (!end || !transport::IsTerminal(end->state())) {
+    std::fprintf(stderr, "job %s did not finish in time\n", id.c_str());
+    rc = kExitJobNotDone;
+  } else if (end->state() == Job::REJECTED) {
+    std::fprintf(stderr, "job %s rejected: %s\n", id.c_str(), end->message().c_str());
+    rc = kExitUsage;
+  } else if (auto r = client.Result(id)) {
+    PrintResult(*r, o);
+    rc = end->state() == Job::DONE ? kExitOk : kExitJobNotDone;
+  }
+  if (sys == nullptr) return rc;
+  if (o.with_dashboard && isatty(0) == 1 && !g_interrupted) {
+    // Someone at a terminal wants to look at the finished job's page.
+    std::fprintf(stderr, "the dashboard stays at http://127.0.0.1:%d/ until Ctrl-C\n", o.dashboard_port);
+    while (!g_interrupted) std::this_thread::sleep_for(200ms);
+  }
+  sys->Stop();
+  if (sys->made_temp_dir && end && end->state() == Job::DONE) {
+    // A job that ended well needs nothing of the run's private directory any more.
+    std::error_code ec;
+    std::filesystem::remove_all(sys->log_dir, ec);
+    std::fprintf(stderr, "removed %s (keep the store and logs with --store FILE or --logs DIR)\n",
+                 sys->log_dir.c_str());
+  } else {
+    std::fprintf(stderr, "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",
+                 id.c_str(), sys->store_path.c_str(), o.argv0.c_str(), id.c_str(), sys->store_path.c_str());
+  }
+  return rc;
+}
+
+// ---- the subcommands ---------------------------------------------------------------------------
+
+int RunCommand(Options& o) {
+  if (o.file.empty() == o.resume_id.empty()) throw std::invalid_argument("run: give exactly one of FILE and --resume JOB");
+  if (!o.resume_id.empty() && o.store_path.empty()) {
+    throw std::invalid_argument("run --resume " + o.resume_id + ": --store is needed (the file the job is in)");
+  }
+  if (!o.resume_id.empty() && !std::filesystem::exists(o.store_path)) {
+    throw std::invalid_argument("--store: '" + o.store_path + "' does not exist");
+  }
+  LocalSystem sys;
+  StartLocalSystem(o, sys);
+  // Ctrl-C ends the wait, stops the local processes and says how to continue.
+  CatchInterrupts();
+  auto client = Connect(o, 30s);
+  if (!client) return kExitNoService;
+  return SubmitAndFollow(*client, o, &sys);
+}
+
+int SubmitCommand(const Options& o) {
+  if (o.wait) CatchInterrupts();  // Ctrl-C ends the wait, not the job, and says how to follow it
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  return SubmitAndFollow(*client, o, nullptr);
+}
+
+int WatchCommand(const Options& o) {
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  client->WaitUntil([&] { return client->Status(o.job_id).has_value(); }, o.timeout);
+  if (!client->Status(o.job_id)) throw std::invalid_argument("job '" + o.job_id + "' is unknown");
+  signal(SIGINT, OnInterrupt);
+  const auto end = Watch(*client, o.job_id, o.quiet, std::chrono::hours(24 * 365), 0);
+  if (g_interrupted && !transport::IsTerminal(end->state())) return kExitInterrupted;
+  std::printf("job %s: %s %s\n", o.job_id.c_str(), transport::JobStateName(end->state()), end->message().c_str());
+  return end->state() == Job::DONE ? kExitOk : kExitJobNotDone;
+}
+
+// `status` (one job, or all) and `list` (all, filtered).
+int StatusCommand(const Options& o) {
+  if (!o.state_filter.empty()) {
+    static const char* kStates[] = {"queued", "waiting", "running", "done", "rejected", "cancelled", "failed",
+                                    "coordinator lost", "paused"};
+    bool known = false;
+    for (const char* k : kStates) known = known || std::string(k).rfind(o.state_filter, 0) == 0;
+    if (!known) throw std::invalid_argument("--state: '" + o.state_filter + "' is not a job state");
+  }
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  std::vector<tuner::v1::JobStatus> st;
+  if (!o.job_id.empty()) {
+    client->WaitUntil([&] { return client->Status(o.job_id).has_value(); }, 2s);
+    auto s = client->Status(o.job_id);
+    if (!s) throw std::invalid_argument("job '" + o.job_id + "' is unknown");
+    st = {WithTimes(*client, *s)};
+  } else {
+    for (const auto& [id, s] : client->statuses()) {
+      const std::string state = transport::JobStateName(s.state());
+      if (!o.state_filter.empty() && state.rfind(o.state_filter, 0) != 0) continue;
+      if (!o.name_filter.empty() && s.name().find(o.name_filter) == std::string::npos) continue;
+      st.push_back(WithTimes(*client, s));
+    }
+    // Oldest first; the id breaks ties so that the order is stable.
+    std::stable_sort(st.begin(), st.end(), [](const auto& a, const auto& b) {
+      return a.submitted_unix_ms() != b.submitted_unix_ms() ? a.submitted_unix_ms() < b.submitted_unix_ms()
+                                                            : a.job_id() < b.job_id();
+    });
+  }
+  if (o.json) {
+    PrintJsonArray(st);
+  } else {
+    PrintStatusTable(st);
+  }
+  return kExitOk;
+}
+
+int ResultCommand(const Options& o) {
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  auto r = Fetch(*client, o.job_id);
+  if (!r) return kExitJobNotDone;
+  return PrintResult(*r, o);
+}
+
+int CompareCommand(const Options& o) {
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  auto a = Fetch(*client, o.compare_ids[0]);
+  auto b = Fetch(*client, o.compare_ids[1]);
+  if (!a || !b) return kExitJobNotDone;
+  return PrintComparison(*a, *b);
+}
+
+int CancelCommand(const Options& o) {
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  client->Cancel(o.job_id);
+  const bool ended = client->WaitUntil(
+      [&] {
+        auto s = client->Status(o.job_id);
+        return s && transport::IsTerminal(s->state());
+      },
+      o.timeout);
+  auto s = client->Status(o.job_id);
+  std::printf("job %s: %s\n", o.job_id.c_str(), s ? transport::JobStateName(s->state()) : "unknown");
+  return ended ? kExitOk : kExitJobNotDone;
+}
+
+int WorkersCommand(const Options& o) {
+  auto client = Connect(o, o.timeout);
+  if (!client) return kExitNoService;
+  std::vector<tuner::v1::WorkerStatus> workers;
+  for (const auto& [id, w] : client->Workers()) workers.push_back(w);
+  if (o.json) {
+    PrintJsonArray(workers);
+    return kExitOk;
+  }
+  std::printf("%-20s %-20s %8s %9s %6s %12s  %s\n", "worker", "host", "threads", "capacity", "busy", "evaluated",
+              "build");
+  for (const auto& w : workers) {
+    std::printf("%-20s %-20s %8u %9u %6u %12llu  %s%s\n", w.worker_id().c_str(), w.host().c_str(), w.threads(),
+                w.capacity(), w.in_flight(), static_cast<unsigned long long>(w.evaluated()), w.build().c_str(),
+                w.compatible() ? "" : " (another build: gets no work)");
   }
   return kExitOk;
 }
@@ -375,360 +662,80 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   // --domain, --profile and --timeout may also follow the subcommand.
   app.fallthrough();
-  cli::DdsOptions dds;
-  cli::AddDdsOptions(app, &dds);
+  Options o;
+  o.argv0 = argv[0];
+  cli::AddDdsOptions(app, &o.dds);
   int timeout_s = 10;
   app.add_option("--timeout", timeout_s, "Seconds to wait for the coordinator to answer")->capture_default_str();
 
-  std::string file, job_id, params_out, plot, store_path, log_dir, export_format, export_out, state_filter,
-      name_filter, resume_id;
-  std::vector<std::string> compare_ids;
-  bool wait = false, json = false, quiet = false, with_dashboard = false;
-  int workers = 2, threads = 1, dashboard_port = 8080;
-  double wait_limit_s = 86400;
-
   auto* submit = app.add_subcommand("submit", "Submit a job file (protobuf text format); prints the job id");
-  submit->add_option("FILE", file, "Job file")->required()->check(CLI::ExistingFile);
-  submit->add_flag("--wait", wait, "Show progress until the job ends, then print the result");
-  submit->add_flag("--json", json, "With --wait: print the result as JSON");
+  submit->add_option("FILE", o.file, "Job file")->required()->check(CLI::ExistingFile);
+  submit->add_flag("--wait", o.wait, "Show progress until the job ends, then print the result");
+  submit->add_flag("--json", o.json, "With --wait: print the result as JSON");
+  submit->add_option("--params-out", o.params_out, "With --wait: write the best parameters for quadsim");
+  submit->add_option("--max-wait", o.wait_limit_s, "With --wait: give up after this many seconds");
   auto* watch = app.add_subcommand("watch", "Show a job's progress until it ends");
-  watch->add_option("JOB", job_id, "Job id")->required();
+  watch->add_option("JOB", o.job_id, "Job id")->required();
   auto* status = app.add_subcommand("status", "Show the status of one job, or of all jobs");
-  status->add_option("JOB", job_id, "Job id");
-  status->add_flag("--json", json, "As JSON");
+  status->add_option("JOB", o.job_id, "Job id");
+  status->add_flag("--json", o.json, "As JSON");
   auto* list = app.add_subcommand("list", "List the jobs, oldest first, with times, algorithm and evaluations");
-  list->add_flag("--json", json, "As JSON");
-  list->add_option("--state", state_filter, "Only jobs in this state (queued, waiting, running, done, rejected, "
-                                            "cancelled, failed, coordinator lost; a prefix is enough)");
-  list->add_option("--name", name_filter, "Only jobs whose name contains this text");
+  list->add_flag("--json", o.json, "As JSON");
+  list->add_option("--state", o.state_filter, "Only jobs in this state (queued, waiting, running, done, rejected, "
+                                              "cancelled, failed, coordinator lost; a prefix is enough)");
+  list->add_option("--name", o.name_filter, "Only jobs whose name contains this text");
   auto* result = app.add_subcommand("result", "Print a finished job's best parameters, metrics and history");
-  result->add_option("JOB", job_id, "Job id")->required();
-  result->add_flag("--json", json, "As JSON");
-  result->add_option("--params-out", params_out, "Write the best parameters in the form quadsim reads");
-  result->add_option("--export", export_format, "Print the tuned controller as json, yaml or c-header")
+  result->add_option("JOB", o.job_id, "Job id")->required();
+  result->add_flag("--json", o.json, "As JSON");
+  result->add_option("--params-out", o.params_out, "Write the best parameters in the form quadsim reads");
+  result->add_option("--export", o.export_format, "Print the tuned controller as json, yaml or c-header")
       ->check(CLI::IsMember({"json", "yaml", "c-header"}));
-  result->add_option("--export-out", export_out, "With --export: write to this file instead of stdout");
+  result->add_option("--export-out", o.export_out, "With --export: write to this file instead of stdout");
   auto* compare = app.add_subcommand("compare", "Two finished jobs side by side: f, metrics, parameters");
-  compare->add_option("JOB", compare_ids, "Two job ids")->required()->expected(2);
+  compare->add_option("JOB", o.compare_ids, "Two job ids")->required()->expected(2);
   auto* cancel = app.add_subcommand("cancel", "Cancel a job");
-  cancel->add_option("JOB", job_id, "Job id")->required();
-  auto* wk = app.add_subcommand("workers", "List live workers, their capacity and how busy they are");
-  wk->add_flag("--json", json, "As JSON");
+  cancel->add_option("JOB", o.job_id, "Job id")->required();
+  auto* workers = app.add_subcommand("workers", "List live workers, their capacity and how busy they are");
+  workers->add_flag("--json", o.json, "As JSON");
   auto* run = app.add_subcommand("run", "Start a coordinator and local workers, run one job, print its result");
-  run->add_option("FILE", file, "Job file")->check(CLI::ExistingFile);
-  run->add_option("--resume", resume_id, "Continue (or show) job JOB of --store instead of submitting a file");
-  run->add_option("--workers", workers, "Local workers to start")->capture_default_str()->check(CLI::Range(0, 64));
-  run->add_option("--threads", threads, "Threads per worker")->capture_default_str()->check(CLI::PositiveNumber);
-  run->add_option("--store", store_path, "Job store (default: a fresh file under the log directory)");
-  run->add_option("--logs", log_dir, "Directory for the processes' logs (default: a temporary one)");
-  run->add_flag("--json", json, "Print the result as JSON");
-  run->add_option("--params-out", params_out, "Write the best parameters in the form quadsim reads");
-  run->add_flag("--dashboard", with_dashboard, "Also start the web dashboard (see --dashboard-port)");
-  run->add_option("--dashboard-port", dashboard_port, "Port of the dashboard")->capture_default_str();
-  for (auto* sc : {submit, watch, run}) sc->add_flag("--quiet", quiet, "No progress bar");
-  for (auto* sc : {submit, result, run}) sc->add_option("--plot", plot, "Write the convergence curve as SVG");
-  submit->add_option("--params-out", params_out, "With --wait: write the best parameters for quadsim");
-  submit->add_option("--max-wait", wait_limit_s, "With --wait: give up after this many seconds");
+  run->add_option("FILE", o.file, "Job file")->check(CLI::ExistingFile);
+  run->add_option("--resume", o.resume_id, "Continue (or show) job JOB of --store instead of submitting a file");
+  run->add_option("--workers", o.workers, "Local workers to start")->capture_default_str()->check(CLI::Range(0, 64));
+  run->add_option("--threads", o.threads, "Threads per worker")->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_option("--store", o.store_path, "Job store (default: a fresh file under the log directory)");
+  run->add_option("--logs", o.log_dir, "Directory for the processes' logs (default: a temporary one)");
+  run->add_flag("--json", o.json, "Print the result as JSON");
+  run->add_option("--params-out", o.params_out, "Write the best parameters in the form quadsim reads");
+  run->add_flag("--dashboard", o.with_dashboard, "Also start the web dashboard (see --dashboard-port)");
+  run->add_option("--dashboard-port", o.dashboard_port, "Port of the dashboard")->capture_default_str();
+  for (auto* sc : {submit, watch, run}) sc->add_flag("--quiet", o.quiet, "No progress bar");
+  for (auto* sc : {submit, result, run}) sc->add_option("--plot", o.plot, "Write the convergence curve as SVG");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitUsage;
   }
+  o.timeout = std::chrono::seconds(timeout_s);
+  o.domain_given = app.get_option("--domain")->count() > 0;
 
-  const auto timeout = std::chrono::seconds(timeout_s);
-  // The local system lives as long as this tunectl: if it is killed, its children are stopped.
-  std::vector<cli::Child> children;
-  bool made_temp_dir = false;  // `run` made its private directory itself (and removes it after a job done)
   try {
-    if (*run) {
-      if (file.empty() == resume_id.empty()) {
-        throw std::invalid_argument("run: give exactly one of FILE and --resume JOB");
-      }
-      if (!resume_id.empty() && store_path.empty()) {
-        throw std::invalid_argument("run --resume " + resume_id + ": --store is needed (the file the job is in)");
-      }
-      if (!resume_id.empty() && !std::filesystem::exists(store_path)) {
-        throw std::invalid_argument("--store: '" + store_path + "' does not exist");
-      }
-      // A world of its own, so that this run meets no other system on the machine: a discovery
-      // tag nobody else has (its children inherit it), and a domain of its own unless one is given
-      // with --domain or $TUNER_DOMAIN.
-      std::random_device rd;
-      if (app.get_option("--domain")->count() == 0 && std::getenv("TUNER_DOMAIN") == nullptr) {
-        dds.domain = 100 + rd() % 120;
-      }
-      if (std::getenv("TUNER_DISCOVERY_TAG") == nullptr) {
-        const std::string tag = "run-" + std::to_string(getpid()) + "-" + std::to_string(rd());
-        ::setenv("TUNER_DISCOVERY_TAG", tag.c_str(), 1);
-      }
-      // The run's directory, store and logs are its user's alone (0700 / 0600), and the default
-      // directory has a name no one can guess or take first (mkdtemp).
-      umask(077);
-      made_temp_dir = log_dir.empty() && store_path.empty();
-      if (log_dir.empty()) {
-        std::string tmpl = (std::filesystem::temp_directory_path() / "tunectl-run-XXXXXX").string();
-        if (mkdtemp(tmpl.data()) == nullptr) {
-          throw std::runtime_error("cannot create a private directory in " +
-                                   std::filesystem::temp_directory_path().string() + ": " + std::strerror(errno));
-        }
-        log_dir = tmpl;
-      }
-      std::filesystem::create_directories(log_dir);
-      if (store_path.empty()) store_path = log_dir + "/jobs.sqlite";
-      store_path = std::filesystem::absolute(store_path).string();
-      const std::string dir = SelfDir().string();
-      const std::string domain = std::to_string(dds.domain);
-      std::vector<std::string> profile_args;
-      if (!dds.profile.empty()) profile_args = {"--profile", dds.profile};
-      auto with_profile = [&](std::vector<std::string> a) {
-        a.insert(a.end(), profile_args.begin(), profile_args.end());
-        return a;
-      };
-      children.push_back(Spawn(with_profile({dir + "/coordinator", "--domain", domain, "--store", store_path}),
-                               log_dir + "/coordinator.log"));
-      for (int i = 0; i < workers; ++i) {
-        children.push_back(Spawn(with_profile({dir + "/worker", "--domain", domain, "--id", "local-" + std::to_string(i),
-                                               "--threads", std::to_string(threads)}),
-                                 log_dir + "/worker-" + std::to_string(i) + ".log"));
-      }
-      std::fprintf(stderr,
-                   "started a coordinator and %d worker(s) on DDS domain %u, discovery tag %s (logs in %s)\n",
-                   workers, dds.domain, std::getenv("TUNER_DISCOVERY_TAG"), log_dir.c_str());
-      if (with_dashboard) {
-        children.push_back(Spawn(with_profile({dir + "/dashboard", "--domain", domain, "--port",
-                                               std::to_string(dashboard_port)}),
-                                 log_dir + "/dashboard.log"));
-        std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", dashboard_port,
-                     log_dir.c_str());
-      }
-    }
-    if (*run || (*submit && wait)) {
-      // Ctrl-C ends the wait (and stops the local processes of `run`) and says how to continue.
-      struct sigaction sa {};
-      sa.sa_handler = OnInterrupt;
-      sigemptyset(&sa.sa_mask);
-      sigaction(SIGINT, &sa, nullptr);
-      sigaction(SIGTERM, &sa, nullptr);
-    }
-    cli::ApplyDdsOptions(dds);
-    service::Client client(dds.domain);
-
-    if (*submit || *run) {
-      std::string id = resume_id;
-      if (!client.Connect(*run ? std::chrono::seconds(30) : timeout)) {
-        std::fprintf(stderr, "tunectl: no coordinator answered on DDS domain %u\n", dds.domain);
-        if (!children.empty()) StopAll(children);
-        return kExitNoService;
-      }
-      if (id.empty()) {
-        const std::string text = jobspec::ReadFile(file);
-        // Catch what a local check can: the coordinator validates again and decides, with its own
-        // limits on cost (which it may have raised), so only the structure is checked here.
-        jobspec::ToTuningJob(jobspec::ParseJobText(text, file), jobspec::JobLimits::ForWorker(UINT64_MAX));
-        id = client.Submit(text);
-      }
-      if (!client.WaitUntil([&] { return client.Status(id).has_value(); }, timeout)) {
-        throw std::runtime_error(resume_id.empty() ? "the coordinator did not acknowledge job " + id
-                                                   : "job '" + id + "' is not in " + store_path);
-      }
-      if (*submit && !wait) {
-        std::printf("%s\n", id.c_str());
-        return kExitOk;
-      }
-      std::fprintf(stderr, "job %s %s\n", id.c_str(), resume_id.empty() ? "submitted" : "found in the store");
-      const uint64_t total = file.empty() ? 0 : TotalEvaluations(file);
-      const auto end = Watch(client, id, quiet, std::chrono::milliseconds(static_cast<long long>(wait_limit_s * 1000)),
-                             total);
-      int rc = kExitOk;
-      if (g_interrupted && !(end && transport::IsTerminal(end->state))) {
-        if (*run) {
-          StopAll(children);
-          std::fprintf(stderr,
-                       "\ninterrupted: job %s (generation %u of %u) is stored in %s\n"
-                       "resume it with:\n  %s run --resume %s --store %s --workers %d\n",
-                       id.c_str(), end ? end->generation : 0, end ? end->generations : 0, store_path.c_str(), argv[0],
-                       id.c_str(), store_path.c_str(), std::max(1, workers));
-        } else {
-          std::fprintf(stderr, "\ninterrupted: job %s goes on; follow it with:\n  %s watch %s --domain %u\n",
-                       id.c_str(), argv[0], id.c_str(), dds.domain);
-        }
-        return kExitInterrupted;
-      }
-      if (!end || !transport::IsTerminal(end->state)) {
-        std::fprintf(stderr, "job %s did not finish in time\n", id.c_str());
-        rc = kExitJobNotDone;
-      } else if (end->state == JobState::kRejected) {
-        std::fprintf(stderr, "job %s rejected: %s\n", id.c_str(), end->message.c_str());
-        rc = kExitUsage;
-      } else if (auto r = client.Result(id)) {
-        PrintResult(*r, json, params_out, plot);
-        rc = end->state == JobState::kDone ? kExitOk : kExitJobNotDone;
-      }
-      if (*run && with_dashboard && isatty(0) == 1 && !g_interrupted) {
-        // Someone at a terminal wants to look at the finished job's page.
-        std::fprintf(stderr, "the dashboard stays at http://127.0.0.1:%d/ until Ctrl-C\n", dashboard_port);
-        while (!g_interrupted) std::this_thread::sleep_for(200ms);
-      }
-      if (*run) {
-        StopAll(children);
-        if (made_temp_dir && end && end->state == JobState::kDone) {
-          // A job that ended well needs nothing of the run's private directory any more.
-          std::error_code ec;
-          std::filesystem::remove_all(log_dir, ec);
-          std::fprintf(stderr, "removed %s (keep the store and logs with --store FILE or --logs DIR)\n",
-                       log_dir.c_str());
-        } else {
-          std::fprintf(stderr,
-                       "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",
-                       id.c_str(), store_path.c_str(), argv[0], id.c_str(), store_path.c_str());
-        }
-      }
-      return rc;
-    }
-
-    if (!client.Connect(timeout)) {
-      std::fprintf(stderr, "tunectl: no coordinator answered on DDS domain %u\n", dds.domain);
-      return kExitNoService;
-    }
-    if (*watch) {
-      client.WaitUntil([&] { return client.Status(job_id).has_value(); }, timeout);
-      if (!client.Status(job_id)) throw std::invalid_argument("job '" + job_id + "' is unknown");
-      signal(SIGINT, OnInterrupt);
-      const auto end = Watch(client, job_id, quiet, std::chrono::hours(24 * 365), 0);
-      if (g_interrupted && !transport::IsTerminal(end->state)) return kExitInterrupted;
-      std::printf("job %s: %s %s\n", job_id.c_str(), transport::JobStateName(end->state), end->message.c_str());
-      return end->state == JobState::kDone ? kExitOk : kExitJobNotDone;
-    }
-    if (*status || *list) {
-      std::vector<transport::JobStatusMsg> st;
-      if (!job_id.empty()) {
-        client.WaitUntil([&] { return client.Status(job_id).has_value(); }, 2s);
-        auto s = client.Status(job_id);
-        if (!s) throw std::invalid_argument("job '" + job_id + "' is unknown");
-        st = {*s};
-      } else {
-        for (const auto& [id, s] : client.statuses()) {
-          const std::string state = transport::JobStateName(s.state);
-          if (!state_filter.empty() && state.rfind(state_filter, 0) != 0) continue;
-          if (!name_filter.empty() && s.name.find(name_filter) == std::string::npos) continue;
-          st.push_back(s);
-        }
-        // Oldest first; the id breaks ties so that the order is stable.
-        std::stable_sort(st.begin(), st.end(), [&](const auto& a, const auto& b) {
-          const int64_t ta = TimesOf(client, a).started_ms, tb = TimesOf(client, b).started_ms;
-          return ta != tb ? ta < tb : a.job_id < b.job_id;
-        });
-      }
-      if (!state_filter.empty()) {
-        static const char* kStates[] = {"queued", "waiting", "running", "done", "rejected", "cancelled", "failed",
-                                        "coordinator lost", "paused"};
-        bool known = false;
-        for (const char* k : kStates) known = known || std::string(k).rfind(state_filter, 0) == 0;
-        if (!known) throw std::invalid_argument("--state: '" + state_filter + "' is not a job state");
-      }
-      if (json) {
-        common::JsonWriter w;
-        w.BeginArray();
-        for (const auto& s : st) {
-          const JobTimes t = TimesOf(client, s);
-          w.BeginObject();
-          w.Field("job_id", s.job_id).Field("name", s.name).Field("state", transport::JobStateName(s.state));
-          w.Field("message", s.message).Field("generation", s.generation).Field("generations", s.generations);
-          w.Field("evaluations", s.evaluations).Field("best_f", s.best_f).Field("elapsed_s", s.elapsed_s);
-          w.Field("evals_per_s", s.evals_per_s).Field("algorithm", s.algorithm);
-          w.Field("started_unix_ms", static_cast<long long>(t.started_ms));
-          w.Field("finished_unix_ms", static_cast<long long>(t.finished_ms));
-          w.EndObject();
-        }
-        w.EndArray();
-        std::cout << w.str() << "\n";
-      } else {
-        PrintStatusTable(client, st);
-      }
-      return kExitOk;
-    }
-    auto fetch = [&](const std::string& id) -> std::optional<transport::JobResultMsg> {
-      // An unfinished job has no result. A finished one's result is published for a while after
-      // it ends; later (and for jobs too old to be listed) the coordinator reads it from its
-      // store when asked.
-      client.WaitUntil(
-          [&] {
-            auto s = client.Status(id);
-            if (client.Result(id) || (s && (!transport::IsTerminal(s->state) || s->state == JobState::kRejected))) {
-              return true;
-            }
-            client.RequestResult(id);
-            return false;
-          },
-          5s);
-      auto r = client.Result(id);
-      if (!r) {
-        auto s = client.Status(id);
-        if (!s) throw std::invalid_argument("job '" + id + "' is unknown");
-        std::fprintf(stderr, "job %s has no result yet (%s %s)\n", id.c_str(), transport::JobStateName(s->state),
-                     s->message.c_str());
-      }
-      return r;
-    };
-    if (*result) {
-      auto r = fetch(job_id);
-      if (!r) return kExitJobNotDone;
-      return PrintResult(*r, json, params_out, plot, export_format, export_out);
-    }
-    if (*compare) {
-      auto a = fetch(compare_ids[0]);
-      auto b = fetch(compare_ids[1]);
-      if (!a || !b) return kExitJobNotDone;
-      return Compare(*a, *b);
-    }
-    if (*cancel) {
-      client.Cancel(job_id);
-      const bool ended = client.WaitUntil(
-          [&] {
-            auto s = client.Status(job_id);
-            return s && transport::IsTerminal(s->state);
-          },
-          timeout);
-      auto s = client.Status(job_id);
-      std::printf("job %s: %s\n", job_id.c_str(), s ? transport::JobStateName(s->state) : "unknown");
-      return ended ? kExitOk : kExitJobNotDone;
-    }
-    if (*wk) {
-      if (json) {
-        common::JsonWriter w;
-        w.BeginArray();
-        for (const auto& [id, k] : client.Workers()) {
-          w.BeginObject();
-          w.Field("worker_id", id).Field("host", k.host).Field("threads", k.threads).Field("capacity", k.capacity);
-          w.Field("busy", k.in_flight).Field("evaluated", k.evaluated);
-          w.Field("build", k.build).Field("compatible", k.compatible);
-          w.EndObject();
-        }
-        w.EndArray();
-        std::cout << w.str() << "\n";
-        return kExitOk;
-      }
-      std::printf("%-20s %-20s %8s %9s %6s %12s  %s\n", "worker", "host", "threads", "capacity", "busy", "evaluated",
-                  "build");
-      for (const auto& [id, w] : client.Workers()) {
-        std::printf("%-20s %-20s %8u %9u %6u %12llu  %s%s\n", id.c_str(), w.host.c_str(), w.threads, w.capacity,
-                    w.in_flight, static_cast<unsigned long long>(w.evaluated), w.build.c_str(),
-                    w.compatible ? "" : " (another build: gets no work)");
-      }
-      return kExitOk;
-    }
+    if (*run) return RunCommand(o);
+    if (*submit) return SubmitCommand(o);
+    if (*watch) return WatchCommand(o);
+    if (*status || *list) return StatusCommand(o);
+    if (*result) return ResultCommand(o);
+    if (*compare) return CompareCommand(o);
+    if (*cancel) return CancelCommand(o);
+    if (*workers) return WorkersCommand(o);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "tunectl: %s\n", e.what());
-    if (!children.empty()) StopAll(children);
     return kExitUsage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tunectl: %s\n", e.what());
-    if (!children.empty()) StopAll(children);
     return kExitJobNotDone;
   } catch (...) {
     std::fprintf(stderr, "tunectl: unexpected error\n");
-    if (!children.empty()) StopAll(children);
     return kExitJobNotDone;
   }
   return kExitOk;

@@ -21,23 +21,23 @@ struct GenerationPoint {
 };
 
 struct JobView {
-  transport::JobStatusMsg status;
+  tuner::v1::JobStatus status;
   int64_t first_status_ns = 0, last_status_ns = 0, end_status_ns = 0;
-  transport::JobState first_state = transport::JobState::kQueued;
+  transport::JobState first_state = tuner::v1::Job::QUEUED;
   double first_elapsed_s = 0;  // elapsed_s of the first status seen
-  std::optional<transport::ProgressMsg> progress;
+  std::optional<tuner::v1::Progress> progress;
   std::map<uint32_t, GenerationPoint> history;
-  std::optional<transport::JobResultMsg> result;
+  std::optional<tuner::v1::JobRecord> result;
   std::shared_ptr<const tuning::TuningJob> job;  // known while the coordinator publishes the spec
 };
 
 class Model {
  public:
-  void OnStatus(const transport::JobStatusMsg& m, int64_t source_time_ns);
-  void OnProgress(const transport::ProgressMsg& m);
-  void OnResult(const transport::JobResultMsg& m);
+  void OnStatus(const tuner::v1::JobStatus& m, int64_t source_time_ns);
+  void OnProgress(const tuner::v1::Progress& m);
+  void OnResult(const tuner::v1::JobRecord& m);
   void OnSpec(const std::string& job_id, std::shared_ptr<const tuning::TuningJob> job);
-  void OnWorker(const transport::WorkerStatusMsg& m, bool alive);
+  void OnWorker(const tuner::v1::WorkerStatus& m, bool alive);
 
   // Every job and worker, as the page's state object (docs/interface.md).
   std::string StateJson(int64_t now_ns) const;
@@ -50,7 +50,7 @@ class Model {
 
  private:
   std::map<std::string, JobView> jobs_;
-  std::map<std::string, transport::WorkerStatusMsg> workers_;
+  std::map<std::string, tuner::v1::WorkerStatus> workers_;
   uint64_t version_ = 0;
 };
 

@@ -39,7 +39,7 @@ bool Monitor::Drain(Model* model) {
     any = true;
   }
   for (auto& r : workers_.Take()) {
-    model->OnWorker(r.data, r.valid && r.state == transport::InstanceState::kAlive && r.data.alive);
+    model->OnWorker(r.data, r.valid && r.state == transport::InstanceState::kAlive && r.data.alive());
     any = true;
   }
   for (auto& r : specs_.Take()) {

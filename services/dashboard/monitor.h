@@ -24,10 +24,10 @@ class Monitor {
 
  private:
   transport::Domain domain_;
-  transport::Reader<transport::JobStatusMsg> status_;
-  transport::Reader<transport::ProgressMsg> progress_;
-  transport::Reader<transport::JobResultMsg> result_;
-  transport::Reader<transport::WorkerStatusMsg> workers_;
+  transport::Reader<tuner::v1::JobStatus> status_;
+  transport::Reader<tuner::v1::Progress> progress_;
+  transport::Reader<tuner::v1::JobRecord> result_;
+  transport::Reader<tuner::v1::WorkerStatus> workers_;
   transport::Reader<transport::JobSpecMsg> specs_;
   transport::WaitSet waitset_;
   std::unique_ptr<transport::Writer<transport::ResultRequestMsg>> requests_;

@@ -137,10 +137,10 @@ std::string Server::Plot(const std::string& job_id, int scenario, const std::str
   {
     std::lock_guard<std::mutex> lock(mu_);
     const JobView* v = model_.Job(job_id);
-    if (!v || !v->job || !v->result || !v->result->has_best) return "";
+    if (!v || !v->job || !v->result || !v->result->has_best()) return "";
     job = v->job;
-    params = v->result->best_params;
-    name = v->status.name;
+    params.assign(v->result->best_params().begin(), v->result->best_params().end());
+    name = v->status.name();
   }
   if (scenario < 0 || scenario >= static_cast<int>(job->scenarios.size()) ||
       params.size() != static_cast<size_t>(quadsim::kNumParams)) {

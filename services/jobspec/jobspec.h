@@ -36,7 +36,6 @@ void ApplyControllerOptions(const tuner::v1::ControllerOptions& c, const std::st
 }  // namespace jobspec
 
 #include "optim/optimizer.h"
-#include "store.pb.h"
 #include "tuning/tuning_problem.h"
 
 namespace jobspec {

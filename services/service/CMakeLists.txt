@@ -2,7 +2,7 @@
 # executable links only what it runs: the worker does not link the store (SQLite), the client
 # neither store nor optimiser.
 find_package(spdlog REQUIRED)
-# What both sides share: conversions between wire messages, results and the store's records.
+# What both sides share: the workers' partition names and the detailed metrics of a result.
 add_library(service_convert convert.cc)
 target_include_directories(service_convert PUBLIC ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(service_convert PUBLIC transport report tuning tuner_proto)

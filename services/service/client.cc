@@ -62,7 +62,7 @@ void Client::RequestResult(const std::string& job_id) {
   result_request_->WriteOnce(transport::ResultRequestMsg{job_id, client_id_});
 }
 
-std::optional<transport::JobResultMsg> Client::FetchResult(const std::string& job_id,
+std::optional<tuner::v1::JobRecord> Client::FetchResult(const std::string& job_id,
                                                            std::chrono::milliseconds timeout) {
   WaitUntil(
       [&] {
@@ -107,23 +107,23 @@ void Client::Poll(std::chrono::milliseconds timeout) {
     if (r.valid) {
       // The coordinator has stored a job it publishes a status of: its submission is no longer
       // needed on the durable topic (which would otherwise hold every job this client submitted).
-      if (submit_ && submitted_.erase(r.data.job_id) > 0) {
+      if (submit_ && submitted_.erase(r.data.job_id()) > 0) {
         try {
-          submit_->Unregister(transport::JobSubmitMsg{r.data.job_id, client_id_, ""});
+          submit_->Unregister(transport::JobSubmitMsg{r.data.job_id(), client_id_, ""});
         } catch (const std::exception&) {
           // Kept on the topic: the coordinator drops a repeat by id.
         }
       }
-      statuses_[r.data.job_id] = r.data;
-      auto [it, fresh] = status_times_.try_emplace(r.data.job_id, r.source_time_ns, r.source_time_ns);
+      statuses_[r.data.job_id()] = r.data;
+      auto [it, fresh] = status_times_.try_emplace(r.data.job_id(), r.source_time_ns, r.source_time_ns);
       if (!fresh) it->second.second = r.source_time_ns;
       had_coordinator_ = true;
       coordinator_lost_ = false;
     } else if (r.state == transport::InstanceState::kNoWriters) {
       // The coordinator lets go of the statuses of old finished jobs; only the loss of an
       // unfinished job's writer says that the coordinator is gone.
-      auto it = statuses_.find(r.data.job_id);
-      if (it == statuses_.end() || !transport::IsTerminal(it->second.state)) status_writer_gone = true;
+      auto it = statuses_.find(r.data.job_id());
+      if (it == statuses_.end() || !transport::IsTerminal(it->second.state())) status_writer_gone = true;
     }
   }
   // The statuses' writer is the coordinator: once it had been seen, losing it (its lease ran out
@@ -131,22 +131,22 @@ void Client::Poll(std::chrono::milliseconds timeout) {
   if (had_coordinator_ && !coordinator_lost_ && (status_writer_gone || status_.MatchedWriters() == 0)) {
     coordinator_lost_ = true;
     for (auto& [id, st] : statuses_) {
-      if (transport::IsTerminal(st.state)) continue;
-      st.state = transport::JobState::kCoordinatorLost;
-      st.message = "no contact with the coordinator; waiting for it to come back";
+      if (transport::IsTerminal(st.state())) continue;
+      st.set_state(tuner::v1::Job::COORDINATOR_LOST);
+      st.set_message("no contact with the coordinator; waiting for it to come back");
     }
   }
   for (auto& r : progress_.Take()) {
-    if (r.valid) progress_map_[r.data.job_id] = r.data;
+    if (r.valid) progress_map_[r.data.job_id()] = r.data;
   }
   for (auto& r : result_.Take()) {
-    if (r.valid) results_[r.data.job_id] = r.data;
+    if (r.valid) results_[r.data.job_id()] = r.data;
   }
   for (auto& r : worker_status_.Take()) {
-    if (r.valid && r.state == transport::InstanceState::kAlive && r.data.alive) {
-      workers_[r.data.worker_id] = r.data;
+    if (r.valid && r.state == transport::InstanceState::kAlive && r.data.alive()) {
+      workers_[r.data.worker_id()] = r.data;
     } else {
-      workers_.erase(r.data.worker_id);
+      workers_.erase(r.data.worker_id());
     }
   }
 }
@@ -161,35 +161,35 @@ bool Client::WaitUntil(const std::function<bool()>& done, std::chrono::milliseco
   }
 }
 
-std::optional<transport::JobStatusMsg> Client::Status(const std::string& job_id) const {
+std::optional<tuner::v1::JobStatus> Client::Status(const std::string& job_id) const {
   auto it = statuses_.find(job_id);
   if (it == statuses_.end()) return std::nullopt;
   return it->second;
 }
 
-std::optional<transport::ProgressMsg> Client::Progress(const std::string& job_id) const {
+std::optional<tuner::v1::Progress> Client::Progress(const std::string& job_id) const {
   auto it = progress_map_.find(job_id);
   if (it == progress_map_.end()) return std::nullopt;
   return it->second;
 }
 
-std::optional<transport::JobResultMsg> Client::Result(const std::string& job_id) const {
+std::optional<tuner::v1::JobRecord> Client::Result(const std::string& job_id) const {
   auto it = results_.find(job_id);
   if (it == results_.end()) return std::nullopt;
   return it->second;
 }
 
-std::optional<transport::JobStatusMsg> Client::WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
+std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
                                                           const std::function<void()>& on_poll) {
   std::optional<Clock::time_point> ended_at;
   WaitUntil(
       [&] {
         if (on_poll) on_poll();
         auto s = Status(job_id);
-        if (!s || !transport::IsTerminal(s->state)) return false;
+        if (!s || !transport::IsTerminal(s->state())) return false;
         // A finished job's result follows its final status; a rejected one has none. A job that
         // ended before this client came has its result sent again on request.
-        if (s->state == transport::JobState::kRejected || Result(job_id)) return true;
+        if (s->state() == tuner::v1::Job::REJECTED || Result(job_id)) return true;
         if (!ended_at) ended_at = Clock::now();
         if (Clock::now() - *ended_at >= std::chrono::seconds(1)) RequestResult(job_id);
         return false;

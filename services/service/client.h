@@ -26,18 +26,18 @@ class Client {
   // Waits up to `timeout` for a coordinator and its durable state; false if none answered.
   bool Connect(std::chrono::milliseconds timeout);
   // The latest status of every job known so far (updated by Poll).
-  const std::map<std::string, transport::JobStatusMsg>& statuses() const { return statuses_; }
-  std::optional<transport::JobStatusMsg> Status(const std::string& job_id) const;
-  std::optional<transport::ProgressMsg> Progress(const std::string& job_id) const;
-  std::optional<transport::JobResultMsg> Result(const std::string& job_id) const;
+  const std::map<std::string, tuner::v1::JobStatus>& statuses() const { return statuses_; }
+  std::optional<tuner::v1::JobStatus> Status(const std::string& job_id) const;
+  std::optional<tuner::v1::Progress> Progress(const std::string& job_id) const;
+  std::optional<tuner::v1::JobRecord> Result(const std::string& job_id) const;
   // Asks the coordinator to publish a finished job's result again (it stays on the topic only for
   // a while after the job ends; later the coordinator reads it from its store). Repeated asks for
   // one job are sent at most every two seconds.
   void RequestResult(const std::string& job_id);
   // The result of a finished job, asked for as needed, waiting up to `timeout`; nullopt when
   // none came (the job is unknown, was rejected, or the coordinator did not answer).
-  std::optional<transport::JobResultMsg> FetchResult(const std::string& job_id, std::chrono::milliseconds timeout);
-  std::map<std::string, transport::WorkerStatusMsg> Workers() const { return workers_; }
+  std::optional<tuner::v1::JobRecord> FetchResult(const std::string& job_id, std::chrono::milliseconds timeout);
+  std::map<std::string, tuner::v1::WorkerStatus> Workers() const { return workers_; }
   // When the coordinator wrote the first and the latest status of a job that this client has seen
   // (nanoseconds since the Unix epoch, the coordinator's clock); 0 when none was seen.
   int64_t FirstStatusTimeNs(const std::string& job_id) const;
@@ -45,14 +45,14 @@ class Client {
 
   // Takes whatever arrived, waiting at most `timeout` for something to arrive. When the
   // coordinator that published the statuses is lost (its lease expired, or it left), every job
-  // that had not ended is shown as JobState::kCoordinatorLost until the coordinator is back.
+  // that had not ended is shown as tuner::v1::Job::COORDINATOR_LOST until the coordinator is back.
   void Poll(std::chrono::milliseconds timeout);
   // Whether the coordinator this client had found can no longer be reached.
   bool CoordinatorLost() const { return coordinator_lost_; }
   // Polls until `done` returns true or the timeout passes; returns done().
   bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout);
   // Waits for a job to reach a terminal state.
-  std::optional<transport::JobStatusMsg> WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
+  std::optional<tuner::v1::JobStatus> WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
                                                     const std::function<void()>& on_poll = nullptr);
 
  private:
@@ -65,15 +65,15 @@ class Client {
   std::unique_ptr<transport::Writer<transport::ResultRequestMsg>> result_request_;
   std::map<std::string, std::chrono::steady_clock::time_point> requested_;  // job -> last ask
   std::set<std::string> submitted_;  // jobs whose submission is on the topic until the coordinator has them
-  transport::Reader<transport::JobStatusMsg> status_;
-  transport::Reader<transport::ProgressMsg> progress_;
-  transport::Reader<transport::JobResultMsg> result_;
-  transport::Reader<transport::WorkerStatusMsg> worker_status_;
+  transport::Reader<tuner::v1::JobStatus> status_;
+  transport::Reader<tuner::v1::Progress> progress_;
+  transport::Reader<tuner::v1::JobRecord> result_;
+  transport::Reader<tuner::v1::WorkerStatus> worker_status_;
   transport::WaitSet waitset_;
-  std::map<std::string, transport::JobStatusMsg> statuses_;
-  std::map<std::string, transport::ProgressMsg> progress_map_;
-  std::map<std::string, transport::JobResultMsg> results_;
-  std::map<std::string, transport::WorkerStatusMsg> workers_;
+  std::map<std::string, tuner::v1::JobStatus> statuses_;
+  std::map<std::string, tuner::v1::Progress> progress_map_;
+  std::map<std::string, tuner::v1::JobRecord> results_;
+  std::map<std::string, tuner::v1::WorkerStatus> workers_;
   std::map<std::string, std::pair<int64_t, int64_t>> status_times_;
   unsigned counter_ = 0;
   bool had_coordinator_ = false, coordinator_lost_ = false;

@@ -1,5 +1,8 @@
 #include "service/convert.h"
 
+#include <google/protobuf/util/json_util.h>
+
+#include "common/check.h"
 #include "common/json_writer.h"
 #include "report/report.h"
 #include "report/stability_report.h"
@@ -9,46 +12,8 @@ namespace service {
 
 std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
 
-tuner::v1::GenerationRecord ToRecord(const transport::GenerationRecordMsg& r) {
-  tuner::v1::GenerationRecord g;
-  g.set_generation(r.generation);
-  g.set_best_f(r.best_f);
-  g.set_mean_f(r.mean_f);
-  g.set_std_f(r.std_f);
-  g.set_evaluations(r.evaluations);
-  g.set_elapsed_s(r.elapsed_s);
-  g.set_infeasible(r.infeasible);
-  return g;
-}
-
-transport::GenerationRecordMsg FromRecord(const tuner::v1::GenerationRecord& g) {
-  return {g.generation(), g.best_f(), g.mean_f(), g.std_f(), g.evaluations(), g.elapsed_s(), g.infeasible()};
-}
-
-transport::JobResultMsg FromRecord(const tuner::v1::JobRecord& r) {
-  transport::JobResultMsg m;
-  m.job_id = r.job_id();
-  m.name = r.name();
-  m.reason = r.reason();
-  m.state = static_cast<transport::JobState>(r.state());
-  m.has_best = r.has_best();
-  m.best_f = r.best_f();
-  m.best_x.assign(r.best_x().begin(), r.best_x().end());
-  m.free_names.assign(r.free_names().begin(), r.free_names().end());
-  m.best_params.assign(r.best_params().begin(), r.best_params().end());
-  m.tuning_preset = r.tuning_preset();
-  m.metrics_json = r.metrics_json();
-  m.metrics_text = r.metrics_text();
-  for (const auto& g : r.history().record()) m.history.push_back(FromRecord(g));
-  m.evaluations = r.evaluations();
-  m.elapsed_s = r.elapsed_s();
-  m.failed_requests = r.failed_requests();
-  m.lost_requests = r.lost_requests();
-  m.failures.assign(r.failures().begin(), r.failures().end());
-  return m;
-}
-
-std::string DetailedMetricsJson(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text) {
+google::protobuf::ListValue DetailedMetrics(const tuning::TuningJob& job, const quadsim::Params& params,
+                                            std::string* text) {
   common::JsonWriter w;
   w.BeginArray();
   text->clear();
@@ -73,7 +38,10 @@ std::string DetailedMetricsJson(const tuning::TuningJob& job, const quadsim::Par
   for (const quadsim::Scenario& s : job.scenarios) one(s, false);
   for (const quadsim::Scenario& s : job.holdout) one(s, true);
   w.EndArray();
-  return w.str();
+  google::protobuf::ListValue out;
+  const auto st = google::protobuf::util::JsonStringToMessage(w.str(), &out);
+  TUNER_CHECK(st.ok(), "the detailed metrics are JSON");
+  return out;
 }
 
 }  // namespace service

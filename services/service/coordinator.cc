@@ -177,24 +177,25 @@ void Coordinator::Restore() {
   // again when a client asks for it); an unfinished one is resumed. Finished jobs are not held.
   std::vector<store::StoredJob> unfinished;
   store_.ForEach([&](store::StoredJob& s) {
-    const JobState st = static_cast<JobState>(s.state);
+    const JobState st = s.state;
     if (!transport::IsTerminal(st)) {
       unfinished.push_back(std::move(s));
       return;
     }
-    transport::JobStatusMsg m;
-    m.job_id = s.job_id;
-    m.state = st;
-    m.message = s.message;
-    m.submitted_unix_ms = s.created_unix_ms;
-    m.finished_unix_ms = s.updated_unix_ms;
+    tuner::v1::JobStatus m;
+    m.set_job_id(s.job_id);
+    m.set_state(st);
+    m.set_message(s.message);
+    m.set_submitted_unix_ms(s.created_unix_ms);
+    m.set_finished_unix_ms(s.updated_unix_ms);
     tuner::v1::JobRecord rec;
     if (!s.result.empty() && rec.ParseFromString(s.result)) {
-      m.name = rec.name();
-      m.evaluations = rec.evaluations();
-      m.best_f = rec.best_f();
-      m.elapsed_s = rec.elapsed_s();
-      m.generation = m.generations = static_cast<uint32_t>(rec.history().record_size());
+      m.set_name(rec.name());
+      m.set_evaluations(rec.evaluations());
+      m.set_best_f(rec.best_f());
+      m.set_elapsed_s(rec.elapsed_s());
+      m.set_generation(static_cast<uint32_t>(rec.history().record_size()));
+      m.set_generations(m.generation());
     }
     Send("status", [&] { status_.Write(m); });
     ListFinished(s.job_id);
@@ -219,24 +220,24 @@ void Coordinator::Restore() {
       for (const std::string& bytes : s.generations) {
         tuner::v1::GenerationRecord r;
         if (!r.ParseFromString(bytes)) throw std::runtime_error("a stored generation record does not parse");
-        j->history.push_back(FromRecord(r));
+        j->history.push_back(std::move(r));
       }
     } catch (const std::exception& e) {
       spdlog::error("job {} cannot be resumed: {}", s.job_id, e.what());
       writes_.Post([id = s.job_id, why = std::string("cannot resume: ") + e.what()](store::JobStore& st) {
-        st.Finish(id, static_cast<int>(JobState::kFailed), why, "", 0);
+        st.Finish(id, tuner::v1::Job::FAILED, why, "", 0);
       });
-      transport::JobStatusMsg m;
-      m.job_id = s.job_id;
-      m.state = JobState::kFailed;
-      m.message = std::string("cannot resume: ") + e.what();
+      tuner::v1::JobStatus m;
+      m.set_job_id(s.job_id);
+      m.set_state(tuner::v1::Job::FAILED);
+      m.set_message(std::string("cannot resume: ") + e.what());
       Send("status", [&] { status_.Write(m); });
       ListFinished(s.job_id);
       continue;
     }
     j->elapsed_before_s = s.elapsed_s;
     j->submitted_unix_ms = s.created_unix_ms;
-    j->state = JobState::kQueued;
+    j->state = tuner::v1::Job::QUEUED;
     j->message = "resumed at generation " + std::to_string(j->opt->generation());
     spdlog::info("job {} resumed at generation {}", j->id, j->opt->generation());
     PublishSpec(*j);
@@ -271,15 +272,16 @@ void Coordinator::HandleSubmits() {
 
 void Coordinator::Reject(const std::string& id, const std::string& name, const std::string& why) {
   spdlog::warn("job {} rejected: {}", id, why);
-  transport::JobStatusMsg m;
-  m.job_id = id;
-  m.name = name;
-  m.state = JobState::kRejected;
-  m.message = why;
-  m.submitted_unix_ms = m.finished_unix_ms = NowUnixMs();
+  tuner::v1::JobStatus m;
+  m.set_job_id(id);
+  m.set_name(name);
+  m.set_state(tuner::v1::Job::REJECTED);
+  m.set_message(why);
+  m.set_submitted_unix_ms(NowUnixMs());
+  m.set_finished_unix_ms(m.submitted_unix_ms());
   Send("status", [&] { status_.Write(m); });
   ListFinished(id);
-  writes_.Post([id, why](store::JobStore& s) { s.Finish(id, static_cast<int>(JobState::kRejected), why, "", 0); });
+  writes_.Post([id, why](store::JobStore& s) { s.Finish(id, tuner::v1::Job::REJECTED, why, "", 0); });
 }
 
 void Coordinator::Accept(const transport::JobSubmitMsg& m) {
@@ -293,7 +295,7 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
     return;
   }
   try {
-    if (!store_.Insert(m.job_id, m.client_id, m.spec_text, static_cast<int>(JobState::kQueued), "")) {
+    if (!store_.Insert(m.job_id, m.client_id, m.spec_text, tuner::v1::Job::QUEUED, "")) {
       return;  // already known: finished earlier, or a duplicate submission
     }
   } catch (const std::exception& e) {
@@ -340,26 +342,26 @@ void Coordinator::PublishSpec(Job& j) {
 
 void Coordinator::PublishStatus(Job& j) {
   j.last_status = Clock::now();
-  transport::JobStatusMsg m;
-  m.job_id = j.id;
-  m.name = j.job ? j.job->name : "";
-  m.state = j.state;
-  m.message = j.message;
+  tuner::v1::JobStatus m;
+  m.set_job_id(j.id);
+  m.set_name(j.job ? j.job->name : "");
+  m.set_state(j.state);
+  m.set_message(j.message);
   if (j.opt) {
-    m.generation = static_cast<uint32_t>(j.opt->generation());
-    m.generations = static_cast<uint32_t>(j.job->optimizer.generations);
-    m.evaluations = j.opt->evaluations();
-    if (const optim::Member* b = j.opt->Best()) m.best_f = b->eval.f;
-    m.algorithm = optim::AlgorithmName(j.job->optimizer.algorithm);
+    m.set_generation(static_cast<uint32_t>(j.opt->generation()));
+    m.set_generations(static_cast<uint32_t>(j.job->optimizer.generations));
+    m.set_evaluations(j.opt->evaluations());
+    if (const optim::Member* b = j.opt->Best()) m.set_best_f(b->eval.f);
+    m.set_algorithm(optim::AlgorithmName(j.job->optimizer.algorithm));
   }
-  m.elapsed_s = Elapsed(j);
-  m.submitted_unix_ms = j.submitted_unix_ms;
-  m.finished_unix_ms = j.finished_unix_ms;
-  m.evals_per_s = m.elapsed_s > 0 ? static_cast<double>(m.evaluations) / m.elapsed_s : 0;
+  m.set_elapsed_s(Elapsed(j));
+  m.set_submitted_unix_ms(j.submitted_unix_ms);
+  m.set_finished_unix_ms(j.finished_unix_ms);
+  m.set_evals_per_s(m.elapsed_s() > 0 ? static_cast<double>(m.evaluations()) / m.elapsed_s() : 0);
   if (store_failing_ && (!transport::IsTerminal(j.state) || j.unpublished)) {
-    m.state = JobState::kPaused;
-    m.message = "paused: the job store cannot be written (" +
-                (sync_store_error_.empty() ? writes_.LastError() : sync_store_error_) + "); resumes when it can";
+    m.set_state(tuner::v1::Job::PAUSED);
+    m.set_message("paused: the job store cannot be written (" +
+                  (sync_store_error_.empty() ? writes_.LastError() : sync_store_error_) + "); resumes when it can");
   }
   if (Send("status", [&] { status_.Write(m); })) {
     status_to_resend_.erase(j.id);
@@ -436,8 +438,8 @@ void Coordinator::RetireFinished() {
     }
     // The job's last progress sample and its disposed spec leave the writers' histories too (the
     // result carries the whole history): nothing of a finished job stays but its listed status.
-    transport::ProgressMsg progress_key;
-    progress_key.job_id = *it;
+    tuner::v1::Progress progress_key;
+    progress_key.set_job_id(*it);
     Send("progress", [&] { progress_.Unregister(progress_key); });
     transport::JobSpecMsg spec_key;
     spec_key.job_id = *it;
@@ -460,8 +462,8 @@ void Coordinator::ListFinished(const std::string& job_id) {
   while (listed_finished_.size() > static_cast<size_t>(std::max(0, options_.max_listed_finished))) {
     const std::string old = listed_finished_.front();
     listed_finished_.pop_front();
-    transport::JobStatusMsg key;
-    key.job_id = old;
+    tuner::v1::JobStatus key;
+    key.set_job_id(old);
     Send("status", [&] { status_.Unregister(key); });
   }
 }
@@ -481,7 +483,7 @@ void Coordinator::Serve(const std::string& job_id, Clock::time_point now) {
   }
   tuner::v1::JobRecord rec;
   if (!s || s->result.empty() || !rec.ParseFromString(s->result)) return;  // unknown, rejected or unfinished
-  if (Send("result", [&] { result_.Write(FromRecord(rec)); })) served_[job_id] = now + options_.result_linger;
+  if (Send("result", [&] { result_.Write(rec); })) served_[job_id] = now + options_.result_linger;
 }
 
 void Coordinator::HandleResultRequests() {
@@ -498,8 +500,8 @@ void Coordinator::ExpireServed() {
   if (now - last_expiry_ < std::chrono::milliseconds(100)) return;
   last_expiry_ = now;
   auto drop = [&](std::map<std::string, Clock::time_point>::iterator it) {
-    transport::JobResultMsg key;
-    key.job_id = it->first;
+    tuner::v1::JobRecord key;
+    key.set_job_id(it->first);
     // Unregistered, the result leaves the writer's history (and this process's memory); readers
     // that have it keep it.
     Send("result", [&] { result_.Unregister(key); });
@@ -575,10 +577,10 @@ void Coordinator::HandleWorkers() {
     const bool clean = leaving || r.state == transport::InstanceState::kDisposed;
     spdlog::warn("worker {} left ({}); reassigning its {} requests", id, clean ? "clean exit" : "lost, lease expired",
                  lost);
-    transport::WorkerStatusMsg gone;
-    gone.worker_id = id;
-    gone.host = links_[id].info.host;
-    gone.alive = false;
+    tuner::v1::WorkerStatus gone;
+    gone.set_worker_id(id);
+    gone.set_host(links_[id].info.host);
+    gone.set_alive(false);
     Send("worker status", [&] {
       worker_status_.Write(gone);
       worker_status_.Dispose(gone);
@@ -600,16 +602,16 @@ void Coordinator::PublishWorkers(bool force) {
   for (const auto& [id, w] : dispatch_.workers()) {
     if (!w.matched) continue;  // listed once requests can reach it
     const transport::WorkerInfoMsg& info = links_.at(id).info;
-    transport::WorkerStatusMsg m;
-    m.worker_id = id;
-    m.host = info.host;
-    m.threads = info.threads;
-    m.capacity = info.capacity;
-    m.in_flight = static_cast<uint32_t>(w.in_flight);
-    m.alive = true;
-    m.evaluated = w.evaluated;
-    m.build = info.build;
-    m.compatible = w.compatible;
+    tuner::v1::WorkerStatus m;
+    m.set_worker_id(id);
+    m.set_host(info.host);
+    m.set_threads(info.threads);
+    m.set_capacity(info.capacity);
+    m.set_in_flight(static_cast<uint32_t>(w.in_flight));
+    m.set_alive(true);
+    m.set_evaluated(w.evaluated);
+    m.set_build(info.build);
+    m.set_compatible(w.compatible);
     Send("worker status", [&] { worker_status_.Write(m); });
   }
 }
@@ -677,7 +679,7 @@ void Coordinator::StartGeneration(Job& j) {
 void Coordinator::Checkpoint(Job& j) {
   const int generation = j.opt->generation();
   std::string state = checkpoint::EncodeState(j.opt->Save());
-  std::string record = ToRecord(j.history.back()).SerializeAsString();
+  std::string record = j.history.back().SerializeAsString();
   const double elapsed = Elapsed(j);
   writes_.Post([id = j.id, generation, state = std::move(state), record = std::move(record), elapsed](store::JobStore& s) {
     s.Checkpoint(id, generation, state, record, elapsed);
@@ -685,25 +687,20 @@ void Coordinator::Checkpoint(Job& j) {
 }
 
 void Coordinator::PublishProgress(Job& j) {
-  const transport::GenerationRecordMsg& rec = j.history.back();
+  const tuner::v1::GenerationRecord& rec = j.history.back();
   const optim::Member* best = j.opt->Best();
-  transport::ProgressMsg p;
-  p.job_id = j.id;
-  p.generation = rec.generation;
-  p.generations = static_cast<uint32_t>(j.job->optimizer.generations);
-  p.best_f = rec.best_f;
-  p.best_feasible = j.best_feasible;
-  p.mean_f = rec.mean_f;
-  p.std_f = rec.std_f;
-  p.infeasible = rec.infeasible;
-  if (best) p.best_x = best->x;
-  p.box_lower = j.opt->box().lower;
-  p.box_upper = j.opt->box().upper;
-  p.evaluations = rec.evaluations;
-  p.elapsed_s = rec.elapsed_s;
-  p.evals_per_s = rec.elapsed_s > 0 ? static_cast<double>(rec.evaluations) / rec.elapsed_s : 0;
+  tuner::v1::Progress p;
+  p.set_job_id(j.id);
+  p.set_generations(static_cast<uint32_t>(j.job->optimizer.generations));
+  p.set_best_feasible(j.best_feasible);
+  p.set_evals_per_s(rec.elapsed_s() > 0 ? static_cast<double>(rec.evaluations()) / rec.elapsed_s() : 0);
+  tuner::v1::GenerationRecord* latest = p.mutable_latest();
+  *latest = rec;
+  if (best) latest->mutable_best_x()->Add(best->x.begin(), best->x.end());
+  latest->mutable_box_lower()->Add(j.opt->box().lower.begin(), j.opt->box().lower.end());
+  latest->mutable_box_upper()->Add(j.opt->box().upper.begin(), j.opt->box().upper.end());
   j.last_progress = Clock::now();
-  j.progress_sent = rec.generation;
+  j.progress_sent = rec.generation();
   Send("progress", [&] { progress_.Write(p); });
 }
 
@@ -714,9 +711,15 @@ void Coordinator::CompleteGeneration(Job& j) {
   j.batch_open = false;
   dispatch_.CloseGeneration(j.id);
   const double elapsed = Elapsed(j);
-  transport::GenerationRecordMsg rec{static_cast<uint32_t>(s.generation), s.best_f, s.mean_f, s.std_f,
-                                     s.evaluations, elapsed, static_cast<uint32_t>(s.infeasible)};
-  j.history.push_back(rec);
+  tuner::v1::GenerationRecord rec;
+  rec.set_generation(static_cast<uint32_t>(s.generation));
+  rec.set_best_f(s.best_f);
+  rec.set_mean_f(s.mean_f);
+  rec.set_std_f(s.std_f);
+  rec.set_evaluations(s.evaluations);
+  rec.set_elapsed_s(elapsed);
+  rec.set_infeasible(static_cast<uint32_t>(s.infeasible));
+  j.history.push_back(std::move(rec));
   j.best_feasible = s.best_feasible;
   // A watcher needs a few samples a second, not one per generation of a fast job: progress goes
   // out for the first generation and then at most every `progress_interval` (the last one when the
@@ -739,14 +742,14 @@ void Coordinator::Fail(Job& j, const std::string& why) {
 void Coordinator::Finish(Job& j, optim::StopReason reason) {
   j.batch_open = false;
   const bool failed = !j.fail_reason.empty();
-  j.state = failed ? JobState::kFailed
-                   : reason == optim::StopReason::kCancelled ? JobState::kCancelled : JobState::kDone;
+  j.state = failed ? tuner::v1::Job::FAILED
+                   : reason == optim::StopReason::kCancelled ? tuner::v1::Job::CANCELLED : tuner::v1::Job::DONE;
   j.finished_unix_ms = NowUnixMs();
   j.message = failed ? j.fail_reason : optim::StopReasonName(reason);
   const Dispatcher::Work work = dispatch_.WorkOf(j.id);
   // Drop what is still out (late replies will not find their requests), and leave the rotation.
   dispatch_.RemoveJob(j.id);
-  if (!j.history.empty() && j.progress_sent != j.history.back().generation) PublishProgress(j);
+  if (!j.history.empty() && j.progress_sent != j.history.back().generation()) PublishProgress(j);
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
   rec.set_name(j.job->name);
@@ -754,12 +757,12 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   rec.set_failed_requests(work.failed_requests);
   rec.set_lost_requests(work.lost_requests);
   for (const auto& [why, n] : work.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
-  rec.set_state(static_cast<int>(j.state));
+  rec.set_state(j.state);
   rec.set_tuning_preset(j.job->space.preset());
   for (const auto& n : j.job->space.FreeNames()) rec.add_free_names(n);
   rec.set_evaluations(j.opt->evaluations());
   rec.set_elapsed_s(Elapsed(j));
-  for (const auto& r : j.history) *rec.mutable_history()->add_record() = ToRecord(r);
+  for (const auto& r : j.history) *rec.mutable_history()->add_record() = r;
   if (const optim::Member* best = j.opt->Best()) {
     rec.set_has_best(true);
     rec.set_best_f(best->eval.f);
@@ -767,18 +770,19 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
     const quadsim::Params full = j.job->space.Expand(best->x);
     for (double v : full) rec.add_best_params(v);
     std::string text;
-    rec.set_metrics_json(DetailedMetricsJson(*j.job, full, &text));
+    *rec.mutable_metrics() = DetailedMetrics(*j.job, full, &text);
     rec.set_metrics_text(text);
   }
   // The result and the final status go out once the store holds them (PublishStored): a result is
   // never published that a restart could not give again.
   j.stored = std::make_shared<std::atomic<bool>>(false);
-  writes_.Post([id = j.id, state = static_cast<int>(j.state), msg = j.message, bytes = rec.SerializeAsString(),
+  writes_.Post([id = j.id, state = j.state, msg = j.message, bytes = rec.SerializeAsString(),
                 elapsed = Elapsed(j), stored = j.stored](store::JobStore& s) {
     s.Finish(id, state, msg, bytes, elapsed);
     stored->store(true);
   });
-  j.unpublished = FromRecord(rec);
+  const double best_f = rec.has_best() ? rec.best_f() : NAN;
+  j.unpublished = std::move(rec);
   unpublished_.push_back(j.id);
   // A finished job keeps its summary; its generation buffers go.
   j.batch.clear();
@@ -786,7 +790,7 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
                "workers, best f {}",
                j.id, transport::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
-               Elapsed(j), 1e3 * work.cost_per_candidate_s, rec.has_best() ? rec.best_f() : NAN);
+               Elapsed(j), 1e3 * work.cost_per_candidate_s, best_f);
 }
 
 void Coordinator::AdvanceJobs() {
@@ -830,23 +834,23 @@ void Coordinator::AdvanceJobs() {
       Fail(j, "no worker can evaluate this job (" + std::to_string(unable.size()) + " tried; " + wid + ": " + why + ")");
       continue;
     }
-    const JobState want = eligible > 0 ? JobState::kRunning : JobState::kWaitingForWorkers;
+    const JobState want = eligible > 0 ? tuner::v1::Job::RUNNING : tuner::v1::Job::WAITING_FOR_WORKERS;
     std::string waiting;
-    if (want == JobState::kWaitingForWorkers) {
+    if (want == tuner::v1::Job::WAITING_FOR_WORKERS) {
       waiting = other_build > 0 ? "no compatible worker: " + std::to_string(other_build) +
                                       " worker(s) score with another build (this coordinator's is " +
                                       tuning::BuildFingerprint() + ")"
                                 : "no live worker; waiting for one to join";
     }
-    if (j.state != want || (want == JobState::kWaitingForWorkers && j.message != waiting)) {
+    if (j.state != want || (want == tuner::v1::Job::WAITING_FOR_WORKERS && j.message != waiting)) {
       j.state = want;
-      if (want == JobState::kRunning && !j.started_running) {
+      if (want == tuner::v1::Job::RUNNING && !j.started_running) {
         j.started_running = true;
         j.started = Clock::now();
       }
-      if (want == JobState::kRunning && j.message.rfind("resumed", 0) != 0) j.message.clear();
-      if (want == JobState::kWaitingForWorkers) j.message = waiting;
-      writes_.Post([id = j.id, state = static_cast<int>(j.state), msg = j.message](store::JobStore& s) {
+      if (want == tuner::v1::Job::RUNNING && j.message.rfind("resumed", 0) != 0) j.message.clear();
+      if (want == tuner::v1::Job::WAITING_FOR_WORKERS) j.message = waiting;
+      writes_.Post([id = j.id, state = j.state, msg = j.message](store::JobStore& s) {
         s.SetState(id, state, msg);
       });
       PublishStatus(j);

@@ -88,13 +88,13 @@ class Coordinator {
     tuner::v1::JobSpec pb;
     std::unique_ptr<tuning::TuningJob> job;
     std::unique_ptr<optim::Optimizer> opt;
-    transport::JobState state = transport::JobState::kQueued;
+    transport::JobState state = tuner::v1::Job::QUEUED;
     std::string message;
     bool batch_open = false;
     std::string fingerprint;  // tuning::JobFingerprint of the resolved job
     std::vector<optim::Vector> batch;
     std::vector<optim::Evaluation> evals;  // by candidate index, as the dispatcher accepts scores
-    std::vector<transport::GenerationRecordMsg> history;
+    std::vector<tuner::v1::GenerationRecord> history;
     Clock::time_point started;
     double elapsed_before_s = 0;
     bool cancel = false;
@@ -102,7 +102,7 @@ class Coordinator {
     bool started_running = false;
     std::string fail_reason;  // set: the job ends "failed" with it
     // A finished job's result waits here until the store has it: nothing is published unstored.
-    std::optional<transport::JobResultMsg> unpublished;
+    std::optional<tuner::v1::JobRecord> unpublished;
     std::shared_ptr<std::atomic<bool>> stored;
     int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
     bool best_feasible = false;                           // of the last completed generation
@@ -174,11 +174,11 @@ class Coordinator {
   transport::Reader<transport::ResultRequestMsg> result_requests_;
   transport::Reader<transport::EvalResultMsg> results_;
   transport::Reader<transport::WorkerInfoMsg> worker_info_;
-  transport::Writer<transport::JobStatusMsg> status_;
+  transport::Writer<tuner::v1::JobStatus> status_;
   transport::Writer<transport::JobSpecMsg> specs_;
-  transport::Writer<transport::ProgressMsg> progress_;
-  transport::Writer<transport::JobResultMsg> result_;
-  transport::Writer<transport::WorkerStatusMsg> worker_status_;
+  transport::Writer<tuner::v1::Progress> progress_;
+  transport::Writer<tuner::v1::JobRecord> result_;
+  transport::Writer<tuner::v1::WorkerStatus> worker_status_;
   transport::WaitSet waitset_;
   transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
 

@@ -84,7 +84,7 @@ void JobStore::Exec(const std::string& sql) {
 }
 
 bool JobStore::Insert(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
-                      int state, const std::string& message) {
+                      tuner::v1::Job::State state, const std::string& message) {
   std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "INSERT OR IGNORE INTO jobs (job_id, client_id, spec_text, state, message) VALUES (?,?,?,?,?)");
   s.Text(1, job_id).Text(2, client_id).Text(3, spec_text).Int(4, state).Text(5, message).Step();
@@ -98,7 +98,7 @@ bool JobStore::Contains(const std::string& job_id) const {
   return s.Step() == SQLITE_ROW;
 }
 
-void JobStore::SetState(const std::string& job_id, int state, const std::string& message) {
+void JobStore::SetState(const std::string& job_id, tuner::v1::Job::State state, const std::string& message) {
   std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "UPDATE jobs SET state=?, message=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
   s.Int(1, state).Text(2, message).Text(3, job_id).Step();
@@ -121,8 +121,8 @@ void JobStore::Checkpoint(const std::string& job_id, int generation, const std::
   Exec("COMMIT");
 }
 
-void JobStore::Finish(const std::string& job_id, int state, const std::string& message, const std::string& result,
-                      double elapsed_s) {
+void JobStore::Finish(const std::string& job_id, tuner::v1::Job::State state, const std::string& message,
+                      const std::string& result, double elapsed_s) {
   std::lock_guard<std::mutex> lock(mu_);
   Statement s(db_, "UPDATE jobs SET state=?, message=?, result=?, elapsed_s=?, updated=CURRENT_TIMESTAMP WHERE job_id=?");
   s.Int(1, state).Text(2, message).Blob(3, result).Real(4, elapsed_s).Text(5, job_id).Step();
@@ -138,7 +138,7 @@ StoredJob RowToJob(Statement& s) {
   j.job_id = s.Column(0);
   j.client_id = s.Column(1);
   j.spec_text = s.Column(2);
-  j.state = s.ColumnInt(3);
+  j.state = static_cast<tuner::v1::Job::State>(s.ColumnInt(3));
   j.message = s.Column(4);
   j.checkpoint = s.Column(5);
   j.checkpoint_generation = s.ColumnInt(6);

@@ -17,13 +17,15 @@
 #include <thread>
 #include <vector>
 
+#include "service.pb.h"
+
 struct sqlite3;
 
 namespace store {
 
 struct StoredJob {
   std::string job_id, client_id, spec_text;
-  int state = 0;
+  tuner::v1::Job::State state = tuner::v1::Job::QUEUED;  // an INTEGER column of the file
   std::string message;
   std::string checkpoint;  // tuner.v1.OptimizerState
   int checkpoint_generation = 0;
@@ -43,14 +45,14 @@ class JobStore {
 
   // Records a new job; returns false when the id is already known (a duplicate submission).
   bool Insert(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
-              int state, const std::string& message);
+              tuner::v1::Job::State state, const std::string& message);
   bool Contains(const std::string& job_id) const;
-  void SetState(const std::string& job_id, int state, const std::string& message);
+  void SetState(const std::string& job_id, tuner::v1::Job::State state, const std::string& message);
   // The state after `generation` and that generation's record, in one transaction.
   void Checkpoint(const std::string& job_id, int generation, const std::string& optimizer_state,
                   const std::string& record, double elapsed_s);
-  void Finish(const std::string& job_id, int state, const std::string& message, const std::string& result,
-              double elapsed_s);
+  void Finish(const std::string& job_id, tuner::v1::Job::State state, const std::string& message,
+              const std::string& result, double elapsed_s);
   // Every job, in arrival order, one at a time (without its generation records): a store of many
   // finished jobs is scanned without holding them all. `fn` must not call back into the store.
   void ForEach(const std::function<void(StoredJob&)>& fn) const;

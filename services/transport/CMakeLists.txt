@@ -3,7 +3,7 @@ find_package(CycloneDDS REQUIRED)
 idlc_generate(TARGET tuner_idl FILES ${PROJECT_SOURCE_DIR}/idl/tuning.idl)
 add_library(transport bus.cc)
 target_include_directories(transport PUBLIC ${PROJECT_SOURCE_DIR}/services)
-target_link_libraries(transport PRIVATE tuner_idl PUBLIC CycloneDDS::ddsc)
+target_link_libraries(transport PRIVATE tuner_idl PUBLIC CycloneDDS::ddsc tuner_proto)
 
 # The sample decoder of the fuzz build (tests/fuzz), over every type in the generated header.
 if(TUNER_FUZZ)

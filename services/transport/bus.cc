@@ -125,46 +125,54 @@ struct Traits<ResultRequestMsg> {
   static ResultRequestMsg FromC(const C& c) { return {Str(c.job_id), Str(c.client_id)}; }
 };
 
-template <>
-struct Traits<JobStatusMsg> {
-  using C = tuner_JobStatus;
-  static constexpr const char* kName = "tuner_job_status";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_JobStatus_desc; }
-  struct Scratch {};
-  static void ToC(const JobStatusMsg& m, C& c, Scratch&) {
-    c.job_id = CStr(m.job_id);
-    c.name = CStr(m.name);
-    c.state = static_cast<int32_t>(m.state);
-    c.message = CStr(m.message);
-    c.generation = m.generation;
-    c.generations = m.generations;
-    c.evaluations = m.evaluations;
-    c.best_f = m.best_f;
-    c.elapsed_s = m.elapsed_s;
-    c.evals_per_s = m.evals_per_s;
-    c.submitted_unix_ms = m.submitted_unix_ms;
-    c.finished_unix_ms = m.finished_unix_ms;
-    c.algorithm = CStr(m.algorithm);
+// A protobuf record in its keyed envelope: the key is the record's job (or worker) id, the rest
+// its bytes.
+struct MalformedRecord {};
+
+template <class Seq>
+void PutBytes(Seq& seq, const std::string& bytes) {
+  seq._maximum = seq._length = static_cast<uint32_t>(bytes.size());
+  seq._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(bytes.data()));
+  seq._release = false;
+}
+
+// The key alone (an invalid sample, a dispose) comes with no bytes; bytes that do not parse make
+// the sample invalid (Take).
+template <class P, class Seq>
+P GetRecord(const Seq& seq) {
+  P p;
+  if (seq._buffer != nullptr && seq._length > 0 && !p.ParseFromArray(seq._buffer, static_cast<int>(seq._length))) {
+    throw MalformedRecord{};
   }
-  static JobStatusMsg FromC(const C& c) {
-    JobStatusMsg m;
-    m.job_id = Str(c.job_id);
-    m.name = Str(c.name);
-    m.state = static_cast<JobState>(c.state);
-    m.message = Str(c.message);
-    m.generation = c.generation;
-    m.generations = c.generations;
-    m.evaluations = c.evaluations;
-    m.best_f = c.best_f;
-    m.elapsed_s = c.elapsed_s;
-    m.evals_per_s = c.evals_per_s;
-    m.submitted_unix_ms = c.submitted_unix_ms;
-    m.finished_unix_ms = c.finished_unix_ms;
-    m.algorithm = Str(c.algorithm);
-    return m;
-  }
-};
+  return p;
+}
+
+#define TUNER_RECORD_TRAITS(P, CType, Name, key)                                        \
+  template <>                                                                          \
+  struct Traits<P> {                                                                   \
+    using C = CType;                                                                   \
+    static constexpr const char* kName = Name;                                         \
+    static constexpr Kind kKind = Kind::kDurableState;                                 \
+    static const dds_topic_descriptor_t* Desc() { return &CType##_desc; }              \
+    struct Scratch {                                                                   \
+      std::string bytes;                                                               \
+    };                                                                                 \
+    static void ToC(const P& m, C& c, Scratch& s) {                                    \
+      c.key = CStr(m.key());                                                           \
+      s.bytes = m.SerializeAsString();                                                 \
+      PutBytes(c.record, s.bytes);                                                     \
+    }                                                                                  \
+    static P FromC(const C& c) {                                                       \
+      P p = GetRecord<P>(c.record);                                                    \
+      p.set_##key(Str(c.key));                                                         \
+      return p;                                                                        \
+    }                                                                                  \
+  };
+TUNER_RECORD_TRAITS(tuner::v1::JobStatus, tuner_JobStatus, "tuner_job_status", job_id)
+TUNER_RECORD_TRAITS(tuner::v1::Progress, tuner_Progress, "tuner_progress", job_id)
+TUNER_RECORD_TRAITS(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id)
+TUNER_RECORD_TRAITS(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_status", worker_id)
+#undef TUNER_RECORD_TRAITS
 
 template <>
 struct Traits<JobSpecMsg> {
@@ -260,113 +268,6 @@ struct Traits<EvalResultMsg> {
 };
 
 template <>
-struct Traits<ProgressMsg> {
-  using C = tuner_Progress;
-  static constexpr const char* kName = "tuner_progress";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_Progress_desc; }
-  struct Scratch {};
-  static void ToC(const ProgressMsg& m, C& c, Scratch&) {
-    c.job_id = CStr(m.job_id);
-    c.generation = m.generation;
-    c.generations = m.generations;
-    c.best_f = m.best_f;
-    c.best_feasible = m.best_feasible;
-    c.mean_f = m.mean_f;
-    c.std_f = m.std_f;
-    c.infeasible = m.infeasible;
-    PutSeq(c.best_x, m.best_x);
-    PutSeq(c.box_lower, m.box_lower);
-    PutSeq(c.box_upper, m.box_upper);
-    c.evaluations = m.evaluations;
-    c.elapsed_s = m.elapsed_s;
-    c.evals_per_s = m.evals_per_s;
-  }
-  static ProgressMsg FromC(const C& c) {
-    ProgressMsg m;
-    m.job_id = Str(c.job_id);
-    m.generation = c.generation;
-    m.generations = c.generations;
-    m.best_f = c.best_f;
-    m.best_feasible = c.best_feasible;
-    m.mean_f = c.mean_f;
-    m.std_f = c.std_f;
-    m.infeasible = c.infeasible;
-    m.best_x = GetSeq<double>(c.best_x);
-    m.box_lower = GetSeq<double>(c.box_lower);
-    m.box_upper = GetSeq<double>(c.box_upper);
-    m.evaluations = c.evaluations;
-    m.elapsed_s = c.elapsed_s;
-    m.evals_per_s = c.evals_per_s;
-    return m;
-  }
-};
-
-template <>
-struct Traits<JobResultMsg> {
-  using C = tuner_JobResult;
-  static constexpr const char* kName = "tuner_job_result";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_JobResult_desc; }
-  struct Scratch {
-    std::vector<char*> names, failures;
-    std::vector<tuner_GenerationRecord> history;
-  };
-  static void ToC(const JobResultMsg& m, C& c, Scratch& s) {
-    c.job_id = CStr(m.job_id);
-    c.name = CStr(m.name);
-    c.reason = CStr(m.reason);
-    c.state = static_cast<int32_t>(m.state);
-    c.has_best = m.has_best;
-    c.best_f = m.best_f;
-    PutSeq(c.best_x, m.best_x);
-    for (const auto& n : m.free_names) s.names.push_back(CStr(n));
-    PutSeq(c.free_names, s.names);
-    PutSeq(c.best_params, m.best_params);
-    c.tuning_preset = CStr(m.tuning_preset);
-    c.metrics_json = CStr(m.metrics_json);
-    c.metrics_text = CStr(m.metrics_text);
-    for (const auto& h : m.history) {
-      s.history.push_back({h.generation, h.best_f, h.mean_f, h.std_f, h.evaluations, h.elapsed_s, h.infeasible});
-    }
-    PutSeq(c.history, s.history);
-    c.evaluations = m.evaluations;
-    c.elapsed_s = m.elapsed_s;
-    c.failed_requests = m.failed_requests;
-    c.lost_requests = m.lost_requests;
-    for (const auto& f : m.failures) s.failures.push_back(CStr(f));
-    PutSeq(c.failures, s.failures);
-  }
-  static JobResultMsg FromC(const C& c) {
-    JobResultMsg m;
-    m.job_id = Str(c.job_id);
-    m.name = Str(c.name);
-    m.reason = Str(c.reason);
-    m.state = static_cast<JobState>(c.state);
-    m.has_best = c.has_best;
-    m.best_f = c.best_f;
-    m.best_x = GetSeq<double>(c.best_x);
-    for (uint32_t i = 0; c.free_names._buffer && i < c.free_names._length; ++i) {
-      m.free_names.push_back(Str(c.free_names._buffer[i]));
-    }
-    m.best_params = GetSeq<double>(c.best_params);
-    m.tuning_preset = Str(c.tuning_preset);
-    m.metrics_json = Str(c.metrics_json);
-    m.metrics_text = Str(c.metrics_text);
-    for (uint32_t i = 0; c.history._buffer && i < c.history._length; ++i) {
-      const auto& h = c.history._buffer[i];
-      m.history.push_back({h.generation, h.best_f, h.mean_f, h.std_f, h.evaluations, h.elapsed_s, h.infeasible});
-    }
-    m.evaluations = c.evaluations;
-    m.elapsed_s = c.elapsed_s;
-    m.failed_requests = c.failed_requests;
-    m.lost_requests = c.lost_requests;
-    for (uint32_t i = 0; c.failures._buffer && i < c.failures._length; ++i) m.failures.push_back(Str(c.failures._buffer[i]));
-    return m;
-  }
-};
-
-template <>
 struct Traits<WorkerInfoMsg> {
   using C = tuner_WorkerInfo;
   static constexpr const char* kName = "tuner_worker_info";
@@ -402,30 +303,6 @@ struct Traits<CoordinatorInfoMsg> {
   }
   static CoordinatorInfoMsg FromC(const C& c) {
     return {Str(c.coordinator_id), Str(c.host), c.pid, c.started_unix_ms, Str(c.store)};
-  }
-};
-
-template <>
-struct Traits<WorkerStatusMsg> {
-  using C = tuner_WorkerStatus;
-  static constexpr const char* kName = "tuner_worker_status";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_WorkerStatus_desc; }
-  struct Scratch {};
-  static void ToC(const WorkerStatusMsg& m, C& c, Scratch&) {
-    c.worker_id = CStr(m.worker_id);
-    c.host = CStr(m.host);
-    c.threads = m.threads;
-    c.capacity = m.capacity;
-    c.in_flight = m.in_flight;
-    c.alive = m.alive;
-    c.evaluated = m.evaluated;
-    c.build = CStr(m.build);
-    c.compatible = m.compatible;
-  }
-  static WorkerStatusMsg FromC(const C& c) {
-    return {Str(c.worker_id), Str(c.host), c.threads,        c.capacity,
-            c.in_flight,      c.alive,     c.evaluated,      Str(c.build), c.compatible};
   }
 };
 
@@ -468,26 +345,27 @@ Error::Error(const std::string& what, int32_t code) : std::runtime_error(what), 
 
 const char* JobStateName(JobState s) {
   switch (s) {
-    case JobState::kQueued:
+    case tuner::v1::Job::QUEUED:
       return "queued";
-    case JobState::kWaitingForWorkers:
+    case tuner::v1::Job::WAITING_FOR_WORKERS:
       return "waiting for workers";
-    case JobState::kRunning:
+    case tuner::v1::Job::RUNNING:
       return "running";
-    case JobState::kDone:
+    case tuner::v1::Job::DONE:
       return "done";
-    case JobState::kRejected:
+    case tuner::v1::Job::REJECTED:
       return "rejected";
-    case JobState::kCancelled:
+    case tuner::v1::Job::CANCELLED:
       return "cancelled";
-    case JobState::kFailed:
+    case tuner::v1::Job::FAILED:
       return "failed";
-    case JobState::kCoordinatorLost:
+    case tuner::v1::Job::COORDINATOR_LOST:
       return "coordinator lost";
-    case JobState::kPaused:
+    case tuner::v1::Job::PAUSED:
       return "paused";
+    default:
+      return "?";
   }
-  return "?";
 }
 
 void ConfigureFromProfile(const std::string& profile, bool override_existing) {
@@ -642,8 +520,13 @@ std::vector<Received<M>> Reader<M>::Take() {
     for (int i = 0; i < n; ++i) {
       Received<M> r;
       // Key fields are filled in invalid samples too, so the instance can be identified.
-      r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
       r.valid = infos[i].valid_data;
+      try {
+        r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
+      } catch (const MalformedRecord&) {
+        std::fprintf(stderr, "transport: a %s sample whose record does not parse was dropped\n", Traits<M>::kName);
+        r.valid = false;
+      }
       r.state = ToState(infos[i].instance_state);
       r.writer = IdentityOf(infos[i].publication_handle);
       r.source_time_ns = infos[i].source_timestamp;
@@ -722,14 +605,14 @@ TUNER_INSTANTIATE(JobSubmitMsg)
 TUNER_INSTANTIATE(JobControlMsg)
 TUNER_INSTANTIATE(ResultRequestMsg)
 TUNER_INSTANTIATE(CoordinatorInfoMsg)
-TUNER_INSTANTIATE(JobStatusMsg)
+TUNER_INSTANTIATE(tuner::v1::JobStatus)
 TUNER_INSTANTIATE(JobSpecMsg)
 TUNER_INSTANTIATE(EvalRequestMsg)
 TUNER_INSTANTIATE(EvalResultMsg)
-TUNER_INSTANTIATE(ProgressMsg)
-TUNER_INSTANTIATE(JobResultMsg)
+TUNER_INSTANTIATE(tuner::v1::Progress)
+TUNER_INSTANTIATE(tuner::v1::JobRecord)
 TUNER_INSTANTIATE(WorkerInfoMsg)
-TUNER_INSTANTIATE(WorkerStatusMsg)
+TUNER_INSTANTIATE(tuner::v1::WorkerStatus)
 #undef TUNER_INSTANTIATE
 
 }  // namespace transport

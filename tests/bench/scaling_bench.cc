@@ -266,23 +266,23 @@ std::vector<Row> RunWorkers(const Options& o, const Net& net, int n, const std::
       const auto end = client.WaitForEnd(id, 1800s);
       const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
       const Counters b = net.counting() ? net.Read() : Counters{};
-      std::optional<transport::JobResultMsg> r;
+      std::optional<tuner::v1::JobRecord> r;
       client.WaitUntil([&] { return (r = client.Result(id)).has_value(); }, 30s);
-      if (!end || !r || end->state != transport::JobState::kDone) {
+      if (!end || !r || end->state() != tuner::v1::Job::DONE) {
         throw std::runtime_error("job " + id + " (N = " + std::to_string(n) + ", population " +
                                  std::to_string(population) + ") did not finish (logs in " + logdir + ")");
       }
       // The worker list is published twice a second: wait for the counts to reach the total.
-      std::map<std::string, transport::WorkerStatusMsg> after;
+      std::map<std::string, tuner::v1::WorkerStatus> after;
       client.WaitUntil(
           [&] {
             after = client.Workers();
             uint64_t sum = 0;
             for (const auto& [wid, w] : after) {
               auto it = evaluated_before.find(wid);
-              sum += w.evaluated - (it == evaluated_before.end() ? 0 : it->second.evaluated);
+              sum += w.evaluated() - (it == evaluated_before.end() ? 0 : it->second.evaluated());
             }
-            return sum >= r->evaluations;
+            return sum >= r->evaluations();
           },
           5s);
       Row row;
@@ -292,14 +292,15 @@ std::vector<Row> RunWorkers(const Options& o, const Net& net, int n, const std::
       row.local = n - remote;
       row.population = population;
       row.batch_size = batch_size;
-      row.generations = static_cast<int>(r->history.size());
+      const auto& history = r->history().record();
+      row.generations = history.size();
       row.sleep_ms = o.sleep_ms;
       std::vector<double> per_gen;
-      for (size_t g = 1; g < r->history.size(); ++g) {
-        per_gen.push_back(1e3 * (r->history[g].elapsed_s - r->history[g - 1].elapsed_s));
+      for (int g = 1; g < history.size(); ++g) {
+        per_gen.push_back(1e3 * (history[g].elapsed_s() - history[g - 1].elapsed_s()));
       }
       if (per_gen.empty()) throw std::runtime_error("a run needs at least 2 generations to time one");
-      row.gen_ms_mean = 1e3 * (r->history.back().elapsed_s - r->history.front().elapsed_s) /
+      row.gen_ms_mean = 1e3 * (history.rbegin()->elapsed_s() - history.begin()->elapsed_s()) /
                         static_cast<double>(per_gen.size());
       std::vector<double> sorted = per_gen;
       std::sort(sorted.begin(), sorted.end());
@@ -307,21 +308,21 @@ std::vector<Row> RunWorkers(const Options& o, const Net& net, int n, const std::
       row.gen_ms_max = sorted.back();
       row.ideal_ms = std::ceil(static_cast<double>(population) / n) * o.sleep_ms;
       row.efficiency = row.ideal_ms / row.gen_ms_mean;
-      row.evaluations = r->evaluations;
+      row.evaluations = r->evaluations();
       for (const auto& [wid, w] : after) {
         auto it = evaluated_before.find(wid);
-        const uint64_t d = w.evaluated - (it == evaluated_before.end() ? 0 : it->second.evaluated);
+        const uint64_t d = w.evaluated() - (it == evaluated_before.end() ? 0 : it->second.evaluated());
         if (d > 0) ++row.active_workers;
         if (remote_ids.count(wid)) row.remote_evaluations += d;
       }
-      row.best_f = r->best_f;
-      for (const auto& h : r->history) row.history += Hex(h.best_f) + "/" + Hex(h.mean_f) + " ";
+      row.best_f = r->best_f();
+      for (const auto& h : history) row.history += Hex(h.best_f()) + "/" + Hex(h.mean_f()) + " ";
       if (net.counting()) {
         const Traffic t = Delta(a, b, o.hub);
         const double idle_link = Delta(idle_a, idle_b, o.hub).link / o.idle_s;
         row.bytes_total = t.total;
         row.bytes_background = idle_rate * wall_s;
-        row.bytes_per_eval = (t.total - row.bytes_background) / static_cast<double>(r->evaluations);
+        row.bytes_per_eval = (t.total - row.bytes_background) / static_cast<double>(r->evaluations());
         row.link_bytes_per_remote_eval =
             row.remote_evaluations > 0
                 ? (t.link - idle_link * wall_s) / static_cast<double>(row.remote_evaluations)

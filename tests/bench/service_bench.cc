@@ -26,7 +26,7 @@ namespace {
 using namespace std::chrono_literals;
 
 struct Outcome {
-  std::vector<transport::GenerationRecordMsg> history;
+  std::vector<tuner::v1::GenerationRecord> history;
   uint64_t evaluations = 0;
   double elapsed_s = 0;
 };
@@ -52,8 +52,8 @@ Outcome RunJob(const std::string& name, const std::string& spec, int workers, in
   const std::string id = c.Submit(spec);
   const auto end = c.WaitForEnd(id, 1800s);
   auto r = c.Result(id);
-  if (!end || !r || end->state != transport::JobState::kDone) throw std::runtime_error(name + " did not finish");
-  return {r->history, r->evaluations, r->elapsed_s};
+  if (!end || !r || end->state() != tuner::v1::Job::DONE) throw std::runtime_error(name + " did not finish");
+  return {{r->history().record().begin(), r->history().record().end()}, r->evaluations(), r->elapsed_s()};
 }
 
 // The paper's objective: the default one adds a hover linearisation per candidate (about 0.1 ms),
@@ -78,7 +78,7 @@ Figures Measure(int generations) {
   const Outcome gen = RunJob("pergen", NullJob(50, generations), 1, 1);
   std::vector<double> per_gen_ms;
   for (size_t g = 2; g < gen.history.size(); ++g) {
-    per_gen_ms.push_back(1e3 * (gen.history[g].elapsed_s - gen.history[g - 1].elapsed_s));
+    per_gen_ms.push_back(1e3 * (gen.history[g].elapsed_s() - gen.history[g - 1].elapsed_s()));
   }
   std::sort(per_gen_ms.begin(), per_gen_ms.end());
   const double median_ms = Median(per_gen_ms);

@@ -106,6 +106,12 @@ inline optim::RunResult Reference(const std::string& spec_text) {
   return optim::Run(opt, ev, term);
 }
 
+// A repeated field of a record as a vector, to compare it with gtest.
+template <class Repeated>
+std::vector<double> Vec(const Repeated& r) {
+  return std::vector<double>(r.begin(), r.end());
+}
+
 inline std::string QuickJob(int population, int generations, double t_final, int seed, const char* algorithm = "dgwoa") {
   std::ostringstream os;
   os << "name: \"test-" << algorithm << "-" << seed << "\"\n"

@@ -115,7 +115,7 @@ wait_for() {
 # The result fields that must agree bit for bit between two `tunectl ... --json` outputs: best f,
 # all 72 parameters, the evaluation count and every generation's best and mean.
 result_fingerprint() {
-  grep -o '"best_f":[^,}]*\|"mean_f":[^,}]*\|"evaluations":[^,}]*\|"best_params_72":\[[^]]*\]' "$1"
+  grep -o '"best_f":[^,}]*\|"mean_f":[^,}]*\|"evaluations":[^,}]*\|"best_params":\[[^]]*\]' "$1"
 }
 
 FAILS=0

@@ -61,16 +61,16 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
   }
   if (topic == "tuner_job_control") return TryWrite(d, partition, JobControlMsg{"jprobe0000001"}, wait);
   if (topic == "tuner_job_status") {
-    JobStatusMsg m;
-    m.job_id = "jprobe0000001";
-    m.state = JobState::kDone;
+    tuner::v1::JobStatus m;
+    m.set_job_id("jprobe0000001");
+    m.set_state(tuner::v1::Job::DONE);
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_job_result") {
-    JobResultMsg m;
-    m.job_id = "jprobe0000001";
-    m.has_best = true;
-    m.best_f = 1e-6;
+    tuner::v1::JobRecord m;
+    m.set_job_id("jprobe0000001");
+    m.set_has_best(true);
+    m.set_best_f(1e-6);
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_eval_result") {
@@ -97,11 +97,11 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
 int Read(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait) {
   if (topic == "tuner_job_submit") return TryRead<JobSubmitMsg>(d, partition, wait);
   if (topic == "tuner_job_control") return TryRead<JobControlMsg>(d, partition, wait);
-  if (topic == "tuner_job_status") return TryRead<JobStatusMsg>(d, partition, wait);
+  if (topic == "tuner_job_status") return TryRead<tuner::v1::JobStatus>(d, partition, wait);
   if (topic == "tuner_job_spec") return TryRead<JobSpecMsg>(d, partition, wait);
   if (topic == "tuner_eval_request") return TryRead<EvalRequestMsg>(d, partition, wait);
   if (topic == "tuner_eval_result") return TryRead<EvalResultMsg>(d, partition, wait);
-  if (topic == "tuner_job_result") return TryRead<JobResultMsg>(d, partition, wait);
+  if (topic == "tuner_job_result") return TryRead<tuner::v1::JobRecord>(d, partition, wait);
   if (topic == "tuner_worker_info") return TryRead<WorkerInfoMsg>(d, partition, wait);
   std::fprintf(stderr, "secure_probe: topic '%s' is not one of the service's\n", topic.c_str());
   return 2;

@@ -1,5 +1,6 @@
 // The service end to end: real coordinator and worker processes over real DDS on loopback, a real
 // SQLite store, each test on a domain of its own, every wait bounded.
+#include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -19,17 +20,19 @@ using transport::JobState;
 
 // A distributed result equals the in-process run bit for bit: every generation's best and mean,
 // the best parameters and the evaluation count.
-void ExpectSameAsReference(const transport::JobResultMsg& r, const optim::RunResult& ref) {
-  ASSERT_TRUE(r.has_best);
+void ExpectSameAsReference(const tuner::v1::JobRecord& r, const optim::RunResult& ref) {
+  ASSERT_TRUE(r.has_best());
   ASSERT_TRUE(ref.has_best);
-  EXPECT_EQ(std::memcmp(&r.best_f, &ref.best.eval.f, sizeof(double)), 0) << r.best_f << " vs " << ref.best.eval.f;
-  EXPECT_EQ(r.best_x, ref.best.x);
-  EXPECT_EQ(r.evaluations, ref.evaluations);
-  ASSERT_EQ(r.history.size(), ref.history.size());
+  const double best_f = r.best_f();
+  EXPECT_EQ(std::memcmp(&best_f, &ref.best.eval.f, sizeof(double)), 0) << best_f << " vs " << ref.best.eval.f;
+  EXPECT_EQ(harness::Vec(r.best_x()), ref.best.x);
+  EXPECT_EQ(r.evaluations(), ref.evaluations);
+  ASSERT_EQ(static_cast<size_t>(r.history().record_size()), ref.history.size());
   for (size_t g = 0; g < ref.history.size(); ++g) {
-    EXPECT_EQ(r.history[g].best_f, ref.history[g].stats.best_f) << "generation " << g + 1;
-    EXPECT_EQ(r.history[g].mean_f, ref.history[g].stats.mean_f) << "generation " << g + 1;
-    EXPECT_EQ(r.history[g].std_f, ref.history[g].stats.std_f) << "generation " << g + 1;
+    const tuner::v1::GenerationRecord& h = r.history().record(static_cast<int>(g));
+    EXPECT_EQ(h.best_f(), ref.history[g].stats.best_f) << "generation " << g + 1;
+    EXPECT_EQ(h.mean_f(), ref.history[g].stats.mean_f) << "generation " << g + 1;
+    EXPECT_EQ(h.std_f(), ref.history[g].stats.std_f) << "generation " << g + 1;
   }
 }
 
@@ -37,7 +40,7 @@ bool WaitForGeneration(service::Client& c, const std::string& id, uint32_t gener
   return c.WaitUntil(
       [&] {
         auto p = c.Progress(id);
-        return p && p->generation >= generation;
+        return p && p->latest().generation() >= generation;
       },
       60s);
 }
@@ -52,14 +55,14 @@ bool LogShows(Proc& p, const std::string& text, std::chrono::milliseconds timeou
   return true;
 }
 
-transport::JobResultMsg RunToEnd(service::Client& c, const std::string& id, std::chrono::milliseconds limit = 120s) {
+tuner::v1::JobRecord RunToEnd(service::Client& c, const std::string& id, std::chrono::milliseconds limit = 120s) {
   const auto end = c.WaitForEnd(id, limit);
   EXPECT_TRUE(end.has_value());
   if (!end) return {};
-  EXPECT_TRUE(transport::IsTerminal(end->state)) << transport::JobStateName(end->state);
+  EXPECT_TRUE(transport::IsTerminal(end->state())) << transport::JobStateName(end->state());
   auto r = c.Result(id);
   EXPECT_TRUE(r.has_value());
-  return r ? *r : transport::JobResultMsg{};
+  return r ? *r : tuner::v1::JobRecord{};
 }
 
 TEST(Service, SubmitWatchAndResult) {
@@ -74,24 +77,25 @@ TEST(Service, SubmitWatchAndResult) {
   const std::string id = c.Submit(spec);
   uint32_t progress_seen = 0;
   const auto end = c.WaitForEnd(id, 120s, [&] {
-    if (auto p = c.Progress(id)) progress_seen = std::max(progress_seen, p->generation);
+    if (auto p = c.Progress(id)) progress_seen = std::max(progress_seen, p->latest().generation());
   });
   ASSERT_TRUE(end.has_value()) << coord->Log();
-  EXPECT_EQ(end->state, JobState::kDone) << end->message;
-  EXPECT_EQ(end->generation, 6u);
+  EXPECT_EQ(end->state(), tuner::v1::Job::DONE) << end->message();
+  EXPECT_EQ(end->generation(), 6u);
   EXPECT_GE(progress_seen, 1u);
   const auto r = c.Result(id);
   ASSERT_TRUE(r.has_value());
-  EXPECT_EQ(r->reason, "generations");
-  EXPECT_EQ(r->best_params.size(), 72u);
-  EXPECT_EQ(r->free_names.size(), 36u);
-  EXPECT_NE(r->metrics_json.find("\"itae\""), std::string::npos);
+  EXPECT_EQ(r->reason(), "generations");
+  EXPECT_EQ(r->best_params().size(), 72u);
+  EXPECT_EQ(r->free_names().size(), 36u);
+  ASSERT_EQ(r->metrics().values_size(), 1);
+  EXPECT_TRUE(r->metrics().values(0).struct_value().fields().at("result").struct_value().fields().count("itae"));
   ExpectSameAsReference(*r, harness::Reference(spec));
   // Both workers took part.
   EXPECT_TRUE(c.WaitUntil(
       [&] {
         const auto workers = c.Workers();
-        return workers.size() == 2 && workers.begin()->second.evaluated > 0 && workers.rbegin()->second.evaluated > 0;
+        return workers.size() == 2 && workers.begin()->second.evaluated() > 0 && workers.rbegin()->second.evaluated() > 0;
       },
       10s));
 }
@@ -146,9 +150,9 @@ TEST(Service, ASeveralScenarioJobEqualsItsInProcessRunWhateverTheWorkersAndFault
     const std::string id = c.Submit(spec);
     ASSERT_TRUE(WaitForGeneration(c, id, 2)) << coord->Log();
     victim->Signal(SIGKILL);
-    ASSERT_FALSE(transport::IsTerminal(c.Status(id)->state));  // killed mid-job
+    ASSERT_FALSE(transport::IsTerminal(c.Status(id)->state()));  // killed mid-job
     const auto r = RunToEnd(c, id, 180s);
-    EXPECT_EQ(r.state, JobState::kDone);
+    EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
     ExpectSameAsReference(r, ref);
     // The coordinator saw it go (its status is withdrawn from the worker list).
     EXPECT_TRUE(c.WaitUntil([&] { return c.Workers().count("victim") == 0 && c.Workers().count("steady") == 1; }, 15s));
@@ -166,13 +170,13 @@ TEST(Service, ASeveralScenarioJobEqualsItsInProcessRunWhateverTheWorkersAndFault
       ASSERT_TRUE(WaitForGeneration(c, id, 3));
       coord->Signal(SIGKILL);
       coord->Wait(10s);
-      ASSERT_LT(c.Progress(id)->generation, 40u);  // killed mid-job
+      ASSERT_LT(c.Progress(id)->latest().generation(), 40u);  // killed mid-job
     }
     auto again = sys.Coordinator();
     service::Client c(sys.domain());
     ASSERT_TRUE(c.Connect(20s));
     const auto r = RunToEnd(c, id, 120s);
-    EXPECT_EQ(r.state, JobState::kDone);
+    EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
     ExpectSameAsReference(r, ref);
   }
 }
@@ -189,7 +193,7 @@ TEST(Service, WorkerKilledMidJobLosesNoEvaluation) {
   ASSERT_TRUE(WaitForGeneration(c, id, 2)) << coord->Log();
   victim->Signal(SIGKILL);
   const auto r = RunToEnd(c, id, 180s);
-  EXPECT_EQ(r.state, JobState::kDone);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(spec));
   EXPECT_TRUE(LogShows(*coord, "worker victim left (lost, lease expired)")) << coord->Log();
 }
@@ -211,7 +215,7 @@ TEST(Service, WorkerRestartedUnderTheSameIdIsANewParticipant) {
   ASSERT_TRUE(LogShows(*coord, "worker w restarted (new participant", 20s)) << coord->Log();
   w->Signal(SIGKILL);
   const auto r = RunToEnd(c, id, 180s);
-  EXPECT_EQ(r.state, JobState::kDone);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(spec));
   EXPECT_EQ(coord->Log().find("worker w left"), std::string::npos) << coord->Log();
 }
@@ -245,15 +249,15 @@ TEST(Service, InvalidJobIsRejectedWhileAValidOneCompletes) {
   const std::string typo_id = c.Submit("scenario { trajectory { preset: \"helical\" } }\noptimiser { }");
   const auto bad = c.WaitForEnd(bad_id, 30s);
   ASSERT_TRUE(bad.has_value());
-  EXPECT_EQ(bad->state, JobState::kRejected);
-  EXPECT_NE(bad->message.find("scenario[0].dt_s"), std::string::npos) << bad->message;
-  EXPECT_NE(bad->message.find("-0.001"), std::string::npos) << bad->message;
+  EXPECT_EQ(bad->state(), tuner::v1::Job::REJECTED);
+  EXPECT_NE(bad->message().find("scenario[0].dt_s"), std::string::npos) << bad->message();
+  EXPECT_NE(bad->message().find("-0.001"), std::string::npos) << bad->message();
   const auto typo = c.WaitForEnd(typo_id, 30s);
   ASSERT_TRUE(typo.has_value());
-  EXPECT_EQ(typo->state, JobState::kRejected);
-  EXPECT_NE(typo->message.find("optimiser"), std::string::npos) << typo->message;
+  EXPECT_EQ(typo->state(), tuner::v1::Job::REJECTED);
+  EXPECT_NE(typo->message().find("optimiser"), std::string::npos) << typo->message();
   const auto r = RunToEnd(c, good_id);
-  EXPECT_EQ(r.state, JobState::kDone);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(good));
 }
 
@@ -276,7 +280,7 @@ TEST(Service, TwoClientsThreeConcurrentJobsNoCrossTalk) {
   bool overlapped = false;
   const auto r3 = b.WaitForEnd(id3, 120s, [&] {
     auto p1 = b.Progress(id1), p2 = b.Progress(id2), p3 = b.Progress(id3);
-    if (p1 && p2 && p3 && p1->generation < 15 && p2->generation < 15 && p3->generation < 20) overlapped = true;
+    if (p1 && p2 && p3 && p1->latest().generation() < 15 && p2->latest().generation() < 15 && p3->latest().generation() < 20) overlapped = true;
   });
   EXPECT_TRUE(overlapped);
   ExpectSameAsReference(RunToEnd(a, id1), harness::Reference(s1));
@@ -294,10 +298,10 @@ TEST(Service, CancelStopsAJob) {
   ASSERT_TRUE(WaitForGeneration(c, id, 1));
   c.Cancel(id);
   const auto r = RunToEnd(c, id, 30s);
-  EXPECT_EQ(r.state, JobState::kCancelled);
-  EXPECT_EQ(r.reason, "cancelled");
-  EXPECT_LT(r.history.size(), 500u);
-  EXPECT_TRUE(r.has_best);
+  EXPECT_EQ(r.state(), tuner::v1::Job::CANCELLED);
+  EXPECT_EQ(r.reason(), "cancelled");
+  EXPECT_LT(r.history().record_size(), 500);
+  EXPECT_TRUE(r.has_best());
 }
 
 TEST(Service, JobWaitsForAWorkerThatStartsLater) {
@@ -310,14 +314,14 @@ TEST(Service, JobWaitsForAWorkerThatStartsLater) {
   ASSERT_TRUE(c.WaitUntil(
       [&] {
         auto s = c.Status(id);
-        return s && s->state == JobState::kWaitingForWorkers;
+        return s && s->state() == tuner::v1::Job::WAITING_FOR_WORKERS;
       },
       20s));
-  EXPECT_NE(c.Status(id)->message.find("waiting"), std::string::npos);
+  EXPECT_NE(c.Status(id)->message().find("waiting"), std::string::npos);
   std::this_thread::sleep_for(500ms);
   auto w = sys.Worker("late");  // learns the spec that was published before it started
   const auto r = RunToEnd(c, id);
-  EXPECT_EQ(r.state, JobState::kDone);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(spec));
 }
 
@@ -333,7 +337,7 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
     ASSERT_TRUE(c.Connect(20s));
     id = c.Submit(spec);
     ASSERT_TRUE(WaitForGeneration(c, id, 3));
-    submitted_ms = c.Status(id)->submitted_unix_ms;
+    submitted_ms = c.Status(id)->submitted_unix_ms();
     coord->Signal(SIGKILL);
     coord->Wait(10s);
   }
@@ -341,7 +345,7 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   const auto r = RunToEnd(c, id, 120s);
-  EXPECT_EQ(r.state, JobState::kDone);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(spec));
   EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
   // Only the coordinator's user may read the store (it holds every job's text and result).
@@ -352,8 +356,8 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   const auto st = c.Status(id);
   ASSERT_TRUE(st.has_value());
   EXPECT_GT(submitted_ms, 0);
-  EXPECT_LE(std::llabs(st->submitted_unix_ms - submitted_ms), 1500) << st->submitted_unix_ms << " vs " << submitted_ms;
-  EXPECT_GE(st->finished_unix_ms, st->submitted_unix_ms);
+  EXPECT_LE(std::llabs(st->submitted_unix_ms() - submitted_ms), 1500) << st->submitted_unix_ms() << " vs " << submitted_ms;
+  EXPECT_GE(st->finished_unix_ms(), st->submitted_unix_ms());
 }
 
 TEST(Service, FinishedJobsLeaveMemoryAndTheirResultsAreServedFromTheStore) {
@@ -362,23 +366,24 @@ TEST(Service, FinishedJobsLeaveMemoryAndTheirResultsAreServedFromTheStore) {
   auto coord = sys.Coordinator({"--result-linger-ms", "300", "--max-listed-finished", "2"});
   auto w = sys.Worker("w");
   std::vector<std::string> ids;
-  std::vector<transport::JobResultMsg> first;
+  std::vector<tuner::v1::JobRecord> first;
   {
     service::Client c(sys.domain());
     ASSERT_TRUE(c.Connect(20s));
     for (int seed : {21, 22, 23}) {
       ids.push_back(c.Submit(harness::QuickJob(8, 3, 4, seed)));
       first.push_back(RunToEnd(c, ids.back()));
-      ASSERT_TRUE(first.back().has_best);
+      ASSERT_TRUE(first.back().has_best());
     }
   }
   std::this_thread::sleep_for(1s);  // well past the linger
-  auto same = [](const transport::JobResultMsg& a, const transport::JobResultMsg& b) {
-    EXPECT_EQ(std::memcmp(&a.best_f, &b.best_f, sizeof(double)), 0);
-    EXPECT_EQ(a.best_x, b.best_x);
-    EXPECT_EQ(a.history.size(), b.history.size());
-    EXPECT_EQ(a.metrics_json, b.metrics_json);
-    EXPECT_EQ(a.state, b.state);
+  auto same = [](const tuner::v1::JobRecord& a, const tuner::v1::JobRecord& b) {
+    const double fa = a.best_f(), fb = b.best_f();
+    EXPECT_EQ(std::memcmp(&fa, &fb, sizeof(double)), 0);
+    EXPECT_EQ(harness::Vec(a.best_x()), harness::Vec(b.best_x()));
+    EXPECT_EQ(a.history().record_size(), b.history().record_size());
+    EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(a.metrics(), b.metrics()));
+    EXPECT_EQ(a.state(), b.state());
   };
   {
     service::Client c(sys.domain());
@@ -476,11 +481,11 @@ TEST(Service, AFullDiskPausesJobsAndTheyGoOnWhenThereIsRoomAgain) {
   ASSERT_TRUE(c.WaitUntil(
       [&] {
         const auto st = c.Status(id1);
-        return st && st->state == JobState::kPaused;
+        return st && st->state() == tuner::v1::Job::PAUSED;
       },
       30s))
       << coord->Log();
-  EXPECT_NE(c.Status(id1)->message.find("cannot be written"), std::string::npos) << c.Status(id1)->message;
+  EXPECT_NE(c.Status(id1)->message().find("cannot be written"), std::string::npos) << c.Status(id1)->message();
   // Reads go on; a job submitted now is not accepted while nothing can be stored.
   const std::string id2 = c.Submit(spec2);
   EXPECT_FALSE(c.WaitUntil([&] { return c.Status(id2).has_value(); }, 1500ms));
@@ -516,8 +521,8 @@ TEST(Service, ASubmissionBeyondTheCoordinatorsJobLimitIsRejectedWithTheLimit) {
   const std::string second = c.Submit(harness::QuickJob(8, 2, 2, 92));
   const auto end2 = c.WaitForEnd(second, 30s);
   ASSERT_TRUE(end2.has_value());
-  EXPECT_EQ(end2->state, JobState::kRejected);
-  EXPECT_NE(end2->message.find("its limit (--max-jobs 1)"), std::string::npos) << end2->message;
+  EXPECT_EQ(end2->state(), tuner::v1::Job::REJECTED);
+  EXPECT_NE(end2->message().find("its limit (--max-jobs 1)"), std::string::npos) << end2->message();
   ExpectSameAsReference(RunToEnd(c, first), harness::Reference(spec));
 }
 
@@ -536,13 +541,13 @@ TEST(Service, WatchingClientIsToldWhenTheCoordinatorIsLostAndWhenItIsBack) {
   coord->Signal(SIGKILL);
   coord->Wait(10s);
   // Bounded by a few lease durations (2 s in the loopback profile).
-  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(id)->state == JobState::kCoordinatorLost; }, 10s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(id)->state() == tuner::v1::Job::COORDINATOR_LOST; }, 10s));
   EXPECT_TRUE(c.CoordinatorLost());
   auto again = sys.Coordinator();
-  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(id)->state != JobState::kCoordinatorLost; }, 20s));
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Status(id)->state() != tuner::v1::Job::COORDINATOR_LOST; }, 20s));
   EXPECT_FALSE(c.CoordinatorLost());
   const auto r = RunToEnd(c, id, 120s);
-  EXPECT_EQ(r.state, JobState::kDone);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(spec));
 }
 
@@ -581,7 +586,7 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
   EXPECT_TRUE(c.WaitUntil(
       [&] {
         const auto workers = c.Workers();
-        return workers.count("w1") == 1 && workers.at("w1").evaluated > 0;
+        return workers.count("w1") == 1 && workers.at("w1").evaluated() > 0;
       },
       10s));
 }
@@ -777,14 +782,14 @@ TEST(Service, FailedEvaluationsAreRetriedOnAnotherWorkerAndCounted) {
   size_t sent_to_bad = 0;
   const auto end = c.WaitForEnd(id, 120s, [&] { sent_to_bad += bad.Pump(); });
   ASSERT_TRUE(end.has_value()) << coord->Log();
-  EXPECT_EQ(end->state, JobState::kDone) << end->message;
+  EXPECT_EQ(end->state(), tuner::v1::Job::DONE) << end->message();
   EXPECT_GT(sent_to_bad, 0u);
   const auto r = c.Result(id);
   ASSERT_TRUE(r.has_value());
   ExpectSameAsReference(*r, harness::Reference(spec));
-  EXPECT_GE(r->failed_requests, 1u);
-  ASSERT_EQ(r->failures.size(), 1u);
-  EXPECT_NE(r->failures[0].find("disk on fire"), std::string::npos) << r->failures[0];
+  EXPECT_GE(r->failed_requests(), 1u);
+  ASSERT_EQ(r->failures().size(), 1u);
+  EXPECT_NE(r->failures(0).find("disk on fire"), std::string::npos) << r->failures(0);
 }
 
 TEST(Service, AJobWhoseEvaluationsAllFailEndsFailedNotDone) {
@@ -797,12 +802,12 @@ TEST(Service, AJobWhoseEvaluationsAllFailEndsFailedNotDone) {
   const std::string id = c.Submit(harness::QuickJob(8, 3, 2, 5));
   const auto end = c.WaitForEnd(id, 60s, [&] { bad.Pump(); });
   ASSERT_TRUE(end.has_value()) << coord->Log();
-  EXPECT_EQ(end->state, JobState::kFailed);
-  EXPECT_NE(end->message.find("disk on fire"), std::string::npos) << end->message;
+  EXPECT_EQ(end->state(), tuner::v1::Job::FAILED);
+  EXPECT_NE(end->message().find("disk on fire"), std::string::npos) << end->message();
   const auto r = c.Result(id);
   ASSERT_TRUE(r.has_value());
-  EXPECT_EQ(r->state, JobState::kFailed);
-  EXPECT_FALSE(r->has_best);  // no generation was scored in full: there is no best to hand back
+  EXPECT_EQ(r->state(), tuner::v1::Job::FAILED);
+  EXPECT_FALSE(r->has_best());  // no generation was scored in full: there is no best to hand back
 }
 
 TEST(Service, AHungWorkerIsDroppedAndItsWorkReassignedWithoutChangingTheResult) {
@@ -821,13 +826,13 @@ TEST(Service, AHungWorkerIsDroppedAndItsWorkReassignedWithoutChangingTheResult) 
   size_t sent_to_hung = 0;
   const auto end = c.WaitForEnd(id, 120s, [&] { sent_to_hung += hung.Pump(); });
   ASSERT_TRUE(end.has_value()) << coord->Log();
-  EXPECT_EQ(end->state, JobState::kDone) << end->message;
+  EXPECT_EQ(end->state(), tuner::v1::Job::DONE) << end->message();
   const auto r = c.Result(id);
   ASSERT_TRUE(r.has_value());
   ExpectSameAsReference(*r, harness::Reference(spec));
   EXPECT_GE(sent_to_hung, 1u);
-  EXPECT_EQ(r->lost_requests, sent_to_hung);  // each of its requests was lost once, then it got none
-  EXPECT_EQ(r->failed_requests, 0u);
+  EXPECT_EQ(r->lost_requests(), sent_to_hung);  // each of its requests was lost once, then it got none
+  EXPECT_EQ(r->failed_requests(), 0u);
 }
 
 TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {
@@ -840,22 +845,22 @@ TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s)) << coord->Log();
-  EXPECT_FALSE(c.Workers().at("other").compatible);
-  EXPECT_EQ(c.Workers().at("other").build, "s0-0000000000000000");
+  EXPECT_FALSE(c.Workers().at("other").compatible());
+  EXPECT_EQ(c.Workers().at("other").build(), "s0-0000000000000000");
   const std::string spec = harness::QuickJob(8, 3, 2, 9);
   const std::string id = c.Submit(spec);
   ASSERT_TRUE(c.WaitUntil(
       [&] {
         auto s = c.Status(id);
-        return s && s->state == JobState::kWaitingForWorkers && s->message.find("another build") != std::string::npos;
+        return s && s->state() == tuner::v1::Job::WAITING_FOR_WORKERS && s->message().find("another build") != std::string::npos;
       },
       20s))
-      << (c.Status(id) ? c.Status(id)->message : "no status");
+      << (c.Status(id) ? c.Status(id)->message() : "no status");
   auto good = sys.Worker("good");
   const auto r = RunToEnd(c, id);
   ExpectSameAsReference(r, harness::Reference(spec));
-  EXPECT_TRUE(c.WaitUntil([&] { return c.Workers().count("good") && c.Workers().at("good").compatible; }, 10s));
-  EXPECT_EQ(c.Workers().at("other").evaluated, 0u);
+  EXPECT_TRUE(c.WaitUntil([&] { return c.Workers().count("good") && c.Workers().at("good").compatible(); }, 10s));
+  EXPECT_EQ(c.Workers().at("other").evaluated(), 0u);
 }
 
 TEST(Tunectl, RunSubmitListResultWorkers) {
@@ -897,7 +902,7 @@ TEST(Tunectl, RunSubmitListResultWorkers) {
   const std::string params = sys.LogPath("best.params");
   const std::string json = capture("result --json --params-out " + params + " " + id, &rc);
   EXPECT_EQ(rc, 0) << json;
-  EXPECT_NE(json.find("\"best_parameters\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"free_names\":[\"x.K11\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"history\""), std::string::npos) << json;
   // The exported parameters are what quadsim reads, and score the same objective.
   const std::string sim = sys.LogPath("sim.json");

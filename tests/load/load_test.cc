@@ -64,7 +64,7 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
     ended = 0;
     for (const auto& [id, spec] : jobs) {
       const auto st = watch.Status(id);
-      ended += st && transport::IsTerminal(st->state) ? 1 : 0;
+      ended += st && transport::IsTerminal(st->state()) ? 1 : 0;
     }
     if (ended == jobs.size()) break;
   }
@@ -73,21 +73,22 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
 
   for (const auto& [id, spec] : jobs) {
     ASSERT_TRUE(watch.WaitUntil([&] { return watch.Result(id).has_value(); }, 30s)) << id;
-    const transport::JobResultMsg r = *watch.Result(id);
-    EXPECT_EQ(r.state, JobState::kDone) << id << ": " << r.reason;
+    const tuner::v1::JobRecord r = *watch.Result(id);
+    EXPECT_EQ(r.state(), tuner::v1::Job::DONE) << id << ": " << r.reason();
     const optim::RunResult ref = harness::Reference(spec);
-    ASSERT_TRUE(r.has_best && ref.has_best) << id;
-    EXPECT_EQ(std::memcmp(&r.best_f, &ref.best.eval.f, sizeof(double)), 0) << id;
-    EXPECT_EQ(r.best_x, ref.best.x) << id;
-    EXPECT_EQ(r.evaluations, ref.evaluations) << id;
+    ASSERT_TRUE(r.has_best() && ref.has_best) << id;
+    const double best_f = r.best_f();
+    EXPECT_EQ(std::memcmp(&best_f, &ref.best.eval.f, sizeof(double)), 0) << id;
+    EXPECT_EQ(harness::Vec(r.best_x()), ref.best.x) << id;
+    EXPECT_EQ(r.evaluations(), ref.evaluations) << id;
   }
   uint64_t evaluations = 0, evaluated = 0;
-  for (const auto& [id, spec] : jobs) evaluations += watch.Result(id)->evaluations;
+  for (const auto& [id, spec] : jobs) evaluations += watch.Result(id)->evaluations();
   // The workers' counts are republished twice a second: wait for the last of them.
   watch.WaitUntil(
       [&] {
         evaluated = 0;
-        for (const auto& [wid, w] : watch.Workers()) evaluated += w.evaluated;
+        for (const auto& [wid, w] : watch.Workers()) evaluated += w.evaluated();
         return evaluated >= evaluations;
       },
       10s);
@@ -106,14 +107,15 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
         [&] {
           for (const auto& id : ids) {
             const auto st = watch.Status(id);
-            if (!st || !transport::IsTerminal(st->state)) return false;
+            if (!st || !transport::IsTerminal(st->state())) return false;
           }
           return true;
         },
         600s));
     for (size_t i = 0; i < ids.size(); ++i) {
       ASSERT_TRUE(watch.WaitUntil([&] { return watch.Result(ids[i]).has_value(); }, 30s)) << ids[i];
-      EXPECT_EQ(watch.Result(ids[i])->best_x, watch.Result(jobs[i].first)->best_x) << ids[i];
+      EXPECT_EQ(harness::Vec(watch.Result(ids[i])->best_x()), harness::Vec(watch.Result(jobs[i].first)->best_x()))
+          << ids[i];
     }
     std::this_thread::sleep_for(7s);
     settled_after.push_back(Memory(coord->pid()).first);
@@ -125,7 +127,7 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
   for (const auto& id : {jobs.front().first, jobs[100].first, jobs.back().first}) {
     auto r = late.FetchResult(id, 20s);
     ASSERT_TRUE(r.has_value()) << id;
-    EXPECT_EQ(r->best_x, watch.Result(id)->best_x) << id;
+    EXPECT_EQ(harness::Vec(r->best_x()), harness::Vec(watch.Result(id)->best_x())) << id;
   }
   char line[400];
   std::snprintf(line, sizeof line,

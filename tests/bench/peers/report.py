@@ -48,9 +48,10 @@ def row_service(files, twin):
     r = load_json(files[0])
     # Workers time their simulations but the service does not report that time to clients; the
     # job evaluates the twin's candidates (checked: the same f bits), so the twin's time is taken.
-    return {"evaluations": r["evaluations"], "run_s": r["elapsed_s"], "sim_s": twin["sim_s"],
+    # The job record's JSON (protobuf's mapping: 64-bit counts are strings).
+    return {"evaluations": int(r["evaluations"]), "run_s": r["elapsed_s"], "sim_s": twin["sim_s"],
             "sim_source": "timed twin", "f": r["best_f"], "feasible": bool(r["has_best"]) and r["best_f"] < 1e6,
-            "infeasible": sum(h["infeasible"] for h in r["history"])}
+            "infeasible": sum(h["infeasible"] for h in r["history"]["record"])}
 
 
 def row_optuna(files):

@@ -9,39 +9,48 @@ using transport::JobState;
 TEST(DashboardModel, BuildsTheStateFromMessages) {
   dashboard::Model m;
   const uint64_t v0 = m.version();
-  transport::JobStatusMsg s;
-  s.job_id = "j1";
-  s.name = "helical";
-  s.state = JobState::kQueued;
-  s.algorithm = "dgwoa";
-  s.generations = 3;
+  tuner::v1::JobStatus s;
+  s.set_job_id("j1");
+  s.set_name("helical");
+  s.set_state(tuner::v1::Job::QUEUED);
+  s.set_algorithm("dgwoa");
+  s.set_generations(3);
   m.OnStatus(s, 1'000'000'000'000);  // first seen queued: the submission time is exact
   EXPECT_GT(m.version(), v0);
-  transport::ProgressMsg p;
-  p.job_id = "j1";
-  p.generation = 1;
-  p.best_f = 10;
-  p.mean_f = 20;
-  p.infeasible = 2;
-  p.best_x = {1, 2};
+  tuner::v1::Progress p;
+  p.set_job_id("j1");
+  p.mutable_latest()->set_generation(1);
+  p.mutable_latest()->set_best_f(10);
+  p.mutable_latest()->set_mean_f(20);
+  p.mutable_latest()->set_infeasible(2);
+  p.mutable_latest()->add_best_x(1);
+  p.mutable_latest()->add_best_x(2);
   m.OnProgress(p);
-  p.generation = 2;
-  p.best_f = 5;
+  p.mutable_latest()->set_generation(2);
+  p.mutable_latest()->set_best_f(5);
   m.OnProgress(p);
-  s.state = JobState::kDone;
-  s.generation = 3;
+  s.set_state(tuner::v1::Job::DONE);
+  s.set_generation(3);
   m.OnStatus(s, 1'000'005'000'000);
-  transport::JobResultMsg r;
-  r.job_id = "j1";
-  r.has_best = true;
-  r.best_x = {3, 4};
-  r.free_names = {"x.K11", "x.K12"};
-  r.metrics_json = "[{\"scenario\":\"helical\"}]";
-  r.history = {{1, 10, 20, 0, 8, 0.1, 2}, {2, 5, 18, 0, 16, 0.2, 1}, {3, 4, 15, 0, 24, 0.3, 0}};
+  tuner::v1::JobRecord r;
+  r.set_job_id("j1");
+  r.set_has_best(true);
+  r.add_best_x(3);
+  r.add_best_x(4);
+  r.add_free_names("x.K11");
+  r.add_free_names("x.K12");
+  (*r.mutable_metrics()->add_values()->mutable_struct_value()->mutable_fields())["scenario"].set_string_value("helical");
+  const double history[3][3] = {{1, 10, 20}, {2, 5, 18}, {3, 4, 15}};
+  for (const auto& h : history) {
+    tuner::v1::GenerationRecord* g = r.mutable_history()->add_record();
+    g->set_generation(static_cast<uint32_t>(h[0]));
+    g->set_best_f(h[1]);
+    g->set_mean_f(h[2]);
+  }
   m.OnResult(r);
-  transport::WorkerStatusMsg w;
-  w.worker_id = "w0";
-  w.capacity = 4;
+  tuner::v1::WorkerStatus w;
+  w.set_worker_id("w0");
+  w.set_capacity(4);
   m.OnWorker(w, true);
 
   const std::string js = m.StateJson(2'000'000'000'000);
@@ -61,17 +70,17 @@ TEST(DashboardModel, FeasibleShareNeedsThePopulationAndLateJobsGetAnEstimatedSta
   auto job = std::make_shared<tuning::TuningJob>();
   job->optimizer.population = 10;
   m.OnSpec("j2", job);  // the spec may come first
-  transport::JobStatusMsg s;
-  s.job_id = "j2";
-  s.state = JobState::kRunning;
-  s.elapsed_s = 4;
+  tuner::v1::JobStatus s;
+  s.set_job_id("j2");
+  s.set_state(tuner::v1::Job::RUNNING);
+  s.set_elapsed_s(4);
   m.OnStatus(s, 10'000'000'000);  // first seen running, 4 s in: started about 6 s after the epoch
-  transport::ProgressMsg p;
-  p.job_id = "j2";
-  p.generation = 1;
-  p.infeasible = 4;
+  tuner::v1::Progress p;
+  p.set_job_id("j2");
+  p.mutable_latest()->set_generation(1);
+  p.mutable_latest()->set_infeasible(4);
   m.OnProgress(p);
-  s.elapsed_s = 9;  // a later status does not move the estimate
+  s.set_elapsed_s(9);  // a later status does not move the estimate
   m.OnStatus(s, 15'000'000'000);
   const std::string js = m.StateJson(0);
   EXPECT_NE(js.find("\"submitted_ms\":6000,\"submitted_exact\":false"), std::string::npos) << js;
@@ -86,20 +95,20 @@ namespace {
 TEST(DashboardModel, AsksForTheResultsOfTheMostRecentlyFinishedJobsOnly) {
   dashboard::Model m;
   auto status = [&](const std::string& id, JobState st, int64_t finished_ms) {
-    transport::JobStatusMsg s;
-    s.job_id = id;
-    s.state = st;
-    s.finished_unix_ms = finished_ms;
+    tuner::v1::JobStatus s;
+    s.set_job_id(id);
+    s.set_state(st);
+    s.set_finished_unix_ms(finished_ms);
     m.OnStatus(s, 1);
   };
-  status("old", JobState::kDone, 1000);
-  status("newer", JobState::kFailed, 3000);
-  status("newest", JobState::kCancelled, 4000);
-  status("rejected", JobState::kRejected, 5000);  // has no result to ask for
-  status("running", JobState::kRunning, 0);
-  status("has-result", JobState::kDone, 6000);
-  transport::JobResultMsg r;
-  r.job_id = "has-result";
+  status("old", tuner::v1::Job::DONE, 1000);
+  status("newer", tuner::v1::Job::FAILED, 3000);
+  status("newest", tuner::v1::Job::CANCELLED, 4000);
+  status("rejected", tuner::v1::Job::REJECTED, 5000);  // has no result to ask for
+  status("running", tuner::v1::Job::RUNNING, 0);
+  status("has-result", tuner::v1::Job::DONE, 6000);
+  tuner::v1::JobRecord r;
+  r.set_job_id("has-result");
   m.OnResult(r);
   EXPECT_EQ(m.RecentWithoutResult(2), (std::vector<std::string>{"newest", "newer"}));
   EXPECT_EQ(m.RecentWithoutResult(10), (std::vector<std::string>{"newest", "newer", "old"}));

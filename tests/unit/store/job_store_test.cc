@@ -21,13 +21,13 @@ TEST(JobStore, RecordsCheckpointsAndResultsAcrossReopening) {
   const std::string path = FreshPath("store-roundtrip");
   {
     JobStore s(path);
-    EXPECT_TRUE(s.Insert("j1", "client", "spec one", 0, ""));
-    EXPECT_FALSE(s.Insert("j1", "other", "spec again", 0, ""));  // duplicate id
-    EXPECT_TRUE(s.Insert("j2", "client", "spec two", 0, ""));
+    EXPECT_TRUE(s.Insert("j1", "client", "spec one", tuner::v1::Job::QUEUED, ""));
+    EXPECT_FALSE(s.Insert("j1", "other", "spec again", tuner::v1::Job::QUEUED, ""));  // duplicate id
+    EXPECT_TRUE(s.Insert("j2", "client", "spec two", tuner::v1::Job::QUEUED, ""));
     s.Checkpoint("j1", 1, std::string("state\0one", 9), "rec1", 0.5);
     s.Checkpoint("j1", 2, "state two", "rec2", 1.0);
-    s.SetState("j2", 4, "rejected: bad");
-    s.Finish("j2", 4, "rejected: bad", "", 0);
+    s.SetState("j2", tuner::v1::Job::REJECTED, "rejected: bad");
+    s.Finish("j2", tuner::v1::Job::REJECTED, "rejected: bad", "", 0);
   }
   JobStore s(path);
   const auto jobs = s.LoadAll();
@@ -39,7 +39,7 @@ TEST(JobStore, RecordsCheckpointsAndResultsAcrossReopening) {
   EXPECT_EQ(jobs[0].checkpoint_generation, 2);
   EXPECT_EQ(jobs[0].generations, (std::vector<std::string>{"rec1", "rec2"}));
   EXPECT_DOUBLE_EQ(jobs[0].elapsed_s, 1.0);
-  EXPECT_EQ(jobs[1].state, 4);
+  EXPECT_EQ(jobs[1].state, tuner::v1::Job::REJECTED);
   EXPECT_EQ(jobs[1].message, "rejected: bad");
   // Insertion and last-write times (whole seconds, UTC) survive reopening.
   const int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -54,7 +54,7 @@ TEST(JobStore, RecordsCheckpointsAndResultsAcrossReopening) {
 TEST(JobStore, WriteBehindKeepsOrderAndFlushes) {
   const std::string path = FreshPath("store-writebehind");
   JobStore s(path);
-  ASSERT_TRUE(s.Insert("j", "c", "spec", 2, ""));
+  ASSERT_TRUE(s.Insert("j", "c", "spec", tuner::v1::Job::RUNNING, ""));
   std::vector<std::string> errors;
   {
     WriteBehind w(s, [&](const std::string& e) { errors.push_back(e); });
@@ -64,7 +64,7 @@ TEST(JobStore, WriteBehindKeepsOrderAndFlushes) {
         st.Checkpoint("j", g, std::string("state ").append(n), std::string("r").append(n), g);
       });
     }
-    w.Post([](JobStore& st) { st.Finish("j", 3, "generations", "result bytes", 50); });
+    w.Post([](JobStore& st) { st.Finish("j", tuner::v1::Job::DONE, "generations", "result bytes", 50); });
     w.Flush();
     const auto jobs = s.LoadAll();
     ASSERT_EQ(jobs.size(), 1u);
@@ -72,7 +72,7 @@ TEST(JobStore, WriteBehindKeepsOrderAndFlushes) {
     EXPECT_EQ(jobs[0].generations.size(), 50u);
     EXPECT_EQ(jobs[0].generations.back(), "r50");
     EXPECT_EQ(jobs[0].result, "result bytes");
-    EXPECT_EQ(jobs[0].state, 3);
+    EXPECT_EQ(jobs[0].state, tuner::v1::Job::DONE);
     w.Post([](JobStore&) { throw std::runtime_error("disk full"); });
   }  // the destructor drains the queue
   ASSERT_EQ(errors.size(), 1u);
@@ -84,7 +84,7 @@ TEST(JobStore, ResumeSeesOnlyGenerationsUpToTheCheckpoint) {
   // edited by hand or a future writer) must not be replayed ahead of the optimiser state.
   const std::string path = FreshPath("store-upto");
   JobStore s(path);
-  ASSERT_TRUE(s.Insert("j", "c", "spec", 2, ""));
+  ASSERT_TRUE(s.Insert("j", "c", "spec", tuner::v1::Job::RUNNING, ""));
   s.Checkpoint("j", 1, "s1", "r1", 0.1);
   s.Checkpoint("j", 2, "s2", "r2", 0.2);
   s.Checkpoint("j", 1, "s1 again", "r1", 0.1);
@@ -106,11 +106,11 @@ TEST(JobStore, UnopenablePathIsAClearError) {
 TEST(JobStore, ScansJobsOneAtATimeAndLoadsOneById) {
   const std::string path = FreshPath("store-scan");
   JobStore s(path);
-  ASSERT_TRUE(s.Insert("a", "c", "spec a", 0, ""));
-  ASSERT_TRUE(s.Insert("b", "c", "spec b", 0, ""));
+  ASSERT_TRUE(s.Insert("a", "c", "spec a", tuner::v1::Job::QUEUED, ""));
+  ASSERT_TRUE(s.Insert("b", "c", "spec b", tuner::v1::Job::QUEUED, ""));
   s.Checkpoint("a", 1, "st1", "rec1", 0.1);
   s.Checkpoint("a", 2, "st2", "rec2", 0.2);
-  s.Finish("b", 3, "generations", "result bytes", 1.5);
+  s.Finish("b", tuner::v1::Job::DONE, "generations", "result bytes", 1.5);
   std::vector<std::string> seen;
   s.ForEach([&](StoredJob& j) {
     seen.push_back(j.job_id);
@@ -121,7 +121,7 @@ TEST(JobStore, ScansJobsOneAtATimeAndLoadsOneById) {
   EXPECT_EQ(s.Generations("a", 1), (std::vector<std::string>{"rec1"}));
   const auto b = s.Load("b");
   ASSERT_TRUE(b.has_value());
-  EXPECT_EQ(b->state, 3);
+  EXPECT_EQ(b->state, tuner::v1::Job::DONE);
   EXPECT_EQ(b->result, "result bytes");
   EXPECT_DOUBLE_EQ(b->elapsed_s, 1.5);
   EXPECT_FALSE(s.Load("nope").has_value());

@@ -89,31 +89,31 @@ TEST(Transport, PartitionsDirectDelivery) {
 TEST(Transport, DurableStateReachesLateReadersAndDisposeIsSeen) {
   const uint32_t domain = PrivateDomain() + 2;
   Domain a(domain);
-  Writer<JobStatusMsg> w(a);
-  JobStatusMsg s1, s2;
-  s1.job_id = "one";
-  s1.state = JobState::kRunning;
-  s2.job_id = "two";
-  s2.state = JobState::kDone;
+  Writer<tuner::v1::JobStatus> w(a);
+  tuner::v1::JobStatus s1, s2;
+  s1.set_job_id("one");
+  s1.set_state(tuner::v1::Job::RUNNING);
+  s2.set_job_id("two");
+  s2.set_state(tuner::v1::Job::DONE);
   w.Write(s1);
-  s1.generation = 5;
+  s1.set_generation(5);
   w.Write(s1);  // keep-last 1 per instance: a late reader sees generation 5 only
   w.Write(s2);
   Domain b(domain);
-  Reader<JobStatusMsg> late(b);
+  Reader<tuner::v1::JobStatus> late(b);
   ASSERT_TRUE(late.WaitForWriters(1, 10s));
   const auto got = TakeWithin(late, 10s, 2);
   ASSERT_EQ(got.size(), 2u);
   for (const auto& g : got) {
-    if (g.data.job_id == "one") {
-      EXPECT_EQ(g.data.generation, 5u);
+    if (g.data.job_id() == "one") {
+      EXPECT_EQ(g.data.generation(), 5u);
     }
   }
   w.Dispose(s2);
   const auto disposed = TakeWithin(late, 10s);
   ASSERT_EQ(disposed.size(), 1u);
   EXPECT_EQ(disposed[0].state, InstanceState::kDisposed);
-  EXPECT_EQ(disposed[0].data.job_id, "two");
+  EXPECT_EQ(disposed[0].data.job_id(), "two");
   w.Unregister(s1);
 }
 
