@@ -76,6 +76,8 @@ endif()
 if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS service_dispatch)
   tuner_unit_test(dispatcher_test unit/service/dispatcher_test.cc)
+  set(TUNER_TEST_LIBS service_dispatch optim)
+  tuner_unit_test(job_flow_test unit/service/job_flow_test.cc)
 endif()
 
 if(TUNER_BUILD_SERVICE)

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "common/check.h"
+
 namespace optim {
 
 void Termination::Validate() const {
@@ -60,25 +62,45 @@ StopReason CheckTermination(const Optimizer& opt, const Termination& term, doubl
   return StopReason::kNone;
 }
 
+Driver::Driver(Optimizer& opt, const Termination& term) : opt_(opt), term_(term) { term_.Validate(); }
+
+StopReason Driver::Next(double elapsed_s) {
+  TUNER_CHECK(batch_ == nullptr, "a generation is asked for only after the last one was told");
+  const StopReason reason = CheckTermination(opt_, term_, elapsed_s);
+  if (reason == StopReason::kNone) batch_ = &opt_.Ask();
+  return reason;
+}
+
+const std::vector<Vector>& Driver::batch() const {
+  TUNER_CHECK(batch_ != nullptr, "a batch is read only while its generation is open");
+  return *batch_;
+}
+
+GenerationReport Driver::Tell(const std::vector<Evaluation>& evals, double elapsed_s) {
+  TUNER_CHECK(batch_ != nullptr && evals.size() == batch_->size(),
+              "a generation is told one score per candidate of its batch");
+  batch_ = nullptr;
+  GenerationReport rep;
+  rep.stats = opt_.Tell(evals);
+  rep.best_x = opt_.Best()->x;
+  rep.box = opt_.box();
+  rep.elapsed_s = elapsed_s;
+  return rep;
+}
+
 RunResult Run(Optimizer& opt, BatchEvaluator& evaluator, const Termination& term, const Observer& observer) {
-  term.Validate();
+  Driver driver(opt, term);
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   RunResult result;
   const int start_generation = opt.generation();
   const std::uint64_t start_evals = opt.evaluations();
   for (;;) {
-    result.reason = CheckTermination(opt, term, elapsed());
+    result.reason = driver.Next(elapsed());
     if (result.reason != StopReason::kNone) break;
-    const std::vector<Vector>& batch = opt.Ask();
-    const std::vector<Evaluation> evals = evaluator.Evaluate(batch);
-    GenerationReport rep;
-    rep.stats = opt.Tell(evals);
-    rep.best_x = opt.Best()->x;
-    rep.box = opt.box();
-    rep.elapsed_s = elapsed();
-    result.history.push_back(rep);
-    if (observer && !observer(rep)) {
+    const std::vector<Evaluation> evals = evaluator.Evaluate(driver.batch());
+    result.history.push_back(driver.Tell(evals, elapsed()));
+    if (observer && !observer(result.history.back())) {
       result.reason = StopReason::kObserver;
       break;
     }

@@ -58,6 +58,29 @@ struct RunResult {
   double elapsed_s = 0;
 };
 
+// Run's loop turned inside out, for an evaluator that answers later (the service's workers): the
+// owner asks for a generation, has it scored however it likes and in any order, and tells the
+// scores back by candidate index. The termination rules and each generation's report are Run's
+// own, so a distributed run stops where, and records what, the in-process run does.
+class Driver {
+ public:
+  // Validates `term` (std::invalid_argument). `opt` must outlive the driver.
+  Driver(Optimizer& opt, const Termination& term);
+  // Before a generation, at `elapsed_s` into the run: kNone and a batch to score (batch()), or
+  // why the run ends.
+  StopReason Next(double elapsed_s);
+  bool open() const { return batch_ != nullptr; }
+  const std::vector<Vector>& batch() const;
+  // The open generation's scores, one per candidate in batch order: the optimiser is told them,
+  // and the generation's report comes back.
+  GenerationReport Tell(const std::vector<Evaluation>& evals, double elapsed_s);
+
+ private:
+  Optimizer& opt_;
+  Termination term_;
+  const std::vector<Vector>* batch_ = nullptr;
+};
+
 RunResult Run(Optimizer& opt, BatchEvaluator& evaluator, const Termination& term,
               const Observer& observer = nullptr);
 

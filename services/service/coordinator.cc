@@ -217,6 +217,7 @@ void Coordinator::Restore() {
         state.awaiting_results = false;  // checkpoints are taken between generations
         j->opt->Restore(state);
       }
+      StartDriver(*j);
       for (const std::string& bytes : s.generations) {
         tuner::v1::GenerationRecord r;
         if (!r.ParseFromString(bytes)) throw std::runtime_error("a stored generation record does not parse");
@@ -315,6 +316,7 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
     j->fingerprint = tuning::JobFingerprint(*j->job);
     j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(),
                                                 j->job->space.FreeUpper());
+    StartDriver(*j);
   } catch (const std::exception& e) {
     Reject(m.job_id, j->pb.name(), e.what());
     return;
@@ -669,11 +671,18 @@ void Coordinator::HandleResults() {
 
 // ---- generations ---------------------------------------------------------------------------
 
+// The run loop is optim's (optim::Driver): its termination rules, cancellation included, decide
+// before every generation whether the job goes on.
+void Coordinator::StartDriver(Job& j) {
+  optim::Termination term = j.job->termination;
+  term.cancel = &j.cancel;
+  j.driver = std::make_unique<optim::Driver>(*j.opt, term);
+}
+
 void Coordinator::StartGeneration(Job& j) {
-  j.batch = j.opt->Ask();
-  j.evals.assign(j.batch.size(), optim::Evaluation{});
+  j.evals.assign(j.driver->batch().size(), optim::Evaluation{});
   j.batch_open = true;
-  dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.batch.size());
+  dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.evals.size());
 }
 
 void Coordinator::Checkpoint(Job& j) {
@@ -705,12 +714,11 @@ void Coordinator::PublishProgress(Job& j) {
 }
 
 void Coordinator::CompleteGeneration(Job& j) {
-  TUNER_CHECK(dispatch_.Complete(j.id) && j.evals.size() == j.batch.size(),
-              "a generation is told to the optimiser only when every candidate is scored");
-  const optim::GenerationStats s = j.opt->Tell(j.evals);
+  TUNER_CHECK(dispatch_.Complete(j.id), "a generation is told to the optimiser only when every candidate is scored");
+  const double elapsed = Elapsed(j);
+  const optim::GenerationStats s = j.driver->Tell(j.evals, elapsed).stats;
   j.batch_open = false;
   dispatch_.CloseGeneration(j.id);
-  const double elapsed = Elapsed(j);
   tuner::v1::GenerationRecord rec;
   rec.set_generation(static_cast<uint32_t>(s.generation));
   rec.set_best_f(s.best_f);
@@ -785,7 +793,6 @@ void Coordinator::Finish(Job& j, optim::StopReason reason) {
   j.unpublished = std::move(rec);
   unpublished_.push_back(j.id);
   // A finished job keeps its summary; its generation buffers go.
-  j.batch.clear();
   j.evals.clear();
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
                "workers, best f {}",
@@ -811,10 +818,7 @@ void Coordinator::AdvanceJobs() {
     }
     if (j.batch_open && dispatch_.Complete(id)) CompleteGeneration(j);
     if (!j.batch_open) {
-      optim::Termination term = j.job->termination;
-      std::atomic<bool> cancelled{j.cancel};
-      term.cancel = &cancelled;
-      const optim::StopReason reason = optim::CheckTermination(*j.opt, term, Elapsed(j));
+      const optim::StopReason reason = j.driver->Next(Elapsed(j));
       if (reason != optim::StopReason::kNone) {
         Finish(j, reason);
         continue;
@@ -871,7 +875,8 @@ void Coordinator::Dispatch() {
     msg.generation = req.generation;
     msg.index = req.index;
     msg.attempt = req.attempt;
-    for (uint32_t i : req.index) msg.x.insert(msg.x.end(), job.batch[i].begin(), job.batch[i].end());
+    const std::vector<optim::Vector>& batch = job.driver->batch();
+    for (uint32_t i : req.index) msg.x.insert(msg.x.end(), batch[i].begin(), batch[i].end());
     try {
       links_.at(req.worker).writer->WriteOnce(msg);
     } catch (const transport::Error& e) {

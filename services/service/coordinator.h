@@ -88,16 +88,16 @@ class Coordinator {
     tuner::v1::JobSpec pb;
     std::unique_ptr<tuning::TuningJob> job;
     std::unique_ptr<optim::Optimizer> opt;
+    std::unique_ptr<optim::Driver> driver;  // over `opt`: asks, tells, and decides when the job ends
     transport::JobState state = tuner::v1::Job::QUEUED;
     std::string message;
     bool batch_open = false;
     std::string fingerprint;  // tuning::JobFingerprint of the resolved job
-    std::vector<optim::Vector> batch;
-    std::vector<optim::Evaluation> evals;  // by candidate index, as the dispatcher accepts scores
+    std::vector<optim::Evaluation> evals;  // of the driver's open batch, by candidate index
     std::vector<tuner::v1::GenerationRecord> history;
     Clock::time_point started;
     double elapsed_before_s = 0;
-    bool cancel = false;
+    std::atomic<bool> cancel{false};
     std::chrono::steady_clock::time_point last_status{};
     bool started_running = false;
     std::string fail_reason;  // set: the job ends "failed" with it
@@ -151,6 +151,7 @@ class Coordinator {
 
   void Accept(const transport::JobSubmitMsg& m);
   void Reject(const std::string& id, const std::string& name, const std::string& why);
+  void StartDriver(Job& j);
   void StartGeneration(Job& j);
   void CompleteGeneration(Job& j);
   void Finish(Job& j, optim::StopReason reason);

@@ -698,7 +698,9 @@ TEST(Benchmarks, ShiftedAndRotatedFormsKeepTheMinimumAndMoveIt) {
     for (int k = 0; k < 200; ++k) {
       for (int d = 0; d < 10; ++d) x[d] = std::uniform_real_distribution<double>(lo[d], hi[d])(rng);
       EXPECT_EQ(f->Evaluate(x).f, again->Evaluate(x).f);  // the same rotation and shift every time
-      if (name != "F7sr") EXPECT_GE(f->Evaluate(x).f, f->KnownMinimum() - 1e-9);
+      if (name != "F7sr") {
+        EXPECT_GE(f->Evaluate(x).f, f->KnownMinimum() - 1e-9);
+      }
     }
     const double at_origin = f->Evaluate(Vector(10, 0.0)).f;
     EXPECT_GT(at_origin, f->KnownMinimum() + 1e-6);
