@@ -5,44 +5,14 @@
 
 namespace parallel {
 
-ThreadPool::ThreadPool(int threads) {
-  if (threads < 1) throw std::invalid_argument("thread count must be >= 1, got " + std::to_string(threads));
-  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Loop(); });
-}
-
-ThreadPool::~ThreadPool() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    stop_ = true;
-  }
-  cv_.notify_all();
-  for (auto& t : workers_) t.join();
-}
+ThreadPool::ThreadPool(int threads) : tasks_(threads, [this](int& i) { (*job_)(i); }) {}
 
 void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   if (n <= 0) return;
-  std::unique_lock<std::mutex> lock(mu_);
-  job_ = &fn;
-  next_ = 0;
-  total_ = n;
-  finished_ = 0;
-  cv_.notify_all();
-  done_cv_.wait(lock, [&] { return finished_ == total_; });
+  job_ = &fn;  // read by the pool's threads only between the posts below and WaitIdle
+  for (int i = 0; i < n; ++i) tasks_.Post(i);
+  tasks_.WaitIdle();
   job_ = nullptr;
-}
-
-void ThreadPool::Loop() {
-  std::unique_lock<std::mutex> lock(mu_);
-  for (;;) {
-    cv_.wait(lock, [&] { return stop_ || (job_ != nullptr && next_ < total_); });
-    if (stop_) return;
-    const int i = next_++;
-    const auto* fn = job_;
-    lock.unlock();
-    (*fn)(i);
-    lock.lock();
-    if (++finished_ == total_) done_cv_.notify_all();
-  }
 }
 
 ThreadPoolEvaluator::ThreadPoolEvaluator(const optim::Problem& problem, int threads)

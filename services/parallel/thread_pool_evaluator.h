@@ -3,34 +3,25 @@
 // outcome is the serial evaluator's, whatever the thread count or scheduling.
 #pragma once
 
-#include <condition_variable>
 #include <functional>
-#include <mutex>
-#include <thread>
 #include <vector>
 
 #include "optim/problem.h"
+#include "common/task_queue.h"
 
 namespace parallel {
 
 class ThreadPool {
  public:
   explicit ThreadPool(int threads);
-  ~ThreadPool();
-  ThreadPool(const ThreadPool&) = delete;
-  ThreadPool& operator=(const ThreadPool&) = delete;
-  int size() const { return static_cast<int>(workers_.size()); }
-  // Runs fn(i) for i in [0, n) on the pool and waits for all of them. fn must not throw.
+  int size() const { return tasks_.threads(); }
+  // Runs fn(i) for i in [0, n) on the pool and waits for all of them. fn must not throw. One
+  // ParallelFor at a time.
   void ParallelFor(int n, const std::function<void(int)>& fn);
 
  private:
-  void Loop();
-  std::mutex mu_;
-  std::condition_variable cv_, done_cv_;
-  std::vector<std::thread> workers_;
   const std::function<void(int)>* job_ = nullptr;
-  int next_ = 0, total_ = 0, finished_ = 0;
-  bool stop_ = false;
+  common::TaskQueue<int> tasks_;
 };
 
 class ThreadPoolEvaluator : public optim::BatchEvaluator {

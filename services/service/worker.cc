@@ -44,23 +44,14 @@ Worker::Worker(const WorkerOptions& options)
       requests_(domain_, WorkerPartition(options_.worker_id)),
       results_(domain_, WorkerPartition(options_.worker_id)),
       waitset_(domain_),
-      wake_(domain_) {
+      wake_(domain_),
+      tasks_(options_.threads, [this](Task& t) { Evaluate(t.first, t.second); }) {
   waitset_.Attach(wake_.handle());
   waitset_.Attach(specs_.condition());
   waitset_.Attach(requests_.condition());
-  for (int i = 0; i < options_.threads; ++i) pool_.emplace_back([this] { Loop(); });
 }
 
-Worker::~Worker() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    draining_ = true;
-  }
-  cv_.notify_all();
-  for (auto& t : pool_) {
-    if (t.joinable()) t.join();
-  }
-}
+Worker::~Worker() { tasks_.Join(); }
 
 void Worker::Run(const std::atomic<bool>& stop) {
   transport::WorkerInfoMsg me;
@@ -81,18 +72,12 @@ void Worker::Run(const std::atomic<bool>& stop) {
   // what is running finish, then dispose the presence so the coordinator sees a clean exit.
   me.capacity = 0;
   info_.Write(me);
-  std::deque<std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>> unstarted;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    draining_ = true;
-    unstarted.swap(queue_);
-  }
-  cv_.notify_all();
+  tasks_.Close();
+  const std::deque<Task> unstarted = tasks_.TakeUnstarted();
   HandleRequests();  // anything that arrived meanwhile is handed back too
-  for (auto& [req, job] : unstarted) Reply(ReplyTo(req, transport::EvalStatusCode::kHandedBack));
+  for (const auto& [req, job] : unstarted) Reply(ReplyTo(req, transport::EvalStatusCode::kHandedBack));
   for (auto& p : waiting_for_spec_) Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
-  for (auto& t : pool_) t.join();
-  pool_.clear();
+  tasks_.Join();
   spdlog::info("worker {} handed back {} requests and leaves", options_.worker_id,
                unstarted.size() + waiting_for_spec_.size());
   info_.Dispose(me);
@@ -135,15 +120,8 @@ void Worker::HandleRequests() {
   auto route = [&](Pending&& p) {
     auto it = jobs_.find(p.req.job_id);
     if (it != jobs_.end()) {
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        if (!draining_) {
-          queue_.emplace_back(std::move(p.req), it->second);
-          cv_.notify_one();
-          return;
-        }
-      }
-      Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
+      // Closed: the worker is shutting down and hands the request back unstarted.
+      if (!tasks_.Post({p.req, it->second})) Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
       return;
     }
     auto rej = rejected_specs_.find(p.req.job_id);
@@ -161,20 +139,6 @@ void Worker::HandleRequests() {
   for (auto& p : earlier) route(std::move(p));
   for (auto& p : incoming) route(std::move(p));
   waiting_for_spec_ = std::move(still_waiting);
-}
-
-void Worker::Loop() {
-  for (;;) {
-    std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>> item;
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait(lock, [&] { return draining_ || !queue_.empty(); });
-      if (queue_.empty()) return;
-      item = std::move(queue_.front());
-      queue_.pop_front();
-    }
-    Evaluate(item.first, item.second);
-  }
 }
 
 void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job) {

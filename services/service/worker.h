@@ -6,16 +6,14 @@
 
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "common/task_queue.h"
 #include "jobspec/jobspec.h"
 #include "transport/bus.h"
 #include "tuning/tuning_problem.h"
@@ -55,7 +53,6 @@ class Worker {
 
   void HandleSpecs();
   void HandleRequests();
-  void Loop();
   void Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job);
   transport::EvalResultMsg ReplyTo(const transport::EvalRequestMsg& req, transport::EvalStatusCode status) const;
   void Reply(transport::EvalResultMsg&& m);
@@ -73,13 +70,12 @@ class Worker {
   std::map<std::string, std::string> rejected_specs_;  // job id -> why the spec was unusable
   std::vector<Pending> waiting_for_spec_;
 
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>> queue_;
-  bool draining_ = false;
   std::mutex write_mu_;
   std::optional<std::chrono::steady_clock::time_point> unmatched_since_;  // guarded by write_mu_
-  std::vector<std::thread> pool_;
+  // The requests being scored, on options_.threads threads; closed when the worker shuts down.
+  // Last, so that its threads end before anything they use goes.
+  using Task = std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>;
+  common::TaskQueue<Task> tasks_;
 };
 
 }  // namespace service

@@ -185,7 +185,10 @@ std::vector<StoredJob> JobStore::LoadAll() const {
 
 WriteBehind::WriteBehind(JobStore& store, std::function<void(const std::string&)> on_error,
                          std::chrono::milliseconds retry_interval)
-    : store_(store), on_error_(std::move(on_error)), retry_interval_(retry_interval), thread_([this] { Loop(); }) {}
+    : store_(store),
+      on_error_(std::move(on_error)),
+      retry_interval_(retry_interval),
+      writes_(1, [this](std::function<void(JobStore&)>& w) { Write(w); }) {}
 
 std::string WriteBehind::LastError() const {
   std::lock_guard<std::mutex> lock(mu_);
@@ -197,60 +200,34 @@ WriteBehind::~WriteBehind() {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
   }
-  cv_.notify_all();
-  thread_.join();
+  stop_cv_.notify_all();
+  writes_.Join();  // what is queued is still tried, once
 }
 
-void WriteBehind::Post(std::function<void(JobStore&)> write) {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    queue_.push_back(std::move(write));
-  }
-  cv_.notify_one();
-}
+void WriteBehind::Post(std::function<void(JobStore&)> write) { writes_.Post(std::move(write)); }
 
-void WriteBehind::Flush() {
-  std::unique_lock<std::mutex> lock(mu_);
-  idle_cv_.wait(lock, [&] { return queue_.empty() && !busy_; });
-}
+void WriteBehind::Flush() { writes_.WaitIdle(); }
 
-bool WriteBehind::FlushFor(std::chrono::milliseconds timeout) {
-  std::unique_lock<std::mutex> lock(mu_);
-  return idle_cv_.wait_for(lock, timeout, [&] { return queue_.empty() && !busy_; });
-}
+bool WriteBehind::FlushFor(std::chrono::milliseconds timeout) { return writes_.WaitIdleFor(timeout); }
 
-void WriteBehind::Loop() {
-  std::unique_lock<std::mutex> lock(mu_);
+void WriteBehind::Write(std::function<void(JobStore&)>& write) {
   for (;;) {
-    cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
-    if (queue_.empty()) {
-      if (stop_) return;
-      continue;
-    }
-    busy_ = true;
-    lock.unlock();
     std::string error;
     try {
-      queue_.front()(store_);  // only this thread pops; Post appends at the back
+      write(store_);
     } catch (const std::exception& e) {
       error = e.what();
     }
-    lock.lock();
+    std::unique_lock<std::mutex> lock(mu_);
     if (error.empty()) {
-      queue_.pop_front();
       failing_ = false;
-    } else {
-      const bool first = !failing_.exchange(true) || last_error_ != error;
-      last_error_ = error;
-      if (first && on_error_) on_error_(error);
-      if (stop_) {
-        queue_.pop_front();  // shutting down: what cannot be written now is given up
-      } else {
-        cv_.wait_for(lock, retry_interval_, [&] { return stop_; });
-      }
+      return;
     }
-    busy_ = false;
-    if (queue_.empty()) idle_cv_.notify_all();
+    const bool first = !failing_.exchange(true) || last_error_ != error;
+    last_error_ = error;
+    if (first && on_error_) on_error_(error);
+    if (stop_) return;  // shutting down: what cannot be written now is given up
+    stop_cv_.wait_for(lock, retry_interval_, [&] { return stop_; });
   }
 }
 

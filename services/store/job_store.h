@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/task_queue.h"
 #include "service.pb.h"
 
 struct sqlite3;
@@ -88,17 +89,17 @@ class WriteBehind {
   std::string LastError() const;
 
  private:
-  void Loop();
+  // One write, retried every retry_interval until it succeeds or the queue shuts down.
+  void Write(std::function<void(JobStore&)>& write);
   JobStore& store_;
   std::function<void(const std::string&)> on_error_;
-  mutable std::mutex mu_;
-  std::condition_variable cv_, idle_cv_;
-  std::deque<std::function<void(JobStore&)>> queue_;
-  bool busy_ = false, stop_ = false;
   std::chrono::milliseconds retry_interval_;
+  mutable std::mutex mu_;
+  std::condition_variable stop_cv_;
+  bool stop_ = false;
   std::atomic<bool> failing_{false};
   std::string last_error_;  // guarded by mu_
-  std::thread thread_;
+  common::TaskQueue<std::function<void(JobStore&)>> writes_;  // one thread: in order; last member
 };
 
 }  // namespace store
