@@ -726,9 +726,10 @@ void RobustSection(const ExperimentData& e, int seeds_planned, FlownCache& fligh
   md << "## Robust against single-scenario tuning" << Incomplete(arms, seeds_planned) << "\n\n"
      << "DGWOA with the project's default objective on Case 1 alone (`single`) against "
      << "`deploy/jobs/robust-dgwoa.textproto` (`robust`: the three cases, a 20 % heavier and a 20 % lighter "
-     << "vehicle and a 3 m step, f the mean of the two worst), " << Budget(e) << ". Their tuned f measure "
-     << "different things; what counts is how each tuned set flies where neither was tuned: Case 1 and Case 3 "
-     << "with the paper's wind pulses and measurement noise. Paired by seed.\n\n";
+     << "vehicle, a 3 m step, and Case 2 with the paper's wind pulses and measurement noise of seed 2; f the "
+     << "mean of the two worst), " << Budget(e) << ". Their tuned f measure different things; what counts is "
+     << "how each tuned set flies where neither was tuned: Case 1 and Case 3 with the paper's wind pulses and "
+     << "measurement noise of seed 1. Paired by seed.\n\n";
   const std::map<std::uint64_t, Flown> empty;
   const FlownByArm& fl = flights.Of(e);
   const FlownRuns& a = fl.count("single") ? fl.at("single") : empty;
