@@ -193,6 +193,8 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
     }
     opt.contraction_warmup = o.contraction_warmup();
   }
+  if (o.has_epsilon_start()) opt.epsilon_start = o.epsilon_start();
+  if (o.has_epsilon_until()) opt.epsilon_until = o.epsilon_until();
   opt.Validate();
   return opt;
 }

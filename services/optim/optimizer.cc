@@ -121,6 +121,12 @@ void OptimizerOptions::Validate() const {
   if (!(pso_v_max_fraction > 0 && pso_v_max_fraction <= 1)) {
     Fail("optimizer.pso_v_max_fraction must lie in (0, 1], got " + Num(pso_v_max_fraction));
   }
+  if (!(std::isfinite(epsilon_start) && epsilon_start >= 0)) {
+    Fail("optimizer.epsilon_start must be a finite number >= 0, got " + Num(epsilon_start));
+  }
+  if (!(epsilon_until > 0 && epsilon_until <= 1)) {
+    Fail("optimizer.epsilon_until must lie in (0, 1], got " + Num(epsilon_until));
+  }
   if (!(contraction_warmup >= 0 && contraction_warmup <= 1)) {
     Fail("optimizer.contraction_warmup must lie in [0, 1], got " + Num(contraction_warmup));
   }
@@ -161,6 +167,26 @@ Optimizer::Optimizer(const OptimizerOptions& options, Vector lower, Vector upper
 // Top 53 bits to [0, 1): the same numbers on every platform (std::uniform_real_distribution is
 // implementation-defined).
 double Optimizer::Uniform() { return static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0); }
+
+double Optimizer::Epsilon() const {
+  if (options_.epsilon_start <= 0) return 0;
+  const double p = Progress(state_.generation);
+  if (p >= options_.epsilon_until) return 0;
+  const double r = 1.0 - p / options_.epsilon_until;
+  return options_.epsilon_start * r * r;
+}
+
+bool Optimizer::BetterNow(const Evaluation& a, const Evaluation& b) const {
+  const double eps = Epsilon();
+  if (eps <= 0) return Better(a, b);
+  const bool a_failed = a.status == EvalStatus::kFailed, b_failed = b.status == EvalStatus::kFailed;
+  if (a_failed != b_failed) return b_failed;
+  if (a_failed) return false;
+  const bool fa = a.violation <= eps, fb = b.violation <= eps;
+  if (fa != fb) return fa;
+  if (!fa && a.violation != b.violation) return a.violation < b.violation;
+  return a.f < b.f;
+}
 
 double Optimizer::Progress(int g) const {
   // Generation g >= 1 is produced by update T = g - 1 of T_max = generations - 2 updates, so the
@@ -328,12 +354,12 @@ GenerationStats Optimizer::Tell(const std::vector<Evaluation>& evals) {
       for (size_t i = 0; i < evals.size(); ++i) state_.pbest.push_back({state_.positions[i], evals[i]});
     } else {
       for (size_t i = 0; i < evals.size(); ++i) {
-        if (Better(evals[i], state_.pbest[i].eval)) state_.pbest[i] = {state_.positions[i], evals[i]};
+        if (BetterNow(evals[i], state_.pbest[i].eval)) state_.pbest[i] = {state_.positions[i], evals[i]};
       }
     }
     size_t best = 0;
     for (size_t i = 1; i < state_.pbest.size(); ++i) {
-      if (Better(state_.pbest[i].eval, state_.pbest[best].eval)) best = i;
+      if (BetterNow(state_.pbest[i].eval, state_.pbest[best].eval)) best = i;
     }
     state_.leaders = {state_.pbest[best]};
   } else {
@@ -387,7 +413,7 @@ void Optimizer::UpdateLeaders(const std::vector<Evaluation>& evals) {
   std::vector<size_t> order(pool.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return Better(pool[a].eval, pool[b].eval); });
+                   [&](size_t a, size_t b) { return BetterNow(pool[a].eval, pool[b].eval); });
   std::vector<Member> leaders;
   for (size_t k = 0; k < 3 && k < order.size(); ++k) leaders.push_back(pool[order[k]]);
   state_.leaders = std::move(leaders);

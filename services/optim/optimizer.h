@@ -60,6 +60,16 @@ struct OptimizerOptions {
   double contraction_expand_below = 0.25;
   // 0.4: about where the log schedule's a falls to 1 (0.378); GWO's linear one reaches it at 0.5.
   double contraction_warmup = 0.4;
+  // Constraint handling. The feasibility rules of spec §9 (`Better`) rank any feasible candidate
+  // above any infeasible one. With epsilon_start > 0 the rules use an epsilon level instead
+  // (Takahama and Sakai's epsilon-constrained method): a candidate whose violation is at most
+  // epsilon counts as feasible and is ranked by f, so that early generations may cross slightly
+  // infeasible regions (an overshoot a little above its limit) towards better f. Epsilon falls
+  // from epsilon_start as (1 - progress / epsilon_until)^2 and is 0 from progress epsilon_until
+  // on, so the run ends under the plain rules. A divergence's violation is at least 1: only a
+  // level above 1 would admit one. 0 (the default) keeps the plain rules, bit for bit.
+  double epsilon_start = 0;
+  double epsilon_until = 0.5;
 
   // Throws std::invalid_argument naming the offending value.
   void Validate() const;
@@ -151,6 +161,9 @@ class Optimizer {
   void ProposeWolves();
   void ProposeParticles();
   void UpdateLeaders(const std::vector<Evaluation>& evals);
+  // The feasibility rules at the epsilon level of the generation being told (Better when 0).
+  double Epsilon() const;
+  bool BetterNow(const Evaluation& a, const Evaluation& b) const;
   void ContractBox();
   // kGuarded: decides contraction or expansion after a batch; returns {contracted, expanded}.
   std::pair<bool, bool> GuardedBoxUpdate(const std::vector<Evaluation>& evals);

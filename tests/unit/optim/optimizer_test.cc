@@ -733,5 +733,57 @@ TEST(Benchmarks, ShiftedRotatedSphereIsTheDistanceToTheShift) {
   EXPECT_NEAR(f->Evaluate(q).f, 9.0, 1e-6);
 }
 
+// The epsilon level: early on, a slightly infeasible candidate with a lower f leads; once the level
+// has fallen to 0 the plain feasibility rules rank it below every feasible one again.
+TEST(Optimizer, TheEpsilonLevelAdmitsSmallViolationsEarlyAndNoneAtTheEnd) {
+  OptimizerOptions o = Options(Algorithm::kDgwoa, 3);
+  o.population = 4;
+  o.generations = 12;
+  o.epsilon_start = 0.2;
+  o.epsilon_until = 0.5;
+  Optimizer opt(o, Vector(3, -5.0), Vector(3, 5.0));
+  auto ev = [](double f, double v) {
+    return Evaluation{f, v, v > 0 ? EvalStatus::kInfeasible : EvalStatus::kOk};
+  };
+  opt.Ask();
+  opt.Tell({ev(5, 0), ev(1, 0.1), ev(3, 0), ev(0.5, 0.5)});
+  EXPECT_EQ(opt.Best()->eval.f, 1);  // violation 0.1 is within the level 0.2; 0.5 is not
+  // Generations of nothing better, until the level is 0 (at half of the updates).
+  while (!opt.Finished()) {
+    opt.Ask();
+    opt.Tell(std::vector<Evaluation>(4, ev(100, 0.9)));
+  }
+  EXPECT_EQ(opt.Best()->eval.f, 3);
+  EXPECT_TRUE(opt.Best()->eval.Feasible());
+
+  // The default, 0, is the plain rules bit for bit; and the level's options are checked.
+  auto f = MakeBenchmark("F9", 5);
+  SerialEvaluator se(*f);
+  OptimizerOptions zero = Options(Algorithm::kDgwoa, 4);
+  Optimizer a(zero, f->Lower(), f->Upper());
+  zero.epsilon_until = 0.3;  // no effect while epsilon_start is 0
+  Optimizer b(zero, f->Lower(), f->Upper());
+  EXPECT_TRUE(RunAndRecord(a, se) == RunAndRecord(b, se));
+  OptimizerOptions bad = Options(Algorithm::kDgwoa, 1);
+  bad.epsilon_start = -1;
+  EXPECT_NE(testutil::ErrorOf([&] { bad.Validate(); }).find("optimizer.epsilon_start"), std::string::npos);
+  bad.epsilon_start = 0.1;
+  bad.epsilon_until = 0;
+  EXPECT_NE(testutil::ErrorOf([&] { bad.Validate(); }).find("optimizer.epsilon_until"), std::string::npos);
+}
+
+// On the constrained toy problem, the epsilon level still ends in a feasible best.
+TEST(Optimizer, AnEpsilonRunOfTheConstrainedProblemEndsFeasible) {
+  Constrained c;
+  SerialEvaluator se(c);
+  for (Algorithm a : kAll) {
+    OptimizerOptions o = Options(a, 5);
+    o.epsilon_start = 0.5;
+    Optimizer opt(o, c.Lower(), c.Upper());
+    RunAndRecord(opt, se);
+    EXPECT_TRUE(opt.Best()->eval.Feasible()) << AlgorithmName(a);
+  }
+}
+
 }  // namespace
 }  // namespace optim
