@@ -12,14 +12,14 @@ int main(int argc, char** argv) {
   cli::DdsOptions dds;
   cli::AddDdsOptions(app, &dds);
   service::CoordinatorOptions opt;
-  int timeout_ms = static_cast<int>(opt.request_timeout.count());
+  int timeout_ms = static_cast<int>(opt.core.dispatch.request_timeout.count());
   app.add_option("--store", opt.store_path, "SQLite job store (created if missing)")->capture_default_str();
   app.add_option("--request-timeout-ms", timeout_ms, "Reassign a request not answered within this time")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--max-attempts", opt.max_attempts,
+  app.add_option("--max-attempts", opt.core.dispatch.max_attempts,
                  "Failed evaluations of one candidate (each on another worker) before its job fails")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--max-losses", opt.max_losses,
+  app.add_option("--max-losses", opt.core.dispatch.max_losses,
                  "Requests of one candidate lost with their workers before its job fails")
       ->capture_default_str()->check(CLI::PositiveNumber);
   int standby_ms = static_cast<int>(opt.standby.count());
@@ -37,7 +37,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-listed-finished", opt.max_listed_finished,
                  "Statuses of the most recent finished jobs kept published for listings")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  jobspec::JobLimits& lim = opt.limits;
+  app.add_option("--fail-writes", opt.fail_writes,
+                 "Tests only: the first N writes of each kind of sample fail, to show that they are tried again")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  jobspec::JobLimits& lim = opt.core.limits;
   app.add_option("--max-population", lim.max_population, "Largest population a job may ask for")
       ->capture_default_str();
   app.add_option("--max-scenarios", lim.max_scenarios, "Most scenarios (with held-out ones) per job")
@@ -52,7 +55,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   // The store holds every job's text and result: only its owner reads it (0600, journals too).
   umask(077);
-  opt.request_timeout = std::chrono::milliseconds(timeout_ms);
+  opt.core.dispatch.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.standby = std::chrono::milliseconds(standby_ms);
   opt.result_linger = std::chrono::milliseconds(linger_ms);
   opt.domain_id = dds.domain;

@@ -76,7 +76,7 @@ endif()
 if(TUNER_BUILD_SERVICE)
   set(TUNER_TEST_LIBS service_dispatch)
   tuner_unit_test(dispatcher_test unit/service/dispatcher_test.cc)
-  set(TUNER_TEST_LIBS service_dispatch optim)
+  set(TUNER_TEST_LIBS service_core)
   tuner_unit_test(job_flow_test unit/service/job_flow_test.cc)
 endif()
 

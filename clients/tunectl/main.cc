@@ -104,21 +104,6 @@ std::string Fmt(const char* fmt, double v) {
   return buf;
 }
 
-// A status with its submission and end times filled in: the coordinator's own record when the
-// status carries it (it is kept in the store); otherwise the write times of the statuses this
-// client saw (a job seen queued was seen at its submission; otherwise it started elapsed_s before
-// its latest status was written).
-tuner::v1::JobStatus WithTimes(const service::Client& c, tuner::v1::JobStatus s) {
-  const int64_t last = c.LastStatusTimeNs(s.job_id()) / 1000000;
-  if (s.submitted_unix_ms() <= 0) {
-    const bool from_start = s.state() == Job::QUEUED || s.state() == Job::WAITING_FOR_WORKERS;
-    s.set_submitted_unix_ms(from_start ? c.FirstStatusTimeNs(s.job_id()) / 1000000
-                                       : last - static_cast<int64_t>(s.elapsed_s() * 1000));
-  }
-  if (s.finished_unix_ms() <= 0 && transport::IsTerminal(s.state())) s.set_finished_unix_ms(last);
-  return s;
-}
-
 void PrintStatusTable(const std::vector<tuner::v1::JobStatus>& st) {
   std::printf("%-14s %-22s %-11s %-6s %11s %13s %11s %-19s %-19s  %s\n", "job", "name", "state", "algo",
               "generation", "best f", "evaluations", "started", "finished", "message");
@@ -581,13 +566,13 @@ int StatusCommand(const Options& o) {
     client->WaitUntil([&] { return client->Status(o.job_id).has_value(); }, 2s);
     auto s = client->Status(o.job_id);
     if (!s) throw std::invalid_argument("job '" + o.job_id + "' is unknown");
-    st = {WithTimes(*client, *s)};
+    st = {*s};
   } else {
     for (const auto& [id, s] : client->statuses()) {
       const std::string state = transport::JobStateName(s.state());
       if (!o.state_filter.empty() && state.rfind(o.state_filter, 0) != 0) continue;
       if (!o.name_filter.empty() && s.name().find(o.name_filter) == std::string::npos) continue;
-      st.push_back(WithTimes(*client, s));
+      st.push_back(s);
     }
     // Oldest first; the id breaks ties so that the order is stable.
     std::stable_sort(st.begin(), st.end(), [](const auto& a, const auto& b) {

@@ -115,8 +115,6 @@ void Client::Poll(std::chrono::milliseconds timeout) {
         }
       }
       statuses_[r.data.job_id()] = r.data;
-      auto [it, fresh] = status_times_.try_emplace(r.data.job_id(), r.source_time_ns, r.source_time_ns);
-      if (!fresh) it->second.second = r.source_time_ns;
       had_coordinator_ = true;
       coordinator_lost_ = false;
     } else if (r.state == transport::InstanceState::kNoWriters) {
@@ -196,16 +194,6 @@ std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id
       },
       timeout);
   return Status(job_id);
-}
-
-int64_t Client::FirstStatusTimeNs(const std::string& job_id) const {
-  auto it = status_times_.find(job_id);
-  return it == status_times_.end() ? 0 : it->second.first;
-}
-
-int64_t Client::LastStatusTimeNs(const std::string& job_id) const {
-  auto it = status_times_.find(job_id);
-  return it == status_times_.end() ? 0 : it->second.second;
 }
 
 }  // namespace service

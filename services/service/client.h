@@ -38,10 +38,6 @@ class Client {
   // none came (the job is unknown, was rejected, or the coordinator did not answer).
   std::optional<tuner::v1::JobRecord> FetchResult(const std::string& job_id, std::chrono::milliseconds timeout);
   std::map<std::string, tuner::v1::WorkerStatus> Workers() const { return workers_; }
-  // When the coordinator wrote the first and the latest status of a job that this client has seen
-  // (nanoseconds since the Unix epoch, the coordinator's clock); 0 when none was seen.
-  int64_t FirstStatusTimeNs(const std::string& job_id) const;
-  int64_t LastStatusTimeNs(const std::string& job_id) const;
 
   // Takes whatever arrived, waiting at most `timeout` for something to arrive. When the
   // coordinator that published the statuses is lost (its lease expired, or it left), every job
@@ -74,7 +70,6 @@ class Client {
   std::map<std::string, tuner::v1::Progress> progress_map_;
   std::map<std::string, tuner::v1::JobRecord> results_;
   std::map<std::string, tuner::v1::WorkerStatus> workers_;
-  std::map<std::string, std::pair<int64_t, int64_t>> status_times_;
   unsigned counter_ = 0;
   bool had_coordinator_ = false, coordinator_lost_ = false;
 };

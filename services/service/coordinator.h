@@ -1,11 +1,7 @@
 // The coordinator: accepts jobs from any number of clients, runs each job's optimiser
-// generation by generation, and sends every evaluation to a live worker over DDS.
-//
-// Determinism: a generation is proposed whole, its candidates are scored wherever and whenever
-// workers reply, results are placed by candidate index, and only a complete generation is told
-// to the optimiser. The simulation is bit-identical on every worker, so a job's history and
-// result depend on its specification and seed only: not on the number of workers, the order of
-// arrival, or a worker that died mid-generation.
+// generation by generation, and sends every evaluation to a live worker over DDS. This is the
+// shell around CoordinatorCore (core.h), which holds the logic: here DDS samples become the
+// core's events and its actions become DDS writes and store posts.
 #pragma once
 
 #include <atomic>
@@ -15,40 +11,23 @@
 #include <map>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "job.pb.h"
-#include "jobspec/jobspec.h"
-#include "optim/optimizer.h"
-#include "optim/run.h"
-#include "service/dispatcher.h"
+#include "service/core.h"
 #include "store/job_store.h"
 #include "transport/bus.h"
-#include "tuning/tuning_problem.h"
 
 namespace service {
 
 struct CoordinatorOptions {
   uint32_t domain_id = 0;
   std::string store_path = "tuner-jobs.sqlite";
-  // A request not answered by then is given to another worker (the lease normally notices a
-  // dead worker much sooner).
-  std::chrono::milliseconds request_timeout{60000};
-  // A candidate that workers report they could not evaluate is retried on another worker; after
-  // this many such failures the job ends "failed" (never "done" with a made-up score).
-  int max_attempts = 3;
-  // A candidate whose requests are lost this often (their workers died, hung or left without
-  // answering) also fails the job: it may be what brings workers down. A lost request is not
-  // held against the candidate below this limit, so faults do not change a job's result.
-  int max_losses = 10;
   std::chrono::milliseconds tick{20};
-  // Progress samples of a job go out for its first generation, then at most this often, and for
-  // its last one.
-  std::chrono::milliseconds progress_interval{50};
-  jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
+  // The jobs' rules (core.h): request deadline, attempt and loss limits, progress and status
+  // intervals, and what a job may ask for.
+  CoreOptions core;
   // Jobs queued or running at once; a submission beyond it is rejected with the limit named (each
   // job holds its generation and optimiser state in memory).
   int max_active_jobs = 500;
@@ -68,6 +47,9 @@ struct CoordinatorOptions {
   // The statuses of the most recent finished jobs that stay published for `tunectl list`; older
   // ones go from the topic (their results stay fetchable by id).
   int max_listed_finished = 1000;
+  // Tests only: the first this many writes of each kind (status, job spec, progress, result,
+  // worker status) fail as a broken writer's would, to show that each is tried again.
+  int fail_writes = 0;
 };
 
 class Coordinator {
@@ -81,39 +63,17 @@ class Coordinator {
 
  private:
   using Clock = std::chrono::steady_clock;
-  // A job: its specification, optimiser and record. Who evaluates its open generation is the
-  // dispatcher's (dispatcher.h).
-  struct Job {
-    std::string id, client, spec_text;
-    tuner::v1::JobSpec pb;
-    std::unique_ptr<tuning::TuningJob> job;
-    std::unique_ptr<optim::Optimizer> opt;
-    std::unique_ptr<optim::Driver> driver;  // over `opt`: asks, tells, and decides when the job ends
-    transport::JobState state = tuner::v1::Job::QUEUED;
-    std::string message;
-    bool batch_open = false;
-    std::string fingerprint;  // tuning::JobFingerprint of the resolved job
-    std::vector<optim::Evaluation> evals;  // of the driver's open batch, by candidate index
-    std::vector<tuner::v1::GenerationRecord> history;
-    Clock::time_point started;
-    double elapsed_before_s = 0;
-    std::atomic<bool> cancel{false};
-    std::chrono::steady_clock::time_point last_status{};
-    bool started_running = false;
-    std::string fail_reason;  // set: the job ends "failed" with it
-    // A finished job's result waits here until the store has it: nothing is published unstored.
-    std::optional<tuner::v1::JobRecord> unpublished;
-    std::shared_ptr<std::atomic<bool>> stored;
-    int64_t submitted_unix_ms = 0, finished_unix_ms = 0;  // wall clock, for clients' listings
-    bool best_feasible = false;                           // of the last completed generation
-    uint32_t progress_sent = 0;                           // generation of the last progress sample
-    Clock::time_point last_progress{};
-  };
-  // What the coordinator holds of a worker besides the dispatcher's record: what it announced, and
-  // the writer that reaches only it.
+  // What the coordinator holds of a worker besides the core's record: what it announced, and the
+  // writer that reaches only it.
   struct WorkerLink {
     transport::WorkerInfoMsg info;
     std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
+  };
+  // A finished job's result waits here until the store has it: nothing is published unstored.
+  struct Unpublished {
+    std::string job_id;
+    tuner::v1::JobRecord record;
+    std::shared_ptr<std::atomic<bool>> stored;
   };
 
   // Throws std::runtime_error when another coordinator serves the domain (see `standby`).
@@ -122,14 +82,19 @@ class Coordinator {
   const transport::CoordinatorInfoMsg* OlderPeer();
   void Restore();
   void HandleSubmits();
-  // Notices the store failing or recovering, and says so in every job's status.
+  void Accept(const transport::JobSubmitMsg& m);
+  // A job that ends without running: rejected, or stored but impossible to resume.
+  void EndUnrun(const std::string& id, const std::string& name, transport::JobState state, const std::string& why);
+  // Notices the store failing or recovering, and tells the core.
   void WatchStore();
+  // Carries out what the core asked for: DDS writes and store posts.
+  void Perform(CoordinatorCore::Actions&& a);
   // Publishes the results (and final statuses) of finished jobs that the store now holds.
   void PublishStored();
   // Runs one DDS write; a failure is logged (once per kind until one succeeds) and reported as
   // false, never thrown: a status or progress sample that cannot go out now is not a reason to stop.
   bool Send(const char* what, const std::function<void()>& write);
-  void Resend();  // statuses and specs whose last write failed
+  void Resend();  // statuses, specs and progress whose last write failed
   void HandleControls();
   // Writes again the stored results that clients ask for, and lets go of those no one asked for
   // lately, and of the statuses of old finished jobs.
@@ -141,26 +106,17 @@ class Coordinator {
   void ListFinished(const std::string& job_id);
   void HandleWorkers();
   void HandleResults();
-  void CheckDeadlines();
-  void AdvanceJobs();
-  void Dispatch();
+  bool SendRequest(const Dispatcher::Request& req);  // false: it could not be written
   void PublishWorkers(bool force);
   // Whether a sample about worker `worker_id` comes from a writer in that worker's partition
   // (logs the first refusal per writer).
   bool FromWorkerPartition(const transport::WriterIdentity& w, const std::string& worker_id, const char* what);
-
-  void Accept(const transport::JobSubmitMsg& m);
-  void Reject(const std::string& id, const std::string& name, const std::string& why);
-  void StartDriver(Job& j);
-  void StartGeneration(Job& j);
-  void CompleteGeneration(Job& j);
-  void Finish(Job& j, optim::StopReason reason);
-  void Fail(Job& j, const std::string& why);
-  void PublishStatus(Job& j);
-  void PublishProgress(Job& j);  // of the last completed generation
-  void PublishSpec(Job& j);
-  double Elapsed(const Job& j) const;
-  void Checkpoint(Job& j);
+  void PublishStatus(const std::string& job_id);
+  void PublishSpec(const std::string& job_id);
+  void PublishProgress(tuner::v1::Progress&& p);  // a failed write is tried again (the latest only)
+  // The status of a job the core does not hold: one stored as finished, rejected, or not resumable.
+  void PublishFinishedStatus(const tuner::v1::JobStatus& m);
+  Now TimeNow() const;
 
   CoordinatorOptions options_;
   transport::Domain domain_;
@@ -183,20 +139,22 @@ class Coordinator {
   transport::WaitSet waitset_;
   transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
 
-  std::map<std::string, std::unique_ptr<Job>> jobs_;
-  Dispatcher dispatch_;  // unfinished jobs' generations, workers and requests
+  CoordinatorCore core_;  // the jobs, their generations, the workers and the requests
   std::map<std::string, WorkerLink> links_;
   Clock::time_point last_worker_publish_{};
   std::set<std::string> refused_writers_;
   bool store_failing_ = false;
   std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
-  // Jobs whose last status or spec write failed: sent again on the next turn.
+  // Jobs whose last status, spec or progress write failed: sent again on the next turn.
   std::set<std::string> status_to_resend_, spec_to_resend_;
+  std::map<std::string, tuner::v1::Progress> progress_to_resend_;
+  std::map<std::string, tuner::v1::JobStatus> finished_to_resend_;
+  std::map<std::string, int> injected_failures_;  // by kind of write (CoordinatorOptions::fail_writes)
   Clock::time_point last_peer_check_{};
   std::string sync_store_error_;                      // a failed direct write (a submission's insert)
   std::vector<transport::JobSubmitMsg> deferred_;     // submissions to insert once the store works
   Clock::time_point last_deferred_try_{};
-  std::vector<std::string> unpublished_;              // ids of finished jobs awaiting their store write
+  std::vector<Unpublished> unpublished_;              // finished jobs awaiting their store write
   std::vector<std::string> retiring_;                 // finished, published: leave memory when no write is pending
   std::map<std::string, Clock::time_point> served_;   // results on the result topic, and until when
   std::deque<std::string> listed_finished_;           // finished jobs whose status is published, oldest first

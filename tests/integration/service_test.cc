@@ -863,6 +863,27 @@ TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {
   EXPECT_EQ(c.Workers().at("other").evaluated(), 0u);
 }
 
+// A status, spec, progress, result or worker-status write that fails is logged and tried again:
+// the coordinator goes on, workers still learn the job, and the client gets every record. The
+// first three writes of each kind fail here, the spec's among them (without it no worker could
+// score the job), and so does the status of a job rejected meanwhile.
+TEST(Service, FailedWritesAreTriedAgainAndTheCoordinatorGoesOn) {
+  System sys("failwrites");
+  auto coord = sys.Coordinator({"--fail-writes", "3"});
+  auto w = sys.Worker("a");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s)) << coord->Log();
+  const std::string rejected = c.Submit(harness::QuickJob(0, 6, 2, 5));
+  const std::string spec = harness::QuickJob(8, 6, 2, 5);
+  const std::string id = c.Submit(spec);
+  const auto r = RunToEnd(c, id);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  EXPECT_TRUE(c.WaitUntil([&] { auto p = c.Progress(id); return p && p->latest().generation() == 6u; }, 10s));
+  EXPECT_TRUE(c.WaitUntil([&] { auto s = c.Status(rejected); return s && s->state() == tuner::v1::Job::REJECTED; }, 10s));
+  EXPECT_TRUE(coord->running()) << coord->Log();
+  EXPECT_NE(coord->Log().find("cannot write a job spec sample (injected failure"), std::string::npos);
+}
+
 TEST(Tunectl, RunSubmitListResultWorkers) {
   System sys("tunectl");
   // The all-in-one command.

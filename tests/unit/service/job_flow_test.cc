@@ -1,174 +1,443 @@
-// A job's generation loop as the coordinator runs it, with no DDS and no clock: optim::Driver asks
-// for each generation and decides when the job ends, the dispatcher hands its candidates to
-// workers, and the workers' answers come back in a scrambled order at virtual times. Every
-// termination rule (generations, evaluations, target, stall, wall clock, cancel) must end the job
-// where optim::Run ends the same run in process, with the same record of every generation.
+// The coordinator's logic (CoordinatorCore) driven as the DDS shell drives it, with no DDS and no
+// clock: a job is submitted as text, three in-process "workers" of different sizes score the
+// requests it sends through tuning::TuningProblem (what a worker process runs), answers come back
+// in a scrambled order, and a virtual clock moves 40 ms per generation. Every termination rule
+// (generations, evaluations, target, stall, wall clock, cancel) must end the job where optim::Run
+// ends the same job in process, with the same record of every generation; so must a job whose
+// requests time out, are handed back or fail, whose worker restarts, or whose coordinator
+// restarts from a checkpoint.
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
+#include <cstdio>
 #include <cstring>
+#include <map>
 #include <memory>
+#include <optional>
 #include <random>
+#include <set>
+#include <variant>
 
-#include "optim/benchmarks.h"
+#include "jobspec/jobspec.h"
 #include "optim/run.h"
-#include "service/dispatcher.h"
+#include "service/core.h"
+#include "tuning/tuning_problem.h"
 
 namespace service {
 namespace {
 
 using std::chrono::milliseconds;
+using Core = CoordinatorCore;
 
+// A job of the benchmark kind (bench_sleep_ms: 0): candidates are scored by the sphere function of
+// the free vector, at once, so that the tests run in milliseconds; the spec is still parsed,
+// resolved and validated as any other.
+std::string BenchJob(const std::string& termination = "", int generations = 30) {
+  return "name: \"flow\"\n"
+         "scenario { trajectory { preset: \"helical\" } t_final_s: 2 }\n"
+         "tuning { preset: \"nlpid-gains\" }\n"
+         "optimizer { algorithm: \"dgwoa\" population: 12 generations: " +
+         std::to_string(generations) +
+         " seed: 7 }\n"
+         "bench_sleep_ms: 0\n" +
+         (termination.empty() ? "" : "termination { " + termination + " }\n");
+}
+
+tuning::TuningJob Resolve(const std::string& spec) {
+  return jobspec::ToTuningJob(jobspec::ParseJobText(spec, "test job"), jobspec::JobLimits{});
+}
+
+// What went out of the core for a job, in order.
 struct Flow {
-  optim::StopReason reason = optim::StopReason::kNone;
-  std::vector<optim::GenerationReport> history;
-  std::uint64_t evaluations = 0;
-  optim::Member best;
+  std::vector<tuner::v1::GenerationRecord> checkpoints;
+  std::vector<Core::SaveCheckpoint> saved;
+  std::vector<tuner::v1::Progress> progress;
+  std::vector<tuner::v1::JobStatus> statuses;
+  std::optional<tuner::v1::JobRecord> result;
+  size_t requests = 0;
 };
 
-optim::OptimizerOptions Options() {
-  optim::OptimizerOptions o;
-  o.population = 12;
-  o.generations = 30;
-  o.seed = 7;
-  return o;
-}
+// Faults the "workers" inject, each once, at a given generation (0: never).
+struct Faults {
+  int drop_at = 0;      // one request is never answered: it must time out and go elsewhere
+  int hand_back_at = 0; // one request comes back unevaluated (its worker is shutting down)
+  int fail_at = 0;      // one request is reported as failed (an attempt against its candidates)
+  int restart_at = 0;   // a worker comes back as a new participant with a request outstanding
+  int cancel_at = 0;    // the client cancels once this many generations are done, the next one out
+};
 
-// The service's side: three workers of different sizes, answers in a shuffled order, and a virtual
-// clock that moves 40 ms per generation. `cancel_at` cancels the job once that many generations
-// are done (0: never), from outside, as tunectl cancel does.
-Flow RunThroughService(const optim::Problem& p, optim::Termination term, int cancel_at = 0) {
-  optim::Optimizer opt(Options(), p.Lower(), p.Upper());
-  std::atomic<bool> cancel{false};
-  term.cancel = &cancel;
-  optim::Driver driver(opt, term);
-  Dispatcher d(DispatchLimits{}, 1);
-  for (auto [id, threads] : {std::pair<const char*, uint32_t>{"w1", 1}, {"w2", 2}, {"w3", 4}}) {
-    d.Announced(id, std::string(id) + "-p", threads, 2 * threads, true);
-    d.Matched(id);
+class Harness {
+ public:
+  explicit Harness(CoreOptions options = Options()) : core_(options, 1) {}
+
+  static CoreOptions Options() {
+    CoreOptions o;
+    o.dispatch.request_timeout = milliseconds(500);
+    return o;
   }
-  d.AddJob("j", 0);
-  std::mt19937 order(11);
-  Dispatcher::Time now{};
-  Flow out;
-  for (;;) {
-    const double elapsed_s = std::chrono::duration<double>(now.time_since_epoch()).count();
-    out.reason = driver.Next(elapsed_s);
-    if (out.reason != optim::StopReason::kNone) break;
-    const std::vector<optim::Vector>& batch = driver.batch();
-    std::vector<optim::Evaluation> evals(batch.size());
-    d.OpenGeneration("j", static_cast<uint32_t>(opt.generation()), batch.size());
-    while (!d.Complete("j")) {
-      std::vector<Dispatcher::Request> rs = d.Next(now);
-      if (rs.empty()) {
-        ADD_FAILURE() << "pending candidates but no request";
-        return out;
+
+  Core& core() { return core_; }
+  Now& now() { return now_; }
+
+  void Workers(bool compatible = true) {
+    for (auto [id, threads] : {std::pair<const char*, uint32_t>{"w1", 1}, {"w2", 2}, {"w3", 4}}) {
+      participant_[id] = std::string(id) + "-p";
+      core_.dispatch().Announced(id, participant_[id], threads, 2 * threads, compatible);
+      core_.dispatch().Matched(id);
+    }
+  }
+
+  // Runs every job submitted until each has its result, or for `max_ticks`; what went out
+  // accumulates over calls.
+  std::map<std::string, Flow>& Run(const Faults& faults = {}, int max_ticks = 100000) {
+    std::map<std::string, Flow>& flows = flows_;
+    Faults pending = faults;
+    for (int tick = 0; tick < max_ticks; ++tick) {
+      core_.Tick(now_);
+      Core::Actions a = core_.TakeActions();
+      Record(a, flows);
+      bool open = false;
+      for (const auto& [id, f] : flows) open = open || !f.result;
+      if (!open && !flows.empty()) break;
+      std::shuffle(a.requests.begin(), a.requests.end(), order_);
+      // The client cancels while the next generation is out; its answers do not come back before
+      // the coordinator looks again.
+      bool cancelled = false;
+      for (auto& [id, f] : flows) {
+        if (pending.cancel_at > 0 && static_cast<int>(f.checkpoints.size()) == pending.cancel_at) {
+          EXPECT_TRUE(core_.Cancel(id));
+          pending.cancel_at = 0;
+          cancelled = true;
+        }
       }
-      std::shuffle(rs.begin(), rs.end(), order);
-      for (const Dispatcher::Request& r : rs) {
-        const auto outcome = d.Answered(r.id, r.worker, r.worker + "-p", false, "", 0.001 * r.index.size());
-        for (size_t k : outcome.accepted) evals[r.index[k]] = p.Evaluate(batch[r.index[k]]);
+      if (cancelled) continue;
+      for (const Dispatcher::Request& r : a.requests) {
+        ++flows[r.job].requests;
+        const int generation = static_cast<int>(r.generation) + 1;
+        if (pending.restart_at == generation) {
+          pending.restart_at = 0;
+          restarted_ = r.worker;
+          participant_[r.worker] += "-again";
+          const Dispatcher::Worker& w = core_.dispatch().workers().at(r.worker);
+          const auto ann = core_.dispatch().Announced(r.worker, participant_[r.worker], w.threads, w.capacity, true);
+          EXPECT_EQ(ann.kind, Dispatcher::Announcement::Kind::kRestarted);
+          EXPECT_GE(ann.lost, 1u);
+          core_.dispatch().Matched(r.worker);
+          continue;  // the request died with the old incarnation
+        }
+        if (pending.drop_at == generation) {
+          pending.drop_at = 0;
+          dropped_.push_back(r);
+          continue;
+        }
+        if (pending.hand_back_at == generation) {
+          pending.hand_back_at = 0;
+          Answer(r, true, "");
+          continue;
+        }
+        if (pending.fail_at == generation) {
+          pending.fail_at = 0;
+          Answer(r, false, "injected failure");
+          continue;
+        }
+        Answer(r, false, "");
+      }
+      // The generation's answers are in: the clock moves on.
+      bool complete = true;
+      for (const std::string& j : core_.dispatch().jobs()) complete = complete && core_.dispatch().Complete(j);
+      if (complete || a.requests.empty()) now_.steady += milliseconds(40);
+    }
+    return flows;
+  }
+
+  const std::vector<Dispatcher::Request>& dropped() const { return dropped_; }
+  const std::string& restarted() const { return restarted_; }
+
+ private:
+  void Record(const Core::Actions& a, std::map<std::string, Flow>& flows) {
+    for (const std::string& id : a.statuses) flows[id].statuses.push_back(core_.Status(id, now_));
+    for (const tuner::v1::Progress& p : a.progress) flows[p.job_id()].progress.push_back(p);
+    for (const Core::StoreWrite& w : a.store) {
+      if (const auto* c = std::get_if<Core::SaveCheckpoint>(&w)) {
+        tuner::v1::GenerationRecord rec;
+        EXPECT_TRUE(rec.ParseFromString(c->record));
+        flows[c->job_id].checkpoints.push_back(rec);
+        flows[c->job_id].saved.push_back(*c);
+      } else if (const auto* r = std::get_if<Core::SaveResult>(&w)) {
+        EXPECT_FALSE(flows[r->record.job_id()].result) << "one result per job";
+        flows[r->record.job_id()].result = r->record;
       }
     }
-    d.CloseGeneration("j");
-    now += milliseconds(40);
-    out.history.push_back(driver.Tell(evals, std::chrono::duration<double>(now.time_since_epoch()).count()));
-    if (cancel_at > 0 && static_cast<int>(out.history.size()) == cancel_at) cancel = true;
   }
-  out.evaluations = opt.evaluations();
-  if (const optim::Member* b = opt.Best()) out.best = *b;
-  return out;
+
+  void Answer(const Dispatcher::Request& r, bool hand_back, const std::string& failure) {
+    std::vector<optim::Evaluation> scores;
+    if (!hand_back && failure.empty()) {
+      auto& problem = problems_[r.job];
+      if (!problem) {
+        problem = std::make_unique<tuning::TuningProblem>(jobspec::ToTuningJob(core_.SpecOf(r.job), jobspec::JobLimits{}));
+      }
+      std::vector<optim::Vector> xs;
+      for (uint32_t i : r.index) xs.push_back(core_.Batch(r.job)[i]);
+      scores = problem->EvaluateBatch(xs);
+    }
+    core_.Answered(r.id, r.worker, participant_[r.worker], hand_back, failure, 0.001 * r.index.size(), scores);
+  }
+
+  Core core_;
+  Now now_{};
+  std::mt19937 order_{11};
+  std::map<std::string, Flow> flows_;
+  std::map<std::string, std::string> participant_;
+  std::map<std::string, std::unique_ptr<tuning::TuningProblem>> problems_;
+  std::vector<Dispatcher::Request> dropped_;
+  std::string restarted_;
+};
+
+// The same job in process: optim::Run over tuning::TuningProblem with a serial evaluator.
+optim::RunResult RunInProcess(const std::string& spec) {
+  const tuning::TuningJob job = Resolve(spec);
+  tuning::TuningProblem problem(job);
+  optim::Optimizer opt(job.optimizer, problem.Lower(), problem.Upper());
+  optim::SerialEvaluator ev(problem);
+  return optim::Run(opt, ev, job.termination);
 }
 
-// The same run in process, through optim::Run with a serial evaluator.
-optim::RunResult RunInProcess(const optim::Problem& p, const optim::Termination& term) {
-  optim::Optimizer opt(Options(), p.Lower(), p.Upper());
-  optim::SerialEvaluator ev(p);
-  return optim::Run(opt, ev, term);
-}
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 void ExpectSameRun(const Flow& s, const optim::RunResult& r) {
-  EXPECT_EQ(s.reason, r.reason);
-  EXPECT_EQ(s.evaluations, r.evaluations);
-  ASSERT_EQ(s.history.size(), r.history.size());
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->reason(), optim::StopReasonName(r.reason));
+  EXPECT_EQ(s.result->evaluations(), r.evaluations);
+  ASSERT_EQ(s.checkpoints.size(), r.history.size());
+  ASSERT_EQ(s.result->history().record_size(), static_cast<int>(r.history.size()));
   for (size_t g = 0; g < r.history.size(); ++g) {
-    EXPECT_EQ(std::memcmp(&s.history[g].stats.best_f, &r.history[g].stats.best_f, sizeof(double)), 0) << g;
-    EXPECT_EQ(std::memcmp(&s.history[g].stats.mean_f, &r.history[g].stats.mean_f, sizeof(double)), 0) << g;
-    EXPECT_EQ(s.history[g].best_x, r.history[g].best_x) << g;
+    EXPECT_TRUE(SameBits(s.checkpoints[g].best_f(), r.history[g].stats.best_f)) << g;
+    EXPECT_TRUE(SameBits(s.checkpoints[g].mean_f(), r.history[g].stats.mean_f)) << g;
+    EXPECT_TRUE(SameBits(s.result->history().record(static_cast<int>(g)).best_f(), r.history[g].stats.best_f)) << g;
   }
-  EXPECT_EQ(s.best.x, r.best.x);
+  ASSERT_EQ(static_cast<size_t>(s.result->best_x_size()), r.best.x.size());
+  for (size_t i = 0; i < r.best.x.size(); ++i) EXPECT_TRUE(SameBits(s.result->best_x(static_cast<int>(i)), r.best.x[i]));
+  EXPECT_TRUE(SameBits(s.result->best_f(), r.best.eval.f));
+}
+
+Flow RunOne(const std::string& spec, const Faults& faults = {}) {
+  Harness h;
+  h.Workers();
+  EXPECT_EQ(h.core().Submit("j", "client", spec, h.now()), "");
+  return h.Run(faults)["j"];
 }
 
 TEST(JobFlow, TheGenerationBudgetEndsTheJobWhereTheInProcessRunEnds) {
-  const auto p = optim::MakeBenchmark("F1", 5);
-  const Flow s = RunThroughService(*p, {});
-  EXPECT_EQ(s.reason, optim::StopReason::kGenerations);
-  EXPECT_EQ(s.history.size(), 30u);
-  ExpectSameRun(s, RunInProcess(*p, {}));
+  const Flow s = RunOne(BenchJob());
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::DONE);
+  EXPECT_EQ(s.checkpoints.size(), 30u);
+  ExpectSameRun(s, RunInProcess(BenchJob()));
+  // A checkpoint per generation, numbered in order; progress for the first and the last.
+  for (size_t g = 0; g < s.saved.size(); ++g) EXPECT_EQ(s.saved[g].generation, static_cast<int>(g + 1));
+  ASSERT_FALSE(s.progress.empty());
+  EXPECT_EQ(s.progress.front().latest().generation(), 1u);
+  EXPECT_EQ(s.progress.back().latest().generation(), 30u);
 }
 
 TEST(JobFlow, TheEvaluationBudgetStopsBeforeAGenerationThatWouldExceedIt) {
-  const auto p = optim::MakeBenchmark("F9", 5);
-  optim::Termination t;
-  t.max_evaluations = 100;  // 12 per generation: 8 generations (96), a 9th would make 108
-  const Flow s = RunThroughService(*p, t);
-  EXPECT_EQ(s.reason, optim::StopReason::kEvaluations);
-  EXPECT_EQ(s.evaluations, 96u);
-  ExpectSameRun(s, RunInProcess(*p, t));
+  // 12 per generation: 8 generations (96); a 9th would make 108.
+  const std::string spec = BenchJob("max_evaluations: 100");
+  const Flow s = RunOne(spec);
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->evaluations(), 96u);
+  EXPECT_EQ(s.result->reason(), optim::StopReasonName(optim::StopReason::kEvaluations));
+  ExpectSameRun(s, RunInProcess(spec));
 }
 
 TEST(JobFlow, TheTargetEndsTheJobAtTheFirstGenerationThatReachesIt) {
-  const auto p = optim::MakeBenchmark("F1", 5);
-  const optim::RunResult free_run = RunInProcess(*p, {});
-  optim::Termination t;
-  t.target_f = free_run.history[9].stats.best_f;  // reached at generation 10 at the latest
-  const Flow s = RunThroughService(*p, t);
-  EXPECT_EQ(s.reason, optim::StopReason::kTarget);
-  EXPECT_LE(s.history.size(), 10u);
-  EXPECT_LE(s.history.back().stats.best_f, *t.target_f);
-  ExpectSameRun(s, RunInProcess(*p, t));
+  const optim::RunResult free_run = RunInProcess(BenchJob());
+  char target[64];
+  std::snprintf(target, sizeof target, "target_f: %.17g", free_run.history[9].stats.best_f);
+  const Flow s = RunOne(BenchJob(target));
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->reason(), optim::StopReasonName(optim::StopReason::kTarget));
+  EXPECT_LE(s.checkpoints.size(), 10u);
+  EXPECT_LE(s.result->best_f(), free_run.history[9].stats.best_f);
+  ExpectSameRun(s, RunInProcess(BenchJob(target)));
 }
 
 TEST(JobFlow, AStalledSearchEndsAfterTheGivenGenerationsWithoutImprovement) {
-  // A step function: the best stops improving early.
-  const auto p = optim::MakeBenchmark("F6", 5);
-  optim::Termination t;
-  t.stall_generations = 3;
-  const Flow s = RunThroughService(*p, t);
-  EXPECT_EQ(s.reason, optim::StopReason::kStall);
-  EXPECT_LT(s.history.size(), 30u);
-  ExpectSameRun(s, RunInProcess(*p, t));
+  const std::string spec = BenchJob("stall_generations: 1", 200);
+  const Flow s = RunOne(spec);
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->reason(), optim::StopReasonName(optim::StopReason::kStall));
+  EXPECT_LT(s.checkpoints.size(), 200u);
+  ExpectSameRun(s, RunInProcess(spec));
 }
 
 TEST(JobFlow, TheWallClockIsTheJobsOwnElapsedTime) {
-  const auto p = optim::MakeBenchmark("F1", 5);
-  optim::Termination t;
-  t.wall_clock_s = 0.2;  // 40 ms per generation on the virtual clock: 5 generations
-  const Flow s = RunThroughService(*p, t);
-  EXPECT_EQ(s.reason, optim::StopReason::kWallClock);
-  EXPECT_EQ(s.history.size(), 5u);
+  // 40 ms per generation on the virtual clock: 5 generations in 0.2 s.
+  const Flow s = RunOne(BenchJob("wall_clock_s: 0.2"));
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->reason(), optim::StopReasonName(optim::StopReason::kWallClock));
+  ASSERT_EQ(s.checkpoints.size(), 5u);
+  EXPECT_DOUBLE_EQ(s.result->elapsed_s(), 0.2);
   // In process the same generations were recorded, up to where the wall clock stopped it.
-  const optim::RunResult full = RunInProcess(*p, {});
-  for (size_t g = 0; g < s.history.size(); ++g) {
-    EXPECT_EQ(std::memcmp(&s.history[g].stats.best_f, &full.history[g].stats.best_f, sizeof(double)), 0) << g;
+  const optim::RunResult full = RunInProcess(BenchJob());
+  for (size_t g = 0; g < s.checkpoints.size(); ++g) {
+    EXPECT_TRUE(SameBits(s.checkpoints[g].best_f(), full.history[g].stats.best_f)) << g;
+    EXPECT_DOUBLE_EQ(s.checkpoints[g].elapsed_s(), 0.04 * static_cast<double>(g + 1)) << g;
   }
 }
 
 TEST(JobFlow, ACancelEndsTheJobBeforeItsNextGeneration) {
-  const auto p = optim::MakeBenchmark("F1", 5);
-  const Flow s = RunThroughService(*p, {}, 4);
-  EXPECT_EQ(s.reason, optim::StopReason::kCancelled);
-  EXPECT_EQ(s.history.size(), 4u);
-  EXPECT_EQ(s.evaluations, 48u);
+  Faults f;
+  f.cancel_at = 4;
+  const Flow s = RunOne(BenchJob(), f);
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::CANCELLED);
+  EXPECT_EQ(s.checkpoints.size(), 4u);
+  EXPECT_EQ(s.result->evaluations(), 48u);
 }
 
-TEST(JobFlow, TheDriverRefusesABatchOfTheWrongSizeAndAnInvalidBudget) {
-  const auto p = optim::MakeBenchmark("F1", 5);
-  optim::Optimizer opt(Options(), p->Lower(), p->Upper());
-  optim::Termination bad;
-  bad.max_evaluations = 0;
-  EXPECT_THROW(optim::Driver(opt, bad), std::invalid_argument);
+TEST(JobFlow, TimeoutsHandBacksFailuresAndARestartedWorkerDoNotChangeTheResult) {
+  Faults f;
+  f.drop_at = 2;
+  f.hand_back_at = 3;
+  f.fail_at = 4;
+  f.restart_at = 5;
+  Harness h;
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  auto flows = h.Run(f);
+  const Flow& s = flows["j"];
+  ExpectSameRun(s, RunInProcess(BenchJob()));
+  ASSERT_EQ(h.dropped().size(), 1u);
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->failed_requests(), 1u);   // the injected failure
+  EXPECT_GE(s.result->lost_requests(), 2u);     // the timed-out request and the restarted worker's
+  // The worker that let its request time out was set aside; the dropped request went elsewhere.
+  EXPECT_TRUE(h.core().dispatch().workers().at(h.dropped()[0].worker).hung);
+  EXPECT_FALSE(h.restarted().empty());
+}
+
+TEST(JobFlow, TwoJobsAtOnceEachGiveTheirInProcessResult) {
+  Harness h;
+  h.Workers();
+  const std::string a = BenchJob(), b = BenchJob("max_evaluations: 150", 20);
+  ASSERT_EQ(h.core().Submit("a", "client", a, h.now()), "");
+  ASSERT_EQ(h.core().Submit("b", "client", b, h.now()), "");
+  auto flows = h.Run();
+  ExpectSameRun(flows["a"], RunInProcess(a));
+  ExpectSameRun(flows["b"], RunInProcess(b));
+}
+
+// A coordinator restarted at generation 6 resumes from its last checkpoint (the optimiser state
+// and the generation records the store kept) and ends with the uninterrupted run's result.
+TEST(JobFlow, ACoordinatorRestartedFromItsCheckpointEndsWithTheSameResult) {
+  Harness first;
+  first.Workers();
+  ASSERT_EQ(first.core().Submit("j", "client", BenchJob(), first.now()), "");
+  // Six generations, then the first coordinator is gone with what it had sent.
+  Flow* before = nullptr;
+  for (int tick = 0; tick < 1000; ++tick) {
+    before = &first.Run({}, 1)["j"];
+    if (!before->saved.empty() && before->saved.back().generation == 6) break;
+  }
+  ASSERT_EQ(before->saved.size(), 6u);
+  // What the store holds: the last checkpoint and the generation records up to it.
+  Core::Stored stored;
+  stored.job_id = "j";
+  stored.client_id = "client";
+  stored.spec_text = BenchJob();
+  stored.checkpoint = before->saved.back().state;
+  for (const Core::SaveCheckpoint& c : before->saved) stored.generations.push_back(c.record);
+  stored.elapsed_s = before->saved.back().elapsed_s;
+
+  Harness second;
+  second.Workers();
+  ASSERT_EQ(second.core().Resume(stored), "");
+  EXPECT_EQ(second.core().Status("j", second.now()).message(), "resumed at generation 6");
+  Flow after = second.Run()["j"];
+  ASSERT_TRUE(after.result);
+  EXPECT_EQ(after.saved.front().generation, 7);
+  Flow whole = after;
+  whole.checkpoints.insert(whole.checkpoints.begin(), before->checkpoints.begin(), before->checkpoints.end());
+  ExpectSameRun(whole, RunInProcess(BenchJob()));
+  // The elapsed time goes on from where the store had it.
+  EXPECT_GT(after.result->elapsed_s(), stored.elapsed_s);
+}
+
+TEST(JobFlow, AStoredJobThatCannotBeResumedSaysWhy) {
+  Harness h;
+  Core::Stored stored;
+  stored.job_id = "j";
+  stored.spec_text = BenchJob();
+  stored.checkpoint = "not a checkpoint";
+  EXPECT_NE(h.core().Resume(stored), "");
+  EXPECT_FALSE(h.core().Contains("j"));
+}
+
+TEST(JobFlow, ARealSimulationJobGivesTheInProcessResultBitForBit) {
+  // The quadcopter itself, two scenarios of two seconds, 6 wolves for 4 generations.
+  const std::string spec =
+      "name: \"two-scenarios\"\n"
+      "scenario { trajectory { preset: \"helical\" } t_final_s: 2 }\n"
+      "scenario { trajectory { preset: \"square\" } t_final_s: 2 }\n"
+      "tuning { preset: \"nlpid-gains\" }\n"
+      "optimizer { algorithm: \"dgwoa\" population: 6 generations: 4 seed: 3 }\n";
+  const Flow s = RunOne(spec);
+  ExpectSameRun(s, RunInProcess(spec));
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->metrics().values_size(), 2);  // detailed metrics of the best, per scenario
+}
+
+TEST(JobFlow, ARejectedJobNamesTheFieldAndTheValueAndOthersGoOn) {
+  Harness h;
+  h.Workers();
+  std::string name;
+  const std::string why =
+      h.core().Submit("bad", "client", "name: \"bad\"\n" + BenchJob().substr(BenchJob().find('\n') + 1) +
+                                           "termination { max_evaluations: 0 }\n",
+                      h.now(), &name);
+  EXPECT_NE(why.find("max_evaluations"), std::string::npos) << why;
+  EXPECT_FALSE(h.core().Contains("bad"));
+  ASSERT_EQ(h.core().Submit("good", "client", BenchJob(), h.now()), "");
+  auto flows = h.Run();
+  ExpectSameRun(flows["good"], RunInProcess(BenchJob()));
+}
+
+TEST(JobFlow, WithoutACompatibleWorkerAJobWaitsAndSaysWhy) {
+  Harness h;
+  h.Workers(/*compatible=*/false);
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  h.core().Tick(h.now());
+  const Core::Actions a = h.core().TakeActions();
+  EXPECT_TRUE(a.requests.empty());
+  const tuner::v1::JobStatus st = h.core().Status("j", h.now());
+  EXPECT_EQ(st.state(), tuner::v1::Job::WAITING_FOR_WORKERS);
+  EXPECT_NE(st.message().find("3 worker(s) score with another build"), std::string::npos) << st.message();
+}
+
+TEST(JobFlow, WhileTheStoreFailsNoGenerationStartsAndStatusesSayPaused) {
+  Harness h;
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  h.Run({}, 3);
+  h.core().StoreHealth(true, "disk full");
+  const size_t done = h.Run({}, 3)["j"].checkpoints.size();  // completes the open generation, starts none
+  h.core().Tick(h.now());
+  EXPECT_TRUE(h.core().TakeActions().requests.empty());
+  const tuner::v1::JobStatus st = h.core().Status("j", h.now());
+  EXPECT_EQ(st.state(), tuner::v1::Job::PAUSED);
+  EXPECT_NE(st.message().find("disk full"), std::string::npos);
+  EXPECT_EQ(h.Run({}, 5)["j"].checkpoints.size(), done);
+  h.core().StoreHealth(false, "");
+  EXPECT_NE(h.core().Status("j", h.now()).state(), tuner::v1::Job::PAUSED);
+  ExpectSameRun(h.Run()["j"], RunInProcess(BenchJob()));
+}
+
+TEST(JobFlow, TheDriverRefusesABatchOfTheWrongSize) {
+  const tuning::TuningJob job = Resolve(BenchJob());
+  tuning::TuningProblem p(job);
+  optim::Optimizer opt(job.optimizer, p.Lower(), p.Upper());
   optim::Driver driver(opt, {});
   ASSERT_EQ(driver.Next(0), optim::StopReason::kNone);
   EXPECT_TRUE(driver.open());

@@ -1,0 +1,373 @@
+#include "service/core.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+
+#include "checkpoint/checkpoint.h"
+#include "common/check.h"
+#include "service/convert.h"
+#include "transport/messages.h"
+#include "tuning/fingerprint.h"
+
+namespace service {
+
+using transport::IsTerminal;
+
+CoordinatorCore::CoordinatorCore(const CoreOptions& options, uint64_t first_request_id)
+    : options_(options), dispatch_(options.dispatch, first_request_id) {}
+
+CoordinatorCore::Actions CoordinatorCore::TakeActions() {
+  Actions a;
+  std::swap(a, out_);
+  return a;
+}
+
+// ---- jobs --------------------------------------------------------------------------------------
+
+std::unique_ptr<CoordinatorCore::Job> CoordinatorCore::Build(const std::string& id, const std::string& client,
+                                                             const tuner::v1::JobSpec& pb) const {
+  auto j = std::make_unique<Job>();
+  j->id = id;
+  j->client = client;
+  j->pb = pb;
+  j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb, options_.limits));
+  j->fingerprint = tuning::JobFingerprint(*j->job);
+  j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(), j->job->space.FreeUpper());
+  j->job->termination.Validate();  // std::invalid_argument, before anything is published
+  return j;
+}
+
+// The run loop is optim's (optim::Driver): its termination rules, cancellation included, decide
+// before every generation whether the job goes on.
+void CoordinatorCore::Admit(std::unique_ptr<Job> j) {
+  optim::Termination term = j->job->termination;
+  term.cancel = &j->cancel;
+  j->driver = std::make_unique<optim::Driver>(*j->opt, term);
+  out_.specs.push_back(j->id);
+  out_.statuses.push_back(j->id);
+  dispatch_.AddJob(j->id, j->job->batch_size);
+  jobs_[j->id] = std::move(j);
+}
+
+std::string CoordinatorCore::Submit(const std::string& job_id, const std::string& client_id,
+                                    const std::string& spec_text, const Now& now, std::string* name) {
+  std::unique_ptr<Job> j;
+  tuner::v1::JobSpec pb;
+  try {
+    pb = jobspec::ParseJobText(spec_text, "job " + job_id);
+    j = Build(job_id, client_id, pb);
+  } catch (const std::exception& e) {
+    if (name) *name = pb.name();
+    return e.what();
+  }
+  j->submitted_unix_ms = now.unix_ms;
+  spdlog::info("job {} ({}) accepted from {}: {} x {} {}", j->id, j->job->name, client_id,
+               j->job->optimizer.population, j->job->optimizer.generations,
+               optim::AlgorithmName(j->job->optimizer.algorithm));
+  Admit(std::move(j));
+  return "";
+}
+
+std::string CoordinatorCore::Resume(const Stored& s) {
+  std::unique_ptr<Job> j;
+  try {
+    j = Build(s.job_id, s.client_id, jobspec::ParseJobText(s.spec_text, s.job_id));
+    if (!s.checkpoint.empty()) {
+      optim::OptimizerState state = checkpoint::DecodeState(s.checkpoint);
+      state.awaiting_results = false;  // checkpoints are taken between generations
+      j->opt->Restore(state);
+    }
+    for (const std::string& bytes : s.generations) {
+      tuner::v1::GenerationRecord r;
+      if (!r.ParseFromString(bytes)) throw std::runtime_error("a stored generation record does not parse");
+      j->history.push_back(std::move(r));
+    }
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  j->elapsed_before_s = s.elapsed_s;
+  j->submitted_unix_ms = s.submitted_unix_ms;
+  j->message = "resumed at generation " + std::to_string(j->opt->generation());
+  spdlog::info("job {} resumed at generation {}", j->id, j->opt->generation());
+  Admit(std::move(j));
+  return "";
+}
+
+bool CoordinatorCore::Cancel(const std::string& job_id) {
+  auto it = jobs_.find(job_id);
+  if (it == jobs_.end() || IsTerminal(it->second->state)) return false;
+  spdlog::info("job {} cancelled", job_id);
+  it->second->cancel = true;
+  return true;
+}
+
+int CoordinatorCore::Active() const {
+  int n = 0;
+  for (const auto& [id, j] : jobs_) n += IsTerminal(j->state) ? 0 : 1;
+  return n;
+}
+
+void CoordinatorCore::Published(const std::string& job_id) { Get(job_id).unpublished = false; }
+
+void CoordinatorCore::Remove(const std::string& job_id) {
+  auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) return;
+  if (!IsTerminal(it->second->state)) dispatch_.RemoveJob(job_id);
+  jobs_.erase(it);
+}
+
+CoordinatorCore::Job& CoordinatorCore::Get(const std::string& id) {
+  auto it = jobs_.find(id);
+  TUNER_CHECK(it != jobs_.end(), "the core knows every job it is asked about");
+  return *it->second;
+}
+
+const CoordinatorCore::Job& CoordinatorCore::Get(const std::string& id) const {
+  auto it = jobs_.find(id);
+  TUNER_CHECK(it != jobs_.end(), "the core knows every job it is asked about");
+  return *it->second;
+}
+
+double CoordinatorCore::Elapsed(const Job& j, std::chrono::steady_clock::time_point now) const {
+  if (!j.started_running) return j.elapsed_before_s;
+  return j.elapsed_before_s + std::chrono::duration<double>(now - j.started).count();
+}
+
+const tuner::v1::JobSpec& CoordinatorCore::SpecOf(const std::string& job_id) const { return Get(job_id).pb; }
+const std::string& CoordinatorCore::FingerprintOf(const std::string& job_id) const { return Get(job_id).fingerprint; }
+
+const std::vector<optim::Vector>& CoordinatorCore::Batch(const std::string& job_id) const {
+  return Get(job_id).driver->batch();
+}
+
+tuner::v1::JobStatus CoordinatorCore::Status(const std::string& job_id, const Now& now) const {
+  const Job& j = Get(job_id);
+  tuner::v1::JobStatus m;
+  m.set_job_id(j.id);
+  m.set_name(j.job->name);
+  m.set_state(j.state);
+  m.set_message(j.message);
+  m.set_generation(static_cast<uint32_t>(j.opt->generation()));
+  m.set_generations(static_cast<uint32_t>(j.job->optimizer.generations));
+  m.set_evaluations(j.opt->evaluations());
+  if (const optim::Member* b = j.opt->Best()) m.set_best_f(b->eval.f);
+  m.set_algorithm(optim::AlgorithmName(j.job->optimizer.algorithm));
+  m.set_elapsed_s(Elapsed(j, now.steady));
+  m.set_submitted_unix_ms(j.submitted_unix_ms);
+  m.set_finished_unix_ms(j.finished_unix_ms);
+  m.set_evals_per_s(m.elapsed_s() > 0 ? static_cast<double>(m.evaluations()) / m.elapsed_s() : 0);
+  if (store_failing_ && (!IsTerminal(j.state) || j.unpublished)) {
+    m.set_state(tuner::v1::Job::PAUSED);
+    m.set_message("paused: the job store cannot be written (" + store_error_ + "); resumes when it can");
+  }
+  return m;
+}
+
+void CoordinatorCore::QueueStatus(Job& j, const Now& now) {
+  j.last_status = now.steady;
+  out_.statuses.push_back(j.id);
+}
+
+// ---- workers -----------------------------------------------------------------------------------
+
+Dispatcher::Outcome CoordinatorCore::Answered(uint64_t request_id, const std::string& worker,
+                                              const std::string& participant, bool handed_back,
+                                              const std::string& failure, double eval_seconds,
+                                              const std::vector<optim::Evaluation>& scores) {
+  Dispatcher::Outcome o = dispatch_.Answered(request_id, worker, participant, handed_back, failure, eval_seconds);
+  if (o.kind != Dispatcher::Outcome::Kind::kScored) return o;
+  auto it = jobs_.find(o.request.job);
+  if (it == jobs_.end()) return o;
+  Job& j = *it->second;
+  TUNER_CHECK(scores.size() == o.request.index.size(), "a scored answer carries one score per candidate");
+  for (size_t k : o.accepted) j.evals[o.request.index[k]] = scores[k];
+  return o;
+}
+
+void CoordinatorCore::StoreHealth(bool failing, const std::string& error) {
+  store_error_ = error;
+  if (failing == store_failing_) return;
+  store_failing_ = failing;
+  for (auto& [id, j] : jobs_) {
+    if (!IsTerminal(j->state) || j->unpublished) out_.statuses.push_back(id);
+  }
+}
+
+// ---- generations -------------------------------------------------------------------------------
+
+void CoordinatorCore::StartGeneration(Job& j) {
+  j.evals.assign(j.driver->batch().size(), optim::Evaluation{});
+  j.batch_open = true;
+  dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.evals.size());
+}
+
+void CoordinatorCore::QueueProgress(Job& j, const Now& now) {
+  const tuner::v1::GenerationRecord& rec = j.history.back();
+  const optim::Member* best = j.opt->Best();
+  tuner::v1::Progress p;
+  p.set_job_id(j.id);
+  p.set_generations(static_cast<uint32_t>(j.job->optimizer.generations));
+  p.set_best_feasible(j.best_feasible);
+  p.set_evals_per_s(rec.elapsed_s() > 0 ? static_cast<double>(rec.evaluations()) / rec.elapsed_s() : 0);
+  tuner::v1::GenerationRecord* latest = p.mutable_latest();
+  *latest = rec;
+  if (best) latest->mutable_best_x()->Add(best->x.begin(), best->x.end());
+  latest->mutable_box_lower()->Add(j.opt->box().lower.begin(), j.opt->box().lower.end());
+  latest->mutable_box_upper()->Add(j.opt->box().upper.begin(), j.opt->box().upper.end());
+  j.last_progress = now.steady;
+  j.progress_sent = rec.generation();
+  out_.progress.push_back(std::move(p));
+}
+
+void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
+  TUNER_CHECK(dispatch_.Complete(j.id), "a generation is told to the optimiser only when every candidate is scored");
+  const double elapsed = Elapsed(j, now.steady);
+  const optim::GenerationStats s = j.driver->Tell(j.evals, elapsed).stats;
+  j.batch_open = false;
+  dispatch_.CloseGeneration(j.id);
+  tuner::v1::GenerationRecord rec;
+  rec.set_generation(static_cast<uint32_t>(s.generation));
+  rec.set_best_f(s.best_f);
+  rec.set_mean_f(s.mean_f);
+  rec.set_std_f(s.std_f);
+  rec.set_evaluations(s.evaluations);
+  rec.set_elapsed_s(elapsed);
+  rec.set_infeasible(static_cast<uint32_t>(s.infeasible));
+  j.history.push_back(std::move(rec));
+  j.best_feasible = s.best_feasible;
+  // A watcher needs a few samples a second, not one per generation of a fast job: progress goes
+  // out for the first generation and then at most every `progress_interval` (the last one when the
+  // job ends, in Finish), which takes a DDS write off most generations' critical path.
+  if (j.progress_sent == 0 || now.steady - j.last_progress >= options_.progress_interval) QueueProgress(j, now);
+  out_.store.push_back(SaveCheckpoint{j.id, j.opt->generation(), checkpoint::EncodeState(j.opt->Save()),
+                                      j.history.back().SerializeAsString(), elapsed});
+  if (now.steady - j.last_status >= options_.status_interval) QueueStatus(j, now);
+}
+
+void CoordinatorCore::Fail(Job& j, const std::string& why, const Now& now) {
+  spdlog::error("job {} failed: {}", j.id, why);
+  j.fail_reason = why;
+  Finish(j, optim::StopReason::kNone, now);
+}
+
+// Ends a job: `reason` says why the optimiser stopped, or kNone with fail_reason set for a job
+// that could not go on. The result of a failed job keeps the best of its completed generations
+// (every one of them scored in full), under state "failed".
+void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
+  j.batch_open = false;
+  const bool failed = !j.fail_reason.empty();
+  j.state = failed ? tuner::v1::Job::FAILED
+                   : reason == optim::StopReason::kCancelled ? tuner::v1::Job::CANCELLED : tuner::v1::Job::DONE;
+  j.finished_unix_ms = now.unix_ms;
+  j.message = failed ? j.fail_reason : optim::StopReasonName(reason);
+  const Dispatcher::Work work = dispatch_.WorkOf(j.id);
+  // Drop what is still out (late replies will not find their requests), and leave the rotation.
+  dispatch_.RemoveJob(j.id);
+  if (!j.history.empty() && j.progress_sent != j.history.back().generation()) QueueProgress(j, now);
+  const double elapsed = Elapsed(j, now.steady);
+  tuner::v1::JobRecord rec;
+  rec.set_job_id(j.id);
+  rec.set_name(j.job->name);
+  rec.set_reason(j.message);
+  rec.set_failed_requests(work.failed_requests);
+  rec.set_lost_requests(work.lost_requests);
+  for (const auto& [why, n] : work.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
+  rec.set_state(j.state);
+  rec.set_tuning_preset(j.job->space.preset());
+  for (const auto& n : j.job->space.FreeNames()) rec.add_free_names(n);
+  rec.set_evaluations(j.opt->evaluations());
+  rec.set_elapsed_s(elapsed);
+  for (const auto& r : j.history) *rec.mutable_history()->add_record() = r;
+  if (const optim::Member* best = j.opt->Best()) {
+    rec.set_has_best(true);
+    rec.set_best_f(best->eval.f);
+    for (double v : best->x) rec.add_best_x(v);
+    const quadsim::Params full = j.job->space.Expand(best->x);
+    for (double v : full) rec.add_best_params(v);
+    std::string text;
+    *rec.mutable_metrics() = DetailedMetrics(*j.job, full, &text);
+    rec.set_metrics_text(text);
+  }
+  const double best_f = rec.has_best() ? rec.best_f() : NAN;
+  j.unpublished = true;
+  out_.store.push_back(SaveResult{std::move(rec), elapsed});
+  // A finished job keeps its summary; its generation buffers go.
+  j.evals.clear();
+  std::string state = tuner::v1::Job::State_Name(j.state);
+  for (char& c : state) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
+               "workers, best f {}",
+               j.id, state, j.message, j.opt->generation(), j.opt->evaluations(),
+               elapsed, 1e3 * work.cost_per_candidate_s, best_f);
+}
+
+void CoordinatorCore::Advance(Job& j, const Now& now) {
+  if (j.fail_reason.empty()) j.fail_reason = dispatch_.WorkOf(j.id).fail_reason;
+  if (!j.fail_reason.empty()) {
+    Fail(j, j.fail_reason, now);
+    return;
+  }
+  if (store_failing_) {
+    // Paused: the open generation is completed (its checkpoint waits in the store's queue), no
+    // new one is started and no job is finished until the store can be written.
+    if (j.batch_open && dispatch_.Complete(j.id)) CompleteGeneration(j, now);
+    return;
+  }
+  if (j.batch_open && dispatch_.Complete(j.id)) CompleteGeneration(j, now);
+  if (!j.batch_open) {
+    const optim::StopReason reason = j.driver->Next(Elapsed(j, now.steady));
+    if (reason != optim::StopReason::kNone) {
+      Finish(j, reason, now);
+      return;
+    }
+    StartGeneration(j);
+  } else if (j.cancel) {
+    Finish(j, optim::StopReason::kCancelled, now);
+    return;
+  }
+  // Which workers could take this job's work: reachable, of this build, not unable to do it.
+  const Dispatcher::Reach reach = dispatch_.ReachOf(j.id);
+  const auto& unable = dispatch_.WorkOf(j.id).unable;
+  if (reach.eligible == 0 && !unable.empty() && reach.reachable == reach.other_build + static_cast<int>(unable.size())) {
+    // Every worker of this build has tried and said it cannot evaluate this job.
+    const auto& [wid, why] = *unable.begin();
+    Fail(j, "no worker can evaluate this job (" + std::to_string(unable.size()) + " tried; " + wid + ": " + why + ")",
+         now);
+    return;
+  }
+  const State want = reach.eligible > 0 ? tuner::v1::Job::RUNNING : tuner::v1::Job::WAITING_FOR_WORKERS;
+  std::string waiting;
+  if (want == tuner::v1::Job::WAITING_FOR_WORKERS) {
+    waiting = reach.other_build > 0 ? "no compatible worker: " + std::to_string(reach.other_build) +
+                                          " worker(s) score with another build (this coordinator's is " +
+                                          tuning::BuildFingerprint() + ")"
+                                    : "no live worker; waiting for one to join";
+  }
+  if (j.state == want && (want != tuner::v1::Job::WAITING_FOR_WORKERS || j.message == waiting)) return;
+  j.state = want;
+  if (want == tuner::v1::Job::RUNNING && !j.started_running) {
+    j.started_running = true;
+    j.started = now.steady;
+  }
+  if (want == tuner::v1::Job::RUNNING && j.message.rfind("resumed", 0) != 0) j.message.clear();
+  if (want == tuner::v1::Job::WAITING_FOR_WORKERS) j.message = waiting;
+  out_.store.push_back(SaveState{j.id, j.state, j.message});
+  QueueStatus(j, now);
+}
+
+void CoordinatorCore::Tick(const Now& now) {
+  for (std::string& w : dispatch_.Expire(now.steady)) out_.hung.push_back(std::move(w));
+  const std::vector<std::string> order = dispatch_.jobs();  // Finish() removes jobs from the rotation
+  for (const std::string& id : order) {
+    Job& j = Get(id);
+    if (!IsTerminal(j.state)) Advance(j, now);
+  }
+  std::vector<Dispatcher::Request> requests = dispatch_.Next(now.steady);
+  out_.requests.insert(out_.requests.end(), std::make_move_iterator(requests.begin()),
+                       std::make_move_iterator(requests.end()));
+}
+
+}  // namespace service

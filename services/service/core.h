@@ -1,0 +1,188 @@
+// The coordinator's logic with no DDS, no store and no clock: jobs from acceptance to their
+// result, each generation's candidates handed to workers (dispatcher.h), the termination rules
+// (optim::Driver), checkpoints, statuses and progress. It consumes events (a job submitted or
+// resumed, a cancel, a worker announced, matched or gone, a result, the store failing or
+// recovering, a tick with the current time) and answers with actions (requests to send, statuses
+// and progress to publish, store writes in order). The coordinator (coordinator.h) is the shell
+// that turns DDS samples into these events and the actions into DDS writes and store posts; the
+// unit tests drive this class with virtual time and in-process "workers".
+//
+// Determinism: a generation is proposed whole, its scores are placed by candidate index whoever
+// returns them and whenever, and only a complete generation is told to the optimiser. The
+// simulation is bit-identical on every worker, so a job's history and result depend on its
+// specification and seed only: not on the number of workers, the order of arrival, or a worker
+// that died mid-generation.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "job.pb.h"
+#include "jobspec/jobspec.h"
+#include "optim/optimizer.h"
+#include "optim/run.h"
+#include "service.pb.h"
+#include "service/dispatcher.h"
+#include "tuning/tuning_problem.h"
+
+namespace service {
+
+struct CoreOptions {
+  DispatchLimits dispatch;
+  // Progress samples of a job go out for its first generation, then at most this often, and for
+  // its last one; its durable status at most every `status_interval` while it runs.
+  std::chrono::milliseconds progress_interval{50};
+  std::chrono::milliseconds status_interval{200};
+  jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
+};
+
+// The time of an event: the steady clock for deadlines, intervals and a job's elapsed time; the
+// wall clock only for the stamps that clients list.
+struct Now {
+  std::chrono::steady_clock::time_point steady{};
+  int64_t unix_ms = 0;
+};
+
+class CoordinatorCore {
+ public:
+  using State = tuner::v1::Job::State;
+
+  // ---- actions ----
+  // Store writes, to be made in the order given.
+  struct SaveState {
+    std::string job_id;
+    State state;
+    std::string message;
+  };
+  struct SaveCheckpoint {  // after every completed generation
+    std::string job_id;
+    int generation = 0;
+    std::string state;   // checkpoint::EncodeState of the optimiser
+    std::string record;  // the generation's tuner.v1.GenerationRecord
+    double elapsed_s = 0;
+  };
+  struct SaveResult {  // the job is over: its result, published once stored (never before)
+    tuner::v1::JobRecord record;
+    double elapsed_s = 0;
+  };
+  using StoreWrite = std::variant<SaveState, SaveCheckpoint, SaveResult>;
+
+  struct Actions {
+    std::vector<std::string> hung;               // workers newly set aside: a request timed out
+    std::vector<Dispatcher::Request> requests;   // to send, in order; the candidates: Batch()
+    std::vector<std::string> specs;              // jobs whose specification to publish (Spec())
+    std::vector<std::string> statuses;           // jobs whose status to publish (Status())
+    std::vector<tuner::v1::Progress> progress;
+    std::vector<StoreWrite> store;
+  };
+
+  CoordinatorCore(const CoreOptions& options, uint64_t first_request_id);
+
+  // What the events since the last call asked for; clears them.
+  Actions TakeActions();
+
+  // ---- jobs ----
+  // A new job (already in the store as queued). Empty: accepted; otherwise why it is rejected,
+  // naming the field and the value (the shell records and publishes the rejection); `name`
+  // receives the job's name when its text got that far.
+  std::string Submit(const std::string& job_id, const std::string& client_id, const std::string& spec_text,
+                     const Now& now, std::string* name = nullptr);
+  // A stored, unfinished job that a restarted coordinator takes up again at its last checkpoint.
+  struct Stored {
+    std::string job_id, client_id, spec_text;
+    std::string checkpoint;                // empty: no generation was completed
+    std::vector<std::string> generations;  // GenerationRecords up to the checkpoint
+    double elapsed_s = 0;
+    int64_t submitted_unix_ms = 0;
+  };
+  std::string Resume(const Stored& s);  // empty: resumed; otherwise why it cannot be
+  // A client's cancel: the job ends before its next generation (or at once when one is open).
+  bool Cancel(const std::string& job_id);
+  bool Contains(const std::string& job_id) const { return jobs_.count(job_id) > 0; }
+  int Active() const;  // queued or running
+  // The shell has published the finished job's result: its status no longer shows the store's
+  // trouble. Remove() then forgets the job.
+  void Published(const std::string& job_id);
+  void Remove(const std::string& job_id);
+
+  tuner::v1::JobStatus Status(const std::string& job_id, const Now& now) const;
+  const tuner::v1::JobSpec& SpecOf(const std::string& job_id) const;
+  const std::string& FingerprintOf(const std::string& job_id) const;  // tuning::JobFingerprint
+  // The candidates of a job's open generation, by index (a request's payload).
+  const std::vector<optim::Vector>& Batch(const std::string& job_id) const;
+
+  // ---- workers ----
+  // Workers announced, matched or gone, and requests that could not be sent, go to the
+  // dispatcher directly; a job's effect of them shows at the next Tick.
+  Dispatcher& dispatch() { return dispatch_; }
+  const Dispatcher& dispatch() const { return dispatch_; }
+  // A worker's answer (see Dispatcher::Answered); `scores` has one per candidate of the request
+  // when it carries scores.
+  Dispatcher::Outcome Answered(uint64_t request_id, const std::string& worker, const std::string& participant,
+                               bool handed_back, const std::string& failure, double eval_seconds,
+                               const std::vector<optim::Evaluation>& scores);
+
+  // ---- the store ----
+  // While the store cannot be written, no job is accepted (the shell's part), no generation is
+  // started, no job finishes, and statuses say "paused" with the store's error.
+  void StoreHealth(bool failing, const std::string& error);
+
+  // ---- time ----
+  // Expires late requests, completes generations, applies the termination rules, starts the next
+  // generations and chooses the requests that go out now.
+  void Tick(const Now& now);
+
+ private:
+  struct Job {
+    std::string id, client;
+    tuner::v1::JobSpec pb;
+    std::unique_ptr<tuning::TuningJob> job;
+    std::unique_ptr<optim::Optimizer> opt;
+    std::unique_ptr<optim::Driver> driver;  // over `opt`: asks, tells, and decides when the job ends
+    State state = tuner::v1::Job::QUEUED;
+    std::string message;
+    std::string fingerprint;
+    bool batch_open = false;
+    std::vector<optim::Evaluation> evals;  // of the driver's open batch, by candidate index
+    std::vector<tuner::v1::GenerationRecord> history;
+    std::atomic<bool> cancel{false};
+    bool started_running = false;
+    std::chrono::steady_clock::time_point started{};
+    double elapsed_before_s = 0;
+    int64_t submitted_unix_ms = 0, finished_unix_ms = 0;
+    bool best_feasible = false;  // of the last completed generation
+    bool unpublished = false;    // finished, its result not yet out
+    uint32_t progress_sent = 0;  // generation of the last progress sample
+    std::chrono::steady_clock::time_point last_progress{}, last_status{};
+    std::string fail_reason;  // set: the job ends "failed" with it
+  };
+
+  // Parses and resolves the specification and builds the optimiser and its driver; throws.
+  std::unique_ptr<Job> Build(const std::string& id, const std::string& client, const tuner::v1::JobSpec& pb) const;
+  double Elapsed(const Job& j, std::chrono::steady_clock::time_point now) const;
+  Job& Get(const std::string& id);
+  const Job& Get(const std::string& id) const;
+  void Admit(std::unique_ptr<Job> j);
+  void QueueStatus(Job& j, const Now& now);
+  void QueueProgress(Job& j, const Now& now);
+  void StartGeneration(Job& j);
+  void CompleteGeneration(Job& j, const Now& now);
+  void Finish(Job& j, optim::StopReason reason, const Now& now);
+  void Fail(Job& j, const std::string& why, const Now& now);
+  void Advance(Job& j, const Now& now);
+
+  CoreOptions options_;
+  Dispatcher dispatch_;  // unfinished jobs' generations, workers and requests
+  std::map<std::string, std::unique_ptr<Job>> jobs_;
+  bool store_failing_ = false;
+  std::string store_error_;
+  Actions out_;
+};
+
+}  // namespace service
