@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <optional>
 #include <cstdio>
 #include <random>
 #include <thread>
@@ -180,7 +181,7 @@ void Coordinator::Restore() {
       m.set_generation(static_cast<uint32_t>(rec.history().record_size()));
       m.set_generations(m.generation());
     }
-    PublishFinishedStatus(m);
+    PublishStatus(m);
     ListFinished(s.job_id);
   });
   for (store::StoredJob& s : unfinished) {
@@ -193,7 +194,7 @@ void Coordinator::Restore() {
     r.elapsed_s = s.elapsed_s;
     r.submitted_unix_ms = s.created_unix_ms;
     const std::string error = core_.Resume(r);
-    if (!error.empty()) EndUnrun(s.job_id, "", tuner::v1::Job::FAILED, "cannot resume: " + error);
+    if (!error.empty()) EndUnrun(s.job_id, "", tuner::v1::Job::FAILED, "cannot resume: " + error, s.created_unix_ms);
   }
   Perform(core_.TakeActions());
 }
@@ -221,16 +222,17 @@ void Coordinator::HandleSubmits() {
   }
 }
 
-void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobState state, const std::string& why) {
+void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobState state, const std::string& why,
+                           int64_t submitted_unix_ms) {
   spdlog::warn("job {} {}: {}", id, transport::JobStateName(state), why);
   tuner::v1::JobStatus m;
   m.set_job_id(id);
   m.set_name(name);
   m.set_state(state);
   m.set_message(why);
-  m.set_submitted_unix_ms(NowUnixMs());
-  m.set_finished_unix_ms(m.submitted_unix_ms());
-  PublishFinishedStatus(m);
+  m.set_finished_unix_ms(NowUnixMs());
+  m.set_submitted_unix_ms(submitted_unix_ms > 0 ? submitted_unix_ms : m.finished_unix_ms());
+  PublishStatus(m);
   ListFinished(id);
   writes_.Post([id, state, why](store::JobStore& s) { s.Finish(id, state, why, "", 0); });
 }
@@ -271,24 +273,20 @@ void Coordinator::PublishSpec(const std::string& job_id) {
   }
 }
 
+// A failed write is kept to be tried again, unless a later sample of the same job goes out first.
 void Coordinator::PublishProgress(tuner::v1::Progress&& p) {
-  if (!Send("progress", [&] { progress_.Write(p); })) progress_to_resend_[p.job_id()] = std::move(p);
-}
-
-void Coordinator::PublishFinishedStatus(const tuner::v1::JobStatus& m) {
-  if (Send("status", [&] { status_.Write(m); })) {
-    finished_to_resend_.erase(m.job_id());
+  if (Send("progress", [&] { progress_.Write(p); })) {
+    progress_to_resend_.erase(p.job_id());
   } else {
-    finished_to_resend_[m.job_id()] = m;
+    progress_to_resend_[p.job_id()] = std::move(p);
   }
 }
 
-void Coordinator::PublishStatus(const std::string& job_id) {
-  const tuner::v1::JobStatus m = core_.Status(job_id, TimeNow());
+void Coordinator::PublishStatus(const tuner::v1::JobStatus& m) {
   if (Send("status", [&] { status_.Write(m); })) {
-    status_to_resend_.erase(job_id);
+    status_to_resend_.erase(m.job_id());
   } else {
-    status_to_resend_.insert(job_id);
+    status_to_resend_[m.job_id()] = m;
   }
 }
 
@@ -309,24 +307,23 @@ bool Coordinator::Send(const char* what, const std::function<void()>& write) {
 void Coordinator::Resend() {
   // Copies: a write that fails again puts its job back in the set.
   for (const std::string& id : std::set<std::string>(spec_to_resend_)) PublishSpec(id);
-  for (const std::string& id : std::set<std::string>(status_to_resend_)) PublishStatus(id);
-  std::map<std::string, tuner::v1::Progress> progress;
-  progress.swap(progress_to_resend_);
-  for (auto& [id, p] : progress) PublishProgress(std::move(p));
-  for (const auto& [id, m] : std::map<std::string, tuner::v1::JobStatus>(finished_to_resend_)) PublishFinishedStatus(m);
+  for (const auto& [id, m] : std::map<std::string, tuner::v1::JobStatus>(status_to_resend_)) PublishStatus(m);
+  for (auto& [id, p] : std::map<std::string, tuner::v1::Progress>(progress_to_resend_)) PublishProgress(std::move(p));
+  for (const auto& [id, gone] : std::map<std::string, tuner::v1::WorkerStatus>(gone_to_resend_)) PublishGone(gone);
 }
 
 void Coordinator::WatchStore() {
   const bool failing = writes_.Failing() || !sync_store_error_.empty();
+  const std::string error = sync_store_error_.empty() ? writes_.LastError() : sync_store_error_;
+  core_.StoreHealth(failing, error, TimeNow());
   if (failing == store_failing_) return;
   store_failing_ = failing;
   if (failing) {
     spdlog::error("job store {} cannot be written ({}): accepting no job and starting no generation until it can",
-                  options_.store_path, sync_store_error_.empty() ? writes_.LastError() : sync_store_error_);
+                  options_.store_path, error);
   } else {
     spdlog::info("job store {} is written again: going on", options_.store_path);
   }
-  core_.StoreHealth(failing, sync_store_error_.empty() ? writes_.LastError() : sync_store_error_);
   Perform(core_.TakeActions());
 }
 
@@ -338,7 +335,7 @@ void Coordinator::PublishStored() {
     }
     const std::string id = it->job_id;
     core_.Published(id);
-    PublishStatus(id);
+    PublishStatus(core_.Status(id, TimeNow()));
     transport::JobSpecMsg key;
     key.job_id = id;
     Send("job spec", [&] { specs_.Dispose(key); });
@@ -476,6 +473,7 @@ void Coordinator::HandleWorkers() {
         spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host, r.data.threads,
                      r.data.capacity);
         links_[id] = std::move(link);
+        gone_to_resend_.erase(id);  // back before its departure could be told
       }
       links_[id].info = r.data;
       if (a.now_leaving) spdlog::info("worker {} is shutting down", id);
@@ -497,10 +495,7 @@ void Coordinator::HandleWorkers() {
     gone.set_worker_id(id);
     gone.set_host(links_[id].info.host);
     gone.set_alive(false);
-    Send("worker status", [&] {
-      worker_status_.Write(gone);
-      worker_status_.Dispose(gone);
-    });
+    PublishGone(gone);
     links_.erase(id);
   }
   for (const auto& [id, w] : core_.dispatch().workers()) {
@@ -508,6 +503,17 @@ void Coordinator::HandleWorkers() {
       core_.dispatch().Matched(id);
       PublishWorkers(true);
     }
+  }
+}
+
+void Coordinator::PublishGone(const tuner::v1::WorkerStatus& gone) {
+  if (Send("worker status", [&] {
+        worker_status_.Write(gone);
+        worker_status_.Dispose(gone);
+      })) {
+    gone_to_resend_.erase(gone.worker_id());
+  } else {
+    gone_to_resend_[gone.worker_id()] = gone;
   }
 }
 
@@ -583,7 +589,7 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
     spdlog::warn("worker {} did not answer a request in time: no more work for it until it answers", w);
   }
   for (const std::string& id : a.specs) PublishSpec(id);
-  for (const std::string& id : a.statuses) PublishStatus(id);
+  for (const tuner::v1::JobStatus& m : a.statuses) PublishStatus(m);
   for (tuner::v1::Progress& p : a.progress) PublishProgress(std::move(p));
   for (CoordinatorCore::StoreWrite& w : a.store) {
     if (auto* c = std::get_if<CoordinatorCore::SaveCheckpoint>(&w)) {

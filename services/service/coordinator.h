@@ -84,7 +84,8 @@ class Coordinator {
   void HandleSubmits();
   void Accept(const transport::JobSubmitMsg& m);
   // A job that ends without running: rejected, or stored but impossible to resume.
-  void EndUnrun(const std::string& id, const std::string& name, transport::JobState state, const std::string& why);
+  void EndUnrun(const std::string& id, const std::string& name, transport::JobState state, const std::string& why,
+               int64_t submitted_unix_ms = 0);
   // Notices the store failing or recovering, and tells the core.
   void WatchStore();
   // Carries out what the core asked for: DDS writes and store posts.
@@ -111,11 +112,11 @@ class Coordinator {
   // Whether a sample about worker `worker_id` comes from a writer in that worker's partition
   // (logs the first refusal per writer).
   bool FromWorkerPartition(const transport::WriterIdentity& w, const std::string& worker_id, const char* what);
-  void PublishStatus(const std::string& job_id);
+  // Each keeps a failed write to try again, unless a later one of the same job or worker goes out.
+  void PublishStatus(const tuner::v1::JobStatus& m);
   void PublishSpec(const std::string& job_id);
-  void PublishProgress(tuner::v1::Progress&& p);  // a failed write is tried again (the latest only)
-  // The status of a job the core does not hold: one stored as finished, rejected, or not resumable.
-  void PublishFinishedStatus(const tuner::v1::JobStatus& m);
+  void PublishProgress(tuner::v1::Progress&& p);
+  void PublishGone(const tuner::v1::WorkerStatus& gone);  // a worker has left
   Now TimeNow() const;
 
   CoordinatorOptions options_;
@@ -145,10 +146,11 @@ class Coordinator {
   std::set<std::string> refused_writers_;
   bool store_failing_ = false;
   std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
-  // Jobs whose last status, spec or progress write failed: sent again on the next turn.
-  std::set<std::string> status_to_resend_, spec_to_resend_;
+  // Writes that failed, by job (or worker): sent again on the next turn.
+  std::set<std::string> spec_to_resend_;
+  std::map<std::string, tuner::v1::JobStatus> status_to_resend_;
   std::map<std::string, tuner::v1::Progress> progress_to_resend_;
-  std::map<std::string, tuner::v1::JobStatus> finished_to_resend_;
+  std::map<std::string, tuner::v1::WorkerStatus> gone_to_resend_;
   std::map<std::string, int> injected_failures_;  // by kind of write (CoordinatorOptions::fail_writes)
   Clock::time_point last_peer_check_{};
   std::string sync_store_error_;                      // a failed direct write (a submission's insert)

@@ -4,7 +4,9 @@
 
 #include <cctype>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
+#include <utility>
 
 #include "checkpoint/checkpoint.h"
 #include "common/check.h"
@@ -42,14 +44,17 @@ std::unique_ptr<CoordinatorCore::Job> CoordinatorCore::Build(const std::string& 
 
 // The run loop is optim's (optim::Driver): its termination rules, cancellation included, decide
 // before every generation whether the job goes on.
-void CoordinatorCore::Admit(std::unique_ptr<Job> j) {
+void CoordinatorCore::Admit(std::unique_ptr<Job> j, const Now& now) {
+  // The shell stores a job before it submits it, and the store refuses a known id.
+  TUNER_CHECK(!Contains(j->id), "a job is admitted once");
   optim::Termination term = j->job->termination;
   term.cancel = &j->cancel;
   j->driver = std::make_unique<optim::Driver>(*j->opt, term);
   out_.specs.push_back(j->id);
-  out_.statuses.push_back(j->id);
   dispatch_.AddJob(j->id, j->job->batch_size);
+  Job& admitted = *j;
   jobs_[j->id] = std::move(j);
+  QueueStatus(admitted, now);
 }
 
 std::string CoordinatorCore::Submit(const std::string& job_id, const std::string& client_id,
@@ -67,7 +72,7 @@ std::string CoordinatorCore::Submit(const std::string& job_id, const std::string
   spdlog::info("job {} ({}) accepted from {}: {} x {} {}", j->id, j->job->name, client_id,
                j->job->optimizer.population, j->job->optimizer.generations,
                optim::AlgorithmName(j->job->optimizer.algorithm));
-  Admit(std::move(j));
+  Admit(std::move(j), now);
   return "";
 }
 
@@ -92,7 +97,7 @@ std::string CoordinatorCore::Resume(const Stored& s) {
   j->submitted_unix_ms = s.submitted_unix_ms;
   j->message = "resumed at generation " + std::to_string(j->opt->generation());
   spdlog::info("job {} resumed at generation {}", j->id, j->opt->generation());
-  Admit(std::move(j));
+  Admit(std::move(j), Now{});  // not running yet: its status needs no time
   return "";
 }
 
@@ -159,6 +164,12 @@ tuner::v1::JobStatus CoordinatorCore::Status(const std::string& job_id, const No
   m.set_submitted_unix_ms(j.submitted_unix_ms);
   m.set_finished_unix_ms(j.finished_unix_ms);
   m.set_evals_per_s(m.elapsed_s() > 0 ? static_cast<double>(m.evaluations()) / m.elapsed_s() : 0);
+  if (j.unpublished) {
+    // Over, but not final until its result is stored: a restart now would resume it.
+    m.set_state(tuner::v1::Job::RUNNING);
+    m.set_message("storing the result");
+    m.set_finished_unix_ms(0);
+  }
   if (store_failing_ && (!IsTerminal(j.state) || j.unpublished)) {
     m.set_state(tuner::v1::Job::PAUSED);
     m.set_message("paused: the job store cannot be written (" + store_error_ + "); resumes when it can");
@@ -168,7 +179,7 @@ tuner::v1::JobStatus CoordinatorCore::Status(const std::string& job_id, const No
 
 void CoordinatorCore::QueueStatus(Job& j, const Now& now) {
   j.last_status = now.steady;
-  out_.statuses.push_back(j.id);
+  out_.statuses.push_back(Status(j.id, now));
 }
 
 // ---- workers -----------------------------------------------------------------------------------
@@ -187,12 +198,12 @@ Dispatcher::Outcome CoordinatorCore::Answered(uint64_t request_id, const std::st
   return o;
 }
 
-void CoordinatorCore::StoreHealth(bool failing, const std::string& error) {
+void CoordinatorCore::StoreHealth(bool failing, const std::string& error, const Now& now) {
   store_error_ = error;
   if (failing == store_failing_) return;
   store_failing_ = failing;
   for (auto& [id, j] : jobs_) {
-    if (!IsTerminal(j->state) || j->unpublished) out_.statuses.push_back(id);
+    if (!IsTerminal(j->state) || j->unpublished) QueueStatus(*j, now);
   }
 }
 

@@ -67,7 +67,9 @@ class CoordinatorCore {
     std::string record;  // the generation's tuner.v1.GenerationRecord
     double elapsed_s = 0;
   };
-  struct SaveResult {  // the job is over: its result, published once stored (never before)
+  // The job is over: its result. The result and the final status are published once it is stored
+  // (never before); until then the job's status says it is storing its result.
+  struct SaveResult {
     tuner::v1::JobRecord record;
     double elapsed_s = 0;
   };
@@ -77,7 +79,7 @@ class CoordinatorCore {
     std::vector<std::string> hung;               // workers newly set aside: a request timed out
     std::vector<Dispatcher::Request> requests;   // to send, in order; the candidates: Batch()
     std::vector<std::string> specs;              // jobs whose specification to publish (Spec())
-    std::vector<std::string> statuses;           // jobs whose status to publish (Status())
+    std::vector<tuner::v1::JobStatus> statuses;  // to publish, as they were when asked for
     std::vector<tuner::v1::Progress> progress;
     std::vector<StoreWrite> store;
   };
@@ -130,8 +132,9 @@ class CoordinatorCore {
 
   // ---- the store ----
   // While the store cannot be written, no job is accepted (the shell's part), no generation is
-  // started, no job finishes, and statuses say "paused" with the store's error.
-  void StoreHealth(bool failing, const std::string& error);
+  // started, no job finishes, and statuses say "paused" with the store's error. Called on every
+  // turn; the statuses go out when the store's state changes.
+  void StoreHealth(bool failing, const std::string& error, const Now& now);
 
   // ---- time ----
   // Expires late requests, completes generations, applies the termination rules, starts the next
@@ -168,7 +171,7 @@ class CoordinatorCore {
   double Elapsed(const Job& j, std::chrono::steady_clock::time_point now) const;
   Job& Get(const std::string& id);
   const Job& Get(const std::string& id) const;
-  void Admit(std::unique_ptr<Job> j);
+  void Admit(std::unique_ptr<Job> j, const Now& now);
   void QueueStatus(Job& j, const Now& now);
   void QueueProgress(Job& j, const Now& now);
   void StartGeneration(Job& j);

@@ -21,6 +21,7 @@
 #include "jobspec/jobspec.h"
 #include "optim/run.h"
 #include "service/core.h"
+#include "transport/messages.h"
 #include "tuning/tuning_problem.h"
 
 namespace service {
@@ -62,6 +63,7 @@ struct Faults {
   int drop_at = 0;      // one request is never answered: it must time out and go elsewhere
   int hand_back_at = 0; // one request comes back unevaluated (its worker is shutting down)
   int fail_at = 0;      // one request is reported as failed (an attempt against its candidates)
+  int fail_from = 0;    // from this generation on, every request fails
   int restart_at = 0;   // a worker comes back as a new participant with a request outstanding
   int cancel_at = 0;    // the client cancels once this many generations are done, the next one out
 };
@@ -135,6 +137,10 @@ class Harness {
           Answer(r, true, "");
           continue;
         }
+        if (pending.fail_from > 0 && generation >= pending.fail_from) {
+          Answer(r, false, "injected failure");
+          continue;
+        }
         if (pending.fail_at == generation) {
           pending.fail_at = 0;
           Answer(r, false, "injected failure");
@@ -155,7 +161,7 @@ class Harness {
 
  private:
   void Record(const Core::Actions& a, std::map<std::string, Flow>& flows) {
-    for (const std::string& id : a.statuses) flows[id].statuses.push_back(core_.Status(id, now_));
+    for (const tuner::v1::JobStatus& st : a.statuses) flows[st.job_id()].statuses.push_back(st);
     for (const tuner::v1::Progress& p : a.progress) flows[p.job_id()].progress.push_back(p);
     for (const Core::StoreWrite& w : a.store) {
       if (const auto* c = std::get_if<Core::SaveCheckpoint>(&w)) {
@@ -207,6 +213,11 @@ bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 void ExpectSameRun(const Flow& s, const optim::RunResult& r) {
   ASSERT_TRUE(s.result);
+  // The statuses the core asks for: queued first, then never a final one (that goes out only
+  // once the result is stored, from the shell).
+  ASSERT_FALSE(s.statuses.empty());
+  EXPECT_EQ(s.statuses.front().state(), tuner::v1::Job::QUEUED);
+  for (const tuner::v1::JobStatus& st : s.statuses) EXPECT_FALSE(transport::IsTerminal(st.state())) << st.state();
   EXPECT_EQ(s.result->reason(), optim::StopReasonName(r.reason));
   EXPECT_EQ(s.result->evaluations(), r.evaluations);
   ASSERT_EQ(s.checkpoints.size(), r.history.size());
@@ -361,8 +372,8 @@ TEST(JobFlow, ACoordinatorRestartedFromItsCheckpointEndsWithTheSameResult) {
   Flow whole = after;
   whole.checkpoints.insert(whole.checkpoints.begin(), before->checkpoints.begin(), before->checkpoints.end());
   ExpectSameRun(whole, RunInProcess(BenchJob()));
-  // The elapsed time goes on from where the store had it.
-  EXPECT_GT(after.result->elapsed_s(), stored.elapsed_s);
+  // The elapsed time goes on from where the store had it: 6 + 24 generations of 40 ms.
+  EXPECT_NEAR(after.result->elapsed_s(), 1.2, 1e-9);
 }
 
 TEST(JobFlow, AStoredJobThatCannotBeResumedSaysWhy) {
@@ -421,7 +432,7 @@ TEST(JobFlow, WhileTheStoreFailsNoGenerationStartsAndStatusesSayPaused) {
   h.Workers();
   ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
   h.Run({}, 3);
-  h.core().StoreHealth(true, "disk full");
+  h.core().StoreHealth(true, "disk full", h.now());
   const size_t done = h.Run({}, 3)["j"].checkpoints.size();  // completes the open generation, starts none
   h.core().Tick(h.now());
   EXPECT_TRUE(h.core().TakeActions().requests.empty());
@@ -429,9 +440,92 @@ TEST(JobFlow, WhileTheStoreFailsNoGenerationStartsAndStatusesSayPaused) {
   EXPECT_EQ(st.state(), tuner::v1::Job::PAUSED);
   EXPECT_NE(st.message().find("disk full"), std::string::npos);
   EXPECT_EQ(h.Run({}, 5)["j"].checkpoints.size(), done);
-  h.core().StoreHealth(false, "");
-  EXPECT_NE(h.core().Status("j", h.now()).state(), tuner::v1::Job::PAUSED);
+  h.core().StoreHealth(false, "", h.now());
+  EXPECT_EQ(h.core().Status("j", h.now()).state(), tuner::v1::Job::RUNNING);
   ExpectSameRun(h.Run()["j"], RunInProcess(BenchJob()));
+}
+
+// A job whose last generation completes while the store fails does not finish until it works.
+TEST(JobFlow, AJobDoesNotFinishWhileTheStoreFails) {
+  Harness h;
+  h.Workers();
+  const std::string spec = BenchJob("", 3);
+  ASSERT_EQ(h.core().Submit("j", "client", spec, h.now()), "");
+  while (h.Run({}, 1)["j"].checkpoints.size() < 2) {
+  }
+  h.core().StoreHealth(true, "disk full", h.now());  // generation 3 is out, and answered
+  const Flow& paused = h.Run({}, 10)["j"];
+  EXPECT_EQ(paused.checkpoints.size(), 3u);
+  EXPECT_FALSE(paused.result);
+  ASSERT_FALSE(paused.statuses.empty());
+  EXPECT_EQ(paused.statuses.back().state(), tuner::v1::Job::PAUSED);
+  EXPECT_NE(paused.statuses.back().message().find("disk full"), std::string::npos);
+  h.core().StoreHealth(false, "", h.now());
+  const Flow& done = h.Run()["j"];
+  ASSERT_TRUE(done.result);
+  EXPECT_EQ(done.result->state(), tuner::v1::Job::DONE);
+  ExpectSameRun(done, RunInProcess(spec));
+  // Until the shell has published the result, the job says it is storing it.
+  const tuner::v1::JobStatus storing = h.core().Status("j", h.now());
+  EXPECT_EQ(storing.state(), tuner::v1::Job::RUNNING);
+  EXPECT_EQ(storing.message(), "storing the result");
+  h.core().Published("j");
+  EXPECT_EQ(h.core().Status("j", h.now()).state(), tuner::v1::Job::DONE);
+  h.core().Remove("j");
+  EXPECT_FALSE(h.core().Contains("j"));
+}
+
+// When every worker reports that it cannot evaluate the job, it ends failed with the reason, and
+// its result keeps the best of the generations that were scored in full. (The attempt limit of
+// one candidate failing on several workers is the dispatcher's: dispatcher_test.cc.)
+TEST(JobFlow, AJobNoWorkerCanEvaluateEndsFailedWithTheBestSoFar) {
+  Faults f;
+  f.fail_from = 3;
+  const Flow s = RunOne(BenchJob(), f);
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::FAILED);
+  EXPECT_NE(s.result->reason().find("no worker can evaluate this job (3 tried"), std::string::npos)
+      << s.result->reason();
+  EXPECT_EQ(s.result->history().record_size(), 2);
+  ASSERT_TRUE(s.result->has_best());
+  const optim::RunResult full = RunInProcess(BenchJob());
+  EXPECT_TRUE(SameBits(s.result->best_f(), full.history[1].stats.best_f));
+  EXPECT_GE(s.result->failed_requests(), 3u);  // each worker's, at least
+}
+
+// A worker that joins gives a waiting job its first requests.
+TEST(JobFlow, AJobWaitsForAWorkerAndRunsWhenOneJoins) {
+  Harness h;
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  h.core().Tick(h.now());
+  Core::Actions a = h.core().TakeActions();
+  EXPECT_TRUE(a.requests.empty());
+  ASSERT_EQ(a.statuses.size(), 2u);
+  EXPECT_EQ(a.statuses[0].state(), tuner::v1::Job::QUEUED);
+  EXPECT_EQ(a.statuses[1].state(), tuner::v1::Job::WAITING_FOR_WORKERS);
+  EXPECT_EQ(a.statuses[1].message(), "no live worker; waiting for one to join");
+  h.Workers();
+  h.core().Tick(h.now());
+  a = h.core().TakeActions();
+  EXPECT_FALSE(a.requests.empty());
+  ASSERT_EQ(a.statuses.size(), 1u);
+  EXPECT_EQ(a.statuses[0].state(), tuner::v1::Job::RUNNING);
+}
+
+// A reply to a job that is over finds no request.
+TEST(JobFlow, AnAnswerAfterTheJobEndedIsIgnored) {
+  Harness h;
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  h.core().Tick(h.now());
+  const Core::Actions a = h.core().TakeActions();
+  ASSERT_FALSE(a.requests.empty());
+  ASSERT_TRUE(h.core().Cancel("j"));
+  h.core().Tick(h.now());  // the open generation is dropped
+  const Dispatcher::Request& r = a.requests.front();
+  const auto o = h.core().Answered(r.id, r.worker, r.worker + "-p", false, "", 0.001,
+                                   std::vector<optim::Evaluation>(r.index.size()));
+  EXPECT_EQ(o.kind, Dispatcher::Outcome::Kind::kIgnored);
 }
 
 TEST(JobFlow, TheDriverRefusesABatchOfTheWrongSize) {
