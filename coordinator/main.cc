@@ -22,6 +22,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-losses", opt.core.dispatch.max_losses,
                  "Requests of one candidate lost with their workers before its job fails")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  int checkpoint_ms = static_cast<int>(opt.core.checkpoint_interval.count());
+  app.add_option("--checkpoint-interval-ms", checkpoint_ms,
+                 "Store the optimiser's state at most this often (0: after every generation); a crash loses at most "
+                 "this much work, which the resumed job does again with the same result")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   int standby_ms = static_cast<int>(opt.standby.count());
   app.add_option("--standby-ms", standby_ms,
                  "If another coordinator serves the domain, wait this long for it to go, then refuse to start")
@@ -57,6 +62,7 @@ int main(int argc, char** argv) {
   umask(077);
   opt.core.dispatch.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.standby = std::chrono::milliseconds(standby_ms);
+  opt.core.checkpoint_interval = std::chrono::milliseconds(checkpoint_ms);
   opt.result_linger = std::chrono::milliseconds(linger_ms);
   opt.domain_id = dds.domain;
   cli::ApplyDdsOptions(dds);

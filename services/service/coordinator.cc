@@ -594,7 +594,7 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
   for (CoordinatorCore::StoreWrite& w : a.store) {
     if (auto* c = std::get_if<CoordinatorCore::SaveCheckpoint>(&w)) {
       writes_.Post([c = std::move(*c)](store::JobStore& s) {
-        s.Checkpoint(c.job_id, c.generation, c.state, c.record, c.elapsed_s);
+        s.Checkpoint(c.job_id, c.generation, c.state, c.records, c.elapsed_s);
       });
     } else if (auto* st = std::get_if<CoordinatorCore::SaveState>(&w)) {
       writes_.Post([st = std::move(*st)](store::JobStore& s) { s.SetState(st.job_id, st.state, st.message); });

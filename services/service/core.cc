@@ -253,9 +253,18 @@ void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
   // out for the first generation and then at most every `progress_interval` (the last one when the
   // job ends, in Finish), which takes a DDS write off most generations' critical path.
   if (j.progress_sent == 0 || now.steady - j.last_progress >= options_.progress_interval) QueueProgress(j, now);
-  out_.store.push_back(SaveCheckpoint{j.id, j.opt->generation(), checkpoint::EncodeState(j.opt->Save()),
-                                      j.history.back().SerializeAsString(), elapsed});
+  j.unsaved.push_back(j.history.back().SerializeAsString());
+  if (j.history.size() == 1 || now.steady - j.last_checkpoint >= options_.checkpoint_interval) {
+    Checkpoint(j, elapsed, now);
+  }
   if (now.steady - j.last_status >= options_.status_interval) QueueStatus(j, now);
+}
+
+void CoordinatorCore::Checkpoint(Job& j, double elapsed_s, const Now& now) {
+  out_.store.push_back(SaveCheckpoint{j.id, j.opt->generation(), checkpoint::EncodeState(j.opt->Save()),
+                                      std::move(j.unsaved), elapsed_s});
+  j.unsaved.clear();
+  j.last_checkpoint = now.steady;
 }
 
 void CoordinatorCore::Fail(Job& j, const std::string& why, const Now& now) {
@@ -279,6 +288,8 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   dispatch_.RemoveJob(j.id);
   if (!j.history.empty() && j.progress_sent != j.history.back().generation()) QueueProgress(j, now);
   const double elapsed = Elapsed(j, now.steady);
+  // The generations since the last checkpoint go to the store before the result does.
+  if (!j.unsaved.empty()) Checkpoint(j, elapsed, now);
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
   rec.set_name(j.job->name);

@@ -39,6 +39,12 @@ struct CoreOptions {
   // its last one; its durable status at most every `status_interval` while it runs.
   std::chrono::milliseconds progress_interval{50};
   std::chrono::milliseconds status_interval{200};
+  // The optimiser's state goes to the store after a generation at most this often, with the
+  // records of every generation since the last checkpoint. A crash loses at most this much work,
+  // which the resumed job, being deterministic, does again with the same result. A checkpoint
+  // costs an encoding here and an SQLite transaction on the write-behind thread, about 0.2 ms:
+  // more than a whole generation of cheap evaluations (docs/performance.md). 0: every generation.
+  std::chrono::milliseconds checkpoint_interval{250};
   jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
 };
 
@@ -60,11 +66,11 @@ class CoordinatorCore {
     State state;
     std::string message;
   };
-  struct SaveCheckpoint {  // after every completed generation
+  struct SaveCheckpoint {  // after a completed generation (CoreOptions::checkpoint_interval)
     std::string job_id;
     int generation = 0;
-    std::string state;   // checkpoint::EncodeState of the optimiser
-    std::string record;  // the generation's tuner.v1.GenerationRecord
+    std::string state;                 // checkpoint::EncodeState of the optimiser
+    std::vector<std::string> records;  // tuner.v1.GenerationRecords since the last one, to `generation`
     double elapsed_s = 0;
   };
   // The job is over: its result. The result and the final status are published once it is stored
@@ -162,7 +168,8 @@ class CoordinatorCore {
     bool best_feasible = false;  // of the last completed generation
     bool unpublished = false;    // finished, its result not yet out
     uint32_t progress_sent = 0;  // generation of the last progress sample
-    std::chrono::steady_clock::time_point last_progress{}, last_status{};
+    std::chrono::steady_clock::time_point last_progress{}, last_status{}, last_checkpoint{};
+    std::vector<std::string> unsaved;  // records of the generations since the last checkpoint
     std::string fail_reason;  // set: the job ends "failed" with it
   };
 
@@ -176,6 +183,7 @@ class CoordinatorCore {
   void QueueProgress(Job& j, const Now& now);
   void StartGeneration(Job& j);
   void CompleteGeneration(Job& j, const Now& now);
+  void Checkpoint(Job& j, double elapsed_s, const Now& now);
   void Finish(Job& j, optim::StopReason reason, const Now& now);
   void Fail(Job& j, const std::string& why, const Now& now);
   void Advance(Job& j, const Now& now);

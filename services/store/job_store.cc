@@ -105,12 +105,15 @@ void JobStore::SetState(const std::string& job_id, tuner::v1::Job::State state, 
 }
 
 void JobStore::Checkpoint(const std::string& job_id, int generation, const std::string& optimizer_state,
-                          const std::string& record, double elapsed_s) {
+                          const std::vector<std::string>& records, double elapsed_s) {
   std::lock_guard<std::mutex> lock(mu_);
   Exec("BEGIN");
   try {
-    Statement g(db_, "INSERT OR REPLACE INTO generations (job_id, generation, record) VALUES (?,?,?)");
-    g.Text(1, job_id).Int(2, generation).Blob(3, record).Step();
+    const int first = generation - static_cast<int>(records.size()) + 1;
+    for (size_t k = 0; k < records.size(); ++k) {
+      Statement g(db_, "INSERT OR REPLACE INTO generations (job_id, generation, record) VALUES (?,?,?)");
+      g.Text(1, job_id).Int(2, first + static_cast<int>(k)).Blob(3, records[k]).Step();
+    }
     Statement s(db_, "UPDATE jobs SET checkpoint=?, checkpoint_generation=?, elapsed_s=?, updated=CURRENT_TIMESTAMP"
                      " WHERE job_id=?");
     s.Blob(1, optimizer_state).Int(2, generation).Real(3, elapsed_s).Text(4, job_id).Step();

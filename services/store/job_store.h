@@ -49,9 +49,10 @@ class JobStore {
               tuner::v1::Job::State state, const std::string& message);
   bool Contains(const std::string& job_id) const;
   void SetState(const std::string& job_id, tuner::v1::Job::State state, const std::string& message);
-  // The state after `generation` and that generation's record, in one transaction.
+  // The state after `generation` and the records of the generations up to it since the last
+  // checkpoint (the last one is `generation`'s), in one transaction.
   void Checkpoint(const std::string& job_id, int generation, const std::string& optimizer_state,
-                  const std::string& record, double elapsed_s);
+                  const std::vector<std::string>& records, double elapsed_s);
   void Finish(const std::string& job_id, tuner::v1::Job::State state, const std::string& message,
               const std::string& result, double elapsed_s);
   // Every job, in arrival order, one at a time (without its generation records): a store of many

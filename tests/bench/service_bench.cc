@@ -3,17 +3,27 @@
 //   1. null evaluations (a one-step scenario, ~1 us of simulation), population 50: the median
 //      time per generation (the coordinator's own clock, between consecutive generations);
 //   2. null evaluations, population 2000: evaluations per second through one worker;
-//   3. real 100-s helical simulations: throughput with 2 local workers against 1.
+//   3. real 100-s helical simulations: throughput with 2 local workers against 1;
+// and, for 1 and 2, the bytes per evaluation on the wire. As root the benchmark runs in a network
+// namespace of its own (its processes inherit it), so that the loopback interface's transmit
+// counter sees only its traffic: the bytes a job sent, less the idle rate (discovery, leases,
+// the coordinator's worker list) measured over a second before it, per evaluation. Without root
+// that figure is not given.
 // Prints a table, and JSON with --json. With --secure, every figure is measured twice in the same
 // run: on the loopback profile, then with DDS Security (credentials made by
 // deploy/secure/make-credentials.sh in a temporary directory, the secure profile template on
 // loopback), side by side.
 // Usage: service_bench [--json] [--generations N] [--secure]
+#include <sched.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 
@@ -29,7 +39,25 @@ struct Outcome {
   std::vector<tuner::v1::GenerationRecord> history;
   uint64_t evaluations = 0;
   double elapsed_s = 0;
+  double bytes_per_eval = 0;  // 0: not measured
 };
+
+bool own_netns = false;  // the loopback counter is this benchmark's alone
+
+// Bytes sent on the loopback interface so far (/proc/net/dev).
+uint64_t LoopbackTxBytes() {
+  std::ifstream in("/proc/net/dev");
+  std::string line;
+  while (std::getline(in, line)) {
+    const size_t colon = line.find(':');
+    if (colon == std::string::npos || line.substr(0, colon).find("lo") == std::string::npos) continue;
+    std::istringstream fields(line.substr(colon + 1));
+    uint64_t v[9] = {0};
+    for (uint64_t& x : v) fields >> x;
+    return v[8];  // receive: bytes packets errs drop fifo frame compressed multicast; then transmit bytes
+  }
+  throw std::runtime_error("no loopback interface in /proc/net/dev");
+}
 
 // Each participant's name, for the secure profile (${TUNER_IDENTITY}); children inherit it.
 void Identity(const std::string& name) { ::setenv("TUNER_IDENTITY", name.c_str(), 1); }
@@ -49,11 +77,27 @@ Outcome RunJob(const std::string& name, const std::string& spec, int workers, in
   if (!c.WaitUntil([&] { return c.Workers().size() == static_cast<size_t>(workers); }, 20s)) {
     throw std::runtime_error("workers did not join");
   }
+  using Clock = std::chrono::steady_clock;
+  double idle_bytes_per_s = 0;
+  if (own_netns) {
+    const uint64_t b0 = LoopbackTxBytes();
+    const auto t0 = Clock::now();
+    std::this_thread::sleep_for(1s);
+    idle_bytes_per_s = static_cast<double>(LoopbackTxBytes() - b0) / std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  const uint64_t b_start = own_netns ? LoopbackTxBytes() : 0;
+  const auto t_start = Clock::now();
   const std::string id = c.Submit(spec);
   const auto end = c.WaitForEnd(id, 1800s);
   auto r = c.Result(id);
   if (!end || !r || end->state() != tuner::v1::Job::DONE) throw std::runtime_error(name + " did not finish");
-  return {{r->history().record().begin(), r->history().record().end()}, r->evaluations(), r->elapsed_s()};
+  Outcome out{{r->history().record().begin(), r->history().record().end()}, r->evaluations(), r->elapsed_s(), 0};
+  if (own_netns) {
+    const double job_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+    const double bytes = static_cast<double>(LoopbackTxBytes() - b_start) - idle_bytes_per_s * job_s;
+    out.bytes_per_eval = bytes / static_cast<double>(out.evaluations);
+  }
+  return out;
 }
 
 // The paper's objective: the default one adds a hover linearisation per candidate (about 0.1 ms),
@@ -71,6 +115,7 @@ double Median(std::vector<double> v) {
 
 struct Figures {
   double median_ms = 0, p90_ms = 0, gen_rate = 0, null_rate = 0, rate1 = 0, rate2 = 0;
+  double gen_bytes = 0, null_bytes = 0;  // per evaluation on the wire (0: not measured)
 };
 
 Figures Measure(int generations) {
@@ -95,7 +140,7 @@ Figures Measure(int generations) {
   const Outcome one = RunJob("real1", real, 1, 1);
   const Outcome two = RunJob("real2", real, 2, 1);
   const double rate1 = one.evaluations / one.elapsed_s, rate2 = two.evaluations / two.elapsed_s;
-  return {median_ms, p90_ms, gen_rate, null_rate, rate1, rate2};
+  return {median_ms, p90_ms, gen_rate, null_rate, rate1, rate2, gen.bytes_per_eval, big.bytes_per_eval};
 }
 
 void JsonFigures(common::JsonWriter& w, const Figures& f) {
@@ -103,6 +148,7 @@ void JsonFigures(common::JsonWriter& w, const Figures& f) {
   w.Field("population50_evals_per_s", f.gen_rate).Field("null_evals_per_s", f.null_rate);
   w.Field("real_evals_per_s_1_worker", f.rate1).Field("real_evals_per_s_2_workers", f.rate2);
   w.Field("real_speedup_2_over_1", f.rate2 / f.rate1);
+  if (own_netns) w.Field("population50_bytes_per_eval", f.gen_bytes).Field("population2000_bytes_per_eval", f.null_bytes);
 }
 
 // Credentials for the coordinator, two workers and a client, and the secure profile on loopback;
@@ -140,6 +186,11 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--generations") == 0 && i + 1 < argc) generations = std::atoi(argv[++i]);
   }
   try {
+    // A network namespace of its own, with only the loopback interface, up.
+    if (geteuid() == 0 && ::unshare(CLONE_NEWNET) == 0) {
+      own_netns = std::system("ip link set lo up") == 0;
+      if (!own_netns) throw std::runtime_error("cannot bring up the loopback interface of the benchmark's namespace");
+    }
     ::setenv("CYCLONEDDS_URI", cli::LoopbackProfileXml(), 1);
     const Figures plain = Measure(generations);
     Figures sec;
@@ -164,8 +215,10 @@ int main(int argc, char** argv) {
       std::printf("null evaluations, population 50, %d generations, 1 worker:\n", generations);
       std::printf("  per-generation time: median %.3f ms, p90 %.3f ms (%.0f evals/s)\n", plain.median_ms, plain.p90_ms,
                   plain.gen_rate);
+      if (own_netns) std::printf("  %.0f bytes per evaluation on the wire\n", plain.gen_bytes);
       std::printf("null evaluations, population 2000, 30 generations, 1 worker (2 threads):\n");
       std::printf("  %.0f evaluations/s\n", plain.null_rate);
+      if (own_netns) std::printf("  %.0f bytes per evaluation on the wire\n", plain.null_bytes);
       std::printf("100-s helical simulations, population 48, 6 generations, 1-thread workers:\n");
       std::printf("  1 worker: %.1f evals/s, 2 workers: %.1f evals/s, ratio %.2f\n", plain.rate1, plain.rate2,
                   plain.rate2 / plain.rate1);
@@ -176,8 +229,10 @@ int main(int argc, char** argv) {
       row("  per-generation time, median (ms)", plain.median_ms, sec.median_ms);
       row("  per-generation time, p90 (ms)", plain.p90_ms, sec.p90_ms);
       row("  evaluations/s", plain.gen_rate, sec.gen_rate);
+      if (own_netns) row("  bytes per evaluation on the wire", plain.gen_bytes, sec.gen_bytes);
       std::printf("null evaluations, population 2000, 30 generations, 1 worker (2 threads):\n");
       row("  evaluations/s", plain.null_rate, sec.null_rate);
+      if (own_netns) row("  bytes per evaluation on the wire", plain.null_bytes, sec.null_bytes);
       std::printf("100-s helical simulations, population 48, 6 generations, 1-thread workers:\n");
       row("  1 worker, evaluations/s", plain.rate1, sec.rate1);
       row("  2 workers, evaluations/s", plain.rate2, sec.rate2);

@@ -50,7 +50,7 @@ tuning::TuningJob Resolve(const std::string& spec) {
 
 // What went out of the core for a job, in order.
 struct Flow {
-  std::vector<tuner::v1::GenerationRecord> checkpoints;
+  std::vector<tuner::v1::GenerationRecord> checkpoints;  // every record the store was given, in order
   std::vector<Core::SaveCheckpoint> saved;
   std::vector<tuner::v1::Progress> progress;
   std::vector<tuner::v1::JobStatus> statuses;
@@ -72,9 +72,11 @@ class Harness {
  public:
   explicit Harness(CoreOptions options = Options()) : core_(options, 1) {}
 
+  // A checkpoint after every generation, unless a test says otherwise.
   static CoreOptions Options() {
     CoreOptions o;
     o.dispatch.request_timeout = milliseconds(500);
+    o.checkpoint_interval = milliseconds(0);
     return o;
   }
 
@@ -165,9 +167,11 @@ class Harness {
     for (const tuner::v1::Progress& p : a.progress) flows[p.job_id()].progress.push_back(p);
     for (const Core::StoreWrite& w : a.store) {
       if (const auto* c = std::get_if<Core::SaveCheckpoint>(&w)) {
-        tuner::v1::GenerationRecord rec;
-        EXPECT_TRUE(rec.ParseFromString(c->record));
-        flows[c->job_id].checkpoints.push_back(rec);
+        for (const std::string& bytes : c->records) {
+          tuner::v1::GenerationRecord rec;
+          EXPECT_TRUE(rec.ParseFromString(bytes));
+          flows[c->job_id].checkpoints.push_back(rec);
+        }
         flows[c->job_id].saved.push_back(*c);
       } else if (const auto* r = std::get_if<Core::SaveResult>(&w)) {
         EXPECT_FALSE(flows[r->record.job_id()].result) << "one result per job";
@@ -359,7 +363,9 @@ TEST(JobFlow, ACoordinatorRestartedFromItsCheckpointEndsWithTheSameResult) {
   stored.client_id = "client";
   stored.spec_text = BenchJob();
   stored.checkpoint = before->saved.back().state;
-  for (const Core::SaveCheckpoint& c : before->saved) stored.generations.push_back(c.record);
+  for (const Core::SaveCheckpoint& c : before->saved) {
+    stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
+  }
   stored.elapsed_s = before->saved.back().elapsed_s;
 
   Harness second;
@@ -374,6 +380,60 @@ TEST(JobFlow, ACoordinatorRestartedFromItsCheckpointEndsWithTheSameResult) {
   ExpectSameRun(whole, RunInProcess(BenchJob()));
   // The elapsed time goes on from where the store had it: 6 + 24 generations of 40 ms.
   EXPECT_NEAR(after.result->elapsed_s(), 1.2, 1e-9);
+}
+
+// With checkpoints at most every 250 ms (the default), a generation's record still reaches the
+// store, in a later checkpoint or with the result; a coordinator that crashes at generation 10 and
+// resumes from the last checkpoint before it does those generations again and ends with the
+// uninterrupted run's result.
+TEST(JobFlow, CheckpointsAtAnIntervalKeepEveryRecordAndAResumeRedoesTheRest) {
+  CoreOptions o = Harness::Options();
+  o.checkpoint_interval = milliseconds(250);
+  {
+    Harness h(o);
+    h.Workers();
+    ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+    const Flow& s = h.Run()["j"];
+    ExpectSameRun(s, RunInProcess(BenchJob()));
+    // The first generation, then one at least 250 ms (7 generations of 40 ms) after the last,
+    // then the rest with the result.
+    ASSERT_GE(s.saved.size(), 3u);
+    EXPECT_EQ(s.saved.front().generation, 1);
+    for (size_t k = 1; k + 1 < s.saved.size(); ++k) {
+      EXPECT_EQ(s.saved[k].generation - s.saved[k - 1].generation, 7) << k;
+      EXPECT_EQ(s.saved[k].records.size(), 7u) << k;
+    }
+    EXPECT_EQ(s.saved.back().generation, 30);
+  }
+  Harness first(o);
+  first.Workers();
+  ASSERT_EQ(first.core().Submit("j", "client", BenchJob(), first.now()), "");
+  Flow* before = nullptr;
+  int completed = 0;
+  for (int tick = 0; tick < 1000 && completed < 10; ++tick) {
+    before = &first.Run({}, 1)["j"];
+    completed = static_cast<int>(first.core().Status("j", first.now()).generation());
+  }
+  ASSERT_EQ(completed, 10);
+  const Core::SaveCheckpoint& last = before->saved.back();
+  ASSERT_EQ(last.generation, 8);  // generations 9 and 10 were not checkpointed: lost in the crash
+  Core::Stored stored;
+  stored.job_id = "j";
+  stored.client_id = "client";
+  stored.spec_text = BenchJob();
+  stored.checkpoint = last.state;
+  for (const Core::SaveCheckpoint& c : before->saved) {
+    stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
+  }
+  stored.elapsed_s = last.elapsed_s;
+  Harness second(o);
+  second.Workers();
+  ASSERT_EQ(second.core().Resume(stored), "");
+  Flow after = second.Run()["j"];
+  ASSERT_TRUE(after.result);
+  Flow whole = after;
+  whole.checkpoints.insert(whole.checkpoints.begin(), before->checkpoints.begin(), before->checkpoints.end());
+  ExpectSameRun(whole, RunInProcess(BenchJob()));
 }
 
 TEST(JobFlow, AStoredJobThatCannotBeResumedSaysWhy) {

@@ -24,8 +24,8 @@ TEST(JobStore, RecordsCheckpointsAndResultsAcrossReopening) {
     EXPECT_TRUE(s.Insert("j1", "client", "spec one", tuner::v1::Job::QUEUED, ""));
     EXPECT_FALSE(s.Insert("j1", "other", "spec again", tuner::v1::Job::QUEUED, ""));  // duplicate id
     EXPECT_TRUE(s.Insert("j2", "client", "spec two", tuner::v1::Job::QUEUED, ""));
-    s.Checkpoint("j1", 1, std::string("state\0one", 9), "rec1", 0.5);
-    s.Checkpoint("j1", 2, "state two", "rec2", 1.0);
+    s.Checkpoint("j1", 1, std::string("state\0one", 9), {"rec1"}, 0.5);
+    s.Checkpoint("j1", 2, "state two", {"rec2"}, 1.0);
     s.SetState("j2", tuner::v1::Job::REJECTED, "rejected: bad");
     s.Finish("j2", tuner::v1::Job::REJECTED, "rejected: bad", "", 0);
   }
@@ -61,7 +61,7 @@ TEST(JobStore, WriteBehindKeepsOrderAndFlushes) {
     for (int g = 1; g <= 50; ++g) {
       w.Post([g](JobStore& st) {
         const std::string n = std::to_string(g);
-        st.Checkpoint("j", g, std::string("state ").append(n), std::string("r").append(n), g);
+        st.Checkpoint("j", g, std::string("state ").append(n), {std::string("r").append(n)}, g);
       });
     }
     w.Post([](JobStore& st) { st.Finish("j", tuner::v1::Job::DONE, "generations", "result bytes", 50); });
@@ -85,12 +85,27 @@ TEST(JobStore, ResumeSeesOnlyGenerationsUpToTheCheckpoint) {
   const std::string path = FreshPath("store-upto");
   JobStore s(path);
   ASSERT_TRUE(s.Insert("j", "c", "spec", tuner::v1::Job::RUNNING, ""));
-  s.Checkpoint("j", 1, "s1", "r1", 0.1);
-  s.Checkpoint("j", 2, "s2", "r2", 0.2);
-  s.Checkpoint("j", 1, "s1 again", "r1", 0.1);
+  s.Checkpoint("j", 1, "s1", {"r1"}, 0.1);
+  s.Checkpoint("j", 2, "s2", {"r2"}, 0.2);
+  s.Checkpoint("j", 1, "s1 again", {"r1"}, 0.1);
   const auto jobs = s.LoadAll();
   ASSERT_EQ(jobs.size(), 1u);
   EXPECT_EQ(jobs[0].generations, std::vector<std::string>{"r1"});
+}
+
+// A checkpoint carries the records of every generation since the one before it.
+TEST(JobStore, ACheckpointStoresTheRecordsOfEveryGenerationSinceTheLastOne) {
+  const std::string path = FreshPath("store-records");
+  JobStore s(path);
+  ASSERT_TRUE(s.Insert("j", "c", "spec", tuner::v1::Job::RUNNING, ""));
+  s.Checkpoint("j", 1, "s1", {"r1"}, 0.1);
+  s.Checkpoint("j", 4, "s4", {"r2", "r3", "r4"}, 0.4);
+  const auto jobs = s.LoadAll();
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].checkpoint, "s4");
+  EXPECT_EQ(jobs[0].checkpoint_generation, 4);
+  EXPECT_EQ(jobs[0].generations, (std::vector<std::string>{"r1", "r2", "r3", "r4"}));
+  EXPECT_EQ(s.Generations("j", 2), (std::vector<std::string>{"r1", "r2"}));
 }
 
 TEST(JobStore, UnopenablePathIsAClearError) {
@@ -108,8 +123,8 @@ TEST(JobStore, ScansJobsOneAtATimeAndLoadsOneById) {
   JobStore s(path);
   ASSERT_TRUE(s.Insert("a", "c", "spec a", tuner::v1::Job::QUEUED, ""));
   ASSERT_TRUE(s.Insert("b", "c", "spec b", tuner::v1::Job::QUEUED, ""));
-  s.Checkpoint("a", 1, "st1", "rec1", 0.1);
-  s.Checkpoint("a", 2, "st2", "rec2", 0.2);
+  s.Checkpoint("a", 1, "st1", {"rec1"}, 0.1);
+  s.Checkpoint("a", 2, "st2", {"rec2"}, 0.2);
   s.Finish("b", tuner::v1::Job::DONE, "generations", "result bytes", 1.5);
   std::vector<std::string> seen;
   s.ForEach([&](StoredJob& j) {
