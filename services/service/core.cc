@@ -254,7 +254,7 @@ void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
   // job ends, in Finish), which takes a DDS write off most generations' critical path.
   if (j.progress_sent == 0 || now.steady - j.last_progress >= options_.progress_interval) QueueProgress(j, now);
   j.unsaved.push_back(j.history.back().SerializeAsString());
-  if (j.history.size() == 1 || now.steady - j.last_checkpoint >= options_.checkpoint_interval) {
+  if (!j.checkpointed || now.steady - j.last_checkpoint >= options_.checkpoint_interval) {
     Checkpoint(j, elapsed, now);
   }
   if (now.steady - j.last_status >= options_.status_interval) QueueStatus(j, now);
@@ -265,6 +265,7 @@ void CoordinatorCore::Checkpoint(Job& j, double elapsed_s, const Now& now) {
                                       std::move(j.unsaved), elapsed_s});
   j.unsaved.clear();
   j.last_checkpoint = now.steady;
+  j.checkpointed = true;
 }
 
 void CoordinatorCore::Fail(Job& j, const std::string& why, const Now& now) {
@@ -277,6 +278,9 @@ void CoordinatorCore::Fail(Job& j, const std::string& why, const Now& now) {
 // that could not go on. The result of a failed job keeps the best of its completed generations
 // (every one of them scored in full), under state "failed".
 void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
+  // Between generations (the driver said stop) the optimiser's state is that of the last told
+  // generation; with a generation out (a cancel, a failure) it has asked for the next one.
+  const bool between_generations = !j.batch_open;
   j.batch_open = false;
   const bool failed = !j.fail_reason.empty();
   j.state = failed ? tuner::v1::Job::FAILED
@@ -288,8 +292,10 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   dispatch_.RemoveJob(j.id);
   if (!j.history.empty() && j.progress_sent != j.history.back().generation()) QueueProgress(j, now);
   const double elapsed = Elapsed(j, now.steady);
-  // The generations since the last checkpoint go to the store before the result does.
-  if (!j.unsaved.empty()) Checkpoint(j, elapsed, now);
+  // The generations since the last checkpoint go to the store before the result does, but only
+  // with a state between generations: a checkpoint is always one that a resume can go on from.
+  // (With a generation out, the result alone holds their records.)
+  if (!j.unsaved.empty() && between_generations) Checkpoint(j, elapsed, now);
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
   rec.set_name(j.job->name);
@@ -333,7 +339,7 @@ void CoordinatorCore::Advance(Job& j, const Now& now) {
     return;
   }
   if (store_failing_) {
-    // Paused: the open generation is completed (its checkpoint waits in the store's queue), no
+    // Paused: the open generation is completed (its record waits for the next checkpoint), no
     // new one is started and no job is finished until the store can be written.
     if (j.batch_open && dispatch_.Complete(j.id)) CompleteGeneration(j, now);
     return;

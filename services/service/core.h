@@ -170,6 +170,7 @@ class CoordinatorCore {
     uint32_t progress_sent = 0;  // generation of the last progress sample
     std::chrono::steady_clock::time_point last_progress{}, last_status{}, last_checkpoint{};
     std::vector<std::string> unsaved;  // records of the generations since the last checkpoint
+    bool checkpointed = false;         // since the job was admitted (or resumed)
     std::string fail_reason;  // set: the job ends "failed" with it
   };
 

@@ -1,7 +1,7 @@
 // The coordinator's durable job store: one SQLite file. Every job is recorded when it arrives
-// (accepted or rejected), checkpointed after every generation (the optimiser state, and that
-// generation's record, as tuner.v1 protobuf bytes) and closed with its result, so a restarted
-// coordinator resumes unfinished jobs where their last stored generation ended. SQLite gives
+// (accepted or rejected), checkpointed between generations (the optimiser state, and the records
+// of the generations since the last checkpoint, as tuner.v1 protobuf bytes) and closed with its
+// result, so a restarted coordinator resumes unfinished jobs at their last checkpoint. SQLite gives
 // atomic, crash-safe updates of a single file without a server (WAL journal, synchronous=NORMAL).
 #pragma once
 

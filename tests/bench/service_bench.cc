@@ -191,13 +191,13 @@ int main(int argc, char** argv) {
       own_netns = std::system("ip link set lo up") == 0;
       if (!own_netns) throw std::runtime_error("cannot bring up the loopback interface of the benchmark's namespace");
     }
-    ::setenv("CYCLONEDDS_URI", cli::LoopbackProfileXml(), 1);
     const Figures plain = Measure(generations);
     Figures sec;
     if (secure) {
       const std::string profile = MakeSecureProfile();
-      ::setenv("CYCLONEDDS_URI", ("file://" + profile).c_str(), 1);
+      harness::System::Profile() = "file://" + profile;
       sec = Measure(generations);
+      harness::System::Profile().clear();
       std::filesystem::remove_all(std::filesystem::path(profile).parent_path());
     }
     if (json) {

@@ -56,6 +56,12 @@ class Proc {
 // A private domain and log directory per test.
 class System {
  public:
+  // The Cyclone profile of every process a System starts: empty, the built-in loopback profile
+  // (whatever $CYCLONEDDS_URI says); otherwise that URI (service_bench --secure).
+  static std::string& Profile() {
+    static std::string uri;
+    return uri;
+  }
   explicit System(const std::string& name) {
     static int counter = 0;
     std::random_device rd;
@@ -64,7 +70,11 @@ class System {
     // can have (this process's pid and a counter), inherited by every process the test starts.
     tag_ = "test-" + std::to_string(getpid()) + "-" + std::to_string(counter);
     ::setenv("TUNER_DISCOVERY_TAG", tag_.c_str(), 1);
-    ::unsetenv("CYCLONEDDS_URI");
+    if (Profile().empty()) {
+      ::unsetenv("CYCLONEDDS_URI");
+    } else {
+      ::setenv("CYCLONEDDS_URI", Profile().c_str(), 1);
+    }
     cli::ApplyDdsOptions(cli::DdsOptions{});
     dir_ = std::filesystem::path(TUNER_BINARY_DIR) / "test-logs" / (name + "-" + std::to_string(getpid()));
     std::filesystem::remove_all(dir_);

@@ -108,7 +108,7 @@ class Harness {
       // the coordinator looks again.
       bool cancelled = false;
       for (auto& [id, f] : flows) {
-        if (pending.cancel_at > 0 && static_cast<int>(f.checkpoints.size()) == pending.cancel_at) {
+        if (pending.cancel_at > 0 && static_cast<int>(core_.Status(id, now_).generation()) == pending.cancel_at) {
           EXPECT_TRUE(core_.Cancel(id));
           pending.cancel_at = 0;
           cancelled = true;
@@ -433,6 +433,38 @@ TEST(JobFlow, CheckpointsAtAnIntervalKeepEveryRecordAndAResumeRedoesTheRest) {
   ASSERT_TRUE(after.result);
   Flow whole = after;
   whole.checkpoints.insert(whole.checkpoints.begin(), before->checkpoints.begin(), before->checkpoints.end());
+  ExpectSameRun(whole, RunInProcess(BenchJob()));
+}
+
+// A job cancelled with a generation out stores no checkpoint of that moment (the optimiser has
+// already asked for the next generation): its last checkpoint is one a resume goes on from, to
+// the uninterrupted run's result.
+TEST(JobFlow, ACancelWithAGenerationOutLeavesOnlyCheckpointsBetweenGenerations) {
+  CoreOptions o = Harness::Options();
+  o.checkpoint_interval = milliseconds(250);
+  Harness h(o);
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  Faults f;
+  f.cancel_at = 10;  // generations 9 and 10 are not checkpointed yet; 11 is out
+  const Flow& s = h.Run(f)["j"];
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::CANCELLED);
+  EXPECT_EQ(s.result->history().record_size(), 10);
+  ASSERT_FALSE(s.saved.empty());
+  EXPECT_EQ(s.saved.back().generation, 8);
+  Core::Stored stored;
+  stored.job_id = "j";
+  stored.spec_text = BenchJob();
+  stored.checkpoint = s.saved.back().state;
+  for (const Core::SaveCheckpoint& c : s.saved) stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
+  stored.elapsed_s = s.saved.back().elapsed_s;
+  Harness again(o);
+  again.Workers();
+  ASSERT_EQ(again.core().Resume(stored), "");
+  Flow after = again.Run()["j"];
+  Flow whole = after;
+  whole.checkpoints.insert(whole.checkpoints.begin(), s.checkpoints.begin(), s.checkpoints.end());
   ExpectSameRun(whole, RunInProcess(BenchJob()));
 }
 
