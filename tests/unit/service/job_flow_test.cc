@@ -236,6 +236,21 @@ void ExpectSameRun(const Flow& s, const optim::RunResult& r) {
   EXPECT_TRUE(SameBits(s.result->best_f(), r.best.eval.f));
 }
 
+// What the store holds of job "j" (BenchJob()) after the checkpoints `saved`: the last one's state
+// and elapsed time, and every record they carried.
+Core::Stored StoredAfter(const std::vector<Core::SaveCheckpoint>& saved) {
+  Core::Stored stored;
+  stored.job_id = "j";
+  stored.client_id = "client";
+  stored.spec_text = BenchJob();
+  stored.checkpoint = saved.back().state;
+  for (const Core::SaveCheckpoint& c : saved) {
+    stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
+  }
+  stored.elapsed_s = saved.back().elapsed_s;
+  return stored;
+}
+
 Flow RunOne(const std::string& spec, const Faults& faults = {}) {
   Harness h;
   h.Workers();
@@ -358,15 +373,7 @@ TEST(JobFlow, ACoordinatorRestartedFromItsCheckpointEndsWithTheSameResult) {
   }
   ASSERT_EQ(before->saved.size(), 6u);
   // What the store holds: the last checkpoint and the generation records up to it.
-  Core::Stored stored;
-  stored.job_id = "j";
-  stored.client_id = "client";
-  stored.spec_text = BenchJob();
-  stored.checkpoint = before->saved.back().state;
-  for (const Core::SaveCheckpoint& c : before->saved) {
-    stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
-  }
-  stored.elapsed_s = before->saved.back().elapsed_s;
+  const Core::Stored stored = StoredAfter(before->saved);
 
   Harness second;
   second.Workers();
@@ -417,15 +424,7 @@ TEST(JobFlow, CheckpointsAtAnIntervalKeepEveryRecordAndAResumeRedoesTheRest) {
   ASSERT_EQ(completed, 10);
   const Core::SaveCheckpoint& last = before->saved.back();
   ASSERT_EQ(last.generation, 8);  // generations 9 and 10 were not checkpointed: lost in the crash
-  Core::Stored stored;
-  stored.job_id = "j";
-  stored.client_id = "client";
-  stored.spec_text = BenchJob();
-  stored.checkpoint = last.state;
-  for (const Core::SaveCheckpoint& c : before->saved) {
-    stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
-  }
-  stored.elapsed_s = last.elapsed_s;
+  const Core::Stored stored = StoredAfter(before->saved);
   Harness second(o);
   second.Workers();
   ASSERT_EQ(second.core().Resume(stored), "");
@@ -453,12 +452,7 @@ TEST(JobFlow, ACancelWithAGenerationOutLeavesOnlyCheckpointsBetweenGenerations) 
   EXPECT_EQ(s.result->history().record_size(), 10);
   ASSERT_FALSE(s.saved.empty());
   EXPECT_EQ(s.saved.back().generation, 8);
-  Core::Stored stored;
-  stored.job_id = "j";
-  stored.spec_text = BenchJob();
-  stored.checkpoint = s.saved.back().state;
-  for (const Core::SaveCheckpoint& c : s.saved) stored.generations.insert(stored.generations.end(), c.records.begin(), c.records.end());
-  stored.elapsed_s = s.saved.back().elapsed_s;
+  const Core::Stored stored = StoredAfter(s.saved);
   Harness again(o);
   again.Workers();
   ASSERT_EQ(again.core().Resume(stored), "");
