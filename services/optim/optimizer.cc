@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 #include <tuple>
 
@@ -493,9 +492,7 @@ std::pair<bool, bool> Optimizer::GuardedBoxUpdate(const std::vector<Evaluation>&
 
 OptimizerState Optimizer::Save() const {
   OptimizerState s = state_;
-  std::ostringstream os;
-  os << rng_;
-  s.rng = os.str();
+  s.rng = rng_.Text();
   return s;
 }
 
@@ -554,10 +551,8 @@ void Optimizer::Restore(const OptimizerState& s) {
       Fail("saved state has a box outside the bounds in dimension " + std::to_string(d));
     }
   }
-  std::istringstream is(s.rng);
-  std::mt19937_64 rng;
-  is >> rng;
-  if (is.fail()) Fail("saved state has an unreadable generator state");
+  Mt19937_64 rng;
+  if (!rng.Read(s.rng)) Fail("saved state has an unreadable generator state");
   rng_ = rng;
   state_ = s;
 }

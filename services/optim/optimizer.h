@@ -7,19 +7,19 @@
 // initial population, uniform in the bounds and the same for all three algorithms for a seed;
 // `generations` counts every evaluated batch including it (50 x 200 = 10,000 evaluations).
 //
-// All randomness comes from one std::mt19937_64 seeded by the options and drawn in a fixed order
+// All randomness comes from one MT19937-64 engine (optim/random.h) seeded by the options and drawn in a fixed order
 // during Ask, so a run depends only on its seed and its evaluations, never on who evaluated what
 // or when. Save() captures everything; a restored optimiser continues bit-identically.
 #pragma once
 
 #include <array>
 #include <cstdint>
-#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "optim/problem.h"
+#include "optim/random.h"
 
 namespace optim {
 
@@ -175,7 +175,7 @@ class Optimizer {
   OptimizerOptions options_;
   Vector lower_, upper_;
   Box bounds_;
-  std::mt19937_64 rng_;
+  Mt19937_64 rng_;
   OptimizerState state_;
 };
 
