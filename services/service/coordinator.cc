@@ -589,6 +589,13 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
     spdlog::warn("worker {} did not answer a request in time: no more work for it until it answers", w);
   }
   for (const std::string& id : a.specs) PublishSpec(id);
+  // Requests before statuses, progress and store posts: a worker waits on them.
+  for (size_t k = 0; k < a.requests.size(); ++k) {
+    if (SendRequest(a.requests[k])) continue;
+    // This one and the rest go back: they are chosen again on the next turn.
+    for (size_t r = k; r < a.requests.size(); ++r) core_.dispatch().Unsent(a.requests[r]);
+    break;
+  }
   for (const tuner::v1::JobStatus& m : a.statuses) PublishStatus(m);
   for (tuner::v1::Progress& p : a.progress) PublishProgress(std::move(p));
   for (CoordinatorCore::StoreWrite& w : a.store) {
@@ -611,12 +618,6 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
       unpublished_.push_back(std::move(u));
     }
   }
-  for (size_t k = 0; k < a.requests.size(); ++k) {
-    if (SendRequest(a.requests[k])) continue;
-    // This one and the rest go back: they are chosen again on the next turn.
-    for (size_t r = k; r < a.requests.size(); ++r) core_.dispatch().Unsent(a.requests[r]);
-    return;
-  }
 }
 
 bool Coordinator::SendRequest(const Dispatcher::Request& req) {
@@ -630,7 +631,7 @@ bool Coordinator::SendRequest(const Dispatcher::Request& req) {
   const std::vector<optim::Vector>& batch = core_.Batch(req.job);
   for (uint32_t i : req.index) msg.x.insert(msg.x.end(), batch[i].begin(), batch[i].end());
   try {
-    links_.at(req.worker).writer->WriteOnce(msg);
+    links_.at(req.worker).writer->Write(msg);
     return true;
   } catch (const transport::Error& e) {
     spdlog::error("sending request {} to {}: {}", req.id, req.worker, e.what());

@@ -199,7 +199,7 @@ void Worker::Reply(transport::EvalResultMsg&& m) {
         spdlog::warn("worker {}: no coordinator reads results; result {} is lost", options_.worker_id, m.request_id);
       }
     }
-    results_.WriteOnce(m);
+    results_.Write(m);
   } catch (const std::exception& e) {
     spdlog::error("worker {}: cannot send result {}: {}", options_.worker_id, m.request_id, e.what());
   }

@@ -62,7 +62,9 @@ uint64_t LoopbackTxBytes() {
 // Each participant's name, for the secure profile (${TUNER_IDENTITY}); children inherit it.
 void Identity(const std::string& name) { ::setenv("TUNER_IDENTITY", name.c_str(), 1); }
 
-Outcome RunJob(const std::string& name, const std::string& spec, int workers, int threads) {
+// Runs the jobs one after another on one system (coordinator and workers started once), each
+// submitted as soon as the one before it has ended.
+std::vector<Outcome> RunJobs(const std::string& name, const std::vector<std::string>& specs, int workers, int threads) {
   harness::System sys("bench-" + name);
   Identity("coordinator");
   auto coord = sys.Coordinator();
@@ -85,19 +87,27 @@ Outcome RunJob(const std::string& name, const std::string& spec, int workers, in
     std::this_thread::sleep_for(1s);
     idle_bytes_per_s = static_cast<double>(LoopbackTxBytes() - b0) / std::chrono::duration<double>(Clock::now() - t0).count();
   }
-  const uint64_t b_start = own_netns ? LoopbackTxBytes() : 0;
-  const auto t_start = Clock::now();
-  const std::string id = c.Submit(spec);
-  const auto end = c.WaitForEnd(id, 1800s);
-  auto r = c.Result(id);
-  if (!end || !r || end->state() != tuner::v1::Job::DONE) throw std::runtime_error(name + " did not finish");
-  Outcome out{{r->history().record().begin(), r->history().record().end()}, r->evaluations(), r->elapsed_s(), 0};
-  if (own_netns) {
-    const double job_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-    const double bytes = static_cast<double>(LoopbackTxBytes() - b_start) - idle_bytes_per_s * job_s;
-    out.bytes_per_eval = bytes / static_cast<double>(out.evaluations);
+  std::vector<Outcome> outcomes;
+  for (const std::string& spec : specs) {
+    const uint64_t b_start = own_netns ? LoopbackTxBytes() : 0;
+    const auto t_start = Clock::now();
+    const std::string id = c.Submit(spec);
+    const auto end = c.WaitForEnd(id, 1800s);
+    auto r = c.Result(id);
+    if (!end || !r || end->state() != tuner::v1::Job::DONE) throw std::runtime_error(name + " did not finish");
+    Outcome out{{r->history().record().begin(), r->history().record().end()}, r->evaluations(), r->elapsed_s(), 0};
+    if (own_netns) {
+      const double job_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+      const double bytes = static_cast<double>(LoopbackTxBytes() - b_start) - idle_bytes_per_s * job_s;
+      out.bytes_per_eval = bytes / static_cast<double>(out.evaluations);
+    }
+    outcomes.push_back(std::move(out));
   }
-  return out;
+  return outcomes;
+}
+
+Outcome RunJob(const std::string& name, const std::string& spec, int workers, int threads) {
+  return RunJobs(name, {spec}, workers, threads).front();
 }
 
 // The paper's objective: the default one adds a hover linearisation per candidate (about 0.1 ms),
@@ -114,19 +124,28 @@ double Median(std::vector<double> v) {
 }
 
 struct Figures {
-  double median_ms = 0, p90_ms = 0, gen_rate = 0, null_rate = 0, rate1 = 0, rate2 = 0;
+  double median_ms = 0, p90_ms = 0, first_median_ms = 0, gen_rate = 0, null_rate = 0, rate1 = 0, rate2 = 0;
   double gen_bytes = 0, null_bytes = 0;  // per evaluation on the wire (0: not measured)
 };
 
 Figures Measure(int generations) {
-  // 1. Per-generation overhead, population 50.
-  const Outcome gen = RunJob("pergen", NullJob(50, generations), 1, 1);
-  std::vector<double> per_gen_ms;
-  for (size_t g = 2; g < gen.history.size(); ++g) {
-    per_gen_ms.push_back(1e3 * (gen.history[g].elapsed_s() - gen.history[g - 1].elapsed_s()));
-  }
-  std::sort(per_gen_ms.begin(), per_gen_ms.end());
+  // 1. Per-generation overhead, population 50, in the steady state: a first job of 500
+  // generations warms the processes up (the first ~100 ms of work after a start or a pause run
+  // at about twice the steady time per generation on this machine), and its median is reported
+  // beside the measured job's.
+  const std::vector<Outcome> jobs = RunJobs("pergen", {NullJob(50, 500), NullJob(50, generations)}, 1, 1);
+  const Outcome& gen = jobs[1];
+  auto per_gen = [](const Outcome& o) {
+    std::vector<double> ms;
+    for (size_t g = 2; g < o.history.size(); ++g) {
+      ms.push_back(1e3 * (o.history[g].elapsed_s() - o.history[g - 1].elapsed_s()));
+    }
+    std::sort(ms.begin(), ms.end());
+    return ms;
+  };
+  const std::vector<double> per_gen_ms = per_gen(gen);
   const double median_ms = Median(per_gen_ms);
+  const double first_median_ms = Median(per_gen(jobs[0]));
   const double p90_ms = per_gen_ms.empty() ? 0 : per_gen_ms[per_gen_ms.size() * 9 / 10];
   const double gen_rate = gen.evaluations / gen.elapsed_s;
 
@@ -140,11 +159,12 @@ Figures Measure(int generations) {
   const Outcome one = RunJob("real1", real, 1, 1);
   const Outcome two = RunJob("real2", real, 2, 1);
   const double rate1 = one.evaluations / one.elapsed_s, rate2 = two.evaluations / two.elapsed_s;
-  return {median_ms, p90_ms, gen_rate, null_rate, rate1, rate2, gen.bytes_per_eval, big.bytes_per_eval};
+  return {median_ms, p90_ms, first_median_ms, gen_rate, null_rate, rate1, rate2, gen.bytes_per_eval, big.bytes_per_eval};
 }
 
 void JsonFigures(common::JsonWriter& w, const Figures& f) {
   w.Field("per_generation_median_ms", f.median_ms).Field("per_generation_p90_ms", f.p90_ms);
+  w.Field("first_job_per_generation_median_ms", f.first_median_ms);
   w.Field("population50_evals_per_s", f.gen_rate).Field("null_evals_per_s", f.null_rate);
   w.Field("real_evals_per_s_1_worker", f.rate1).Field("real_evals_per_s_2_workers", f.rate2);
   w.Field("real_speedup_2_over_1", f.rate2 / f.rate1);
@@ -179,7 +199,7 @@ std::string MakeSecureProfile() {
 
 int main(int argc, char** argv) {
   bool json = false, secure = false;
-  int generations = 400;
+  int generations = 2000;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--json") == 0) json = true;
     if (std::strcmp(argv[i], "--secure") == 0) secure = true;
@@ -215,6 +235,8 @@ int main(int argc, char** argv) {
       std::printf("null evaluations, population 50, %d generations, 1 worker:\n", generations);
       std::printf("  per-generation time: median %.3f ms, p90 %.3f ms (%.0f evals/s)\n", plain.median_ms, plain.p90_ms,
                   plain.gen_rate);
+      std::printf("  (the warm-up job before it, 500 generations on fresh processes: median %.3f ms)\n",
+                  plain.first_median_ms);
       if (own_netns) std::printf("  %.0f bytes per evaluation on the wire\n", plain.gen_bytes);
       std::printf("null evaluations, population 2000, 30 generations, 1 worker (2 threads):\n");
       std::printf("  %.0f evaluations/s\n", plain.null_rate);
@@ -228,6 +250,7 @@ int main(int argc, char** argv) {
       std::printf("null evaluations, population 50, %d generations, 1 worker:\n", generations);
       row("  per-generation time, median (ms)", plain.median_ms, sec.median_ms);
       row("  per-generation time, p90 (ms)", plain.p90_ms, sec.p90_ms);
+      row("  warm-up job on fresh processes, median (ms)", plain.first_median_ms, sec.first_median_ms);
       row("  evaluations/s", plain.gen_rate, sec.gen_rate);
       if (own_netns) row("  bytes per evaluation on the wire", plain.gen_bytes, sec.gen_bytes);
       std::printf("null evaluations, population 2000, 30 generations, 1 worker (2 threads):\n");

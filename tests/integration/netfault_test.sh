@@ -36,7 +36,15 @@ EOF
 }
 job link 80 3
 job cut 40 4
-generation() { tunectl h4 status "$1" --json 2>/dev/null | grep -o '"generation":[0-9]*' | cut -d: -f2; }
+generation() {  # a query that times out is asked again
+  local g="" tries=0
+  while [ -z "$g" ] && [ $tries -lt 3 ]; do
+    g=$(tunectl h4 status "$1" --json 2>/dev/null | grep -o '"generation":[0-9]*' | cut -d: -f2 || true)
+    tries=$((tries + 1))
+  done
+  echo "$g"
+}
+hold_cut() { local left=$(($1 - (SECONDS - cut_at))); if [ "$left" -gt 0 ]; then sleep "$left"; fi; }  # until $1 s after the cut
 past_generation() { local g; g=$(generation "$1"); [ -n "$g" ] && [ "$g" -ge "$2" ]; }
 log_count() { grep -c "$2" "$1" || true; }
 
@@ -60,7 +68,7 @@ if wait_for 10 told; then
 else
   check "the watching client is told the coordinator is lost within 10 s" false
 fi
-sleep $((10 - (SECONDS - cut_at)))
+hold_cut 10
 link_up h2
 link_up h4
 check "the coordinator noticed w1's loss" grep -q "worker w1 left (lost, lease expired)" "$WORK/coordinator.log"
@@ -80,9 +88,12 @@ link_down h2
 link_down h3
 cut_at=$SECONDS
 waiting() { tunectl h4 status "$ID2" 2>/dev/null | grep -q "waiting for workers"; }
-check "the job says it is waiting for workers" wait_for 10 waiting
+# Each status query is a new secured participant (a handshake of its own), so under load the
+# queries, not the coordinator, can take seconds: the cut lasts 10 s, or longer while they run.
+check "the job says it is waiting for workers" wait_for 30 waiting
 g_cut=$(generation "$ID2")
-sleep $((10 - (SECONDS - cut_at)))
+hold_cut 10
+sleep 2
 g_end=$(generation "$ID2")
 check "no generation completed while cut off (generation $g_cut, then $g_end)" test "$g_cut" = "$g_end"
 link_up h2
