@@ -195,6 +195,7 @@ Dispatcher::Outcome CoordinatorCore::Answered(uint64_t request_id, const std::st
   Job& j = *it->second;
   TUNER_CHECK(scores.size() == o.request.index.size(), "a scored answer carries one score per candidate");
   for (size_t k : o.accepted) j.evals[o.request.index[k]] = scores[k];
+  if (!o.accepted.empty()) j.timeline.answered = true;
   return o;
 }
 
@@ -210,6 +211,7 @@ void CoordinatorCore::StoreHealth(bool failing, const std::string& error, const 
 // ---- generations -------------------------------------------------------------------------------
 
 void CoordinatorCore::StartGeneration(Job& j) {
+  j.timeline = {};
   j.evals.assign(j.driver->batch().size(), optim::Evaluation{});
   j.batch_open = true;
   dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.evals.size());
@@ -247,6 +249,13 @@ void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
   rec.set_evaluations(s.evaluations);
   rec.set_elapsed_s(elapsed);
   rec.set_infeasible(static_cast<uint32_t>(s.infeasible));
+  const Job::Timeline& t = j.timeline;
+  if (t.first_sent && t.last_sent && t.first_answer && t.last_answer) {
+    auto seconds = [&](auto to) { return std::chrono::duration<double>(*to - *t.first_sent).count(); };
+    rec.set_sending_s(seconds(t.last_sent));
+    rec.set_first_answer_s(seconds(t.first_answer));
+    rec.set_last_answer_s(seconds(t.last_answer));
+  }
   j.history.push_back(std::move(rec));
   j.best_feasible = s.best_feasible;
   // A watcher needs a few samples a second, not one per generation of a fast job: progress goes
@@ -387,6 +396,13 @@ void CoordinatorCore::Advance(Job& j, const Now& now) {
 }
 
 void CoordinatorCore::Tick(const Now& now) {
+  for (auto& [id, j] : jobs_) {
+    Job::Timeline& t = j->timeline;
+    if (!t.answered) continue;
+    t.answered = false;
+    if (!t.first_answer) t.first_answer = now.steady;
+    t.last_answer = now.steady;
+  }
   for (std::string& w : dispatch_.Expire(now.steady)) out_.hung.push_back(std::move(w));
   const std::vector<std::string> order = dispatch_.jobs();  // Finish() removes jobs from the rotation
   for (const std::string& id : order) {
@@ -394,6 +410,13 @@ void CoordinatorCore::Tick(const Now& now) {
     if (!IsTerminal(j.state)) Advance(j, now);
   }
   std::vector<Dispatcher::Request> requests = dispatch_.Next(now.steady);
+  for (const Dispatcher::Request& r : requests) {
+    auto it = jobs_.find(r.job);
+    if (it == jobs_.end() || r.generation != static_cast<uint32_t>(it->second->opt->generation())) continue;
+    Job::Timeline& t = it->second->timeline;
+    if (!t.first_sent) t.first_sent = now.steady;
+    t.last_sent = now.steady;
+  }
   out_.requests.insert(out_.requests.end(), std::make_move_iterator(requests.begin()),
                        std::make_move_iterator(requests.end()));
 }

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -172,6 +173,13 @@ class CoordinatorCore {
     std::vector<std::string> unsaved;  // records of the generations since the last checkpoint
     bool checkpointed = false;         // since the job was admitted (or resumed)
     std::string fail_reason;  // set: the job ends "failed" with it
+    // The open generation's timeline, for its record: when its first and last requests went out,
+    // and the turns in which its first and last scored answers were taken. An answer is timed by
+    // the Tick that follows it (the shell ticks in the turn it takes results in).
+    struct Timeline {
+      std::optional<std::chrono::steady_clock::time_point> first_sent, last_sent, first_answer, last_answer;
+      bool answered = false;  // an answer since the last Tick
+    } timeline;
   };
 
   // Parses and resolves the specification and builds the optimiser and its driver; throws.

@@ -262,11 +262,15 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       size_t pending = 0;
       for (const Work::Candidate& s : j.candidates) pending += s.state == Work::Slot::kPending ? 1 : 0;
       if (pending == 0) continue;
-      int free_threads = 0;
+      // Threads that could start a request now: with pipelining, those with room in their
+      // worker's capacity; for long requests only idle ones (below).
+      int free_threads = 0, idle_threads = 0;
       for (const auto& [id, w] : workers_) {
         if (!Eligible(w, id, j)) continue;
         const int free = static_cast<int>(w.capacity) - w.in_flight;
         if (free > 0) free_threads += static_cast<int>(std::min<uint32_t>(w.threads, static_cast<uint32_t>(free)));
+        const int idle = static_cast<int>(std::min(w.threads, w.capacity)) - w.in_flight;
+        if (idle > 0) idle_threads += idle;
       }
       if (free_threads == 0) continue;
       // Request size: spread the generation over the free threads, but keep each request near
@@ -276,21 +280,32 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       // threads without a request (256 candidates rounded to 32 requests of 8 kept half of 64
       // workers idle: 41 % efficiency instead of the 50 % a generation of two rounds allows).
       constexpr double kRequestSeconds = 0.05;
-      const size_t spread = static_cast<size_t>(free_threads);
-      size_t size = (pending + spread - 1) / spread;
-      if (j.cost_per_candidate_s > 0) {
-        size = std::min(size, static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)));
-      } else if (j.generation == 0) {
-        size = std::min<size_t>(size, 4);  // measure the cost on small requests first
-      }
-      const size_t rounded = (size + 7) / 8 * 8;
-      if ((pending + rounded - 1) / rounded >= spread) size = rounded;
-      if (j.batch_size > 0) size = static_cast<size_t>(j.batch_size);
-      size = std::min(size, pending);
+      auto sized = [&](int threads) {
+        const size_t spread = static_cast<size_t>(threads);
+        size_t size = (pending + spread - 1) / spread;
+        if (j.cost_per_candidate_s > 0) {
+          size = std::min(size, static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)));
+        } else if (j.generation == 0) {
+          size = std::min<size_t>(size, 4);  // measure the cost on small requests first
+        }
+        const size_t rounded = (size + 7) / 8 * 8;
+        if ((pending + rounded - 1) / rounded >= spread) size = rounded;
+        if (j.batch_size > 0) size = static_cast<size_t>(j.batch_size);
+        return std::min(size, pending);
+      };
+      size_t size = sized(free_threads);
       // Queueing a second request behind a running one only pays when requests are short (it
       // hides the round trip); long ones wait at the coordinator, so that whichever worker frees
       // a thread first takes the next one and no worker sits idle at the end of a generation.
+      // They are sized over the idle threads only: sized over threads that are busy, the shares
+      // shrank as the generation was handed out (at 64 one-thread workers and 256 candidates of
+      // 10 ms, requests of 4, then 3, 2 and 1, and a second round for the rest: 60-67 % against
+      // 73-81 % with one request of 4 per worker).
       const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= 0.005;
+      if (long_requests) {
+        if (idle_threads == 0) continue;
+        size = sized(idle_threads);
+      }
       int best_free = 0;
       for (auto& [id, w] : workers_) {
         if (!Eligible(w, id, j)) continue;

@@ -20,7 +20,8 @@
 //          [--even-split] [--batch-sizes K,...] [--domain D] [--idle-s 4] [--csv FILE] [--label TEXT]
 //          [--logs DIR]
 // Each population runs with the coordinator's own request sizing, then with --even-split's
-// batch_size = ceil(population / N), then with each of --batch-sizes. --csv appends the rows to
+// batch_size = ceil(population / N), then with each of --batch-sizes (0: the coordinator's own sizing
+// again, to see what running first costs it). --csv appends the rows to
 // FILE (with a header when it is new), each starting with --label.
 #include <algorithm>
 #include <cmath>
@@ -57,13 +58,13 @@ struct Options {
   int domain = -1;
 };
 
-std::vector<int> IntList(const std::string& s) {
+std::vector<int> IntList(const std::string& s, int min = 1) {
   std::vector<int> out;
   std::stringstream ss(s);
   std::string item;
   while (std::getline(ss, item, ',')) {
     const int v = std::stoi(item);
-    if (v < 1) throw std::invalid_argument("list value " + item + " must be >= 1");
+    if (v < min) throw std::invalid_argument("list value " + item + " must be >= " + std::to_string(min));
     out.push_back(v);
   }
   return out;
@@ -176,6 +177,9 @@ struct Row {
   double bytes_total = 0, bytes_background = 0, bytes_per_eval = 0, link_bytes_per_remote_eval = 0;
   double idle_bytes_per_s = 0, discovery_bytes = 0;
   double best_f = 0;
+  // Means over the timed generations of their timelines (GenerationRecord), from each one's first
+  // request: its last request, its first and its last answer taken.
+  double sending_ms = 0, first_answer_ms = 0, last_answer_ms = 0;
   std::string history;  // every generation's best and mean, to compare runs bit for bit
 };
 
@@ -189,19 +193,20 @@ void PrintCsvHeader(std::ostream& out) {
   out << "setup,workers,local_workers,remote_workers,population,batch_size,generations,sleep_ms,gen_ms_mean,"
          "gen_ms_median,gen_ms_max,ideal_gen_ms,efficiency,active_workers,evaluations,remote_evaluations,"
          "bytes_job,bytes_background,bytes_per_eval,link_bytes_per_remote_eval,idle_bytes_per_s,"
-         "discovery_bytes,best_f\n";
+         "discovery_bytes,best_f,sending_ms,first_answer_ms,last_answer_ms\n";
 }
 
 void PrintCsvRow(std::ostream& out, const Row& r) {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "%s,%d,%d,%d,%d,%s,%d,%g,%.2f,%.2f,%.2f,%.1f,%.4f,%d,%llu,%llu,%.0f,%.0f,%.1f,%.1f,%.0f,%.0f,%.17g\n",
+                "%s,%d,%d,%d,%d,%s,%d,%g,%.2f,%.2f,%.2f,%.1f,%.4f,%d,%llu,%llu,%.0f,%.0f,%.1f,%.1f,%.0f,%.0f,%.17g,%.3f,%.3f,"
+                "%.3f\n",
                 r.label.c_str(), r.workers, r.local, r.remote, r.population,
                 r.batch_size > 0 ? std::to_string(r.batch_size).c_str() : "auto", r.generations, r.sleep_ms,
                 r.gen_ms_mean, r.gen_ms_median, r.gen_ms_max, r.ideal_ms, r.efficiency, r.active_workers,
                 static_cast<unsigned long long>(r.evaluations), static_cast<unsigned long long>(r.remote_evaluations),
                 r.bytes_total, r.bytes_background, r.bytes_per_eval, r.link_bytes_per_remote_eval,
-                r.idle_bytes_per_s, r.discovery_bytes, r.best_f);
+                r.idle_bytes_per_s, r.discovery_bytes, r.best_f, r.sending_ms, r.first_answer_ms, r.last_answer_ms);
   out << buf;
 }
 
@@ -298,6 +303,9 @@ std::vector<Row> RunWorkers(const Options& o, const Net& net, int n, const std::
       std::vector<double> per_gen;
       for (int g = 1; g < history.size(); ++g) {
         per_gen.push_back(1e3 * (history[g].elapsed_s() - history[g - 1].elapsed_s()));
+        row.sending_ms += 1e3 * history[g].sending_s() / (history.size() - 1);
+        row.first_answer_ms += 1e3 * history[g].first_answer_s() / (history.size() - 1);
+        row.last_answer_ms += 1e3 * history[g].last_answer_s() / (history.size() - 1);
       }
       if (per_gen.empty()) throw std::runtime_error("a run needs at least 2 generations to time one");
       row.gen_ms_mean = 1e3 * (history.rbegin()->elapsed_s() - history.begin()->elapsed_s()) /
@@ -364,7 +372,7 @@ int main(int argc, char** argv) {
       } else if (a == "--even-split") {
         o.even_split = true;
       } else if (a == "--batch-sizes") {
-        o.batch_sizes = IntList(next());
+        o.batch_sizes = IntList(next(), 0);  // 0: the coordinator's own sizing again
       } else if (a == "--workers") {
         o.workers = IntList(next());
       } else if (a == "--populations") {

@@ -251,6 +251,31 @@ TEST(Dispatcher, RequestsAreSizedByCostAndFreeThreads) {
   EXPECT_EQ(rs[3].index.size(), 1u);
 }
 
+// Long requests are shared over the idle threads, not over every thread with room in its
+// worker's capacity: 64 one-thread workers (capacity 2) and 256 candidates of 10 ms get one
+// request of 4 each, the whole generation at once. Sized over the threads with room, the shares
+// shrank as the generation went out (4, then 3, 2, 1) and a quarter of it waited for a second
+// round.
+TEST(Dispatcher, LongRequestsShareAGenerationEvenlyOverTheIdleThreads) {
+  Fixture f;
+  for (int i = 0; i < 64; ++i) f.Join("w" + std::to_string(100 + i));
+  f.d.AddJob("j", 0);
+  f.d.OpenGeneration("j", 0, 64);
+  f.ScoreAll(f.d.Next(f.now), 0.010);
+  ASSERT_TRUE(f.d.Complete("j"));
+  f.d.CloseGeneration("j");
+  f.d.OpenGeneration("j", 1, 256);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 64u);
+  std::set<std::string> workers;
+  for (const auto& r : rs) {
+    EXPECT_EQ(r.index.size(), 4u);
+    workers.insert(r.worker);
+  }
+  EXPECT_EQ(workers.size(), 64u);
+  EXPECT_EQ(Candidates(rs), 256u);
+}
+
 // A worker restarted under the same id (a new participant) lost what it had: the requests of its
 // previous incarnation go back at once, without waiting for their deadline, and the old
 // incarnation's answers and the end of its presence are not taken for the new one's.

@@ -614,6 +614,62 @@ TEST(JobFlow, AnAnswerAfterTheJobEndedIsIgnored) {
   EXPECT_EQ(o.kind, Dispatcher::Outcome::Kind::kIgnored);
 }
 
+// Each generation's record tells when its requests went out and when its answers were taken, on
+// the coordinator's clock from its first request: here the answers of a generation's first
+// request come back 5 ms after it went out and the rest 12 ms after it, and one request of the
+// second generation is lost and sent again when it times out (500 ms).
+TEST(JobFlow, AGenerationsRecordTellsWhenItsRequestsWentOutAndItsAnswersCameBack) {
+  Harness h;
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob("", 3), h.now()), "");
+  tuning::TuningProblem problem(Resolve(BenchJob("", 3)));
+  auto answer = [&](const Dispatcher::Request& r) {
+    std::vector<optim::Vector> xs;
+    for (uint32_t i : r.index) xs.push_back(h.core().Batch("j")[i]);
+    h.core().Answered(r.id, r.worker, r.worker + "-p", false, "", 0.001, problem.EvaluateBatch(xs));
+  };
+  std::vector<tuner::v1::GenerationRecord> records;
+  auto collect = [&](const Core::Actions& a) {
+    for (const Core::StoreWrite& w : a.store) {
+      if (const auto* c = std::get_if<Core::SaveCheckpoint>(&w)) {
+        for (const std::string& bytes : c->records) records.emplace_back().ParseFromString(bytes);
+      }
+    }
+  };
+  for (int g = 0; g < 2; ++g) {
+    h.core().Tick(h.now());
+    Core::Actions a = h.core().TakeActions();
+    collect(a);
+    ASSERT_GE(a.requests.size(), 2u) << "generation " << g;
+    answer(a.requests[0]);
+    h.now().steady += milliseconds(5);
+    h.core().Tick(h.now());
+    collect(h.core().TakeActions());
+    std::vector<Dispatcher::Request> rest(a.requests.begin() + 1, a.requests.end());
+    if (g == 1) {
+      rest.pop_back();  // lost: no answer; it is sent again once it has timed out
+      for (const Dispatcher::Request& r : rest) answer(r);
+      h.now().steady += milliseconds(600);
+      h.core().Tick(h.now());
+      Core::Actions again = h.core().TakeActions();
+      collect(again);
+      ASSERT_EQ(again.requests.size(), 1u);
+      rest = again.requests;
+    }
+    for (const Dispatcher::Request& r : rest) answer(r);
+    h.now().steady += milliseconds(7);
+  }
+  h.core().Tick(h.now());
+  collect(h.core().TakeActions());
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_DOUBLE_EQ(records[0].sending_s(), 0.0);
+  EXPECT_DOUBLE_EQ(records[0].first_answer_s(), 0.005);
+  EXPECT_DOUBLE_EQ(records[0].last_answer_s(), 0.012);
+  EXPECT_DOUBLE_EQ(records[1].sending_s(), 0.605);
+  EXPECT_DOUBLE_EQ(records[1].first_answer_s(), 0.005);
+  EXPECT_DOUBLE_EQ(records[1].last_answer_s(), 0.612);
+}
+
 TEST(JobFlow, TheDriverRefusesABatchOfTheWrongSize) {
   const tuning::TuningJob job = Resolve(BenchJob());
   tuning::TuningProblem p(job);
