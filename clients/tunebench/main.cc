@@ -12,11 +12,9 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "common/strings.h"
 #include "bench/experiment.h"
-#include "common/json_writer.h"
 #include "common/progress.h"
 #include "jobspec/jobspec.h"
 #include "optim/benchmarks.h"
@@ -26,18 +24,6 @@
 #include "report/reproduction.h"
 #include "report/svg_plot.h"
 #include "tuning/tuning_problem.h"
-
-namespace {
-
-struct Row {
-  std::string algorithm, problem;
-  int dim = 0, seeds = 0, population = 0, generations = 0;
-  double target = 0;
-  bench::Row stats;
-  std::vector<std::vector<double>> curves;  // best f per generation, per seed
-};
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
@@ -134,9 +120,6 @@ int main(int argc, char** argv) {
       variant_specs.push_back(std::move(v));
     }
     const bool cross = !variant_specs.empty() && algorithms_opt->count() > 0;
-    auto label = [&](const bench::Variant& v) {
-      return cross ? std::string(optim::AlgorithmName(v.options.algorithm)) + "/" + v.name : v.name;
-    };
 
     std::ofstream curves;
     if (!curves_file.empty()) {
@@ -144,13 +127,6 @@ int main(int argc, char** argv) {
       if (!curves) throw std::invalid_argument("cannot write '" + curves_file + "'");
       curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
     }
-    std::vector<Row> rows;
-    std::vector<bench::SeedRun> all_runs;
-    const size_t runs_per_problem =
-        variant_specs.empty() ? alg_names.size() : variant_specs.size() * (cross ? alg_names.size() : 1);
-    const int total_runs = static_cast<int>(problem_names.size() * runs_per_problem) * seeds;
-    int runs_done = 0;
-    const auto t_start = std::chrono::steady_clock::now();
     std::unique_ptr<tuning::TuningProblem> quad;
     tuning::TuningJob quad_job;
     tuner::v1::OptimizerSpec quad_spec;
@@ -162,21 +138,25 @@ int main(int argc, char** argv) {
       quad = std::make_unique<tuning::TuningProblem>(quad_job);
     }
 
+    // Each problem with its variants: the named ones, the algorithms, or each algorithm with each
+    // named variant.
+    std::vector<std::unique_ptr<optim::Problem>> functions;
+    std::vector<std::unique_ptr<optim::BatchEvaluator>> evaluators;
+    std::vector<bench::Case> cases;
     for (const std::string& pname : problem_names) {
-      std::unique_ptr<optim::Problem> bench_fn;
-      const optim::Problem* problem = nullptr;
+      bench::Case c;
+      c.problem = pname;
       tuner::v1::OptimizerSpec base;
-      optim::Termination term;
       if (pname == "quad") {
-        problem = quad.get();
+        c.objective = quad.get();
         base = quad_spec;
-        term = quad_job.termination;
+        c.termination = quad_job.termination;
       } else {
         // --dim applies to the scalable functions F1-F13; F14-F23 keep their fixed dimension.
         const auto list = optim::BenchmarkList();
         const auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
-        bench_fn = optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? dim : 0);
-        problem = bench_fn.get();
+        functions.push_back(optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? dim : 0));
+        c.objective = functions.back().get();
         base.set_population(30);  // Mirjalili et al. 2014: 30 search agents, 500 iterations
         base.set_generations(500);
       }
@@ -186,71 +166,58 @@ int main(int argc, char** argv) {
         if (alg) spec.set_algorithm(*alg);
         if (population > 0) spec.set_population(static_cast<std::uint32_t>(population));
         if (generations > 0) spec.set_generations(static_cast<std::uint32_t>(generations));
-        return bench::Variant{name, jobspec::ToOptimizerOptions(spec)};
+        bench::Variant v{name, jobspec::ToOptimizerOptions(spec), ""};
+        if (cross) v.label = std::string(optim::AlgorithmName(v.options.algorithm)) + "/" + name;
+        c.variants.push_back(std::move(v));
       };
-      std::vector<bench::Variant> variants;
       if (variant_specs.empty()) {
-        for (const auto& a : alg_names) variants.push_back(resolve(a, nullptr, &a));
+        for (const auto& a : alg_names) resolve(a, nullptr, &a);
       } else if (cross) {
         for (const auto& a : alg_names) {
-          for (const auto& v : variant_specs) variants.push_back(resolve(v.name, &v.spec, &a));
+          for (const auto& v : variant_specs) resolve(v.name, &v.spec, &a);
         }
       } else {
-        for (const auto& v : variant_specs) variants.push_back(resolve(v.name, &v.spec, nullptr));
+        for (const auto& v : variant_specs) resolve(v.name, &v.spec, nullptr);
       }
-      const double tgt = !std::isnan(target) ? target
-                         : problem->HasKnownMinimum() ? problem->KnownMinimum() + target_gap
-                                                      : -INFINITY;
-      std::unique_ptr<optim::BatchEvaluator> evaluator;
+      c.target = !std::isnan(target)                ? target
+                 : c.objective->HasKnownMinimum() ? c.objective->KnownMinimum() + target_gap
+                                                  : -INFINITY;
       if (threads > 1) {
-        evaluator = std::make_unique<parallel::ThreadPoolEvaluator>(*problem, threads);
+        evaluators.push_back(std::make_unique<parallel::ThreadPoolEvaluator>(*c.objective, threads));
       } else {
-        evaluator = std::make_unique<optim::SerialEvaluator>(*problem);
+        evaluators.push_back(std::make_unique<optim::SerialEvaluator>(*c.objective));
       }
-      for (const bench::Variant& variant : variants) {
-        Row row;
-        row.algorithm = label(variant);
-        row.problem = pname;
-        row.dim = problem->Dim();
-        row.seeds = seeds;
-        row.population = variant.options.population;
-        row.generations = variant.options.generations;
-        row.target = tgt;
-        auto on_generation = [&](const bench::Variant& v, std::uint64_t seed, const optim::GenerationReport& r) {
-          if (curves.is_open()) {
-            curves << pname << ',' << row.algorithm << ',' << seed << ',' << r.stats.generation << ','
-                   << r.stats.evaluations << ',' << r.stats.best_f << ',' << r.stats.mean_f << ','
-                   << r.stats.std_f << ',' << r.stats.infeasible << ',' << r.elapsed_s << '\n';
-          }
-          if (!quiet && pname == "quad") {
-            common::DrawProgress((runs_done + static_cast<double>(r.stats.generation) / v.options.generations) / total_runs,
-                                 row.algorithm + " seed " + std::to_string(seed) + " gen " +
-                                     std::to_string(r.stats.generation) + " best " + std::to_string(r.stats.best_f));
-          }
-        };
-        std::vector<bench::SeedRun> runs;
-        for (int s = 0; s < seeds; ++s) {
-          const std::vector<bench::SeedRun> one =
-              bench::RunSeeds(*problem, pname, *evaluator, variant, term,
-                              static_cast<std::uint64_t>(first_seed + s), 1, tgt, on_generation);
-          ++runs_done;
-          const bench::SeedRun& res = one.front();
-          row.curves.push_back(res.curve);
-          runs.push_back(res);
-          all_runs.push_back(res);
-          if (!quiet) {
-            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-            const double eta = el / runs_done * (total_runs - runs_done);
-            common::DrawProgress(static_cast<double>(runs_done) / total_runs,
-                                 pname + " " + row.algorithm + " seed " + std::to_string(res.seed) +
-                                     "  ETA " + std::to_string(static_cast<int>(eta)) + " s");
-          }
-        }
-        row.stats = bench::Tabulate(runs);
-        rows.push_back(row);
-      }
+      c.evaluator = evaluators.back().get();
+      cases.push_back(std::move(c));
     }
+
+    const auto t_start = std::chrono::steady_clock::now();
+    const bench::Experiment ex =
+        bench::RunExperiment(cases, static_cast<std::uint64_t>(first_seed), seeds, [&](const bench::ExperimentProgress& p) {
+          const std::string label = p.variant.label.empty() ? p.variant.name : p.variant.label;
+          if (const optim::GenerationReport* r = p.generation) {
+            if (curves.is_open()) {
+              curves << p.c.problem << ',' << label << ',' << p.seed << ',' << r->stats.generation << ','
+                     << r->stats.evaluations << ',' << r->stats.best_f << ',' << r->stats.mean_f << ','
+                     << r->stats.std_f << ',' << r->stats.infeasible << ',' << r->elapsed_s << '\n';
+            }
+            if (!quiet && p.c.problem == "quad") {
+              common::DrawProgress(
+                  (p.runs_done + static_cast<double>(r->stats.generation) / p.variant.options.generations) / p.total_runs,
+                  label + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) + " best " +
+                      std::to_string(r->stats.best_f));
+            }
+          } else if (!quiet) {
+            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+            const double eta = el / p.runs_done * (p.total_runs - p.runs_done);
+            common::DrawProgress(static_cast<double>(p.runs_done) / p.total_runs,
+                                 p.c.problem + " " + label + " seed " + std::to_string(p.seed) + "  ETA " +
+                                     std::to_string(static_cast<int>(eta)) + " s");
+          }
+        });
     if (!quiet) common::EndProgress();
+    const std::vector<bench::CaseRow>& rows = ex.rows;
+    const std::vector<bench::SeedRun>& all_runs = ex.runs;
 
     if (!plot_file.empty()) {
       std::vector<report::Chart> charts;
@@ -263,7 +230,7 @@ int main(int argc, char** argv) {
         for (const auto& r : rows) {
           if (r.problem != pname) continue;
           report::Series s;
-          s.name = r.algorithm;
+          s.name = r.variant;
           s.y = bench::MedianCurve(r.curves);
           for (size_t g = 0; g < s.y.size(); ++g) s.x.push_back(static_cast<double>((g + 1) * r.population));
           c.series.push_back(s);
@@ -273,7 +240,7 @@ int main(int argc, char** argv) {
       report::WriteTextFile(plot_file, report::RenderSvg(charts));
     }
     if (!params_out.empty() && quad) {
-      const Row* best = nullptr;
+      const bench::CaseRow* best = nullptr;
       for (const auto& r : rows) {
         if (r.problem == "quad" && (!best || r.stats.best < best->stats.best)) best = &r;
       }
@@ -282,32 +249,7 @@ int main(int argc, char** argv) {
         out << report::ParameterFile(quad_job.space, best->stats.best_x);
       }
     }
-    if (json) {
-      common::JsonWriter w;
-      w.BeginArray();
-      for (const auto& r : rows) {
-        w.BeginObject();
-        w.Field("problem", r.problem).Field("algorithm", r.algorithm).Field("dim", r.dim);
-        w.Field("seeds", r.seeds).Field("population", r.population).Field("generations", r.generations);
-        const bench::Row& t = r.stats;
-        w.Field("mean", t.mean).Field("std", t.std).Field("median", t.median).Field("best", t.best);
-        w.Field("worst", t.worst).Field("target", r.target).Field("reached", t.reached);
-        w.Field("mean_evaluations_to_target", t.mean_evaluations_to_target).Field("mean_wall_s", t.mean_wall_s);
-        w.ArrayField("best_x", t.best_x);
-        w.EndObject();
-      }
-      w.EndArray();
-      std::cout << w.str() << "\n";
-    } else {
-      std::printf("%-5s %-6s %4s %12s %12s %12s %12s %9s %12s %9s\n", "prob", "alg", "dim", "mean", "std",
-                  "median", "best", "reached", "evals->tgt", "wall [s]");
-      for (const auto& r : rows) {
-        const bench::Row& t = r.stats;
-        std::printf("%-5s %-6s %4d %12.5g %12.5g %12.5g %12.5g %4d/%-4d %12.0f %9.3f\n", r.problem.c_str(),
-                    r.algorithm.c_str(), r.dim, t.mean, t.std, t.median, t.best, t.reached, r.seeds,
-                    t.mean_evaluations_to_target, t.mean_wall_s);
-      }
-    }
+    std::cout << (json ? bench::RowsJson(rows) + "\n" : bench::RowsTable(rows));
     if (!per_seed_file.empty()) report::WriteTextFile(per_seed_file, bench::PerSeedCsv(all_runs));
     const bool compare = !variant_specs.empty() || !summary_file.empty() || !summary_md_file.empty();
     bool have_runs = true;

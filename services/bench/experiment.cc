@@ -8,6 +8,7 @@
 #include <tuple>
 #include <stdexcept>
 
+#include "common/json_writer.h"
 #include "stats/stats.h"
 
 namespace bench {
@@ -255,6 +256,80 @@ std::string SummaryMarkdown(const std::vector<Summary>& rows, double fail_above)
     }
   }
   return os.str();
+}
+
+Experiment RunExperiment(const std::vector<Case>& cases, std::uint64_t first_seed, int seeds,
+                         const ExperimentCallback& on_progress) {
+  int total_runs = 0;
+  for (const Case& c : cases) total_runs += static_cast<int>(c.variants.size()) * seeds;
+  Experiment e;
+  int runs_done = 0;
+  for (const Case& c : cases) {
+    for (const Variant& v : c.variants) {
+      CaseRow row;
+      row.problem = c.problem;
+      row.variant = v.label.empty() ? v.name : v.label;
+      row.dim = c.objective->Dim();
+      row.seeds = seeds;
+      row.population = v.options.population;
+      row.generations = v.options.generations;
+      row.target = c.target;
+      std::vector<SeedRun> runs;
+      for (int s = 0; s < seeds; ++s) {
+        const std::uint64_t seed = first_seed + static_cast<std::uint64_t>(s);
+        GenerationCallback on_generation;
+        if (on_progress) {
+          on_generation = [&](const Variant&, std::uint64_t, const optim::GenerationReport& r) {
+            on_progress({c, v, seed, runs_done, total_runs, &r});
+          };
+        }
+        SeedRun run =
+            RunSeeds(*c.objective, c.problem, *c.evaluator, v, c.termination, seed, 1, c.target, on_generation).front();
+        ++runs_done;
+        if (on_progress) on_progress({c, v, seed, runs_done, total_runs, nullptr});
+        row.curves.push_back(run.curve);
+        runs.push_back(run);
+        e.runs.push_back(std::move(run));
+      }
+      row.stats = Tabulate(runs);
+      e.rows.push_back(std::move(row));
+    }
+  }
+  return e;
+}
+
+std::string RowsTable(const std::vector<CaseRow>& rows) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-5s %-6s %4s %12s %12s %12s %12s %9s %12s %9s\n", "prob", "alg", "dim", "mean",
+                "std", "median", "best", "reached", "evals->tgt", "wall [s]");
+  out += line;
+  for (const CaseRow& r : rows) {
+    const Row& t = r.stats;
+    std::snprintf(line, sizeof line, "%-5s %-6s %4d %12.5g %12.5g %12.5g %12.5g %4d/%-4d %12.0f %9.3f\n",
+                  r.problem.c_str(), r.variant.c_str(), r.dim, t.mean, t.std, t.median, t.best, t.reached, r.seeds,
+                  t.mean_evaluations_to_target, t.mean_wall_s);
+    out += line;
+  }
+  return out;
+}
+
+std::string RowsJson(const std::vector<CaseRow>& rows) {
+  common::JsonWriter w;
+  w.BeginArray();
+  for (const CaseRow& r : rows) {
+    const Row& t = r.stats;
+    w.BeginObject();
+    w.Field("problem", r.problem).Field("algorithm", r.variant).Field("dim", r.dim);
+    w.Field("seeds", r.seeds).Field("population", r.population).Field("generations", r.generations);
+    w.Field("mean", t.mean).Field("std", t.std).Field("median", t.median).Field("best", t.best);
+    w.Field("worst", t.worst).Field("target", r.target).Field("reached", t.reached);
+    w.Field("mean_evaluations_to_target", t.mean_evaluations_to_target).Field("mean_wall_s", t.mean_wall_s);
+    w.ArrayField("best_x", t.best_x);
+    w.EndObject();
+  }
+  w.EndArray();
+  return w.str();
 }
 
 Row Tabulate(const std::vector<SeedRun>& runs) {

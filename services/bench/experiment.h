@@ -17,6 +17,7 @@ namespace bench {
 struct Variant {
   std::string name;
   optim::OptimizerOptions options;
+  std::string label;  // how an experiment's rows name it (empty: the name)
 };
 
 struct SeedRun {
@@ -87,6 +88,51 @@ Row Tabulate(const std::vector<SeedRun>& runs);
 // The median over runs of the best f after each generation; a run that stopped early keeps its
 // last value (the upper median for an even number of runs, as the convergence plots draw it).
 std::vector<double> MedianCurve(const std::vector<std::vector<double>>& curves);
+
+// ---- an experiment: problems x variants x seeds -------------------------------------------
+
+// One problem of an experiment and the variants run on it, each over the same seeds.
+struct Case {
+  std::string problem;  // its name in the tables
+  const optim::Problem* objective = nullptr;
+  optim::BatchEvaluator* evaluator = nullptr;  // over `objective`
+  optim::Termination termination;
+  double target = 0;              // the f that counts as reached (evaluations_to_target)
+  std::vector<Variant> variants;
+};
+
+// A variant's runs on a case, tabulated, with every run's convergence curve.
+struct CaseRow {
+  std::string problem, variant;
+  int dim = 0, seeds = 0, population = 0, generations = 0;
+  double target = 0;
+  Row stats;
+  std::vector<std::vector<double>> curves;  // best f after every generation, per seed
+};
+
+struct Experiment {
+  std::vector<CaseRow> rows;  // case by case, variant by variant
+  std::vector<SeedRun> runs;  // in the order they ran
+};
+
+// Where an experiment is, for progress bars and convergence files: after every generation of
+// every run (`generation` set) and after every run (`generation` null, `runs_done` counting it).
+struct ExperimentProgress {
+  const Case& c;
+  const Variant& variant;
+  std::uint64_t seed;
+  int runs_done, total_runs;
+  const optim::GenerationReport* generation;
+};
+using ExperimentCallback = std::function<void(const ExperimentProgress&)>;
+
+// Runs every case's variants over seeds first_seed .. first_seed + seeds - 1.
+Experiment RunExperiment(const std::vector<Case>& cases, std::uint64_t first_seed, int seeds,
+                         const ExperimentCallback& on_progress = nullptr);
+
+// tunebench's table of the rows (a line each), and the same as a JSON array.
+std::string RowsTable(const std::vector<CaseRow>& rows);
+std::string RowsJson(const std::vector<CaseRow>& rows);
 
 // problem,algorithm,variant,seed,f,feasible,evaluations,generations,wall_s,evaluations_to_target,
 // contractions,expansions,final_box_fraction

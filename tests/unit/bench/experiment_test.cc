@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -126,6 +127,66 @@ TEST(Experiment, AlgorithmsAreComparedWithEachOtherWhenAskedTo) {
 
 // tunebench's row: mean, sample std, median (the mean of the middle two for an even count), best,
 // worst, the target's reach, the mean wall time and the best run's vector (the first of equals).
+// An experiment is its cases' variants run seed by seed: each row is what RunSeeds and Tabulate
+// give for the same variant alone, labelled as asked, and the progress callback sees every
+// generation and every run in order.
+TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
+  auto f1 = optim::MakeBenchmark("F1", 4);
+  auto f9 = optim::MakeBenchmark("F9", 4);
+  optim::SerialEvaluator e1(*f1), e9(*f9);
+  Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 6);
+  Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 6);
+  b.label = "gwo/plain";
+  const std::vector<Case> cases = {{"F1", f1.get(), &e1, {}, 1e-3, {a, b}}, {"F9", f9.get(), &e9, {}, 1e-3, {a, b}}};
+  int generations = 0, runs = 0;
+  const Experiment ex = RunExperiment(cases, 5, 3, [&](const ExperimentProgress& p) {
+    EXPECT_EQ(p.total_runs, 12);
+    if (p.generation) {
+      ++generations;
+      EXPECT_EQ(p.runs_done, runs);
+    } else {
+      EXPECT_EQ(p.runs_done, ++runs);
+      EXPECT_EQ(p.seed, 5u + static_cast<unsigned>((runs - 1) % 3));
+    }
+  });
+  EXPECT_EQ(runs, 12);
+  EXPECT_EQ(generations, 12 * 6);
+  ASSERT_EQ(ex.rows.size(), 4u);
+  ASSERT_EQ(ex.runs.size(), 12u);
+  const char* labels[] = {"dgwoa", "gwo/plain", "dgwoa", "gwo/plain"};
+  for (size_t r = 0; r < 4; ++r) {
+    const Case& c = cases[r / 2];
+    const Variant& v = c.variants[r % 2];
+    const CaseRow& row = ex.rows[r];
+    EXPECT_EQ(row.problem, c.problem);
+    EXPECT_EQ(row.variant, labels[r]);
+    EXPECT_EQ(row.dim, 4);
+    EXPECT_EQ(row.seeds, 3);
+    EXPECT_EQ(row.population, 8);
+    EXPECT_EQ(row.generations, 6);
+    ASSERT_EQ(row.curves.size(), 3u);
+    const std::vector<SeedRun> alone = RunSeeds(*c.objective, c.problem, *c.evaluator, v, {}, 5, 3, 1e-3);
+    const Row t = Tabulate(alone);
+    EXPECT_EQ(row.stats.mean, t.mean);
+    EXPECT_EQ(row.stats.median, t.median);
+    EXPECT_EQ(row.stats.best_x, t.best_x);
+    for (size_t s = 0; s < 3; ++s) {
+      EXPECT_EQ(row.curves[s], alone[s].curve);
+      EXPECT_EQ(ex.runs[r * 3 + s].f, alone[s].f);
+      EXPECT_EQ(ex.runs[r * 3 + s].variant, v.name);  // runs keep the variant's name for comparisons
+    }
+  }
+  const std::string table = RowsTable(ex.rows);
+  EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 5);
+  EXPECT_NE(table.find("gwo/plain"), std::string::npos);
+  const std::string json = RowsJson(ex.rows);
+  EXPECT_EQ(json.front(), '[');
+  size_t objects = 0;
+  for (size_t at = json.find("\"problem\":"); at != std::string::npos; at = json.find("\"problem\":", at + 1)) ++objects;
+  EXPECT_EQ(objects, 4u);
+  EXPECT_NE(json.find("\"algorithm\":\"gwo/plain\""), std::string::npos);
+}
+
 TEST(Tabulate, ComputesTheTablesRow) {
   std::vector<SeedRun> runs(4);
   const double f[4] = {3, 1, 4, 1};
