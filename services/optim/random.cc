@@ -1,5 +1,6 @@
 #include "optim/random.h"
 
+#include <locale>
 #include <sstream>
 
 namespace optim {
@@ -48,6 +49,7 @@ void Mt19937_64::Temper() {
 
 std::string Mt19937_64::Text() const {
   std::ostringstream os;
+  os.imbue(std::locale::classic());
   for (uint64_t w : words_) os << w << ' ';
   os << next_;
   return os.str();
@@ -55,6 +57,7 @@ std::string Mt19937_64::Text() const {
 
 bool Mt19937_64::Read(const std::string& text) {
   std::istringstream is(text);
+  is.imbue(std::locale::classic());
   std::array<uint64_t, kWords> words;
   int next = 0;
   for (uint64_t& w : words) is >> w;

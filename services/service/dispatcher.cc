@@ -248,6 +248,7 @@ Dispatcher::Reach Dispatcher::ReachOf(const std::string& job) const {
 
 std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
   std::vector<Request> out;
+  std::map<std::string, size_t> long_size;  // per job: its long requests' size in this call
   for (;;) {
     if (order_.empty()) return out;
     Work* job = nullptr;
@@ -297,14 +298,27 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       // Queueing a second request behind a running one only pays when requests are short (it
       // hides the round trip); long ones wait at the coordinator, so that whichever worker frees
       // a thread first takes the next one and no worker sits idle at the end of a generation.
-      // They are sized over the idle threads only: sized over threads that are busy, the shares
-      // shrank as the generation was handed out (at 64 one-thread workers and 256 candidates of
-      // 10 ms, requests of 4, then 3, 2 and 1, and a second round for the rest: 60-67 % against
-      // 73-81 % with one request of 4 per worker).
+      // Their size is the share of what is pending over the idle threads and the threads busy
+      // with this job (they come back for more), fixed at the job's first request of the call:
+      // sized anew for every request over every thread with room, the shares shrank as the
+      // generation went out (at 64 one-thread workers and 256 candidates of 10 ms, requests of
+      // 4, then 3, 2 and 1, and a second round for the rest: 60-67 % against 71-81 % with one
+      // request of 4 per worker); sized over the idle threads alone, a worker answering on its
+      // own took the whole rest of a generation while the others were about to be free.
       const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= 0.005;
       if (long_requests) {
         if (idle_threads == 0) continue;
-        size = sized(idle_threads);
+        auto [share, fresh] = long_size.try_emplace(jid, 0);
+        if (fresh) {
+          int busy = 0;
+          for (const auto& [rid, r] : requests_) {
+            if (r.job != jid) continue;
+            auto w = workers_.find(r.worker);
+            busy += w != workers_.end() && Eligible(w->second, r.worker, j) ? 1 : 0;
+          }
+          share->second = sized(idle_threads + busy);
+        }
+        size = std::min(share->second, pending);
       }
       int best_free = 0;
       for (auto& [id, w] : workers_) {

@@ -41,6 +41,7 @@ generation() {  # a query that times out is asked again
   while [ -z "$g" ] && [ $tries -lt 3 ]; do
     g=$(tunectl h4 status "$1" --json 2>/dev/null | grep -o '"generation":[0-9]*' | cut -d: -f2 || true)
     tries=$((tries + 1))
+    [ -n "$g" ] || sleep 1
   done
   echo "$g"
 }
@@ -95,7 +96,7 @@ g_cut=$(generation "$ID2")
 hold_cut 10
 sleep 2
 g_end=$(generation "$ID2")
-check "no generation completed while cut off (generation $g_cut, then $g_end)" test "$g_cut" = "$g_end"
+check "no generation completed while cut off (generation $g_cut, then $g_end)" test -n "$g_cut" -a "$g_cut" = "$g_end"
 link_up h2
 link_up h3
 ended() { tunectl h4 status "$ID2" 2>/dev/null | grep -q " done "; }

@@ -276,6 +276,34 @@ TEST(Dispatcher, LongRequestsShareAGenerationEvenlyOverTheIdleThreads) {
   EXPECT_EQ(Candidates(rs), 256u);
 }
 
+// At a generation's end the share counts the threads still busy with the job: of two one-thread
+// workers with 8 candidates of 10 ms each, the first to answer takes half of the 8 left, not all
+// of them while the other is about to be free (the generation takes the ideal 120 ms).
+TEST(Dispatcher, AtAGenerationsEndTheFirstWorkerFreeTakesItsShareNotTheRest) {
+  Fixture f;
+  f.Join("a");
+  f.Join("b");
+  f.d.AddJob("j", 0);
+  f.d.OpenGeneration("j", 0, 8);
+  f.ScoreAll(f.d.Next(f.now), 0.010);
+  ASSERT_TRUE(f.d.Complete("j"));
+  f.d.CloseGeneration("j");
+  f.d.OpenGeneration("j", 1, 24);
+  const auto first = f.d.Next(f.now);
+  ASSERT_EQ(first.size(), 2u);
+  EXPECT_EQ(first[0].index.size(), 8u);
+  EXPECT_EQ(first[1].index.size(), 8u);
+  f.ScoreAll({first[0]}, 0.010);
+  const auto second = f.d.Next(f.now);
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0].worker, first[0].worker);
+  EXPECT_EQ(second[0].index.size(), 4u);
+  f.ScoreAll({first[1]}, 0.010);
+  const auto third = f.d.Next(f.now);
+  ASSERT_EQ(third.size(), 1u);
+  EXPECT_EQ(third[0].index.size(), 2u);
+}
+
 // A worker restarted under the same id (a new participant) lost what it had: the requests of its
 // previous incarnation go back at once, without waiting for their deadline, and the old
 // incarnation's answers and the end of its presence are not taken for the new one's.
