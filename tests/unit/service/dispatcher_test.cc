@@ -24,6 +24,16 @@ struct Fixture {
     d.Announced(id, participant.empty() ? id + "-p1" : participant, threads, capacity, true);
     d.Matched(id);
   }
+  // Job "j" with its cost learnt: a first generation of `first` candidates scored at
+  // `seconds_per_candidate` each, then generation 1 of `next` candidates opened.
+  void LearnCostThenOpen(size_t first, double seconds_per_candidate, size_t next) {
+    d.AddJob("j", 0);
+    d.OpenGeneration("j", 0, first);
+    ScoreAll(d.Next(now), seconds_per_candidate);
+    ASSERT_TRUE(d.Complete("j"));
+    d.CloseGeneration("j");
+    d.OpenGeneration("j", 1, next);
+  }
   // Answers every request with scores; returns how many candidates were accepted.
   size_t ScoreAll(const std::vector<Dispatcher::Request>& rs, double seconds_per_candidate = 0.001) {
     size_t n = 0;
@@ -259,12 +269,7 @@ TEST(Dispatcher, RequestsAreSizedByCostAndFreeThreads) {
 TEST(Dispatcher, LongRequestsShareAGenerationEvenlyOverTheIdleThreads) {
   Fixture f;
   for (int i = 0; i < 64; ++i) f.Join("w" + std::to_string(100 + i));
-  f.d.AddJob("j", 0);
-  f.d.OpenGeneration("j", 0, 64);
-  f.ScoreAll(f.d.Next(f.now), 0.010);
-  ASSERT_TRUE(f.d.Complete("j"));
-  f.d.CloseGeneration("j");
-  f.d.OpenGeneration("j", 1, 256);
+  f.LearnCostThenOpen(64, 0.010, 256);
   const auto rs = f.d.Next(f.now);
   ASSERT_EQ(rs.size(), 64u);
   std::set<std::string> workers;
@@ -283,12 +288,7 @@ TEST(Dispatcher, AtAGenerationsEndTheFirstWorkerFreeTakesItsShareNotTheRest) {
   Fixture f;
   f.Join("a");
   f.Join("b");
-  f.d.AddJob("j", 0);
-  f.d.OpenGeneration("j", 0, 8);
-  f.ScoreAll(f.d.Next(f.now), 0.010);
-  ASSERT_TRUE(f.d.Complete("j"));
-  f.d.CloseGeneration("j");
-  f.d.OpenGeneration("j", 1, 24);
+  f.LearnCostThenOpen(8, 0.010, 24);
   const auto first = f.d.Next(f.now);
   ASSERT_EQ(first.size(), 2u);
   EXPECT_EQ(first[0].index.size(), 8u);
