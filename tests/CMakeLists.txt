@@ -141,6 +141,7 @@ tuner_unit_test(bench_test unit/bench/experiment_test.cc)
 set(TUNER_TEST_LIBS report)
 tuner_unit_test(report_test unit/report/report_test.cc)
 tuner_unit_test(reproduction_test unit/report/reproduction_test.cc)
+tuner_unit_test(job_text_test unit/report/job_text_test.cc)
 
 if(TUNER_BUILD_SERVICE)
   # The dashboard in a real headless Chromium, and tunectl with and without a terminal.

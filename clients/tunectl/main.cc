@@ -4,19 +4,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <google/protobuf/struct.pb.h>
-#include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <random>
 #include <thread>
@@ -25,8 +20,8 @@
 #include "cli/process.h"
 #include "cli/terminal_progress.h"
 #include "jobspec/jobspec.h"
-#include "quadsim/tuning_space.h"
 #include "report/export.h"
+#include "report/job_text.h"
 #include "report/svg_plot.h"
 #include "service/client.h"
 
@@ -59,62 +54,6 @@ struct Options {
   std::string argv0;
 };
 
-// A record as JSON, from its schema (idl/service.proto): field names as there, every field shown.
-std::string ToJson(const google::protobuf::Message& m) {
-  google::protobuf::util::JsonPrintOptions o;
-  o.preserve_proto_field_names = true;
-  o.always_print_primitive_fields = true;
-  std::string out;
-  const auto st = google::protobuf::util::MessageToJsonString(m, &out, o);
-  if (!st.ok()) throw std::runtime_error("cannot write a " + m.GetTypeName() + " as JSON: " + std::string(st.message()));
-  return out;
-}
-
-template <class Records>
-void PrintJsonArray(const Records& records) {
-  std::string out = "[";
-  for (const auto& r : records) out += (out.size() > 1 ? "," : "") + ToJson(r);
-  std::cout << out << "]\n";
-}
-
-std::string Clock(int64_t ms) {
-  if (ms <= 0) return "-";
-  const std::time_t t = static_cast<std::time_t>(ms / 1000);
-  std::tm tm{};
-  localtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &tm);
-  return buf;
-}
-
-std::string Duration(double s) {
-  char buf[32];
-  const long long t = static_cast<long long>(s);
-  if (t >= 3600) {
-    std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", t / 3600, t / 60 % 60, t % 60);
-  } else {
-    std::snprintf(buf, sizeof buf, "%lld:%02lld", t / 60, t % 60);
-  }
-  return buf;
-}
-
-std::string Fmt(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
-
-void PrintStatusTable(const std::vector<tuner::v1::JobStatus>& st) {
-  std::printf("%-14s %-22s %-11s %-6s %11s %13s %11s %-19s %-19s  %s\n", "job", "name", "state", "algo",
-              "generation", "best f", "evaluations", "started", "finished", "message");
-  for (const auto& s : st) {
-    std::printf("%-14s %-22s %-11s %-6s %5u/%-5u %13.6g %11llu %-19s %-19s  %s\n", s.job_id().c_str(),
-                s.name().c_str(), transport::JobStateName(s.state()), s.algorithm().c_str(), s.generation(),
-                s.generations(), s.best_f(), static_cast<unsigned long long>(s.evaluations()),
-                Clock(s.submitted_unix_ms()).c_str(), Clock(s.finished_unix_ms()).c_str(), s.message().c_str());
-  }
-}
-
 // A live progress line until the job ends (or Ctrl-C); returns its final status. `total_evals`
 // is 0 when the job's size is not known here.
 std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string& id, bool quiet,
@@ -138,10 +77,14 @@ std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string&
     std::vector<std::string> parts = {"gen " + std::to_string(gen) + "/" + std::to_string(total),
                                       "evals " + std::to_string(evals) +
                                           (total_evals ? "/" + std::to_string(total_evals) : ""),
-                                      Duration(wall), std::to_string(c.Workers().size()) + " workers"};
+                                      report::ClockDuration(wall), std::to_string(c.Workers().size()) + " workers"};
     if (st->state() != Job::RUNNING) parts.push_back("[" + std::string(transport::JobStateName(st->state())) + "]");
-    if (p) parts.push_back("best f " + Fmt("%.6g", latest.best_f()));
-    if (p && gen > 0 && gen < total) parts.push_back("ETA " + Duration(latest.elapsed_s() / gen * (total - gen)));
+    if (p) {
+      char best[40];
+      std::snprintf(best, sizeof best, "best f %.6g", latest.best_f());
+      parts.push_back(best);
+    }
+    if (p && gen > 0 && gen < total) parts.push_back("ETA " + report::ClockDuration(latest.elapsed_s() / gen * (total - gen)));
     bar.Update(static_cast<double>(gen) / total, parts, transport::JobStateName(st->state()));
   };
   const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -169,59 +112,14 @@ uint64_t TotalEvaluations(const std::string& file) {
   }
 }
 
-void WriteParams(const tuner::v1::JobRecord& r, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::invalid_argument("cannot write '" + path + "'");
-  out << "# job " << r.job_id() << " (" << r.name() << "), best f = " << Fmt("%.9g", r.best_f())
-      << "; all 72 parameters, for quadsim --params-file\n";
-  for (int i = 0; i < r.best_params_size(); ++i) {
-    out << Fmt("%.17g", r.best_params(i)) << "  # " << quadsim::ParamName(i) << "\n";
-  }
-}
-
-void WriteConvergencePlot(const tuner::v1::JobRecord& r, const std::string& path) {
-  report::Series best, mean;
-  best.name = "best so far";
-  mean.name = "generation mean";
-  mean.dashed = true;
-  for (const auto& h : r.history().record()) {
-    best.x.push_back(h.generation());
-    best.y.push_back(h.best_f());
-    mean.x.push_back(h.generation());
-    mean.y.push_back(h.mean_f());
-  }
-  report::Chart c;
-  c.title = "job " + r.job_id() + " (" + r.name() + "): convergence";
-  c.x_label = "generation";
-  c.y_label = "objective f";
-  c.log_y = true;
-  c.series = {best, mean};
-  report::WriteTextFile(path, report::RenderSvg({c}));
-}
-
-tuner::v1::ControllerExport ExportOf(const tuner::v1::JobRecord& r) {
-  report::ExportSource in;
-  in.source = "tunectl";
-  in.job_id = r.job_id();
-  in.name = r.name();
-  in.tuning_preset = r.tuning_preset();
-  in.best_f = r.best_f();
-  in.evaluations = r.evaluations();
-  in.params.assign(r.best_params().begin(), r.best_params().end());
-  in.free_names.assign(r.free_names().begin(), r.free_names().end());
-  if (r.has_metrics()) in.metrics_json = ToJson(r.metrics());
-  return report::MakeExport(in);
-}
-
 // A finished job's result: as JSON (the record itself), as an export, or as text; and the files
 // asked for beside it.
 int PrintResult(const tuner::v1::JobRecord& r, const Options& o) {
-  if (!o.params_out.empty()) WriteParams(r, o.params_out);
-  if (!o.plot.empty()) WriteConvergencePlot(r, o.plot);
+  if (!o.params_out.empty()) report::WriteTextFile(o.params_out, report::ParamsFileText(r));
+  if (!o.plot.empty()) report::WriteTextFile(o.plot, report::ConvergenceSvg(r));
   if (!o.export_format.empty()) {
     const auto format = report::ParseExportFormat(o.export_format, "--export");
-    if (!r.has_best()) throw std::invalid_argument("job " + r.job_id() + " has no evaluated candidate to export");
-    const std::string text = report::RenderExport(ExportOf(r), format);
+    const std::string text = report::RenderExport(report::ExportOf(r, "tunectl"), format);
     if (o.export_out.empty()) {
       std::cout << text;
     } else {
@@ -230,102 +128,10 @@ int PrintResult(const tuner::v1::JobRecord& r, const Options& o) {
     }
     return kExitOk;
   }
-  if (o.json) {
-    std::cout << ToJson(r) << "\n";
-    return kExitOk;
-  }
-  std::printf("job %s (%s): %s, %s\n", r.job_id().c_str(), r.name().c_str(), transport::JobStateName(r.state()),
-              r.reason().c_str());
-  std::printf("%llu evaluations in %.1f s (%.0f evals/s), %d generations\n",
-              static_cast<unsigned long long>(r.evaluations()), r.elapsed_s(),
-              r.elapsed_s() > 0 ? r.evaluations() / r.elapsed_s() : 0.0, r.history().record_size());
-  if (r.failed_requests() > 0 || r.lost_requests() > 0) {
-    std::printf("%llu requests could not be evaluated and were retried elsewhere, %llu were lost with their workers "
-                "and reassigned\n",
-                static_cast<unsigned long long>(r.failed_requests()),
-                static_cast<unsigned long long>(r.lost_requests()));
-    for (const auto& f : r.failures()) std::printf("  %s\n", f.c_str());
-  }
-  if (!r.has_best()) {
-    std::printf("no candidate was evaluated\n");
-    return kExitOk;
-  }
-  std::printf("best f = %.9g\n\nbest parameters (%s):\n", r.best_f(), r.tuning_preset().c_str());
-  for (int i = 0; i < r.best_x_size() && i < r.free_names_size(); ++i) {
-    std::printf("  %-12s %12.6f%s", r.free_names(i).c_str(), r.best_x(i), i % 3 == 2 ? "\n" : "   ");
-  }
-  std::printf("\n\n%s", r.metrics_text().c_str());
+  std::cout << (o.json ? report::RecordJson(r) + "\n" : report::ResultText(r));
+  if (o.json || !r.has_best()) return kExitOk;
   if (!o.params_out.empty()) std::printf("parameters written to %s (quadsim --params-file)\n", o.params_out.c_str());
   if (!o.plot.empty()) std::printf("convergence plot written to %s\n", o.plot.c_str());
-  return kExitOk;
-}
-
-// A stored job's metrics for one scenario: f and the ITAE and RMS error per axis (NaN where absent).
-struct ScenarioSummary {
-  std::string name;
-  double f = NAN, itae[3] = {NAN, NAN, NAN}, rms[3] = {NAN, NAN, NAN};
-};
-std::vector<ScenarioSummary> Summaries(const google::protobuf::ListValue& metrics) {
-  std::vector<ScenarioSummary> out;
-  auto num = [](const google::protobuf::Struct& s, const std::string& k) {
-    auto it = s.fields().find(k);
-    return it != s.fields().end() && it->second.has_number_value() ? it->second.number_value() : NAN;
-  };
-  for (const auto& e : metrics.values()) {
-    if (!e.has_struct_value()) continue;
-    ScenarioSummary ss;
-    const auto& f = e.struct_value().fields();
-    if (auto it = f.find("scenario"); it != f.end()) ss.name = it->second.string_value();
-    if (auto it = f.find("result"); it != f.end() && it->second.has_struct_value()) {
-      const auto& r = it->second.struct_value();
-      ss.f = num(r, "f");
-      const char* ax[3] = {"x", "y", "z"};
-      for (const char* key : {"itae", "rms_error_m"}) {
-        auto jt = r.fields().find(key);
-        if (jt == r.fields().end() || !jt->second.has_struct_value()) continue;
-        for (int a = 0; a < 3; ++a) {
-          (std::string(key) == "itae" ? ss.itae : ss.rms)[a] = num(jt->second.struct_value(), ax[a]);
-        }
-      }
-    }
-    out.push_back(ss);
-  }
-  return out;
-}
-
-int PrintComparison(const tuner::v1::JobRecord& a, const tuner::v1::JobRecord& b) {
-  auto row = [](const std::string& k, const std::string& x, const std::string& y) {
-    std::printf("%-22s %24s %24s\n", k.c_str(), x.c_str(), y.c_str());
-  };
-  auto g = [](double v) { return std::isfinite(v) ? Fmt("%.6g", v) : std::string("-"); };
-  row("", a.job_id(), b.job_id());
-  row("name", a.name(), b.name());
-  row("state", transport::JobStateName(a.state()), transport::JobStateName(b.state()));
-  row("termination", a.reason(), b.reason());
-  row("best f", a.has_best() ? g(a.best_f()) : "-", b.has_best() ? g(b.best_f()) : "-");
-  row("evaluations", std::to_string(a.evaluations()), std::to_string(b.evaluations()));
-  row("generations", std::to_string(a.history().record_size()), std::to_string(b.history().record_size()));
-  row("elapsed [s]", Fmt("%.1f", a.elapsed_s()), Fmt("%.1f", b.elapsed_s()));
-  row("tuning space", a.tuning_preset(), b.tuning_preset());
-  const auto sa = Summaries(a.metrics()), sb = Summaries(b.metrics());
-  for (size_t i = 0; i < std::max(sa.size(), sb.size()); ++i) {
-    const ScenarioSummary ea = i < sa.size() ? sa[i] : ScenarioSummary{}, eb = i < sb.size() ? sb[i] : ScenarioSummary{};
-    const std::string sc = !ea.name.empty() ? ea.name : eb.name;
-    row("[" + sc + "] f", g(ea.f), g(eb.f));
-    const char* ax[3] = {"x", "y", "z"};
-    for (int k = 0; k < 3; ++k) row("[" + sc + "] ITAE " + ax[k], g(ea.itae[k]), g(eb.itae[k]));
-    for (int k = 0; k < 3; ++k) row("[" + sc + "] RMS " + std::string(ax[k]) + " [m]", g(ea.rms[k]), g(eb.rms[k]));
-  }
-  std::printf("\n%-22s %24s %24s %12s\n", "parameter", a.job_id().c_str(), b.job_id().c_str(), "b - a");
-  if (a.best_params_size() == b.best_params_size() && a.has_best() && b.has_best()) {
-    for (int i = 0; i < a.best_params_size(); ++i) {
-      if (a.best_params(i) == b.best_params(i)) continue;
-      const std::string n = quadsim::ParamName(i);
-      std::printf("%-22s %24.9g %24.9g %12.4g\n", n.c_str(), a.best_params(i), b.best_params(i),
-                  b.best_params(i) - a.best_params(i));
-    }
-    std::printf("(parameters equal in both are not listed)\n");
-  }
   return kExitOk;
 }
 
@@ -580,11 +386,7 @@ int StatusCommand(const Options& o) {
                                                             : a.job_id() < b.job_id();
     });
   }
-  if (o.json) {
-    PrintJsonArray(st);
-  } else {
-    PrintStatusTable(st);
-  }
+  std::cout << (o.json ? report::RecordsJson(st) + "\n" : report::StatusTable(st));
   return kExitOk;
 }
 
@@ -602,7 +404,8 @@ int CompareCommand(const Options& o) {
   auto a = Fetch(*client, o.compare_ids[0]);
   auto b = Fetch(*client, o.compare_ids[1]);
   if (!a || !b) return kExitJobNotDone;
-  return PrintComparison(*a, *b);
+  std::cout << report::ComparisonText(*a, *b);
+  return kExitOk;
 }
 
 int CancelCommand(const Options& o) {
@@ -625,17 +428,7 @@ int WorkersCommand(const Options& o) {
   if (!client) return kExitNoService;
   std::vector<tuner::v1::WorkerStatus> workers;
   for (const auto& [id, w] : client->Workers()) workers.push_back(w);
-  if (o.json) {
-    PrintJsonArray(workers);
-    return kExitOk;
-  }
-  std::printf("%-20s %-20s %8s %9s %6s %12s  %s\n", "worker", "host", "threads", "capacity", "busy", "evaluated",
-              "build");
-  for (const auto& w : workers) {
-    std::printf("%-20s %-20s %8u %9u %6u %12llu  %s%s\n", w.worker_id().c_str(), w.host().c_str(), w.threads(),
-                w.capacity(), w.in_flight(), static_cast<unsigned long long>(w.evaluated()), w.build().c_str(),
-                w.compatible() ? "" : " (another build: gets no work)");
-  }
+  std::cout << (o.json ? report::RecordsJson(workers) + "\n" : report::WorkerTable(workers));
   return kExitOk;
 }
 

@@ -343,31 +343,6 @@ bool PollUntil(Millis timeout, const std::function<bool()>& done) {
 
 Error::Error(const std::string& what, int32_t code) : std::runtime_error(what), code_(code) {}
 
-const char* JobStateName(JobState s) {
-  switch (s) {
-    case tuner::v1::Job::QUEUED:
-      return "queued";
-    case tuner::v1::Job::WAITING_FOR_WORKERS:
-      return "waiting for workers";
-    case tuner::v1::Job::RUNNING:
-      return "running";
-    case tuner::v1::Job::DONE:
-      return "done";
-    case tuner::v1::Job::REJECTED:
-      return "rejected";
-    case tuner::v1::Job::CANCELLED:
-      return "cancelled";
-    case tuner::v1::Job::FAILED:
-      return "failed";
-    case tuner::v1::Job::COORDINATOR_LOST:
-      return "coordinator lost";
-    case tuner::v1::Job::PAUSED:
-      return "paused";
-    default:
-      return "?";
-  }
-}
-
 void ConfigureFromProfile(const std::string& profile, bool override_existing) {
   if (!override_existing && std::getenv("CYCLONEDDS_URI") != nullptr) return;
   ::setenv("CYCLONEDDS_URI", profile.c_str(), 1);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/job_state.h"
 #include "service.pb.h"
 
 namespace transport {
@@ -27,14 +28,11 @@ struct ResultRequestMsg {
   std::string job_id, client_id;
 };
 
-// The job state, the status, progress, result and worker-status records are protobuf messages (idl/service.proto):
-// their envelopes carry them as bytes.
+// The job state, the status, progress, result and worker-status records are protobuf messages
+// (idl/service.proto): their envelopes carry them as bytes.
 using JobState = tuner::v1::Job::State;
-const char* JobStateName(JobState s);
-inline bool IsTerminal(JobState s) {
-  return s == tuner::v1::Job::DONE || s == tuner::v1::Job::REJECTED || s == tuner::v1::Job::CANCELLED ||
-         s == tuner::v1::Job::FAILED;
-}
+using common::IsTerminal;
+using common::JobStateName;
 
 struct JobSpecMsg {
   std::string job_id;

@@ -1,0 +1,142 @@
+// What tunectl prints of the service's records (services/report/job_text.h).
+#include <gtest/gtest.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "quadsim/tuning_space.h"
+#include "report/job_text.h"
+#include "report/report.h"
+
+namespace {
+
+using tuner::v1::Job;
+using tuner::v1::JobRecord;
+
+// A finished job with four free parameters, two generations and one scenario's metrics.
+JobRecord Finished(const std::string& id, double k11) {
+  JobRecord r;
+  r.set_job_id(id);
+  r.set_name("helical");
+  r.set_reason("generations");
+  r.set_state(Job::DONE);
+  r.set_has_best(true);
+  r.set_best_f(12.5);
+  r.set_tuning_preset("nlpid");
+  r.set_evaluations(100);
+  r.set_elapsed_s(4);
+  for (int i = 0; i < 72; ++i) r.add_best_params(0.1 * i + 1.0 / 3.0);
+  r.set_best_params(0, k11);
+  for (const char* n : {"x.K11", "x.K21", "x.K31", "y.K11"}) r.add_free_names(n);
+  for (double v : {k11, 2.0, 3.0, 4.0}) r.add_best_x(v);
+  for (int g = 1; g <= 2; ++g) {
+    auto* h = r.mutable_history()->add_record();
+    h->set_generation(g);
+    h->set_best_f(20.0 / g);
+    h->set_mean_f(40.0 / g);
+  }
+  r.set_metrics_text("METRICS TABLE\n");
+  const auto st = google::protobuf::util::JsonStringToMessage(
+      R"([{"scenario": "case1", "result": {"f": 12.5, "itae": {"x": 1.5, "y": 2.5}, "rms_error_m": {"z": 0.01}}},
+          "not an object"])",
+      r.mutable_metrics());
+  EXPECT_TRUE(st.ok()) << st.message();
+  return r;
+}
+
+TEST(JobText, ScenarioSummariesReadEachScenarioAndLeaveAbsentFiguresNaN) {
+  const auto s = report::ScenarioSummaries(Finished("j1", 5).metrics());
+  ASSERT_EQ(s.size(), 1u);  // the entry that is not an object is skipped
+  EXPECT_EQ(s[0].name, "case1");
+  EXPECT_EQ(s[0].f, 12.5);
+  EXPECT_EQ(s[0].itae[0], 1.5);
+  EXPECT_EQ(s[0].itae[1], 2.5);
+  EXPECT_TRUE(std::isnan(s[0].itae[2]));
+  EXPECT_TRUE(std::isnan(s[0].rms[0]));
+  EXPECT_EQ(s[0].rms[2], 0.01);
+}
+
+TEST(JobText, TheResultListsTheFreeParametersThreeToALineAndEndsWithTheMetrics) {
+  JobRecord r = Finished("j1", 5);
+  r.set_failed_requests(2);
+  r.add_failures("2 x worker w1: simulation threw");
+  const std::string t = report::ResultText(r);
+  EXPECT_NE(t.find("job j1 (helical): done, generations\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("100 evaluations in 4.0 s (25 evals/s), 2 generations"), std::string::npos) << t;
+  EXPECT_NE(t.find("2 requests could not be evaluated"), std::string::npos) << t;
+  EXPECT_NE(t.find("  2 x worker w1: simulation threw\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("best f = 12.5\n"), std::string::npos) << t;
+  // x.K31 closes the first line, y.K11 opens the second.
+  const size_t k31 = t.find("x.K31"), k11y = t.find("y.K11");
+  ASSERT_NE(k31, std::string::npos);
+  ASSERT_NE(k11y, std::string::npos);
+  EXPECT_NE(t.substr(k31, k11y - k31).find('\n'), std::string::npos);
+  EXPECT_EQ(t.substr(t.size() - 14), "METRICS TABLE\n");
+
+  JobRecord none;
+  none.set_job_id("j2");
+  none.set_state(Job::FAILED);
+  EXPECT_NE(report::ResultText(none).find("no candidate was evaluated"), std::string::npos);
+}
+
+TEST(JobText, TheParamsFileGivesBackEveryParameterToTheLastBit) {
+  const JobRecord r = Finished("j1", 1.0 / 7.0);
+  const std::string text = report::ParamsFileText(r);
+  const std::vector<double> back = report::ParseNumberList(text, "params");
+  ASSERT_EQ(back.size(), 72u);
+  for (int i = 0; i < 72; ++i) EXPECT_EQ(back[i], r.best_params(i)) << i;
+  EXPECT_NE(text.find("# " + quadsim::ParamName(71)), std::string::npos);
+}
+
+TEST(JobText, TheComparisonListsOnlyTheParametersThatDiffer) {
+  const JobRecord a = Finished("ja", 5), b = Finished("jb", 7);
+  const std::string t = report::ComparisonText(a, b);
+  EXPECT_NE(t.find("[case1] ITAE x"), std::string::npos) << t;
+  EXPECT_NE(t.find(quadsim::ParamName(0)), std::string::npos) << t;
+  EXPECT_EQ(t.find(quadsim::ParamName(1) + " "), std::string::npos) << t;  // equal in both
+  EXPECT_NE(t.find(" 2\n"), std::string::npos) << t;                          // b - a of the first
+  // A scenario's missing figure is a dash, not "nan".
+  EXPECT_EQ(t.find("nan"), std::string::npos) << t;
+}
+
+TEST(JobText, TablesAndTimesAreForPeopleAndJsonKeepsTheSchemasNames) {
+  tuner::v1::JobStatus s;
+  s.set_job_id("j9");
+  s.set_state(Job::WAITING_FOR_WORKERS);
+  const std::string table = report::StatusTable({s});
+  EXPECT_NE(table.find("waiting for workers"), std::string::npos) << table;
+  EXPECT_EQ(report::LocalTime(0), "-");
+  EXPECT_EQ(report::ClockDuration(59.9), "0:59");
+  EXPECT_EQ(report::ClockDuration(3725), "1:02:05");
+
+  tuner::v1::WorkerStatus w;
+  w.set_worker_id("w1");
+  w.set_compatible(false);
+  EXPECT_NE(report::WorkerTable({w}).find("another build: gets no work"), std::string::npos);
+
+  const std::string json = report::RecordsJson(std::vector<tuner::v1::JobStatus>{s, s});
+  EXPECT_EQ(json.front(), '[');
+  EXPECT_NE(json.find("\"job_id\":\"j9\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"evaluations\":"), std::string::npos) << json;  // defaults are shown
+  EXPECT_EQ(report::RecordsJson(std::vector<tuner::v1::JobStatus>{}), "[]");
+}
+
+TEST(JobText, TheConvergencePlotHasBothCurvesAndAnExportNeedsACandidate) {
+  const std::string svg = report::ConvergenceSvg(Finished("j1", 5));
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("best so far"), std::string::npos);
+  EXPECT_NE(svg.find("generation mean"), std::string::npos);
+
+  EXPECT_EQ(report::ExportOf(Finished("j1", 5), "tunectl").job_id(), "j1");
+  JobRecord none;
+  none.set_job_id("j2");
+  try {
+    report::ExportOf(none, "tunectl");
+    FAIL() << "a job without a candidate was exported";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("j2"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
