@@ -62,8 +62,11 @@ bool Monitor::Drain(Model* model) {
     auto& [tries, last] = asked_[id];
     if (tries >= 3 || (tries > 0 && now - last < std::chrono::seconds(5))) continue;
     try {
-      if (!requests_) requests_ = std::make_unique<transport::Writer<transport::ResultRequestMsg>>(domain_);
-      requests_->WriteOnce(transport::ResultRequestMsg{id, "dashboard"});
+      if (!requests_) requests_ = std::make_unique<transport::Writer<tuner::v1::ResultRequest>>(domain_);
+      tuner::v1::ResultRequest m;
+      m.set_job_id(id);
+      m.set_client_id("dashboard");
+      requests_->WriteOnce(m);
     } catch (const std::exception&) {
       // A monitor whose credentials do not allow the request just lacks those plots.
     }

@@ -31,21 +31,27 @@ std::string Client::Submit(const std::string& spec_text) {
   std::random_device rd;
   char buf[64];
   std::snprintf(buf, sizeof buf, "j%08x%04x", static_cast<unsigned>(rd()), (++counter_) & 0xffff);
-  transport::JobSubmitMsg m{buf, client_id_, spec_text};
+  tuner::v1::JobSubmit m;
+  m.set_job_id(buf);
+  m.set_client_id(client_id_);
+  m.set_spec_text(spec_text);
   // The submission is durable for as long as this client lives; wait for the coordinator to
   // match so the first write is not lost in discovery (with DDS Security a new writer matches
   // only after its keys have been exchanged).
-  if (!submit_) submit_ = std::make_unique<transport::Writer<transport::JobSubmitMsg>>(domain_);
+  if (!submit_) submit_ = std::make_unique<transport::Writer<tuner::v1::JobSubmit>>(domain_);
   submit_->WaitForReaders(1, std::chrono::seconds(10));
   submit_->Write(m);
-  submitted_.insert(m.job_id);
-  return m.job_id;
+  submitted_.insert(m.job_id());
+  return m.job_id();
 }
 
 void Client::Cancel(const std::string& job_id) {
-  if (!control_) control_ = std::make_unique<transport::Writer<transport::JobControlMsg>>(domain_);
+  if (!control_) control_ = std::make_unique<transport::Writer<tuner::v1::JobControl>>(domain_);
   control_->WaitForReaders(1, std::chrono::seconds(10));
-  control_->Write(transport::JobControlMsg{job_id, transport::JobCommand::kCancel});
+  tuner::v1::JobControl m;
+  m.set_job_id(job_id);
+  m.set_command(tuner::v1::JobControl::CANCEL);
+  control_->Write(m);
 }
 
 void Client::RequestResult(const std::string& job_id) {
@@ -54,12 +60,15 @@ void Client::RequestResult(const std::string& job_id) {
   if (!fresh && now - it->second < std::chrono::seconds(2)) return;
   it->second = now;
   if (!result_request_) {
-    result_request_ = std::make_unique<transport::Writer<transport::ResultRequestMsg>>(domain_);
+    result_request_ = std::make_unique<transport::Writer<tuner::v1::ResultRequest>>(domain_);
     // The topic is volatile: a request written before the coordinator's reader matched is lost
     // (and asked again two seconds later).
     result_request_->WaitForReaders(1, std::chrono::seconds(5));
   }
-  result_request_->WriteOnce(transport::ResultRequestMsg{job_id, client_id_});
+  tuner::v1::ResultRequest m;
+  m.set_job_id(job_id);
+  m.set_client_id(client_id_);
+  result_request_->WriteOnce(m);
 }
 
 std::optional<tuner::v1::JobRecord> Client::FetchResult(const std::string& job_id,
@@ -109,7 +118,9 @@ void Client::Poll(std::chrono::milliseconds timeout) {
       // needed on the durable topic (which would otherwise hold every job this client submitted).
       if (submit_ && submitted_.erase(r.data.job_id()) > 0) {
         try {
-          submit_->Unregister(transport::JobSubmitMsg{r.data.job_id(), client_id_, ""});
+          tuner::v1::JobSubmit key;
+          key.set_job_id(r.data.job_id());
+          submit_->Unregister(key);
         } catch (const std::exception&) {
           // Kept on the topic: the coordinator drops a repeat by id.
         }

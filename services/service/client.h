@@ -56,9 +56,9 @@ class Client {
   transport::Domain domain_;
   // Created on first use, so that a read-only client (a monitor's credentials permit no writes)
   // never asks for a writer.
-  std::unique_ptr<transport::Writer<transport::JobSubmitMsg>> submit_;
-  std::unique_ptr<transport::Writer<transport::JobControlMsg>> control_;
-  std::unique_ptr<transport::Writer<transport::ResultRequestMsg>> result_request_;
+  std::unique_ptr<transport::Writer<tuner::v1::JobSubmit>> submit_;
+  std::unique_ptr<transport::Writer<tuner::v1::JobControl>> control_;
+  std::unique_ptr<transport::Writer<tuner::v1::ResultRequest>> result_request_;
   std::map<std::string, std::chrono::steady_clock::time_point> requested_;  // job -> last ask
   std::set<std::string> submitted_;  // jobs whose submission is on the topic until the coordinator has them
   transport::Reader<tuner::v1::JobStatus> status_;

@@ -75,7 +75,7 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
   while (!stop.load()) {
     waitset_.Wait(options_.tick);
     // Peers are looked at a few times a second, not on every wake-up of the event loop.
-    const transport::CoordinatorInfoMsg* o = nullptr;
+    const tuner::v1::CoordinatorInfo* o = nullptr;
     if (Clock::now() - last_peer_check_ >= std::chrono::milliseconds(100)) {
       last_peer_check_ = Clock::now();
       o = OlderPeer();
@@ -83,7 +83,7 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
     if (o != nullptr) {
       // Two coordinators met after all (a partition healed, or both started unseen): the younger
       // gives way before it publishes another status or result, and its store keeps its jobs.
-      throw std::runtime_error("coordinator " + o->coordinator_id + " (" + o->host + ", pid " + std::to_string(o->pid) +
+      throw std::runtime_error("coordinator " + o->coordinator_id() + " (" + o->host() + ", pid " + std::to_string(o->pid()) +
                                ") started earlier and serves this domain too: stopping");
     }
     WatchStore();
@@ -107,17 +107,20 @@ Now Coordinator::TimeNow() const { return Now{Clock::now(), NowUnixMs()}; }
 
 // ---- one coordinator per domain --------------------------------------------------------------
 
-const transport::CoordinatorInfoMsg* Coordinator::OlderPeer() {
+const tuner::v1::CoordinatorInfo* Coordinator::OlderPeer() {
   for (const auto& r : peers_.Take()) {
-    if (r.data.coordinator_id == me_.coordinator_id) continue;
+    if (r.data.coordinator_id() == me_.coordinator_id()) continue;
     if (r.valid && r.state == transport::InstanceState::kAlive) {
-      peer_map_[r.data.coordinator_id] = r.data;
+      peer_map_[r.data.coordinator_id()] = r.data;
     } else if (r.state != transport::InstanceState::kAlive) {
-      peer_map_.erase(r.data.coordinator_id);
+      peer_map_.erase(r.data.coordinator_id());
     }
   }
   for (const auto& [id, p] : peer_map_) {
-    if (std::tie(p.started_unix_ms, p.coordinator_id) < std::tie(me_.started_unix_ms, me_.coordinator_id)) return &p;
+    if (std::make_tuple(p.started_unix_ms(), p.coordinator_id()) <
+        std::make_tuple(me_.started_unix_ms(), me_.coordinator_id())) {
+      return &p;
+    }
   }
   return nullptr;
 }
@@ -126,27 +129,27 @@ void Coordinator::ClaimDomain() {
   char host[256] = {0};
   if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
   std::random_device rd;
-  me_.host = host;
-  me_.pid = static_cast<int32_t>(getpid());
-  me_.coordinator_id = me_.host + "-" + std::to_string(me_.pid) + "-" + std::to_string(rd() % 1000000);
-  me_.started_unix_ms = NowUnixMs();
-  me_.store = options_.store_path;
+  me_.set_host(host);
+  me_.set_pid(static_cast<int32_t>(getpid()));
+  me_.set_coordinator_id(me_.host() + "-" + std::to_string(me_.pid()) + "-" + std::to_string(rd() % 1000000));
+  me_.set_started_unix_ms(NowUnixMs());
+  me_.set_store(options_.store_path);
   presence_.Write(me_);
   const auto start = Clock::now();
   bool told = false;
   for (;;) {
-    const transport::CoordinatorInfoMsg* older = OlderPeer();
+    const tuner::v1::CoordinatorInfo* older = OlderPeer();
     const auto waited = Clock::now() - start;
     if (!older && waited >= options_.probe) return;
     if (older) {
       if (waited >= options_.standby) {
         throw std::runtime_error("another coordinator serves DDS domain " + std::to_string(options_.domain_id) + ": " +
-                                 older->coordinator_id + " on " + older->host + ", pid " + std::to_string(older->pid) +
-                                 ", store " + older->store + "; stop it or use another domain");
+                                 older->coordinator_id() + " on " + older->host() + ", pid " + std::to_string(older->pid()) +
+                                 ", store " + older->store() + "; stop it or use another domain");
       }
       if (!told) {
         spdlog::warn("coordinator {} on {} (pid {}) serves this domain; waiting up to {} ms for it to go",
-                     older->coordinator_id, older->host, older->pid, options_.standby.count());
+                     older->coordinator_id(), older->host(), older->pid(), options_.standby.count());
         told = true;
       }
     }
@@ -203,7 +206,7 @@ void Coordinator::HandleSubmits() {
   // Submissions the store could not take are tried again, in order, twice a second.
   if (!deferred_.empty() && !writes_.Failing() && Clock::now() - last_deferred_try_ >= std::chrono::milliseconds(500)) {
     last_deferred_try_ = Clock::now();
-    std::vector<transport::JobSubmitMsg> again;
+    std::vector<tuner::v1::JobSubmit> again;
     again.swap(deferred_);
     sync_store_error_.clear();
     for (const auto& m : again) {
@@ -217,7 +220,7 @@ void Coordinator::HandleSubmits() {
   if (store_failing_) return;  // they wait in the reader until the store works
   for (const auto& r : submits_.Take()) {
     if (!r.valid) continue;
-    if (core_.Contains(r.data.job_id)) continue;  // a repeat of a job we are running
+    if (core_.Contains(r.data.job_id())) continue;  // a repeat of a job we are running
     Accept(r.data);
   }
 }
@@ -237,17 +240,17 @@ void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobSt
   writes_.Post([id, state, why](store::JobStore& s) { s.Finish(id, state, why, "", 0); });
 }
 
-void Coordinator::Accept(const transport::JobSubmitMsg& m) {
-  if (m.job_id.empty()) return;
+void Coordinator::Accept(const tuner::v1::JobSubmit& m) {
+  if (m.job_id().empty()) return;
   const int active = core_.Active();
-  if (active >= options_.max_active_jobs && !store_.Contains(m.job_id)) {
-    EndUnrun(m.job_id, "", tuner::v1::Job::REJECTED, "the coordinator has " + std::to_string(active) +
+  if (active >= options_.max_active_jobs && !store_.Contains(m.job_id())) {
+    EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED, "the coordinator has " + std::to_string(active) +
                              " jobs queued or running, its limit (--max-jobs " +
                              std::to_string(options_.max_active_jobs) + "); submit it again later");
     return;
   }
   try {
-    if (!store_.Insert(m.job_id, m.client_id, m.spec_text, tuner::v1::Job::QUEUED, "")) {
+    if (!store_.Insert(m.job_id(), m.client_id(), m.spec_text(), tuner::v1::Job::QUEUED, "")) {
       return;  // already known: finished earlier, or a duplicate submission
     }
   } catch (const std::exception& e) {
@@ -257,8 +260,8 @@ void Coordinator::Accept(const transport::JobSubmitMsg& m) {
     return;
   }
   std::string name;
-  const std::string error = core_.Submit(m.job_id, m.client_id, m.spec_text, TimeNow(), &name);
-  if (!error.empty()) EndUnrun(m.job_id, name, tuner::v1::Job::REJECTED, error);
+  const std::string error = core_.Submit(m.job_id(), m.client_id(), m.spec_text(), TimeNow(), &name);
+  if (!error.empty()) EndUnrun(m.job_id(), name, tuner::v1::Job::REJECTED, error);
 }
 
 void Coordinator::PublishSpec(const std::string& job_id) {
@@ -405,9 +408,9 @@ void Coordinator::Serve(const std::string& job_id, Clock::time_point now) {
 void Coordinator::HandleResultRequests() {
   const auto now = Clock::now();
   for (const auto& r : result_requests_.Take()) {
-    if (!r.valid || r.data.job_id.empty()) continue;
-    if (core_.Contains(r.data.job_id)) continue;  // running, or its result goes out once stored
-    Serve(r.data.job_id, now);
+    if (!r.valid || r.data.job_id().empty()) continue;
+    if (core_.Contains(r.data.job_id())) continue;  // running, or its result goes out once stored
+    Serve(r.data.job_id(), now);
   }
 }
 
@@ -433,8 +436,8 @@ void Coordinator::ExpireServed() {
 
 void Coordinator::HandleControls() {
   for (const auto& r : controls_.Take()) {
-    if (!r.valid || r.data.command != transport::JobCommand::kCancel) continue;
-    core_.Cancel(r.data.job_id);
+    if (!r.valid || r.data.command() != tuner::v1::JobControl::CANCEL) continue;
+    core_.Cancel(r.data.job_id());
   }
 }
 
@@ -452,12 +455,12 @@ bool Coordinator::FromWorkerPartition(const transport::WriterIdentity& w, const 
 
 void Coordinator::HandleWorkers() {
   for (const auto& r : worker_info_.Take()) {
-    const std::string& id = r.data.worker_id;
+    const std::string& id = r.data.worker_id();
     if (!FromWorkerPartition(r.writer, id, "a presence sample")) continue;
     if (r.valid && r.state == transport::InstanceState::kAlive) {
-      const bool compatible = r.data.build == tuning::BuildFingerprint();
+      const bool compatible = r.data.build() == tuning::BuildFingerprint();
       const Dispatcher::Announcement a =
-          core_.dispatch().Announced(id, r.writer.participant, r.data.threads, r.data.capacity, compatible);
+          core_.dispatch().Announced(id, r.writer.participant, r.data.threads(), r.data.capacity(), compatible);
       if (a.kind == Dispatcher::Announcement::Kind::kRestarted) {
         spdlog::warn("worker {} restarted (new participant {}); reassigning its {} requests", id,
                      r.writer.participant, a.lost);
@@ -465,13 +468,13 @@ void Coordinator::HandleWorkers() {
       if (a.kind == Dispatcher::Announcement::Kind::kNew) {
         if (!compatible) {
           spdlog::warn("worker {} scores with build {}, this coordinator with {}: it gets no work", id,
-                       r.data.build.empty() ? "(none announced)" : r.data.build, tuning::BuildFingerprint());
+                       r.data.build().empty() ? "(none announced)" : r.data.build(), tuning::BuildFingerprint());
         }
         // Directed delivery: a publisher in the worker's own partition reaches only it.
         WorkerLink link;
         link.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
-        spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host, r.data.threads,
-                     r.data.capacity);
+        spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host(), r.data.threads(),
+                     r.data.capacity());
         links_[id] = std::move(link);
         gone_to_resend_.erase(id);  // back before its departure could be told
       }
@@ -493,7 +496,7 @@ void Coordinator::HandleWorkers() {
                  lost);
     tuner::v1::WorkerStatus gone;
     gone.set_worker_id(id);
-    gone.set_host(links_[id].info.host);
+    gone.set_host(links_[id].info.host());
     gone.set_alive(false);
     PublishGone(gone);
     links_.erase(id);
@@ -523,16 +526,16 @@ void Coordinator::PublishWorkers(bool force) {
   last_worker_publish_ = now;
   for (const auto& [id, w] : core_.dispatch().workers()) {
     if (!w.matched) continue;  // listed once requests can reach it
-    const transport::WorkerInfoMsg& info = links_.at(id).info;
+    const tuner::v1::WorkerInfo& info = links_.at(id).info;
     tuner::v1::WorkerStatus m;
     m.set_worker_id(id);
-    m.set_host(info.host);
-    m.set_threads(info.threads);
-    m.set_capacity(info.capacity);
+    m.set_host(info.host());
+    m.set_threads(info.threads());
+    m.set_capacity(info.capacity());
     m.set_in_flight(static_cast<uint32_t>(w.in_flight));
     m.set_alive(true);
     m.set_evaluated(w.evaluated);
-    m.set_build(info.build);
+    m.set_build(info.build());
     m.set_compatible(w.compatible);
     Send("worker status", [&] { worker_status_.Write(m); });
   }

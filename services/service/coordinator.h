@@ -66,7 +66,7 @@ class Coordinator {
   // What the coordinator holds of a worker besides the core's record: what it announced, and the
   // writer that reaches only it.
   struct WorkerLink {
-    transport::WorkerInfoMsg info;
+    tuner::v1::WorkerInfo info;
     std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
   };
   // A finished job's result waits here until the store has it: nothing is published unstored.
@@ -79,10 +79,10 @@ class Coordinator {
   // Throws std::runtime_error when another coordinator serves the domain (see `standby`).
   void ClaimDomain();
   // The older live coordinator among those seen so far, if any.
-  const transport::CoordinatorInfoMsg* OlderPeer();
+  const tuner::v1::CoordinatorInfo* OlderPeer();
   void Restore();
   void HandleSubmits();
-  void Accept(const transport::JobSubmitMsg& m);
+  void Accept(const tuner::v1::JobSubmit& m);
   // A job that ends without running: rejected, or stored but impossible to resume.
   void EndUnrun(const std::string& id, const std::string& name, transport::JobState state, const std::string& why,
                int64_t submitted_unix_ms = 0);
@@ -121,17 +121,17 @@ class Coordinator {
 
   CoordinatorOptions options_;
   transport::Domain domain_;
-  transport::Writer<transport::CoordinatorInfoMsg> presence_;
-  transport::Reader<transport::CoordinatorInfoMsg> peers_;
-  transport::CoordinatorInfoMsg me_;
-  std::map<std::string, transport::CoordinatorInfoMsg> peer_map_;  // live ones, by id
+  transport::Writer<tuner::v1::CoordinatorInfo> presence_;
+  transport::Reader<tuner::v1::CoordinatorInfo> peers_;
+  tuner::v1::CoordinatorInfo me_;
+  std::map<std::string, tuner::v1::CoordinatorInfo> peer_map_;  // live ones, by id
   store::JobStore store_;
   store::WriteBehind writes_;
-  transport::Reader<transport::JobSubmitMsg> submits_;
-  transport::Reader<transport::JobControlMsg> controls_;
-  transport::Reader<transport::ResultRequestMsg> result_requests_;
+  transport::Reader<tuner::v1::JobSubmit> submits_;
+  transport::Reader<tuner::v1::JobControl> controls_;
+  transport::Reader<tuner::v1::ResultRequest> result_requests_;
   transport::Reader<transport::EvalResultMsg> results_;
-  transport::Reader<transport::WorkerInfoMsg> worker_info_;
+  transport::Reader<tuner::v1::WorkerInfo> worker_info_;
   transport::Writer<tuner::v1::JobStatus> status_;
   transport::Writer<transport::JobSpecMsg> specs_;
   transport::Writer<tuner::v1::Progress> progress_;
@@ -154,7 +154,7 @@ class Coordinator {
   std::map<std::string, int> injected_failures_;  // by kind of write (CoordinatorOptions::fail_writes)
   Clock::time_point last_peer_check_{};
   std::string sync_store_error_;                      // a failed direct write (a submission's insert)
-  std::vector<transport::JobSubmitMsg> deferred_;     // submissions to insert once the store works
+  std::vector<tuner::v1::JobSubmit> deferred_;     // submissions to insert once the store works
   Clock::time_point last_deferred_try_{};
   std::vector<Unpublished> unpublished_;              // finished jobs awaiting their store write
   std::vector<std::string> retiring_;                 // finished, published: leave memory when no write is pending

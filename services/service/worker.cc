@@ -54,15 +54,15 @@ Worker::Worker(const WorkerOptions& options)
 Worker::~Worker() { tasks_.Join(); }
 
 void Worker::Run(const std::atomic<bool>& stop) {
-  transport::WorkerInfoMsg me;
-  me.worker_id = options_.worker_id;
-  me.host = HostName();
-  me.pid = static_cast<int32_t>(getpid());
-  me.threads = static_cast<uint32_t>(options_.threads);
-  me.capacity = static_cast<uint32_t>(options_.capacity);
-  me.build = options_.pretend_build.empty() ? tuning::BuildFingerprint() : options_.pretend_build;
+  tuner::v1::WorkerInfo me;
+  me.set_worker_id(options_.worker_id);
+  me.set_host(HostName());
+  me.set_pid(static_cast<int32_t>(getpid()));
+  me.set_threads(static_cast<uint32_t>(options_.threads));
+  me.set_capacity(static_cast<uint32_t>(options_.capacity));
+  me.set_build(options_.pretend_build.empty() ? tuning::BuildFingerprint() : options_.pretend_build);
   info_.Write(me);
-  spdlog::info("worker {} ready: {} threads, capacity {}", me.worker_id, me.threads, me.capacity);
+  spdlog::info("worker {} ready: {} threads, capacity {}", me.worker_id(), me.threads(), me.capacity());
   while (!stop.load()) {
     waitset_.Wait(std::chrono::milliseconds(50));
     HandleSpecs();
@@ -70,7 +70,7 @@ void Worker::Run(const std::atomic<bool>& stop) {
   }
   // Shutdown: announce it (capacity 0: send nothing more), hand back what has not started, let
   // what is running finish, then dispose the presence so the coordinator sees a clean exit.
-  me.capacity = 0;
+  me.set_capacity(0);
   info_.Write(me);
   tasks_.Close();
   const std::deque<Task> unstarted = tasks_.TakeUnstarted();

@@ -59,7 +59,7 @@ class Worker {
 
   WorkerOptions options_;
   transport::Domain domain_;
-  transport::Writer<transport::WorkerInfoMsg> info_;
+  transport::Writer<tuner::v1::WorkerInfo> info_;
   transport::Reader<transport::JobSpecMsg> specs_;
   transport::Reader<transport::EvalRequestMsg> requests_;
   transport::Writer<transport::EvalResultMsg> results_;

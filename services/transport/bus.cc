@@ -82,49 +82,6 @@ std::vector<V> GetSeq(const Seq& seq) {
 template <class M>
 struct Traits;
 
-template <>
-struct Traits<JobSubmitMsg> {
-  using C = tuner_JobSubmit;
-  static constexpr const char* kName = "tuner_job_submit";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_JobSubmit_desc; }
-  struct Scratch {};
-  static void ToC(const JobSubmitMsg& m, C& c, Scratch&) {
-    c.job_id = CStr(m.job_id);
-    c.client_id = CStr(m.client_id);
-    c.spec_text = CStr(m.spec_text);
-  }
-  static JobSubmitMsg FromC(const C& c) { return {Str(c.job_id), Str(c.client_id), Str(c.spec_text)}; }
-};
-
-template <>
-struct Traits<JobControlMsg> {
-  using C = tuner_JobControl;
-  static constexpr const char* kName = "tuner_job_control";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_JobControl_desc; }
-  struct Scratch {};
-  static void ToC(const JobControlMsg& m, C& c, Scratch&) {
-    c.job_id = CStr(m.job_id);
-    c.command = static_cast<int32_t>(m.command);
-  }
-  static JobControlMsg FromC(const C& c) { return {Str(c.job_id), static_cast<JobCommand>(c.command)}; }
-};
-
-template <>
-struct Traits<ResultRequestMsg> {
-  using C = tuner_ResultRequest;
-  static constexpr const char* kName = "tuner_result_request";
-  static constexpr Kind kKind = Kind::kStream;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_ResultRequest_desc; }
-  struct Scratch {};
-  static void ToC(const ResultRequestMsg& m, C& c, Scratch&) {
-    c.job_id = CStr(m.job_id);
-    c.client_id = CStr(m.client_id);
-  }
-  static ResultRequestMsg FromC(const C& c) { return {Str(c.job_id), Str(c.client_id)}; }
-};
-
 // A protobuf record in its keyed envelope: the key is the record's job (or worker) id, the rest
 // its bytes.
 struct MalformedRecord {};
@@ -147,12 +104,12 @@ P GetRecord(const Seq& seq) {
   return p;
 }
 
-#define TUNER_RECORD_TRAITS(P, CType, Name, key)                                        \
+#define TUNER_RECORD_TRAITS(P, CType, Name, key, kind)                                  \
   template <>                                                                          \
   struct Traits<P> {                                                                   \
     using C = CType;                                                                   \
     static constexpr const char* kName = Name;                                         \
-    static constexpr Kind kKind = Kind::kDurableState;                                 \
+    static constexpr Kind kKind = Kind::kind;                                          \
     static const dds_topic_descriptor_t* Desc() { return &CType##_desc; }              \
     struct Scratch {                                                                   \
       std::string bytes;                                                               \
@@ -168,10 +125,16 @@ P GetRecord(const Seq& seq) {
       return p;                                                                        \
     }                                                                                  \
   };
-TUNER_RECORD_TRAITS(tuner::v1::JobStatus, tuner_JobStatus, "tuner_job_status", job_id)
-TUNER_RECORD_TRAITS(tuner::v1::Progress, tuner_Progress, "tuner_progress", job_id)
-TUNER_RECORD_TRAITS(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id)
-TUNER_RECORD_TRAITS(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_status", worker_id)
+TUNER_RECORD_TRAITS(tuner::v1::JobSubmit, tuner_JobSubmit, "tuner_job_submit", job_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::JobControl, tuner_JobControl, "tuner_job_control", job_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::ResultRequest, tuner_ResultRequest, "tuner_result_request", job_id, kStream)
+TUNER_RECORD_TRAITS(tuner::v1::JobStatus, tuner_JobStatus, "tuner_job_status", job_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::Progress, tuner_Progress, "tuner_progress", job_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::WorkerInfo, tuner_WorkerInfo, "tuner_worker_info", worker_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_status", worker_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::CoordinatorInfo, tuner_CoordinatorInfo, "tuner_coordinator", coordinator_id,
+                    kDurableState)
 #undef TUNER_RECORD_TRAITS
 
 template <>
@@ -264,45 +227,6 @@ struct Traits<EvalResultMsg> {
     }
     m.eval_seconds = c.eval_seconds;
     return m;
-  }
-};
-
-template <>
-struct Traits<WorkerInfoMsg> {
-  using C = tuner_WorkerInfo;
-  static constexpr const char* kName = "tuner_worker_info";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_WorkerInfo_desc; }
-  struct Scratch {};
-  static void ToC(const WorkerInfoMsg& m, C& c, Scratch&) {
-    c.worker_id = CStr(m.worker_id);
-    c.host = CStr(m.host);
-    c.pid = m.pid;
-    c.threads = m.threads;
-    c.capacity = m.capacity;
-    c.build = CStr(m.build);
-  }
-  static WorkerInfoMsg FromC(const C& c) {
-    return {Str(c.worker_id), Str(c.host), c.pid, c.threads, c.capacity, Str(c.build)};
-  }
-};
-
-template <>
-struct Traits<CoordinatorInfoMsg> {
-  using C = tuner_CoordinatorInfo;
-  static constexpr const char* kName = "tuner_coordinator";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_CoordinatorInfo_desc; }
-  struct Scratch {};
-  static void ToC(const CoordinatorInfoMsg& m, C& c, Scratch&) {
-    c.coordinator_id = CStr(m.coordinator_id);
-    c.host = CStr(m.host);
-    c.pid = m.pid;
-    c.started_unix_ms = m.started_unix_ms;
-    c.store = CStr(m.store);
-  }
-  static CoordinatorInfoMsg FromC(const C& c) {
-    return {Str(c.coordinator_id), Str(c.host), c.pid, c.started_unix_ms, Str(c.store)};
   }
 };
 
@@ -576,17 +500,17 @@ int WaitSet::Wait(Millis timeout) {
 #define TUNER_INSTANTIATE(M) \
   template class Writer<M>;  \
   template class Reader<M>;
-TUNER_INSTANTIATE(JobSubmitMsg)
-TUNER_INSTANTIATE(JobControlMsg)
-TUNER_INSTANTIATE(ResultRequestMsg)
-TUNER_INSTANTIATE(CoordinatorInfoMsg)
+TUNER_INSTANTIATE(tuner::v1::JobSubmit)
+TUNER_INSTANTIATE(tuner::v1::JobControl)
+TUNER_INSTANTIATE(tuner::v1::ResultRequest)
+TUNER_INSTANTIATE(tuner::v1::CoordinatorInfo)
 TUNER_INSTANTIATE(tuner::v1::JobStatus)
 TUNER_INSTANTIATE(JobSpecMsg)
 TUNER_INSTANTIATE(EvalRequestMsg)
 TUNER_INSTANTIATE(EvalResultMsg)
 TUNER_INSTANTIATE(tuner::v1::Progress)
 TUNER_INSTANTIATE(tuner::v1::JobRecord)
-TUNER_INSTANTIATE(WorkerInfoMsg)
+TUNER_INSTANTIATE(tuner::v1::WorkerInfo)
 TUNER_INSTANTIATE(tuner::v1::WorkerStatus)
 #undef TUNER_INSTANTIATE
 

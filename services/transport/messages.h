@@ -1,7 +1,8 @@
-// The service's messages as plain C++ values, one per DDS topic of idl/tuning.idl, and the
-// protobuf records (idl/service.proto) that the status, progress and result topics carry as bytes.
-// Nothing here depends on DDS: the transport library converts them to and from the idlc-generated
-// types.
+// The service's messages that are not protobuf records: the job spec's envelope and the request
+// and result of the evaluation path, plain C++ values that the transport library converts to and
+// from the idlc-generated types (their sequences of doubles cross the wire as CDR, unencoded).
+// Every other topic of idl/tuning.idl carries a protobuf record of idl/service.proto as bytes.
+// Nothing here depends on DDS.
 #pragma once
 
 #include <array>
@@ -14,22 +15,6 @@
 
 namespace transport {
 
-struct JobSubmitMsg {
-  std::string job_id, client_id, spec_text;
-};
-
-enum class JobCommand : int32_t { kCancel = 1 };
-struct JobControlMsg {
-  std::string job_id;
-  JobCommand command = JobCommand::kCancel;
-};
-
-struct ResultRequestMsg {
-  std::string job_id, client_id;
-};
-
-// The job state, the status, progress, result and worker-status records are protobuf messages
-// (idl/service.proto): their envelopes carry them as bytes.
 using JobState = tuner::v1::Job::State;
 using common::IsTerminal;
 using common::JobStateName;
@@ -67,20 +52,5 @@ struct EvalResultMsg {
   std::vector<CandidateScoreMsg> scores;  // one per index
   double eval_seconds = 0;
 };
-
-struct WorkerInfoMsg {
-  std::string worker_id, host;
-  int32_t pid = 0;
-  uint32_t threads = 0, capacity = 0;
-  std::string build;  // tuning::BuildFingerprint() of the worker's scoring code
-};
-
-struct CoordinatorInfoMsg {
-  std::string coordinator_id, host;
-  int32_t pid = 0;
-  int64_t started_unix_ms = 0;
-  std::string store;
-};
-
 
 }  // namespace transport

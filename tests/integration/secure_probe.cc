@@ -57,9 +57,18 @@ int TryRead(Domain& d, const std::string& partition, std::chrono::seconds wait) 
 
 int Write(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait) {
   if (topic == "tuner_job_submit") {
-    return TryWrite(d, partition, JobSubmitMsg{"jprobe0000001", "probe", "name: \"probe\""}, wait);
+    tuner::v1::JobSubmit m;
+    m.set_job_id("jprobe0000001");
+    m.set_client_id("probe");
+    m.set_spec_text("name: \"probe\"");
+    return TryWrite(d, partition, m, wait);
   }
-  if (topic == "tuner_job_control") return TryWrite(d, partition, JobControlMsg{"jprobe0000001"}, wait);
+  if (topic == "tuner_job_control") {
+    tuner::v1::JobControl m;
+    m.set_job_id("jprobe0000001");
+    m.set_command(tuner::v1::JobControl::CANCEL);
+    return TryWrite(d, partition, m, wait);
+  }
   if (topic == "tuner_job_status") {
     tuner::v1::JobStatus m;
     m.set_job_id("jprobe0000001");
@@ -86,7 +95,12 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_worker_info") {
-    WorkerInfoMsg m{"probe", "probe", 1, 1, 2};
+    tuner::v1::WorkerInfo m;
+    m.set_worker_id("probe");
+    m.set_host("probe");
+    m.set_pid(1);
+    m.set_threads(1);
+    m.set_capacity(2);
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_job_spec") return TryWrite(d, partition, JobSpecMsg{"jprobe0000001", ""}, wait);
@@ -95,14 +109,14 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
 }
 
 int Read(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait) {
-  if (topic == "tuner_job_submit") return TryRead<JobSubmitMsg>(d, partition, wait);
-  if (topic == "tuner_job_control") return TryRead<JobControlMsg>(d, partition, wait);
+  if (topic == "tuner_job_submit") return TryRead<tuner::v1::JobSubmit>(d, partition, wait);
+  if (topic == "tuner_job_control") return TryRead<tuner::v1::JobControl>(d, partition, wait);
   if (topic == "tuner_job_status") return TryRead<tuner::v1::JobStatus>(d, partition, wait);
   if (topic == "tuner_job_spec") return TryRead<JobSpecMsg>(d, partition, wait);
   if (topic == "tuner_eval_request") return TryRead<EvalRequestMsg>(d, partition, wait);
   if (topic == "tuner_eval_result") return TryRead<EvalResultMsg>(d, partition, wait);
   if (topic == "tuner_job_result") return TryRead<tuner::v1::JobRecord>(d, partition, wait);
-  if (topic == "tuner_worker_info") return TryRead<WorkerInfoMsg>(d, partition, wait);
+  if (topic == "tuner_worker_info") return TryRead<tuner::v1::WorkerInfo>(d, partition, wait);
   std::fprintf(stderr, "secure_probe: topic '%s' is not one of the service's\n", topic.c_str());
   return 2;
 }

@@ -729,13 +729,13 @@ class MisbehavingWorker {
   MisbehavingWorker(uint32_t domain, const std::string& id, Mode mode)
       : mode_(mode), id_(id), d_(domain), info_(d_, "tuner.worker." + id), requests_(d_, "tuner.worker." + id),
         results_(d_, "tuner.worker." + id) {
-    transport::WorkerInfoMsg me;
-    me.worker_id = id;
-    me.host = "test";
-    me.pid = static_cast<int32_t>(getpid());
-    me.threads = 4;
-    me.capacity = 8;  // more free capacity than a real worker: it is chosen first
-    me.build = tuning::BuildFingerprint();
+    tuner::v1::WorkerInfo me;
+    me.set_worker_id(id);
+    me.set_host("test");
+    me.set_pid(static_cast<int32_t>(getpid()));
+    me.set_threads(4);
+    me.set_capacity(8);  // more free capacity than a real worker: it is chosen first
+    me.set_build(tuning::BuildFingerprint());
     info_.Write(me);
   }
   // Takes the requests that arrived; answers them as the mode says. Returns how many arrived.
@@ -762,7 +762,7 @@ class MisbehavingWorker {
   Mode mode_;
   std::string id_;
   transport::Domain d_;
-  transport::Writer<transport::WorkerInfoMsg> info_;
+  transport::Writer<tuner::v1::WorkerInfo> info_;
   transport::Reader<transport::EvalRequestMsg> requests_;
   transport::Writer<transport::EvalResultMsg> results_;
 };

@@ -134,7 +134,7 @@ TEST(Transport, GuardWakesAWaitSetAndWaitsAreBounded) {
   t.join();
   g.Reset();
   EXPECT_EQ(ws.Wait(10ms), 0);
-  Writer<WorkerInfoMsg> nobody(d);
+  Writer<tuner::v1::WorkerInfo> nobody(d);
   EXPECT_FALSE(nobody.WaitForReaders(1, 100ms));
 }
 
@@ -154,18 +154,24 @@ TEST(Transport, SamplesNameTheirWritersPartitionAndParticipant) {
   // writer has gone and only its instance's end is left.
   const uint32_t domain = PrivateDomain() + 5;
   Domain a(domain), b(domain), c(domain);
-  Reader<WorkerInfoMsg> r(c, "tuner.worker.*");
-  auto ax = std::make_unique<Writer<WorkerInfoMsg>>(a, "tuner.worker.x");
-  Writer<WorkerInfoMsg> ay(a, "tuner.worker.y");
-  Writer<WorkerInfoMsg> bx(b, "tuner.worker.x");
-  Writer<WorkerInfoMsg> outside(b, "elsewhere");
+  Reader<tuner::v1::WorkerInfo> r(c, "tuner.worker.*");
+  auto ax = std::make_unique<Writer<tuner::v1::WorkerInfo>>(a, "tuner.worker.x");
+  Writer<tuner::v1::WorkerInfo> ay(a, "tuner.worker.y");
+  Writer<tuner::v1::WorkerInfo> bx(b, "tuner.worker.x");
+  Writer<tuner::v1::WorkerInfo> outside(b, "elsewhere");
   ASSERT_TRUE(r.WaitForWriters(3, 10s));
   EXPECT_FALSE(outside.WaitForReaders(1, 300ms));  // a wildcard matches only its pattern
-  ax->Write({"ax", "h", 1, 1, 2});
-  ay.Write({"ay", "h", 1, 1, 2});
-  bx.Write({"bx", "h", 1, 1, 2});
+  auto info = [](const std::string& id) {
+    tuner::v1::WorkerInfo m;
+    m.set_worker_id(id);
+    m.set_host("h");
+    return m;
+  };
+  ax->Write(info("ax"));
+  ay.Write(info("ay"));
+  bx.Write(info("bx"));
   std::map<std::string, WriterIdentity> by_id;
-  for (const auto& s : TakeWithin(r, 10s, 3)) by_id[s.data.worker_id] = s.writer;
+  for (const auto& s : TakeWithin(r, 10s, 3)) by_id[s.data.worker_id()] = s.writer;
   ASSERT_EQ(by_id.size(), 3u);
   EXPECT_TRUE(by_id["ax"].known);
   EXPECT_EQ(by_id["ax"].partition, "tuner.worker.x");
@@ -179,7 +185,7 @@ TEST(Transport, SamplesNameTheirWritersPartitionAndParticipant) {
   ASSERT_EQ(gone.size(), 1u);
   EXPECT_FALSE(gone[0].valid);
   EXPECT_EQ(gone[0].state, InstanceState::kNoWriters);
-  EXPECT_EQ(gone[0].data.worker_id, "ax");
+  EXPECT_EQ(gone[0].data.worker_id(), "ax");
   EXPECT_EQ(gone[0].writer.partition, "tuner.worker.x");
   EXPECT_EQ(gone[0].writer.participant, by_id["ay"].participant);
   // Discovery, as an outsider's view of the domain would be counted.
