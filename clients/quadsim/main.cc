@@ -102,26 +102,7 @@ int main(int argc, char** argv) {
       }
     }
     if (!export_format.empty()) {
-      report::ExportSource in;
-      in.source = "quadsim";
-      in.name = scenario.name;
-      in.tuning_preset = space.preset();
-      in.best_f = r.metrics.f;
-      in.evaluations = 1;
-      in.params.assign(params.begin(), params.end());
-      in.free_names = space.FreeNames();
-      in.has_controller = true;
-      in.tilt_max_rad = scenario.controller.tilt_max_rad;
-      in.integral_max.assign(scenario.controller.integral_max.begin(), scenario.controller.integral_max.end());
-      in.control_divider = static_cast<unsigned>(scenario.controller.control_divider);
-      in.dt_s = scenario.dt_s;
-      in.anti_windup = quadsim::AntiWindupName(scenario.controller.anti_windup);
-      in.feedforward = quadsim::FeedforwardName(scenario.controller.feedforward);
-      common::JsonWriter mw;
-      mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
-      report::WriteDetailedJson(mw, r);
-      mw.EndObject().EndArray();
-      in.metrics_json = mw.str();
+      const report::ExportSource in = report::FlightExportSource(scenario, space, params, r);
       const std::string text =
           report::RenderExport(report::MakeExport(in), report::ParseExportFormat(export_format, "--export"));
       if (export_out.empty()) {
@@ -133,17 +114,7 @@ int main(int argc, char** argv) {
       return r.metrics.status == quadsim::SimStatus::kOk ? 0 : 3;
     }
     if (json) {
-      common::JsonWriter w;
-      w.BeginObject();
-      w.Field("scenario", scenario.name);
-      w.Field("t_final_s", scenario.t_final_s);
-      w.Field("dt_s", scenario.dt_s);
-      w.Key("result");
-      report::WriteDetailedJson(w, r);
-      w.Key("stability");
-      report::WriteStabilityJson(w, stab);
-      w.EndObject();
-      std::cout << w.str() << "\n";
+      std::cout << report::FlightJson(scenario, r, stab) << "\n";
     } else {
       std::printf("scenario %s: t_f = %g s, dt = %g s, %d steps (%.1f ms)\n\n", scenario.name.c_str(),
                   scenario.t_final_s, scenario.dt_s, scenario.NumSteps(), ms);

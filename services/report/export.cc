@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "common/json_writer.h"
 #include "quadsim/tuning_space.h"
+#include "report/report.h"
 
 namespace report {
 namespace {
@@ -202,6 +204,31 @@ ExportFormat ParseExportFormat(const std::string& text, const std::string& field
   if (text == "yaml") return ExportFormat::kYaml;
   if (text == "c-header") return ExportFormat::kCHeader;
   throw std::invalid_argument(field + ": '" + text + "' is not an export format (json, yaml, c-header)");
+}
+
+ExportSource FlightExportSource(const quadsim::Scenario& scenario, const quadsim::TuningSpace& space,
+                                const quadsim::Params& params, const quadsim::DetailedResult& r) {
+  ExportSource in;
+  in.source = "quadsim";
+  in.name = scenario.name;
+  in.tuning_preset = space.preset();
+  in.best_f = r.metrics.f;
+  in.evaluations = 1;
+  in.params.assign(params.begin(), params.end());
+  in.free_names = space.FreeNames();
+  in.has_controller = true;
+  in.tilt_max_rad = scenario.controller.tilt_max_rad;
+  in.integral_max.assign(scenario.controller.integral_max.begin(), scenario.controller.integral_max.end());
+  in.control_divider = static_cast<unsigned>(scenario.controller.control_divider);
+  in.dt_s = scenario.dt_s;
+  in.anti_windup = quadsim::AntiWindupName(scenario.controller.anti_windup);
+  in.feedforward = quadsim::FeedforwardName(scenario.controller.feedforward);
+  common::JsonWriter mw;
+  mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
+  WriteDetailedJson(mw, r);
+  mw.EndObject().EndArray();
+  in.metrics_json = mw.str();
+  return in;
 }
 
 tuner::v1::ControllerExport MakeExport(const ExportSource& in) {

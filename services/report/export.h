@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "export.pb.h"
+#include "quadsim/evaluate.h"
+#include "quadsim/tuning_space.h"
 
 namespace report {
 
@@ -31,6 +33,11 @@ struct ExportSource {
   std::string anti_windup;
   std::string feedforward;
 };
+
+// What quadsim exports of one flight: the parameters flown, the scenario's controller options and
+// the flight's metrics (as one scenario of a job result's metrics).
+ExportSource FlightExportSource(const quadsim::Scenario& scenario, const quadsim::TuningSpace& space,
+                                const quadsim::Params& params, const quadsim::DetailedResult& r);
 
 // Throws std::invalid_argument when `params` does not hold 72 values or metrics_json is not JSON.
 tuner::v1::ControllerExport MakeExport(const ExportSource& in);

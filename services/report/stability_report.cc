@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "report/report.h"
+
 namespace report {
 namespace {
 
@@ -101,6 +103,21 @@ std::string StabilityTable(const stability::StabilityReport& r) {
     os << buf;
   }
   return os.str();
+}
+
+std::string FlightJson(const quadsim::Scenario& scenario, const quadsim::DetailedResult& r,
+                       const stability::StabilityReport& stability) {
+  common::JsonWriter w;
+  w.BeginObject();
+  w.Field("scenario", scenario.name);
+  w.Field("t_final_s", scenario.t_final_s);
+  w.Field("dt_s", scenario.dt_s);
+  w.Key("result");
+  WriteDetailedJson(w, r);
+  w.Key("stability");
+  WriteStabilityJson(w, stability);
+  w.EndObject();
+  return w.str();
 }
 
 }  // namespace report

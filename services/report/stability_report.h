@@ -4,6 +4,7 @@
 #include <string>
 
 #include "common/json_writer.h"
+#include "quadsim/evaluate.h"
 #include "stability/stability.h"
 
 namespace report {
@@ -14,5 +15,9 @@ void WriteStabilityJson(common::JsonWriter& w, const stability::StabilityReport&
 std::string StabilityTable(const stability::StabilityReport& r);
 // One line: "closed-loop stable at hover (spectral abscissa -0.066 1/s, ...)" or "UNSTABLE ...".
 std::string StabilityVerdict(const stability::StabilityReport& r);
+
+// quadsim --json: the scenario's time base, the flight's detailed result and the stability analysis.
+std::string FlightJson(const quadsim::Scenario& scenario, const quadsim::DetailedResult& r,
+                       const stability::StabilityReport& stability);
 
 }  // namespace report

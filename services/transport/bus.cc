@@ -349,37 +349,38 @@ Writer<M>::~Writer() {
   DeleteEntity(publisher_, "publisher");
 }
 
-template <class M>
-void Writer<M>::Write(const M& m) {
+namespace {
+// The C sample of `m` (borrowing its strings and buffers) for the duration of `call`.
+template <class M, class Call>
+void WithSample(const M& m, Call&& call) {
   typename Traits<M>::C c{};
   typename Traits<M>::Scratch s;
   Traits<M>::ToC(m, c, s);
-  Check(dds_write(writer_, &c), "dds_write");
+  call(&c);
+}
+}  // namespace
+
+template <class M>
+void Writer<M>::Write(const M& m) {
+  WithSample(m, [&](const void* c) { Check(dds_write(writer_, c), "dds_write"); });
 }
 
 template <class M>
 void Writer<M>::WriteOnce(const M& m) {
-  typename Traits<M>::C c{};
-  typename Traits<M>::Scratch s;
-  Traits<M>::ToC(m, c, s);
-  Check(dds_write(writer_, &c), "dds_write");
-  Check(dds_unregister_instance(writer_, &c), "dds_unregister_instance");
+  WithSample(m, [&](const void* c) {
+    Check(dds_write(writer_, c), "dds_write");
+    Check(dds_unregister_instance(writer_, c), "dds_unregister_instance");
+  });
 }
 
 template <class M>
 void Writer<M>::Dispose(const M& key) {
-  typename Traits<M>::C c{};
-  typename Traits<M>::Scratch s;
-  Traits<M>::ToC(key, c, s);
-  Check(dds_dispose(writer_, &c), "dds_dispose");
+  WithSample(key, [&](const void* c) { Check(dds_dispose(writer_, c), "dds_dispose"); });
 }
 
 template <class M>
 void Writer<M>::Unregister(const M& key) {
-  typename Traits<M>::C c{};
-  typename Traits<M>::Scratch s;
-  Traits<M>::ToC(key, c, s);
-  Check(dds_unregister_instance(writer_, &c), "dds_unregister_instance");
+  WithSample(key, [&](const void* c) { Check(dds_unregister_instance(writer_, c), "dds_unregister_instance"); });
 }
 
 template <class M>

@@ -1,13 +1,20 @@
-// What tunectl prints of the service's records (services/report/job_text.h).
+// What tunectl prints of the service's records (services/report/job_text.h), and what quadsim
+// prints of a flight.
 #include <gtest/gtest.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
 #include <stdexcept>
 
+#include "jobspec/jobspec.h"
+#include "quadsim/evaluate.h"
+#include "quadsim/scenario.h"
 #include "quadsim/tuning_space.h"
+#include "report/export.h"
 #include "report/job_text.h"
 #include "report/report.h"
+#include "report/stability_report.h"
+#include "stability/stability.h"
 
 namespace {
 
@@ -137,6 +144,45 @@ TEST(JobText, TheConvergencePlotHasBothCurvesAndAnExportNeedsACandidate) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("j2"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+
+namespace {
+
+// quadsim's renderings of one flight: its export and its JSON.
+quadsim::Params FlownParams() {
+  const quadsim::TuningSpace space = quadsim::TuningSpace::Preset("nlpid-gains");
+  return quadsim::ParseParameterVector(
+      space, report::ParseNumberList(jobspec::ReadFile(TUNER_SOURCE_DIR "/deploy/params/helical-engineering.txt"),
+                                     "helical-engineering.txt"));
+}
+
+TEST(FlightText, TheExportCarriesTheScenariosControllerAndTheFlightsMetrics) {
+  quadsim::Scenario sc = quadsim::PresetScenario("helical");
+  sc.t_final_s = 2;
+  sc.controller.feedforward = quadsim::Feedforward::kModel;
+  const quadsim::TuningSpace space = quadsim::TuningSpace::Preset("nlpid-gains");
+  const quadsim::Params p = FlownParams();
+  const auto r = quadsim::EvaluateDetailed(*quadsim::Prepare(sc), p, false);
+  const report::ExportSource in = report::FlightExportSource(sc, space, p, r);
+  EXPECT_EQ(in.source, "quadsim");
+  EXPECT_EQ(in.name, "helical");
+  EXPECT_EQ(in.best_f, r.metrics.f);
+  EXPECT_TRUE(in.has_controller);
+  EXPECT_EQ(in.dt_s, sc.dt_s);
+  EXPECT_EQ(in.feedforward, "model");
+  EXPECT_EQ(in.free_names.size(), 36u);
+  const tuner::v1::ControllerExport e = report::MakeExport(in);  // the metrics parse as JSON
+  EXPECT_EQ(e.parameters_size(), 72);
+  EXPECT_NE(in.metrics_json.find("\"scenario\":\"helical\""), std::string::npos) << in.metrics_json.substr(0, 200);
+
+  const std::string json = report::FlightJson(sc, r, stability::Analyze(sc, p));
+  google::protobuf::Struct back;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &back).ok()) << json.substr(0, 200);
+  EXPECT_EQ(back.fields().at("t_final_s").number_value(), 2);
+  EXPECT_TRUE(back.fields().at("result").has_struct_value());
+  EXPECT_TRUE(back.fields().at("stability").has_struct_value());
 }
 
 }  // namespace
