@@ -19,6 +19,7 @@
 #include "cli/dds_options.h"
 #include "cli/process.h"
 #include "cli/terminal_progress.h"
+#include "common/job_state.h"
 #include "jobspec/jobspec.h"
 #include "report/export.h"
 #include "report/job_text.h"
@@ -78,20 +79,20 @@ std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string&
                                       "evals " + std::to_string(evals) +
                                           (total_evals ? "/" + std::to_string(total_evals) : ""),
                                       report::ClockDuration(wall), std::to_string(c.Workers().size()) + " workers"};
-    if (st->state() != Job::RUNNING) parts.push_back("[" + std::string(transport::JobStateName(st->state())) + "]");
+    if (st->state() != Job::RUNNING) parts.push_back("[" + std::string(common::JobStateName(st->state())) + "]");
     if (p) {
       char best[40];
       std::snprintf(best, sizeof best, "best f %.6g", latest.best_f());
       parts.push_back(best);
     }
     if (p && gen > 0 && gen < total) parts.push_back("ETA " + report::ClockDuration(latest.elapsed_s() / gen * (total - gen)));
-    bar.Update(static_cast<double>(gen) / total, parts, transport::JobStateName(st->state()));
+    bar.Update(static_cast<double>(gen) / total, parts, common::JobStateName(st->state()));
   };
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   // Short waits so that Ctrl-C is noticed within a fraction of a second.
   while (!g_interrupted && std::chrono::steady_clock::now() < deadline) {
     const auto end = c.WaitForEnd(id, 250ms, draw);
-    if (end && transport::IsTerminal(end->state()) && (end->state() == Job::REJECTED || c.Result(id).has_value())) {
+    if (end && common::IsTerminal(end->state()) && (end->state() == Job::REJECTED || c.Result(id).has_value())) {
       break;
     }
   }
@@ -154,7 +155,7 @@ std::optional<tuner::v1::JobRecord> Fetch(service::Client& client, const std::st
   client.WaitUntil(
       [&] {
         auto s = client.Status(id);
-        if (client.Result(id) || (s && (!transport::IsTerminal(s->state()) || s->state() == Job::REJECTED))) {
+        if (client.Result(id) || (s && (!common::IsTerminal(s->state()) || s->state() == Job::REJECTED))) {
           return true;
         }
         client.RequestResult(id);
@@ -165,7 +166,7 @@ std::optional<tuner::v1::JobRecord> Fetch(service::Client& client, const std::st
   if (!r) {
     auto s = client.Status(id);
     if (!s) throw std::invalid_argument("job '" + id + "' is unknown");
-    std::fprintf(stderr, "job %s has no result yet (%s %s)\n", id.c_str(), transport::JobStateName(s->state()),
+    std::fprintf(stderr, "job %s has no result yet (%s %s)\n", id.c_str(), common::JobStateName(s->state()),
                  s->message().c_str());
   }
   return r;
@@ -273,7 +274,7 @@ int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys)
   const uint64_t total = o.file.empty() ? 0 : TotalEvaluations(o.file);
   const auto end =
       Watch(client, id, o.quiet, std::chrono::milliseconds(static_cast<long long>(o.wait_limit_s * 1000)), total);
-  if (g_interrupted && !(end && transport::IsTerminal(end->state()))) {
+  if (g_interrupted && !(end && common::IsTerminal(end->state()))) {
     if (sys != nullptr) {
       sys->Stop();
       std::fprintf(stderr,
@@ -288,7 +289,7 @@ int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys)
     return kExitInterrupted;
   }
   int rc = kExitOk;
-  if (!end || !transport::IsTerminal(end->state())) {
+  if (!end || !common::IsTerminal(end->state())) {
     std::fprintf(stderr, "job %s did not finish in time\n", id.c_str());
     rc = kExitJobNotDone;
   } else if (end->state() == Job::REJECTED) {
@@ -351,18 +352,19 @@ int WatchCommand(const Options& o) {
   if (!client->Status(o.job_id)) throw std::invalid_argument("job '" + o.job_id + "' is unknown");
   signal(SIGINT, OnInterrupt);
   const auto end = Watch(*client, o.job_id, o.quiet, std::chrono::hours(24 * 365), 0);
-  if (g_interrupted && !transport::IsTerminal(end->state())) return kExitInterrupted;
-  std::printf("job %s: %s %s\n", o.job_id.c_str(), transport::JobStateName(end->state()), end->message().c_str());
+  if (g_interrupted && !common::IsTerminal(end->state())) return kExitInterrupted;
+  std::printf("job %s: %s %s\n", o.job_id.c_str(), common::JobStateName(end->state()), end->message().c_str());
   return end->state() == Job::DONE ? kExitOk : kExitJobNotDone;
 }
 
 // `status` (one job, or all) and `list` (all, filtered).
 int StatusCommand(const Options& o) {
   if (!o.state_filter.empty()) {
-    static const char* kStates[] = {"queued", "waiting", "running", "done", "rejected", "cancelled", "failed",
-                                    "coordinator lost", "paused"};
     bool known = false;
-    for (const char* k : kStates) known = known || std::string(k).rfind(o.state_filter, 0) == 0;
+    for (int v = tuner::v1::Job::State_MIN; v <= tuner::v1::Job::State_MAX; ++v) {
+      const std::string name = common::JobStateName(static_cast<tuner::v1::Job::State>(v));
+      known = known || name.rfind(o.state_filter, 0) == 0;
+    }
     if (!known) throw std::invalid_argument("--state: '" + o.state_filter + "' is not a job state");
   }
   auto client = Connect(o, o.timeout);
@@ -375,7 +377,7 @@ int StatusCommand(const Options& o) {
     st = {*s};
   } else {
     for (const auto& [id, s] : client->statuses()) {
-      const std::string state = transport::JobStateName(s.state());
+      const std::string state = common::JobStateName(s.state());
       if (!o.state_filter.empty() && state.rfind(o.state_filter, 0) != 0) continue;
       if (!o.name_filter.empty() && s.name().find(o.name_filter) == std::string::npos) continue;
       st.push_back(s);
@@ -415,11 +417,11 @@ int CancelCommand(const Options& o) {
   const bool ended = client->WaitUntil(
       [&] {
         auto s = client->Status(o.job_id);
-        return s && transport::IsTerminal(s->state());
+        return s && common::IsTerminal(s->state());
       },
       o.timeout);
   auto s = client->Status(o.job_id);
-  std::printf("job %s: %s\n", o.job_id.c_str(), s ? transport::JobStateName(s->state()) : "unknown");
+  std::printf("job %s: %s\n", o.job_id.c_str(), s ? common::JobStateName(s->state()) : "unknown");
   return ended ? kExitOk : kExitJobNotDone;
 }
 

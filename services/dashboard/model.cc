@@ -4,6 +4,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include "common/job_state.h"
 #include "common/json_writer.h"
 
 namespace dashboard {
@@ -17,7 +18,7 @@ void Model::OnStatus(const tuner::v1::JobStatus& m, int64_t source_time_ns) {
     v.first_elapsed_s = m.elapsed_s();
   }
   v.last_status_ns = source_time_ns;
-  if (transport::IsTerminal(m.state()) && v.end_status_ns == 0) v.end_status_ns = source_time_ns;
+  if (common::IsTerminal(m.state()) && v.end_status_ns == 0) v.end_status_ns = source_time_ns;
   v.status = m;
   ++version_;
 }
@@ -62,7 +63,7 @@ std::vector<std::string> Model::RecentWithoutResult(size_t n) const {
   std::vector<std::pair<int64_t, std::string>> ended;
   for (const auto& [id, v] : jobs_) {
     const transport::JobState st = v.status.state();
-    if (v.result || !transport::IsTerminal(st) || st == tuner::v1::Job::REJECTED) continue;
+    if (v.result || !common::IsTerminal(st) || st == tuner::v1::Job::REJECTED) continue;
     ended.emplace_back(v.status.finished_unix_ms(), id);
   }
   const size_t k = std::min(n, ended.size());
@@ -86,7 +87,7 @@ std::string Model::StateJson(int64_t now_ns) const {
   for (const auto& [id, v] : jobs_) {
     const auto& s = v.status;
     w.BeginObject();
-    w.Field("id", id).Field("name", s.name()).Field("state", transport::JobStateName(s.state()));
+    w.Field("id", id).Field("name", s.name()).Field("state", common::JobStateName(s.state()));
     w.Field("message", s.message()).Field("algorithm", s.algorithm());
     w.Field("generation", v.progress ? std::max(v.progress->latest().generation(), s.generation()) : s.generation());
     w.Field("generations", s.generations()).Field("evaluations", s.evaluations()).Field("best_f", s.best_f());

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "common/json_writer.h"
+#include "quadsim/controller.h"
 #include "quadsim/tuning_space.h"
 #include "report/report.h"
 

@@ -5,6 +5,7 @@
 
 #include "common/json_writer.h"
 #include "quadsim/evaluate.h"
+#include "quadsim/scenario.h"
 #include "stability/stability.h"
 
 namespace report {

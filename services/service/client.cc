@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include "common/job_state.h"
+
 namespace service {
 
 using Clock = std::chrono::steady_clock;
@@ -132,7 +134,7 @@ void Client::Poll(std::chrono::milliseconds timeout) {
       // The coordinator lets go of the statuses of old finished jobs; only the loss of an
       // unfinished job's writer says that the coordinator is gone.
       auto it = statuses_.find(r.data.job_id());
-      if (it == statuses_.end() || !transport::IsTerminal(it->second.state())) status_writer_gone = true;
+      if (it == statuses_.end() || !common::IsTerminal(it->second.state())) status_writer_gone = true;
     }
   }
   // The statuses' writer is the coordinator: once it had been seen, losing it (its lease ran out
@@ -140,7 +142,7 @@ void Client::Poll(std::chrono::milliseconds timeout) {
   if (had_coordinator_ && !coordinator_lost_ && (status_writer_gone || status_.MatchedWriters() == 0)) {
     coordinator_lost_ = true;
     for (auto& [id, st] : statuses_) {
-      if (transport::IsTerminal(st.state())) continue;
+      if (common::IsTerminal(st.state())) continue;
       st.set_state(tuner::v1::Job::COORDINATOR_LOST);
       st.set_message("no contact with the coordinator; waiting for it to come back");
     }
@@ -195,7 +197,7 @@ std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id
       [&] {
         if (on_poll) on_poll();
         auto s = Status(job_id);
-        if (!s || !transport::IsTerminal(s->state())) return false;
+        if (!s || !common::IsTerminal(s->state())) return false;
         // A finished job's result follows its final status; a rejected one has none. A job that
         // ended before this client came has its result sent again on request.
         if (s->state() == tuner::v1::Job::REJECTED || Result(job_id)) return true;

@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "common/job_state.h"
 #include "service/convert.h"
 #include "tuning/fingerprint.h"
 
@@ -165,7 +166,7 @@ void Coordinator::Restore() {
   std::vector<store::StoredJob> unfinished;
   store_.ForEach([&](store::StoredJob& s) {
     const JobState st = s.state;
-    if (!transport::IsTerminal(st)) {
+    if (!common::IsTerminal(st)) {
       unfinished.push_back(std::move(s));
       return;
     }
@@ -227,7 +228,7 @@ void Coordinator::HandleSubmits() {
 
 void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobState state, const std::string& why,
                            int64_t submitted_unix_ms) {
-  spdlog::warn("job {} {}: {}", id, transport::JobStateName(state), why);
+  spdlog::warn("job {} {}: {}", id, common::JobStateName(state), why);
   tuner::v1::JobStatus m;
   m.set_job_id(id);
   m.set_name(name);

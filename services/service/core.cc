@@ -10,13 +10,14 @@
 
 #include "checkpoint/checkpoint.h"
 #include "common/check.h"
+#include "common/job_state.h"
 #include "service/convert.h"
 #include "transport/messages.h"
 #include "tuning/fingerprint.h"
 
 namespace service {
 
-using transport::IsTerminal;
+using common::IsTerminal;
 
 CoordinatorCore::CoordinatorCore(const CoreOptions& options, uint64_t first_request_id)
     : options_(options), dispatch_(options.dispatch, first_request_id) {}

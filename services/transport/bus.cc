@@ -84,7 +84,12 @@ struct Traits;
 
 // A protobuf record in its keyed envelope: the key is the record's job (or worker) id, the rest
 // its bytes.
-struct MalformedRecord {};
+// Thrown by a record's conversion when its bytes do not parse: the sample is then invalid, but
+// still names its instance (the envelope's key).
+template <class P>
+struct MalformedRecord {
+  P key_only;
+};
 
 template <class Seq>
 void PutBytes(Seq& seq, const std::string& bytes) {
@@ -96,12 +101,8 @@ void PutBytes(Seq& seq, const std::string& bytes) {
 // The key alone (an invalid sample, a dispose) comes with no bytes; bytes that do not parse make
 // the sample invalid (Take).
 template <class P, class Seq>
-P GetRecord(const Seq& seq) {
-  P p;
-  if (seq._buffer != nullptr && seq._length > 0 && !p.ParseFromArray(seq._buffer, static_cast<int>(seq._length))) {
-    throw MalformedRecord{};
-  }
-  return p;
+bool ParseRecord(const Seq& seq, P& p) {
+  return seq._buffer == nullptr || seq._length == 0 || p.ParseFromArray(seq._buffer, static_cast<int>(seq._length));
 }
 
 #define TUNER_RECORD_TRAITS(P, CType, Name, key, kind)                                  \
@@ -120,8 +121,11 @@ P GetRecord(const Seq& seq) {
       PutBytes(c.record, s.bytes);                                                     \
     }                                                                                  \
     static P FromC(const C& c) {                                                       \
-      P p = GetRecord<P>(c.record);                                                    \
-      p.set_##key(Str(c.key));                                                         \
+      P p;                                                                             \
+      const bool parsed = ParseRecord(c.record, p);                                    \
+      if (!parsed) p.Clear();                                                          \
+      p.set_##key(Str(c.key)); /* the envelope's key wins over the bytes' */          \
+      if (!parsed) throw MalformedRecord<P>{std::move(p)};                             \
       return p;                                                                        \
     }                                                                                  \
   };
@@ -423,8 +427,9 @@ std::vector<Received<M>> Reader<M>::Take() {
       r.valid = infos[i].valid_data;
       try {
         r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
-      } catch (const MalformedRecord&) {
+      } catch (MalformedRecord<M>& m) {
         std::fprintf(stderr, "transport: a %s sample whose record does not parse was dropped\n", Traits<M>::kName);
+        r.data = std::move(m.key_only);
         r.valid = false;
       }
       r.state = ToState(infos[i].instance_state);

@@ -1,5 +1,6 @@
 // RAII over the Cyclone DDS C API for the service's topics. This library is the only code that
-// includes dds/dds.h; everything else sees the plain messages of messages.h.
+// includes dds/dds.h; everything else sees the protobuf records of idl/service.proto and the
+// plain messages of messages.h.
 //
 // Every DDS call's return code is checked; a failure throws transport::Error naming the call and
 // dds_strretcode's text. Every wait takes a timeout.

@@ -10,14 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "common/job_state.h"
 #include "service.pb.h"
 
 namespace transport {
 
+// The job state (idl/service.proto; its names for people: common/job_state.h).
 using JobState = tuner::v1::Job::State;
-using common::IsTerminal;
-using common::JobStateName;
 
 struct JobSpecMsg {
   std::string job_id;

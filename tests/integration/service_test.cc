@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "common/job_state.h"
 #include "harness.h"
 #include "service/client.h"
 #include "transport/bus.h"
@@ -59,7 +60,7 @@ tuner::v1::JobRecord RunToEnd(service::Client& c, const std::string& id, std::ch
   const auto end = c.WaitForEnd(id, limit);
   EXPECT_TRUE(end.has_value());
   if (!end) return {};
-  EXPECT_TRUE(transport::IsTerminal(end->state())) << transport::JobStateName(end->state());
+  EXPECT_TRUE(common::IsTerminal(end->state())) << common::JobStateName(end->state());
   auto r = c.Result(id);
   EXPECT_TRUE(r.has_value());
   return r ? *r : tuner::v1::JobRecord{};
@@ -150,7 +151,7 @@ TEST(Service, ASeveralScenarioJobEqualsItsInProcessRunWhateverTheWorkersAndFault
     const std::string id = c.Submit(spec);
     ASSERT_TRUE(WaitForGeneration(c, id, 2)) << coord->Log();
     victim->Signal(SIGKILL);
-    ASSERT_FALSE(transport::IsTerminal(c.Status(id)->state()));  // killed mid-job
+    ASSERT_FALSE(common::IsTerminal(c.Status(id)->state()));  // killed mid-job
     const auto r = RunToEnd(c, id, 180s);
     EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
     ExpectSameAsReference(r, ref);

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "../integration/harness.h"
+#include "common/job_state.h"
 #include "service/client.h"
 
 namespace {
@@ -64,7 +65,7 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
     ended = 0;
     for (const auto& [id, spec] : jobs) {
       const auto st = watch.Status(id);
-      ended += st && transport::IsTerminal(st->state()) ? 1 : 0;
+      ended += st && common::IsTerminal(st->state()) ? 1 : 0;
     }
     if (ended == jobs.size()) break;
   }
@@ -107,7 +108,7 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
         [&] {
           for (const auto& id : ids) {
             const auto st = watch.Status(id);
-            if (!st || !transport::IsTerminal(st->state())) return false;
+            if (!st || !common::IsTerminal(st->state())) return false;
           }
           return true;
         },

@@ -4,6 +4,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "jobspec/jobspec.h"
@@ -102,8 +103,12 @@ TEST(JobText, TheComparisonListsOnlyTheParametersThatDiffer) {
   EXPECT_NE(t.find("[case1] ITAE x"), std::string::npos) << t;
   EXPECT_NE(t.find(quadsim::ParamName(0)), std::string::npos) << t;
   EXPECT_EQ(t.find(quadsim::ParamName(1) + " "), std::string::npos) << t;  // equal in both
-  EXPECT_NE(t.find(" 2\n"), std::string::npos) << t;                          // b - a of the first
+  char row[160];
+  std::snprintf(row, sizeof row, "\n%-22s %24.9g %24.9g %12.4g\n", quadsim::ParamName(0).c_str(), 5.0, 7.0, 2.0);
+  EXPECT_NE(t.find(row), std::string::npos) << t;  // both values and b - a
   // A scenario's missing figure is a dash, not "nan".
+  std::snprintf(row, sizeof row, "\n%-22s %24s %24s\n", "[case1] ITAE z", "-", "-");
+  EXPECT_NE(t.find(row), std::string::npos) << t;
   EXPECT_EQ(t.find("nan"), std::string::npos) << t;
 }
 

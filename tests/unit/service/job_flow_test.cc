@@ -18,6 +18,7 @@
 #include <set>
 #include <variant>
 
+#include "common/job_state.h"
 #include "jobspec/jobspec.h"
 #include "optim/run.h"
 #include "service/core.h"
@@ -221,7 +222,7 @@ void ExpectSameRun(const Flow& s, const optim::RunResult& r) {
   // once the result is stored, from the shell).
   ASSERT_FALSE(s.statuses.empty());
   EXPECT_EQ(s.statuses.front().state(), tuner::v1::Job::QUEUED);
-  for (const tuner::v1::JobStatus& st : s.statuses) EXPECT_FALSE(transport::IsTerminal(st.state())) << st.state();
+  for (const tuner::v1::JobStatus& st : s.statuses) EXPECT_FALSE(common::IsTerminal(st.state())) << st.state();
   EXPECT_EQ(s.result->reason(), optim::StopReasonName(r.reason));
   EXPECT_EQ(s.result->evaluations(), r.evaluations);
   ASSERT_EQ(s.checkpoints.size(), r.history.size());

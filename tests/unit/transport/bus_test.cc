@@ -193,5 +193,39 @@ TEST(Transport, SamplesNameTheirWritersPartitionAndParticipant) {
   EXPECT_GE(c.RemoteWriters(), 3);  // ay, bx and the one outside the pattern
 }
 
+TEST(Transport, ControlRecordsAreDurableAndResultRequestsAreNot) {
+  // A cancel written before its reader exists still reaches it (durable, keyed by job); a
+  // result request does not (volatile: the client asks again).
+  const uint32_t domain = PrivateDomain() + 6;
+  Domain a(domain), b(domain);
+  Writer<tuner::v1::JobControl> controls(a);
+  Writer<tuner::v1::ResultRequest> requests(a);
+  tuner::v1::JobControl cancel;
+  cancel.set_job_id("j1");
+  cancel.set_command(tuner::v1::JobControl::CANCEL);
+  controls.Write(cancel);
+  tuner::v1::ResultRequest ask;
+  ask.set_job_id("j1");
+  ask.set_client_id("c");
+  requests.Write(ask);
+  Reader<tuner::v1::JobControl> late_controls(b);
+  Reader<tuner::v1::ResultRequest> late_requests(b);
+  ASSERT_TRUE(late_controls.WaitForWriters(1, 10s));
+  ASSERT_TRUE(late_requests.WaitForWriters(1, 10s));
+  const auto got = TakeWithin(late_controls, 10s);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_TRUE(got[0].valid);
+  EXPECT_EQ(got[0].data.job_id(), "j1");
+  EXPECT_EQ(got[0].data.command(), tuner::v1::JobControl::CANCEL);
+  EXPECT_TRUE(TakeWithin(late_requests, 300ms).empty());
+  // Once matched, a request arrives with its fields.
+  ask.set_job_id("j2");
+  requests.Write(ask);
+  const auto asked = TakeWithin(late_requests, 10s);
+  ASSERT_EQ(asked.size(), 1u);
+  EXPECT_EQ(asked[0].data.job_id(), "j2");
+  EXPECT_EQ(asked[0].data.client_id(), "c");
+}
+
 }  // namespace
 }  // namespace transport
