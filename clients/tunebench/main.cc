@@ -20,6 +20,7 @@
 #include "optim/benchmarks.h"
 #include "optim/run.h"
 #include "parallel/thread_pool_evaluator.h"
+#include "report/plots.h"
 #include "report/report.h"
 #include "report/reproduction.h"
 #include "report/svg_plot.h"
@@ -53,7 +54,7 @@ int main(int argc, char** argv) {
   app.add_option("--target-gap", target_gap, "Gap above the known minimum that counts as reached")
       ->capture_default_str();
   app.add_option("--curves", curves_file, "Write convergence curves (CSV)");
-  app.add_option("--plot", plot_file, "Write the median convergence curve of each algorithm (SVG)");
+  app.add_option("--plot", plot_file, "Write each algorithm's median convergence curve and its interquartile band (SVG)");
   app.add_option("--best-params", params_out, "Write the best parameter vector found (quad problem)");
   app.add_option("--variant", variant_args,
                  "NAME=FIELDS: a named variant whose optimizer fields (text format, e.g. "
@@ -220,22 +221,20 @@ int main(int argc, char** argv) {
     const std::vector<bench::SeedRun>& all_runs = ex.runs;
 
     if (!plot_file.empty()) {
+      // Per problem, each variant's median best f across the seeds and its interquartile band.
       std::vector<report::Chart> charts;
       for (const auto& pname : problem_names) {
-        report::Chart c;
-        c.title = pname + ": median best f over " + std::to_string(seeds) + " seeds";
-        c.x_label = "evaluations";
-        c.y_label = "best f";
-        c.log_y = true;
+        std::vector<report::AlgorithmCurves> curves;
         for (const auto& r : rows) {
           if (r.problem != pname) continue;
-          report::Series s;
-          s.name = r.variant;
-          s.y = bench::MedianCurve(r.curves);
-          for (size_t g = 0; g < s.y.size(); ++g) s.x.push_back(static_cast<double>((g + 1) * r.population));
-          c.series.push_back(s);
+          report::AlgorithmCurves a{r.variant, {}, r.curves};
+          size_t longest = 0;
+          for (const auto& c : r.curves) longest = std::max(longest, c.size());
+          for (size_t g = 0; g < longest; ++g) a.x.push_back(static_cast<double>((g + 1) * r.population));
+          curves.push_back(std::move(a));
         }
-        charts.push_back(c);
+        charts.push_back(report::ConvergenceBandsChart(
+            curves, pname + ": best f over " + std::to_string(seeds) + " seeds", "evaluations"));
       }
       report::WriteTextFile(plot_file, report::RenderSvg(charts));
     }
