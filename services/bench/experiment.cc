@@ -367,19 +367,4 @@ Row Tabulate(const std::vector<SeedRun>& runs) {
   return row;
 }
 
-std::vector<double> MedianCurve(const std::vector<std::vector<double>>& curves) {
-  size_t len = 0;
-  for (const auto& cv : curves) len = std::max(len, cv.size());
-  std::vector<double> out;
-  for (size_t g = 0; g < len; ++g) {
-    std::vector<double> at;
-    for (const auto& cv : curves) {
-      if (!cv.empty()) at.push_back(g < cv.size() ? cv[g] : cv.back());
-    }
-    std::sort(at.begin(), at.end());
-    out.push_back(at[at.size() / 2]);
-  }
-  return out;
-}
-
 }  // namespace bench

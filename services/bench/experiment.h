@@ -85,10 +85,6 @@ struct Row {
 };
 Row Tabulate(const std::vector<SeedRun>& runs);
 
-// The median over runs of the best f after each generation; a run that stopped early keeps its
-// last value (the upper median for an even number of runs, as the convergence plots draw it).
-std::vector<double> MedianCurve(const std::vector<std::vector<double>>& curves);
-
 // ---- an experiment: problems x variants x seeds -------------------------------------------
 
 // One problem of an experiment and the variants run on it, each over the same seeds.

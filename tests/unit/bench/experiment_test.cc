@@ -211,11 +211,5 @@ TEST(Tabulate, ComputesTheTablesRow) {
   EXPECT_EQ(Tabulate({}).runs, 0);
 }
 
-TEST(MedianCurve, TakesTheUpperMedianAndHoldsShortRunsAtTheirLastValue) {
-  const std::vector<double> m = MedianCurve({{5, 4, 3}, {9, 1}, {7, 6, 2}, {8, 8, 8}});
-  // generation 1: {5, 9, 7, 8} -> 8; 2: {4, 1, 6, 8} -> 6; 3: {3, 1, 2, 8} -> 3.
-  EXPECT_EQ(m, (std::vector<double>{8, 6, 3}));
-}
-
 }  // namespace
 }  // namespace bench
