@@ -70,23 +70,9 @@ std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string&
       bar.Update(0, "job " + id + ": waiting for the coordinator");
       return;
     }
-    const tuner::v1::GenerationRecord latest = p ? p->latest() : tuner::v1::GenerationRecord{};
-    const uint32_t gen = std::max(latest.generation(), st->generation());
-    const uint32_t total = std::max<uint32_t>(1, st->generations());
-    const uint64_t evals = std::max<uint64_t>(latest.evaluations(), st->evaluations());
-    // Most important first: a narrow terminal drops the last parts.
-    std::vector<std::string> parts = {"gen " + std::to_string(gen) + "/" + std::to_string(total),
-                                      "evals " + std::to_string(evals) +
-                                          (total_evals ? "/" + std::to_string(total_evals) : ""),
-                                      report::ClockDuration(wall), std::to_string(c.Workers().size()) + " workers"};
-    if (st->state() != Job::RUNNING) parts.push_back("[" + std::string(common::JobStateName(st->state())) + "]");
-    if (p) {
-      char best[40];
-      std::snprintf(best, sizeof best, "best f %.6g", latest.best_f());
-      parts.push_back(best);
-    }
-    if (p && gen > 0 && gen < total) parts.push_back("ETA " + report::ClockDuration(latest.elapsed_s() / gen * (total - gen)));
-    bar.Update(static_cast<double>(gen) / total, parts, common::JobStateName(st->state()));
+    const report::ProgressLine line =
+        report::ProgressLineOf(*st, p ? &*p : nullptr, wall, c.Workers().size(), total_evals);
+    bar.Update(line.fraction, line.parts, common::JobStateName(st->state()));
   };
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   // Short waits so that Ctrl-C is noticed within a fraction of a second.

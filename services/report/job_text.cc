@@ -81,6 +81,27 @@ std::string ClockDuration(double seconds) {
   return s;
 }
 
+ProgressLine ProgressLineOf(const tuner::v1::JobStatus& st, const tuner::v1::Progress* p, double wall_s,
+                            size_t workers, uint64_t total_evals) {
+  const tuner::v1::GenerationRecord latest = p ? p->latest() : tuner::v1::GenerationRecord{};
+  const uint32_t gen = std::max(latest.generation(), st.generation());
+  const uint32_t total = std::max<uint32_t>(1, st.generations());
+  const uint64_t evals = std::max<uint64_t>(latest.evaluations(), st.evaluations());
+  ProgressLine line;
+  line.fraction = static_cast<double>(gen) / total;
+  line.parts = {"gen " + std::to_string(gen) + "/" + std::to_string(total),
+                "evals " + std::to_string(evals) + (total_evals ? "/" + std::to_string(total_evals) : ""),
+                ClockDuration(wall_s), std::to_string(workers) + " workers"};
+  if (st.state() != tuner::v1::Job::RUNNING) {
+    line.parts.push_back("[" + std::string(common::JobStateName(st.state())) + "]");
+  }
+  if (p) line.parts.push_back("best f " + Num("%.6g", latest.best_f()));
+  if (p && gen > 0 && gen < total) {
+    line.parts.push_back("ETA " + ClockDuration(latest.elapsed_s() / gen * (total - gen)));
+  }
+  return line;
+}
+
 std::string StatusTable(const std::vector<tuner::v1::JobStatus>& statuses) {
   std::string out;
   Add(out, "%-14s %-22s %-11s %-6s %11s %13s %11s %-19s %-19s  %s\n", "job", "name", "state", "algo", "generation",

@@ -33,6 +33,16 @@ std::string LocalTime(int64_t unix_ms);
 // "m:ss", or "h:mm:ss" from an hour on.
 std::string ClockDuration(double seconds);
 
+// A running job's progress line, most important part first (a narrow terminal drops the last
+// ones): generation, evaluations (of `total_evals` when known, else 0), wall time, workers, the
+// state unless running, best f and the time left once a generation is done.
+struct ProgressLine {
+  double fraction = 0;  // of the generations
+  std::vector<std::string> parts;
+};
+ProgressLine ProgressLineOf(const tuner::v1::JobStatus& status, const tuner::v1::Progress* progress, double wall_s,
+                            size_t workers, uint64_t total_evals);
+
 std::string StatusTable(const std::vector<tuner::v1::JobStatus>& statuses);
 std::string WorkerTable(const std::vector<tuner::v1::WorkerStatus>& workers);
 

@@ -112,6 +112,29 @@ TEST(JobText, TheComparisonListsOnlyTheParametersThatDiffer) {
   EXPECT_EQ(t.find("nan"), std::string::npos) << t;
 }
 
+TEST(JobText, TheProgressLineSaysWhereTheJobIsAndWhenItShouldEnd) {
+  tuner::v1::JobStatus st;
+  st.set_state(Job::RUNNING);
+  st.set_generation(9);  // older than the progress sample
+  st.set_generations(40);
+  tuner::v1::Progress p;
+  p.mutable_latest()->set_generation(10);
+  p.mutable_latest()->set_evaluations(500);
+  p.mutable_latest()->set_best_f(12.3456789);
+  p.mutable_latest()->set_elapsed_s(20);  // 2 s a generation: 30 left take 60 s
+  const report::ProgressLine line = report::ProgressLineOf(st, &p, 61, 3, 2000);
+  EXPECT_EQ(line.fraction, 0.25);
+  EXPECT_EQ(line.parts, (std::vector<std::string>{"gen 10/40", "evals 500/2000", "1:01", "3 workers", "best f 12.3457",
+                                                  "ETA 1:00"}));
+  // Before the first progress sample, and not running: no best, no ETA, the state named.
+  st.set_state(Job::WAITING_FOR_WORKERS);
+  st.set_generation(0);
+  const report::ProgressLine waiting = report::ProgressLineOf(st, nullptr, 5, 0, 0);
+  EXPECT_EQ(waiting.fraction, 0);
+  EXPECT_EQ(waiting.parts,
+            (std::vector<std::string>{"gen 0/40", "evals 0", "0:05", "0 workers", "[waiting for workers]"}));
+}
+
 TEST(JobText, TablesAndTimesAreForPeopleAndJsonKeepsTheSchemasNames) {
   tuner::v1::JobStatus s;
   s.set_job_id("j9");
