@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cctype>
 #include <cmath>
 #include <iterator>
 #include <stdexcept>
@@ -334,11 +333,9 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   out_.store.push_back(SaveResult{std::move(rec), elapsed});
   // A finished job keeps its summary; its generation buffers go.
   j.evals.clear();
-  std::string state = tuner::v1::Job::State_Name(j.state);
-  for (char& c : state) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
                "workers, best f {}",
-               j.id, state, j.message, j.opt->generation(), j.opt->evaluations(),
+               j.id, common::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
                elapsed, 1e3 * work.cost_per_candidate_s, best_f);
 }
 
@@ -348,13 +345,10 @@ void CoordinatorCore::Advance(Job& j, const Now& now) {
     Fail(j, j.fail_reason, now);
     return;
   }
-  if (store_failing_) {
-    // Paused: the open generation is completed (its record waits for the next checkpoint), no
-    // new one is started and no job is finished until the store can be written.
-    if (j.batch_open && dispatch_.Complete(j.id)) CompleteGeneration(j, now);
-    return;
-  }
   if (j.batch_open && dispatch_.Complete(j.id)) CompleteGeneration(j, now);
+  // Paused: the open generation was completed (its record waits for the next checkpoint), but no
+  // new one is started and no job is finished until the store can be written.
+  if (store_failing_) return;
   if (!j.batch_open) {
     const optim::StopReason reason = j.driver->Next(Elapsed(j, now.steady));
     if (reason != optim::StopReason::kNone) {
