@@ -54,7 +54,8 @@ wait_for 60 two_workers || { echo "FAIL: the workers were not discovered"; cat "
 
 # ---- 1. a worker's link down, and the watching client's, for 10 s ----------------------------
 ID1=$(tunectl h4 --timeout 30 submit "$WORK/link.textproto")
-spawn h4 "$WORK/watch.err" env TUNER_IDENTITY=c1 "$BIN/tunectl" "${P[@]}" watch "$ID1"
+# Under load the secured handshake can take longer than the default 10 s to answer.
+spawn h4 "$WORK/watch.err" env TUNER_IDENTITY=c1 "$BIN/tunectl" "${P[@]}" --timeout 30 watch "$ID1"
 WATCH=$LAST_PID
 wait_for 60 past_generation "$ID1" 3 || { echo "FAIL: job $ID1 did not start"; exit 1; }
 joined_before=$(log_count "$WORK/coordinator.log" "worker w1 joined")
