@@ -9,7 +9,7 @@ if(TUNER_BUILD_SERVICE)
   add_executable(tunectl tunectl/main.cc)
   target_link_libraries(tunectl PRIVATE service cli jobspec report)
 endif()
-target_link_libraries(tunebench PRIVATE bench)
+target_link_libraries(tunebench PRIVATE bench_cases)
 
 if(TUNER_BUILD_SERVICE)
   add_subdirectory(dashboard)

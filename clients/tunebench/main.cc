@@ -4,27 +4,19 @@
 // (services/bench).
 #include <CLI/CLI.hpp>
 
-#include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
 
-#include "common/strings.h"
-#include "bench/experiment.h"
+#include "bench/cases.h"
 #include "common/progress.h"
-#include "jobspec/jobspec.h"
-#include "optim/benchmarks.h"
-#include "optim/run.h"
-#include "parallel/thread_pool_evaluator.h"
-#include "report/plots.h"
+#include "common/strings.h"
 #include "report/report.h"
 #include "report/reproduction.h"
 #include "report/svg_plot.h"
-#include "tuning/tuning_problem.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
@@ -95,32 +87,19 @@ int main(int argc, char** argv) {
   }
 
   try {
-    std::vector<std::string> problem_names = common::SplitList(problems);
-    if (problem_names.size() == 1 && problem_names[0] == "all") {
-      problem_names.clear();
-      for (const auto& b : optim::BenchmarkList()) problem_names.push_back(b.name);
-    }
-    std::vector<std::string> alg_names;
-    for (const auto& a : common::SplitList(algorithms)) alg_names.push_back(optim::AlgorithmName(optim::ParseAlgorithm(a)));
-
-    // Named variants: optimizer fields merged onto the base options of each problem.
-    struct NamedSpec {
-      std::string name;
-      tuner::v1::OptimizerSpec spec;
-    };
-    std::vector<NamedSpec> variant_specs;
-    for (const std::string& arg : variant_args) {
-      const size_t eq = arg.find('=');
-      if (eq == std::string::npos || eq == 0) {
-        throw std::invalid_argument("--variant '" + arg + "' is not NAME=FIELDS");
-      }
-      NamedSpec v{arg.substr(0, eq), jobspec::ParseOptimizerText(arg.substr(eq + 1), "--variant " + arg.substr(0, eq))};
-      for (const auto& other : variant_specs) {
-        if (other.name == v.name) throw std::invalid_argument("--variant name '" + v.name + "' is given twice");
-      }
-      variant_specs.push_back(std::move(v));
-    }
-    const bool cross = !variant_specs.empty() && algorithms_opt->count() > 0;
+    bench::CaseRequest req;
+    req.problems = common::SplitList(problems);
+    req.algorithms = common::SplitList(algorithms);
+    req.cross_algorithms = algorithms_opt->count() > 0;
+    req.variants = bench::ParseVariants(variant_args);
+    req.job_file = job_file;
+    req.dim = dim;
+    req.population = population;
+    req.generations = generations;
+    req.threads = threads;
+    req.target = target;
+    req.target_gap = target_gap;
+    const std::unique_ptr<bench::CaseSet> set = bench::BuildCases(req);
 
     std::ofstream curves;
     if (!curves_file.empty()) {
@@ -128,73 +107,9 @@ int main(int argc, char** argv) {
       if (!curves) throw std::invalid_argument("cannot write '" + curves_file + "'");
       curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
     }
-    std::unique_ptr<tuning::TuningProblem> quad;
-    tuning::TuningJob quad_job;
-    tuner::v1::OptimizerSpec quad_spec;
-    if (std::find(problem_names.begin(), problem_names.end(), "quad") != problem_names.end()) {
-      if (job_file.empty()) throw std::invalid_argument("--problem quad needs --job FILE");
-      const tuner::v1::JobSpec pb = jobspec::ParseJobText(jobspec::ReadFile(job_file), job_file);
-      quad_job = jobspec::ToTuningJob(pb);
-      quad_spec = pb.optimizer();
-      quad = std::make_unique<tuning::TuningProblem>(quad_job);
-    }
-
-    // Each problem with its variants: the named ones, the algorithms, or each algorithm with each
-    // named variant.
-    std::vector<std::unique_ptr<optim::Problem>> functions;
-    std::vector<std::unique_ptr<optim::BatchEvaluator>> evaluators;
-    std::vector<bench::Case> cases;
-    for (const std::string& pname : problem_names) {
-      bench::Case c;
-      c.problem = pname;
-      tuner::v1::OptimizerSpec base;
-      if (pname == "quad") {
-        c.objective = quad.get();
-        base = quad_spec;
-        c.termination = quad_job.termination;
-      } else {
-        // --dim applies to the scalable functions F1-F13; F14-F23 keep their fixed dimension.
-        const auto list = optim::BenchmarkList();
-        const auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
-        functions.push_back(optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? dim : 0));
-        c.objective = functions.back().get();
-        base.set_population(30);  // Mirjalili et al. 2014: 30 search agents, 500 iterations
-        base.set_generations(500);
-      }
-      auto resolve = [&](const std::string& name, const tuner::v1::OptimizerSpec* fields, const std::string* alg) {
-        tuner::v1::OptimizerSpec spec = base;
-        if (fields) spec.MergeFrom(*fields);
-        if (alg) spec.set_algorithm(*alg);
-        if (population > 0) spec.set_population(static_cast<std::uint32_t>(population));
-        if (generations > 0) spec.set_generations(static_cast<std::uint32_t>(generations));
-        bench::Variant v{name, jobspec::ToOptimizerOptions(spec), ""};
-        if (cross) v.label = std::string(optim::AlgorithmName(v.options.algorithm)) + "/" + name;
-        c.variants.push_back(std::move(v));
-      };
-      if (variant_specs.empty()) {
-        for (const auto& a : alg_names) resolve(a, nullptr, &a);
-      } else if (cross) {
-        for (const auto& a : alg_names) {
-          for (const auto& v : variant_specs) resolve(v.name, &v.spec, &a);
-        }
-      } else {
-        for (const auto& v : variant_specs) resolve(v.name, &v.spec, nullptr);
-      }
-      c.target = !std::isnan(target)                ? target
-                 : c.objective->HasKnownMinimum() ? c.objective->KnownMinimum() + target_gap
-                                                  : -INFINITY;
-      if (threads > 1) {
-        evaluators.push_back(std::make_unique<parallel::ThreadPoolEvaluator>(*c.objective, threads));
-      } else {
-        evaluators.push_back(std::make_unique<optim::SerialEvaluator>(*c.objective));
-      }
-      c.evaluator = evaluators.back().get();
-      cases.push_back(std::move(c));
-    }
-
     const auto t_start = std::chrono::steady_clock::now();
     const bench::Experiment ex =
-        bench::RunExperiment(cases, static_cast<std::uint64_t>(first_seed), seeds, [&](const bench::ExperimentProgress& p) {
+        bench::RunExperiment(set->cases, static_cast<std::uint64_t>(first_seed), seeds, [&](const bench::ExperimentProgress& p) {
           const std::string label = p.variant.label.empty() ? p.variant.name : p.variant.label;
           if (const optim::GenerationReport* r = p.generation) {
             if (curves.is_open()) {
@@ -220,43 +135,26 @@ int main(int argc, char** argv) {
     const std::vector<bench::CaseRow>& rows = ex.rows;
     const std::vector<bench::SeedRun>& all_runs = ex.runs;
 
-    if (!plot_file.empty()) {
-      // Per problem, each variant's median best f across the seeds and its interquartile band.
-      std::vector<report::Chart> charts;
-      for (const auto& pname : problem_names) {
-        std::vector<report::AlgorithmCurves> curves;
-        for (const auto& r : rows) {
-          if (r.problem != pname) continue;
-          report::AlgorithmCurves a{r.variant, {}, r.curves};
-          size_t longest = 0;
-          for (const auto& c : r.curves) longest = std::max(longest, c.size());
-          for (size_t g = 0; g < longest; ++g) a.x.push_back(static_cast<double>((g + 1) * r.population));
-          curves.push_back(std::move(a));
-        }
-        charts.push_back(report::ConvergenceBandsChart(
-            curves, pname + ": best f over " + std::to_string(seeds) + " seeds", "evaluations"));
-      }
-      report::WriteTextFile(plot_file, report::RenderSvg(charts));
-    }
-    if (!params_out.empty() && quad) {
+    if (!plot_file.empty()) report::WriteTextFile(plot_file, bench::ConvergencePlot(rows, set->problems, seeds));
+    if (!params_out.empty() && set->quad) {
       const bench::CaseRow* best = nullptr;
       for (const auto& r : rows) {
         if (r.problem == "quad" && (!best || r.stats.best < best->stats.best)) best = &r;
       }
       if (best) {
         std::ofstream out(params_out);
-        out << report::ParameterFile(quad_job.space, best->stats.best_x);
+        out << report::ParameterFile(set->quad_job.space, best->stats.best_x);
       }
     }
     std::cout << (json ? bench::RowsJson(rows) + "\n" : bench::RowsTable(rows));
     if (!per_seed_file.empty()) report::WriteTextFile(per_seed_file, bench::PerSeedCsv(all_runs));
-    const bool compare = !variant_specs.empty() || !summary_file.empty() || !summary_md_file.empty();
+    const bool compare = !req.variants.empty() || !summary_file.empty() || !summary_md_file.empty();
     bool have_runs = true;
     for (const auto& r : all_runs) have_runs = have_runs && r.has_best;
     if (compare && have_runs && !all_runs.empty()) {
       // Without named variants the algorithms are the variants, and are compared with each other.
       const std::vector<bench::Summary> summary =
-          bench::Compare(all_runs, fail_above, reference, variant_specs.empty() && alg_names.size() > 1);
+          bench::Compare(all_runs, fail_above, reference, req.variants.empty() && req.algorithms.size() > 1);
       if (!summary_file.empty()) report::WriteTextFile(summary_file, bench::SummaryCsv(summary));
       const std::string md = bench::SummaryMarkdown(summary, fail_above);
       if (!summary_md_file.empty()) report::WriteTextFile(summary_md_file, md);

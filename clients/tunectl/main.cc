@@ -1,23 +1,19 @@
 // tunectl: the command-line client of the tuning service, one function per subcommand.
 #include <CLI/CLI.hpp>
 #include <signal.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <random>
 #include <thread>
 
 #include "cli/dds_options.h"
-#include "cli/process.h"
+#include "cli/local_system.h"
 #include "cli/terminal_progress.h"
 #include "common/job_state.h"
 #include "jobspec/jobspec.h"
@@ -166,80 +162,9 @@ void CatchInterrupts() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-// The coordinator and workers that `run` starts on this machine. They stop together when it
-// goes: SIGTERM to all (each shuts down cleanly: a worker hands back what it has not started, the
-// coordinator flushes its store), then up to 5 s each.
-struct LocalSystem {
-  std::vector<cli::Child> children;
-  std::string log_dir, store_path;
-  bool made_temp_dir = false;  // the run's private directory, removed after a job done
-
-  ~LocalSystem() { Stop(); }
-  void Stop() {
-    for (cli::Child& c : children) c.Signal(SIGTERM);
-    for (cli::Child& c : children) c.Stop(std::chrono::seconds(5));
-    children.clear();
-  }
-  void Spawn(const std::vector<std::string>& args, const std::string& log) {
-    cli::SpawnOptions so;
-    so.log = log;
-    so.stop_signal = SIGTERM;
-    children.emplace_back(args, so);
-  }
-};
-
-// Starts `run`'s system in a world of its own (its own discovery tag, and its own domain unless
-// one was given), with a private directory for the store and the logs.
-void StartLocalSystem(Options& o, LocalSystem& sys) {
-  std::random_device rd;
-  if (!o.domain_given && std::getenv("TUNER_DOMAIN") == nullptr) o.dds.domain = 100 + rd() % 120;
-  if (std::getenv("TUNER_DISCOVERY_TAG") == nullptr) {
-    const std::string tag = "run-" + std::to_string(getpid()) + "-" + std::to_string(rd());
-    ::setenv("TUNER_DISCOVERY_TAG", tag.c_str(), 1);  // the children inherit it
-  }
-  // The run's directory, store and logs are its user's alone (0700 / 0600), and the default
-  // directory has a name no one can guess or take first (mkdtemp).
-  umask(077);
-  sys.log_dir = o.log_dir;
-  sys.store_path = o.store_path;
-  sys.made_temp_dir = sys.log_dir.empty() && sys.store_path.empty();
-  if (sys.log_dir.empty()) {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "tunectl-run-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) {
-      throw std::runtime_error("cannot create a private directory in " +
-                               std::filesystem::temp_directory_path().string() + ": " + std::strerror(errno));
-    }
-    sys.log_dir = tmpl;
-  }
-  std::filesystem::create_directories(sys.log_dir);
-  if (sys.store_path.empty()) sys.store_path = sys.log_dir + "/jobs.sqlite";
-  sys.store_path = std::filesystem::absolute(sys.store_path).string();
-  const std::string dir = std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
-  const std::string domain = std::to_string(o.dds.domain);
-  auto with_profile = [&](std::vector<std::string> a) {
-    if (!o.dds.profile.empty()) a.insert(a.end(), {"--profile", o.dds.profile});
-    return a;
-  };
-  sys.Spawn(with_profile({dir + "/coordinator", "--domain", domain, "--store", sys.store_path}),
-            sys.log_dir + "/coordinator.log");
-  for (int i = 0; i < o.workers; ++i) {
-    sys.Spawn(with_profile({dir + "/worker", "--domain", domain, "--id", "local-" + std::to_string(i), "--threads",
-                            std::to_string(o.threads)}),
-              sys.log_dir + "/worker-" + std::to_string(i) + ".log");
-  }
-  std::fprintf(stderr, "started a coordinator and %d worker(s) on DDS domain %u, discovery tag %s (logs in %s)\n",
-               o.workers, o.dds.domain, std::getenv("TUNER_DISCOVERY_TAG"), sys.log_dir.c_str());
-  if (o.with_dashboard) {
-    sys.Spawn(with_profile({dir + "/dashboard", "--domain", domain, "--port", std::to_string(o.dashboard_port)}),
-              sys.log_dir + "/dashboard.log");
-    std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", o.dashboard_port,
-                 sys.log_dir.c_str());
-  }
-}
-
 // Submits the job file (or finds --resume's job), shows its progress until it ends and prints its
 // result. `sys` is the local system of `run`, or nullptr for `submit --wait`.
-int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys) {
+int SubmitAndFollow(service::Client& client, const Options& o, cli::LocalSystem* sys) {
   std::string id = o.resume_id;
   if (id.empty()) {
     const std::string text = jobspec::ReadFile(o.file);
@@ -250,7 +175,7 @@ int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys)
   }
   if (!client.WaitUntil([&] { return client.Status(id).has_value(); }, o.timeout)) {
     throw std::runtime_error(o.resume_id.empty() ? "the coordinator did not acknowledge job " + id
-                                                 : "job '" + id + "' is not in " + sys->store_path);
+                                                 : "job '" + id + "' is not in " + sys->store_path());
   }
   if (sys == nullptr && !o.wait) {
     std::printf("%s\n", id.c_str());
@@ -266,8 +191,8 @@ int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys)
       std::fprintf(stderr,
                    "\ninterrupted: job %s (generation %u of %u) is stored in %s\n"
                    "resume it with:\n  %s run --resume %s --store %s --workers %d\n",
-                   id.c_str(), end ? end->generation() : 0, end ? end->generations() : 0, sys->store_path.c_str(),
-                   o.argv0.c_str(), id.c_str(), sys->store_path.c_str(), std::max(1, o.workers));
+                   id.c_str(), end ? end->generation() : 0, end ? end->generations() : 0, sys->store_path().c_str(),
+                   o.argv0.c_str(), id.c_str(), sys->store_path().c_str(), std::max(1, o.workers));
     } else {
       std::fprintf(stderr, "\ninterrupted: job %s goes on; follow it with:\n  %s watch %s --domain %u\n", id.c_str(),
                    o.argv0.c_str(), id.c_str(), o.dds.domain);
@@ -292,15 +217,15 @@ int SubmitAndFollow(service::Client& client, const Options& o, LocalSystem* sys)
     while (!g_interrupted) std::this_thread::sleep_for(200ms);
   }
   sys->Stop();
-  if (sys->made_temp_dir && end && end->state() == Job::DONE) {
+  if (sys->made_temp_dir() && end && end->state() == Job::DONE) {
     // A job that ended well needs nothing of the run's private directory any more.
     std::error_code ec;
-    std::filesystem::remove_all(sys->log_dir, ec);
+    std::filesystem::remove_all(sys->log_dir(), ec);
     std::fprintf(stderr, "removed %s (keep the store and logs with --store FILE or --logs DIR)\n",
-                 sys->log_dir.c_str());
+                 sys->log_dir().c_str());
   } else {
     std::fprintf(stderr, "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",
-                 id.c_str(), sys->store_path.c_str(), o.argv0.c_str(), id.c_str(), sys->store_path.c_str());
+                 id.c_str(), sys->store_path().c_str(), o.argv0.c_str(), id.c_str(), sys->store_path().c_str());
   }
   return rc;
 }
@@ -315,8 +240,25 @@ int RunCommand(Options& o) {
   if (!o.resume_id.empty() && !std::filesystem::exists(o.store_path)) {
     throw std::invalid_argument("--store: '" + o.store_path + "' does not exist");
   }
-  LocalSystem sys;
-  StartLocalSystem(o, sys);
+  // Its own world: its own discovery tag (cli::LocalSystem), and its own domain unless one is given.
+  std::random_device rd;
+  if (!o.domain_given && std::getenv("TUNER_DOMAIN") == nullptr) o.dds.domain = 100 + rd() % 120;
+  cli::LocalSystemOptions lo;
+  lo.domain = o.dds.domain;
+  lo.profile = o.dds.profile;
+  lo.workers = o.workers;
+  lo.threads = o.threads;
+  lo.log_dir = o.log_dir;
+  lo.store_path = o.store_path;
+  lo.dashboard = o.with_dashboard;
+  lo.dashboard_port = o.dashboard_port;
+  cli::LocalSystem sys(lo);
+  std::fprintf(stderr, "started a coordinator and %d worker(s) on DDS domain %u, discovery tag %s (logs in %s)\n",
+               o.workers, o.dds.domain, sys.discovery_tag().c_str(), sys.log_dir().c_str());
+  if (o.with_dashboard) {
+    std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", o.dashboard_port,
+                 sys.log_dir().c_str());
+  }
   // Ctrl-C ends the wait, stops the local processes and says how to continue.
   CatchInterrupts();
   auto client = Connect(o, 30s);

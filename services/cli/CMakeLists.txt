@@ -12,4 +12,4 @@ target_include_directories(cli PUBLIC ${PROJECT_SOURCE_DIR}/services PRIVATE ${C
 find_package(spdlog REQUIRED)
 target_link_libraries(cli PUBLIC transport CLI11::CLI11 PRIVATE spdlog::spdlog Threads::Threads)
 target_compile_definitions(cli PUBLIC TUNER_VERSION="${PROJECT_VERSION}")
-target_sources(cli PRIVATE terminal_progress.cc process.cc)
+target_sources(cli PRIVATE terminal_progress.cc process.cc local_system.cc)

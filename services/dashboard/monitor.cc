@@ -47,10 +47,8 @@ bool Monitor::Drain(Model* model) {
     // A disposed spec means the job ended; the dashboard keeps what it learned to simulate the
     // tuned controller afterwards.
     if (!r.valid || r.state != transport::InstanceState::kAlive) continue;
-    tuner::v1::JobSpec pb;
-    if (!pb.ParseFromString(r.data.spec)) continue;
     try {
-      model->OnSpec(r.data.job_id, std::make_shared<const tuning::TuningJob>(jobspec::ToTuningJob(pb)));
+      model->OnSpec(r.data.job_id(), std::make_shared<const tuning::TuningJob>(jobspec::ToTuningJob(r.data.spec())));
     } catch (const std::exception&) {
       // The coordinator validated it; a spec this build cannot read only loses the response plots.
     }

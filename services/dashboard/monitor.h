@@ -28,7 +28,7 @@ class Monitor {
   transport::Reader<tuner::v1::Progress> progress_;
   transport::Reader<tuner::v1::JobRecord> result_;
   transport::Reader<tuner::v1::WorkerStatus> workers_;
-  transport::Reader<transport::JobSpecMsg> specs_;
+  transport::Reader<tuner::v1::JobSpecRecord> specs_;
   transport::WaitSet waitset_;
   std::unique_ptr<transport::Writer<tuner::v1::ResultRequest>> requests_;
   std::map<std::string, std::pair<int, std::chrono::steady_clock::time_point>> asked_;  // tries, last

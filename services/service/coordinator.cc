@@ -266,10 +266,10 @@ void Coordinator::Accept(const tuner::v1::JobSubmit& m) {
 }
 
 void Coordinator::PublishSpec(const std::string& job_id) {
-  transport::JobSpecMsg s;
-  s.job_id = job_id;
-  s.spec = core_.SpecOf(job_id).SerializeAsString();
-  s.fingerprint = core_.FingerprintOf(job_id);
+  tuner::v1::JobSpecRecord s;
+  s.set_job_id(job_id);
+  *s.mutable_spec() = core_.SpecOf(job_id);
+  s.set_fingerprint(core_.FingerprintOf(job_id));
   if (Send("job spec", [&] { specs_.Write(s); })) {
     spec_to_resend_.erase(job_id);
   } else {
@@ -340,8 +340,8 @@ void Coordinator::PublishStored() {
     const std::string id = it->job_id;
     core_.Published(id);
     PublishStatus(core_.Status(id, TimeNow()));
-    transport::JobSpecMsg key;
-    key.job_id = id;
+    tuner::v1::JobSpecRecord key;
+    key.set_job_id(id);
     Send("job spec", [&] { specs_.Dispose(key); });
     served_[id] = Clock::now() + options_.result_linger;
     ListFinished(id);
@@ -361,8 +361,8 @@ void Coordinator::RetireFinished() {
     tuner::v1::Progress progress_key;
     progress_key.set_job_id(*it);
     Send("progress", [&] { progress_.Unregister(progress_key); });
-    transport::JobSpecMsg spec_key;
-    spec_key.job_id = *it;
+    tuner::v1::JobSpecRecord spec_key;
+    spec_key.set_job_id(*it);
     Send("job spec", [&] { specs_.Unregister(spec_key); });
     core_.Remove(*it);
     it = retiring_.erase(it);

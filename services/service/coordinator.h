@@ -133,7 +133,7 @@ class Coordinator {
   transport::Reader<transport::EvalResultMsg> results_;
   transport::Reader<tuner::v1::WorkerInfo> worker_info_;
   transport::Writer<tuner::v1::JobStatus> status_;
-  transport::Writer<transport::JobSpecMsg> specs_;
+  transport::Writer<tuner::v1::JobSpecRecord> specs_;
   transport::Writer<tuner::v1::Progress> progress_;
   transport::Writer<tuner::v1::JobRecord> result_;
   transport::Writer<tuner::v1::WorkerStatus> worker_status_;

@@ -85,22 +85,23 @@ void Worker::Run(const std::atomic<bool>& stop) {
 
 void Worker::HandleSpecs() {
   for (const auto& r : specs_.Take()) {
-    const std::string& id = r.data.job_id;
-    if (!r.valid || r.state != transport::InstanceState::kAlive) {
+    const std::string& id = r.data.job_id();
+    if (r.state != transport::InstanceState::kAlive) {
       jobs_.erase(id);
       rejected_specs_.erase(id);
       continue;
     }
-    tuner::v1::JobSpec pb;
     try {
-      if (!pb.ParseFromString(r.data.spec)) throw std::invalid_argument("specification bytes do not parse");
-      tuning::TuningJob job = jobspec::ToTuningJob(pb, jobspec::JobLimits::ForWorker(options_.max_table_bytes));
+      // An invalid sample of a live instance: its record did not parse (transport::Reader::Take).
+      if (!r.valid) throw std::invalid_argument("specification bytes do not parse");
+      tuning::TuningJob job =
+          jobspec::ToTuningJob(r.data.spec(), jobspec::JobLimits::ForWorker(options_.max_table_bytes));
       // The coordinator resolved the same bytes; if this build resolves them to another job (other
       // defaults, another objective), its scores would not be the ones the job is defined by.
       const std::string fp = tuning::JobFingerprint(job);
-      if (fp != r.data.fingerprint) {
+      if (fp != r.data.fingerprint()) {
         throw std::invalid_argument("this worker resolves the job to fingerprint " + fp + ", the coordinator to " +
-                                    r.data.fingerprint + ": another build");
+                                    r.data.fingerprint() + ": another build");
       }
       jobs_[id] = std::make_shared<const JobEntry>(std::move(job));
       spdlog::info("learned job {} ({} scenarios)", id, jobs_[id]->job().scenarios.size());

@@ -60,7 +60,7 @@ class Worker {
   WorkerOptions options_;
   transport::Domain domain_;
   transport::Writer<tuner::v1::WorkerInfo> info_;
-  transport::Reader<transport::JobSpecMsg> specs_;
+  transport::Reader<tuner::v1::JobSpecRecord> specs_;
   transport::Reader<transport::EvalRequestMsg> requests_;
   transport::Writer<transport::EvalResultMsg> results_;
   transport::WaitSet waitset_;

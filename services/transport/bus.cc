@@ -133,6 +133,7 @@ TUNER_RECORD_TRAITS(tuner::v1::JobSubmit, tuner_JobSubmit, "tuner_job_submit", j
 TUNER_RECORD_TRAITS(tuner::v1::JobControl, tuner_JobControl, "tuner_job_control", job_id, kDurableState)
 TUNER_RECORD_TRAITS(tuner::v1::ResultRequest, tuner_ResultRequest, "tuner_result_request", job_id, kStream)
 TUNER_RECORD_TRAITS(tuner::v1::JobStatus, tuner_JobStatus, "tuner_job_status", job_id, kDurableState)
+TUNER_RECORD_TRAITS(tuner::v1::JobSpecRecord, tuner_JobSpec, "tuner_job_spec", job_id, kDurableState)
 TUNER_RECORD_TRAITS(tuner::v1::Progress, tuner_Progress, "tuner_progress", job_id, kDurableState)
 TUNER_RECORD_TRAITS(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id, kDurableState)
 TUNER_RECORD_TRAITS(tuner::v1::WorkerInfo, tuner_WorkerInfo, "tuner_worker_info", worker_id, kDurableState)
@@ -140,30 +141,6 @@ TUNER_RECORD_TRAITS(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_s
 TUNER_RECORD_TRAITS(tuner::v1::CoordinatorInfo, tuner_CoordinatorInfo, "tuner_coordinator", coordinator_id,
                     kDurableState)
 #undef TUNER_RECORD_TRAITS
-
-template <>
-struct Traits<JobSpecMsg> {
-  using C = tuner_JobSpec;
-  static constexpr const char* kName = "tuner_job_spec";
-  static constexpr Kind kKind = Kind::kDurableState;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_JobSpec_desc; }
-  struct Scratch {
-    std::vector<uint8_t> bytes;
-  };
-  static void ToC(const JobSpecMsg& m, C& c, Scratch& s) {
-    c.job_id = CStr(m.job_id);
-    s.bytes.assign(m.spec.begin(), m.spec.end());
-    PutSeq(c.spec, s.bytes);
-    c.fingerprint = CStr(m.fingerprint);
-  }
-  static JobSpecMsg FromC(const C& c) {
-    JobSpecMsg m;
-    m.job_id = Str(c.job_id);
-    if (c.spec._buffer) m.spec.assign(reinterpret_cast<const char*>(c.spec._buffer), c.spec._length);
-    m.fingerprint = Str(c.fingerprint);
-    return m;
-  }
-};
 
 template <>
 struct Traits<EvalRequestMsg> {
@@ -511,7 +488,7 @@ TUNER_INSTANTIATE(tuner::v1::JobControl)
 TUNER_INSTANTIATE(tuner::v1::ResultRequest)
 TUNER_INSTANTIATE(tuner::v1::CoordinatorInfo)
 TUNER_INSTANTIATE(tuner::v1::JobStatus)
-TUNER_INSTANTIATE(JobSpecMsg)
+TUNER_INSTANTIATE(tuner::v1::JobSpecRecord)
 TUNER_INSTANTIATE(EvalRequestMsg)
 TUNER_INSTANTIATE(EvalResultMsg)
 TUNER_INSTANTIATE(tuner::v1::Progress)

@@ -1,5 +1,5 @@
-// The service's messages that are not protobuf records: the job spec's envelope and the request
-// and result of the evaluation path, plain C++ values that the transport library converts to and
+// The service's messages that are not protobuf records: the request and result of the evaluation
+// path, plain C++ values that the transport library converts to and
 // from the idlc-generated types (their sequences of doubles cross the wire as CDR, unencoded).
 // Every other topic of idl/tuning.idl carries a protobuf record of idl/service.proto as bytes.
 // Nothing here depends on DDS.
@@ -16,12 +16,6 @@ namespace transport {
 
 // The job state (idl/service.proto; its names for people: common/job_state.h).
 using JobState = tuner::v1::Job::State;
-
-struct JobSpecMsg {
-  std::string job_id;
-  std::string spec;         // binary tuner.v1.JobSpec
-  std::string fingerprint;  // of the job as the coordinator resolved it (tuning::JobFingerprint)
-};
 
 struct EvalRequestMsg {
   std::string worker_id;

@@ -1,5 +1,5 @@
 // Writes the generated seed corpora of the fuzz targets into DIR/<target>/ (tests/fuzz/run.sh):
-// an empty sample of every DDS type in both XCDR versions, the binary JobSpec of every example
+// an empty sample of every DDS type in both XCDR versions, the JobSpecRecord of every example
 // job, and checkpoints of the optimiser-state target's optimisers after 0 to 4 generations.
 // The text targets are seeded from deploy/ directly.
 #include <cstdio>
@@ -12,6 +12,7 @@
 #include "jobspec/jobspec.h"
 #include "optimizer_state_configs.h"
 #include "sample_decode.h"
+#include "service.pb.h"
 
 namespace {
 
@@ -41,8 +42,10 @@ int main(int argc, char** argv) {
     }
     for (const auto& dir : {"deploy/jobs", "tests/bench/jobs"}) {
       for (const auto& e : std::filesystem::directory_iterator(source / dir)) {
-        const auto pb = jobspec::ParseJobText(jobspec::ReadFile(e.path().string()), e.path().string());
-        Write(out / "job_spec_sample" / e.path().stem(), pb.SerializeAsString());
+        tuner::v1::JobSpecRecord record;
+        record.set_job_id("j" + e.path().stem().string());
+        *record.mutable_spec() = jobspec::ParseJobText(jobspec::ReadFile(e.path().string()), e.path().string());
+        Write(out / "job_spec_sample" / e.path().stem(), record.SerializeAsString());
         ++n;
       }
     }

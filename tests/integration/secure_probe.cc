@@ -103,7 +103,11 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
     m.set_capacity(2);
     return TryWrite(d, partition, m, wait);
   }
-  if (topic == "tuner_job_spec") return TryWrite(d, partition, JobSpecMsg{"jprobe0000001", ""}, wait);
+  if (topic == "tuner_job_spec") {
+    tuner::v1::JobSpecRecord m;
+    m.set_job_id("jprobe0000001");
+    return TryWrite(d, partition, m, wait);
+  }
   std::fprintf(stderr, "secure_probe: topic '%s' is not one of the service's\n", topic.c_str());
   return 2;
 }
@@ -112,7 +116,7 @@ int Read(Domain& d, const std::string& topic, const std::string& partition, std:
   if (topic == "tuner_job_submit") return TryRead<tuner::v1::JobSubmit>(d, partition, wait);
   if (topic == "tuner_job_control") return TryRead<tuner::v1::JobControl>(d, partition, wait);
   if (topic == "tuner_job_status") return TryRead<tuner::v1::JobStatus>(d, partition, wait);
-  if (topic == "tuner_job_spec") return TryRead<JobSpecMsg>(d, partition, wait);
+  if (topic == "tuner_job_spec") return TryRead<tuner::v1::JobSpecRecord>(d, partition, wait);
   if (topic == "tuner_eval_request") return TryRead<EvalRequestMsg>(d, partition, wait);
   if (topic == "tuner_eval_result") return TryRead<EvalResultMsg>(d, partition, wait);
   if (topic == "tuner_job_result") return TryRead<tuner::v1::JobRecord>(d, partition, wait);

@@ -689,12 +689,11 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   coord->Signal(SIGTERM);
   coord->Wait(10s);
   transport::Domain d(sys.domain());
-  transport::Writer<transport::JobSpecMsg> specs(d);
-  transport::JobSpecMsg spec;
-  spec.job_id = "direct-job";
-  const tuner::v1::JobSpec pb = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct");
-  spec.spec = pb.SerializeAsString();
-  spec.fingerprint = tuning::JobFingerprint(jobspec::ToTuningJob(pb));
+  transport::Writer<tuner::v1::JobSpecRecord> specs(d);
+  tuner::v1::JobSpecRecord spec;
+  spec.set_job_id("direct-job");
+  *spec.mutable_spec() = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct");
+  spec.set_fingerprint(tuning::JobFingerprint(jobspec::ToTuningJob(spec.spec())));
   specs.Write(spec);
   transport::Writer<transport::EvalRequestMsg> req(d, "tuner.worker.direct");
   transport::Reader<transport::EvalResultMsg> res(d, "tuner.worker.direct");

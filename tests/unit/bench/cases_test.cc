@@ -1,0 +1,85 @@
+#include "bench/cases.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace bench {
+namespace {
+
+TEST(Cases, VariantsAreNamedFieldsAndBadOnesAreNamed) {
+  const auto v = ParseVariants({"lit=contraction: \"literal\"", "big=population: 60"});
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].name, "lit");
+  EXPECT_EQ(v[0].fields.contraction(), "literal");
+  EXPECT_EQ(v[1].fields.population(), 60u);
+  for (const char* bad : {"nofields", "=population: 3", "x=population: -"}) {
+    try {
+      ParseVariants({bad});
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--variant"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(ParseVariants({"a=population: 3", "a=population: 4"}), std::invalid_argument);
+}
+
+TEST(Cases, AlgorithmsVariantsAndTheirCrossResolveOntoTheBase) {
+  CaseRequest r;
+  r.problems = {"F1", "F15"};
+  r.algorithms = {"dgwoa", "pso"};
+  r.dim = 5;
+  r.generations = 7;
+  auto set = BuildCases(r);
+  ASSERT_EQ(set->cases.size(), 2u);
+  const Case& f1 = set->cases[0];
+  EXPECT_EQ(f1.objective->Dim(), 5);            // --dim reaches the scalable functions
+  EXPECT_EQ(set->cases[1].objective->Dim(), 4);  // F15 keeps its own
+  ASSERT_EQ(f1.variants.size(), 2u);
+  EXPECT_EQ(f1.variants[0].name, "dgwoa");
+  EXPECT_EQ(f1.variants[1].options.algorithm, optim::Algorithm::kPso);
+  EXPECT_EQ(f1.variants[0].options.population, 30);  // Mirjalili et al.'s base
+  EXPECT_EQ(f1.variants[0].options.generations, 7);   // the override
+  EXPECT_DOUBLE_EQ(f1.target, f1.objective->KnownMinimum() + 1e-3);
+
+  r.variants = ParseVariants({"lit=contraction: \"literal\" population: 12"});
+  r.cross_algorithms = true;
+  set = BuildCases(r);
+  ASSERT_EQ(set->cases[0].variants.size(), 2u);
+  EXPECT_EQ(set->cases[0].variants[0].label, "dgwoa/lit");
+  EXPECT_EQ(set->cases[0].variants[1].label, "pso/lit");
+  EXPECT_EQ(set->cases[0].variants[1].options.population, 12);
+
+  r.cross_algorithms = false;  // the variants alone, with the base's algorithm
+  r.target = 0.5;
+  set = BuildCases(r);
+  ASSERT_EQ(set->cases[0].variants.size(), 1u);
+  EXPECT_TRUE(set->cases[0].variants[0].label.empty());
+  EXPECT_EQ(set->cases[0].target, 0.5);
+
+  r.problems = {"all"};
+  EXPECT_EQ(BuildCases(r)->problems.size(), 23u);
+  r.problems = {"F99"};
+  EXPECT_THROW(BuildCases(r), std::invalid_argument);
+}
+
+TEST(Cases, TheQuadProblemIsTheJobFilesWithItsOptimizer) {
+  CaseRequest r;
+  r.problems = {"quad"};
+  r.algorithms = {"gwo"};
+  EXPECT_THROW(BuildCases(r), std::invalid_argument);  // no job file
+  r.job_file = std::string(TUNER_SOURCE_DIR) + "/deploy/jobs/quick.textproto";
+  const auto set = BuildCases(r);
+  ASSERT_NE(set->quad, nullptr);
+  const Case& c = set->cases[0];
+  EXPECT_EQ(c.objective, set->quad.get());
+  EXPECT_EQ(static_cast<size_t>(c.objective->Dim()), set->quad_job.space.FreeLower().size());
+  EXPECT_EQ(c.variants[0].options.algorithm, optim::Algorithm::kGwo);
+  EXPECT_EQ(c.variants[0].options.population, 20);   // the job's
+  EXPECT_EQ(c.variants[0].options.generations, 30);
+  EXPECT_EQ(c.target, -INFINITY);  // no known minimum
+}
+
+}  // namespace
+}  // namespace bench
