@@ -6,13 +6,14 @@
 # from that data alone.
 #
 #   deploy/reproduce.sh [--quick] [--from-data] [--threads N] [--bin DIR]
-#                       [--seeds N] [--budget PxG] [--data DIR] [--report FILE]
+#                       [--seeds N] [--budget PxG] [--only NAME] [--data DIR] [--report FILE]
 #
 #   --quick        the small plan: 5 seeds, every quadcopter experiment at 20 x 25, a first look
 #   --from-data    only regenerate the report from the data already there (nothing is run)
 #   --threads N    evaluation threads per run (default: the machine's cores)
 #   --seeds N      seeds per arm instead of the plan's (a pipeline test)
 #   --budget PxG   one population x generations for every quadcopter experiment (a pipeline test)
+#   --only NAME    run only experiment NAME (one of those below); the report covers what DIR holds
 #   --data DIR     keep the runs in DIR instead of docs/data/repro/PLAN
 #   --report FILE  write the report to FILE instead of the plan's
 #
@@ -28,12 +29,12 @@
 #   square-algorithms    the same on Case 3, 20 x 50 (reduced budget)
 #   helical-ablations    DGWOA's parts one at a time on Case 1, paper objective, 20 x 50 (reduced)
 #   robust-vs-single     DGWOA on Case 1 alone against deploy/jobs/robust-dgwoa.textproto, default
-#                        objective, 20 x 50 (reduced); the report flies both on held-out scenarios
+#                        objective, Table 6's 50 x 200; the report flies both on held-out scenarios
 #   benchmarks-*         F1-F13 origin-centred and shifted and rotated, at their own protocol
 #                        (30 agents, 500 iterations): the algorithms, and DGWOA's ablations
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="$root/build/bin" plan=full from_data=0 threads="$(nproc)" seeds_arg="" budget_arg="" data="" report=""
+bin="$root/build/bin" plan=full from_data=0 threads="$(nproc)" seeds_arg="" budget_arg="" only="" data="" report=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) plan=quick; shift ;;
@@ -42,9 +43,10 @@ while [ $# -gt 0 ]; do
     --bin) bin="$2"; shift 2 ;;
     --seeds) seeds_arg="$2"; shift 2 ;;
     --budget) budget_arg="$2"; shift 2 ;;
+    --only) only="$2"; shift 2 ;;
     --data) data="$2"; shift 2 ;;
     --report) report="$2"; shift 2 ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -81,7 +83,7 @@ quad_experiments=(
   "circular-algorithms $reduced dgwoa|$jobs/circular-paper.textproto| gwo|$jobs/circular-paper.textproto| pso|$jobs/circular-paper.textproto|"
   "square-algorithms $reduced dgwoa|$jobs/square-paper.textproto| gwo|$jobs/square-paper.textproto| pso|$jobs/square-paper.textproto|"
   "helical-ablations $reduced ABLATIONS"
-  "robust-vs-single $reduced single|$jobs/helical-single.textproto|algorithm:\"dgwoa\" robust|$root/deploy/jobs/robust-dgwoa.textproto|algorithm:\"dgwoa\""
+  "robust-vs-single $table6 single|$jobs/helical-single.textproto|algorithm:\"dgwoa\" robust|$root/deploy/jobs/robust-dgwoa.textproto|algorithm:\"dgwoa\""
 )
 
 run_quad() {  # run_quad NAME BUDGET ARM...
@@ -140,13 +142,20 @@ run_bench() {  # run_bench NAME ARM... (ARM is an algorithm, or NAME=FIELDS of a
   done
 }
 
+known="benchmarks-shifted-rotated benchmarks-ablations"
+for e in "${quad_experiments[@]}"; do known="$known ${e%% *}"; done
+if [ -n "$only" ] && ! [[ " $known " == *" $only "* ]]; then
+  echo "reproduce.sh: --only '$only' is not one of:$(printf ' %s' $known)" >&2
+  exit 2
+fi
+wanted() { [ -z "$only" ] || [ "$only" = "$1" ]; }
 if [ "$from_data" = 0 ]; then
   for e in "${quad_experiments[@]}"; do
     read -r -a words <<<"$e"
-    run_quad "${words[@]}"
+    wanted "${words[0]}" && run_quad "${words[@]}"
   done
-  run_bench benchmarks-shifted-rotated dgwoa gwo pso
-  run_bench benchmarks-ablations "${ablations[@]}"
+  wanted benchmarks-shifted-rotated && run_bench benchmarks-shifted-rotated dgwoa gwo pso
+  wanted benchmarks-ablations && run_bench benchmarks-ablations "${ablations[@]}"
 fi
 mkdir -p "$(dirname "$report")"
 cd "$root"

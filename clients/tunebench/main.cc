@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -87,6 +88,12 @@ int main(int argc, char** argv) {
   }
 
   try {
+    std::ofstream curves;
+    if (!curves_file.empty()) {
+      curves.open(curves_file);
+      if (!curves) throw std::invalid_argument("cannot write '" + curves_file + "'");
+      curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
+    }
     bench::CaseRequest req;
     req.problems = common::SplitList(problems);
     req.algorithms = common::SplitList(algorithms);
@@ -101,12 +108,6 @@ int main(int argc, char** argv) {
     req.target_gap = target_gap;
     const std::unique_ptr<bench::CaseSet> set = bench::BuildCases(req);
 
-    std::ofstream curves;
-    if (!curves_file.empty()) {
-      curves.open(curves_file);
-      if (!curves) throw std::invalid_argument("cannot write '" + curves_file + "'");
-      curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
-    }
     const auto t_start = std::chrono::steady_clock::now();
     const bench::Experiment ex =
         bench::RunExperiment(set->cases, static_cast<std::uint64_t>(first_seed), seeds, [&](const bench::ExperimentProgress& p) {

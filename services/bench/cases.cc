@@ -1,10 +1,12 @@
 #include "bench/cases.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <stdexcept>
 
 #include "jobspec/jobspec.h"
 #include "optim/benchmarks.h"
+#include "optim/optimizer.h"
 #include "parallel/thread_pool_evaluator.h"
 #include "report/plots.h"
 #include "report/svg_plot.h"
@@ -52,9 +54,12 @@ std::unique_ptr<CaseSet> BuildCases(const CaseRequest& r) {
       base = quad_spec;
       c.termination = set->quad_job.termination;
     } else {
-      // The dimension applies to the scalable functions F1-F13; F14-F23 keep their fixed one.
+      // The dimension applies to the scalable functions F1-F13 and their shifted and rotated forms;
+      // F14-F23 keep their fixed one.
+      const bool sr = pname.size() > 2 && pname.compare(pname.size() - 2, 2, "sr") == 0;
+      const std::string unshifted = sr ? pname.substr(0, pname.size() - 2) : pname;
       const auto list = optim::BenchmarkList();
-      const auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == pname; });
+      const auto it = std::find_if(list.begin(), list.end(), [&](const auto& b) { return b.name == unshifted; });
       set->functions.push_back(optim::MakeBenchmark(pname, it != list.end() && !it->fixed_dim ? r.dim : 0));
       c.objective = set->functions.back().get();
       base.set_population(30);  // Mirjalili et al. 2014: 30 search agents, 500 iterations

@@ -13,8 +13,9 @@
 namespace cli {
 
 LocalSystem::LocalSystem(const LocalSystemOptions& o) {
-  if (const char* tag = std::getenv("TUNER_DISCOVERY_TAG")) {
-    tag_ = tag;
+  const char* inherited = std::getenv("TUNER_DISCOVERY_TAG");
+  if (inherited != nullptr && *inherited != '\0') {
+    tag_ = inherited;
   } else {
     std::random_device rd;
     tag_ = "run-" + std::to_string(getpid()) + "-" + std::to_string(rd());
@@ -42,15 +43,21 @@ LocalSystem::LocalSystem(const LocalSystemOptions& o) {
     if (!o.profile.empty()) a.insert(a.end(), {"--profile", o.profile});
     return a;
   };
-  Spawn(with_profile({dir + "/coordinator", "--domain", domain, "--store", store_path_}), log_dir_ + "/coordinator.log");
-  for (int i = 0; i < o.workers; ++i) {
-    Spawn(with_profile({dir + "/worker", "--domain", domain, "--id", "local-" + std::to_string(i), "--threads",
-                        std::to_string(o.threads)}),
-          log_dir_ + "/worker-" + std::to_string(i) + ".log");
-  }
-  if (o.dashboard) {
-    Spawn(with_profile({dir + "/dashboard", "--domain", domain, "--port", std::to_string(o.dashboard_port)}),
-          log_dir_ + "/dashboard.log");
+  try {
+    Spawn(with_profile({dir + "/coordinator", "--domain", domain, "--store", store_path_}),
+          log_dir_ + "/coordinator.log");
+    for (int i = 0; i < o.workers; ++i) {
+      Spawn(with_profile({dir + "/worker", "--domain", domain, "--id", "local-" + std::to_string(i), "--threads",
+                          std::to_string(o.threads)}),
+            log_dir_ + "/worker-" + std::to_string(i) + ".log");
+    }
+    if (o.dashboard) {
+      Spawn(with_profile({dir + "/dashboard", "--domain", domain, "--port", std::to_string(o.dashboard_port)}),
+            log_dir_ + "/dashboard.log");
+    }
+  } catch (...) {
+    Stop();  // those already started go as they would at the end (the destructor does not run)
+    throw;
   }
 }
 

@@ -1,9 +1,9 @@
 // The service on this machine for one `tunectl run`: a coordinator, local workers and, on request,
 // the dashboard, each a child process (process.h) with its own log, in a world of their own: a
 // discovery tag no other run shares, and a private directory (0700, a name no one can guess or
-// take first) for the store and the logs unless both are given. They stop together: SIGTERM to
-// all (a worker hands back what it has not started, the coordinator flushes its store), then up
-// to 5 s each.
+// take first) for the logs, and the store unless one is given. They stop together: SIGTERM to all
+// (a worker hands back what it has not started, the coordinator flushes its store), then up to
+// 5 s each.
 #pragma once
 
 #include <cstdint>
@@ -27,8 +27,10 @@ struct LocalSystemOptions {
 
 class LocalSystem {
  public:
-  // Starts every process; throws std::runtime_error when a directory or a process cannot be made.
-  // Sets TUNER_DISCOVERY_TAG (inherited by the children) unless it is set already.
+  // Starts every process; throws std::runtime_error when a directory or a process cannot be made
+  // (those started by then are stopped). Sets TUNER_DISCOVERY_TAG (inherited by the children)
+  // unless it is set and not empty, and this process's umask to 077, so that the run's files,
+  // and those the caller writes afterwards, are its user's alone.
   explicit LocalSystem(const LocalSystemOptions& options);
   ~LocalSystem() { Stop(); }
   LocalSystem(const LocalSystem&) = delete;
@@ -37,7 +39,9 @@ class LocalSystem {
   void Stop();
   const std::string& log_dir() const { return log_dir_; }
   const std::string& store_path() const { return store_path_; }  // absolute
-  bool made_temp_dir() const { return made_temp_dir_; }  // the log directory is this run's own
+  // Neither the logs' directory nor the store was given: the directory holds all the run left and
+  // may be removed once its job is done.
+  bool made_temp_dir() const { return made_temp_dir_; }
   const std::string& discovery_tag() const { return tag_; }
 
  private:

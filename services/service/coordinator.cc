@@ -459,7 +459,8 @@ void Coordinator::HandleWorkers() {
     const std::string& id = r.data.worker_id();
     if (!FromWorkerPartition(r.writer, id, "a presence sample")) continue;
     if (r.valid && r.state == transport::InstanceState::kAlive) {
-      const bool compatible = r.data.build() == tuning::BuildFingerprint();
+      const bool compatible =
+          r.data.build() == tuning::BuildFingerprint() && r.data.wire_revision() == transport::kWireRevision;
       const Dispatcher::Announcement a =
           core_.dispatch().Announced(id, r.writer.participant, r.data.threads(), r.data.capacity(), compatible);
       if (a.kind == Dispatcher::Announcement::Kind::kRestarted) {
@@ -468,8 +469,10 @@ void Coordinator::HandleWorkers() {
       }
       if (a.kind == Dispatcher::Announcement::Kind::kNew) {
         if (!compatible) {
-          spdlog::warn("worker {} scores with build {}, this coordinator with {}: it gets no work", id,
-                       r.data.build().empty() ? "(none announced)" : r.data.build(), tuning::BuildFingerprint());
+          spdlog::warn("worker {} scores with build {} over wire revision {}, this coordinator with {} over {}: it "
+                       "gets no work",
+                       id, r.data.build().empty() ? "(none announced)" : r.data.build(), r.data.wire_revision(),
+                       tuning::BuildFingerprint(), transport::kWireRevision);
         }
         // Directed delivery: a publisher in the worker's own partition reaches only it.
         WorkerLink link;

@@ -61,6 +61,7 @@ void Worker::Run(const std::atomic<bool>& stop) {
   me.set_threads(static_cast<uint32_t>(options_.threads));
   me.set_capacity(static_cast<uint32_t>(options_.capacity));
   me.set_build(options_.pretend_build.empty() ? tuning::BuildFingerprint() : options_.pretend_build);
+  me.set_wire_revision(transport::kWireRevision);
   info_.Write(me);
   spdlog::info("worker {} ready: {} threads, capacity {}", me.worker_id(), me.threads(), me.capacity());
   while (!stop.load()) {
@@ -91,9 +92,9 @@ void Worker::HandleSpecs() {
       rejected_specs_.erase(id);
       continue;
     }
+    if (!r.valid && !r.malformed) continue;  // a key-only notice of the instance's state
     try {
-      // An invalid sample of a live instance: its record did not parse (transport::Reader::Take).
-      if (!r.valid) throw std::invalid_argument("specification bytes do not parse");
+      if (r.malformed) throw std::invalid_argument("specification bytes do not parse");
       tuning::TuningJob job =
           jobspec::ToTuningJob(r.data.spec(), jobspec::JobLimits::ForWorker(options_.max_table_bytes));
       // The coordinator resolved the same bytes; if this build resolves them to another job (other

@@ -405,9 +405,11 @@ std::vector<Received<M>> Reader<M>::Take() {
       try {
         r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
       } catch (MalformedRecord<M>& m) {
-        std::fprintf(stderr, "transport: a %s sample whose record does not parse was dropped\n", Traits<M>::kName);
+        std::fprintf(stderr, "transport: a %s sample whose record does not parse is taken as invalid\n",
+                     Traits<M>::kName);
         r.data = std::move(m.key_only);
         r.valid = false;
+        r.malformed = true;
       }
       r.state = ToState(infos[i].instance_state);
       r.writer = IdentityOf(infos[i].publication_handle);

@@ -71,6 +71,9 @@ template <class M>
 struct Received {
   M data;
   bool valid = true;
+  // The sample carried a record whose bytes do not parse (valid is false, data holds its key): not
+  // to be mistaken for the key-only samples of instance state changes.
+  bool malformed = false;
   InstanceState state = InstanceState::kAlive;
   WriterIdentity writer;
   // When the writer wrote the sample (its clock, nanoseconds since the Unix epoch).

@@ -1,6 +1,6 @@
 // The service's messages that are not protobuf records: the request and result of the evaluation
-// path, plain C++ values that the transport library converts to and
-// from the idlc-generated types (their sequences of doubles cross the wire as CDR, unencoded).
+// path, plain C++ values that the transport library converts to and from the idlc-generated types
+// (their sequences of doubles cross the wire as CDR, unencoded).
 // Every other topic of idl/tuning.idl carries a protobuf record of idl/service.proto as bytes.
 // Nothing here depends on DDS.
 #pragma once
@@ -13,6 +13,11 @@
 #include "service.pb.h"
 
 namespace transport {
+
+// Raised whenever a topic's type or meaning changes (idl/tuning.idl, idl/service.proto), so that a
+// coordinator gives no work to a worker whose topics it may not share. 2: the job spec as a
+// JobSpecRecord.
+constexpr uint32_t kWireRevision = 2;
 
 // The job state (idl/service.proto; its names for people: common/job_state.h).
 using JobState = tuner::v1::Job::State;

@@ -736,6 +736,7 @@ class MisbehavingWorker {
     me.set_threads(4);
     me.set_capacity(8);  // more free capacity than a real worker: it is chosen first
     me.set_build(tuning::BuildFingerprint());
+    me.set_wire_revision(transport::kWireRevision);
     info_.Write(me);
   }
   // Takes the requests that arrived; answers them as the mode says. Returns how many arrived.

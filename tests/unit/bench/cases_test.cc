@@ -43,21 +43,26 @@ TEST(Cases, AlgorithmsVariantsAndTheirCrossResolveOntoTheBase) {
   EXPECT_EQ(f1.variants[0].options.generations, 7);   // the override
   EXPECT_DOUBLE_EQ(f1.target, f1.objective->KnownMinimum() + 1e-3);
 
-  r.variants = ParseVariants({"lit=contraction: \"literal\" population: 12"});
-  r.cross_algorithms = true;
+  r.variants = ParseVariants({"lit=contraction: \"literal\" population: 12", "off=contraction: \"off\""});
+  r.cross_algorithms = true;  // algorithm by algorithm, each with every variant
   set = BuildCases(r);
-  ASSERT_EQ(set->cases[0].variants.size(), 2u);
-  EXPECT_EQ(set->cases[0].variants[0].label, "dgwoa/lit");
-  EXPECT_EQ(set->cases[0].variants[1].label, "pso/lit");
-  EXPECT_EQ(set->cases[0].variants[1].options.population, 12);
+  ASSERT_EQ(set->cases[0].variants.size(), 4u);
+  const char* labels[] = {"dgwoa/lit", "dgwoa/off", "pso/lit", "pso/off"};
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(set->cases[0].variants[k].label, labels[k]);
+  EXPECT_EQ(set->cases[0].variants[2].options.algorithm, optim::Algorithm::kPso);
+  EXPECT_EQ(set->cases[0].variants[2].options.population, 12);
+  EXPECT_EQ(set->cases[0].variants[3].options.population, 30);
 
   r.cross_algorithms = false;  // the variants alone, with the base's algorithm
   r.target = 0.5;
   set = BuildCases(r);
-  ASSERT_EQ(set->cases[0].variants.size(), 1u);
+  ASSERT_EQ(set->cases[0].variants.size(), 2u);
   EXPECT_TRUE(set->cases[0].variants[0].label.empty());
+  EXPECT_EQ(set->cases[0].variants[0].options.algorithm, optim::OptimizerOptions{}.algorithm);
   EXPECT_EQ(set->cases[0].target, 0.5);
 
+  r.problems = {"F3sr"};  // a shifted and rotated function scales with the dimension too
+  EXPECT_EQ(BuildCases(r)->cases[0].objective->Dim(), 5);
   r.problems = {"all"};
   EXPECT_EQ(BuildCases(r)->problems.size(), 23u);
   r.problems = {"F99"};

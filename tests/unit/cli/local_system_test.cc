@@ -26,14 +26,17 @@ std::string Slurp(const fs::path& p) {
 }
 
 // Stand-ins for the service's programs: each writes its arguments and discovery tag to its log
-// (the child's stdout), then waits to be stopped.
+// (the child's stdout), then waits to be stopped; it ends by itself within 60 s, or when this test
+// process is gone, so that a test that dies leaves nothing running.
 fs::path FakeBinDir() {
   const fs::path dir = fs::temp_directory_path() / ("local-system-bin-" + std::to_string(getpid()));
   fs::create_directories(dir);
   for (const char* name : {"coordinator", "worker", "dashboard"}) {
     const fs::path p = dir / name;
-    std::ofstream(p) << "#!/bin/sh\necho \"" << name << " $* tag=$TUNER_DISCOVERY_TAG\"\n"
-                     << "trap 'echo stopped; exit 0' TERM\nwhile :; do sleep 0.05; done\n";
+    std::ofstream(p) << "#!/bin/sh\ntrap 'echo stopped; exit 0' TERM\n"
+                     << "echo \"" << name << " $* tag=$TUNER_DISCOVERY_TAG\"\n"
+                     << "n=0\nwhile [ $n -lt 1200 ] && kill -0 " << getpid() << " 2>/dev/null; do\n"
+                     << "  sleep 0.05\n  n=$((n + 1))\ndone\n";
     fs::permissions(p, fs::perms::owner_all);
   }
   return dir;
@@ -70,8 +73,11 @@ TEST(LocalSystem, StartsEveryProcessInAPrivateWorldAndStopsThemTogether) {
     struct stat st {};
     ASSERT_EQ(stat(dir.c_str(), &st), 0);
     EXPECT_EQ(st.st_mode & 0777, 0700u);  // the run's directory is its user's alone
+    ASSERT_EQ(stat((dir + "/coordinator.log").c_str(), &st), 0);
+    EXPECT_EQ(st.st_mode & 0777, 0600u);  // and so are its files (the umask: logs are opened 0644)
     EXPECT_TRUE(LogHas(fs::path(dir) / "coordinator.log",
                        "coordinator --domain 17 --store " + dir + "/jobs.sqlite --profile /etc/some-profile.xml tag=" + tag));
+    EXPECT_TRUE(LogHas(fs::path(dir) / "worker-0.log", "worker --domain 17 --id local-0 --threads 3 --profile"));
     EXPECT_TRUE(LogHas(fs::path(dir) / "worker-1.log", "worker --domain 17 --id local-1 --threads 3 --profile"));
     EXPECT_TRUE(LogHas(fs::path(dir) / "dashboard.log", "dashboard --domain 17 --port 9123"));
     EXPECT_FALSE(fs::exists(fs::path(dir) / "worker-2.log"));
