@@ -135,6 +135,8 @@ tuner_unit_test(stats_test unit/stats/stats_test.cc)
 set(TUNER_TEST_LIBS Threads::Threads)
 tuner_unit_test(task_queue_test unit/common/task_queue_test.cc)
 target_include_directories(task_queue_test PRIVATE ${PROJECT_SOURCE_DIR}/services)
+tuner_unit_test(common_test unit/common/common_test.cc)
+target_include_directories(common_test PRIVATE ${PROJECT_SOURCE_DIR}/services)
 
 set(TUNER_TEST_LIBS bench)
 tuner_unit_test(bench_test unit/bench/experiment_test.cc)

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "common/guarded.h"
 #include "jobspec/jobspec.h"
 #include "quadsim/evaluate.h"
 #include "report/export.h"
@@ -58,7 +59,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   const bool extra_plots = !plot_path.empty() || !plot_errors.empty() || !plot_inputs.empty();
 
-  try {
+  return common::Guarded("quadsim", [&] {
     tuner::v1::Scenario pb;
     if (!scenario_file.empty()) {
       pb = jobspec::ParseScenarioText(jobspec::ReadFile(scenario_file), scenario_file);
@@ -123,14 +124,5 @@ int main(int argc, char** argv) {
       if (!plot_file.empty()) std::printf("plot written to %s\n", plot_file.c_str());
     }
     return r.metrics.status == quadsim::SimStatus::kOk ? 0 : 3;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "quadsim: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "quadsim: %s\n", e.what());
-    return 1;
-  } catch (...) {
-    std::fprintf(stderr, "quadsim: unexpected error\n");
-    return 1;
-  }
+  });
 }

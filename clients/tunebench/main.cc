@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "bench/cases.h"
+#include "common/guarded.h"
 #include "common/progress.h"
 #include "common/strings.h"
 #include "report/report.h"
@@ -72,7 +73,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (*report_cmd) {
-    try {
+    return common::Guarded("tunebench report", [&] {
       if (report_plan != "full" && report_plan != "quick") {
         throw std::invalid_argument("--plan must be full or quick, got '" + report_plan + "'");
       }
@@ -81,13 +82,10 @@ int main(int argc, char** argv) {
       report::WriteReproductionReport(report::ReadExperiments(report_data), report_plan, report_seeds, report_data,
                                       report_out, (std::filesystem::path(report_data) / "runs.csv").string());
       return 0;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "tunebench report: %s\n", e.what());
-      return 2;
-    }
+    }, 2);
   }
 
-  try {
+  return common::Guarded("tunebench", [&] {
     std::ofstream curves;
     if (!curves_file.empty()) {
       curves.open(curves_file);
@@ -162,14 +160,5 @@ int main(int argc, char** argv) {
       if (!json) std::printf("\n%s", md.c_str());
     }
     return 0;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "tunebench: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tunebench: %s\n", e.what());
-    return 1;
-  } catch (...) {
-    std::fprintf(stderr, "tunebench: unexpected error\n");
-    return 1;
-  }
+  });
 }

@@ -15,6 +15,7 @@
 #include "cli/dds_options.h"
 #include "cli/local_system.h"
 #include "cli/terminal_progress.h"
+#include "common/guarded.h"
 #include "common/job_state.h"
 #include "jobspec/jobspec.h"
 #include "report/export.h"
@@ -31,6 +32,7 @@ using tuner::v1::Job;
 constexpr int kExitOk = 0;           // the command did what was asked (a job: it ended done)
 constexpr int kExitJobNotDone = 1;   // the job failed, was cancelled, has no result yet, or time ran out
 constexpr int kExitUsage = 2;        // bad command line, job file or job id; a rejected job
+static_assert(kExitUsage == 2, "common::Guarded exits with 2 for a bad argument");
 constexpr int kExitNoService = 3;    // no coordinator answered on the domain
 constexpr int kExitInterrupted = 130;  // Ctrl-C
 
@@ -134,17 +136,7 @@ std::unique_ptr<service::Client> Connect(const Options& o, std::chrono::millisec
 // later (and for jobs too old to be listed) the coordinator reads it from its store when asked.
 // An unfinished job has none (nullopt, with a line on stderr); an unknown one is a usage error.
 std::optional<tuner::v1::JobRecord> Fetch(service::Client& client, const std::string& id) {
-  client.WaitUntil(
-      [&] {
-        auto s = client.Status(id);
-        if (client.Result(id) || (s && (!common::IsTerminal(s->state()) || s->state() == Job::REJECTED))) {
-          return true;
-        }
-        client.RequestResult(id);
-        return false;
-      },
-      5s);
-  auto r = client.Result(id);
+  auto r = client.FetchResult(id, 5s);
   if (!r) {
     auto s = client.Status(id);
     if (!s) throw std::invalid_argument("job '" + id + "' is unknown");
@@ -427,7 +419,8 @@ int main(int argc, char** argv) {
   o.timeout = std::chrono::seconds(timeout_s);
   o.domain_given = app.get_option("--domain")->count() > 0;
 
-  try {
+  // A bad argument is a usage error (kExitUsage); anything else thrown, kExitJobNotDone.
+  return common::Guarded("tunectl", [&] {
     if (*run) return RunCommand(o);
     if (*submit) return SubmitCommand(o);
     if (*watch) return WatchCommand(o);
@@ -435,16 +428,6 @@ int main(int argc, char** argv) {
     if (*result) return ResultCommand(o);
     if (*compare) return CompareCommand(o);
     if (*cancel) return CancelCommand(o);
-    if (*workers) return WorkersCommand(o);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "tunectl: %s\n", e.what());
-    return kExitUsage;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tunectl: %s\n", e.what());
-    return kExitJobNotDone;
-  } catch (...) {
-    std::fprintf(stderr, "tunectl: unexpected error\n");
-    return kExitJobNotDone;
-  }
-  return kExitOk;
+    return WorkersCommand(o);
+  }, kExitJobNotDone);
 }

@@ -2,12 +2,9 @@
 # executable links only what it runs: the worker does not link the store (SQLite), the client
 # neither store nor optimiser.
 find_package(spdlog REQUIRED)
-# What both sides share: the workers' partition names and the detailed metrics of a result.
-add_library(service_convert convert.cc)
-target_include_directories(service_convert PUBLIC ${PROJECT_SOURCE_DIR}/services)
-target_link_libraries(service_convert PUBLIC report tuning tuner_proto)
 add_library(service_worker worker.cc)
-target_link_libraries(service_worker PUBLIC service_convert transport jobspec spdlog::spdlog Threads::Threads)
+target_include_directories(service_worker PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(service_worker PUBLIC transport jobspec tuning spdlog::spdlog Threads::Threads)
 # Who evaluates what, with no DDS and no clock: the coordinator's dispatch rules, unit-tested
 # with virtual time.
 add_library(service_dispatch dispatcher.cc)
@@ -15,7 +12,7 @@ target_include_directories(service_dispatch PUBLIC ${PROJECT_SOURCE_DIR}/service
 # The coordinator's logic with no DDS, no store and no clock: events in, actions out, unit-tested
 # with virtual time.
 add_library(service_core core.cc)
-target_link_libraries(service_core PUBLIC service_dispatch service_convert jobspec checkpoint tuning spdlog::spdlog)
+target_link_libraries(service_core PUBLIC service_dispatch report jobspec checkpoint tuning spdlog::spdlog)
 # Its shell, the only side that holds the durable store.
 add_library(service_coordinator coordinator.cc)
 target_link_libraries(service_coordinator PUBLIC service_core store transport spdlog::spdlog Threads::Threads)

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "common/job_state.h"
+#include "common/strings.h"
 
 namespace service {
 
@@ -18,11 +19,7 @@ Client::Client(uint32_t domain_id, std::string client_id)
       result_(domain_),
       worker_status_(domain_),
       waitset_(domain_) {
-  if (client_id_.empty()) {
-    char host[128] = {0};
-    gethostname(host, sizeof host - 1);
-    client_id_ = std::string(host) + "-" + std::to_string(getpid());
-  }
+  if (client_id_.empty()) client_id_ = common::HostName() + "-" + std::to_string(getpid());
   waitset_.Attach(status_.condition());
   waitset_.Attach(progress_.condition());
   waitset_.Attach(result_.condition());
@@ -77,7 +74,10 @@ std::optional<tuner::v1::JobRecord> Client::FetchResult(const std::string& job_i
                                                            std::chrono::milliseconds timeout) {
   WaitUntil(
       [&] {
-        if (Result(job_id)) return true;
+        auto s = Status(job_id);
+        if (Result(job_id) || (s && (!common::IsTerminal(s->state()) || s->state() == tuner::v1::Job::REJECTED))) {
+          return true;
+        }
         RequestResult(job_id);
         return false;
       },
@@ -172,23 +172,17 @@ bool Client::WaitUntil(const std::function<bool()>& done, std::chrono::milliseco
   }
 }
 
-std::optional<tuner::v1::JobStatus> Client::Status(const std::string& job_id) const {
-  auto it = statuses_.find(job_id);
-  if (it == statuses_.end()) return std::nullopt;
-  return it->second;
+namespace {
+template <class M>
+std::optional<M> Find(const std::map<std::string, M>& m, const std::string& job_id) {
+  auto it = m.find(job_id);
+  return it == m.end() ? std::nullopt : std::optional<M>(it->second);
 }
+}  // namespace
 
-std::optional<tuner::v1::Progress> Client::Progress(const std::string& job_id) const {
-  auto it = progress_map_.find(job_id);
-  if (it == progress_map_.end()) return std::nullopt;
-  return it->second;
-}
-
-std::optional<tuner::v1::JobRecord> Client::Result(const std::string& job_id) const {
-  auto it = results_.find(job_id);
-  if (it == results_.end()) return std::nullopt;
-  return it->second;
-}
+std::optional<tuner::v1::JobStatus> Client::Status(const std::string& id) const { return Find(statuses_, id); }
+std::optional<tuner::v1::Progress> Client::Progress(const std::string& id) const { return Find(progress_map_, id); }
+std::optional<tuner::v1::JobRecord> Client::Result(const std::string& id) const { return Find(results_, id); }
 
 std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
                                                           const std::function<void()>& on_poll) {

@@ -35,7 +35,8 @@ class Client {
   // one job are sent at most every two seconds.
   void RequestResult(const std::string& job_id);
   // The result of a finished job, asked for as needed, waiting up to `timeout`; nullopt when
-  // none came (the job is unknown, was rejected, or the coordinator did not answer).
+  // none came: the job is unknown, unfinished or rejected (said at once by its status), or the
+  // coordinator did not answer.
   std::optional<tuner::v1::JobRecord> FetchResult(const std::string& job_id, std::chrono::milliseconds timeout);
   std::map<std::string, tuner::v1::WorkerStatus> Workers() const { return workers_; }
 

@@ -13,7 +13,7 @@
 #include <tuple>
 
 #include "common/job_state.h"
-#include "service/convert.h"
+#include "common/strings.h"
 #include "tuning/fingerprint.h"
 
 namespace service {
@@ -35,6 +35,7 @@ uint64_t FirstRequestId() {
 }  // namespace
 
 using transport::JobState;
+using transport::WorkerPartition;
 
 Coordinator::Coordinator(const CoordinatorOptions& options)
     : options_(options),
@@ -127,10 +128,8 @@ const tuner::v1::CoordinatorInfo* Coordinator::OlderPeer() {
 }
 
 void Coordinator::ClaimDomain() {
-  char host[256] = {0};
-  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
   std::random_device rd;
-  me_.set_host(host);
+  me_.set_host(common::HostName());
   me_.set_pid(static_cast<int32_t>(getpid()));
   me_.set_coordinator_id(me_.host() + "-" + std::to_string(me_.pid()) + "-" + std::to_string(rd() % 1000000));
   me_.set_started_unix_ms(NowUnixMs());
@@ -270,27 +269,20 @@ void Coordinator::PublishSpec(const std::string& job_id) {
   s.set_job_id(job_id);
   *s.mutable_spec() = core_.SpecOf(job_id);
   s.set_fingerprint(core_.FingerprintOf(job_id));
-  if (Send("job spec", [&] { specs_.Write(s); })) {
-    spec_to_resend_.erase(job_id);
-  } else {
-    spec_to_resend_.insert(job_id);
-  }
+  Publish("job spec", specs_, spec_to_resend_, job_id, s);
 }
 
-// A failed write is kept to be tried again, unless a later sample of the same job goes out first.
-void Coordinator::PublishProgress(tuner::v1::Progress&& p) {
-  if (Send("progress", [&] { progress_.Write(p); })) {
-    progress_to_resend_.erase(p.job_id());
+template <class M>
+void Coordinator::Publish(const char* what, transport::Writer<M>& writer, std::map<std::string, M>& to_resend,
+                          const std::string& key, const M& m, bool dispose) {
+  const bool sent = Send(what, [&] {
+    writer.Write(m);
+    if (dispose) writer.Dispose(m);
+  });
+  if (sent) {
+    to_resend.erase(key);
   } else {
-    progress_to_resend_[p.job_id()] = std::move(p);
-  }
-}
-
-void Coordinator::PublishStatus(const tuner::v1::JobStatus& m) {
-  if (Send("status", [&] { status_.Write(m); })) {
-    status_to_resend_.erase(m.job_id());
-  } else {
-    status_to_resend_[m.job_id()] = m;
+    to_resend[key] = m;
   }
 }
 
@@ -309,11 +301,11 @@ bool Coordinator::Send(const char* what, const std::function<void()>& write) {
 }
 
 void Coordinator::Resend() {
-  // Copies: a write that fails again puts its job back in the set.
-  for (const std::string& id : std::set<std::string>(spec_to_resend_)) PublishSpec(id);
-  for (const auto& [id, m] : std::map<std::string, tuner::v1::JobStatus>(status_to_resend_)) PublishStatus(m);
-  for (auto& [id, p] : std::map<std::string, tuner::v1::Progress>(progress_to_resend_)) PublishProgress(std::move(p));
-  for (const auto& [id, gone] : std::map<std::string, tuner::v1::WorkerStatus>(gone_to_resend_)) PublishGone(gone);
+  // Copies: a write that fails again puts its sample back.
+  for (const auto& [id, m] : std::map(spec_to_resend_)) Publish("job spec", specs_, spec_to_resend_, id, m);
+  for (const auto& [id, m] : std::map(status_to_resend_)) PublishStatus(m);
+  for (const auto& [id, m] : std::map(progress_to_resend_)) Publish("progress", progress_, progress_to_resend_, id, m);
+  for (const auto& [id, m] : std::map(gone_to_resend_)) PublishGone(m);
 }
 
 void Coordinator::WatchStore() {
@@ -513,17 +505,6 @@ void Coordinator::HandleWorkers() {
   }
 }
 
-void Coordinator::PublishGone(const tuner::v1::WorkerStatus& gone) {
-  if (Send("worker status", [&] {
-        worker_status_.Write(gone);
-        worker_status_.Dispose(gone);
-      })) {
-    gone_to_resend_.erase(gone.worker_id());
-  } else {
-    gone_to_resend_[gone.worker_id()] = gone;
-  }
-}
-
 void Coordinator::PublishWorkers(bool force) {
   const auto now = Clock::now();
   if (!force && now - last_worker_publish_ < std::chrono::milliseconds(500)) return;
@@ -604,7 +585,7 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
     break;
   }
   for (const tuner::v1::JobStatus& m : a.statuses) PublishStatus(m);
-  for (tuner::v1::Progress& p : a.progress) PublishProgress(std::move(p));
+  for (const tuner::v1::Progress& p : a.progress) Publish("progress", progress_, progress_to_resend_, p.job_id(), p);
   for (CoordinatorCore::StoreWrite& w : a.store) {
     if (auto* c = std::get_if<CoordinatorCore::SaveCheckpoint>(&w)) {
       writes_.Post([c = std::move(*c)](store::JobStore& s) {

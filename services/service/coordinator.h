@@ -112,11 +112,16 @@ class Coordinator {
   // Whether a sample about worker `worker_id` comes from a writer in that worker's partition
   // (logs the first refusal per writer).
   bool FromWorkerPartition(const transport::WriterIdentity& w, const std::string& worker_id, const char* what);
-  // Each keeps a failed write to try again, unless a later one of the same job or worker goes out.
-  void PublishStatus(const tuner::v1::JobStatus& m);
+  // Writes `m` (and with `dispose` ends its instance). A failed write is kept in `to_resend` under
+  // `key` (its job or worker) to be tried again, unless a later one of the same key goes out first.
+  template <class M>
+  void Publish(const char* what, transport::Writer<M>& writer, std::map<std::string, M>& to_resend,
+               const std::string& key, const M& m, bool dispose = false);
   void PublishSpec(const std::string& job_id);
-  void PublishProgress(tuner::v1::Progress&& p);
-  void PublishGone(const tuner::v1::WorkerStatus& gone);  // a worker has left
+  void PublishStatus(const tuner::v1::JobStatus& m) { Publish("status", status_, status_to_resend_, m.job_id(), m); }
+  void PublishGone(const tuner::v1::WorkerStatus& m) {  // a worker has left
+    Publish("worker status", worker_status_, gone_to_resend_, m.worker_id(), m, true);
+  }
   Now TimeNow() const;
 
   CoordinatorOptions options_;
@@ -147,7 +152,7 @@ class Coordinator {
   bool store_failing_ = false;
   std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
   // Writes that failed, by job (or worker): sent again on the next turn.
-  std::set<std::string> spec_to_resend_;
+  std::map<std::string, tuner::v1::JobSpecRecord> spec_to_resend_;
   std::map<std::string, tuner::v1::JobStatus> status_to_resend_;
   std::map<std::string, tuner::v1::Progress> progress_to_resend_;
   std::map<std::string, tuner::v1::WorkerStatus> gone_to_resend_;

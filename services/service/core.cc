@@ -8,9 +8,9 @@
 #include <utility>
 
 #include "checkpoint/checkpoint.h"
+#include "report/job_metrics.h"
 #include "common/check.h"
 #include "common/job_state.h"
-#include "service/convert.h"
 #include "transport/messages.h"
 #include "tuning/fingerprint.h"
 
@@ -325,7 +325,7 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
     const quadsim::Params full = j.job->space.Expand(best->x);
     for (double v : full) rec.add_best_params(v);
     std::string text;
-    *rec.mutable_metrics() = DetailedMetrics(*j.job, full, &text);
+    *rec.mutable_metrics() = report::JobMetrics(*j.job, full, &text);
     rec.set_metrics_text(text);
   }
   const double best_f = rec.has_best() ? rec.best_f() : NAN;

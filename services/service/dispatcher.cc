@@ -18,15 +18,7 @@ void Dispatcher::AddJob(const std::string& job, int batch_size) {
 }
 
 void Dispatcher::RemoveJob(const std::string& job) {
-  for (auto it = requests_.begin(); it != requests_.end();) {
-    if (it->second.job == job) {
-      auto w = workers_.find(it->second.worker);
-      if (w != workers_.end()) w->second.in_flight = std::max(0, w->second.in_flight - 1);
-      it = requests_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  for (const Request& r : RequestsWith(&Request::job, job)) Lose(r, false);
   jobs_.erase(job);
   order_.erase(std::remove(order_.begin(), order_.end(), job), order_.end());
   if (rr_next_ >= order_.size()) rr_next_ = 0;
@@ -56,10 +48,10 @@ const Dispatcher::Work& Dispatcher::WorkOf(const std::string& job) const { retur
 
 // ---- workers ---------------------------------------------------------------------------------
 
-std::vector<Dispatcher::Request> Dispatcher::RequestsOf(const std::string& worker) const {
+std::vector<Dispatcher::Request> Dispatcher::RequestsWith(std::string Request::*field, const std::string& value) const {
   std::vector<Request> out;
   for (const auto& [id, r] : requests_) {
-    if (r.worker == worker) out.push_back(r);
+    if (r.*field == value) out.push_back(r);
   }
   return out;
 }
@@ -83,7 +75,7 @@ Dispatcher::Announcement Dispatcher::Announced(const std::string& id, const std:
     // Under DDS Security only a holder of the worker's certificate can announce its id, so this
     // is the worker restarted: what its previous incarnation had will not be answered.
     a.kind = Announcement::Kind::kRestarted;
-    const std::vector<Request> lost = RequestsOf(id);
+    const std::vector<Request> lost = RequestsWith(&Request::worker, id);
     for (const Request& r : lost) Lose(r, true);
     a.lost = lost.size();
     w.participant = participant;
@@ -108,7 +100,7 @@ bool Dispatcher::Left(const std::string& id, const std::string& participant, boo
   auto it = workers_.find(id);
   if (it == workers_.end() || it->second.participant != participant) return false;
   const bool counted = !(clean || it->second.leaving);
-  const std::vector<Request> out = RequestsOf(id);
+  const std::vector<Request> out = RequestsWith(&Request::worker, id);
   for (const Request& r : out) Lose(r, counted);
   if (lost) *lost = out.size();
   for (auto& [job, w] : jobs_) w.unable.erase(id);
@@ -362,16 +354,6 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
   }
 }
 
-void Dispatcher::Unsent(const Request& req) {
-  requests_.erase(req.id);
-  auto w = workers_.find(req.worker);
-  if (w != workers_.end()) w->second.in_flight = std::max(0, w->second.in_flight - 1);
-  auto jit = jobs_.find(req.job);
-  if (jit == jobs_.end() || !jit->second.open || jit->second.generation != req.generation) return;
-  for (uint32_t i : req.index) {
-    Work::Candidate& s = jit->second.candidates[i];
-    if (s.state == Work::Slot::kAssigned && s.request == req.id) s.state = Work::Slot::kPending;
-  }
-}
+void Dispatcher::Unsent(const Request& req) { Lose(req, false); }
 
 }  // namespace service

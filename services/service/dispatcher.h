@@ -154,7 +154,8 @@ class Dispatcher {
   // Puts a request's candidates back to pending. `count`: the loss (or, with `failure`, the
   // attempt) counts against the candidates' limits; a hand-back counts as nothing.
   void Lose(const Request& request, bool count, bool failure = false, const std::string& why = "");
-  std::vector<Request> RequestsOf(const std::string& worker) const;
+  // Copies of the requests out whose `field` (job or worker) is `value`.
+  std::vector<Request> RequestsWith(std::string Request::*field, const std::string& value) const;
 
   DispatchLimits limits_;
   std::map<std::string, Work> jobs_;

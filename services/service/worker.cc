@@ -3,31 +3,22 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <cctype>
-
+#include "common/strings.h"
 #include "jobspec/jobspec.h"
-#include "service/convert.h"
 #include "tuning/fingerprint.h"
 
 namespace service {
+
+using transport::WorkerPartition;
 namespace {
 
-std::string HostName() {
-  char buf[256] = {0};
-  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
-  return buf;
-}
+using common::HostName;
 
 WorkerOptions Complete(WorkerOptions o) {
   if (o.threads < 1) o.threads = 1;
   if (o.capacity <= 0) o.capacity = 2 * o.threads;
   if (o.worker_id.empty()) o.worker_id = HostName() + "-" + std::to_string(getpid());
-  // The id names a DDS partition, and permissions match partitions as patterns: no wildcards.
-  for (char c : o.worker_id) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') {
-      throw std::invalid_argument("worker id '" + o.worker_id + "': use letters, digits, '-', '_' and '.' only");
-    }
-  }
+  common::RequirePlainName("worker id", o.worker_id);  // it names a DDS partition
   return o;
 }
 

@@ -2,13 +2,13 @@
 
 #include <dds/dds.h>
 
-#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <thread>
 
+#include "common/strings.h"
 #include "tuning.h"
 
 namespace transport {
@@ -254,11 +254,7 @@ void ConfigureFromProfile(const std::string& profile, bool override_existing) {
 }
 
 void AddDiscoveryTag(const std::string& tag) {
-  for (char c : tag) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') {
-      throw std::invalid_argument("discovery tag '" + tag + "': use letters, digits, '-', '_' and '.' only");
-    }
-  }
+  common::RequirePlainName("discovery tag", tag);
   const std::string element = "<Discovery><Tag>" + tag + "</Tag></Discovery>";
   const char* now = std::getenv("CYCLONEDDS_URI");
   std::string uri = now != nullptr ? now : "";

@@ -19,6 +19,10 @@ namespace transport {
 // JobSpecRecord.
 constexpr uint32_t kWireRevision = 2;
 
+// The partition in which a worker announces itself, receives its requests and writes its results
+// ("*" for a reader of every worker's).
+inline std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
+
 // The job state (idl/service.proto; its names for people: common/job_state.h).
 using JobState = tuner::v1::Job::State;
 

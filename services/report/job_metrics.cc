@@ -1,4 +1,4 @@
-#include "service/convert.h"
+#include "report/job_metrics.h"
 
 #include <google/protobuf/util/json_util.h>
 
@@ -8,19 +8,15 @@
 #include "report/stability_report.h"
 #include "stability/stability.h"
 
-namespace service {
+namespace report {
 
-std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
-
-google::protobuf::ListValue DetailedMetrics(const tuning::TuningJob& job, const quadsim::Params& params,
-                                            std::string* text) {
+google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text) {
   common::JsonWriter w;
   w.BeginArray();
   text->clear();
   // Tuned-for scenarios first, then the held-out ones the job reports robustness on.
   auto one = [&](const quadsim::Scenario& s, bool holdout) {
-    const auto ps = quadsim::Prepare(s);
-    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*ps, params, false);
+    const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*quadsim::Prepare(s), params, false);
     stability::LinearOptions lin;
     lin.reference_points = 21;
     const stability::StabilityReport stab = stability::Analyze(s, params, lin);
@@ -28,12 +24,12 @@ google::protobuf::ListValue DetailedMetrics(const tuning::TuningJob& job, const 
     w.Field("scenario", s.name);
     w.Field("holdout", holdout);
     w.Key("result");
-    report::WriteDetailedJson(w, r);
+    WriteDetailedJson(w, r);
     w.Key("stability");
-    report::WriteStabilityJson(w, stab);
+    WriteStabilityJson(w, stab);
     w.EndObject();
-    *text += std::string(holdout ? "held-out scenario " : "scenario ") + s.name + "\n" + report::DetailedTable(r) +
-             "\n" + report::StabilityTable(stab) + "\n";
+    *text += std::string(holdout ? "held-out scenario " : "scenario ") + s.name + "\n" + DetailedTable(r) + "\n" +
+             StabilityTable(stab) + "\n";
   };
   for (const quadsim::Scenario& s : job.scenarios) one(s, false);
   for (const quadsim::Scenario& s : job.holdout) one(s, true);
@@ -44,4 +40,4 @@ google::protobuf::ListValue DetailedMetrics(const tuning::TuningJob& job, const 
   return out;
 }
 
-}  // namespace service
+}  // namespace report
