@@ -104,14 +104,8 @@ int main(int argc, char** argv) {
     }
     if (!export_format.empty()) {
       const report::ExportSource in = report::FlightExportSource(scenario, space, params, r);
-      const std::string text =
-          report::RenderExport(report::MakeExport(in), report::ParseExportFormat(export_format, "--export"));
-      if (export_out.empty()) {
-        std::cout << text;
-      } else {
-        report::WriteTextFile(export_out, text);
-        std::fprintf(stderr, "%s export written to %s\n", export_format.c_str(), export_out.c_str());
-      }
+      const auto format = report::ParseExportFormat(export_format, "--export");
+      report::PrintOrWrite(report::RenderExport(report::MakeExport(in), format), export_out, export_format + " export");
       return r.metrics.status == quadsim::SimStatus::kOk ? 0 : 3;
     }
     if (json) {

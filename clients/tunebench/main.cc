@@ -4,21 +4,14 @@
 // (services/bench).
 #include <CLI/CLI.hpp>
 
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <memory>
 
 #include "bench/cases.h"
 #include "common/guarded.h"
-#include "common/progress.h"
 #include "common/strings.h"
-#include "report/report.h"
 #include "report/reproduction.h"
-#include "report/svg_plot.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
@@ -86,12 +79,6 @@ int main(int argc, char** argv) {
   }
 
   return common::Guarded("tunebench", [&] {
-    std::ofstream curves;
-    if (!curves_file.empty()) {
-      curves.open(curves_file);
-      if (!curves) throw std::invalid_argument("cannot write '" + curves_file + "'");
-      curves << "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
-    }
     bench::CaseRequest req;
     req.problems = common::SplitList(problems);
     req.algorithms = common::SplitList(algorithms);
@@ -104,61 +91,9 @@ int main(int argc, char** argv) {
     req.threads = threads;
     req.target = target;
     req.target_gap = target_gap;
-    const std::unique_ptr<bench::CaseSet> set = bench::BuildCases(req);
-
-    const auto t_start = std::chrono::steady_clock::now();
-    const bench::Experiment ex =
-        bench::RunExperiment(set->cases, static_cast<std::uint64_t>(first_seed), seeds, [&](const bench::ExperimentProgress& p) {
-          const std::string label = p.variant.label.empty() ? p.variant.name : p.variant.label;
-          if (const optim::GenerationReport* r = p.generation) {
-            if (curves.is_open()) {
-              curves << p.c.problem << ',' << label << ',' << p.seed << ',' << r->stats.generation << ','
-                     << r->stats.evaluations << ',' << r->stats.best_f << ',' << r->stats.mean_f << ','
-                     << r->stats.std_f << ',' << r->stats.infeasible << ',' << r->elapsed_s << '\n';
-            }
-            if (!quiet && p.c.problem == "quad") {
-              common::DrawProgress(
-                  (p.runs_done + static_cast<double>(r->stats.generation) / p.variant.options.generations) / p.total_runs,
-                  label + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) + " best " +
-                      std::to_string(r->stats.best_f));
-            }
-          } else if (!quiet) {
-            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-            const double eta = el / p.runs_done * (p.total_runs - p.runs_done);
-            common::DrawProgress(static_cast<double>(p.runs_done) / p.total_runs,
-                                 p.c.problem + " " + label + " seed " + std::to_string(p.seed) + "  ETA " +
-                                     std::to_string(static_cast<int>(eta)) + " s");
-          }
-        });
-    if (!quiet) common::EndProgress();
-    const std::vector<bench::CaseRow>& rows = ex.rows;
-    const std::vector<bench::SeedRun>& all_runs = ex.runs;
-
-    if (!plot_file.empty()) report::WriteTextFile(plot_file, bench::ConvergencePlot(rows, set->problems, seeds));
-    if (!params_out.empty() && set->quad) {
-      const bench::CaseRow* best = nullptr;
-      for (const auto& r : rows) {
-        if (r.problem == "quad" && (!best || r.stats.best < best->stats.best)) best = &r;
-      }
-      if (best) {
-        std::ofstream out(params_out);
-        out << report::ParameterFile(set->quad_job.space, best->stats.best_x);
-      }
-    }
-    std::cout << (json ? bench::RowsJson(rows) + "\n" : bench::RowsTable(rows));
-    if (!per_seed_file.empty()) report::WriteTextFile(per_seed_file, bench::PerSeedCsv(all_runs));
-    const bool compare = !req.variants.empty() || !summary_file.empty() || !summary_md_file.empty();
-    bool have_runs = true;
-    for (const auto& r : all_runs) have_runs = have_runs && r.has_best;
-    if (compare && have_runs && !all_runs.empty()) {
-      // Without named variants the algorithms are the variants, and are compared with each other.
-      const std::vector<bench::Summary> summary =
-          bench::Compare(all_runs, fail_above, reference, req.variants.empty() && req.algorithms.size() > 1);
-      if (!summary_file.empty()) report::WriteTextFile(summary_file, bench::SummaryCsv(summary));
-      const std::string md = bench::SummaryMarkdown(summary, fail_above);
-      if (!summary_md_file.empty()) report::WriteTextFile(summary_md_file, md);
-      if (!json) std::printf("\n%s", md.c_str());
-    }
+    const bench::ReportRequest out{static_cast<std::uint64_t>(first_seed), seeds, curves_file, plot_file, params_out,
+                                   per_seed_file, summary_file, summary_md_file, json, quiet, fail_above, reference};
+    std::cout << bench::RunAndReport(*bench::BuildCases(req), req, out);
     return 0;
   });
 }

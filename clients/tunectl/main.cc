@@ -18,9 +18,7 @@
 #include "common/guarded.h"
 #include "common/job_state.h"
 #include "jobspec/jobspec.h"
-#include "report/export.h"
 #include "report/job_text.h"
-#include "report/svg_plot.h"
 #include "service/client.h"
 
 namespace {
@@ -44,11 +42,11 @@ struct Options {
   cli::DdsOptions dds;
   bool domain_given = false;  // --domain on the command line
   std::chrono::seconds timeout{10};
-  std::string file, job_id, params_out, plot, store_path, log_dir, export_format, export_out, state_filter,
-      name_filter, resume_id;
+  std::string file, job_id, state_filter, name_filter, resume_id;
+  report::ResultOutputs result;  // the files and form of a result
   std::vector<std::string> compare_ids;
-  bool wait = false, json = false, quiet = false, with_dashboard = false;
-  int workers = 2, threads = 1, dashboard_port = 8080;
+  bool wait = false, json = false, quiet = false;
+  cli::LocalSystemOptions local;  // run's processes
   double wait_limit_s = 86400;
   std::string argv0;
 };
@@ -95,29 +93,6 @@ uint64_t TotalEvaluations(const std::string& file) {
   } catch (const std::exception&) {
     return 0;
   }
-}
-
-// A finished job's result: as JSON (the record itself), as an export, or as text; and the files
-// asked for beside it.
-int PrintResult(const tuner::v1::JobRecord& r, const Options& o) {
-  if (!o.params_out.empty()) report::WriteTextFile(o.params_out, report::ParamsFileText(r));
-  if (!o.plot.empty()) report::WriteTextFile(o.plot, report::ConvergenceSvg(r));
-  if (!o.export_format.empty()) {
-    const auto format = report::ParseExportFormat(o.export_format, "--export");
-    const std::string text = report::RenderExport(report::ExportOf(r, "tunectl"), format);
-    if (o.export_out.empty()) {
-      std::cout << text;
-    } else {
-      report::WriteTextFile(o.export_out, text);
-      std::fprintf(stderr, "%s export written to %s\n", o.export_format.c_str(), o.export_out.c_str());
-    }
-    return kExitOk;
-  }
-  std::cout << (o.json ? report::RecordJson(r) + "\n" : report::ResultText(r));
-  if (o.json || !r.has_best()) return kExitOk;
-  if (!o.params_out.empty()) std::printf("parameters written to %s (quadsim --params-file)\n", o.params_out.c_str());
-  if (!o.plot.empty()) std::printf("convergence plot written to %s\n", o.plot.c_str());
-  return kExitOk;
 }
 
 // Connects to the coordinator of the options' domain; nullptr (and a line on stderr) when none
@@ -184,7 +159,7 @@ int SubmitAndFollow(service::Client& client, const Options& o, cli::LocalSystem*
                    "\ninterrupted: job %s (generation %u of %u) is stored in %s\n"
                    "resume it with:\n  %s run --resume %s --store %s --workers %d\n",
                    id.c_str(), end ? end->generation() : 0, end ? end->generations() : 0, sys->store_path().c_str(),
-                   o.argv0.c_str(), id.c_str(), sys->store_path().c_str(), std::max(1, o.workers));
+                   o.argv0.c_str(), id.c_str(), sys->store_path().c_str(), std::max(1, o.local.workers));
     } else {
       std::fprintf(stderr, "\ninterrupted: job %s goes on; follow it with:\n  %s watch %s --domain %u\n", id.c_str(),
                    o.argv0.c_str(), id.c_str(), o.dds.domain);
@@ -199,23 +174,21 @@ int SubmitAndFollow(service::Client& client, const Options& o, cli::LocalSystem*
     std::fprintf(stderr, "job %s rejected: %s\n", id.c_str(), end->message().c_str());
     rc = kExitUsage;
   } else if (auto r = client.Result(id)) {
-    PrintResult(*r, o);
+    std::cout << report::WriteResult(*r, o.result);
     rc = end->state() == Job::DONE ? kExitOk : kExitJobNotDone;
   }
   if (sys == nullptr) return rc;
-  if (o.with_dashboard && isatty(0) == 1 && !g_interrupted) {
+  if (o.local.dashboard && isatty(0) == 1 && !g_interrupted) {
     // Someone at a terminal wants to look at the finished job's page.
-    std::fprintf(stderr, "the dashboard stays at http://127.0.0.1:%d/ until Ctrl-C\n", o.dashboard_port);
+    std::fprintf(stderr, "the dashboard stays at http://127.0.0.1:%d/ until Ctrl-C\n", o.local.dashboard_port);
     while (!g_interrupted) std::this_thread::sleep_for(200ms);
   }
-  sys->Stop();
-  if (sys->made_temp_dir() && end && end->state() == Job::DONE) {
-    // A job that ended well needs nothing of the run's private directory any more.
-    std::error_code ec;
-    std::filesystem::remove_all(sys->log_dir(), ec);
-    std::fprintf(stderr, "removed %s (keep the store and logs with --store FILE or --logs DIR)\n",
-                 sys->log_dir().c_str());
-  } else {
+  if (sys->Tidy(end && end->state() == Job::DONE)) {
+    const bool with_store = !std::filesystem::exists(sys->store_path());
+    std::fprintf(stderr, "removed %s%s (keep %s)\n", sys->log_dir().c_str(), with_store ? " and the store in it" : "",
+                 with_store ? "them with --logs DIR and --store FILE" : "the logs with --logs DIR");
+  }
+  if (std::filesystem::exists(sys->store_path())) {
     std::fprintf(stderr, "job %s is stored in %s; show it again with:\n  %s run --resume %s --store %s --workers 0\n",
                  id.c_str(), sys->store_path().c_str(), o.argv0.c_str(), id.c_str(), sys->store_path().c_str());
   }
@@ -226,29 +199,22 @@ int SubmitAndFollow(service::Client& client, const Options& o, cli::LocalSystem*
 
 int RunCommand(Options& o) {
   if (o.file.empty() == o.resume_id.empty()) throw std::invalid_argument("run: give exactly one of FILE and --resume JOB");
-  if (!o.resume_id.empty() && o.store_path.empty()) {
+  if (!o.resume_id.empty() && o.local.store_path.empty()) {
     throw std::invalid_argument("run --resume " + o.resume_id + ": --store is needed (the file the job is in)");
   }
-  if (!o.resume_id.empty() && !std::filesystem::exists(o.store_path)) {
-    throw std::invalid_argument("--store: '" + o.store_path + "' does not exist");
+  if (!o.resume_id.empty() && !std::filesystem::exists(o.local.store_path)) {
+    throw std::invalid_argument("--store: '" + o.local.store_path + "' does not exist");
   }
   // Its own world: its own discovery tag (cli::LocalSystem), and its own domain unless one is given.
   std::random_device rd;
   if (!o.domain_given && std::getenv("TUNER_DOMAIN") == nullptr) o.dds.domain = 100 + rd() % 120;
-  cli::LocalSystemOptions lo;
-  lo.domain = o.dds.domain;
-  lo.profile = o.dds.profile;
-  lo.workers = o.workers;
-  lo.threads = o.threads;
-  lo.log_dir = o.log_dir;
-  lo.store_path = o.store_path;
-  lo.dashboard = o.with_dashboard;
-  lo.dashboard_port = o.dashboard_port;
-  cli::LocalSystem sys(lo);
+  o.local.domain = o.dds.domain;
+  o.local.profile = o.dds.profile;
+  cli::LocalSystem sys(o.local);
   std::fprintf(stderr, "started a coordinator and %d worker(s) on DDS domain %u, discovery tag %s (logs in %s)\n",
-               o.workers, o.dds.domain, sys.discovery_tag().c_str(), sys.log_dir().c_str());
-  if (o.with_dashboard) {
-    std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", o.dashboard_port,
+               o.local.workers, o.dds.domain, sys.discovery_tag().c_str(), sys.log_dir().c_str());
+  if (o.local.dashboard) {
+    std::fprintf(stderr, "dashboard at http://127.0.0.1:%d/ (log in %s/dashboard.log)\n", o.local.dashboard_port,
                  sys.log_dir().c_str());
   }
   // Ctrl-C ends the wait, stops the local processes and says how to continue.
@@ -317,7 +283,8 @@ int ResultCommand(const Options& o) {
   if (!client) return kExitNoService;
   auto r = Fetch(*client, o.job_id);
   if (!r) return kExitJobNotDone;
-  return PrintResult(*r, o);
+  std::cout << report::WriteResult(*r, o.result);
+  return kExitOk;
 }
 
 int CompareCommand(const Options& o) {
@@ -371,45 +338,41 @@ int main(int argc, char** argv) {
   auto* submit = app.add_subcommand("submit", "Submit a job file (protobuf text format); prints the job id");
   submit->add_option("FILE", o.file, "Job file")->required()->check(CLI::ExistingFile);
   submit->add_flag("--wait", o.wait, "Show progress until the job ends, then print the result");
-  submit->add_flag("--json", o.json, "With --wait: print the result as JSON");
-  submit->add_option("--params-out", o.params_out, "With --wait: write the best parameters for quadsim");
   submit->add_option("--max-wait", o.wait_limit_s, "With --wait: give up after this many seconds");
   auto* watch = app.add_subcommand("watch", "Show a job's progress until it ends");
   watch->add_option("JOB", o.job_id, "Job id")->required();
   auto* status = app.add_subcommand("status", "Show the status of one job, or of all jobs");
   status->add_option("JOB", o.job_id, "Job id");
-  status->add_flag("--json", o.json, "As JSON");
   auto* list = app.add_subcommand("list", "List the jobs, oldest first, with times, algorithm and evaluations");
-  list->add_flag("--json", o.json, "As JSON");
   list->add_option("--state", o.state_filter, "Only jobs in this state (queued, waiting, running, done, rejected, "
                                               "cancelled, failed, coordinator lost; a prefix is enough)");
   list->add_option("--name", o.name_filter, "Only jobs whose name contains this text");
   auto* result = app.add_subcommand("result", "Print a finished job's best parameters, metrics and history");
   result->add_option("JOB", o.job_id, "Job id")->required();
-  result->add_flag("--json", o.json, "As JSON");
-  result->add_option("--params-out", o.params_out, "Write the best parameters in the form quadsim reads");
-  result->add_option("--export", o.export_format, "Print the tuned controller as json, yaml or c-header")
+  result->add_option("--export", o.result.export_format, "Print the tuned controller as json, yaml or c-header")
       ->check(CLI::IsMember({"json", "yaml", "c-header"}));
-  result->add_option("--export-out", o.export_out, "With --export: write to this file instead of stdout");
+  result->add_option("--export-out", o.result.export_out, "With --export: write to this file instead of stdout");
   auto* compare = app.add_subcommand("compare", "Two finished jobs side by side: f, metrics, parameters");
   compare->add_option("JOB", o.compare_ids, "Two job ids")->required()->expected(2);
   auto* cancel = app.add_subcommand("cancel", "Cancel a job");
   cancel->add_option("JOB", o.job_id, "Job id")->required();
   auto* workers = app.add_subcommand("workers", "List live workers, their capacity and how busy they are");
-  workers->add_flag("--json", o.json, "As JSON");
   auto* run = app.add_subcommand("run", "Start a coordinator and local workers, run one job, print its result");
   run->add_option("FILE", o.file, "Job file")->check(CLI::ExistingFile);
   run->add_option("--resume", o.resume_id, "Continue (or show) job JOB of --store instead of submitting a file");
-  run->add_option("--workers", o.workers, "Local workers to start")->capture_default_str()->check(CLI::Range(0, 64));
-  run->add_option("--threads", o.threads, "Threads per worker")->capture_default_str()->check(CLI::PositiveNumber);
-  run->add_option("--store", o.store_path, "Job store (default: a fresh file under the log directory)");
-  run->add_option("--logs", o.log_dir, "Directory for the processes' logs (default: a temporary one)");
-  run->add_flag("--json", o.json, "Print the result as JSON");
-  run->add_option("--params-out", o.params_out, "Write the best parameters in the form quadsim reads");
-  run->add_flag("--dashboard", o.with_dashboard, "Also start the web dashboard (see --dashboard-port)");
-  run->add_option("--dashboard-port", o.dashboard_port, "Port of the dashboard")->capture_default_str();
+  cli::LocalSystemOptions& lo = o.local;
+  run->add_option("--workers", lo.workers, "Local workers to start")->capture_default_str()->check(CLI::Range(0, 64));
+  run->add_option("--threads", lo.threads, "Threads per worker")->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_option("--store", lo.store_path, "Job store (default: a fresh file under the log directory)");
+  run->add_option("--logs", lo.log_dir, "Directory for the processes' logs (default: a temporary one)");
+  run->add_flag("--dashboard", lo.dashboard, "Also start the web dashboard (see --dashboard-port)");
+  run->add_option("--dashboard-port", lo.dashboard_port, "Port of the dashboard")->capture_default_str();
+  for (auto* sc : {submit, status, list, result, workers, run}) sc->add_flag("--json", o.json, "As JSON");
+  for (auto* sc : {submit, result, run}) {
+    sc->add_option("--params-out", o.result.params_out, "Write the best parameters in the form quadsim reads");
+    sc->add_option("--plot", o.result.plot, "Write the convergence curve as SVG");
+  }
   for (auto* sc : {submit, watch, run}) sc->add_flag("--quiet", o.quiet, "No progress bar");
-  for (auto* sc : {submit, result, run}) sc->add_option("--plot", o.plot, "Write the convergence curve as SVG");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -417,6 +380,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? kExitOk : kExitUsage;
   }
   o.timeout = std::chrono::seconds(timeout_s);
+  o.result.json = o.json;
   o.domain_given = app.get_option("--domain")->count() > 0;
 
   // A bad argument is a usage error (kExitUsage); anything else thrown, kExitJobNotDone.

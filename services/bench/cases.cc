@@ -1,14 +1,18 @@
 #include "bench/cases.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
+#include <fstream>
 #include <stdexcept>
 
+#include "common/progress.h"
 #include "jobspec/jobspec.h"
 #include "optim/benchmarks.h"
 #include "optim/optimizer.h"
 #include "parallel/thread_pool_evaluator.h"
 #include "report/plots.h"
+#include "report/report.h"
 #include "report/svg_plot.h"
 
 namespace bench {
@@ -114,6 +118,55 @@ std::string ConvergencePlot(const std::vector<CaseRow>& rows, const std::vector<
                                                    "evaluations"));
   }
   return report::RenderSvg(charts);
+}
+
+std::string RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportRequest& out) {
+  std::ofstream curves;
+  if (!out.curves.empty()) {
+    curves.open(out.curves);
+    if (!curves) throw std::invalid_argument("cannot write '" + out.curves + "'");
+    curves << CurvesCsvHeader();
+  }
+  const auto t_start = std::chrono::steady_clock::now();
+  const Experiment ex = RunExperiment(set.cases, out.first_seed, out.seeds, [&](const ExperimentProgress& p) {
+    const std::string label = LabelOf(p.variant);
+    if (const optim::GenerationReport* r = p.generation) {
+      if (curves.is_open()) curves << CurvesCsvLine(p);
+      // A quadcopter run takes minutes: its bar moves with every generation.
+      if (!out.quiet && p.c.problem == "quad") {
+        common::DrawProgress(
+            (p.runs_done + static_cast<double>(r->stats.generation) / p.variant.options.generations) / p.total_runs,
+            label + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) + " best " +
+                std::to_string(r->stats.best_f));
+      }
+    } else if (!out.quiet) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      const double eta = el / p.runs_done * (p.total_runs - p.runs_done);
+      common::DrawProgress(static_cast<double>(p.runs_done) / p.total_runs,
+                           p.c.problem + " " + label + " seed " + std::to_string(p.seed) + "  ETA " +
+                               std::to_string(static_cast<int>(eta)) + " s");
+    }
+  });
+  if (!out.quiet) common::EndProgress();
+  if (!out.plot.empty()) report::WriteTextFile(out.plot, ConvergencePlot(ex.rows, set.problems, out.seeds));
+  if (const CaseRow* best = BestRow(ex.rows, "quad"); best && !out.best_params.empty()) {
+    report::WriteTextFile(out.best_params, report::ParameterFile(set.quad_job.space, best->stats.best_x));
+  }
+  std::string text = out.json ? RowsJson(ex.rows) + "\n" : RowsTable(ex.rows);
+  if (!out.per_seed.empty()) report::WriteTextFile(out.per_seed, PerSeedCsv(ex.runs));
+  const bool compare = !req.variants.empty() || !out.summary_csv.empty() || !out.summary_md.empty();
+  const bool have_runs =
+      !ex.runs.empty() && std::all_of(ex.runs.begin(), ex.runs.end(), [](const SeedRun& r) { return r.has_best; });
+  if (compare && have_runs) {
+    // Without named variants the algorithms are the variants, and are compared with each other.
+    const std::vector<Summary> summary =
+        Compare(ex.runs, out.fail_above, out.reference, req.variants.empty() && req.algorithms.size() > 1);
+    if (!out.summary_csv.empty()) report::WriteTextFile(out.summary_csv, SummaryCsv(summary));
+    const std::string md = SummaryMarkdown(summary, out.fail_above);
+    if (!out.summary_md.empty()) report::WriteTextFile(out.summary_md, md);
+    if (!out.json) text += "\n" + md;
+  }
+  return text;
 }
 
 }  // namespace bench

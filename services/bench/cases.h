@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -55,5 +56,21 @@ std::unique_ptr<CaseSet> BuildCases(const CaseRequest& r);
 // Per problem, each variant's median best f over the seeds and its interquartile band, against
 // evaluations (SVG).
 std::string ConvergencePlot(const std::vector<CaseRow>& rows, const std::vector<std::string>& problems, int seeds);
+
+// What tunebench writes besides its table (an empty path is not written), and over which seeds.
+struct ReportRequest {
+  std::uint64_t first_seed = 1;
+  int seeds = 30;
+  std::string curves, plot, best_params, per_seed, summary_csv, summary_md;
+  bool json = false;   // the table as JSON, and no Markdown comparison after it
+  bool quiet = false;  // no progress bar on stderr
+  double fail_above = NAN;  // runs ending with f above it count as failures
+  std::string reference;    // the variant the others are compared with; empty: the first
+};
+// Runs every case over the seeds (with a progress bar on stderr unless quiet), writes the files
+// asked for, and returns what tunebench prints: the table (or JSON) and, when variants are
+// compared, the comparison in Markdown. Throws std::invalid_argument naming a file that cannot be
+// written (the curves' before anything runs).
+std::string RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportRequest& out);
 
 }  // namespace bench

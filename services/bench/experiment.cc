@@ -156,6 +156,29 @@ std::vector<Summary> Compare(const std::vector<SeedRun>& runs, double fail_above
   return out;
 }
 
+std::string LabelOf(const Variant& v) { return v.label.empty() ? v.name : v.label; }
+
+std::string CurvesCsvHeader() {
+  return "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s\n";
+}
+
+std::string CurvesCsvLine(const ExperimentProgress& p) {
+  const optim::GenerationReport& r = *p.generation;
+  std::ostringstream os;
+  os << p.c.problem << ',' << LabelOf(p.variant) << ',' << p.seed << ',' << r.stats.generation << ','
+     << r.stats.evaluations << ',' << r.stats.best_f << ',' << r.stats.mean_f << ',' << r.stats.std_f << ','
+     << r.stats.infeasible << ',' << r.elapsed_s << '\n';
+  return os.str();
+}
+
+const CaseRow* BestRow(const std::vector<CaseRow>& rows, const std::string& problem) {
+  const CaseRow* best = nullptr;
+  for (const CaseRow& r : rows) {
+    if (r.problem == problem && (!best || r.stats.best < best->stats.best)) best = &r;
+  }
+  return best;
+}
+
 std::string PerSeedCsv(const std::vector<SeedRun>& runs) {
   std::ostringstream os;
   os << "problem,algorithm,variant,seed,f,feasible,evaluations,generations,wall_s,evaluations_to_target,"

@@ -122,6 +122,14 @@ struct ExperimentProgress {
 };
 using ExperimentCallback = std::function<void(const ExperimentProgress&)>;
 
+// A variant as tables show it: its label ("algorithm/variant") when it has one, else its name.
+std::string LabelOf(const Variant& v);
+// tunebench --curves: the header line, and the line of one generation (p.generation set).
+std::string CurvesCsvHeader();
+std::string CurvesCsvLine(const ExperimentProgress& p);
+// The row of `problem` whose best f over its seeds is lowest; nullptr when there is none.
+const CaseRow* BestRow(const std::vector<CaseRow>& rows, const std::string& problem);
+
 // Runs every case's variants over seeds first_seed .. first_seed + seeds - 1.
 Experiment RunExperiment(const std::vector<Case>& cases, std::uint64_t first_seed, int seeds,
                          const ExperimentCallback& on_progress = nullptr);

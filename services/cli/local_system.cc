@@ -24,7 +24,7 @@ LocalSystem::LocalSystem(const LocalSystemOptions& o) {
   umask(077);  // the run's directory, store and logs are its user's alone (0700 / 0600)
   log_dir_ = o.log_dir;
   store_path_ = o.store_path;
-  made_temp_dir_ = log_dir_.empty() && store_path_.empty();
+  made_log_dir_ = log_dir_.empty();
   if (log_dir_.empty()) {
     std::string tmpl = (std::filesystem::temp_directory_path() / "tunectl-run-XXXXXX").string();
     if (mkdtemp(tmpl.data()) == nullptr) {
@@ -72,6 +72,14 @@ void LocalSystem::Stop() {
   for (Child& c : children_) c.Signal(SIGTERM);
   for (Child& c : children_) c.Stop(std::chrono::seconds(5));
   children_.clear();
+}
+
+bool LocalSystem::Tidy(bool job_done) {
+  Stop();
+  if (!job_done || !made_log_dir_) return false;
+  std::error_code ec;
+  std::filesystem::remove_all(log_dir_, ec);
+  return !ec;
 }
 
 }  // namespace cli

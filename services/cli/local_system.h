@@ -37,18 +37,18 @@ class LocalSystem {
   LocalSystem& operator=(const LocalSystem&) = delete;
 
   void Stop();
+  // Stops, and with `job_done` removes the logs' directory if it was made here (with the store in
+  // it when none was given): a job that ended well needs none of it. Returns whether it did.
+  bool Tidy(bool job_done);
   const std::string& log_dir() const { return log_dir_; }
   const std::string& store_path() const { return store_path_; }  // absolute
-  // Neither the logs' directory nor the store was given: the directory holds all the run left and
-  // may be removed once its job is done.
-  bool made_temp_dir() const { return made_temp_dir_; }
   const std::string& discovery_tag() const { return tag_; }
 
  private:
   void Spawn(const std::vector<std::string>& args, const std::string& log);
   std::vector<Child> children_;
   std::string log_dir_, store_path_, tag_;
-  bool made_temp_dir_ = false;
+  bool made_log_dir_ = false;
 };
 
 }  // namespace cli

@@ -252,4 +252,22 @@ std::string ComparisonText(const tuner::v1::JobRecord& a, const tuner::v1::JobRe
   return out;
 }
 
+std::string WriteResult(const tuner::v1::JobRecord& r, const ResultOutputs& o) {
+  if (!o.params_out.empty()) WriteTextFile(o.params_out, ParamsFileText(r));
+  if (!o.plot.empty()) WriteTextFile(o.plot, ConvergenceSvg(r));
+  if (!o.export_format.empty()) {
+    const std::string text = RenderExport(ExportOf(r, "tunectl"), ParseExportFormat(o.export_format, "--export"));
+    if (o.export_out.empty()) return text;
+    WriteTextFile(o.export_out, text);
+    std::fprintf(stderr, "%s export written to %s\n", o.export_format.c_str(), o.export_out.c_str());
+    return "";
+  }
+  if (o.json) return RecordJson(r) + "\n";
+  std::string text = ResultText(r);
+  if (!r.has_best()) return text;
+  if (!o.params_out.empty()) text += "parameters written to " + o.params_out + " (quadsim --params-file)\n";
+  if (!o.plot.empty()) text += "convergence plot written to " + o.plot + "\n";
+  return text;
+}
+
 }  // namespace report

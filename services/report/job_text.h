@@ -55,6 +55,20 @@ std::string ParamsFileText(const tuner::v1::JobRecord& r);
 std::string ConvergenceSvg(const tuner::v1::JobRecord& r);
 tuner::v1::ControllerExport ExportOf(const tuner::v1::JobRecord& r, const std::string& source);
 
+// What `tunectl result` (and `run`, `submit --wait`) gives of a result besides the text: files
+// (an empty path is not written) and the form of what it prints.
+struct ResultOutputs {
+  std::string params_out, plot;  // the parameters for quadsim --params-file; the convergence SVG
+  std::string export_format;     // json, yaml or c-header: print (or write) the export instead
+  std::string export_out;        // with export_format: the file instead of stdout
+  bool json = false;             // the record as JSON instead of the text
+};
+// Writes the files asked for and returns what goes to stdout: the export (unless export_out takes
+// it, which stderr then says), the record as JSON, or the text with a line naming each file
+// written. Throws
+// std::invalid_argument naming a file that cannot be written or an unknown export format.
+std::string WriteResult(const tuner::v1::JobRecord& r, const ResultOutputs& o);
+
 // One scenario of a result's metrics: f and the ITAE and RMS error per axis (NaN where absent).
 struct ScenarioSummary {
   std::string name;

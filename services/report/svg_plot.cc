@@ -264,4 +264,13 @@ void WriteTextFile(const std::string& path, const std::string& text) {
   out << text;
 }
 
+void PrintOrWrite(const std::string& text, const std::string& path, const std::string& what) {
+  if (path.empty()) {
+    std::fputs(text.c_str(), stdout);
+    return;
+  }
+  WriteTextFile(path, text);
+  std::fprintf(stderr, "%s written to %s\n", what.c_str(), path.c_str());
+}
+
 }  // namespace report

@@ -46,6 +46,9 @@ std::string RenderSvg(const std::vector<Chart>& charts, int width = 960, int cha
 // Charts in a grid of `columns`, row by row, each cell chart_width x chart_height.
 std::string RenderSvgGrid(const std::vector<Chart>& charts, int columns, int chart_width, int chart_height);
 void WriteTextFile(const std::string& path, const std::string& text);
+// `text` on stdout when `path` is empty; otherwise into that file, saying on stderr that `what` was
+// written there.
+void PrintOrWrite(const std::string& text, const std::string& path, const std::string& what);
 
 // Text for SVG with the markup characters escaped.
 std::string Esc(const std::string& s);

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <optional>
-#include <cstdio>
 #include <random>
 #include <thread>
 #include <tuple>
@@ -184,19 +183,13 @@ void Coordinator::Restore() {
       m.set_generation(static_cast<uint32_t>(rec.history().record_size()));
       m.set_generations(m.generation());
     }
-    PublishStatus(m);
-    ListFinished(s.job_id);
+    ListFinished(m);
   });
   for (store::StoredJob& s : unfinished) {
-    CoordinatorCore::Stored r;
-    r.job_id = s.job_id;
-    r.client_id = s.client_id;
-    r.spec_text = s.spec_text;
-    r.checkpoint = s.checkpoint;
-    r.generations = store_.Generations(s.job_id, s.checkpoint_generation);
-    r.elapsed_s = s.elapsed_s;
-    r.submitted_unix_ms = s.created_unix_ms;
-    const std::string error = core_.Resume(r);
+    const std::string error = core_.Resume({.job_id = s.job_id, .client_id = s.client_id, .spec_text = s.spec_text,
+                                            .checkpoint = s.checkpoint,
+                                            .generations = store_.Generations(s.job_id, s.checkpoint_generation),
+                                            .elapsed_s = s.elapsed_s, .submitted_unix_ms = s.created_unix_ms});
     if (!error.empty()) EndUnrun(s.job_id, "", tuner::v1::Job::FAILED, "cannot resume: " + error, s.created_unix_ms);
   }
   Perform(core_.TakeActions());
@@ -235,8 +228,7 @@ void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobSt
   m.set_message(why);
   m.set_finished_unix_ms(NowUnixMs());
   m.set_submitted_unix_ms(submitted_unix_ms > 0 ? submitted_unix_ms : m.finished_unix_ms());
-  PublishStatus(m);
-  ListFinished(id);
+  ListFinished(m);
   writes_.Post([id, state, why](store::JobStore& s) { s.Finish(id, state, why, "", 0); });
 }
 
@@ -331,12 +323,11 @@ void Coordinator::PublishStored() {
     }
     const std::string id = it->job_id;
     core_.Published(id);
-    PublishStatus(core_.Status(id, TimeNow()));
+    ListFinished(core_.Status(id, TimeNow()));
     tuner::v1::JobSpecRecord key;
     key.set_job_id(id);
     Send("job spec", [&] { specs_.Dispose(key); });
     served_[id] = Clock::now() + options_.result_linger;
-    ListFinished(id);
     retiring_.push_back(id);
     it = unpublished_.erase(it);
   }
@@ -369,8 +360,9 @@ void Coordinator::RetireFinished() {
   }
 }
 
-void Coordinator::ListFinished(const std::string& job_id) {
-  listed_finished_.push_back(job_id);
+void Coordinator::ListFinished(const tuner::v1::JobStatus& m) {
+  PublishStatus(m);
+  listed_finished_.push_back(m.job_id());
   while (listed_finished_.size() > static_cast<size_t>(std::max(0, options_.max_listed_finished))) {
     const std::string old = listed_finished_.front();
     listed_finished_.pop_front();
@@ -401,9 +393,8 @@ void Coordinator::Serve(const std::string& job_id, Clock::time_point now) {
 void Coordinator::HandleResultRequests() {
   const auto now = Clock::now();
   for (const auto& r : result_requests_.Take()) {
-    if (!r.valid || r.data.job_id().empty()) continue;
-    if (core_.Contains(r.data.job_id())) continue;  // running, or its result goes out once stored
-    Serve(r.data.job_id(), now);
+    // A running job's result goes out once stored.
+    if (r.valid && !r.data.job_id().empty() && !core_.Contains(r.data.job_id())) Serve(r.data.job_id(), now);
   }
 }
 
@@ -429,8 +420,7 @@ void Coordinator::ExpireServed() {
 
 void Coordinator::HandleControls() {
   for (const auto& r : controls_.Take()) {
-    if (!r.valid || r.data.command() != tuner::v1::JobControl::CANCEL) continue;
-    core_.Cancel(r.data.job_id());
+    if (r.valid && r.data.command() == tuner::v1::JobControl::CANCEL) core_.Cancel(r.data.job_id());
   }
 }
 

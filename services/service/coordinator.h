@@ -104,7 +104,7 @@ class Coordinator {
   void Serve(const std::string& job_id, Clock::time_point now);
   // A finished job whose result and status are out leaves memory (once no write of it is pending).
   void RetireFinished();
-  void ListFinished(const std::string& job_id);
+  void ListFinished(const tuner::v1::JobStatus& m);  // publishes a finished job's final status
   void HandleWorkers();
   void HandleResults();
   bool SendRequest(const Dispatcher::Request& req);  // false: it could not be written

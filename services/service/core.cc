@@ -8,10 +8,9 @@
 #include <utility>
 
 #include "checkpoint/checkpoint.h"
-#include "report/job_metrics.h"
 #include "common/check.h"
 #include "common/job_state.h"
-#include "transport/messages.h"
+#include "report/job_metrics.h"
 #include "tuning/fingerprint.h"
 
 namespace service {
@@ -125,9 +124,7 @@ void CoordinatorCore::Remove(const std::string& job_id) {
 }
 
 CoordinatorCore::Job& CoordinatorCore::Get(const std::string& id) {
-  auto it = jobs_.find(id);
-  TUNER_CHECK(it != jobs_.end(), "the core knows every job it is asked about");
-  return *it->second;
+  return const_cast<Job&>(std::as_const(*this).Get(id));
 }
 
 const CoordinatorCore::Job& CoordinatorCore::Get(const std::string& id) const {

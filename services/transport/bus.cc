@@ -129,17 +129,19 @@ bool ParseRecord(const Seq& seq, P& p) {
       return p;                                                                        \
     }                                                                                  \
   };
-TUNER_RECORD_TRAITS(tuner::v1::JobSubmit, tuner_JobSubmit, "tuner_job_submit", job_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::JobControl, tuner_JobControl, "tuner_job_control", job_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::ResultRequest, tuner_ResultRequest, "tuner_result_request", job_id, kStream)
-TUNER_RECORD_TRAITS(tuner::v1::JobStatus, tuner_JobStatus, "tuner_job_status", job_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::JobSpecRecord, tuner_JobSpec, "tuner_job_spec", job_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::Progress, tuner_Progress, "tuner_progress", job_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::WorkerInfo, tuner_WorkerInfo, "tuner_worker_info", worker_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_status", worker_id, kDurableState)
-TUNER_RECORD_TRAITS(tuner::v1::CoordinatorInfo, tuner_CoordinatorInfo, "tuner_coordinator", coordinator_id,
-                    kDurableState)
+// Every record topic: its protobuf type, the idlc envelope, the topic's name, the key, the QoS kind.
+#define TUNER_RECORDS(X)                                                                            \
+  X(tuner::v1::JobSubmit, tuner_JobSubmit, "tuner_job_submit", job_id, kDurableState)               \
+  X(tuner::v1::JobControl, tuner_JobControl, "tuner_job_control", job_id, kDurableState)            \
+  X(tuner::v1::ResultRequest, tuner_ResultRequest, "tuner_result_request", job_id, kStream)         \
+  X(tuner::v1::JobStatus, tuner_JobStatus, "tuner_job_status", job_id, kDurableState)               \
+  X(tuner::v1::JobSpecRecord, tuner_JobSpec, "tuner_job_spec", job_id, kDurableState)               \
+  X(tuner::v1::Progress, tuner_Progress, "tuner_progress", job_id, kDurableState)                   \
+  X(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id, kDurableState)               \
+  X(tuner::v1::WorkerInfo, tuner_WorkerInfo, "tuner_worker_info", worker_id, kDurableState)         \
+  X(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_status", worker_id, kDurableState)   \
+  X(tuner::v1::CoordinatorInfo, tuner_CoordinatorInfo, "tuner_coordinator", coordinator_id, kDurableState)
+TUNER_RECORDS(TUNER_RECORD_TRAITS)
 #undef TUNER_RECORD_TRAITS
 
 template <>
@@ -235,6 +237,20 @@ InstanceState ToState(dds_instance_state_t s) {
   }
 }
 
+// Takes every available sample of `reader`, in loans of 64, calling visit(sample, info) on each.
+template <class Visit>
+void TakeAll(dds_entity_t reader, Visit&& visit) {
+  constexpr int kMax = 64;
+  for (;;) {
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const int n = Check(dds_take(reader, samples, infos, kMax, kMax), "dds_take");
+    for (int i = 0; i < n; ++i) visit(samples[i], infos[i]);
+    if (n > 0) Check(dds_return_loan(reader, samples, n), "dds_return_loan");
+    if (n < kMax) return;
+  }
+}
+
 bool PollUntil(Millis timeout, const std::function<bool()>& done) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   for (;;) {
@@ -278,18 +294,10 @@ int CountRemote(dds_entity_t participant, dds_entity_t topic, const dds_guid_t S
   Check(dds_get_guid(participant, &self), "dds_get_guid");
   const dds_entity_t reader = Check(dds_create_reader(participant, topic, nullptr, nullptr), "dds_create_reader(builtin)");
   int remote = 0;
-  for (;;) {
-    constexpr int kMax = 64;
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const int n = Check(dds_take(reader, samples, infos, kMax, kMax), "dds_take(builtin)");
-    for (int i = 0; i < n; ++i) {
-      const auto* s = static_cast<const Sample*>(samples[i]);
-      if (infos[i].valid_data && std::memcmp(&(s->*guid), &self, sizeof self) != 0) ++remote;
-    }
-    if (n > 0) Check(dds_return_loan(reader, samples, n), "dds_return_loan");
-    if (n < kMax) break;
-  }
+  TakeAll(reader, [&](const void* sample, const dds_sample_info_t& info) {
+    const auto* s = static_cast<const Sample*>(sample);
+    if (info.valid_data && std::memcmp(&(s->*guid), &self, sizeof self) != 0) ++remote;
+  });
   DeleteEntity(reader, "builtin reader");
   return remote;
 }
@@ -388,33 +396,25 @@ Reader<M>::~Reader() {
 
 template <class M>
 std::vector<Received<M>> Reader<M>::Take() {
-  constexpr int kMax = 64;
   std::vector<Received<M>> out;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const int n = Check(dds_take(reader_, samples, infos, kMax, kMax), "dds_take");
-    for (int i = 0; i < n; ++i) {
-      Received<M> r;
-      // Key fields are filled in invalid samples too, so the instance can be identified.
-      r.valid = infos[i].valid_data;
-      try {
-        r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(samples[i]));
-      } catch (MalformedRecord<M>& m) {
-        std::fprintf(stderr, "transport: a %s sample whose record does not parse is taken as invalid\n",
-                     Traits<M>::kName);
-        r.data = std::move(m.key_only);
-        r.valid = false;
-        r.malformed = true;
-      }
-      r.state = ToState(infos[i].instance_state);
-      r.writer = IdentityOf(infos[i].publication_handle);
-      r.source_time_ns = infos[i].source_timestamp;
-      out.push_back(std::move(r));
+  TakeAll(reader_, [&](const void* sample, const dds_sample_info_t& info) {
+    Received<M> r;
+    // Key fields are filled in invalid samples too, so the instance can be identified.
+    r.valid = info.valid_data;
+    try {
+      r.data = Traits<M>::FromC(*static_cast<const typename Traits<M>::C*>(sample));
+    } catch (MalformedRecord<M>& m) {
+      std::fprintf(stderr, "transport: a %s sample whose record does not parse is taken as invalid\n",
+                   Traits<M>::kName);
+      r.data = std::move(m.key_only);
+      r.valid = false;
+      r.malformed = true;
     }
-    if (n > 0) Check(dds_return_loan(reader_, samples, n), "dds_return_loan");
-    if (n < kMax) break;
-  }
+    r.state = ToState(info.instance_state);
+    r.writer = IdentityOf(info.publication_handle);
+    r.source_time_ns = info.source_timestamp;
+    out.push_back(std::move(r));
+  });
   return out;
 }
 
@@ -481,18 +481,12 @@ int WaitSet::Wait(Millis timeout) {
 #define TUNER_INSTANTIATE(M) \
   template class Writer<M>;  \
   template class Reader<M>;
-TUNER_INSTANTIATE(tuner::v1::JobSubmit)
-TUNER_INSTANTIATE(tuner::v1::JobControl)
-TUNER_INSTANTIATE(tuner::v1::ResultRequest)
-TUNER_INSTANTIATE(tuner::v1::CoordinatorInfo)
-TUNER_INSTANTIATE(tuner::v1::JobStatus)
-TUNER_INSTANTIATE(tuner::v1::JobSpecRecord)
+#define TUNER_INSTANTIATE_RECORD(P, ...) TUNER_INSTANTIATE(P)
+TUNER_RECORDS(TUNER_INSTANTIATE_RECORD)
 TUNER_INSTANTIATE(EvalRequestMsg)
 TUNER_INSTANTIATE(EvalResultMsg)
-TUNER_INSTANTIATE(tuner::v1::Progress)
-TUNER_INSTANTIATE(tuner::v1::JobRecord)
-TUNER_INSTANTIATE(tuner::v1::WorkerInfo)
-TUNER_INSTANTIATE(tuner::v1::WorkerStatus)
+#undef TUNER_INSTANTIATE_RECORD
 #undef TUNER_INSTANTIATE
+#undef TUNER_RECORDS
 
 }  // namespace transport

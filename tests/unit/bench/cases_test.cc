@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace bench {
@@ -84,6 +90,62 @@ TEST(Cases, TheQuadProblemIsTheJobFilesWithItsOptimizer) {
   EXPECT_EQ(c.variants[0].options.population, 20);   // the job's
   EXPECT_EQ(c.variants[0].options.generations, 30);
   EXPECT_EQ(c.target, -INFINITY);  // no known minimum
+}
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+size_t Lines(const std::string& text) { return static_cast<size_t>(std::count(text.begin(), text.end(), '\n')); }
+
+TEST(Cases, RunAndReportWritesWhatIsAskedForAndReturnsTheTableAndComparison) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cases-report-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  CaseRequest r;
+  r.problems = {"F1", "F9"};
+  r.algorithms = {"dgwoa", "gwo"};
+  r.dim = 4;
+  r.population = 8;
+  r.generations = 6;
+  const auto set = BuildCases(r);
+  ReportRequest out;
+  out.first_seed = 3;
+  out.seeds = 4;
+  out.quiet = true;
+  out.curves = (dir / "curves.csv").string();
+  out.plot = (dir / "plot.svg").string();
+  out.per_seed = (dir / "runs.csv").string();
+  out.summary_csv = (dir / "summary.csv").string();
+  out.summary_md = (dir / "summary.md").string();
+  out.best_params = (dir / "best.txt").string();  // no quad problem: not written
+  const std::string text = RunAndReport(*set, r, out);
+  EXPECT_EQ(Lines(Slurp(out.curves)), 1u + 2 * 2 * 4 * 6);  // header, problems x algorithms x seeds x gens
+  EXPECT_EQ(Lines(Slurp(out.per_seed)), 1u + 2 * 2 * 4);
+  EXPECT_NE(Slurp(out.plot).find("<svg"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out.best_params));
+  const std::string md = Slurp(out.summary_md);
+  EXPECT_NE(md.find("gwo"), std::string::npos);
+  EXPECT_GT(Lines(Slurp(out.summary_csv)), 1u);
+  // The table (a header and a line per problem and algorithm), then the same comparison.
+  const std::string table = text.substr(0, text.find("\n\n") + 1);
+  EXPECT_EQ(Lines(table), 1u + 2 * 2);
+  EXPECT_EQ(table.rfind("prob", 0), 0u);
+  EXPECT_NE(table.find("F9    gwo"), std::string::npos) << table;
+  EXPECT_NE(text.find(md), std::string::npos);
+
+  out.json = true;
+  out.summary_md.clear();
+  const std::string json = RunAndReport(*set, r, out);
+  EXPECT_EQ(json.front(), '[');
+  EXPECT_EQ(json.find("| "), std::string::npos);  // no Markdown after the JSON
+
+  out.curves = (dir / "no-such-dir" / "curves.csv").string();
+  EXPECT_THROW(RunAndReport(*set, r, out), std::invalid_argument);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -187,6 +187,40 @@ TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
   EXPECT_NE(json.find("\"algorithm\":\"gwo/plain\""), std::string::npos);
 }
 
+TEST(Experiment, CurvesHaveALinePerGenerationAndTheBestRowIsTheLowest) {
+  auto f1 = optim::MakeBenchmark("F1", 4);
+  auto f9 = optim::MakeBenchmark("F9", 4);
+  optim::SerialEvaluator e1(*f1), e9(*f9);
+  Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 5);
+  Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 5);
+  b.label = "gwo/plain";
+  const std::vector<Case> cases = {{"F1", f1.get(), &e1, {}, 1e-3, {a, b}}, {"F9", f9.get(), &e9, {}, 1e-3, {a}}};
+  std::string csv = CurvesCsvHeader();
+  const Experiment ex = RunExperiment(cases, 1, 2, [&](const ExperimentProgress& p) {
+    if (p.generation) csv += CurvesCsvLine(p);
+  });
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "problem,algorithm,seed,generation,evaluations,best_f,mean_f,std_f,infeasible,elapsed_s");
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 3u * 2u * 5u);  // variants x seeds x generations
+  EXPECT_EQ(lines[0].rfind("F1,dgwoa,1,1,8,", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[10].rfind("F1,gwo/plain,1,1,8,", 0), 0u) << lines[10];
+  EXPECT_EQ(lines.back().rfind("F9,dgwoa,2,5,40,", 0), 0u) << lines.back();
+  for (const std::string& l : lines) EXPECT_EQ(std::count(l.begin(), l.end(), ','), 9) << l;
+
+  const CaseRow* best = BestRow(ex.rows, "F1");
+  ASSERT_NE(best, nullptr);
+  EXPECT_EQ(best->problem, "F1");
+  for (const CaseRow& r : ex.rows) {
+    if (r.problem == "F1") EXPECT_LE(best->stats.best, r.stats.best);
+  }
+  EXPECT_EQ(BestRow(ex.rows, "F9"), &ex.rows[2]);
+  EXPECT_EQ(BestRow(ex.rows, "quad"), nullptr);
+}
+
 TEST(Tabulate, ComputesTheTablesRow) {
   std::vector<SeedRun> runs(4);
   const double f[4] = {3, 1, 4, 1};

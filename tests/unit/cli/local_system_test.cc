@@ -66,7 +66,6 @@ TEST(LocalSystem, StartsEveryProcessInAPrivateWorldAndStopsThemTogether) {
     LocalSystem sys(o);
     dir = sys.log_dir();
     tag = sys.discovery_tag();
-    EXPECT_TRUE(sys.made_temp_dir());
     EXPECT_EQ(sys.store_path(), dir + "/jobs.sqlite");
     EXPECT_EQ(tag.rfind("run-", 0), 0u) << tag;
     EXPECT_EQ(std::string(std::getenv("TUNER_DISCOVERY_TAG")), tag);
@@ -98,13 +97,31 @@ TEST(LocalSystem, KeepsAGivenStoreAndTagAndMakesTheStorePathAbsolute) {
   o.log_dir = logs.string();
   o.store_path = "relative.sqlite";
   LocalSystem sys(o);
-  EXPECT_FALSE(sys.made_temp_dir());
   EXPECT_EQ(sys.discovery_tag(), "inherited-tag");
   EXPECT_EQ(sys.store_path(), (fs::current_path() / "relative.sqlite").string());
   EXPECT_TRUE(LogHas(logs / "coordinator.log", "--store " + sys.store_path() + " tag=inherited-tag"));
-  sys.Stop();
+  EXPECT_FALSE(sys.Tidy(true));  // the logs' directory was given: it stays
+  EXPECT_TRUE(fs::exists(logs / "coordinator.log"));
   ::unsetenv("TUNER_DISCOVERY_TAG");
   fs::remove_all(logs);
+  fs::remove_all(o.bin_dir);
+}
+
+TEST(LocalSystem, ADoneJobsLogsGoAndAGivenStoreStays) {
+  const fs::path store = fs::temp_directory_path() / ("local-system-store-" + std::to_string(getpid()) + ".sqlite");
+  LocalSystemOptions o;
+  o.bin_dir = FakeBinDir().string();
+  o.workers = 1;
+  o.store_path = store.string();
+  LocalSystem sys(o);
+  { std::ofstream(sys.store_path()) << "stored"; }  // what the coordinator would have written
+  EXPECT_TRUE(LogHas(fs::path(sys.log_dir()) / "worker-0.log", "worker"));
+  EXPECT_FALSE(sys.Tidy(false));  // a job that did not end well keeps its logs
+  EXPECT_TRUE(fs::exists(fs::path(sys.log_dir()) / "coordinator.log"));
+  EXPECT_TRUE(sys.Tidy(true));
+  EXPECT_FALSE(fs::exists(sys.log_dir()));
+  EXPECT_EQ(Slurp(store), "stored");
+  fs::remove(store);
   fs::remove_all(o.bin_dir);
 }
 

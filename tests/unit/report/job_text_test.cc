@@ -3,8 +3,13 @@
 #include <gtest/gtest.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "jobspec/jobspec.h"
@@ -172,6 +177,45 @@ TEST(JobText, TheConvergencePlotHasBothCurvesAndAnExportNeedsACandidate) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("j2"), std::string::npos) << e.what();
   }
+}
+
+TEST(JobText, AResultWritesTheFilesAskedForAndPrintsTheTextJsonOrExport) {
+  const auto dir = std::filesystem::temp_directory_path() / ("write-result-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const JobRecord r = Finished("j1", 5);
+  report::ResultOutputs o;
+  EXPECT_EQ(report::WriteResult(r, o), report::ResultText(r));
+  o.params_out = (dir / "best.txt").string();
+  o.plot = (dir / "conv.svg").string();
+  const std::string text = report::WriteResult(r, o);
+  EXPECT_EQ(text.rfind(report::ResultText(r), 0), 0u);
+  EXPECT_NE(text.find("parameters written to " + o.params_out), std::string::npos);
+  EXPECT_NE(text.find("convergence plot written to " + o.plot), std::string::npos);
+  std::ifstream params(o.params_out);
+  std::stringstream ps;
+  ps << params.rdbuf();
+  EXPECT_EQ(ps.str(), report::ParamsFileText(r));
+  EXPECT_TRUE(std::filesystem::exists(o.plot));
+
+  o.json = true;
+  EXPECT_EQ(report::WriteResult(r, o), report::RecordJson(r) + "\n");
+  o.export_format = "yaml";  // the export wins over JSON
+  const std::string yaml = report::WriteResult(r, o);
+  EXPECT_EQ(yaml, report::RenderExport(report::ExportOf(r, "tunectl"), report::ExportFormat::kYaml));
+  o.export_out = (dir / "ctl.yaml").string();
+  EXPECT_EQ(report::WriteResult(r, o), "");
+  std::ifstream exported(o.export_out);
+  std::stringstream es;
+  es << exported.rdbuf();
+  EXPECT_EQ(es.str(), yaml);
+  o.export_format = "toml";
+  EXPECT_THROW(report::WriteResult(r, o), std::invalid_argument);
+  o.export_format.clear();
+  o.json = false;
+  o.plot = (dir / "missing" / "conv.svg").string();
+  EXPECT_THROW(report::WriteResult(r, o), std::invalid_argument);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
