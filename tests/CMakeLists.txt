@@ -140,7 +140,7 @@ target_include_directories(common_test PRIVATE ${PROJECT_SOURCE_DIR}/services)
 
 set(TUNER_TEST_LIBS bench)
 tuner_unit_test(bench_test unit/bench/experiment_test.cc)
-set(TUNER_TEST_LIBS bench_cases)
+set(TUNER_TEST_LIBS bench_cases report)
 tuner_unit_test(bench_cases_test unit/bench/cases_test.cc)
 set(TUNER_TEST_LIBS report)
 tuner_unit_test(report_test unit/report/report_test.cc)

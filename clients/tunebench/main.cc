@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
     req.target_gap = target_gap;
     const bench::ReportRequest out{static_cast<std::uint64_t>(first_seed), seeds, curves_file, plot_file, params_out,
                                    per_seed_file, summary_file, summary_md_file, json, quiet, fail_above, reference};
-    std::cout << bench::RunAndReport(*bench::BuildCases(req), req, out);
+    bench::RunAndReport(*bench::BuildCases(req), req, out, std::cout);
     return 0;
   });
 }

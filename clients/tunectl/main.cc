@@ -367,8 +367,11 @@ int main(int argc, char** argv) {
   run->add_option("--logs", lo.log_dir, "Directory for the processes' logs (default: a temporary one)");
   run->add_flag("--dashboard", lo.dashboard, "Also start the web dashboard (see --dashboard-port)");
   run->add_option("--dashboard-port", lo.dashboard_port, "Port of the dashboard")->capture_default_str();
-  for (auto* sc : {submit, status, list, result, workers, run}) sc->add_flag("--json", o.json, "As JSON");
-  for (auto* sc : {submit, result, run}) {
+  submit->add_flag("--json", o.json, "With --wait: print the result as JSON");
+  submit->add_option("--params-out", o.result.params_out, "With --wait: write the best parameters for quadsim");
+  submit->add_option("--plot", o.result.plot, "With --wait: write the convergence curve as SVG");
+  for (auto* sc : {status, list, result, workers, run}) sc->add_flag("--json", o.json, "As JSON");
+  for (auto* sc : {result, run}) {
     sc->add_option("--params-out", o.result.params_out, "Write the best parameters in the form quadsim reads");
     sc->add_option("--plot", o.result.plot, "Write the convergence curve as SVG");
   }

@@ -120,7 +120,7 @@ std::string ConvergencePlot(const std::vector<CaseRow>& rows, const std::vector<
   return report::RenderSvg(charts);
 }
 
-std::string RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportRequest& out) {
+void RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportRequest& out, std::ostream& os) {
   std::ofstream curves;
   if (!out.curves.empty()) {
     curves.open(out.curves);
@@ -148,11 +148,11 @@ std::string RunAndReport(const CaseSet& set, const CaseRequest& req, const Repor
     }
   });
   if (!out.quiet) common::EndProgress();
+  os << (out.json ? RowsJson(ex.rows) + "\n" : RowsTable(ex.rows)) << std::flush;
   if (!out.plot.empty()) report::WriteTextFile(out.plot, ConvergencePlot(ex.rows, set.problems, out.seeds));
   if (const CaseRow* best = BestRow(ex.rows, "quad"); best && !out.best_params.empty()) {
     report::WriteTextFile(out.best_params, report::ParameterFile(set.quad_job.space, best->stats.best_x));
   }
-  std::string text = out.json ? RowsJson(ex.rows) + "\n" : RowsTable(ex.rows);
   if (!out.per_seed.empty()) report::WriteTextFile(out.per_seed, PerSeedCsv(ex.runs));
   const bool compare = !req.variants.empty() || !out.summary_csv.empty() || !out.summary_md.empty();
   const bool have_runs =
@@ -164,9 +164,8 @@ std::string RunAndReport(const CaseSet& set, const CaseRequest& req, const Repor
     if (!out.summary_csv.empty()) report::WriteTextFile(out.summary_csv, SummaryCsv(summary));
     const std::string md = SummaryMarkdown(summary, out.fail_above);
     if (!out.summary_md.empty()) report::WriteTextFile(out.summary_md, md);
-    if (!out.json) text += "\n" + md;
+    if (!out.json) os << "\n" << md;
   }
-  return text;
 }
 
 }  // namespace bench

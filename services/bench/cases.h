@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -67,10 +68,10 @@ struct ReportRequest {
   double fail_above = NAN;  // runs ending with f above it count as failures
   std::string reference;    // the variant the others are compared with; empty: the first
 };
-// Runs every case over the seeds (with a progress bar on stderr unless quiet), writes the files
-// asked for, and returns what tunebench prints: the table (or JSON) and, when variants are
-// compared, the comparison in Markdown. Throws std::invalid_argument naming a file that cannot be
-// written (the curves' before anything runs).
-std::string RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportRequest& out);
+// Runs every case over the seeds (with a progress bar on stderr unless quiet) and prints on `os`
+// the table (or JSON), then writes the files asked for and, when variants are compared, prints
+// the comparison in Markdown. Throws std::invalid_argument naming a file that cannot be written:
+// the curves' before anything runs, the others once the table is out.
+void RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportRequest& out, std::ostream& os);
 
 }  // namespace bench

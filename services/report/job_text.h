@@ -64,9 +64,9 @@ struct ResultOutputs {
   bool json = false;             // the record as JSON instead of the text
 };
 // Writes the files asked for and returns what goes to stdout: the export (unless export_out takes
-// it, which stderr then says), the record as JSON, or the text with a line naming each file
-// written. Throws
-// std::invalid_argument naming a file that cannot be written or an unknown export format.
+// it, which stderr then says), the record as JSON, or the text, followed (when the job has a best
+// candidate) by a line naming each file written. Throws std::invalid_argument naming a file that
+// cannot be written or an unknown export format.
 std::string WriteResult(const tuner::v1::JobRecord& r, const ResultOutputs& o);
 
 // One scenario of a result's metrics: f and the ITAE and RMS error per axis (NaN where absent).

@@ -264,20 +264,6 @@ void Coordinator::PublishSpec(const std::string& job_id) {
   Publish("job spec", specs_, spec_to_resend_, job_id, s);
 }
 
-template <class M>
-void Coordinator::Publish(const char* what, transport::Writer<M>& writer, std::map<std::string, M>& to_resend,
-                          const std::string& key, const M& m, bool dispose) {
-  const bool sent = Send(what, [&] {
-    writer.Write(m);
-    if (dispose) writer.Dispose(m);
-  });
-  if (sent) {
-    to_resend.erase(key);
-  } else {
-    to_resend[key] = m;
-  }
-}
-
 bool Coordinator::Send(const char* what, const std::function<void()>& write) {
   try {
     if (options_.fail_writes > 0 && ++injected_failures_[what] <= options_.fail_writes) {

@@ -116,7 +116,17 @@ class Coordinator {
   // `key` (its job or worker) to be tried again, unless a later one of the same key goes out first.
   template <class M>
   void Publish(const char* what, transport::Writer<M>& writer, std::map<std::string, M>& to_resend,
-               const std::string& key, const M& m, bool dispose = false);
+               const std::string& key, const M& m, bool dispose = false) {
+    const bool sent = Send(what, [&] {
+      writer.Write(m);
+      if (dispose) writer.Dispose(m);
+    });
+    if (sent) {
+      to_resend.erase(key);
+    } else {
+      to_resend[key] = m;
+    }
+  }
   void PublishSpec(const std::string& job_id);
   void PublishStatus(const tuner::v1::JobStatus& m) { Publish("status", status_, status_to_resend_, m.job_id(), m); }
   void PublishGone(const tuner::v1::WorkerStatus& m) {  // a worker has left

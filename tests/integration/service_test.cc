@@ -253,6 +253,8 @@ TEST(Service, InvalidJobIsRejectedWhileAValidOneCompletes) {
   EXPECT_EQ(bad->state(), tuner::v1::Job::REJECTED);
   EXPECT_NE(bad->message().find("scenario[0].dt_s"), std::string::npos) << bad->message();
   EXPECT_NE(bad->message().find("-0.001"), std::string::npos) << bad->message();
+  // A rejected job has no result: FetchResult says so at once rather than asking for ten minutes.
+  EXPECT_FALSE(c.FetchResult(bad_id, 10min).has_value());
   const auto typo = c.WaitForEnd(typo_id, 30s);
   ASSERT_TRUE(typo.has_value());
   EXPECT_EQ(typo->state(), tuner::v1::Job::REJECTED);
@@ -297,6 +299,9 @@ TEST(Service, CancelStopsAJob) {
   ASSERT_TRUE(c.Connect(20s));
   const std::string id = c.Submit(harness::QuickJob(8, 500, 10, 4));
   ASSERT_TRUE(WaitForGeneration(c, id, 1));
+  // Nor has a running one, and FetchResult returns while it runs (waiting, it would get the result
+  // of a job that then ended done).
+  EXPECT_FALSE(c.FetchResult(id, 10min).has_value());
   c.Cancel(id);
   const auto r = RunToEnd(c, id, 30s);
   EXPECT_EQ(r.state(), tuner::v1::Job::CANCELLED);

@@ -1,4 +1,5 @@
 #include "bench/cases.h"
+#include "report/report.h"
 
 #include <gtest/gtest.h>
 
@@ -122,7 +123,9 @@ TEST(Cases, RunAndReportWritesWhatIsAskedForAndReturnsTheTableAndComparison) {
   out.summary_csv = (dir / "summary.csv").string();
   out.summary_md = (dir / "summary.md").string();
   out.best_params = (dir / "best.txt").string();  // no quad problem: not written
-  const std::string text = RunAndReport(*set, r, out);
+  std::ostringstream printed;
+  RunAndReport(*set, r, out, printed);
+  const std::string text = printed.str();
   EXPECT_EQ(Lines(Slurp(out.curves)), 1u + 2 * 2 * 4 * 6);  // header, problems x algorithms x seeds x gens
   EXPECT_EQ(Lines(Slurp(out.per_seed)), 1u + 2 * 2 * 4);
   EXPECT_NE(Slurp(out.plot).find("<svg"), std::string::npos);
@@ -139,12 +142,48 @@ TEST(Cases, RunAndReportWritesWhatIsAskedForAndReturnsTheTableAndComparison) {
 
   out.json = true;
   out.summary_md.clear();
-  const std::string json = RunAndReport(*set, r, out);
+  std::ostringstream json_out;
+  RunAndReport(*set, r, out, json_out);
+  const std::string json = json_out.str();
   EXPECT_EQ(json.front(), '[');
   EXPECT_EQ(json.find("| "), std::string::npos);  // no Markdown after the JSON
 
+  // A file that cannot be written: the curves' before anything runs, another once the table is out.
+  out.json = false;
+  out.per_seed = (dir / "no-such-dir" / "runs.csv").string();
+  std::ostringstream late;
+  EXPECT_THROW(RunAndReport(*set, r, out, late), std::invalid_argument);
+  EXPECT_EQ(late.str().rfind("prob", 0), 0u);
   out.curves = (dir / "no-such-dir" / "curves.csv").string();
-  EXPECT_THROW(RunAndReport(*set, r, out), std::invalid_argument);
+  std::ostringstream early;
+  EXPECT_THROW(RunAndReport(*set, r, out, early), std::invalid_argument);
+  EXPECT_TRUE(early.str().empty());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Cases, RunAndReportWritesTheBestQuadParametersForQuadsim) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cases-quad-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  CaseRequest r;
+  r.problems = {"quad"};
+  r.algorithms = {"dgwoa", "pso"};
+  r.job_file = std::string(TUNER_SOURCE_DIR) + "/deploy/jobs/quick.textproto";
+  r.population = 4;
+  r.generations = 2;
+  const auto set = BuildCases(r);
+  ReportRequest out;
+  out.seeds = 2;
+  out.quiet = true;
+  out.best_params = (dir / "best.txt").string();
+  std::ostringstream printed;
+  RunAndReport(*set, r, out, printed);
+  // The best run's vector over both algorithms and seeds (the runs are deterministic).
+  const Experiment again = RunExperiment(set->cases, 1, 2);
+  const CaseRow* best = BestRow(again.rows, "quad");
+  ASSERT_NE(best, nullptr);
+  const std::string file = Slurp(out.best_params);
+  EXPECT_EQ(file, report::ParameterFile(set->quad_job.space, best->stats.best_x));
+  EXPECT_EQ(Lines(file), 1 + set->quad_job.space.FreeLower().size());
   std::filesystem::remove_all(dir);
 }
 

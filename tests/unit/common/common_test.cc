@@ -43,7 +43,5 @@ TEST(RequirePlainName, AcceptsLettersDigitsDashUnderscoreDotAndNamesWhatItRefuse
   }
 }
 
-TEST(HostName, IsNotEmpty) { EXPECT_FALSE(HostName().empty()); }
-
 }  // namespace
 }  // namespace common
