@@ -129,21 +129,20 @@ void RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportReques
   }
   const auto t_start = std::chrono::steady_clock::now();
   const Experiment ex = RunExperiment(set.cases, out.first_seed, out.seeds, [&](const ExperimentProgress& p) {
-    const std::string label = LabelOf(p.variant);
     if (const optim::GenerationReport* r = p.generation) {
       if (curves.is_open()) curves << CurvesCsvLine(p);
       // A quadcopter run takes minutes: its bar moves with every generation.
       if (!out.quiet && p.c.problem == "quad") {
         common::DrawProgress(
             (p.runs_done + static_cast<double>(r->stats.generation) / p.variant.options.generations) / p.total_runs,
-            label + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) + " best " +
+            LabelOf(p.variant) + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) + " best " +
                 std::to_string(r->stats.best_f));
       }
     } else if (!out.quiet) {
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
       const double eta = el / p.runs_done * (p.total_runs - p.runs_done);
       common::DrawProgress(static_cast<double>(p.runs_done) / p.total_runs,
-                           p.c.problem + " " + label + " seed " + std::to_string(p.seed) + "  ETA " +
+                           p.c.problem + " " + LabelOf(p.variant) + " seed " + std::to_string(p.seed) + "  ETA " +
                                std::to_string(static_cast<int>(eta)) + " s");
     }
   });

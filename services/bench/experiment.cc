@@ -291,7 +291,7 @@ Experiment RunExperiment(const std::vector<Case>& cases, std::uint64_t first_see
     for (const Variant& v : c.variants) {
       CaseRow row;
       row.problem = c.problem;
-      row.variant = v.label.empty() ? v.name : v.label;
+      row.variant = LabelOf(v);
       row.dim = c.objective->Dim();
       row.seeds = seeds;
       row.population = v.options.population;

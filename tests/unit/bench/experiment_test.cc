@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "../test_util.h"
@@ -20,6 +21,12 @@ Variant Make(const std::string& name, optim::Algorithm a, int pop = 10, int gens
   v.options.generations = gens;
   return v;
 }
+
+// F1 and F9 in four dimensions with serial evaluators: the problems of the experiment tests.
+struct TwoProblems {
+  std::unique_ptr<optim::Problem> f1 = optim::MakeBenchmark("F1", 4), f9 = optim::MakeBenchmark("F9", 4);
+  optim::SerialEvaluator e1{*f1}, e9{*f9};
+};
 
 TEST(Experiment, RunsAreDeterministicAndSeedsDiffer) {
   auto f = optim::MakeBenchmark("F10", 5);
@@ -131,13 +138,11 @@ TEST(Experiment, AlgorithmsAreComparedWithEachOtherWhenAskedTo) {
 // give for the same variant alone, labelled as asked, and the progress callback sees every
 // generation and every run in order.
 TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
-  auto f1 = optim::MakeBenchmark("F1", 4);
-  auto f9 = optim::MakeBenchmark("F9", 4);
-  optim::SerialEvaluator e1(*f1), e9(*f9);
+  TwoProblems two;
   Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 6);
   Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 6);
   b.label = "gwo/plain";
-  const std::vector<Case> cases = {{"F1", f1.get(), &e1, {}, 1e-3, {a, b}}, {"F9", f9.get(), &e9, {}, 1e-3, {a, b}}};
+  const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}}, {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a, b}}};
   int generations = 0, runs = 0;
   const Experiment ex = RunExperiment(cases, 5, 3, [&](const ExperimentProgress& p) {
     EXPECT_EQ(p.total_runs, 12);
@@ -188,13 +193,11 @@ TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
 }
 
 TEST(Experiment, CurvesHaveALinePerGenerationAndTheBestRowIsTheLowest) {
-  auto f1 = optim::MakeBenchmark("F1", 4);
-  auto f9 = optim::MakeBenchmark("F9", 4);
-  optim::SerialEvaluator e1(*f1), e9(*f9);
+  TwoProblems two;
   Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 5);
   Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 5);
   b.label = "gwo/plain";
-  const std::vector<Case> cases = {{"F1", f1.get(), &e1, {}, 1e-3, {a, b}}, {"F9", f9.get(), &e9, {}, 1e-3, {a}}};
+  const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}}, {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a}}};
   std::string csv = CurvesCsvHeader();
   const Experiment ex = RunExperiment(cases, 1, 2, [&](const ExperimentProgress& p) {
     if (p.generation) csv += CurvesCsvLine(p);
