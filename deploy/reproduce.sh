@@ -24,7 +24,8 @@
 #   helical-engineering  deploy/jobs/helical-dgwoa.textproto as shipped (the default objective, with
 #                        Case 3 and a 3 m step as guards, the model feed-forward), DGWOA, 50 x 200,
 #                        and the same job with the paper's objective (paper-model): the tuned sets
-#                        checked against the paper objective's
+#                        checked against the paper objective's; both again with x's and y's integral
+#                        gains free (xy-integrals, paper-model-xy-integrals: the preset's 36 gains)
 #   circular-algorithms  DGWOA, GWO, PSO on Case 2, paper objective, 20 x 50 (reduced budget)
 #   square-algorithms    the same on Case 3, 20 x 50 (reduced budget)
 #   helical-ablations    DGWOA's parts one at a time on Case 1, paper objective, 20 x 50 (reduced)
@@ -46,7 +47,7 @@ while [ $# -gt 0 ]; do
     --only) only="$2"; shift 2 ;;
     --data) data="$2"; shift 2 ;;
     --report) report="$2"; shift 2 ;;
-    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -79,7 +80,7 @@ ablations=('default=algorithm: "dgwoa"'
 quad_experiments=(
   "helical-algorithms $table6 dgwoa|$jobs/helical-dgwoa-paper.textproto| gwo|$jobs/helical-dgwoa-paper.textproto| pso|$jobs/helical-dgwoa-paper.textproto|"
   "helical-pid $table6 pid|$jobs/helical-pid-paper.textproto|algorithm:\"dgwoa\""
-  "helical-engineering $table6 dgwoa|$root/deploy/jobs/helical-dgwoa.textproto| paper-model|$jobs/helical-dgwoa-paper-model.textproto|algorithm:\"dgwoa\""
+  "helical-engineering $table6 dgwoa|$root/deploy/jobs/helical-dgwoa.textproto| paper-model|$jobs/helical-dgwoa-paper-model.textproto|algorithm:\"dgwoa\" xy-integrals|$jobs/helical-dgwoa-xy-integrals.textproto|algorithm:\"dgwoa\" paper-model-xy-integrals|$jobs/helical-dgwoa-paper-model-xy-integrals.textproto|algorithm:\"dgwoa\""
   "circular-algorithms $reduced dgwoa|$jobs/circular-paper.textproto| gwo|$jobs/circular-paper.textproto| pso|$jobs/circular-paper.textproto|"
   "square-algorithms $reduced dgwoa|$jobs/square-paper.textproto| gwo|$jobs/square-paper.textproto| pso|$jobs/square-paper.textproto|"
   "helical-ablations $reduced ABLATIONS"

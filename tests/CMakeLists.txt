@@ -121,7 +121,7 @@ set_tests_properties(Units.VerifyAndExposureAtMost3 PROPERTIES SKIP_RETURN_CODE 
 add_test(NAME Reproduction.PipelineRunsResumesAndRegenerates
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/reproduce_test.sh ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/bin)
-set_tests_properties(Reproduction.PipelineRunsResumesAndRegenerates PROPERTIES TIMEOUT 300 LABELS deploy)
+set_tests_properties(Reproduction.PipelineRunsResumesAndRegenerates PROPERTIES TIMEOUT 600 LABELS deploy)
 
 # The published figures, recomputed to the last bit (about a minute on two cores: not a unit test,
 # and not run under the sanitizers).

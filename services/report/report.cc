@@ -1,5 +1,6 @@
 #include "report/report.h"
 
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -153,9 +154,21 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 
 std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free) {
   std::ostringstream os;
+  char buf[64];
+  // A job that fixes or frees parameters of its preset has a free vector no reader can place by
+  // the preset's name alone: the file then holds all 72 values, which every reader accepts.
+  if (space.FreeIndices() != quadsim::TuningSpace::Preset(space.preset()).FreeIndices()) {
+    const std::array<double, quadsim::kNumParams> full = space.Expand(free);
+    os << "# tuning space " << space.preset() << " with the job's overrides (" << free.size()
+       << " free parameters): all " << quadsim::kNumParams << " values\n";
+    for (int i = 0; i < quadsim::kNumParams; ++i) {
+      std::snprintf(buf, sizeof buf, "%.17g", full[i]);
+      os << buf << "  # " << quadsim::ParamName(i) << "\n";
+    }
+    return os.str();
+  }
   os << "# tuning space " << space.preset() << ", " << free.size() << " free parameters\n";
   const auto names = space.FreeNames();
-  char buf[64];
   for (size_t i = 0; i < free.size(); ++i) {
     std::snprintf(buf, sizeof buf, "%.17g", free[i]);
     os << buf << "  # " << names[i] << "\n";

@@ -18,7 +18,8 @@ void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>
 // Numbers separated by commas, spaces or newlines; '#' starts a comment. Throws
 // std::invalid_argument naming the token that is not a number.
 std::vector<double> ParseNumberList(const std::string& text, const std::string& origin);
-// A parameter file in the form quadsim reads: a comment naming each value, then the values.
+// A parameter file in the form quadsim reads: a comment naming each value, then the values (the
+// free ones, or all 72 when the space fixes or frees parameters of its preset).
 std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free);
 
 }  // namespace report

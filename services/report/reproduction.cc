@@ -876,7 +876,7 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
      << "`deploy/jobs/helical-dgwoa.textproto` as shipped (Case 1 with the project's default objective: hover "
      << "stable with a margin of 0.02 1/s, damping ratio at least 0.1, step overshoot at most 10 %, with Case 3 "
      << "and a 3 m step as guards of weight 0; the controller's feed-forward `" << feedforward(&eng, "dgwoa")
-     << "`; docs/model.md), against the same job with the paper's objective (`paper-model`, "
+     << "`; PD position loops: x's and y's integral gains fixed at 0; docs/model.md), against the same job with the paper's objective (`paper-model`, "
      << "`tests/bench/jobs/helical-dgwoa-paper-model.textproto`: only divergence is a constraint), and against "
      << "Case 1 alone with the paper's objective and eq. 31's feed-forward (`" << feedforward(paper, "dgwoa")
      << "`; helical-algorithms' DGWOA runs), all DGWOA at " << Budget(eng) << ". Every run's gains are flown "
@@ -961,6 +961,23 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
   md << "\nEvery check but the ITAE bars: " << all_pass << " of " << n << " runs of the default objective. "
      << "Median ITAE of the default objective over the paper objective's: " << Fmt("%.3g", ratio_same)
      << " on the same job, " << Fmt("%.3g", ratio_paper) << " against eq. 31's feed-forward.\n\n";
+  // The example job's PD position loops against the same two jobs with x's and y's integral gains
+  // free (the preset's 36 gains): the evidence for fixing them (docs/model.md, "Position integrals").
+  const FlownRuns& ei = fe.count("xy-integrals") ? fe.at("xy-integrals") : empty;
+  const FlownRuns& pi = fe.count("paper-model-xy-integrals") ? fe.at("paper-model-xy-integrals") : empty;
+  if (!ei.empty() || !pi.empty()) {
+    md << "### Position integrals: free against off\n\n"
+       << "The same two jobs with x's and y's integral gains free (`xy-integrals` and `paper-model-xy-integrals`: "
+       << "the preset's 36 gains, `tests/bench/jobs/helical-dgwoa-xy-integrals.textproto` and "
+       << "`helical-dgwoa-paper-model-xy-integrals.textproto`) against the example job's PD position loops "
+       << "(32 gains), same seeds and budget, paired by seed.\n\n";
+    PairTable("integrals free", "integrals off",
+              {Row{"default objective: Case 1 ITAE x + y + z", Column(ei, itae_sum), Column(e, itae_sum), "%.4g"},
+               Row{"paper objective: Case 1 ITAE x + y + z", Column(pi, itae_sum), Column(pm, itae_sum), "%.4g"}},
+              true, md);
+    md << "Median ITAE of the default objective with the integrals off over the paper objective's with them free: "
+       << Fmt("%.3g", itae_bar(e) / itae_bar(pi)) << ".\n\n";
+  }
   summary << "| (the project's default objective, not the paper's) the tuned set is one an engineer can fly: stable at "
              "hover with margin, Case 1's x step within 10 %, no divergence on Case 3 with wind and noise or on a 3 m "
              "step, and an ITAE sum within 1.2x of the paper objective's on the same job | - | every check but the "

@@ -237,5 +237,31 @@ TEST(ParseNumberList, SubnormalsAreNumbersAndOverflowIsNamed) {
   }
 }
 
+TEST(ParameterFile, APresetsFreeVectorIsWrittenAsItIsAndOneWithOverridesAsAll72) {
+  const quadsim::TuningSpace preset = quadsim::TuningSpace::Preset("nlpid-gains");
+  std::vector<double> free(preset.NumFree());
+  for (size_t i = 0; i < free.size(); ++i) free[i] = 0.1 * static_cast<double>(i) + 1.0 / 3.0;
+  const std::string plain = ParameterFile(preset, free);
+  EXPECT_EQ(plain.substr(0, plain.find('\n')), "# tuning space nlpid-gains, 36 free parameters");
+  EXPECT_EQ(ParseNumberList(plain, "plain"), free);
+
+  // Fixing x.K31 (index 4) at zero leaves 35 free values, which the preset's name cannot place.
+  quadsim::TuningSpace fixed = preset;
+  fixed.Fix(4, 0.0);
+  std::vector<double> fewer = free;
+  fewer.erase(fewer.begin() + 4);
+  const std::string text = ParameterFile(fixed, fewer);
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "# tuning space nlpid-gains with the job's overrides (35 free parameters): all 72 values");
+  const std::vector<double> back = ParseNumberList(text, "fixed");
+  ASSERT_EQ(back.size(), 72u);
+  const std::array<double, quadsim::kNumParams> full = fixed.Expand(fewer);
+  for (int i = 0; i < quadsim::kNumParams; ++i) EXPECT_EQ(back[i], full[i]) << quadsim::ParamName(i);
+  EXPECT_EQ(back[4], 0.0);
+  // Read back through the preset, as quadsim and the report do, it is the same controller.
+  EXPECT_EQ(quadsim::ParseParameterVector(preset, back), full);
+  EXPECT_NE(text.find("0  # x.K31\n"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace report
