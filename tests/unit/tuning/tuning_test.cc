@@ -64,6 +64,39 @@ TEST(Objective, EngineeringPresetSeesOvershootAndDamping) {
   EXPECT_EQ(CombineMetrics(relaxed, p, m).status, optim::EvalStatus::kOk);
 }
 
+// The tuned set the docs show for the example job (docs/model.md) flies as they say: feasible under
+// the job's own objective with f = 4.5975, stable at hover with the margin, the x step within 10 %,
+// and no divergence on the guards or through the held-out wind and noise. The job's position loops
+// are PD, and the set has x's and y's integral gains at exactly 0.
+TEST(Objective, TheExampleJobsTunedSetMeetsEveryLimitOfItsJob) {
+  const TuningJob job = jobspec::ToTuningJob(
+      jobspec::ParseJobText(jobspec::ReadFile(TUNER_SOURCE_DIR "/deploy/jobs/helical-dgwoa.textproto"), "job"));
+  EXPECT_EQ(job.space.NumFree(), 32);
+  const quadsim::Params p = quadsim::ParseParameterVector(
+      job.space, testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-engineering.txt"));
+  for (const char* name : {"x.K31", "x.K32", "y.K31", "y.K32"}) {
+    int i = 0;
+    while (quadsim::ParamName(i) != name) ++i;
+    EXPECT_TRUE(job.space.Spec(i).fixed) << name;
+    EXPECT_EQ(p[i], 0.0) << name;
+  }
+  const auto m = Simulate(job, p);
+  const optim::Evaluation e = CombineMetrics(job, p, m);
+  EXPECT_EQ(e.status, optim::EvalStatus::kOk) << "violation " << e.violation;
+  EXPECT_NEAR(e.f, 4.5975, 5e-4);
+  const QualityCheck q = CheckQuality(job, p, m);
+  EXPECT_LT(q.spectral_abscissa, -job.objective.stability_margin_per_s);
+  EXPECT_GE(q.min_damping_ratio, job.objective.min_damping_ratio);
+  for (size_t s = 0; s < m.size(); ++s) {
+    EXPECT_EQ(m[s].status, quadsim::SimStatus::kOk) << job.scenarios[s].name;
+    EXPECT_LE(m[s].max_overshoot_pct, 10.0) << job.scenarios[s].name;
+  }
+  ASSERT_EQ(job.holdout.size(), 2u);
+  for (const quadsim::Scenario& h : job.holdout) {
+    EXPECT_EQ(quadsim::EvaluateOne(*quadsim::Prepare(h), p).status, quadsim::SimStatus::kOk) << h.name;
+  }
+}
+
 TEST(Objective, PenaltiesAddToF) {
   const TuningJob job = Job("objective { preset: \"paper-itae\" overshoot_penalty_per_pct: 2 tilt_penalty_per_rad: 1 }");
   const auto p = DocumentedParams();
