@@ -175,6 +175,30 @@ TEST(Linearisation, PredictedRatesMatchSimulatedTraces) {
   }
 }
 
+// Why the example job's position loops are PD (docs/model.md, "Position integrals"): a weak y
+// integrator on the shipped PD set adds a slow mode near -K_I / K_P (K = K_j1 + K_j2 / 2, the
+// gains at zero error), so the hover margin of 0.02 1/s forbids 0 < K_I < about 0.02 K_P.
+TEST(Linearisation, AWeakPositionIntegratorAddsASlowModeNearMinusKiOverKp) {
+  const Scenario sc = Hover();
+  const Params pd = ParseParameterVector(
+      TuningSpace::Preset("nlpid-gains"),
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-engineering.txt"));
+  ASSERT_EQ(pd[IndexK1(kChY, 2)], 0.0);
+  ASSERT_EQ(pd[IndexK2(kChY, 2)], 0.0);
+  const double without = LinearizeAtHover(sc, pd).spectral_abscissa;
+  ASSERT_LT(without, -0.03);
+  const double kp = pd[IndexK1(kChY, 0)] + pd[IndexK2(kChY, 0)] / 2;
+  for (const double ratio : {0.005, 0.01, 0.02}) {
+    Params p = pd;
+    p[IndexK1(kChY, 2)] = ratio * kp;
+    const LinearAnalysis lin = LinearizeAtHover(sc, p);
+    EXPECT_EQ(lin.num_states, LinearizeAtHover(sc, pd).num_states + 1);
+    // The new mode is real, the slowest, and within 10 % of -K_I / K_P.
+    EXPECT_NEAR(lin.spectral_abscissa, -ratio, 0.1 * ratio) << "K_I / K_P = " << ratio;
+    EXPECT_NEAR(lin.eigenvalues.front().imag(), 0.0, 1e-9);
+  }
+}
+
 TEST(Linearisation, AlongTheReferenceAndExactness) {
   const Scenario sc = PresetScenario("helical");
   LinearOptions opt;
