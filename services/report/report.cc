@@ -152,12 +152,31 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
   return out;
 }
 
+namespace {
+
+// Whether `space` is its preset as it is: the same parameters free and the same fixed values.
+bool SameAsPreset(const quadsim::TuningSpace& space) {
+  quadsim::TuningSpace preset;
+  try {
+    preset = quadsim::TuningSpace::Preset(space.preset());
+  } catch (const std::invalid_argument&) {
+    return false;
+  }
+  for (int i = 0; i < quadsim::kNumParams; ++i) {
+    const quadsim::ParamSpec &a = space.Spec(i), &b = preset.Spec(i);
+    if (a.fixed != b.fixed || (a.fixed && a.value != b.value)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free) {
   std::ostringstream os;
   char buf[64];
-  // A job that fixes or frees parameters of its preset has a free vector no reader can place by
-  // the preset's name alone: the file then holds all 72 values, which every reader accepts.
-  if (space.FreeIndices() != quadsim::TuningSpace::Preset(space.preset()).FreeIndices()) {
+  // A job that fixes, frees or re-fixes parameters of its preset has a free vector no reader can
+  // place by the preset's name alone: the file then holds all 72 values, which every reader accepts.
+  if (!SameAsPreset(space)) {
     const std::array<double, quadsim::kNumParams> full = space.Expand(free);
     os << "# tuning space " << space.preset() << " with the job's overrides (" << free.size()
        << " free parameters): all " << quadsim::kNumParams << " values\n";

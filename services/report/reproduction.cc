@@ -860,6 +860,22 @@ void BenchmarkAblationSection(const ExperimentData& e, int seeds_planned, std::o
           << " |\n";
 }
 
+// How the job of `arm` treats x's and y's integral gains, from its kept job (the preset when none
+// was kept: every gain free).
+std::string PositionLoops(const ExperimentData& e, const std::string& arm) {
+  const auto it = e.space.find(arm);
+  if (it == e.space.end()) return "x's and y's integral gains free";
+  for (const char* name : {"x.K31", "x.K32", "y.K31", "y.K32"}) {
+    const quadsim::ParamSpec& p = it->second.Spec(quadsim::ParamIndex(name));
+    if (!p.fixed || p.value != 0) return "x's and y's integral gains free";
+  }
+  return "PD position loops: x's and y's integral gains fixed at 0";
+}
+int FreeGains(const ExperimentData& e, const std::string& arm) {
+  const auto it = e.space.find(arm);
+  return it == e.space.end() ? quadsim::TuningSpace::Preset("nlpid-gains").NumFree() : it->second.NumFree();
+}
+
 // The project's default (engineering) objective against the paper's, both DGWOA at Table 6's
 // budget on Case 1: what an engineer checks before flying the tuned set, run by run.
 void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, int seeds_planned, FlownCache& flights,
@@ -876,7 +892,8 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
      << "`deploy/jobs/helical-dgwoa.textproto` as shipped (Case 1 with the project's default objective: hover "
      << "stable with a margin of 0.02 1/s, damping ratio at least 0.1, step overshoot at most 10 %, with Case 3 "
      << "and a 3 m step as guards of weight 0; the controller's feed-forward `" << feedforward(&eng, "dgwoa")
-     << "`; PD position loops: x's and y's integral gains fixed at 0; docs/model.md), against the same job with the paper's objective (`paper-model`, "
+     << "`; " << PositionLoops(eng, "dgwoa")
+     << "; docs/model.md), against the same job with the paper's objective (`paper-model`, "
      << "`tests/bench/jobs/helical-dgwoa-paper-model.textproto`: only divergence is a constraint), and against "
      << "Case 1 alone with the paper's objective and eq. 31's feed-forward (`" << feedforward(paper, "dgwoa")
      << "`; helical-algorithms' DGWOA runs), all DGWOA at " << Budget(eng) << ". Every run's gains are flown "
@@ -965,16 +982,18 @@ void EngineeringSection(const ExperimentData& eng, const ExperimentData* paper, 
   // free (the preset's 36 gains): the evidence for fixing them (docs/model.md, "Position integrals").
   const FlownRuns& ei = fe.count("xy-integrals") ? fe.at("xy-integrals") : empty;
   const FlownRuns& pi = fe.count("paper-model-xy-integrals") ? fe.at("paper-model-xy-integrals") : empty;
-  if (!ei.empty() || !pi.empty()) {
+  if (!ei.empty() && !pi.empty()) {
     md << "### Position integrals: free against off\n\n"
        << "The same two jobs with x's and y's integral gains free (`xy-integrals` and `paper-model-xy-integrals`: "
-       << "the preset's 36 gains, `tests/bench/jobs/helical-dgwoa-xy-integrals.textproto` and "
-       << "`helical-dgwoa-paper-model-xy-integrals.textproto`) against the example job's PD position loops "
-       << "(32 gains), same seeds and budget, paired by seed.\n\n";
+       << FreeGains(eng, "xy-integrals") << " free gains; `tests/bench/jobs/helical-dgwoa-xy-integrals.textproto` and "
+       << "`helical-dgwoa-paper-model-xy-integrals.textproto`) against the example job's ("
+       << PositionLoops(eng, "dgwoa") << ", " << FreeGains(eng, "dgwoa")
+       << " free gains), same seeds and budget, paired by seed.\n\n";
     PairTable("integrals free", "integrals off",
               {Row{"default objective: Case 1 ITAE x + y + z", Column(ei, itae_sum), Column(e, itae_sum), "%.4g"},
                Row{"paper objective: Case 1 ITAE x + y + z", Column(pi, itae_sum), Column(pm, itae_sum), "%.4g"}},
               true, md);
+    // itae_bar is 1.2 medians: the ratio of two is the ratio of the medians.
     md << "Median ITAE of the default objective with the integrals off over the paper objective's with them free: "
        << Fmt("%.3g", itae_bar(e) / itae_bar(pi)) << ".\n\n";
   }
@@ -1109,7 +1128,9 @@ std::vector<ExperimentData> ReadExperiments(const std::string& data_dir) {
         // The job an arm was tuned with (reproduce.sh keeps a copy): its gains are flown under its
         // controller options.
         const tuning::TuningJob job = jobspec::ToTuningJob(jobspec::ParseJobText(Read(f), f.string()));
-        e.controller[name.substr(0, name.size() - std::string(".job.textproto").size())] = job.scenarios.at(0).controller;
+        const std::string arm = name.substr(0, name.size() - std::string(".job.textproto").size());
+        e.controller[arm] = job.scenarios.at(0).controller;
+        e.space[arm] = job.space;
       } else if (ends(".params")) {
         const size_t at = name.rfind("-seed");
         if (at == std::string::npos) throw std::invalid_argument(f.string() + ": not named ALGORITHM-seedNN.params");

@@ -52,6 +52,8 @@ struct ExperimentData {
   // The controller options of the job each arm was tuned with (ARM.job.textproto); an arm without
   // one was tuned with the defaults.
   std::map<std::string, quadsim::ControllerOptions> controller;
+  // The tuning space of that job, by arm (absent: the nlpid-gains preset).
+  std::map<std::string, quadsim::TuningSpace> space;
 };
 
 // Reads EXPERIMENT/*.csv and EXPERIMENT/*.curves.csv under `data_dir`, one experiment per folder,

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -257,10 +258,26 @@ TEST(ParameterFile, APresetsFreeVectorIsWrittenAsItIsAndOneWithOverridesAsAll72)
   ASSERT_EQ(back.size(), 72u);
   const std::array<double, quadsim::kNumParams> full = fixed.Expand(fewer);
   for (int i = 0; i < quadsim::kNumParams; ++i) EXPECT_EQ(back[i], full[i]) << quadsim::ParamName(i);
-  EXPECT_EQ(back[4], 0.0);
-  // Read back through the preset, as quadsim and the report do, it is the same controller.
-  EXPECT_EQ(quadsim::ParseParameterVector(preset, back), full);
   EXPECT_NE(text.find("0  # x.K31\n"), std::string::npos) << text;
+  // The 35 free values alone would not read back through the preset's name, as quadsim reads them.
+  EXPECT_THROW(quadsim::ParseParameterVector(preset, fewer), std::invalid_argument);
+
+  // Re-fixing a fixed parameter at another value keeps the free set, yet the preset's vector would
+  // fly alpha = 1: the file holds all 72 values then too, and so it does for a freed parameter.
+  quadsim::TuningSpace refixed = preset;
+  refixed.Fix(quadsim::ParamIndex("x.alpha1"), 1.2);
+  ASSERT_EQ(refixed.FreeIndices(), preset.FreeIndices());
+  const std::vector<double> alpha = ParseNumberList(ParameterFile(refixed, free), "refixed");
+  ASSERT_EQ(alpha.size(), 72u);
+  EXPECT_EQ(alpha[quadsim::ParamIndex("x.alpha1")], 1.2);
+  quadsim::TuningSpace freed = preset;
+  freed.Free(quadsim::ParamIndex("x.mu1"));
+  std::vector<double> more = free;
+  more.insert(more.begin() + 6, 2.5);  // x.mu1 comes after x's six gains
+  const std::vector<double> mu = ParseNumberList(ParameterFile(freed, more), "freed");
+  ASSERT_EQ(mu.size(), 72u);
+  const std::array<double, quadsim::kNumParams> expanded = freed.Expand(more);
+  EXPECT_EQ(mu, std::vector<double>(expanded.begin(), expanded.end()));
 }
 
 }  // namespace

@@ -75,8 +75,8 @@ TEST(Objective, TheExampleJobsTunedSetMeetsEveryLimitOfItsJob) {
   const quadsim::Params p = quadsim::ParseParameterVector(
       job.space, testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-engineering.txt"));
   for (const char* name : {"x.K31", "x.K32", "y.K31", "y.K32"}) {
-    int i = 0;
-    while (quadsim::ParamName(i) != name) ++i;
+    const int i = quadsim::ParamIndex(name);
+    ASSERT_GE(i, 0) << name;
     EXPECT_TRUE(job.space.Spec(i).fixed) << name;
     EXPECT_EQ(p[i], 0.0) << name;
   }
