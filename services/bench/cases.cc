@@ -135,8 +135,8 @@ void RunAndReport(const CaseSet& set, const CaseRequest& req, const ReportReques
       if (!out.quiet && p.c.problem == "quad") {
         common::DrawProgress(
             (p.runs_done + static_cast<double>(r->stats.generation) / p.variant.options.generations) / p.total_runs,
-            LabelOf(p.variant) + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) + " best " +
-                std::to_string(r->stats.best_f));
+            LabelOf(p.variant) + " seed " + std::to_string(p.seed) + " gen " + std::to_string(r->stats.generation) +
+                " best " + std::to_string(r->stats.best_f));
       }
     } else if (!out.quiet) {
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -173,23 +173,23 @@ bool SameAsPreset(const quadsim::TuningSpace& space) {
 
 std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<double>& free) {
   std::ostringstream os;
-  char buf[64];
+  std::vector<double> values = free;
+  std::vector<std::string> names = space.FreeNames();
   // A job that fixes, frees or re-fixes parameters of its preset has a free vector no reader can
   // place by the preset's name alone: the file then holds all 72 values, which every reader accepts.
   if (!SameAsPreset(space)) {
     const std::array<double, quadsim::kNumParams> full = space.Expand(free);
+    values.assign(full.begin(), full.end());
+    names.clear();
+    for (int i = 0; i < quadsim::kNumParams; ++i) names.push_back(quadsim::ParamName(i));
     os << "# tuning space " << space.preset() << " with the job's overrides (" << free.size()
        << " free parameters): all " << quadsim::kNumParams << " values\n";
-    for (int i = 0; i < quadsim::kNumParams; ++i) {
-      std::snprintf(buf, sizeof buf, "%.17g", full[i]);
-      os << buf << "  # " << quadsim::ParamName(i) << "\n";
-    }
-    return os.str();
+  } else {
+    os << "# tuning space " << space.preset() << ", " << free.size() << " free parameters\n";
   }
-  os << "# tuning space " << space.preset() << ", " << free.size() << " free parameters\n";
-  const auto names = space.FreeNames();
-  for (size_t i = 0; i < free.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%.17g", free[i]);
+  char buf[64];
+  for (size_t i = 0; i < values.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%.17g", values[i]);
     os << buf << "  # " << names[i] << "\n";
   }
   return os.str();

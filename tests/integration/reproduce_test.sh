@@ -24,7 +24,8 @@ done
 # controller: the shipped job's model feed-forward for the default objective's runs.
 grep -q 'feedforward: "model"' "$work/data/helical-engineering/dgwoa.job.textproto" || { echo "no job kept for helical-engineering"; exit 1; }
 # The example job fixes parameters of its preset: its tuned gains are kept as all 72 values.
-grep -q "all 72 values" "$work/data/helical-engineering/dgwoa-seed01.params" || { echo "helical-engineering's gains are not kept whole"; exit 1; }
+grep -q "all 72 values" "$work/data/helical-engineering/dgwoa-seed01.params" ||
+  { echo "helical-engineering's gains are not kept whole"; exit 1; }
 [ -s "$work/data/helical-algorithms/pso.job.textproto" ] || { echo "no job kept for helical-algorithms"; exit 1; }
 report="$work/results.md"
 grep -qF 'the controller'"'"'s feed-forward `model`' "$report" || { echo "the report does not name the tuned job's feed-forward"; exit 1; }

@@ -142,7 +142,8 @@ TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
   Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 6);
   Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 6);
   b.label = "gwo/plain";
-  const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}}, {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a, b}}};
+  const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}},
+                                   {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a, b}}};
   int generations = 0, runs = 0;
   const Experiment ex = RunExperiment(cases, 5, 3, [&](const ExperimentProgress& p) {
     EXPECT_EQ(p.total_runs, 12);
@@ -197,7 +198,8 @@ TEST(Experiment, CurvesHaveALinePerGenerationAndTheBestRowIsTheLowest) {
   Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 5);
   Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 5);
   b.label = "gwo/plain";
-  const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}}, {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a}}};
+  const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}},
+                                   {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a}}};
   std::string csv = CurvesCsvHeader();
   const Experiment ex = RunExperiment(cases, 1, 2, [&](const ExperimentProgress& p) {
     if (p.generation) csv += CurvesCsvLine(p);
