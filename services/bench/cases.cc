@@ -39,7 +39,7 @@ std::unique_ptr<CaseSet> BuildCases(const CaseRequest& r) {
     for (const auto& b : optim::BenchmarkList()) set->problems.push_back(b.name);
   }
   std::vector<std::string> algorithms;
-  for (const auto& a : r.algorithms) algorithms.push_back(optim::AlgorithmName(optim::ParseAlgorithm(a)));
+  for (const auto& a : r.algorithms) algorithms.push_back(optim::ParseAlgorithm(a));
   const bool cross = !r.variants.empty() && r.cross_algorithms;
   tuner::v1::OptimizerSpec quad_spec;
   if (std::find(set->problems.begin(), set->problems.end(), "quad") != set->problems.end()) {
@@ -76,7 +76,7 @@ std::unique_ptr<CaseSet> BuildCases(const CaseRequest& r) {
       if (r.population > 0) spec.set_population(static_cast<std::uint32_t>(r.population));
       if (r.generations > 0) spec.set_generations(static_cast<std::uint32_t>(r.generations));
       Variant v{name, jobspec::ToOptimizerOptions(spec), ""};
-      if (cross) v.label = std::string(optim::AlgorithmName(v.options.algorithm)) + "/" + name;
+      if (cross) v.label = v.options.algorithm + "/" + name;
       c.variants.push_back(std::move(v));
     };
     if (r.variants.empty()) {

@@ -39,7 +39,7 @@ std::vector<SeedRun> RunSeeds(const optim::Problem& problem, const std::string& 
     SeedRun run;
     run.problem = problem_name;
     run.variant = variant.name;
-    run.algorithm = optim::AlgorithmName(opt.algorithm);
+    run.algorithm = opt.algorithm;
     run.seed = opt.seed;
     auto observer = [&](const optim::GenerationReport& r) {
       if (run.evaluations_to_target == 0 && r.stats.best_feasible && r.stats.best_f <= target) {

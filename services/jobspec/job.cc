@@ -115,86 +115,85 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
     opt.generations = static_cast<int>(o.generations());
   }
   if (o.has_seed()) opt.seed = o.seed();
-  using Opts = optim::OptimizerOptions;
   if (o.dgwoa_schedule() == "linear") {
-    opt.dgwoa_schedule = Opts::Schedule::kLinear;
+    opt.dgwoa.schedule = optim::DgwoaOptions::Schedule::kLinear;
   } else if (o.dgwoa_schedule() == "log-leader-mu") {
-    opt.dgwoa_schedule = Opts::Schedule::kLogLeaderMu;
+    opt.dgwoa.schedule = optim::DgwoaOptions::Schedule::kLogLeaderMu;
   } else if (!o.dgwoa_schedule().empty() && o.dgwoa_schedule() != "log") {
     throw std::invalid_argument("optimizer.dgwoa_schedule '" + o.dgwoa_schedule() +
                                 "' is unknown; expected log, linear or log-leader-mu");
   }
   if (o.dgwoa_weights() == "fixed") {
-    opt.dgwoa_weights = Opts::Weights::kFixed;
+    opt.dgwoa.weights = optim::DgwoaOptions::Weights::kFixed;
   } else if (!o.dgwoa_weights().empty() && o.dgwoa_weights() != "adaptive") {
     throw std::invalid_argument("optimizer.dgwoa_weights '" + o.dgwoa_weights() +
                                 "' is unknown; expected adaptive or fixed");
   }
   if (o.has_dgwoa_kappa()) {
-    if (opt.dgwoa_schedule != Opts::Schedule::kLog) {
+    if (opt.dgwoa.schedule != optim::DgwoaOptions::Schedule::kLog) {
       throw std::invalid_argument("optimizer.dgwoa_kappa is given but dgwoa_schedule is '" + o.dgwoa_schedule() +
                                   "'; kappa is used only by the log schedule");
     }
-    opt.dgwoa_kappa = o.dgwoa_kappa();
+    opt.dgwoa.kappa = o.dgwoa_kappa();
   }
-  if (o.has_pso_w_start()) opt.pso_w_start = o.pso_w_start();
-  if (o.has_pso_w_end()) opt.pso_w_end = o.pso_w_end();
-  if (o.has_pso_c1()) opt.pso_c1 = o.pso_c1();
-  if (o.has_pso_c2()) opt.pso_c2 = o.pso_c2();
+  if (o.has_pso_w_start()) opt.pso.w_start = o.pso_w_start();
+  if (o.has_pso_w_end()) opt.pso.w_end = o.pso_w_end();
+  if (o.has_pso_c1()) opt.pso.c1 = o.pso_c1();
+  if (o.has_pso_c2()) opt.pso.c2 = o.pso_c2();
   if (o.pso_velocity_limit() == "range") {
-    opt.pso_velocity_limit = Opts::VelocityLimit::kRangeFraction;
+    opt.pso.velocity_limit = optim::PsoOptions::VelocityLimit::kRangeFraction;
   } else if (o.pso_velocity_limit() == "absolute") {
-    opt.pso_velocity_limit = Opts::VelocityLimit::kAbsolute;
+    opt.pso.velocity_limit = optim::PsoOptions::VelocityLimit::kAbsolute;
   } else if (!o.pso_velocity_limit().empty()) {
     throw std::invalid_argument("optimizer.pso_velocity_limit '" + o.pso_velocity_limit() +
                                 "' is unknown; expected absolute or range");
   }
-  const bool range = opt.pso_velocity_limit == Opts::VelocityLimit::kRangeFraction;
+  const bool range = opt.pso.velocity_limit == optim::PsoOptions::VelocityLimit::kRangeFraction;
   if (o.has_pso_v_max()) {
     if (range) {
       throw std::invalid_argument("optimizer.pso_v_max is given but pso_velocity_limit is 'range'; "
                                   "give pso_v_max_fraction instead");
     }
-    opt.pso_v_max = o.pso_v_max();
+    opt.pso.v_max = o.pso_v_max();
   }
   if (o.has_pso_v_max_fraction()) {
     if (!range) {
       throw std::invalid_argument("optimizer.pso_v_max_fraction is given but pso_velocity_limit is '" +
-                                  std::string(optim::VelocityLimitName(opt.pso_velocity_limit)) +
+                                  std::string(optim::VelocityLimitName(opt.pso.velocity_limit)) +
                                   "'; set pso_velocity_limit: \"range\"");
     }
-    opt.pso_v_max_fraction = o.pso_v_max_fraction();
+    opt.pso.v_max_fraction = o.pso_v_max_fraction();
   }
   if (o.contraction() == "literal") {
-    opt.contraction = Opts::Contraction::kLiteral;
+    opt.contraction.rule = optim::ContractionOptions::Rule::kLiteral;
   } else if (o.contraction() == "guarded") {
-    opt.contraction = Opts::Contraction::kGuarded;
+    opt.contraction.rule = optim::ContractionOptions::Rule::kGuarded;
   } else if (o.contraction() == "off") {
-    opt.contraction = Opts::Contraction::kOff;
+    opt.contraction.rule = optim::ContractionOptions::Rule::kOff;
   } else if (!o.contraction().empty()) {
     throw std::invalid_argument("optimizer.contraction '" + o.contraction() +
                                 "' is unknown; expected guarded, literal or off");
   }
-  if (o.has_contraction_factor()) opt.contraction_factor = o.contraction_factor();
-  if (o.has_contraction_min_fraction()) opt.contraction_min_fraction = o.contraction_min_fraction();
+  if (o.has_contraction_factor()) opt.contraction.factor = o.contraction_factor();
+  if (o.has_contraction_min_fraction()) opt.contraction.min_fraction = o.contraction_min_fraction();
   if (o.has_contraction_expand_below()) {
-    if (opt.contraction != Opts::Contraction::kGuarded) {
+    if (opt.contraction.rule != optim::ContractionOptions::Rule::kGuarded) {
       throw std::invalid_argument("optimizer.contraction_expand_below is given but contraction is '" +
-                                  std::string(optim::ContractionName(opt.contraction)) +
+                                  std::string(optim::ContractionName(opt.contraction.rule)) +
                                   "'; only the guarded rule expands");
     }
-    opt.contraction_expand_below = o.contraction_expand_below();
+    opt.contraction.expand_below = o.contraction_expand_below();
   }
   if (o.has_contraction_warmup()) {
-    if (opt.contraction != Opts::Contraction::kGuarded) {
+    if (opt.contraction.rule != optim::ContractionOptions::Rule::kGuarded) {
       throw std::invalid_argument("optimizer.contraction_warmup is given but contraction is '" +
-                                  std::string(optim::ContractionName(opt.contraction)) +
+                                  std::string(optim::ContractionName(opt.contraction.rule)) +
                                   "'; only the guarded rule has a warm-up");
     }
-    opt.contraction_warmup = o.contraction_warmup();
+    opt.contraction.warmup = o.contraction_warmup();
   }
-  if (o.has_epsilon_start()) opt.epsilon_start = o.epsilon_start();
-  if (o.has_epsilon_until()) opt.epsilon_until = o.epsilon_until();
+  if (o.has_epsilon_start()) opt.epsilon.start = o.epsilon_start();
+  if (o.has_epsilon_until()) opt.epsilon.until = o.epsilon_until();
   opt.Validate();
   return opt;
 }

@@ -18,11 +18,17 @@ struct Evaluation {
   bool Feasible() const { return status == EvalStatus::kOk && violation == 0; }
 };
 
-// The feasibility rules of spec §9: feasible beats infeasible; two feasible candidates compare by
+// The feasibility rules of spec §9 (optim/ranking.cc): feasible beats infeasible; two feasible candidates compare by
 // f; two infeasible ones by violation, then f. A failed evaluation loses to everything.
 bool Better(const Evaluation& a, const Evaluation& b);
 
 using Vector = std::vector<double>;
+
+// A candidate and its evaluation: a leader, a personal best, the best of a run.
+struct Member {
+  Vector x;
+  Evaluation eval;
+};
 
 class Problem {
  public:

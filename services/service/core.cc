@@ -70,7 +70,7 @@ std::string CoordinatorCore::Submit(const std::string& job_id, const std::string
   j->submitted_unix_ms = now.unix_ms;
   spdlog::info("job {} ({}) accepted from {}: {} x {} {}", j->id, j->job->name, client_id,
                j->job->optimizer.population, j->job->optimizer.generations,
-               optim::AlgorithmName(j->job->optimizer.algorithm));
+               j->job->optimizer.algorithm);
   Admit(std::move(j), now);
   return "";
 }
@@ -156,7 +156,7 @@ tuner::v1::JobStatus CoordinatorCore::Status(const std::string& job_id, const No
   m.set_generations(static_cast<uint32_t>(j.job->optimizer.generations));
   m.set_evaluations(j.opt->evaluations());
   if (const optim::Member* b = j.opt->Best()) m.set_best_f(b->eval.f);
-  m.set_algorithm(optim::AlgorithmName(j.job->optimizer.algorithm));
+  m.set_algorithm(j.job->optimizer.algorithm);
   m.set_elapsed_s(Elapsed(j, now.steady));
   m.set_submitted_unix_ms(j.submitted_unix_ms);
   m.set_finished_unix_ms(j.finished_unix_ms);

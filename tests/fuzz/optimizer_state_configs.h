@@ -10,22 +10,22 @@ namespace fuzz {
 
 struct StateConfig {
   optim::Algorithm algorithm;
-  optim::OptimizerOptions::Contraction contraction;
+  optim::ContractionOptions::Rule contraction;
   int population, generations, dim;
 };
 
 inline constexpr StateConfig kStateConfigs[] = {
-    {optim::Algorithm::kDgwoa, optim::OptimizerOptions::Contraction::kGuarded, 6, 12, 3},
-    {optim::Algorithm::kGwo, optim::OptimizerOptions::Contraction::kLiteral, 5, 12, 2},
-    {optim::Algorithm::kPso, optim::OptimizerOptions::Contraction::kGuarded, 4, 12, 3},
-    {optim::Algorithm::kPso, optim::OptimizerOptions::Contraction::kOff, 3, 12, 4},
+    {"dgwoa", optim::ContractionOptions::Rule::kGuarded, 6, 12, 3},
+    {"gwo", optim::ContractionOptions::Rule::kLiteral, 5, 12, 2},
+    {"pso", optim::ContractionOptions::Rule::kGuarded, 4, 12, 3},
+    {"pso", optim::ContractionOptions::Rule::kOff, 3, 12, 4},
 };
 inline constexpr int kNumStateConfigs = sizeof kStateConfigs / sizeof kStateConfigs[0];
 
 inline optim::Optimizer MakeOptimizer(const StateConfig& c) {
   optim::OptimizerOptions o;
   o.algorithm = c.algorithm;
-  o.contraction = c.contraction;
+  o.contraction.rule = c.contraction;
   o.population = c.population;
   o.generations = c.generations;
   o.seed = 7;

@@ -45,7 +45,7 @@ TEST(Cases, AlgorithmsVariantsAndTheirCrossResolveOntoTheBase) {
   EXPECT_EQ(set->cases[1].objective->Dim(), 4);  // F15 keeps its own
   ASSERT_EQ(f1.variants.size(), 2u);
   EXPECT_EQ(f1.variants[0].name, "dgwoa");
-  EXPECT_EQ(f1.variants[1].options.algorithm, optim::Algorithm::kPso);
+  EXPECT_EQ(f1.variants[1].options.algorithm, "pso");
   EXPECT_EQ(f1.variants[0].options.population, 30);  // Mirjalili et al.'s base
   EXPECT_EQ(f1.variants[0].options.generations, 7);   // the override
   EXPECT_DOUBLE_EQ(f1.target, f1.objective->KnownMinimum() + 1e-3);
@@ -56,7 +56,7 @@ TEST(Cases, AlgorithmsVariantsAndTheirCrossResolveOntoTheBase) {
   ASSERT_EQ(set->cases[0].variants.size(), 4u);
   const char* labels[] = {"dgwoa/lit", "dgwoa/off", "pso/lit", "pso/off"};
   for (int k = 0; k < 4; ++k) EXPECT_EQ(set->cases[0].variants[k].label, labels[k]);
-  EXPECT_EQ(set->cases[0].variants[2].options.algorithm, optim::Algorithm::kPso);
+  EXPECT_EQ(set->cases[0].variants[2].options.algorithm, "pso");
   EXPECT_EQ(set->cases[0].variants[2].options.population, 12);
   EXPECT_EQ(set->cases[0].variants[3].options.population, 30);
 
@@ -87,7 +87,7 @@ TEST(Cases, TheQuadProblemIsTheJobFilesWithItsOptimizer) {
   const Case& c = set->cases[0];
   EXPECT_EQ(c.objective, set->quad.get());
   EXPECT_EQ(static_cast<size_t>(c.objective->Dim()), set->quad_job.space.FreeLower().size());
-  EXPECT_EQ(c.variants[0].options.algorithm, optim::Algorithm::kGwo);
+  EXPECT_EQ(c.variants[0].options.algorithm, "gwo");
   EXPECT_EQ(c.variants[0].options.population, 20);   // the job's
   EXPECT_EQ(c.variants[0].options.generations, 30);
   EXPECT_EQ(c.target, -INFINITY);  // no known minimum

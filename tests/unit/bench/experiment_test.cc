@@ -14,7 +14,7 @@
 namespace bench {
 namespace {
 
-Variant Make(const std::string& name, optim::Algorithm a, int pop = 10, int gens = 20) {
+Variant Make(const std::string& name, const std::string& a, int pop = 10, int gens = 20) {
   Variant v{name, {}};
   v.options.algorithm = a;
   v.options.population = pop;
@@ -31,7 +31,7 @@ struct TwoProblems {
 TEST(Experiment, RunsAreDeterministicAndSeedsDiffer) {
   auto f = optim::MakeBenchmark("F10", 5);
   optim::SerialEvaluator ev(*f);
-  const Variant v = Make("dgwoa", optim::Algorithm::kDgwoa);
+  const Variant v = Make("dgwoa", "dgwoa");
   const auto a = RunSeeds(*f, "F10", ev, v, {}, 3, 4, 1e-3);
   const auto b = RunSeeds(*f, "F10", ev, v, {}, 3, 4, 1e-3);
   ASSERT_EQ(a.size(), 4u);
@@ -52,12 +52,12 @@ TEST(Experiment, CompareAgreesWithTheStatisticsLibrary) {
   auto f = optim::MakeBenchmark("F9", 6);
   optim::SerialEvaluator ev(*f);
   std::vector<SeedRun> runs;
-  const Variant names[3] = {Make("gwo-like", optim::Algorithm::kGwo), Make("dgwoa", optim::Algorithm::kDgwoa),
-                            Make("short", optim::Algorithm::kGwo, 10, 3)};
+  const Variant names[3] = {Make("gwo-like", "gwo"), Make("dgwoa", "dgwoa"),
+                            Make("short", "gwo", 10, 3)};
   for (const Variant& v : names) {
     Variant w = v;
     // Put all three in one group (one algorithm) so they are compared with each other.
-    w.options.algorithm = optim::Algorithm::kGwo;
+    w.options.algorithm = "gwo";
     const auto r = RunSeeds(*f, "F9", ev, w, {}, 1, 12, 0);
     runs.insert(runs.end(), r.begin(), r.end());
   }
@@ -90,8 +90,8 @@ TEST(Experiment, CompareAgreesWithTheStatisticsLibrary) {
 TEST(Experiment, TablesHaveOneLinePerRunOrVariant) {
   auto f = optim::MakeBenchmark("F1", 3);
   optim::SerialEvaluator ev(*f);
-  auto runs = RunSeeds(*f, "F1", ev, Make("a", optim::Algorithm::kPso), {}, 1, 3, 0);
-  const auto more = RunSeeds(*f, "F1", ev, Make("b", optim::Algorithm::kPso, 10, 5), {}, 1, 3, 0);
+  auto runs = RunSeeds(*f, "F1", ev, Make("a", "pso"), {}, 1, 3, 0);
+  const auto more = RunSeeds(*f, "F1", ev, Make("b", "pso", 10, 5), {}, 1, 3, 0);
   runs.insert(runs.end(), more.begin(), more.end());
   auto lines = [](const std::string& text) {
     std::istringstream is(text);
@@ -110,8 +110,8 @@ TEST(Experiment, TablesHaveOneLinePerRunOrVariant) {
 TEST(Experiment, AlgorithmsAreComparedWithEachOtherWhenAskedTo) {
   auto f = optim::MakeBenchmark("F1", 5);
   optim::SerialEvaluator ev(*f);
-  auto runs = RunSeeds(*f, "F1", ev, Make("dgwoa", optim::Algorithm::kDgwoa), {}, 1, 6, 0);
-  const auto pso = RunSeeds(*f, "F1", ev, Make("pso", optim::Algorithm::kPso), {}, 1, 6, 0);
+  auto runs = RunSeeds(*f, "F1", ev, Make("dgwoa", "dgwoa"), {}, 1, 6, 0);
+  const auto pso = RunSeeds(*f, "F1", ev, Make("pso", "pso"), {}, 1, 6, 0);
   runs.insert(runs.end(), pso.begin(), pso.end());
   // Grouped by algorithm, each is its own reference; across algorithms PSO is compared with DGWOA.
   for (const Summary& s : Compare(runs, NAN, "")) EXPECT_TRUE(s.reference) << s.variant;
@@ -139,8 +139,8 @@ TEST(Experiment, AlgorithmsAreComparedWithEachOtherWhenAskedTo) {
 // generation and every run in order.
 TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
   TwoProblems two;
-  Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 6);
-  Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 6);
+  Variant a = Make("dgwoa", "dgwoa", 8, 6);
+  Variant b = Make("gwo", "gwo", 8, 6);
   b.label = "gwo/plain";
   const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}},
                                    {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a, b}}};
@@ -195,8 +195,8 @@ TEST(Experiment, RunsEveryCasesVariantsOverTheSeedsInOrder) {
 
 TEST(Experiment, CurvesHaveALinePerGenerationAndTheBestRowIsTheLowest) {
   TwoProblems two;
-  Variant a = Make("dgwoa", optim::Algorithm::kDgwoa, 8, 5);
-  Variant b = Make("gwo", optim::Algorithm::kGwo, 8, 5);
+  Variant a = Make("dgwoa", "dgwoa", 8, 5);
+  Variant b = Make("gwo", "gwo", 8, 5);
   b.label = "gwo/plain";
   const std::vector<Case> cases = {{"F1", two.f1.get(), &two.e1, {}, 1e-3, {a, b}},
                                    {"F9", two.f9.get(), &two.e9, {}, 1e-3, {a}}};

@@ -15,7 +15,7 @@ tuning::TuningJob FromText(const std::string& text) { return ToTuningJob(ParseJo
 
 TEST(JobSpec, DefaultsFollowTheSpec) {
   const tuning::TuningJob job = FromText(R"(scenario { trajectory { preset: "helical" } })");
-  EXPECT_EQ(job.optimizer.algorithm, optim::Algorithm::kDgwoa);
+  EXPECT_EQ(job.optimizer.algorithm, "dgwoa");
   EXPECT_EQ(job.optimizer.population, 50);
   EXPECT_EQ(job.optimizer.generations, 200);
   EXPECT_EQ(job.space.NumFree(), 36);
@@ -53,8 +53,8 @@ TEST(JobSpec, OverridesAreApplied) {
   EXPECT_EQ(job.space.NumFree(), 17);
   EXPECT_EQ(job.space.Spec(quadsim::ParamIndex("z.K11")).upper, 3.0);
   EXPECT_TRUE(job.require_certificate);
-  EXPECT_EQ(job.optimizer.algorithm, optim::Algorithm::kPso);
-  EXPECT_EQ(job.optimizer.pso_v_max, 2.0);
+  EXPECT_EQ(job.optimizer.algorithm, "pso");
+  EXPECT_EQ(job.optimizer.pso.v_max, 2.0);
   EXPECT_EQ(*job.termination.max_evaluations, 1000u);
 }
 
@@ -143,25 +143,25 @@ TEST(JobSpec, StringsThatAreNotUtf8AreRefusedWithTheirField) {
 
 TEST(JobSpec, OptimizerReadingsAreOptionsWithDefaults) {
   const auto defaults = FromText("scenario { }").optimizer;
-  EXPECT_EQ(defaults.contraction, optim::OptimizerOptions::Contraction::kGuarded);
-  EXPECT_EQ(defaults.contraction_expand_below, 0.25);
-  EXPECT_EQ(defaults.contraction_warmup, 0.4);
-  EXPECT_EQ(defaults.dgwoa_schedule, optim::OptimizerOptions::Schedule::kLog);
-  EXPECT_EQ(defaults.pso_velocity_limit, optim::OptimizerOptions::VelocityLimit::kAbsolute);
-  EXPECT_EQ(defaults.pso_v_max_fraction, 0.5);
+  EXPECT_EQ(defaults.contraction.rule, optim::ContractionOptions::Rule::kGuarded);
+  EXPECT_EQ(defaults.contraction.expand_below, 0.25);
+  EXPECT_EQ(defaults.contraction.warmup, 0.4);
+  EXPECT_EQ(defaults.dgwoa.schedule, optim::DgwoaOptions::Schedule::kLog);
+  EXPECT_EQ(defaults.pso.velocity_limit, optim::PsoOptions::VelocityLimit::kAbsolute);
+  EXPECT_EQ(defaults.pso.v_max_fraction, 0.5);
   const auto o = FromText(R"(scenario { } optimizer { algorithm: "pso" contraction: "literal"
       dgwoa_schedule: "log-leader-mu" pso_velocity_limit: "range" pso_v_max_fraction: 0.3 })").optimizer;
-  EXPECT_EQ(o.contraction, optim::OptimizerOptions::Contraction::kLiteral);
-  EXPECT_EQ(o.dgwoa_schedule, optim::OptimizerOptions::Schedule::kLogLeaderMu);
-  EXPECT_EQ(o.pso_velocity_limit, optim::OptimizerOptions::VelocityLimit::kRangeFraction);
-  EXPECT_EQ(o.pso_v_max_fraction, 0.3);
-  EXPECT_EQ(FromText(R"(scenario { } optimizer { contraction: "off" })").optimizer.contraction,
-            optim::OptimizerOptions::Contraction::kOff);
-  EXPECT_EQ(FromText(R"(scenario { } optimizer { contraction_expand_below: 0.1 })").optimizer.contraction_expand_below,
+  EXPECT_EQ(o.contraction.rule, optim::ContractionOptions::Rule::kLiteral);
+  EXPECT_EQ(o.dgwoa.schedule, optim::DgwoaOptions::Schedule::kLogLeaderMu);
+  EXPECT_EQ(o.pso.velocity_limit, optim::PsoOptions::VelocityLimit::kRangeFraction);
+  EXPECT_EQ(o.pso.v_max_fraction, 0.3);
+  EXPECT_EQ(FromText(R"(scenario { } optimizer { contraction: "off" })").optimizer.contraction.rule,
+            optim::ContractionOptions::Rule::kOff);
+  EXPECT_EQ(FromText(R"(scenario { } optimizer { contraction_expand_below: 0.1 })").optimizer.contraction.expand_below,
             0.1);
   // The optimizer message on its own, as tunebench's --variant reads it.
-  EXPECT_EQ(ToOptimizerOptions(ParseOptimizerText("contraction: \"off\"", "v")).contraction,
-            optim::OptimizerOptions::Contraction::kOff);
+  EXPECT_EQ(ToOptimizerOptions(ParseOptimizerText("contraction: \"off\"", "v")).contraction.rule,
+            optim::ContractionOptions::Rule::kOff);
   EXPECT_NE(ErrorOf([] { ParseOptimizerText("contractoin: 1", "--variant x"); }).find("contractoin"),
             std::string::npos);
 }

@@ -1,4 +1,7 @@
 #include "optim/optimizer.h"
+#include "optim/dgwoa.h"
+#include "optim/gwo.h"
+#include "optim/pso.h"
 
 #include <gtest/gtest.h>
 
@@ -13,115 +16,45 @@
 #include "jobspec/jobspec.h"
 #include "optim/benchmarks.h"
 #include "optim/run.h"
-#include "parallel/thread_pool_evaluator.h"
+#include "runs.h"
 
 namespace optim {
 namespace {
 
-const Algorithm kAll[] = {Algorithm::kGwo, Algorithm::kDgwoa, Algorithm::kPso};
+using testing::Constrained;
+using testing::History;
+using testing::Options;
+using testing::RunAndRecord;
 
-OptimizerOptions Options(Algorithm a, std::uint64_t seed = 1, int pop = 20, int gens = 30) {
-  OptimizerOptions o;
-  o.algorithm = a;
-  o.seed = seed;
-  o.population = pop;
-  o.generations = gens;
-  return o;
-}
-
-// The full history of a run: every batch proposed and the best after each generation.
-struct History {
-  std::vector<std::vector<Vector>> batches;
-  std::vector<double> best;
-  bool operator==(const History& o) const { return batches == o.batches && best == o.best; }
-};
-
-History RunAndRecord(Optimizer& opt, BatchEvaluator& ev, int stop_after = -1) {
-  History h;
-  int n = 0;
-  while (!opt.Finished() && n != stop_after) {
-    const std::vector<Vector> batch = opt.Ask();
-    h.batches.push_back(batch);
-    opt.Tell(ev.Evaluate(batch));
-    h.best.push_back(opt.Best()->eval.f);
-    ++n;
-  }
-  return h;
-}
-
-// A constrained toy problem: infeasible where x0 + x1 > 1 (violation = the excess).
-class Constrained : public Problem {
- public:
-  std::string Name() const override { return "constrained"; }
-  int Dim() const override { return 3; }
-  Vector Lower() const override { return {-5, -5, -5}; }
-  Vector Upper() const override { return {5, 5, 5}; }
-  Evaluation Evaluate(const Vector& x) const override {
-    Evaluation e;
-    e.f = (x[0] - 2) * (x[0] - 2) + (x[1] - 2) * (x[1] - 2) + x[2] * x[2];
-    const double excess = x[0] + x[1] - 1;
-    if (excess > 0) {
-      e.violation = excess;
-      e.status = EvalStatus::kInfeasible;
-    }
-    return e;
-  }
-};
-
-TEST(Optimizer, SameSeedSameHistoryDifferentSeedsDiffer) {
-  auto f = MakeBenchmark("F10", 10);
-  for (Algorithm a : kAll) {
-    SerialEvaluator ev(*f);
-    Optimizer o1(Options(a, 7), f->Lower(), f->Upper()), o2(Options(a, 7), f->Lower(), f->Upper()),
-        o3(Options(a, 8), f->Lower(), f->Upper());
-    const History h1 = RunAndRecord(o1, ev), h2 = RunAndRecord(o2, ev), h3 = RunAndRecord(o3, ev);
-    EXPECT_TRUE(h1 == h2) << AlgorithmName(a);
-    EXPECT_FALSE(h1 == h3) << AlgorithmName(a);
-  }
-}
+const char* const kAll[] = {"gwo", "dgwoa", "pso"};
 
 TEST(Optimizer, SameInitialPopulationForAllAlgorithms) {
   auto f = MakeBenchmark("F1", 5);
-  Optimizer g(Options(Algorithm::kGwo, 3), f->Lower(), f->Upper());
-  Optimizer d(Options(Algorithm::kDgwoa, 3), f->Lower(), f->Upper());
-  Optimizer p(Options(Algorithm::kPso, 3), f->Lower(), f->Upper());
+  Optimizer g(Options("gwo", 3), f->Lower(), f->Upper());
+  Optimizer d(Options("dgwoa", 3), f->Lower(), f->Upper());
+  Optimizer p(Options("pso", 3), f->Lower(), f->Upper());
   EXPECT_EQ(g.Ask(), d.Ask());
   EXPECT_EQ(g.Ask(), p.Ask());
 }
 
-TEST(Optimizer, SerialAndThreadedEvaluatorsGiveIdenticalHistories) {
-  auto f = MakeBenchmark("F9", 12);
-  for (Algorithm a : kAll) {
-    SerialEvaluator serial(*f);
-    parallel::ThreadPoolEvaluator threaded(*f, 3);
-    Optimizer o1(Options(a, 5), f->Lower(), f->Upper()), o2(Options(a, 5), f->Lower(), f->Upper());
-    EXPECT_TRUE(RunAndRecord(o1, serial) == RunAndRecord(o2, threaded)) << AlgorithmName(a);
-  }
-}
-
-// Every reading of the algorithms that an option selects, for the determinism and restore tests.
-std::vector<std::pair<std::string, OptimizerOptions>> OptionVariants(Algorithm a, std::uint64_t seed) {
+// Every reading of an algorithm that one of its own options selects, for the determinism and
+// restore tests (the contraction rules, which every algorithm shares, are in the contract test).
+std::vector<std::pair<std::string, OptimizerOptions>> OptionVariants(const std::string& a, std::uint64_t seed) {
   std::vector<std::pair<std::string, OptimizerOptions>> out;
-  using O = OptimizerOptions;
-  for (auto c : {O::Contraction::kGuarded, O::Contraction::kLiteral, O::Contraction::kOff}) {
-    OptimizerOptions o = Options(a, seed);
-    o.contraction = c;
-    out.emplace_back(std::string("contraction ") + ContractionName(c), o);
-  }
-  if (a == Algorithm::kDgwoa) {
-    for (auto sched : {O::Schedule::kLinear, O::Schedule::kLogLeaderMu}) {
+  if (a == "dgwoa") {
+    for (auto sched : {DgwoaOptions::Schedule::kLinear, DgwoaOptions::Schedule::kLogLeaderMu}) {
       OptimizerOptions o = Options(a, seed);
-      o.dgwoa_schedule = sched;
+      o.dgwoa.schedule = sched;
       out.emplace_back(std::string("schedule ") + ScheduleName(sched), o);
     }
     OptimizerOptions o = Options(a, seed);
-    o.dgwoa_weights = O::Weights::kFixed;
+    o.dgwoa.weights = DgwoaOptions::Weights::kFixed;
     out.emplace_back("fixed weights", o);
   }
-  if (a == Algorithm::kPso) {
+  if (a == "pso") {
     OptimizerOptions o = Options(a, seed);
-    o.pso_velocity_limit = O::VelocityLimit::kRangeFraction;
-    o.pso_v_max_fraction = 0.2;
+    o.pso.velocity_limit = PsoOptions::VelocityLimit::kRangeFraction;
+    o.pso.v_max_fraction = 0.2;
     out.emplace_back("range velocity limit", o);
   }
   return out;
@@ -129,7 +62,7 @@ std::vector<std::pair<std::string, OptimizerOptions>> OptionVariants(Algorithm a
 
 TEST(Optimizer, EveryOptionVariantIsDeterministic) {
   Constrained c;
-  for (Algorithm a : kAll) {
+  for (const std::string a : kAll) {
     for (const auto& [name, o] : OptionVariants(a, 13)) {
       SerialEvaluator ev(c);
       Optimizer o1(o, c.Lower(), c.Upper()), o2(o, c.Lower(), c.Upper());
@@ -137,15 +70,15 @@ TEST(Optimizer, EveryOptionVariantIsDeterministic) {
       other.seed = 14;
       Optimizer o3(other, c.Lower(), c.Upper());
       const History h1 = RunAndRecord(o1, ev), h2 = RunAndRecord(o2, ev), h3 = RunAndRecord(o3, ev);
-      EXPECT_TRUE(h1 == h2) << AlgorithmName(a) << " " << name;
-      EXPECT_FALSE(h1 == h3) << AlgorithmName(a) << " " << name;
+      EXPECT_TRUE(h1 == h2) << a << " " << name;
+      EXPECT_FALSE(h1 == h3) << a << " " << name;
     }
   }
 }
 
 TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
   Constrained c;
-  for (Algorithm a : kAll) {
+  for (const std::string a : kAll) {
     for (const auto& [name, o] : OptionVariants(a, 11)) {
       for (bool mid_generation : {false, true}) {
         SerialEvaluator ev(c);
@@ -161,7 +94,7 @@ TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
         const History rest = RunAndRecord(resumed, ev);
         part.batches.insert(part.batches.end(), rest.batches.begin(), rest.batches.end());
         part.best.insert(part.best.end(), rest.best.begin(), rest.best.end());
-        EXPECT_TRUE(part == full) << AlgorithmName(a) << " " << name << " mid " << mid_generation;
+        EXPECT_TRUE(part == full) << a << " " << name << " mid " << mid_generation;
       }
     }
   }
@@ -173,25 +106,16 @@ TEST(Optimizer, SaveAtGenerationKAndRestoreThroughBytesContinuesIdentically) {
 // box off them when it contracted (found by tests/fuzz, regressions/optimizer_state/).
 TEST(Optimizer, RestoreRefusesAStateOfTheWrongShape) {
   Constrained c;
-  for (Algorithm a : kAll) {
+  for (const std::string a : kAll) {
     const OptimizerOptions o = Options(a, 3, 6, 20);
     SerialEvaluator ev(c);
     Optimizer saved(o, c.Lower(), c.Upper());
     RunAndRecord(saved, ev, 4);
     const OptimizerState good = saved.Save();
     using Edit = void (*)(OptimizerState&);
-    std::vector<std::pair<const char*, Edit>> edits = {
-        {"leaders", [](OptimizerState& s) { s.leaders.pop_back(); }},
-        {"leaders", [](OptimizerState& s) { s.leaders.front().x.pop_back(); }},
-        {"positions", [](OptimizerState& s) { s.positions.back().push_back(0); }},
-        {"box", [](OptimizerState& s) { s.box.upper[1] = 6; }},
-        {"box", [](OptimizerState& s) { std::swap(s.box.lower[0], s.box.upper[0]); }},
-        {"generation", [](OptimizerState& s) { s.generation = -2; }},
-        {"last improvement", [](OptimizerState& s) { s.last_improvement_generation = s.generation + 1; }},
-        {"leaders outside the bounds", [](OptimizerState& s) { s.leaders[0].x[2] = 5.5; }},
-        {"positions outside the bounds", [](OptimizerState& s) { s.positions[1][0] = NAN; }},
-    };
-    if (a == Algorithm::kPso) {
+    // The shapes only one algorithm keeps (the contract test has those every algorithm keeps).
+    std::vector<std::pair<const char*, Edit>> edits;
+    if (a == "pso") {
       edits.push_back({"velocities", [](OptimizerState& s) { s.velocities.clear(); }});
       edits.push_back({"personal bests", [](OptimizerState& s) { s.pbest.pop_back(); }});
       edits.push_back({"personal bests", [](OptimizerState& s) { s.pbest[2].x.clear(); }});
@@ -204,11 +128,11 @@ TEST(Optimizer, RestoreRefusesAStateOfTheWrongShape) {
       edit(bad);
       Optimizer target(o, c.Lower(), c.Upper());
       const std::string err = testutil::ErrorOf([&] { target.Restore(bad); });
-      EXPECT_NE(err.find(what), std::string::npos) << AlgorithmName(a) << ": " << what << " -> '" << err << "'";
+      EXPECT_NE(err.find(what), std::string::npos) << a << ": " << what << " -> '" << err << "'";
     }
     Optimizer fits(o, c.Lower(), c.Upper());
     fits.Restore(good);
-    EXPECT_TRUE(RunAndRecord(fits, ev) == RunAndRecord(saved, ev)) << AlgorithmName(a);
+    EXPECT_TRUE(RunAndRecord(fits, ev) == RunAndRecord(saved, ev)) << a;
   }
 }
 
@@ -243,9 +167,9 @@ TEST(Optimizer, GuardedContractionSkipsTheInitialBatchAndFailuresAndReExpands) {
   Switchable::Mode mode = Switchable::kInfeasible;
   Switchable p(&mode);
   SerialEvaluator ev(p);
-  OptimizerOptions guarded = Options(Algorithm::kDgwoa, 1, 10, 50);
-  guarded.contraction = OptimizerOptions::Contraction::kGuarded;
-  guarded.contraction_warmup = 0;  // the warm-up has its own test
+  OptimizerOptions guarded = Options("dgwoa", 1, 10, 50);
+  guarded.contraction.rule = ContractionOptions::Rule::kGuarded;
+  guarded.contraction.warmup = 0;  // the warm-up has its own test
   {
     // An all-infeasible initial batch does not contract, nor does a generation around an
     // infeasible alpha.
@@ -254,7 +178,7 @@ TEST(Optimizer, GuardedContractionSkipsTheInitialBatchAndFailuresAndReExpands) {
     EXPECT_FALSE(o.Tell(ev.Evaluate(o.Ask())).box_contracted);
     EXPECT_EQ(Width(o, 0), 10.0);
     OptimizerOptions literal = guarded;
-    literal.contraction = OptimizerOptions::Contraction::kLiteral;
+    literal.contraction.rule = ContractionOptions::Rule::kLiteral;
     Optimizer l(literal, p.Lower(), p.Upper());
     EXPECT_TRUE(l.Tell(ev.Evaluate(l.Ask())).box_contracted);  // the paper's rule fires at once
   }
@@ -285,9 +209,9 @@ TEST(Optimizer, GuardedContractionSkipsTheInitialBatchAndFailuresAndReExpands) {
 TEST(Optimizer, GuardedContractionReCentresADimensionWhereAlphaSitsOnAContractedEdge) {
   Switchable::Mode mode = Switchable::kFeasible;
   Switchable p(&mode);
-  OptimizerOptions o = Options(Algorithm::kGwo, 1, 4, 50);
-  o.contraction_expand_below = 0;  // isolate the edge rule from the expansion rule
-  o.contraction_warmup = 0;
+  OptimizerOptions o = Options("gwo", 1, 4, 50);
+  o.contraction.expand_below = 0;  // isolate the edge rule from the expansion rule
+  o.contraction.warmup = 0;
   Optimizer opt(o, p.Lower(), p.Upper());
   OptimizerState s = opt.Save();
   s.generation = 5;
@@ -313,15 +237,15 @@ TEST(Optimizer, GuardedContractionDoesNotCountTheWarmUp) {
   Switchable::Mode mode = Switchable::kFeasible;
   Switchable p(&mode);
   SerialEvaluator ev(p);
-  OptimizerOptions o = Options(Algorithm::kGwo, 1, 10, 12);
-  o.contraction_warmup = 0.5;  // batch g counts once (g - 1) / 10 >= 0.5, i.e. from g = 6
+  OptimizerOptions o = Options("gwo", 1, 10, 12);
+  o.contraction.warmup = 0.5;  // batch g counts once (g - 1) / 10 >= 0.5, i.e. from g = 6
   Optimizer opt(o, p.Lower(), p.Upper());
   opt.Tell(ev.Evaluate(opt.Ask()));
   mode = Switchable::kInfeasible;
   for (int g = 1; g < 12; ++g) {
     EXPECT_EQ(opt.Tell(ev.Evaluate(opt.Ask())).box_contracted, g >= 6) << "batch " << g;
   }
-  o.contraction_warmup = 1.5;
+  o.contraction.warmup = 1.5;
   EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("contraction_warmup must lie in [0, 1], got 1.5"),
             std::string::npos);
 }
@@ -330,8 +254,8 @@ TEST(Optimizer, ContractionOffKeepsTheBounds) {
   Switchable::Mode mode = Switchable::kFeasible;
   Switchable p(&mode);
   SerialEvaluator ev(p);
-  OptimizerOptions o = Options(Algorithm::kPso, 1, 10, 20);
-  o.contraction = OptimizerOptions::Contraction::kOff;
+  OptimizerOptions o = Options("pso", 1, 10, 20);
+  o.contraction.rule = ContractionOptions::Rule::kOff;
   Optimizer opt(o, p.Lower(), p.Upper());
   opt.Tell(ev.Evaluate(opt.Ask()));
   mode = Switchable::kInfeasible;
@@ -342,9 +266,9 @@ TEST(Optimizer, ContractionOffKeepsTheBounds) {
 TEST(Optimizer, LeaderMuScheduleGivesOneFactorPerLeader) {
   auto f = MakeBenchmark("F10", 6);
   SerialEvaluator ev(*f);
-  OptimizerOptions o = Options(Algorithm::kDgwoa, 2, 10, 12);
-  o.dgwoa_schedule = OptimizerOptions::Schedule::kLogLeaderMu;
-  Optimizer opt(o, f->Lower(), f->Upper());
+  OptimizerOptions o = Options("dgwoa", 2, 10, 12);
+  o.dgwoa.schedule = DgwoaOptions::Schedule::kLogLeaderMu;
+  Dgwoa opt(o, f->Lower(), f->Upper());
   for (int g = 1; g < 12; ++g) {
     opt.Tell(ev.Evaluate(opt.Ask()));
     const auto mu = opt.LeaderMu();
@@ -358,7 +282,7 @@ TEST(Optimizer, LeaderMuScheduleGivesOneFactorPerLeader) {
     }
   }
   // The other schedules give three equal factors.
-  Optimizer log(Options(Algorithm::kDgwoa, 2, 10, 12), f->Lower(), f->Upper());
+  Dgwoa log(Options("dgwoa", 2, 10, 12), f->Lower(), f->Upper());
   log.Tell(ev.Evaluate(log.Ask()));
   const auto a = log.LeaderConvergenceFactors(5);
   EXPECT_EQ(a[0], log.ConvergenceFactor(5));
@@ -376,10 +300,10 @@ TEST(Optimizer, PsoRangeVelocityLimitIsAFractionOfEachDimensionsWidth) {
     Evaluation Evaluate(const Vector& x) const override { return {std::abs(x[0] - 0.9) + std::abs(x[1] + 90), 0}; }
   } w;
   SerialEvaluator ev(w);
-  OptimizerOptions o = Options(Algorithm::kPso, 3, 10, 30);
-  o.pso_velocity_limit = OptimizerOptions::VelocityLimit::kRangeFraction;
-  o.pso_v_max_fraction = 0.1;
-  Optimizer opt(o, w.Lower(), w.Upper());
+  OptimizerOptions o = Options("pso", 3, 10, 30);
+  o.pso.velocity_limit = PsoOptions::VelocityLimit::kRangeFraction;
+  o.pso.v_max_fraction = 0.1;
+  Pso opt(o, w.Lower(), w.Upper());
   EXPECT_DOUBLE_EQ(opt.VelocityLimit(0), 0.1);
   EXPECT_DOUBLE_EQ(opt.VelocityLimit(1), 20.0);
   double max_v1 = 0;
@@ -392,23 +316,23 @@ TEST(Optimizer, PsoRangeVelocityLimitIsAFractionOfEachDimensionsWidth) {
     }
   }
   EXPECT_GT(max_v1, 6.0);  // the wide dimension moves faster than Table 6's absolute limit allows
-  OptimizerOptions abs_opt = Options(Algorithm::kPso);
-  Optimizer a(abs_opt, w.Lower(), w.Upper());
+  OptimizerOptions abs_opt = Options("pso");
+  Pso a(abs_opt, w.Lower(), w.Upper());
   EXPECT_DOUBLE_EQ(a.VelocityLimit(0), 6.0);
   EXPECT_DOUBLE_EQ(a.VelocityLimit(1), 6.0);
 }
 
 TEST(Optimizer, NewOptionsRefuseUnsuitableValues) {
-  OptimizerOptions o = Options(Algorithm::kPso);
-  o.pso_v_max_fraction = 0;
+  OptimizerOptions o = Options("pso");
+  o.pso.v_max_fraction = 0;
   EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("pso_v_max_fraction must lie in (0, 1], got 0"),
             std::string::npos);
-  o.pso_v_max_fraction = 1.5;
+  o.pso.v_max_fraction = 1.5;
   EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("1.5"), std::string::npos);
-  o = Options(Algorithm::kDgwoa);
-  o.contraction_expand_below = 0.5;
+  o = Options("dgwoa");
+  o.contraction.expand_below = 0.5;
   EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("contraction_expand_below"), std::string::npos);
-  o.contraction_expand_below = NAN;
+  o.contraction.expand_below = NAN;
   EXPECT_NE(testutil::ErrorOf([&] { o.Validate(); }).find("nan"), std::string::npos);
 }
 
@@ -416,41 +340,28 @@ using testutil::ErrorOf;
 
 TEST(Optimizer, InvalidConfigurationIsRejectedNamingTheValue) {
   const Vector lo = {0, 0}, hi = {1, 1};
-  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kGwo, 1, 3), lo, hi); }).find("3"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kDgwoa, 1, 2), lo, hi); }).find("population"),
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options("gwo", 1, 3), lo, hi); }).find("3"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options("dgwoa", 1, 2), lo, hi); }).find("population"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kPso), {0, 2}, {1, 1}); }).find("lower bound 2"),
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options("pso"), {0, 2}, {1, 1}); }).find("lower bound 2"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kPso), {0, NAN}, {1, 1}); }).find("nan"),
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options("pso"), {0, NAN}, {1, 1}); }).find("nan"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { Optimizer(Options(Algorithm::kGwo), {}, {}); }).find("no dimensions"),
+  EXPECT_NE(ErrorOf([&] { Optimizer(Options("gwo"), {}, {}); }).find("no dimensions"),
             std::string::npos);
   Termination t;
   t.max_evaluations = 0;
   EXPECT_NE(ErrorOf([&] { t.Validate(); }).find("max_evaluations"), std::string::npos);
-  OptimizerOptions o = Options(Algorithm::kPso);
-  o.pso_v_max = -1;
+  OptimizerOptions o = Options("pso");
+  o.pso.v_max = -1;
   EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("-1"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { ParseAlgorithm("abc"); }).find("abc"), std::string::npos);
-}
-
-TEST(Optimizer, ZeroGenerationsIsACleanNoOp) {
-  auto f = MakeBenchmark("F1", 4);
-  for (Algorithm a : kAll) {
-    Optimizer o(Options(a, 1, 10, 0), f->Lower(), f->Upper());
-    SerialEvaluator ev(*f);
-    const RunResult r = optim::Run(o, ev, Termination{});
-    EXPECT_EQ(r.reason, StopReason::kGenerations);
-    EXPECT_EQ(r.evaluations, 0u);
-    EXPECT_FALSE(r.has_best);
-    EXPECT_TRUE(r.history.empty());
-  }
 }
 
 TEST(Optimizer, DgwoaWeightsSumToOneAndFallBack) {
   auto f = MakeBenchmark("F10", 6);
   SerialEvaluator ev(*f);
-  Optimizer o(Options(Algorithm::kDgwoa, 2), f->Lower(), f->Upper());
+  Dgwoa o(Options("dgwoa", 2), f->Lower(), f->Upper());
   EXPECT_EQ(o.DgwoaWeights(), (std::array<double, 3>{0.5, 0.4, 0.1}));  // no leaders yet
   for (int g = 0; g < 5; ++g) {
     o.Tell(ev.Evaluate(o.Ask()));
@@ -468,41 +379,41 @@ TEST(Optimizer, DgwoaWeightsSumToOneAndFallBack) {
     Evaluation Evaluate(const Vector&) const override { return {}; }
   } flat;
   SerialEvaluator fev(flat);
-  Optimizer c(Options(Algorithm::kDgwoa, 2), flat.Lower(), flat.Upper());
+  Dgwoa c(Options("dgwoa", 2), flat.Lower(), flat.Upper());
   c.Tell(fev.Evaluate(c.Ask()));
   EXPECT_EQ(c.DgwoaWeights(), (std::array<double, 3>{0.5, 0.4, 0.1}));
-  OptimizerOptions fixed = Options(Algorithm::kDgwoa);
-  fixed.dgwoa_weights = OptimizerOptions::Weights::kFixed;
-  Optimizer fx(fixed, f->Lower(), f->Upper());
+  OptimizerOptions fixed = Options("dgwoa");
+  fixed.dgwoa.weights = DgwoaOptions::Weights::kFixed;
+  Dgwoa fx(fixed, f->Lower(), f->Upper());
   fx.Tell(ev.Evaluate(fx.Ask()));
   EXPECT_EQ(fx.DgwoaWeights(), (std::array<double, 3>{0.5, 0.4, 0.1}));
 }
 
 TEST(Optimizer, ConvergenceSchedulesRunFromTwoToZero) {
   const Vector lo = {0}, hi = {1};
-  for (auto sched : {OptimizerOptions::Schedule::kLog, OptimizerOptions::Schedule::kLinear}) {
-    OptimizerOptions o = Options(Algorithm::kDgwoa, 1, 10, 200);
-    o.dgwoa_schedule = sched;
-    Optimizer opt(o, lo, hi);
+  for (auto sched : {DgwoaOptions::Schedule::kLog, DgwoaOptions::Schedule::kLinear}) {
+    OptimizerOptions o = Options("dgwoa", 1, 10, 200);
+    o.dgwoa.schedule = sched;
+    Dgwoa opt(o, lo, hi);
     EXPECT_DOUBLE_EQ(opt.ConvergenceFactor(1), 2.0);
     EXPECT_NEAR(opt.ConvergenceFactor(199), 0.0, 1e-15);
     for (int g = 2; g < 200; ++g) EXPECT_LE(opt.ConvergenceFactor(g), opt.ConvergenceFactor(g - 1));
   }
-  Optimizer gwo(Options(Algorithm::kGwo, 1, 10, 200), lo, hi);
+  Gwo gwo(Options("gwo", 1, 10, 200), lo, hi);
   EXPECT_DOUBLE_EQ(gwo.ConvergenceFactor(1), 2.0);
   EXPECT_DOUBLE_EQ(gwo.ConvergenceFactor(199), 0.0);
   EXPECT_DOUBLE_EQ(gwo.ConvergenceFactor(100), 2.0 - 2.0 * 99 / 198);
-  Optimizer pso(Options(Algorithm::kPso, 1, 10, 200), lo, hi);
+  Pso pso(Options("pso", 1, 10, 200), lo, hi);
   EXPECT_DOUBLE_EQ(pso.InertiaWeight(1), 0.9);
   EXPECT_NEAR(pso.InertiaWeight(199), 0.1, 1e-15);
 }
 
 TEST(Optimizer, CandidatesStayInTheBoxAndPsoVelocitiesRespectVmax) {
   Constrained c;
-  for (Algorithm a : kAll) {
+  for (const std::string a : kAll) {
     SerialEvaluator ev(c);
     OptimizerOptions o = Options(a, 4, 30, 40);
-    o.pso_v_max = 0.7;
+    o.pso.v_max = 0.7;
     Optimizer opt(o, c.Lower(), c.Upper());
     while (!opt.Finished()) {
       const Box box = opt.box();
@@ -514,14 +425,14 @@ TEST(Optimizer, CandidatesStayInTheBoxAndPsoVelocitiesRespectVmax) {
         }
       }
       opt.Tell(ev.Evaluate(batch));
-      if (a == Algorithm::kPso) {
+      if (a == "pso") {
         for (const Vector& v : opt.Save().velocities) {
           for (double vd : v) ASSERT_LE(std::abs(vd), 0.7);
         }
       }
     }
     const Member* best = opt.Best();
-    EXPECT_TRUE(best->eval.Feasible()) << AlgorithmName(a);
+    EXPECT_TRUE(best->eval.Feasible()) << a;
     EXPECT_LE(best->x[0] + best->x[1], 1.0 + 1e-12);
   }
 }
@@ -544,8 +455,8 @@ TEST(Optimizer, BoxContractsAroundAlphaWhenMostAreInfeasible) {
     }
   } p;
   SerialEvaluator ev(p);
-  OptimizerOptions literal = Options(Algorithm::kGwo, 1, 10, 50);
-  literal.contraction = OptimizerOptions::Contraction::kLiteral;
+  OptimizerOptions literal = Options("gwo", 1, 10, 50);
+  literal.contraction.rule = ContractionOptions::Rule::kLiteral;
   Optimizer opt(literal, p.Lower(), p.Upper());
   const GenerationStats s = opt.Tell(ev.Evaluate(opt.Ask()));
   EXPECT_TRUE(s.box_contracted);
@@ -569,7 +480,7 @@ TEST(Optimizer, TerminationReasons) {
   auto f = MakeBenchmark("F1", 5);
   SerialEvaluator ev(*f);
   {
-    Optimizer o(Options(Algorithm::kGwo, 1, 10, 100), f->Lower(), f->Upper());
+    Optimizer o(Options("gwo", 1, 10, 100), f->Lower(), f->Upper());
     Termination t;
     t.max_evaluations = 55;
     const RunResult r = optim::Run(o, ev, t);
@@ -577,7 +488,7 @@ TEST(Optimizer, TerminationReasons) {
     EXPECT_EQ(r.evaluations, 50u);
   }
   {
-    Optimizer o(Options(Algorithm::kGwo, 1, 10, 1000), f->Lower(), f->Upper());
+    Optimizer o(Options("gwo", 1, 10, 1000), f->Lower(), f->Upper());
     Termination t;
     t.target_f = 1e-3;
     const RunResult r = optim::Run(o, ev, t);
@@ -594,7 +505,7 @@ TEST(Optimizer, TerminationReasons) {
       Evaluation Evaluate(const Vector&) const override { return {1.0, 0, EvalStatus::kOk}; }
     } c;
     SerialEvaluator cev(c);
-    Optimizer o(Options(Algorithm::kPso, 1, 10, 1000), c.Lower(), c.Upper());
+    Optimizer o(Options("pso", 1, 10, 1000), c.Lower(), c.Upper());
     Termination t;
     t.stall_generations = 5;
     const RunResult r = optim::Run(o, cev, t);
@@ -603,7 +514,7 @@ TEST(Optimizer, TerminationReasons) {
   }
   {
     std::atomic<bool> cancel{false};
-    Optimizer o(Options(Algorithm::kDgwoa, 1, 10, 1000), f->Lower(), f->Upper());
+    Optimizer o(Options("dgwoa", 1, 10, 1000), f->Lower(), f->Upper());
     Termination t;
     t.cancel = &cancel;
     const RunResult r = optim::Run(o, ev, t, [&](const GenerationReport& rep) {
@@ -614,7 +525,7 @@ TEST(Optimizer, TerminationReasons) {
     EXPECT_EQ(r.generations, 3);
   }
   {
-    Optimizer o(Options(Algorithm::kDgwoa, 1, 10, 1000), f->Lower(), f->Upper());
+    Optimizer o(Options("dgwoa", 1, 10, 1000), f->Lower(), f->Upper());
     Termination t;
     t.wall_clock_s = 1e-9;
     const RunResult r = optim::Run(o, ev, t);
@@ -622,20 +533,14 @@ TEST(Optimizer, TerminationReasons) {
   }
 }
 
-TEST(Optimizer, AllThreeSolveTheThirtyDimensionalSphere) {
-  // Mirjalili et al. 2014's protocol (30 agents, 500 iterations), the benchmark default budget.
+// The job default (50 x 200) is enough for both wolf variants on the sphere (the contract test
+// holds every algorithm to Mirjalili et al.'s 30 x 500).
+TEST(Optimizer, BothWolvesSolveTheThirtyDimensionalSphereAtTheJobDefault) {
   auto f = MakeBenchmark("F1");
-  for (Algorithm a : kAll) {
-    SerialEvaluator ev(*f);
-    Optimizer o(Options(a, 1, 30, 500), f->Lower(), f->Upper());
-    const RunResult r = optim::Run(o, ev, Termination{});
-    EXPECT_LT(r.best.eval.f, 1e-3) << AlgorithmName(a);
-  }
-  // The job default (50 x 200) is enough for both wolf variants.
-  for (Algorithm a : {Algorithm::kGwo, Algorithm::kDgwoa}) {
+  for (const std::string a : {"gwo", "dgwoa"}) {
     SerialEvaluator ev(*f);
     Optimizer o(Options(a, 1, 50, 200), f->Lower(), f->Upper());
-    EXPECT_LT(optim::Run(o, ev, Termination{}).best.eval.f, 1e-3) << AlgorithmName(a);
+    EXPECT_LT(optim::Run(o, ev, Termination{}).best.eval.f, 1e-3) << a;
   }
 }
 
@@ -736,11 +641,11 @@ TEST(Benchmarks, ShiftedRotatedSphereIsTheDistanceToTheShift) {
 // The epsilon level: early on, a slightly infeasible candidate with a lower f leads; once the level
 // has fallen to 0 the plain feasibility rules rank it below every feasible one again.
 TEST(Optimizer, TheEpsilonLevelAdmitsSmallViolationsEarlyAndNoneAtTheEnd) {
-  OptimizerOptions o = Options(Algorithm::kDgwoa, 3);
+  OptimizerOptions o = Options("dgwoa", 3);
   o.population = 4;
   o.generations = 12;
-  o.epsilon_start = 0.2;
-  o.epsilon_until = 0.5;
+  o.epsilon.start = 0.2;
+  o.epsilon.until = 0.5;
   Optimizer opt(o, Vector(3, -5.0), Vector(3, 5.0));
   auto ev = [](double f, double v) {
     return Evaluation{f, v, v > 0 ? EvalStatus::kInfeasible : EvalStatus::kOk};
@@ -759,30 +664,17 @@ TEST(Optimizer, TheEpsilonLevelAdmitsSmallViolationsEarlyAndNoneAtTheEnd) {
   // The default, 0, is the plain rules bit for bit; and the level's options are checked.
   auto f = MakeBenchmark("F9", 5);
   SerialEvaluator se(*f);
-  OptimizerOptions zero = Options(Algorithm::kDgwoa, 4);
+  OptimizerOptions zero = Options("dgwoa", 4);
   Optimizer a(zero, f->Lower(), f->Upper());
-  zero.epsilon_until = 0.3;  // no effect while epsilon_start is 0
+  zero.epsilon.until = 0.3;  // no effect while epsilon_start is 0
   Optimizer b(zero, f->Lower(), f->Upper());
   EXPECT_TRUE(RunAndRecord(a, se) == RunAndRecord(b, se));
-  OptimizerOptions bad = Options(Algorithm::kDgwoa, 1);
-  bad.epsilon_start = -1;
+  OptimizerOptions bad = Options("dgwoa", 1);
+  bad.epsilon.start = -1;
   EXPECT_NE(testutil::ErrorOf([&] { bad.Validate(); }).find("optimizer.epsilon_start"), std::string::npos);
-  bad.epsilon_start = 0.1;
-  bad.epsilon_until = 0;
+  bad.epsilon.start = 0.1;
+  bad.epsilon.until = 0;
   EXPECT_NE(testutil::ErrorOf([&] { bad.Validate(); }).find("optimizer.epsilon_until"), std::string::npos);
-}
-
-// On the constrained toy problem, the epsilon level still ends in a feasible best.
-TEST(Optimizer, AnEpsilonRunOfTheConstrainedProblemEndsFeasible) {
-  Constrained c;
-  SerialEvaluator se(c);
-  for (Algorithm a : kAll) {
-    OptimizerOptions o = Options(a, 5);
-    o.epsilon_start = 0.5;
-    Optimizer opt(o, c.Lower(), c.Upper());
-    RunAndRecord(opt, se);
-    EXPECT_TRUE(opt.Best()->eval.Feasible()) << AlgorithmName(a);
-  }
 }
 
 }  // namespace

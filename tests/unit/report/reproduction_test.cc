@@ -161,10 +161,9 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   fs::create_directories(dir / "data" / "quadlike");
   auto f = optim::MakeBenchmark("F10", 5);
   optim::SerialEvaluator ev(*f);
-  for (const auto& [name, alg] : {std::pair{"dgwoa", optim::Algorithm::kDgwoa}, {"gwo", optim::Algorithm::kGwo},
-                                  {"pso", optim::Algorithm::kPso}}) {
+  for (const char* name : {"dgwoa", "gwo", "pso"}) {
     bench::Variant v{name, {}};
-    v.options.algorithm = alg;
+    v.options.algorithm = name;
     v.options.population = 10;
     v.options.generations = 15;
     auto runs = bench::RunSeeds(*f, "F10", ev, v, {}, 1, 4, 0);
