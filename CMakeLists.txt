@@ -50,6 +50,7 @@ add_subdirectory(services/tuning)
 add_subdirectory(services/jobspec)
 add_subdirectory(services/checkpoint)
 add_subdirectory(services/report)
+add_subdirectory(services/reproduction)
 add_subdirectory(clients)
 
 if(TUNER_BUILD_TESTS)

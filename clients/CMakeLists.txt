@@ -5,6 +5,9 @@ target_link_libraries(quadsim_cli PRIVATE jobspec report CLI11::CLI11)
 add_executable(tunebench tunebench/main.cc)
 target_link_libraries(tunebench PRIVATE jobspec report parallel CLI11::CLI11)
 
+add_executable(reproduce reproduce/main.cc)
+target_link_libraries(reproduce PRIVATE reproduction CLI11::CLI11)
+
 if(TUNER_BUILD_SERVICE)
   add_executable(tunectl tunectl/main.cc)
   target_link_libraries(tunectl PRIVATE service cli jobspec report)

@@ -73,7 +73,9 @@ ablations=('default=algorithm: "dgwoa"'
            'literal-contraction=algorithm: "dgwoa" contraction: "literal"'
            'no-contraction=algorithm: "dgwoa" contraction: "off"')
 
-[ -x "$bin/tunebench" ] || { echo "reproduce.sh: $bin/tunebench is not built (bash deploy/build.sh)" >&2; exit 2; }
+for tool in tunebench reproduce; do
+  [ -x "$bin/$tool" ] || { echo "reproduce.sh: $bin/$tool is not built (bash deploy/build.sh)" >&2; exit 2; }
+done
 
 # Every quadcopter experiment: NAME BUDGET then its arms, ARM|JOB|FIELDS. An arm without FIELDS is
 # an algorithm run as `--algorithms ARM`; with FIELDS it is a named variant of the job's optimiser.
@@ -162,7 +164,7 @@ mkdir -p "$(dirname "$report")"
 cd "$root"
 shown="$data"
 case "$data" in "$root"/*) shown="${data#"$root"/}" ;; esac
-"$bin/tunebench" report --data "$shown" --out "$report" --plan "$plan" --seeds "$seeds"
+"$bin/reproduce" --data "$shown" --out "$report" --plan "$plan" --seeds "$seeds"
 # The pictures as PNG too, for viewers that do not show SVG.
 if command -v rsvg-convert > /dev/null; then
   for svg in "$(dirname "$report")"/img/repro-"$plan"-*.svg; do

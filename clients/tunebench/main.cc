@@ -5,13 +5,11 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
-#include <filesystem>
 #include <iostream>
 
 #include "bench/cases.h"
 #include "common/guarded.h"
 #include "common/strings.h"
-#include "report/reproduction.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
@@ -55,28 +53,7 @@ int main(int argc, char** argv) {
   app.add_option("--summary-md", summary_md_file, "Write the comparison table (Markdown)");
   app.add_flag("--json", json, "Print the summary as JSON");
   app.add_flag("--quiet", quiet, "No progress bar");
-  // `tunebench report`: the reproduction report from the data deploy/reproduce.sh keeps.
-  auto* report_cmd = app.add_subcommand("report", "Write the reproduction report from the kept per-run data");
-  std::string report_data, report_out, report_plan = "full";
-  int report_seeds = 0;
-  report_cmd->add_option("--data", report_data, "The plan's data folder (one folder per experiment)")->required();
-  report_cmd->add_option("--out", report_out, "The report (Markdown); its pictures go to img/ beside it")->required();
-  report_cmd->add_option("--plan", report_plan, "The plan's name: full or quick")->capture_default_str();
-  report_cmd->add_option("--seeds", report_seeds, "Seeds per algorithm the plan runs (default: 30 full, 5 quick)");
   CLI11_PARSE(app, argc, argv);
-
-  if (*report_cmd) {
-    return common::Guarded("tunebench report", [&] {
-      if (report_plan != "full" && report_plan != "quick") {
-        throw std::invalid_argument("--plan must be full or quick, got '" + report_plan + "'");
-      }
-      if (report_seeds <= 0) report_seeds = report_plan == "full" ? 30 : 5;
-      // The per-run table goes into the data folder, beside the experiments' folders it is made from.
-      report::WriteReproductionReport(report::ReadExperiments(report_data), report_plan, report_seeds, report_data,
-                                      report_out, (std::filesystem::path(report_data) / "runs.csv").string());
-      return 0;
-    }, 2);
-  }
 
   return common::Guarded("tunebench", [&] {
     bench::CaseRequest req;

@@ -5,4 +5,4 @@ target_link_libraries(bench PUBLIC optim stats)
 
 # What tunebench runs, from its command line: problems, variants and evaluators.
 add_library(bench_cases cases.cc)
-target_link_libraries(bench_cases PUBLIC bench tuning jobspec PRIVATE parallel report)
+target_link_libraries(bench_cases PUBLIC bench tuning jobspec PRIVATE parallel report reproduction)

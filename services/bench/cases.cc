@@ -11,7 +11,7 @@
 #include "optim/benchmarks.h"
 #include "optim/optimizer.h"
 #include "parallel/thread_pool_evaluator.h"
-#include "report/plots.h"
+#include "reproduction/curves.h"
 #include "report/report.h"
 #include "report/svg_plot.h"
 
@@ -105,16 +105,16 @@ std::unique_ptr<CaseSet> BuildCases(const CaseRequest& r) {
 std::string ConvergencePlot(const std::vector<CaseRow>& rows, const std::vector<std::string>& problems, int seeds) {
   std::vector<report::Chart> charts;
   for (const auto& pname : problems) {
-    std::vector<report::AlgorithmCurves> curves;
+    std::vector<reproduction::AlgorithmCurves> curves;
     for (const auto& r : rows) {
       if (r.problem != pname) continue;
-      report::AlgorithmCurves a{r.variant, {}, r.curves};
+      reproduction::AlgorithmCurves a{r.variant, {}, r.curves};
       size_t longest = 0;
       for (const auto& c : r.curves) longest = std::max(longest, c.size());
       for (size_t g = 0; g < longest; ++g) a.x.push_back(static_cast<double>((g + 1) * r.population));
       curves.push_back(std::move(a));
     }
-    charts.push_back(report::ConvergenceBandsChart(curves, pname + ": best f over " + std::to_string(seeds) + " seeds",
+    charts.push_back(reproduction::ConvergenceBandsChart(curves, pname + ": best f over " + std::to_string(seeds) + " seeds",
                                                    "evaluations"));
   }
   return report::RenderSvg(charts);

@@ -2,6 +2,8 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
+
 #include "common/check.h"
 #include "common/json_writer.h"
 #include "report/report.h"
@@ -38,6 +40,16 @@ google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quads
   const auto st = google::protobuf::util::JsonStringToMessage(w.str(), &out);
   TUNER_CHECK(st.ok(), "the detailed metrics are JSON");
   return out;
+}
+
+void AddJobMetrics(const tuning::TuningJob& job, tuner::v1::JobRecord& record) {
+  if (!record.has_best()) return;
+  quadsim::Params params{};
+  TUNER_CHECK(static_cast<size_t>(record.best_params_size()) == params.size(), "a result holds all the parameters");
+  std::copy(record.best_params().begin(), record.best_params().end(), params.begin());
+  std::string text;
+  *record.mutable_metrics() = JobMetrics(job, params, &text);
+  record.set_metrics_text(text);
 }
 
 }  // namespace report

@@ -1,5 +1,6 @@
 #include "report/report.h"
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -193,6 +194,27 @@ std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<d
     os << buf << "  # " << names[i] << "\n";
   }
   return os.str();
+}
+
+RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
+  RiseTimeBound b;
+  b.horizontal_accel = 4.0 * plant.thrust_coeff * plant.rotor_speed_max * plant.rotor_speed_max / plant.mass_kg;
+  b.vertical_accel = b.horizontal_accel - plant.gravity;
+  const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_m));
+  b.horizontal_rise_s = b.horizontal_accel > 0 ? k / std::sqrt(b.horizontal_accel) : INFINITY;
+  b.vertical_rise_s = b.vertical_accel > 0 ? k / std::sqrt(b.vertical_accel) : INFINITY;
+  return b;
+}
+
+AttitudeRiseBound AttitudeStepRiseBound(const quadsim::PlantParams& plant, double height_rad) {
+  AttitudeRiseBound b;
+  const double w2 = plant.rotor_speed_max * plant.rotor_speed_max;
+  b.roll_pitch_accel = plant.arm_m * plant.thrust_coeff * w2 / std::min(plant.ixx, plant.iyy);
+  b.yaw_accel = 2.0 * plant.drag_coeff * w2 / plant.izz;
+  const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_rad));
+  b.roll_pitch_rise_s = k / std::sqrt(b.roll_pitch_accel);
+  b.yaw_rise_s = k / std::sqrt(b.yaw_accel);
+  return b;
 }
 
 }  // namespace report

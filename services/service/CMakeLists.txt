@@ -12,10 +12,10 @@ target_include_directories(service_dispatch PUBLIC ${PROJECT_SOURCE_DIR}/service
 # The coordinator's logic with no DDS, no store and no clock: events in, actions out, unit-tested
 # with virtual time.
 add_library(service_core core.cc)
-target_link_libraries(service_core PUBLIC service_dispatch report jobspec checkpoint tuning spdlog::spdlog)
+target_link_libraries(service_core PUBLIC service_dispatch jobspec checkpoint tuning spdlog::spdlog)
 # Its shell, the only side that holds the durable store.
 add_library(service_coordinator coordinator.cc)
-target_link_libraries(service_coordinator PUBLIC service_core store transport spdlog::spdlog Threads::Threads)
+target_link_libraries(service_coordinator PUBLIC service_core store transport report spdlog::spdlog Threads::Threads)
 add_library(service_client client.cc)
 target_include_directories(service_client PUBLIC ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(service_client PUBLIC transport spdlog::spdlog Threads::Threads)

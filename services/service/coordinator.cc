@@ -13,6 +13,7 @@
 
 #include "common/job_state.h"
 #include "common/strings.h"
+#include "report/job_metrics.h"
 #include "tuning/fingerprint.h"
 
 namespace service {
@@ -303,7 +304,7 @@ void Coordinator::WatchStore() {
 
 void Coordinator::PublishStored() {
   for (auto it = unpublished_.begin(); it != unpublished_.end();) {
-    if (!it->stored->load() || !Send("result", [&] { result_.Write(it->record); })) {
+    if (!it->stored->load() || !Send("result", [&] { result_.Write(*it->record); })) {
       ++it;
       continue;
     }
@@ -573,10 +574,13 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
       auto& r = std::get<CoordinatorCore::SaveResult>(w);
       // The result and the final status go out once the store holds them (PublishStored): a
       // result is never published that a restart could not give again.
-      Unpublished u{r.record.job_id(), std::move(r.record), std::make_shared<std::atomic<bool>>(false)};
-      writes_.Post([id = u.job_id, state = u.record.state(), msg = u.record.reason(),
-                    bytes = u.record.SerializeAsString(), elapsed = r.elapsed_s, stored = u.stored](store::JobStore& s) {
-        s.Finish(id, state, msg, bytes, elapsed);
+      Unpublished u{r.record.job_id(), std::make_shared<tuner::v1::JobRecord>(std::move(r.record)),
+                    std::make_shared<std::atomic<bool>>(false)};
+      // The detailed metrics are added here, off the event thread; the event thread does not touch
+      // the record again until `stored` says the store has it.
+      writes_.Post([rec = u.record, job = std::move(r.job), elapsed = r.elapsed_s, stored = u.stored](store::JobStore& s) {
+        if (job && rec->metrics().values_size() == 0) report::AddJobMetrics(*job, *rec);
+        s.Finish(rec->job_id(), rec->state(), rec->reason(), rec->SerializeAsString(), elapsed);
         stored->store(true);
       });
       unpublished_.push_back(std::move(u));

@@ -72,7 +72,7 @@ class Coordinator {
   // A finished job's result waits here until the store has it: nothing is published unstored.
   struct Unpublished {
     std::string job_id;
-    tuner::v1::JobRecord record;
+    std::shared_ptr<tuner::v1::JobRecord> record;  // completed on the store thread; read once `stored`
     std::shared_ptr<std::atomic<bool>> stored;
   };
 

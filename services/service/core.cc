@@ -10,7 +10,6 @@
 #include "checkpoint/checkpoint.h"
 #include "common/check.h"
 #include "common/job_state.h"
-#include "report/job_metrics.h"
 #include "tuning/fingerprint.h"
 
 namespace service {
@@ -34,7 +33,7 @@ std::unique_ptr<CoordinatorCore::Job> CoordinatorCore::Build(const std::string& 
   j->id = id;
   j->client = client;
   j->pb = pb;
-  j->job = std::make_unique<tuning::TuningJob>(jobspec::ToTuningJob(j->pb, options_.limits));
+  j->job = std::make_shared<const tuning::TuningJob>(jobspec::ToTuningJob(j->pb, options_.limits));
   j->fingerprint = tuning::JobFingerprint(*j->job);
   j->opt = std::make_unique<optim::Optimizer>(j->job->optimizer, j->job->space.FreeLower(), j->job->space.FreeUpper());
   j->job->termination.Validate();  // std::invalid_argument, before anything is published
@@ -321,13 +320,10 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
     for (double v : best->x) rec.add_best_x(v);
     const quadsim::Params full = j.job->space.Expand(best->x);
     for (double v : full) rec.add_best_params(v);
-    std::string text;
-    *rec.mutable_metrics() = report::JobMetrics(*j.job, full, &text);
-    rec.set_metrics_text(text);
   }
   const double best_f = rec.has_best() ? rec.best_f() : NAN;
   j.unpublished = true;
-  out_.store.push_back(SaveResult{std::move(rec), elapsed});
+  out_.store.push_back(SaveResult{std::move(rec), elapsed, j.job});
   // A finished job keeps its summary; its generation buffers go.
   j.evals.clear();
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "

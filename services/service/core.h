@@ -76,9 +76,13 @@ class CoordinatorCore {
   };
   // The job is over: its result. The result and the final status are published once it is stored
   // (never before); until then the job's status says it is storing its result.
+  // The record has no detailed metrics yet: flying the best on every scenario and linearising it
+  // takes a simulation per scenario, too long for the event thread, so the shell adds them
+  // (report::AddJobMetrics) on its store thread, before the record is stored.
   struct SaveResult {
     tuner::v1::JobRecord record;
     double elapsed_s = 0;
+    std::shared_ptr<const tuning::TuningJob> job;
   };
   using StoreWrite = std::variant<SaveState, SaveCheckpoint, SaveResult>;
 
@@ -152,7 +156,7 @@ class CoordinatorCore {
   struct Job {
     std::string id, client;
     tuner::v1::JobSpec pb;
-    std::unique_ptr<tuning::TuningJob> job;
+    std::shared_ptr<const tuning::TuningJob> job;
     std::unique_ptr<optim::Optimizer> opt;
     std::unique_ptr<optim::Driver> driver;  // over `opt`: asks, tells, and decides when the job ends
     State state = tuner::v1::Job::QUEUED;

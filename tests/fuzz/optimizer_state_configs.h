@@ -9,7 +9,7 @@
 namespace fuzz {
 
 struct StateConfig {
-  optim::Algorithm algorithm;
+  const char* algorithm;
   optim::ContractionOptions::Rule contraction;
   int population, generations, dim;
 };

@@ -42,45 +42,6 @@ std::vector<quadsim::TraceRow> CircleTrace() {
   return t;
 }
 
-TEST(Quantile, MatchesType7) {
-  EXPECT_DOUBLE_EQ(report::Quantile({1, 2, 3, 4}, 0.5), 2.5);
-  EXPECT_DOUBLE_EQ(report::Quantile({4, 1, 3, 2}, 0.25), 1.75);
-  EXPECT_DOUBLE_EQ(report::Quantile({4, 1, 3, 2}, 0.75), 3.25);
-  EXPECT_DOUBLE_EQ(report::Quantile({7}, 0.9), 7);
-  EXPECT_TRUE(std::isnan(report::Quantile({}, 0.5)));
-}
-
-TEST(ConvergenceBands, MedianAndQuartilesPerGeneration) {
-  report::AlgorithmCurves a{"gwo", {1, 2, 3}, {{10, 5, 1}, {20, 10, 2}, {30, 15}}};
-  const report::Chart c = report::ConvergenceBandsChart({a}, "t", "generation");
-  ASSERT_EQ(c.series.size(), 1u);
-  ASSERT_EQ(c.bands.size(), 1u);
-  EXPECT_EQ(c.series[0].y, (std::vector<double>{20, 10, 2}));
-  // The third run stopped after two generations and counts with its last value, 15.
-  EXPECT_DOUBLE_EQ(c.bands[0].lo[2], report::Quantile({1, 2, 15}, 0.25));
-  EXPECT_DOUBLE_EQ(c.bands[0].hi[0], 25);
-  EXPECT_TRUE(c.log_y);
-}
-
-TEST(ConvergenceBands, ReadsTunebenchCurvesAndDrawsThem) {
-  const std::string path = std::string(TUNER_SOURCE_DIR) + "/docs/data/helical-curves.csv";
-  const auto algs = report::ReadCurvesCsv(Slurp(path), path);
-  ASSERT_EQ(algs.size(), 3u);
-  for (const auto& a : algs) {
-    EXPECT_EQ(a.runs.size(), 30u) << a.name;
-    EXPECT_EQ(a.x.size(), 25u) << a.name;
-  }
-  const std::string svg = report::ConvergenceBandsSvg(algs, "helical, 30 seeds", "generation");
-  EXPECT_NE(svg.find("dgwoa: 30 seeds"), std::string::npos);
-  EXPECT_NE(svg.find("pso 25-75 %"), std::string::npos);
-  EXPECT_EQ(std::count(svg.begin(), svg.end(), '\n') > 10, true);
-  // The demo picture, left in the test's working directory.
-  report::WriteTextFile("convergence-bands-demo.svg", svg);
-  EXPECT_THROW(report::ReadCurvesCsv("a,b\n1,2\n", "bad.csv"), std::invalid_argument);
-  EXPECT_THROW(report::ReadCurvesCsv("algorithm,seed,generation,best_f\ngwo,1,x,2\n", "bad.csv"),
-               std::invalid_argument);
-}
-
 TEST(EngineeringPlots, DrawEveryPanelWithLegendsAndLimits) {
   const auto trace = CircleTrace();
   const std::string path = report::PathSvg(trace, "circle");

@@ -21,6 +21,7 @@
 #include "common/job_state.h"
 #include "jobspec/jobspec.h"
 #include "optim/run.h"
+#include "report/job_metrics.h"
 #include "service/core.h"
 #include "transport/messages.h"
 #include "tuning/tuning_problem.h"
@@ -484,7 +485,13 @@ TEST(JobFlow, ARealSimulationJobGivesTheInProcessResultBitForBit) {
   const Flow s = RunOne(spec);
   ExpectSameRun(s, RunInProcess(spec));
   ASSERT_TRUE(s.result);
-  EXPECT_EQ(s.result->metrics().values_size(), 2);  // detailed metrics of the best, per scenario
+  // The core leaves the detailed metrics to the shell's store thread, which adds them from the
+  // record's best parameters: one object per scenario.
+  EXPECT_EQ(s.result->metrics().values_size(), 0);
+  tuner::v1::JobRecord completed = *s.result;
+  report::AddJobMetrics(Resolve(spec), completed);
+  EXPECT_EQ(completed.metrics().values_size(), 2);
+  EXPECT_EQ(completed.metrics_text().rfind("scenario ", 0), 0u) << completed.metrics_text();
 }
 
 TEST(JobFlow, ARejectedJobNamesTheFieldAndTheValueAndOthersGoOn) {

@@ -1,4 +1,4 @@
-#include "report/reproduction.h"
+#include "reproduction/reproduction.h"
 
 #include <algorithm>
 #include <array>
@@ -20,7 +20,9 @@
 #include "stability/stability.h"
 #include "stats/stats.h"
 
-namespace report {
+namespace reproduction {
+
+using namespace report;  // the product's tables, plots and limits, which the report shows
 namespace {
 
 namespace fs = std::filesystem;
@@ -1063,27 +1065,6 @@ void WriteRunsCsv(const std::vector<ExperimentData>& experiments, FlownCache& ca
 
 }  // namespace
 
-RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
-  RiseTimeBound b;
-  b.horizontal_accel = 4.0 * plant.thrust_coeff * plant.rotor_speed_max * plant.rotor_speed_max / plant.mass_kg;
-  b.vertical_accel = b.horizontal_accel - plant.gravity;
-  const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_m));
-  b.horizontal_rise_s = b.horizontal_accel > 0 ? k / std::sqrt(b.horizontal_accel) : INFINITY;
-  b.vertical_rise_s = b.vertical_accel > 0 ? k / std::sqrt(b.vertical_accel) : INFINITY;
-  return b;
-}
-
-AttitudeRiseBound AttitudeStepRiseBound(const quadsim::PlantParams& plant, double height_rad) {
-  AttitudeRiseBound b;
-  const double w2 = plant.rotor_speed_max * plant.rotor_speed_max;
-  b.roll_pitch_accel = plant.arm_m * plant.thrust_coeff * w2 / std::min(plant.ixx, plant.iyy);
-  b.yaw_accel = 2.0 * plant.drag_coeff * w2 / plant.izz;
-  const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_rad));
-  b.roll_pitch_rise_s = k / std::sqrt(b.roll_pitch_accel);
-  b.yaw_rise_s = k / std::sqrt(b.yaw_accel);
-  return b;
-}
-
 double ImprovementPercent(double reference, double ours) { return 100.0 * (reference - ours) / reference; }
 
 int GenerationsToWithin(const std::vector<double>& curve, double reference, double fraction) {
@@ -1679,4 +1660,4 @@ void WriteReproductionReport(const std::vector<ExperimentData>& experiments, con
   if (!runs_csv_path.empty()) WriteRunsCsv(experiments, cache, runs_csv_path);
 }
 
-}  // namespace report
+}  // namespace reproduction

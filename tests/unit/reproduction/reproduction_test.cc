@@ -1,4 +1,5 @@
-#include "report/reproduction.h"
+#include "reproduction/reproduction.h"
+#include "report/report.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +14,12 @@
 #include "quadsim/scenario.h"
 #include "quadsim/tuning_space.h"
 
-namespace report {
+namespace reproduction {
+
+using report::AttitudeRiseBound;
+using report::AttitudeStepRiseBound;
+using report::RiseTimeBound;
+using report::StepRiseBound;
 namespace {
 
 // The shipped parameter files: one value per line before an optional comment.
@@ -233,4 +239,4 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
 }
 
 }  // namespace
-}  // namespace report
+}  // namespace reproduction
