@@ -1,5 +1,6 @@
-// The closed-loop simulation kernel: cascaded NLPID (spec §4) + mixer + RK4 plant (spec §2) +
-// objective and metrics (spec §6), for W candidates in lockstep (W = 1 or 4).
+// The closed-loop simulation kernel: cascaded NLPID (spec §4) + mixer + RK4 plant (spec §2),
+// feeding the metric parts of metric_parts.h and composing the objective (eq. 29, spec §6), for W
+// candidates in lockstep (W = 1, 4 or 8).
 //
 // Lanes never interact: every arithmetic operation is applied lane by lane, and the decisions
 // that skip work for a whole chunk (alpha = 1, K_j2 = 0) pick a path whose result equals the
@@ -12,19 +13,10 @@
 #include "quadsim/cascade.h"
 #include "quadsim/detmath.h"
 #include "quadsim/evaluate.h"
+#include "quadsim/metric_parts.h"
 #include "quadsim/plant_impl.h"
 
 namespace quadsim::impl {
-
-template <class T>
-QS_INLINE double GetLane(const T& v, int lane) {
-  if constexpr (detmath::Lane<T>::kWidth == 1) {
-    (void)lane;
-    return v;
-  } else {
-    return v[lane];
-  }
-}
 
 template <class M>
 QS_INLINE bool MaskLane(const M& m, int lane) {
@@ -75,8 +67,6 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   const double dt = sc.dt_s;
   const int divider = co.control_divider;
   const double dt_ctrl = dt * divider;
-  const double hover_sq = pp.mass_kg * pp.gravity / (4.0 * pp.thrust_coeff);
-  const double inv_hover_sq = 1.0 / hover_sq;
   const CascadeConfig cfg(pp, co, dt_ctrl);
   const double kTiltLimit = 80.0 * 3.14159265358979323846 / 180.0;
   static const double kZeroNoise[12] = {0};
@@ -92,15 +82,15 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   CascadeCommand<T> cmd;
   cmd.thrust = cmd.torque[0] = cmd.torque[1] = cmd.torque[2] = Splat<T>(0.0);
 
-  T itae[6], sq_err[3], max_err[3];
-  for (int i = 0; i < 6; ++i) itae[i] = Splat<T>(0.0);
-  for (int i = 0; i < 3; ++i) sq_err[i] = max_err[i] = Splat<T>(0.0);
-  T energy = Splat<T>(0.0), sat_steps = Splat<T>(0.0);
-  // Transient quality of the step segments (the segments of StepMetrics, tracked on the fly).
-  T peak_over[3], last_out[3], max_over = Splat<T>(0.0), max_settle = Splat<T>(0.0);
-  T peak_tilt = Splat<T>(0.0);
-  size_t seg_i[3] = {0, 0, 0};
-  bool in_seg[3] = {false, false, false};
+  // The metric parts (metric_parts.h), each fed every step while its lane flies. They are called
+  // one by one rather than through a tuple and a generic lambda: a lambda is not always inlined,
+  // and out of line it runs the AVX-512 lanes through baseline code (and a third slower on one lane).
+  TrackingIntegrals<T> tracking(ps);
+  ControlEnergy<T> energy(ps);
+  PeakTilt<T> tilt(ps);
+  StepSegments<T> steps(ps);
+  SaturatedSteps<T> saturated(ps);
+  Trace<T> recorder(ps, trace);
 
   M alive = Splat<T>(0.0) == 0.0;  // all lanes true
   double t_end[W];
@@ -173,49 +163,13 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       inv_cth_x = 1.0 / cs_x[1];
     }
 
-    // Objective integrals (eq. 29 and spec §6), rectangle rule on the true state.
-    const T zero = Splat<T>(0.0);
-    const double t_dt = t * dt;
-    for (int a = 0; a < 3; ++a) {
-      const T ae = Abs(e[a]);
-      itae[a] = itae[a] + Select(alive, t_dt * ae, zero);
-      sq_err[a] = sq_err[a] + Select(alive, e[a] * e[a] * dt, zero);
-      max_err[a] = Select(alive, Max(max_err[a], ae), max_err[a]);
-      const T ae_att = Abs(att_ref[a] - x.s[6 + a]);
-      itae[3 + a] = itae[3 + a] + Select(alive, t_dt * ae_att, zero);
-    }
-    T dev = Splat<T>(0.0);
-    for (int i = 0; i < 4; ++i) {
-      const T q = mix.w[i] * mix.w[i] * inv_hover_sq - 1.0;
-      dev = dev + q * q;
-    }
-    energy = energy + Select(alive, dev * dt, zero);
-    peak_tilt = Select(alive, Max(peak_tilt, Max(Abs(x.s[kPhi]), Abs(x.s[kTheta]))), peak_tilt);
-    for (int a = 0; a < 3; ++a) {
-      const auto& segs = ps.segments[a];
-      if (!in_seg[a]) {
-        if (seg_i[a] >= segs.size() || k != segs[seg_i[a]].k0) continue;
-        in_seg[a] = true;
-        peak_over[a] = Splat<T>(-1e300);
-        last_out[a] = Splat<T>(-1.0);
-      }
-      const PreparedScenario::StepSegment& sg = segs[seg_i[a]];
-      const T dev_to = x.s[a] - sg.to;
-      const double band = 0.02 * (sg.delta < 0 ? -sg.delta : sg.delta);
-      peak_over[a] = Select(alive, Max(peak_over[a], dev_to * (1.0 / sg.delta)), peak_over[a]);
-      const M outside = Gt(Abs(dev_to), band);
-      last_out[a] = Select(alive & outside, Splat<T>(t), last_out[a]);
-      if (k == sg.k1 - 1) {
-        const T over_pct = Max(peak_over[a], zero) * 100.0;
-        max_over = Select(alive, Max(max_over, over_pct), max_over);
-        const T settled_at = Select(Ge(last_out[a], 0.0), last_out[a] + dt - sg.t0_s, zero);
-        const T settle = Select(outside, Splat<T>(sg.t1_s - sg.t0_s), settled_at);
-        max_settle = Select(alive, Max(max_settle, settle), max_settle);
-        in_seg[a] = false;
-        ++seg_i[a];
-      }
-    }
-    sat_steps = sat_steps + Select(alive & mix.saturated, Splat<T>(1.0), zero);
+    const StepView<T> view{k, t, dt, r, x, e, cmd, att_ref, mix, alive};
+    tracking.Accumulate(view);
+    energy.Accumulate(view);
+    tilt.Accumulate(view);
+    steps.Accumulate(view);
+    saturated.Accumulate(view);
+    recorder.Accumulate(view);
 
     LaneInput<T> in;
     in.thrust = mix.thrust;
@@ -229,23 +183,6 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       in.tw[i] = wi >= 0 ? sc.wind[wi].torque_B[i] : 0.0;
     }
 
-    if (trace != nullptr) {
-      TraceRow row;
-      row.t = t;
-      for (int a = 0; a < 3; ++a) row.ref[a] = r.pos[a];
-      row.ref[3] = r.yaw;
-      for (int i = 0; i < 12; ++i) row.state[i] = GetLane(x.s[i], 0);
-      row.cmd[0] = GetLane(mix.thrust, 0);
-      row.cmd[1] = GetLane(mix.tau_x, 0);
-      row.cmd[2] = GetLane(mix.tau_y, 0);
-      row.cmd[3] = GetLane(mix.tau_z, 0);
-      for (int i = 0; i < 4; ++i) row.rotor[i] = GetLane(mix.w[i], 0);
-      row.demand[0] = GetLane(cmd.thrust, 0);
-      for (int a = 0; a < 3; ++a) row.demand[1 + a] = GetLane(cmd.torque[a], 0);
-      for (int a = 0; a < 3; ++a) row.att_ref[a] = GetLane(att_ref[a], 0);
-      trace->push_back(row);
-    }
-
     Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x, inv_cth_x);
   }
 
@@ -255,24 +192,21 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     m.status = cause[l] == DivergenceCause::kNone ? SimStatus::kOk : SimStatus::kDiverged;
     m.cause = cause[l];
     m.t_end_s = t_end[l];
+    const LaneEnd end{t_end[l], steps_done[l]};
+    tracking.Finish(l, end, m);
+    energy.Finish(l, end, m);
+    tilt.Finish(l, end, m);
+    steps.Finish(l, end, m);
+    saturated.Finish(l, end, m);
+    recorder.Finish(l, end, m);
+    // eq. 29 with the scenario's weights (spec §6); a diverged flight adds 1e6 times the fraction
+    // of the horizon it did not fly.
     double opi = 0;
-    for (int i = 0; i < 6; ++i) {
-      m.itae[i] = GetLane(itae[i], l);
-      opi += sc.weights.itae[i] * m.itae[i];
-    }
-    m.energy = GetLane(energy, l);
+    for (int i = 0; i < 6; ++i) opi += sc.weights.itae[i] * m.itae[i];
     opi += sc.weights.energy * m.energy;
     m.opi = opi;
     m.f = m.status == SimStatus::kOk ? opi : opi + 1e6 * (t_f - t_end[l]) / t_f;
     m.fitness = 1.0 / (1.0 + m.f);
-    for (int a = 0; a < 3; ++a) {
-      m.rms_error[a] = t_end[l] > 0 ? __builtin_sqrt(GetLane(sq_err[a], l) / t_end[l]) : 0.0;
-      m.max_error[a] = GetLane(max_err[a], l);
-    }
-    m.saturation_fraction = steps_done[l] > 0 ? GetLane(sat_steps, l) / steps_done[l] : 0.0;
-    m.max_overshoot_pct = GetLane(max_over, l);
-    m.max_settling_s = GetLane(max_settle, l);
-    m.peak_tilt_rad = GetLane(peak_tilt, l);
   }
 }
 
