@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/check.h"
 #include "jobspec/jobspec.h"
 
 namespace jobspec {
@@ -244,17 +245,18 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
     const auto& ob = pb.objective();
     job.objective = tuning::ObjectiveSpec::Preset(ob.preset().empty() ? "engineering" : ob.preset());
     tuning::ObjectiveSpec& o = job.objective;
-    if (ob.has_max_overshoot_pct()) o.max_overshoot_pct = ob.max_overshoot_pct();
-    if (ob.has_max_settling_s()) o.max_settling_s = ob.max_settling_s();
-    if (ob.has_max_tilt_rad()) o.max_tilt_rad = ob.max_tilt_rad();
-    if (ob.has_max_saturation_fraction()) o.max_saturation_fraction = ob.max_saturation_fraction();
+    // Each flight term's limit and penalty, by the field names of its row (tuning/objective.h).
+    const google::protobuf::Reflection& fields = *ob.GetReflection();
+    for (const tuning::FlightTerm& term : tuning::FlightTerms()) {
+      for (auto [name, member] : {std::pair{term.limit_field, term.limit}, {term.penalty_field, term.penalty}}) {
+        const google::protobuf::FieldDescriptor* f = ob.GetDescriptor()->FindFieldByName(name);
+        TUNER_CHECK(f != nullptr, "every objective term is a field of tuner.v1.Objective");
+        if (fields.HasField(ob, f)) o.*member = fields.GetDouble(ob, f);
+      }
+    }
     if (ob.has_require_stable_hover()) o.require_stable_hover = ob.require_stable_hover();
     if (ob.has_stability_margin_per_s()) o.stability_margin_per_s = ob.stability_margin_per_s();
     if (ob.has_min_damping_ratio()) o.min_damping_ratio = ob.min_damping_ratio();
-    if (ob.has_overshoot_penalty_per_pct()) o.overshoot_penalty_per_pct = ob.overshoot_penalty_per_pct();
-    if (ob.has_settling_penalty_per_s()) o.settling_penalty_per_s = ob.settling_penalty_per_s();
-    if (ob.has_tilt_penalty_per_rad()) o.tilt_penalty_per_rad = ob.tilt_penalty_per_rad();
-    if (ob.has_saturation_penalty()) o.saturation_penalty = ob.saturation_penalty();
     o.Validate();
   }
 

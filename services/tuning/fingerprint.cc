@@ -98,12 +98,13 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
   h.D(s.weights.energy);
 }
 
+// The limits, the hover figures, then the penalties: the order the fingerprints of stored jobs
+// were made in.
 void HashObjective(Hasher& h, const ObjectiveSpec& o) {
-  for (double v : {o.max_overshoot_pct, o.max_settling_s, o.max_tilt_rad, o.max_saturation_fraction,
-                   o.stability_margin_per_s, o.min_damping_ratio, o.overshoot_penalty_per_pct,
-                   o.settling_penalty_per_s, o.tilt_penalty_per_rad, o.saturation_penalty}) {
-    h.D(v);
-  }
+  for (const FlightTerm& t : FlightTerms()) h.D(o.*t.limit);
+  h.D(o.stability_margin_per_s);
+  h.D(o.min_damping_ratio);
+  for (const FlightTerm& t : FlightTerms()) h.D(o.*t.penalty);
   h.I(o.require_stable_hover ? 1 : 0);
 }
 

@@ -12,49 +12,6 @@
 
 namespace tuning {
 
-ObjectiveSpec ObjectiveSpec::Preset(const std::string& name) {
-  ObjectiveSpec o;
-  if (name == "engineering") return o;
-  if (name == "paper-itae") {
-    o.preset = name;
-    o.max_overshoot_pct = INFINITY;
-    o.require_stable_hover = false;
-    o.stability_margin_per_s = 0;
-    o.min_damping_ratio = -1;
-    return o;
-  }
-  throw std::invalid_argument("objective.preset '" + name + "' is unknown; expected engineering or paper-itae");
-}
-
-bool ObjectiveSpec::HasLimits() const {
-  return std::isfinite(max_overshoot_pct) || std::isfinite(max_settling_s) || std::isfinite(max_tilt_rad) ||
-         std::isfinite(max_saturation_fraction) || require_stable_hover;
-}
-
-void ObjectiveSpec::Validate() const {
-  auto positive = [](const char* field, double v) {
-    if (std::isnan(v) || v < 0) {
-      std::ostringstream os;
-      os << "objective." << field << " must be >= 0, got " << v;
-      throw std::invalid_argument(os.str());
-    }
-  };
-  positive("max_overshoot_pct", max_overshoot_pct);
-  positive("max_settling_s", max_settling_s);
-  positive("max_tilt_rad", max_tilt_rad);
-  positive("max_saturation_fraction", max_saturation_fraction);
-  positive("stability_margin_per_s", stability_margin_per_s);
-  positive("overshoot_penalty_per_pct", overshoot_penalty_per_pct);
-  positive("settling_penalty_per_s", settling_penalty_per_s);
-  positive("tilt_penalty_per_rad", tilt_penalty_per_rad);
-  positive("saturation_penalty", saturation_penalty);
-  if (!(min_damping_ratio >= -1 && min_damping_ratio <= 1)) {
-    std::ostringstream os;
-    os << "objective.min_damping_ratio must lie in [-1, 1], got " << min_damping_ratio;
-    throw std::invalid_argument(os.str());
-  }
-}
-
 QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
                           const std::vector<quadsim::Metrics>& per_scenario) {
   const ObjectiveSpec& o = job.objective;
@@ -63,10 +20,9 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
   for (size_t s = 0; s < per_scenario.size(); ++s) {
     const quadsim::Metrics& m = per_scenario[s];
     if (m.status != quadsim::SimStatus::kOk) continue;  // divergence has its own violation
-    q.violation += excess(m.max_overshoot_pct, o.max_overshoot_pct, 100.0);
-    q.violation += excess(m.max_settling_s, o.max_settling_s, job.scenarios[s].t_final_s);
-    q.violation += excess(m.peak_tilt_rad, o.max_tilt_rad, 1.0);
-    q.violation += excess(m.saturation_fraction, o.max_saturation_fraction, 1.0);
+    for (const FlightTerm& t : FlightTerms()) {
+      q.violation += excess(m.*t.metric, o.*t.limit, t.scale(job.scenarios[s]));
+    }
   }
   if (o.require_stable_hover) {
     q.spectral_abscissa = -INFINITY;
@@ -110,10 +66,9 @@ optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& pa
     const double w = job.scenario_weights.empty() ? 1.0 : job.scenario_weights[s];
     // Penalties are skipped when zero so the paper's objective keeps its exact bits.
     double fm = m.f;
-    if (o.overshoot_penalty_per_pct > 0) fm += o.overshoot_penalty_per_pct * m.max_overshoot_pct;
-    if (o.settling_penalty_per_s > 0) fm += o.settling_penalty_per_s * m.max_settling_s;
-    if (o.tilt_penalty_per_rad > 0) fm += o.tilt_penalty_per_rad * m.peak_tilt_rad;
-    if (o.saturation_penalty > 0) fm += o.saturation_penalty * m.saturation_fraction;
+    for (const FlightTerm& t : FlightTerms()) {
+      if (o.*t.penalty > 0) fm += o.*t.penalty * m.*t.metric;
+    }
     if (job.aggregate == Aggregate::kMax) {
       f = s == 0 ? fm : std::max(f, fm);
     } else if (job.aggregate == Aggregate::kWorstMean) {

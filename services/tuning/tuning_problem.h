@@ -15,6 +15,7 @@
 #include "optim/problem.h"
 #include "optim/run.h"
 #include "quadsim/evaluate.h"
+#include "tuning/objective.h"
 
 namespace tuning {
 
@@ -22,33 +23,6 @@ enum class Aggregate {
   kWeightedSum,  // sum of w_s f_s (spec §5)
   kMax,          // the worst scenario
   kWorstMean,    // the mean of the worst k scenarios (k = TuningJob::worst_k)
-};
-
-// What the tuned controller must achieve besides a low f (issue: an objective that sees what an
-// engineer sees). Limits are feasibility constraints: a candidate beyond one is infeasible with a
-// violation that measures the distance, so the feasibility rules of spec §9 steer towards them.
-// Penalties are added to each scenario's f. Infinity / 0 disable. The presets are
-// "paper-itae" (the paper's pure objective: nothing but divergence is a constraint) and
-// "engineering" (the default; see docs/model.md for the evidence behind its values).
-struct ObjectiveSpec {
-  std::string preset = "engineering";
-  double max_overshoot_pct = 10;  // worst step-segment overshoot, every scenario
-  double max_settling_s = INFINITY;
-  double max_tilt_rad = INFINITY;
-  double max_saturation_fraction = INFINITY;
-  // Closed-loop linearisation at hover (services/stability) of every scenario's plant: spectral
-  // abscissa <= -stability_margin_per_s and least-damped mode's damping ratio >= min_damping_ratio.
-  bool require_stable_hover = true;
-  double stability_margin_per_s = 0.02;
-  double min_damping_ratio = 0.1;
-  double overshoot_penalty_per_pct = 0;
-  double settling_penalty_per_s = 0;
-  double tilt_penalty_per_rad = 0;
-  double saturation_penalty = 0;  // per unit of saturated fraction
-
-  static ObjectiveSpec Preset(const std::string& name);  // throws std::invalid_argument
-  bool HasLimits() const;
-  void Validate() const;
 };
 
 // Everything a tuning job fixes, after defaults and validation (see jobspec::ToTuningJob).

@@ -5,6 +5,10 @@
 #include "../test_util.h"
 
 #include <filesystem>
+#include <set>
+
+#include "job.pb.h"
+#include "tuning/objective.h"
 
 namespace jobspec {
 namespace {
@@ -268,6 +272,34 @@ TEST(JobSpec, PreparedTableBytesMatchWhatPrepareBuilds) {
                          ps->wind_index.size() * sizeof(ps->wind_index[0]);
   EXPECT_GE(PreparedTableBytes(s), built);
   EXPECT_LE(PreparedTableBytes(s), built + built / 100);
+}
+
+}  // namespace
+}  // namespace jobspec
+
+namespace jobspec {
+namespace {
+
+// Every row of the objective's table (tuning/objective.h) reads its limit and its penalty from
+// the job file by the names it gives, and validation names them; every field of tuner.v1.Objective
+// is a row's or one of the hover figures', so a term added to the message without a row is caught.
+TEST(JobSpec, EveryObjectiveTermIsReadAndCheckedByItsOwnFieldNames) {
+  std::set<std::string> covered = {"preset", "require_stable_hover", "stability_margin_per_s", "min_damping_ratio"};
+  for (const tuning::FlightTerm& t : tuning::FlightTerms()) {
+    for (auto [field, member] : {std::pair{t.limit_field, t.limit}, {t.penalty_field, t.penalty}}) {
+      covered.insert(field);
+      const tuning::TuningJob job =
+          FromText(std::string("scenario { } objective { ") + field + ": 1.25 }");
+      EXPECT_EQ(job.objective.*member, 1.25) << field;
+      const std::string err =
+          ErrorOf([&] { FromText(std::string("scenario { } objective { ") + field + ": -2 }"); });
+      EXPECT_NE(err.find(std::string("objective.") + field + " must be >= 0, got -2"), std::string::npos) << err;
+    }
+    EXPECT_TRUE(std::string(t.name).size() > 0);
+  }
+  const google::protobuf::Descriptor* d = tuner::v1::Objective::descriptor();
+  for (int i = 0; i < d->field_count(); ++i) EXPECT_TRUE(covered.count(d->field(i)->name())) << d->field(i)->name();
+  EXPECT_EQ(covered.size(), static_cast<size_t>(d->field_count()));
 }
 
 }  // namespace
