@@ -445,7 +445,7 @@ void Coordinator::HandleWorkers() {
         }
         // Directed delivery: a publisher in the worker's own partition reaches only it.
         WorkerLink link;
-        link.writer = std::make_unique<transport::Writer<transport::EvalRequestMsg>>(domain_, WorkerPartition(id));
+        link.writer = std::make_unique<transport::Writer<tuner::v1::EvalRequest>>(domain_, WorkerPartition(id));
         spdlog::info("worker {} joined ({}, {} threads, capacity {})", id, r.data.host(), r.data.threads(),
                      r.data.capacity());
         links_[id] = std::move(link);
@@ -506,41 +506,39 @@ void Coordinator::PublishWorkers(bool force) {
 void Coordinator::HandleResults() {
   for (const auto& r : results_.Take()) {
     if (!r.valid) continue;
-    const transport::EvalResultMsg& m = r.data;
-    const Dispatcher::Request* sent = core_.dispatch().FindRequest(m.request_id);
-    if (!sent || sent->worker != m.worker_id) continue;  // late, duplicate, from before a restart, misaddressed
+    const tuner::v1::EvalResult& m = r.data;
+    const Dispatcher::Request* sent = core_.dispatch().FindRequest(m.request_id());
+    if (!sent || sent->worker != m.worker_id()) continue;  // late, duplicate, from before a restart, misaddressed
     // The claim in the message is the sender's to choose; what counts is who wrote it: a writer in
     // the addressed worker's partition, of the participant that announced that worker.
-    if (!FromWorkerPartition(r.writer, m.worker_id, "a result")) continue;
-    const bool handed_back = m.status == transport::EvalStatusCode::kHandedBack;
-    bool ok = m.status == transport::EvalStatusCode::kOk && m.index == sent->index && m.scores.size() == sent->index.size();
-    for (size_t k = 0; ok && k < m.scores.size(); ++k) {
-      ok = m.scores[k].status >= 0 && m.scores[k].status <= static_cast<int32_t>(optim::EvalStatus::kFailed);
-    }
+    if (!FromWorkerPartition(r.writer, m.worker_id(), "a result")) continue;
+    const bool handed_back = m.status() == tuner::v1::EvalResult::HANDED_BACK;
+    bool ok = m.status() == tuner::v1::EvalResult::OK &&
+              std::equal(m.index().begin(), m.index().end(), sent->index.begin(), sent->index.end()) &&
+              static_cast<size_t>(m.scores_size()) == sent->index.size();
+    for (int k = 0; ok && k < m.scores_size(); ++k) ok = tuner::v1::CandidateScore::Status_IsValid(m.scores(k).status());
     std::string failure;
     if (!handed_back && !ok) {
-      failure = m.status == transport::EvalStatusCode::kOk ? "malformed result" : m.error;
+      failure = m.status() == tuner::v1::EvalResult::OK ? "malformed result" : m.error();
       if (failure.empty()) failure = "failed without a reason";
     }
     std::vector<optim::Evaluation> scores;
     if (ok) {
-      scores.reserve(m.scores.size());
-      for (const transport::CandidateScoreMsg& e : m.scores) {
-        scores.push_back(optim::Evaluation{e.f, e.violation, static_cast<optim::EvalStatus>(e.status)});
-      }
+      scores.reserve(static_cast<size_t>(m.scores_size()));
+      for (const tuner::v1::CandidateScore& e : m.scores()) scores.push_back(transport::ScoreOf(e));
     }
-    const Dispatcher::Outcome o = core_.Answered(m.request_id, m.worker_id, r.writer.participant, handed_back,
-                                                 failure, m.eval_seconds, scores);
+    const Dispatcher::Outcome o = core_.Answered(m.request_id(), m.worker_id(), r.writer.participant, handed_back,
+                                                 failure, m.eval_seconds(), scores);
     if (o.kind == Dispatcher::Outcome::Kind::kWrongParticipant) {
       if (refused_writers_.insert(r.writer.participant + " result").second) {
         spdlog::warn("ignoring results for worker {} from participant {}, which is not the one that announced it",
-                     m.worker_id, r.writer.participant);
+                     m.worker_id(), r.writer.participant);
       }
       continue;
     }
-    if (o.answered_again) spdlog::info("worker {} answers again", m.worker_id);
+    if (o.answered_again) spdlog::info("worker {} answers again", m.worker_id());
     if (o.kind == Dispatcher::Outcome::Kind::kFailed) {
-      spdlog::warn("worker {} could not evaluate request {} of job {}: {}", m.worker_id, m.request_id, o.request.job,
+      spdlog::warn("worker {} could not evaluate request {} of job {}: {}", m.worker_id(), m.request_id(), o.request.job,
                    failure);
       continue;
     }
@@ -589,15 +587,15 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
 }
 
 bool Coordinator::SendRequest(const Dispatcher::Request& req) {
-  transport::EvalRequestMsg msg;
-  msg.worker_id = req.worker;
-  msg.request_id = req.id;
-  msg.job_id = req.job;
-  msg.generation = req.generation;
-  msg.index = req.index;
-  msg.attempt = req.attempt;
+  tuner::v1::EvalRequest msg;
+  msg.set_worker_id(req.worker);
+  msg.set_request_id(req.id);
+  msg.set_job_id(req.job);
+  msg.set_generation(req.generation);
+  msg.mutable_index()->Add(req.index.begin(), req.index.end());
+  msg.set_attempt(req.attempt);
   const std::vector<optim::Vector>& batch = core_.Batch(req.job);
-  for (uint32_t i : req.index) msg.x.insert(msg.x.end(), batch[i].begin(), batch[i].end());
+  for (uint32_t i : req.index) msg.mutable_x()->Add(batch[i].begin(), batch[i].end());
   try {
     links_.at(req.worker).writer->Write(msg);
     return true;

@@ -67,7 +67,7 @@ class Coordinator {
   // writer that reaches only it.
   struct WorkerLink {
     tuner::v1::WorkerInfo info;
-    std::unique_ptr<transport::Writer<transport::EvalRequestMsg>> writer;
+    std::unique_ptr<transport::Writer<tuner::v1::EvalRequest>> writer;
   };
   // A finished job's result waits here until the store has it: nothing is published unstored.
   struct Unpublished {
@@ -145,7 +145,7 @@ class Coordinator {
   transport::Reader<tuner::v1::JobSubmit> submits_;
   transport::Reader<tuner::v1::JobControl> controls_;
   transport::Reader<tuner::v1::ResultRequest> result_requests_;
-  transport::Reader<transport::EvalResultMsg> results_;
+  transport::Reader<tuner::v1::EvalResult> results_;
   transport::Reader<tuner::v1::WorkerInfo> worker_info_;
   transport::Writer<tuner::v1::JobStatus> status_;
   transport::Writer<tuner::v1::JobSpecRecord> specs_;

@@ -67,8 +67,8 @@ void Worker::Run(const std::atomic<bool>& stop) {
   tasks_.Close();
   const std::deque<Task> unstarted = tasks_.TakeUnstarted();
   HandleRequests();  // anything that arrived meanwhile is handed back too
-  for (const auto& [req, job] : unstarted) Reply(ReplyTo(req, transport::EvalStatusCode::kHandedBack));
-  for (auto& p : waiting_for_spec_) Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
+  for (const auto& [req, job] : unstarted) Reply(ReplyTo(req, tuner::v1::EvalResult::HANDED_BACK));
+  for (auto& p : waiting_for_spec_) Reply(ReplyTo(p.req, tuner::v1::EvalResult::HANDED_BACK));
   tasks_.Join();
   spdlog::info("worker {} handed back {} requests and leaves", options_.worker_id,
                unstarted.size() + waiting_for_spec_.size());
@@ -111,17 +111,17 @@ void Worker::HandleRequests() {
   }
   std::vector<Pending> still_waiting;
   auto route = [&](Pending&& p) {
-    auto it = jobs_.find(p.req.job_id);
+    auto it = jobs_.find(p.req.job_id());
     if (it != jobs_.end()) {
       // Closed: the worker is shutting down and hands the request back unstarted.
-      if (!tasks_.Post({p.req, it->second})) Reply(ReplyTo(p.req, transport::EvalStatusCode::kHandedBack));
+      if (!tasks_.Post({p.req, it->second})) Reply(ReplyTo(p.req, tuner::v1::EvalResult::HANDED_BACK));
       return;
     }
-    auto rej = rejected_specs_.find(p.req.job_id);
+    auto rej = rejected_specs_.find(p.req.job_id());
     const bool expired = std::chrono::steady_clock::now() - p.arrived > options_.spec_wait;
     if (rej != rejected_specs_.end() || expired) {
-      transport::EvalResultMsg m = ReplyTo(p.req, transport::EvalStatusCode::kFailed);
-      m.error = rej != rejected_specs_.end() ? rej->second : "job specification never arrived";
+      tuner::v1::EvalResult m = ReplyTo(p.req, tuner::v1::EvalResult::FAILED);
+      m.set_error(rej != rejected_specs_.end() ? rej->second : "job specification never arrived");
       Reply(std::move(m));
       return;
     }
@@ -134,44 +134,42 @@ void Worker::HandleRequests() {
   waiting_for_spec_ = std::move(still_waiting);
 }
 
-void Worker::Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job) {
+void Worker::Evaluate(const tuner::v1::EvalRequest& req, std::shared_ptr<const JobEntry> job) {
   const auto t0 = std::chrono::steady_clock::now();
-  transport::EvalResultMsg m = ReplyTo(req, transport::EvalStatusCode::kOk);
+  tuner::v1::EvalResult m = ReplyTo(req, tuner::v1::EvalResult::OK);
   try {
     const size_t dim = static_cast<size_t>(job->Dim());
-    if (req.x.size() != req.index.size() * dim) {
-      throw std::invalid_argument("request carries " + std::to_string(req.x.size()) + " values for " +
-                                  std::to_string(req.index.size()) + " candidates of " + std::to_string(dim) +
-                                  " free parameters");
+    const size_t n = static_cast<size_t>(req.index_size());
+    if (static_cast<size_t>(req.x_size()) != n * dim) {
+      throw std::invalid_argument("request carries " + std::to_string(req.x_size()) + " values for " +
+                                  std::to_string(n) + " candidates of " + std::to_string(dim) + " free parameters");
     }
-    std::vector<optim::Vector> xs(req.index.size());
-    for (size_t i = 0; i < xs.size(); ++i) {
-      xs[i].assign(req.x.begin() + static_cast<long>(i * dim), req.x.begin() + static_cast<long>((i + 1) * dim));
+    std::vector<optim::Vector> xs(n);
+    for (size_t i = 0; i < n; ++i) {
+      xs[i].assign(req.x().begin() + static_cast<long>(i * dim), req.x().begin() + static_cast<long>((i + 1) * dim));
     }
-    for (const optim::Evaluation& e : job->EvaluateBatch(xs)) {
-      m.scores.push_back({e.f, e.violation, static_cast<int32_t>(e.status)});
-    }
+    for (const optim::Evaluation& e : job->EvaluateBatch(xs)) transport::PutScore(e, m.add_scores());
   } catch (const std::exception& e) {
-    m.scores.clear();
-    m.status = transport::EvalStatusCode::kFailed;
-    m.error = e.what();
+    m.clear_scores();
+    m.set_status(tuner::v1::EvalResult::FAILED);
+    m.set_error(e.what());
   }
-  m.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.set_eval_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   Reply(std::move(m));
 }
 
-transport::EvalResultMsg Worker::ReplyTo(const transport::EvalRequestMsg& req, transport::EvalStatusCode status) const {
-  transport::EvalResultMsg m;
-  m.worker_id = options_.worker_id;
-  m.request_id = req.request_id;
-  m.job_id = req.job_id;
-  m.generation = req.generation;
-  m.index = req.index;
-  m.status = status;
+tuner::v1::EvalResult Worker::ReplyTo(const tuner::v1::EvalRequest& req, tuner::v1::EvalResult::Status status) const {
+  tuner::v1::EvalResult m;
+  m.set_worker_id(options_.worker_id);
+  m.set_request_id(req.request_id());
+  m.set_job_id(req.job_id());
+  m.set_generation(req.generation());
+  *m.mutable_index() = req.index();
+  m.set_status(status);
   return m;
 }
 
-void Worker::Reply(transport::EvalResultMsg&& m) {
+void Worker::Reply(tuner::v1::EvalResult&& m) {
   try {
     std::lock_guard<std::mutex> lock(write_mu_);
     // A result written before the coordinator's reader has matched this writer is lost (results
@@ -189,12 +187,12 @@ void Worker::Reply(transport::EvalResultMsg&& m) {
       if (left.count() > 0 && results_.WaitForReaders(1, left)) {
         unmatched_since_.reset();
       } else {
-        spdlog::warn("worker {}: no coordinator reads results; result {} is lost", options_.worker_id, m.request_id);
+        spdlog::warn("worker {}: no coordinator reads results; result {} is lost", options_.worker_id, m.request_id());
       }
     }
     results_.Write(m);
   } catch (const std::exception& e) {
-    spdlog::error("worker {}: cannot send result {}: {}", options_.worker_id, m.request_id, e.what());
+    spdlog::error("worker {}: cannot send result {}: {}", options_.worker_id, m.request_id(), e.what());
   }
 }
 

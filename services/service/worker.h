@@ -47,22 +47,22 @@ class Worker {
  private:
   using JobEntry = tuning::TuningProblem;
   struct Pending {
-    transport::EvalRequestMsg req;
+    tuner::v1::EvalRequest req;
     std::chrono::steady_clock::time_point arrived;
   };
 
   void HandleSpecs();
   void HandleRequests();
-  void Evaluate(const transport::EvalRequestMsg& req, std::shared_ptr<const JobEntry> job);
-  transport::EvalResultMsg ReplyTo(const transport::EvalRequestMsg& req, transport::EvalStatusCode status) const;
-  void Reply(transport::EvalResultMsg&& m);
+  void Evaluate(const tuner::v1::EvalRequest& req, std::shared_ptr<const JobEntry> job);
+  tuner::v1::EvalResult ReplyTo(const tuner::v1::EvalRequest& req, tuner::v1::EvalResult::Status status) const;
+  void Reply(tuner::v1::EvalResult&& m);
 
   WorkerOptions options_;
   transport::Domain domain_;
   transport::Writer<tuner::v1::WorkerInfo> info_;
   transport::Reader<tuner::v1::JobSpecRecord> specs_;
-  transport::Reader<transport::EvalRequestMsg> requests_;
-  transport::Writer<transport::EvalResultMsg> results_;
+  transport::Reader<tuner::v1::EvalRequest> requests_;
+  transport::Writer<tuner::v1::EvalResult> results_;
   transport::WaitSet waitset_;
   transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
 
@@ -74,7 +74,7 @@ class Worker {
   std::optional<std::chrono::steady_clock::time_point> unmatched_since_;  // guarded by write_mu_
   // The requests being scored, on options_.threads threads; closed when the worker shuts down.
   // Last, so that its threads end before anything they use goes.
-  using Task = std::pair<transport::EvalRequestMsg, std::shared_ptr<const JobEntry>>;
+  using Task = std::pair<tuner::v1::EvalRequest, std::shared_ptr<const JobEntry>>;
   common::TaskQueue<Task> tasks_;
 };
 

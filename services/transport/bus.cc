@@ -66,19 +66,6 @@ QosPtr MakeQos(Kind kind) {
 char* CStr(const std::string& s) { return const_cast<char*>(s.c_str()); }
 std::string Str(const char* s) { return s ? std::string(s) : std::string(); }
 
-template <class Seq, class V>
-void PutSeq(Seq& seq, const std::vector<V>& v) {
-  seq._maximum = seq._length = static_cast<uint32_t>(v.size());
-  seq._buffer = const_cast<V*>(v.data());
-  seq._release = false;
-}
-
-template <class V, class Seq>
-std::vector<V> GetSeq(const Seq& seq) {
-  if (seq._buffer == nullptr) return {};
-  return std::vector<V>(seq._buffer, seq._buffer + seq._length);
-}
-
 template <class M>
 struct Traits;
 
@@ -140,78 +127,11 @@ bool ParseRecord(const Seq& seq, P& p) {
   X(tuner::v1::JobRecord, tuner_JobResult, "tuner_job_result", job_id, kDurableState)               \
   X(tuner::v1::WorkerInfo, tuner_WorkerInfo, "tuner_worker_info", worker_id, kDurableState)         \
   X(tuner::v1::WorkerStatus, tuner_WorkerStatus, "tuner_worker_status", worker_id, kDurableState)   \
-  X(tuner::v1::CoordinatorInfo, tuner_CoordinatorInfo, "tuner_coordinator", coordinator_id, kDurableState)
+  X(tuner::v1::CoordinatorInfo, tuner_CoordinatorInfo, "tuner_coordinator", coordinator_id, kDurableState) \
+  X(tuner::v1::EvalRequest, tuner_EvalRequest, "tuner_eval_request", worker_id, kStream)                 \
+  X(tuner::v1::EvalResult, tuner_EvalResult, "tuner_eval_result", worker_id, kStream)
 TUNER_RECORDS(TUNER_RECORD_TRAITS)
 #undef TUNER_RECORD_TRAITS
-
-template <>
-struct Traits<EvalRequestMsg> {
-  using C = tuner_EvalRequest;
-  static constexpr const char* kName = "tuner_eval_request";
-  static constexpr Kind kKind = Kind::kStream;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_EvalRequest_desc; }
-  struct Scratch {};
-  static void ToC(const EvalRequestMsg& m, C& c, Scratch&) {
-    c.worker_id = CStr(m.worker_id);
-    c.request_id = m.request_id;
-    c.job_id = CStr(m.job_id);
-    c.generation = m.generation;
-    c.attempt = m.attempt;
-    PutSeq(c.index, m.index);
-    PutSeq(c.x, m.x);
-  }
-  static EvalRequestMsg FromC(const C& c) {
-    EvalRequestMsg m;
-    m.worker_id = Str(c.worker_id);
-    m.request_id = c.request_id;
-    m.job_id = Str(c.job_id);
-    m.generation = c.generation;
-    m.attempt = c.attempt;
-    m.index = GetSeq<uint32_t>(c.index);
-    m.x = GetSeq<double>(c.x);
-    return m;
-  }
-};
-
-template <>
-struct Traits<EvalResultMsg> {
-  using C = tuner_EvalResult;
-  static constexpr const char* kName = "tuner_eval_result";
-  static constexpr Kind kKind = Kind::kStream;
-  static const dds_topic_descriptor_t* Desc() { return &tuner_EvalResult_desc; }
-  struct Scratch {
-    std::vector<tuner_CandidateScore> scores;
-  };
-  static void ToC(const EvalResultMsg& m, C& c, Scratch& s) {
-    c.worker_id = CStr(m.worker_id);
-    c.request_id = m.request_id;
-    c.job_id = CStr(m.job_id);
-    c.generation = m.generation;
-    c.status = static_cast<int32_t>(m.status);
-    c.error = CStr(m.error);
-    PutSeq(c.index, m.index);
-    s.scores.resize(m.scores.size());
-    for (size_t i = 0; i < m.scores.size(); ++i) s.scores[i] = {m.scores[i].f, m.scores[i].violation, m.scores[i].status};
-    PutSeq(c.scores, s.scores);
-    c.eval_seconds = m.eval_seconds;
-  }
-  static EvalResultMsg FromC(const C& c) {
-    EvalResultMsg m;
-    m.worker_id = Str(c.worker_id);
-    m.request_id = c.request_id;
-    m.job_id = Str(c.job_id);
-    m.generation = c.generation;
-    m.status = static_cast<EvalStatusCode>(c.status);
-    m.error = Str(c.error);
-    m.index = GetSeq<uint32_t>(c.index);
-    for (uint32_t i = 0; c.scores._buffer && i < c.scores._length; ++i) {
-      const tuner_CandidateScore& b = c.scores._buffer[i];
-      m.scores.push_back({b.f, b.violation, b.status});
-    }
-    m.eval_seconds = c.eval_seconds;
-    return m;
-  }
-};
 
 template <class M>
 int32_t CreateTopic(Domain& d) {
@@ -483,8 +403,6 @@ int WaitSet::Wait(Millis timeout) {
   template class Reader<M>;
 #define TUNER_INSTANTIATE_RECORD(P, ...) TUNER_INSTANTIATE(P)
 TUNER_RECORDS(TUNER_INSTANTIATE_RECORD)
-TUNER_INSTANTIATE(EvalRequestMsg)
-TUNER_INSTANTIATE(EvalResultMsg)
 #undef TUNER_INSTANTIATE_RECORD
 #undef TUNER_INSTANTIATE
 #undef TUNER_RECORDS

@@ -1,23 +1,21 @@
-// The service's messages that are not protobuf records: the request and result of the evaluation
-// path, plain C++ values that the transport library converts to and from the idlc-generated types
-// (their sequences of doubles cross the wire as CDR, unencoded).
-// Every other topic of idl/tuning.idl carries a protobuf record of idl/service.proto as bytes.
-// Nothing here depends on DDS.
+// What the service's processes agree on besides the records of idl/service.proto, which every
+// topic of idl/tuning.idl carries as bytes: the wire revision, the workers' partitions, and the
+// conversion of a candidate's score. Nothing here depends on DDS.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "optim/problem.h"
 #include "service.pb.h"
 
 namespace transport {
 
 // Raised whenever a topic's type or meaning changes (idl/tuning.idl, idl/service.proto), so that a
 // coordinator gives no work to a worker whose topics it may not share. 2: the job spec as a
-// JobSpecRecord.
-constexpr uint32_t kWireRevision = 2;
+// JobSpecRecord; 3: the evaluation requests and results as EvalRequest and EvalResult records.
+constexpr uint32_t kWireRevision = 3;
 
 // The partition in which a worker announces itself, receives its requests and writes its results
 // ("*" for a reader of every worker's).
@@ -26,32 +24,20 @@ inline std::string WorkerPartition(const std::string& worker_id) { return "tuner
 // The job state (idl/service.proto; its names for people: common/job_state.h).
 using JobState = tuner::v1::Job::State;
 
-struct EvalRequestMsg {
-  std::string worker_id;
-  uint64_t request_id = 0;
-  std::string job_id;
-  uint32_t generation = 0, attempt = 0;
-  std::vector<uint32_t> index;
-  std::vector<double> x;  // the free vectors of the candidates, one after the other
-};
-
-// What the optimiser is told about one candidate (optim::Evaluation).
-struct CandidateScoreMsg {
-  double f = 0, violation = 0;
-  int32_t status = 0;  // optim::EvalStatus
-};
-
-enum class EvalStatusCode : int32_t { kOk = 0, kFailed = 1, kHandedBack = 2 };
-struct EvalResultMsg {
-  std::string worker_id;
-  uint64_t request_id = 0;
-  std::string job_id;
-  uint32_t generation = 0;
-  EvalStatusCode status = EvalStatusCode::kOk;
-  std::string error;
-  std::vector<uint32_t> index;
-  std::vector<CandidateScoreMsg> scores;  // one per index
-  double eval_seconds = 0;
-};
+// A candidate's score on the wire (tuner.v1.CandidateScore) and in the optimiser
+// (optim::Evaluation): the one conversion between the two.
+static_assert(static_cast<int>(optim::EvalStatus::kOk) == tuner::v1::CandidateScore::OK &&
+              static_cast<int>(optim::EvalStatus::kInfeasible) == tuner::v1::CandidateScore::INFEASIBLE &&
+              static_cast<int>(optim::EvalStatus::kFailed) == tuner::v1::CandidateScore::FAILED);
+inline void PutScore(const optim::Evaluation& e, tuner::v1::CandidateScore* out) {
+  out->set_f(e.f);
+  out->set_violation(e.violation);
+  out->set_status(static_cast<tuner::v1::CandidateScore::Status>(e.status));
+}
+// A status the wire does not define is a failure.
+inline optim::Evaluation ScoreOf(const tuner::v1::CandidateScore& s) {
+  const bool known = tuner::v1::CandidateScore::Status_IsValid(s.status());
+  return optim::Evaluation{s.f(), s.violation(), known ? static_cast<optim::EvalStatus>(s.status()) : optim::EvalStatus::kFailed};
+}
 
 }  // namespace transport

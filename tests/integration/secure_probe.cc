@@ -83,15 +83,15 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_eval_result") {
-    EvalResultMsg m;
-    m.worker_id = "probe";
-    m.request_id = 1;
+    tuner::v1::EvalResult m;
+    m.set_worker_id("probe");
+    m.set_request_id(1);
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_eval_request") {
-    EvalRequestMsg m;
-    m.worker_id = "probe";
-    m.request_id = 1;
+    tuner::v1::EvalRequest m;
+    m.set_worker_id("probe");
+    m.set_request_id(1);
     return TryWrite(d, partition, m, wait);
   }
   if (topic == "tuner_worker_info") {
@@ -117,8 +117,8 @@ int Read(Domain& d, const std::string& topic, const std::string& partition, std:
   if (topic == "tuner_job_control") return TryRead<tuner::v1::JobControl>(d, partition, wait);
   if (topic == "tuner_job_status") return TryRead<tuner::v1::JobStatus>(d, partition, wait);
   if (topic == "tuner_job_spec") return TryRead<tuner::v1::JobSpecRecord>(d, partition, wait);
-  if (topic == "tuner_eval_request") return TryRead<EvalRequestMsg>(d, partition, wait);
-  if (topic == "tuner_eval_result") return TryRead<EvalResultMsg>(d, partition, wait);
+  if (topic == "tuner_eval_request") return TryRead<tuner::v1::EvalRequest>(d, partition, wait);
+  if (topic == "tuner_eval_result") return TryRead<tuner::v1::EvalResult>(d, partition, wait);
   if (topic == "tuner_job_result") return TryRead<tuner::v1::JobRecord>(d, partition, wait);
   if (topic == "tuner_worker_info") return TryRead<tuner::v1::WorkerInfo>(d, partition, wait);
   std::fprintf(stderr, "secure_probe: topic '%s' is not one of the service's\n", topic.c_str());
@@ -129,21 +129,20 @@ int Read(Domain& d, const std::string& topic, const std::string& partition, std:
 // at once with a result that would win the job if it were believed.
 int ForgeResults(Domain& d, const std::string& victim, const std::string& own, int seconds) {
   try {
-    Reader<EvalRequestMsg> requests(d, "tuner.worker." + victim);
-    Writer<EvalResultMsg> results(d, "tuner.worker." + own);
+    Reader<tuner::v1::EvalRequest> requests(d, "tuner.worker." + victim);
+    Writer<tuner::v1::EvalResult> results(d, "tuner.worker." + own);
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
     int forged = 0;
     while (std::chrono::steady_clock::now() < end) {
       for (const auto& r : requests.Take()) {
         if (!r.valid) continue;
-        EvalResultMsg m;
-        m.worker_id = victim;
-        m.request_id = r.data.request_id;
-        m.job_id = r.data.job_id;
-        m.generation = r.data.generation;
-        m.index = r.data.index;
-        m.scores.resize(r.data.index.size());
-        for (auto& x : m.scores) x.f = 1e-6;
+        tuner::v1::EvalResult m;
+        m.set_worker_id(victim);
+        m.set_request_id(r.data.request_id());
+        m.set_job_id(r.data.job_id());
+        m.set_generation(r.data.generation());
+        *m.mutable_index() = r.data.index();
+        for (int k = 0; k < r.data.index_size(); ++k) m.add_scores()->set_f(1e-6);
         results.Write(m);
         ++forged;
       }

@@ -566,8 +566,8 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
   auto w0 = sys.Worker("w0");
   auto w1 = sys.Worker("w1");
   transport::Domain d(sys.domain());
-  transport::Reader<transport::EvalRequestMsg> in_w0(d, "tuner.worker.w0");
-  transport::Reader<transport::EvalRequestMsg> in_ghost(d, "tuner.worker.ghost");
+  transport::Reader<tuner::v1::EvalRequest> in_w0(d, "tuner.worker.w0");
+  transport::Reader<tuner::v1::EvalRequest> in_ghost(d, "tuner.worker.ghost");
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s));
@@ -578,7 +578,7 @@ TEST(Service, EachRequestReachesOnlyItsWorker) {
     for (const auto& r : in_w0.Take()) {
       if (!r.valid) continue;
       ++seen_w0;
-      if (r.data.worker_id != "w0") ++foreign;
+      if (r.data.worker_id() != "w0") ++foreign;
     }
     seen_ghost += in_ghost.Take().size();
   });
@@ -606,8 +606,8 @@ TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
   auto coord = sys.Coordinator();
   auto w = sys.Worker("w");
   transport::Domain d(sys.domain());
-  transport::Reader<transport::EvalResultMsg> tap(d, "tuner.worker.w");
-  transport::Writer<transport::EvalResultMsg> forger(d, "tuner.worker.w");
+  transport::Reader<tuner::v1::EvalResult> tap(d, "tuner.worker.w");
+  transport::Writer<tuner::v1::EvalResult> forger(d, "tuner.worker.w");
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s));
@@ -618,15 +618,15 @@ TEST(Service, DuplicateLateAndForgedResultsAreIgnored) {
   uint64_t forged_id = 1;
   const auto end = c.WaitForEnd(id, 120s, [&] {
     for (auto& r : tap.Take()) {
-      if (!r.valid || r.data.eval_seconds < 0) continue;  // our own forgeries
-      transport::EvalResultMsg dup = r.data;
-      dup.eval_seconds = -1;
-      for (auto& m : dup.scores) m.f = -1e9;
+      if (!r.valid || r.data.eval_seconds() < 0) continue;  // our own forgeries
+      tuner::v1::EvalResult dup = r.data;
+      dup.set_eval_seconds(-1);
+      for (auto& m : *dup.mutable_scores()) m.set_f(-1e9);
       forger.Write(dup);
       forger.Write(dup);
       ++replayed;
-      transport::EvalResultMsg fake = dup;
-      fake.request_id = forged_id++;
+      tuner::v1::EvalResult fake = dup;
+      fake.set_request_id(forged_id++);
       forger.Write(fake);
     }
   });
@@ -644,9 +644,9 @@ TEST(Service, ResultsOnlyCountFromTheAddressedWorkersOwnWriter) {
   auto coord = sys.Coordinator();
   auto w = sys.Worker("w");
   transport::Domain d(sys.domain());
-  transport::Reader<transport::EvalRequestMsg> tap(d, "tuner.worker.w");
-  transport::Writer<transport::EvalResultMsg> same_partition(d, "tuner.worker.w");
-  transport::Writer<transport::EvalResultMsg> own_partition(d, "tuner.worker.rogue");
+  transport::Reader<tuner::v1::EvalRequest> tap(d, "tuner.worker.w");
+  transport::Writer<tuner::v1::EvalResult> same_partition(d, "tuner.worker.w");
+  transport::Writer<tuner::v1::EvalResult> own_partition(d, "tuner.worker.rogue");
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 1; }, 20s));
@@ -662,14 +662,13 @@ TEST(Service, ResultsOnlyCountFromTheAddressedWorkersOwnWriter) {
     ws.Wait(5ms);
     for (const auto& r : tap.Take()) {
       if (!r.valid) continue;
-      transport::EvalResultMsg m;
-      m.worker_id = "w";
-      m.request_id = r.data.request_id;
-      m.job_id = r.data.job_id;
-      m.generation = r.data.generation;
-      m.index = r.data.index;
-      m.scores.resize(r.data.index.size());
-      for (auto& x : m.scores) x.f = 1e-6;
+      tuner::v1::EvalResult m;
+      m.set_worker_id("w");
+      m.set_request_id(r.data.request_id());
+      m.set_job_id(r.data.job_id());
+      m.set_generation(r.data.generation());
+      *m.mutable_index() = r.data.index();
+      for (int k = 0; k < r.data.index_size(); ++k) m.add_scores()->set_f(1e-6);
       same_partition.Write(m);
       own_partition.Write(m);
       ++forged;
@@ -700,30 +699,31 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
   *spec.mutable_spec() = jobspec::ParseJobText(harness::QuickJob(8, 2, 1, 1), "direct");
   spec.set_fingerprint(tuning::JobFingerprint(jobspec::ToTuningJob(spec.spec())));
   specs.Write(spec);
-  transport::Writer<transport::EvalRequestMsg> req(d, "tuner.worker.direct");
-  transport::Reader<transport::EvalResultMsg> res(d, "tuner.worker.direct");
+  transport::Writer<tuner::v1::EvalRequest> req(d, "tuner.worker.direct");
+  transport::Reader<tuner::v1::EvalResult> res(d, "tuner.worker.direct");
   ASSERT_TRUE(req.WaitForReaders(1, 20s));
   ASSERT_TRUE(res.WaitForWriters(1, 20s));
-  transport::EvalRequestMsg m;
-  m.worker_id = "direct";
-  m.request_id = 42;
-  m.job_id = "direct-job";
-  m.index = {0, 1};
-  m.x.assign(36 + 5, 1.0);  // two candidates announced, not 72 values
+  tuner::v1::EvalRequest m;
+  m.set_worker_id("direct");
+  m.set_request_id(42);
+  m.set_job_id("direct-job");
+  m.add_index(0);
+  m.add_index(1);
+  for (int i = 0; i < 36 + 5; ++i) m.add_x(1.0);  // two candidates announced, not 72 values
   req.Write(m);
   transport::WaitSet ws(d);
   ws.Attach(res.condition());
-  std::vector<transport::Received<transport::EvalResultMsg>> got;
+  std::vector<transport::Received<tuner::v1::EvalResult>> got;
   const auto end = std::chrono::steady_clock::now() + 20s;
   while (got.empty() && std::chrono::steady_clock::now() < end) {
     ws.Wait(200ms);
     for (auto& r : res.Take()) {
-      if (r.valid && r.data.request_id == 42) got.push_back(r);
+      if (r.valid && r.data.request_id() == 42) got.push_back(r);
     }
   }
   ASSERT_EQ(got.size(), 1u) << w->Log();
-  EXPECT_EQ(got[0].data.status, transport::EvalStatusCode::kFailed);
-  EXPECT_NE(got[0].data.error.find("41 values for 2 candidates of 36"), std::string::npos) << got[0].data.error;
+  EXPECT_EQ(got[0].data.status(), tuner::v1::EvalResult::FAILED);
+  EXPECT_NE(got[0].data.error().find("41 values for 2 candidates of 36"), std::string::npos) << got[0].data.error();
 }
 
 // A participant in the test process that announces itself as a worker of this build, in its own
@@ -751,14 +751,14 @@ class MisbehavingWorker {
       if (!r.valid) continue;
       ++n;
       if (mode_ == Mode::kHangs) continue;
-      transport::EvalResultMsg m;
-      m.worker_id = id_;
-      m.request_id = r.data.request_id;
-      m.job_id = r.data.job_id;
-      m.generation = r.data.generation;
-      m.index = r.data.index;
-      m.status = transport::EvalStatusCode::kFailed;
-      m.error = "disk on fire";
+      tuner::v1::EvalResult m;
+      m.set_worker_id(id_);
+      m.set_request_id(r.data.request_id());
+      m.set_job_id(r.data.job_id());
+      m.set_generation(r.data.generation());
+      *m.mutable_index() = r.data.index();
+      m.set_status(tuner::v1::EvalResult::FAILED);
+      m.set_error("disk on fire");
       results_.Write(m);
     }
     return n;
@@ -769,8 +769,8 @@ class MisbehavingWorker {
   std::string id_;
   transport::Domain d_;
   transport::Writer<tuner::v1::WorkerInfo> info_;
-  transport::Reader<transport::EvalRequestMsg> requests_;
-  transport::Writer<transport::EvalResultMsg> results_;
+  transport::Reader<tuner::v1::EvalRequest> requests_;
+  transport::Writer<tuner::v1::EvalResult> results_;
 };
 
 TEST(Service, FailedEvaluationsAreRetriedOnAnotherWorkerAndCounted) {

@@ -34,52 +34,63 @@ std::vector<Received<M>> TakeWithin(Reader<M>& r, std::chrono::milliseconds time
 TEST(Transport, MessagesSurviveTheLoanWithStringsAndSequences) {
   const uint32_t domain = PrivateDomain();
   Domain a(domain), b(domain);
-  Writer<EvalResultMsg> w(a);
-  Reader<EvalResultMsg> r(b);
+  Writer<tuner::v1::EvalResult> w(a);
+  Reader<tuner::v1::EvalResult> r(b);
   ASSERT_TRUE(w.WaitForReaders(1, 10s));
-  EvalResultMsg m;
-  m.worker_id = "worker-\xce\xb1";
-  m.request_id = 0xfeedfacecafeULL;
-  m.job_id = std::string(5000, 'j');
-  m.generation = 7;
-  m.status = EvalStatusCode::kFailed;
-  m.error = "reason";
-  m.index = {3, 1, 4};
-  m.scores.resize(3);
-  m.scores[2] = {-0.0, 1e-300, 2};
-  m.scores[1].f = 1.0 / 3.0;
-  m.eval_seconds = 0.125;
+  tuner::v1::EvalResult m;
+  m.set_worker_id("worker-\xce\xb1");
+  m.set_request_id(0xfeedfacecafeULL);
+  m.set_job_id(std::string(5000, 'j'));
+  m.set_generation(7);
+  m.set_status(tuner::v1::EvalResult::FAILED);
+  m.set_error("reason");
+  for (uint32_t i : {3, 1, 4}) m.add_index(i);
+  transport::PutScore({0, 0, optim::EvalStatus::kOk}, m.add_scores());
+  transport::PutScore({1.0 / 3.0, 0, optim::EvalStatus::kOk}, m.add_scores());
+  transport::PutScore({-0.0, 1e-300, optim::EvalStatus::kFailed}, m.add_scores());
+  m.set_eval_seconds(0.125);
   w.Write(m);
   const auto got = TakeWithin(r, 10s);
   ASSERT_EQ(got.size(), 1u);
-  const EvalResultMsg& g = got[0].data;  // copied out: the loan has been returned
+  const tuner::v1::EvalResult& g = got[0].data;  // copied out: the loan has been returned
   EXPECT_TRUE(got[0].valid);
-  EXPECT_EQ(g.worker_id, m.worker_id);
-  EXPECT_EQ(g.request_id, m.request_id);
-  EXPECT_EQ(g.job_id, m.job_id);
-  EXPECT_EQ(g.status, EvalStatusCode::kFailed);
-  EXPECT_EQ(g.error, "reason");
-  EXPECT_EQ(g.index, m.index);
-  ASSERT_EQ(g.scores.size(), 3u);
-  EXPECT_TRUE(std::signbit(g.scores[2].f));
-  EXPECT_EQ(g.scores[2].violation, 1e-300);
-  EXPECT_EQ(g.scores[2].status, 2);
-  EXPECT_EQ(g.scores[1].f, 1.0 / 3.0);
-  EXPECT_EQ(g.eval_seconds, 0.125);
+  EXPECT_EQ(g.worker_id(), m.worker_id());
+  EXPECT_EQ(g.request_id(), m.request_id());
+  EXPECT_EQ(g.job_id(), m.job_id());
+  EXPECT_EQ(g.status(), tuner::v1::EvalResult::FAILED);
+  EXPECT_EQ(g.error(), "reason");
+  EXPECT_TRUE(std::equal(g.index().begin(), g.index().end(), m.index().begin(), m.index().end()));
+  ASSERT_EQ(g.scores_size(), 3);
+  // The scores come back bit for bit, the sign of a zero and a subnormal-sized violation included.
+  const optim::Evaluation last = transport::ScoreOf(g.scores(2));
+  EXPECT_TRUE(std::signbit(last.f));
+  EXPECT_EQ(last.violation, 1e-300);
+  EXPECT_EQ(last.status, optim::EvalStatus::kFailed);
+  EXPECT_EQ(transport::ScoreOf(g.scores(1)).f, 1.0 / 3.0);
+  EXPECT_EQ(g.eval_seconds(), 0.125);
+}
+
+TEST(Transport, AScoreOfAStatusTheWireDoesNotDefineIsAFailure) {
+  tuner::v1::CandidateScore s;
+  s.set_f(1);
+  s.set_status(static_cast<tuner::v1::CandidateScore::Status>(7));
+  EXPECT_EQ(transport::ScoreOf(s).status, optim::EvalStatus::kFailed);
+  s.set_status(tuner::v1::CandidateScore::INFEASIBLE);
+  EXPECT_EQ(transport::ScoreOf(s).status, optim::EvalStatus::kInfeasible);
 }
 
 TEST(Transport, PartitionsDirectDelivery) {
   const uint32_t domain = PrivateDomain() + 1;
   Domain a(domain), b(domain);
-  Writer<EvalRequestMsg> to_x(a, "tuner.worker.x");
-  Reader<EvalRequestMsg> at_x(b, "tuner.worker.x");
-  Reader<EvalRequestMsg> at_y(b, "tuner.worker.y");
+  Writer<tuner::v1::EvalRequest> to_x(a, "tuner.worker.x");
+  Reader<tuner::v1::EvalRequest> at_x(b, "tuner.worker.x");
+  Reader<tuner::v1::EvalRequest> at_y(b, "tuner.worker.y");
   ASSERT_TRUE(to_x.WaitForReaders(1, 10s));
   EXPECT_FALSE(to_x.WaitForReaders(2, 300ms));  // the reader in y's partition never matches
-  EvalRequestMsg m;
-  m.worker_id = "x";
-  m.request_id = 1;
-  m.x.assign(144, 0.5);
+  tuner::v1::EvalRequest m;
+  m.set_worker_id("x");
+  m.set_request_id(1);
+  for (int i = 0; i < 144; ++i) m.add_x(0.5);
   to_x.Write(m);
   EXPECT_EQ(TakeWithin(at_x, 10s).size(), 1u);
   std::this_thread::sleep_for(100ms);
