@@ -14,8 +14,11 @@ target_include_directories(service_dispatch PUBLIC ${PROJECT_SOURCE_DIR}/service
 add_library(service_core core.cc)
 target_link_libraries(service_core PUBLIC service_dispatch jobspec checkpoint tuning spdlog::spdlog)
 # Its shell, the only side that holds the durable store.
+# The shell's rules of time (intervals, results' linger), unit-tested in virtual time.
+add_library(service_shell_rules shell_rules.cc)
+target_include_directories(service_shell_rules PUBLIC ${PROJECT_SOURCE_DIR}/services)
 add_library(service_coordinator coordinator.cc)
-target_link_libraries(service_coordinator PUBLIC service_core store transport report spdlog::spdlog Threads::Threads)
+target_link_libraries(service_coordinator PUBLIC service_core service_shell_rules store transport report spdlog::spdlog Threads::Threads)
 add_library(service_client client.cc)
 target_include_directories(service_client PUBLIC ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(service_client PUBLIC transport spdlog::spdlog Threads::Threads)

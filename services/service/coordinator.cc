@@ -67,6 +67,7 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
   waitset_.Attach(result_requests_.condition());
   waitset_.Attach(results_.condition());
   waitset_.Attach(worker_info_.condition());
+  now_ = Now{Clock::now(), NowUnixMs()};
   Restore();
 }
 
@@ -76,12 +77,10 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
   spdlog::info("coordinator serving on domain {} (store {})", options_.domain_id, options_.store_path);
   while (!stop.load()) {
     waitset_.Wait(options_.tick);
+    // The one reading of the clock per turn: every rule of time below is given this (shell_rules.h).
+    now_ = Now{Clock::now(), NowUnixMs()};
     // Peers are looked at a few times a second, not on every wake-up of the event loop.
-    const tuner::v1::CoordinatorInfo* o = nullptr;
-    if (Clock::now() - last_peer_check_ >= std::chrono::milliseconds(100)) {
-      last_peer_check_ = Clock::now();
-      o = OlderPeer();
-    }
+    const tuner::v1::CoordinatorInfo* o = peer_check_.Due(now_.steady) ? OlderPeer() : nullptr;
     if (o != nullptr) {
       // Two coordinators met after all (a partition healed, or both started unseen): the younger
       // gives way before it publishes another status or result, and its store keeps its jobs.
@@ -93,7 +92,7 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
     HandleSubmits();
     HandleControls();
     HandleResults();
-    core_.Tick(TimeNow());
+    core_.Tick(now_);
     Perform(core_.TakeActions());
     PublishStored();
     Resend();
@@ -104,8 +103,6 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
   }
   spdlog::info("coordinator stopping");
 }
-
-Now Coordinator::TimeNow() const { return Now{Clock::now(), NowUnixMs()}; }
 
 // ---- one coordinator per domain --------------------------------------------------------------
 
@@ -198,8 +195,7 @@ void Coordinator::Restore() {
 
 void Coordinator::HandleSubmits() {
   // Submissions the store could not take are tried again, in order, twice a second.
-  if (!deferred_.empty() && !writes_.Failing() && Clock::now() - last_deferred_try_ >= std::chrono::milliseconds(500)) {
-    last_deferred_try_ = Clock::now();
+  if (!deferred_.empty() && !writes_.Failing() && deferred_retry_.Due(now_.steady)) {
     std::vector<tuner::v1::JobSubmit> again;
     again.swap(deferred_);
     sync_store_error_.clear();
@@ -253,7 +249,7 @@ void Coordinator::Accept(const tuner::v1::JobSubmit& m) {
     return;
   }
   std::string name;
-  const std::string error = core_.Submit(m.job_id(), m.client_id(), m.spec_text(), TimeNow(), &name);
+  const std::string error = core_.Submit(m.job_id(), m.client_id(), m.spec_text(), now_, &name);
   if (!error.empty()) EndUnrun(m.job_id(), name, tuner::v1::Job::REJECTED, error);
 }
 
@@ -290,7 +286,7 @@ void Coordinator::Resend() {
 void Coordinator::WatchStore() {
   const bool failing = writes_.Failing() || !sync_store_error_.empty();
   const std::string error = sync_store_error_.empty() ? writes_.LastError() : sync_store_error_;
-  core_.StoreHealth(failing, error, TimeNow());
+  core_.StoreHealth(failing, error, now_);
   if (failing == store_failing_) return;
   store_failing_ = failing;
   if (failing) {
@@ -310,11 +306,11 @@ void Coordinator::PublishStored() {
     }
     const std::string id = it->job_id;
     core_.Published(id);
-    ListFinished(core_.Status(id, TimeNow()));
+    ListFinished(core_.Status(id, now_));
     tuner::v1::JobSpecRecord key;
     key.set_job_id(id);
     Send("job spec", [&] { specs_.Dispose(key); });
-    served_[id] = Clock::now() + options_.result_linger;
+    served_.Served(id, now_.steady);
     retiring_.push_back(id);
     it = unpublished_.erase(it);
   }
@@ -340,10 +336,9 @@ void Coordinator::RetireFinished() {
   }
   // What finished jobs held goes back to the system, not only to the allocator: a coordinator
   // that has run thousands of jobs is as small as one that has run a few. At most once a second.
-  if (retired_since_trim_ > 0 && Clock::now() - last_trim_ >= std::chrono::seconds(1)) {
+  if (retired_since_trim_ > 0 && trim_.Due(now_.steady)) {
     malloc_trim(0);
     retired_since_trim_ = 0;
-    last_trim_ = Clock::now();
   }
 }
 
@@ -359,12 +354,8 @@ void Coordinator::ListFinished(const tuner::v1::JobStatus& m) {
   }
 }
 
-void Coordinator::Serve(const std::string& job_id, Clock::time_point now) {
-  auto it = served_.find(job_id);
-  if (it != served_.end()) {
-    it->second = now + options_.result_linger;  // still on the topic: a late reader gets it from history
-    return;
-  }
+void Coordinator::Serve(const std::string& job_id) {
+  if (served_.Renew(job_id, now_.steady)) return;  // still on the topic: a late reader gets it from history
   std::optional<store::StoredJob> s;
   try {
     s = store_.Load(job_id);
@@ -374,34 +365,24 @@ void Coordinator::Serve(const std::string& job_id, Clock::time_point now) {
   }
   tuner::v1::JobRecord rec;
   if (!s || s->result.empty() || !rec.ParseFromString(s->result)) return;  // unknown, rejected or unfinished
-  if (Send("result", [&] { result_.Write(rec); })) served_[job_id] = now + options_.result_linger;
+  if (Send("result", [&] { result_.Write(rec); })) served_.Served(job_id, now_.steady);
 }
 
 void Coordinator::HandleResultRequests() {
-  const auto now = Clock::now();
   for (const auto& r : result_requests_.Take()) {
     // A running job's result goes out once stored.
-    if (r.valid && !r.data.job_id().empty() && !core_.Contains(r.data.job_id())) Serve(r.data.job_id(), now);
+    if (r.valid && !r.data.job_id().empty() && !core_.Contains(r.data.job_id())) Serve(r.data.job_id());
   }
 }
 
 void Coordinator::ExpireServed() {
-  const auto now = Clock::now();
-  if (now - last_expiry_ < std::chrono::milliseconds(100)) return;
-  last_expiry_ = now;
-  auto drop = [&](std::map<std::string, Clock::time_point>::iterator it) {
+  if (!expiry_.Due(now_.steady)) return;
+  for (const std::string& id : served_.Expire(now_.steady)) {
     tuner::v1::JobRecord key;
-    key.set_job_id(it->first);
+    key.set_job_id(id);
     // Unregistered, the result leaves the writer's history (and this process's memory); readers
     // that have it keep it.
     Send("result", [&] { result_.Unregister(key); });
-    return served_.erase(it);
-  };
-  for (auto it = served_.begin(); it != served_.end();) it = it->second <= now ? drop(it) : std::next(it);
-  while (served_.size() > static_cast<size_t>(std::max(1, options_.max_served_results))) {
-    auto oldest = std::min_element(served_.begin(), served_.end(),
-                                   [](const auto& a, const auto& b) { return a.second < b.second; });
-    drop(oldest);
   }
 }
 
@@ -483,9 +464,7 @@ void Coordinator::HandleWorkers() {
 }
 
 void Coordinator::PublishWorkers(bool force) {
-  const auto now = Clock::now();
-  if (!force && now - last_worker_publish_ < std::chrono::milliseconds(500)) return;
-  last_worker_publish_ = now;
+  if (!worker_publish_.Due(now_.steady) && !force) return;
   for (const auto& [id, w] : core_.dispatch().workers()) {
     if (!w.matched) continue;  // listed once requests can reach it
     const tuner::v1::WorkerInfo& info = links_.at(id).info;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "service/core.h"
+#include "service/shell_rules.h"
 #include "store/job_store.h"
 #include "transport/bus.h"
 
@@ -101,7 +102,7 @@ class Coordinator {
   // lately, and of the statuses of old finished jobs.
   void HandleResultRequests();
   void ExpireServed();
-  void Serve(const std::string& job_id, Clock::time_point now);
+  void Serve(const std::string& job_id);
   // A finished job whose result and status are out leaves memory (once no write of it is pending).
   void RetireFinished();
   void ListFinished(const tuner::v1::JobStatus& m);  // publishes a finished job's final status
@@ -132,7 +133,6 @@ class Coordinator {
   void PublishGone(const tuner::v1::WorkerStatus& m) {  // a worker has left
     Publish("worker status", worker_status_, gone_to_resend_, m.worker_id(), m, true);
   }
-  Now TimeNow() const;
 
   CoordinatorOptions options_;
   transport::Domain domain_;
@@ -157,7 +157,7 @@ class Coordinator {
 
   CoordinatorCore core_;  // the jobs, their generations, the workers and the requests
   std::map<std::string, WorkerLink> links_;
-  Clock::time_point last_worker_publish_{};
+  Every worker_publish_{std::chrono::milliseconds(500)};
   std::set<std::string> refused_writers_;
   bool store_failing_ = false;
   std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
@@ -167,17 +167,19 @@ class Coordinator {
   std::map<std::string, tuner::v1::Progress> progress_to_resend_;
   std::map<std::string, tuner::v1::WorkerStatus> gone_to_resend_;
   std::map<std::string, int> injected_failures_;  // by kind of write (CoordinatorOptions::fail_writes)
-  Clock::time_point last_peer_check_{};
+  Every peer_check_{std::chrono::milliseconds(100)};
   std::string sync_store_error_;                      // a failed direct write (a submission's insert)
   std::vector<tuner::v1::JobSubmit> deferred_;     // submissions to insert once the store works
-  Clock::time_point last_deferred_try_{};
+  Every deferred_retry_{std::chrono::milliseconds(500)};  // twice a second
   std::vector<Unpublished> unpublished_;              // finished jobs awaiting their store write
   std::vector<std::string> retiring_;                 // finished, published: leave memory when no write is pending
-  std::map<std::string, Clock::time_point> served_;   // results on the result topic, and until when
+  ServedResults served_{options_.result_linger, options_.max_served_results};  // results on the result topic
   std::deque<std::string> listed_finished_;           // finished jobs whose status is published, oldest first
-  Clock::time_point last_expiry_{};
+  Every expiry_{std::chrono::milliseconds(100)};
   int retired_since_trim_ = 0;
-  Clock::time_point last_trim_{};
+  Every trim_{std::chrono::seconds(1)};
+  // The time of this turn of the loop, read once at its start (Run).
+  Now now_{};
 };
 
 }  // namespace service

@@ -184,14 +184,11 @@ Dispatcher::Outcome CoordinatorCore::Answered(uint64_t request_id, const std::st
                                               const std::string& participant, bool handed_back,
                                               const std::string& failure, double eval_seconds,
                                               const std::vector<optim::Evaluation>& scores) {
-  Dispatcher::Outcome o = dispatch_.Answered(request_id, worker, participant, handed_back, failure, eval_seconds);
-  if (o.kind != Dispatcher::Outcome::Kind::kScored) return o;
+  Dispatcher::Outcome o =
+      dispatch_.Answered(request_id, worker, participant, handed_back, failure, eval_seconds, scores);
+  if (o.kind != Dispatcher::Outcome::Kind::kScored || o.accepted.empty()) return o;
   auto it = jobs_.find(o.request.job);
-  if (it == jobs_.end()) return o;
-  Job& j = *it->second;
-  TUNER_CHECK(scores.size() == o.request.index.size(), "a scored answer carries one score per candidate");
-  for (size_t k : o.accepted) j.evals[o.request.index[k]] = scores[k];
-  if (!o.accepted.empty()) j.timeline.answered = true;
+  if (it != jobs_.end()) it->second->timeline.answered = true;
   return o;
 }
 
@@ -208,9 +205,7 @@ void CoordinatorCore::StoreHealth(bool failing, const std::string& error, const 
 
 void CoordinatorCore::StartGeneration(Job& j) {
   j.timeline = {};
-  j.evals.assign(j.driver->batch().size(), optim::Evaluation{});
-  j.batch_open = true;
-  dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.evals.size());
+  dispatch_.OpenGeneration(j.id, static_cast<uint32_t>(j.opt->generation()), j.driver->batch().size());
 }
 
 void CoordinatorCore::QueueProgress(Job& j, const Now& now) {
@@ -234,8 +229,7 @@ void CoordinatorCore::QueueProgress(Job& j, const Now& now) {
 void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
   TUNER_CHECK(dispatch_.Complete(j.id), "a generation is told to the optimiser only when every candidate is scored");
   const double elapsed = Elapsed(j, now.steady);
-  const optim::GenerationStats s = j.driver->Tell(j.evals, elapsed).stats;
-  j.batch_open = false;
+  const optim::GenerationStats s = j.driver->Tell(dispatch_.Scores(j.id), elapsed).stats;
   dispatch_.CloseGeneration(j.id);
   tuner::v1::GenerationRecord rec;
   rec.set_generation(static_cast<uint32_t>(s.generation));
@@ -285,8 +279,7 @@ void CoordinatorCore::Fail(Job& j, const std::string& why, const Now& now) {
 void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   // Between generations (the driver said stop) the optimiser's state is that of the last told
   // generation; with a generation out (a cancel, a failure) it has asked for the next one.
-  const bool between_generations = !j.batch_open;
-  j.batch_open = false;
+  const bool between_generations = !dispatch_.WorkOf(j.id).open;
   const bool failed = !j.fail_reason.empty();
   j.state = failed ? tuner::v1::Job::FAILED
                    : reason == optim::StopReason::kCancelled ? tuner::v1::Job::CANCELLED : tuner::v1::Job::DONE;
@@ -325,7 +318,6 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   j.unpublished = true;
   out_.store.push_back(SaveResult{std::move(rec), elapsed, j.job});
   // A finished job keeps its summary; its generation buffers go.
-  j.evals.clear();
   spdlog::info("job {} {}: {} after {} generations, {} evaluations in {:.3f} s, {:.3f} ms per evaluation on the "
                "workers, best f {}",
                j.id, common::JobStateName(j.state), j.message, j.opt->generation(), j.opt->evaluations(),
@@ -338,11 +330,11 @@ void CoordinatorCore::Advance(Job& j, const Now& now) {
     Fail(j, j.fail_reason, now);
     return;
   }
-  if (j.batch_open && dispatch_.Complete(j.id)) CompleteGeneration(j, now);
+  if (dispatch_.Complete(j.id)) CompleteGeneration(j, now);
   // Paused: the open generation was completed (its record waits for the next checkpoint), but no
   // new one is started and no job is finished until the store can be written.
   if (store_failing_) return;
-  if (!j.batch_open) {
+  if (!dispatch_.WorkOf(j.id).open) {
     const optim::StopReason reason = j.driver->Next(Elapsed(j, now.steady));
     if (reason != optim::StopReason::kNone) {
       Finish(j, reason, now);

@@ -162,8 +162,6 @@ class CoordinatorCore {
     State state = tuner::v1::Job::QUEUED;
     std::string message;
     std::string fingerprint;
-    bool batch_open = false;
-    std::vector<optim::Evaluation> evals;  // of the driver's open batch, by candidate index
     std::vector<tuner::v1::GenerationRecord> history;
     std::atomic<bool> cancel{false};
     bool started_running = false;

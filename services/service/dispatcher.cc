@@ -44,6 +44,14 @@ bool Dispatcher::Complete(const std::string& job) const {
   return w.open && w.done == w.candidates.size();
 }
 
+std::vector<optim::Evaluation> Dispatcher::Scores(const std::string& job) const {
+  TUNER_CHECK(Complete(job), "a generation's scores are taken only when every candidate has one");
+  std::vector<optim::Evaluation> out;
+  out.reserve(jobs_.at(job).candidates.size());
+  for (const Work::Candidate& c : jobs_.at(job).candidates) out.push_back(c.score);
+  return out;
+}
+
 const Dispatcher::Work& Dispatcher::WorkOf(const std::string& job) const { return jobs_.at(job); }
 
 // ---- workers ---------------------------------------------------------------------------------
@@ -144,7 +152,8 @@ void Dispatcher::Lose(const Request& req, bool count, bool failure, const std::s
 }
 
 Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker, const std::string& participant,
-                                         bool handed_back, const std::string& failure, double eval_seconds) {
+                                         bool handed_back, const std::string& failure, double eval_seconds,
+                                         const std::vector<optim::Evaluation>& scores) {
   Outcome out;
   auto rit = requests_.find(id);
   if (rit == requests_.end() || rit->second.worker != worker) return out;
@@ -174,6 +183,7 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     return out;
   }
   out.kind = Outcome::Kind::kScored;
+  TUNER_CHECK(scores.size() == req.index.size(), "a scored answer carries one score per candidate");
   requests_.erase(rit);
   owner->second.in_flight = std::max(0, owner->second.in_flight - 1);
   owner->second.evaluated += req.index.size();
@@ -190,6 +200,7 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     Work::Candidate& s = j.candidates[i];
     if (s.state != Work::Slot::kAssigned || s.request != req.id) continue;
     s.state = Work::Slot::kDone;
+    s.score = scores[k];
     ++j.done;
     out.accepted.push_back(k);
   }

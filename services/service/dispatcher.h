@@ -1,4 +1,6 @@
 // Who evaluates what: the coordinator's bookkeeping of open generations, workers and requests.
+// Each job's open generation lives here alone (Work): its slots, who holds them, and the scores
+// they were given, which the coordinator's core tells the optimiser once all are in.
 // It knows no DDS and reads no clock (the time is an argument), so its rules have unit tests with
 // virtual time: request deadlines and reassignment, the attempt and loss limits, hand-back,
 // round-robin fairness between jobs, request sizing, and a worker restarted under the same id.
@@ -14,6 +16,8 @@
 #include <map>
 #include <string>
 #include <vector>
+
+#include "optim/problem.h"
 
 namespace service {
 
@@ -60,6 +64,7 @@ class Dispatcher {
       int attempts = 0;  // failures reported by workers
       int losses = 0;    // requests lost with their worker
       uint64_t request = 0;
+      optim::Evaluation score;  // kDone: the score its answer gave it
     };
     int batch_size = 0;  // the job's fixed request size; 0: chosen here
     bool open = false;
@@ -86,6 +91,8 @@ class Dispatcher {
   void CloseGeneration(const std::string& job);
   // The open generation has a score for every candidate.
   bool Complete(const std::string& job) const;
+  // The complete generation's scores, by candidate index.
+  std::vector<optim::Evaluation> Scores(const std::string& job) const;
   const Work& WorkOf(const std::string& job) const;  // the job must have been added
   const std::vector<std::string>& jobs() const { return order_; }
 
@@ -124,10 +131,11 @@ class Dispatcher {
     std::vector<size_t> accepted;
   };
   // An answer to request `id` from worker `worker` (as the sample claims) written by
-  // `participant`. `failure` empty: it carries a score per candidate of the request, each
-  // evaluated in `eval_seconds` over all; otherwise it says why the worker could not.
+  // `participant`. `failure` empty: it carries `scores`, one per candidate of the request (in its
+  // order), evaluated in `eval_seconds` over all; otherwise it says why the worker could not.
   Outcome Answered(uint64_t id, const std::string& worker, const std::string& participant,
-                   bool handed_back, const std::string& failure, double eval_seconds);
+                   bool handed_back, const std::string& failure, double eval_seconds,
+                   const std::vector<optim::Evaluation>& scores);
 
   // ---- time ----
   // Requests past their deadline are lost (counted) and their workers marked hung; returns the

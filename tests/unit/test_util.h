@@ -20,6 +20,14 @@ std::string ErrorOf(F&& f) {
   return "";
 }
 
+// The whole of a text file ("" when it cannot be read).
+inline std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 // The numbers of a parameter file ('#' starts a comment), e.g. deploy/params/*.txt.
 inline std::vector<double> ReadParameterFile(const std::string& path) {
   std::ifstream in(path);

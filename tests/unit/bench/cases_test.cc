@@ -12,6 +12,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../test_util.h"
+
 namespace bench {
 namespace {
 
@@ -93,12 +95,7 @@ TEST(Cases, TheQuadProblemIsTheJobFilesWithItsOptimizer) {
   EXPECT_EQ(c.target, -INFINITY);  // no known minimum
 }
 
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testutil::Slurp;
 
 size_t Lines(const std::string& text) { return static_cast<size_t>(std::count(text.begin(), text.end(), '\n')); }
 

@@ -12,18 +12,15 @@
 #include <string>
 #include <thread>
 
+#include "../test_util.h"
+
 namespace cli {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testutil::Slurp;
 
 // Stand-ins for the service's programs: each writes its arguments and discovery tag to its log
 // (the child's stdout), then waits to be stopped; it ends by itself within 60 s, or when this test

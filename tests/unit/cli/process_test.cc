@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "../test_util.h"
+
 namespace cli {
 namespace {
 
@@ -24,12 +26,7 @@ std::string TempLog(const char* name) {
   return p.string();
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testutil::Slurp;
 
 TEST(Child, OutputGoesToTheLogAndTheExitCodeComesBack) {
   const std::string log = TempLog("child-log");

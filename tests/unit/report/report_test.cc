@@ -8,6 +8,7 @@
 #include <regex>
 #include <sstream>
 
+#include "../test_util.h"
 #include "quadsim/tuning_space.h"
 #include <google/protobuf/util/json_util.h>
 #include <unistd.h>
@@ -19,12 +20,7 @@
 
 namespace {
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testutil::Slurp;
 
 std::vector<quadsim::TraceRow> CircleTrace() {
   std::vector<quadsim::TraceRow> t;

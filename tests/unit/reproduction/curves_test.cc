@@ -8,17 +8,13 @@
 #include <sstream>
 
 #include "report/svg_plot.h"
+#include "../test_util.h"
 #include "stats/stats.h"
 
 namespace reproduction {
 namespace {
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testutil::Slurp;
 
 TEST(ConvergenceBands, MedianAndQuartilesPerGeneration) {
   AlgorithmCurves a{"gwo", {1, 2, 3}, {{10, 5, 1}, {20, 10, 2}, {30, 15}}};

@@ -13,6 +13,11 @@ namespace {
 using std::chrono::milliseconds;
 using Kind = Dispatcher::Outcome::Kind;
 
+// Scores for every candidate of a request (their values do not matter to the dispatch rules).
+std::vector<optim::Evaluation> Blank(const Dispatcher::Request& r) {
+  return std::vector<optim::Evaluation>(r.index.size());
+}
+
 struct Fixture {
   DispatchLimits limits;
   Dispatcher::Time now{};  // virtual time
@@ -39,7 +44,7 @@ struct Fixture {
     size_t n = 0;
     for (const auto& r : rs) {
       const auto& w = d.workers().at(r.worker);
-      n += d.Answered(r.id, r.worker, w.participant, false, "", seconds_per_candidate * r.index.size()).accepted.size();
+      n += d.Answered(r.id, r.worker, w.participant, false, "", seconds_per_candidate * r.index.size(), Blank(r)).accepted.size();
     }
     return n;
   }
@@ -63,7 +68,7 @@ TEST(Dispatcher, AGenerationIsCompleteOnceEveryCandidateIsScored) {
   EXPECT_EQ(f.ScoreAll(rs), 10u);
   EXPECT_TRUE(f.d.Complete("j"));
   // A duplicate answer finds no request.
-  EXPECT_EQ(f.d.Answered(rs[0].id, rs[0].worker, "w1-p1", false, "", 0).kind, Kind::kIgnored);
+  EXPECT_EQ(f.d.Answered(rs[0].id, rs[0].worker, "w1-p1", false, "", 0, Blank(rs[0])).kind, Kind::kIgnored);
 }
 
 // A request past its deadline goes to another worker; its worker is out of the rotation until it
@@ -92,7 +97,7 @@ TEST(Dispatcher, ALateRequestIsReassignedAndItsWorkerSetAside) {
   EXPECT_EQ(again[0].attempt, 1u);  // the candidates have been out once before
   EXPECT_EQ(f.d.WorkOf("j").lost_requests, 1u);
   EXPECT_TRUE(f.d.WorkOf("j").fail_reason.empty());
-  EXPECT_EQ(f.d.Answered(first[0].id, "slow", "slow-p1", false, "", 0).kind, Kind::kIgnored);
+  EXPECT_EQ(f.d.Answered(first[0].id, "slow", "slow-p1", false, "", 0, Blank(first[0])).kind, Kind::kIgnored);
   EXPECT_EQ(f.ScoreAll(again), 4u);
   EXPECT_TRUE(f.d.Complete("j"));
 }
@@ -115,7 +120,7 @@ TEST(Dispatcher, AHungWorkerThatAnswersGetsWorkAgain) {
   EXPECT_EQ(f.d.Expire(f.now), std::vector<std::string>{"w"});
   EXPECT_TRUE(f.d.Next(f.now).empty());  // its only worker is set aside
   EXPECT_EQ(f.d.ReachOf("a").eligible, 1);  // of this build and able: set aside only for now
-  const auto o = f.d.Answered(rb[0].id, "w", "w-p1", false, "", 0.001);
+  const auto o = f.d.Answered(rb[0].id, "w", "w-p1", false, "", 0.001, Blank(rb[0]));
   EXPECT_TRUE(o.answered_again);
   EXPECT_EQ(o.accepted.size(), 1u);
   const auto again = f.d.Next(f.now);
@@ -138,7 +143,7 @@ TEST(Dispatcher, ReportedFailuresFailTheJobAtMaxAttempts) {
     ASSERT_EQ(rs.size(), 1u);
     EXPECT_EQ(rs[0].attempt, static_cast<uint32_t>(attempt));
     EXPECT_TRUE(tried.insert(rs[0].worker).second) << "a worker that could not do the job got it again";
-    const auto o = f.d.Answered(rs[0].id, rs[0].worker, rs[0].worker + "-p1", false, "spec unusable", 0);
+    const auto o = f.d.Answered(rs[0].id, rs[0].worker, rs[0].worker + "-p1", false, "spec unusable", 0, {});
     EXPECT_EQ(o.kind, Kind::kFailed);
   }
   const auto& w = f.d.WorkOf("j");
@@ -178,7 +183,7 @@ TEST(Dispatcher, AHandBackCountsAsNothing) {
   ASSERT_EQ(rs.size(), 1u);
   const auto a = f.d.Announced("leaving", "leaving-p1", 1, 0, true);
   EXPECT_TRUE(a.now_leaving);
-  EXPECT_EQ(f.d.Answered(rs[0].id, "leaving", "leaving-p1", true, "", 0).kind, Kind::kHandedBack);
+  EXPECT_EQ(f.d.Answered(rs[0].id, "leaving", "leaving-p1", true, "", 0, {}).kind, Kind::kHandedBack);
   EXPECT_TRUE(f.d.Next(f.now).empty());  // a leaving worker gets nothing
   f.Join("other", 1, 1);
   const auto again = f.d.Next(f.now);
@@ -322,13 +327,13 @@ TEST(Dispatcher, AWorkerRestartedUnderTheSameIdLosesItsRequestsAtOnce) {
   ASSERT_EQ(again.size(), 1u);
   EXPECT_EQ(again[0].index, rs[0].index);
   // The old incarnation's answer to its request: the request is gone.
-  EXPECT_EQ(f.d.Answered(rs[0].id, "w", "first", false, "", 0).kind, Kind::kIgnored);
+  EXPECT_EQ(f.d.Answered(rs[0].id, "w", "first", false, "", 0, Blank(rs[0])).kind, Kind::kIgnored);
   // Its answer to the new request, written by the old participant: refused.
-  EXPECT_EQ(f.d.Answered(again[0].id, "w", "first", false, "", 0).kind, Kind::kWrongParticipant);
+  EXPECT_EQ(f.d.Answered(again[0].id, "w", "first", false, "", 0, Blank(again[0])).kind, Kind::kWrongParticipant);
   // The old incarnation's lease ends: not the new one's.
   EXPECT_FALSE(f.d.Left("w", "first", false));
   EXPECT_EQ(f.d.workers().count("w"), 1u);
-  EXPECT_EQ(f.d.Answered(again[0].id, "w", "second", false, "", 0).accepted.size(), 5u);
+  EXPECT_EQ(f.d.Answered(again[0].id, "w", "second", false, "", 0, Blank(again[0])).accepted.size(), 5u);
 }
 
 // A worker whose lease ends loses its requests (counted); jobs forget that it could not do them.
@@ -357,7 +362,7 @@ TEST(Dispatcher, AnswersForAGenerationThatIsOverAreNotTakenAndARemovedJobDropsIt
   ASSERT_EQ(rs.size(), 2u);
   f.d.CloseGeneration("j");
   f.d.OpenGeneration("j", 1, 4);
-  const auto o = f.d.Answered(rs[0].id, "w", "w-p1", false, "", 0.01);
+  const auto o = f.d.Answered(rs[0].id, "w", "w-p1", false, "", 0.01, Blank(rs[0]));
   EXPECT_EQ(o.kind, Kind::kScored);
   EXPECT_TRUE(o.accepted.empty());  // generation 0 is over
   EXPECT_EQ(f.d.workers().at("w").in_flight, 1);
@@ -386,6 +391,37 @@ TEST(Dispatcher, AWorkerOfAnotherBuildGetsNothing) {
   f.d.Unsent(rs[0]);
   EXPECT_EQ(f.d.workers().at("new").in_flight, 0);
   EXPECT_EQ(Candidates(f.d.Next(f.now)), rs[0].index.size());
+}
+
+// The open generation's scores live in its slots: each answer's scores land at their candidates'
+// indices whatever the order the answers come in, and a later answer for a slot already scored
+// (a reassigned request's first worker speaking late) changes nothing.
+TEST(Dispatcher, TheGenerationKeepsEachScoreAtItsCandidatesIndex) {
+  Fixture f;
+  f.Join("a", 1, 2);
+  f.Join("b", 1, 2);
+  f.d.AddJob("j", 2);
+  f.d.OpenGeneration("j", 0, 6);
+  std::vector<Dispatcher::Request> rs = f.d.Next(f.now);
+  ASSERT_FALSE(rs.empty());
+  std::reverse(rs.begin(), rs.end());
+  for (const auto& r : rs) {
+    std::vector<optim::Evaluation> scores;
+    for (uint32_t i : r.index) scores.push_back(optim::Evaluation{10.0 + i, 0, optim::EvalStatus::kOk});
+    f.d.Answered(r.id, r.worker, r.worker + "-p1", false, "", 0.001, scores);
+  }
+  while (!f.d.Complete("j")) {
+    const auto more = f.d.Next(f.now);
+    ASSERT_FALSE(more.empty());
+    for (const auto& r : more) {
+      std::vector<optim::Evaluation> scores;
+      for (uint32_t i : r.index) scores.push_back(optim::Evaluation{10.0 + i, 0, optim::EvalStatus::kOk});
+      f.d.Answered(r.id, r.worker, r.worker + "-p1", false, "", 0.001, scores);
+    }
+  }
+  const std::vector<optim::Evaluation> got = f.d.Scores("j");
+  ASSERT_EQ(got.size(), 6u);
+  for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].f, 10.0 + static_cast<double>(i)) << i;
 }
 
 }  // namespace
