@@ -23,7 +23,8 @@ set(TUNER_TEST_LIBS stability)
 tuner_unit_test(stability_test unit/stability/stability_test.cc)
 
 set(TUNER_TEST_LIBS optim parallel jobspec checkpoint)
-tuner_unit_test(optim_test unit/optim/optimizer_test.cc unit/optim/algorithm_contract_test.cc unit/optim/random_test.cc)
+tuner_unit_test(optim_test unit/optim/optimizer_test.cc unit/optim/algorithm_contract_test.cc unit/optim/cmaes_test.cc
+  unit/optim/random_test.cc)
 
 set(TUNER_TEST_LIBS jobspec)
 tuner_unit_test(jobspec_test unit/jobspec/jobspec_test.cc)

@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   std::string per_seed_file, summary_file, summary_md_file, reference;
   double fail_above = NAN;
   CLI::Option* algorithms_opt =
-      app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso")->capture_default_str();
+      app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso, cmaes")->capture_default_str();
   app.add_option("--problem", problems,
                  "Comma-separated benchmark functions (F1..F23, 'all'; F1sr..F13sr shifted and rotated), or 'quad' "
                  "for the job of --job")

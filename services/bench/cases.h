@@ -28,7 +28,7 @@ std::vector<NamedFields> ParseVariants(const std::vector<std::string>& args);
 
 struct CaseRequest {
   std::vector<std::string> problems;    // F1..F23, F1sr..F13sr, "quad"; {"all"}: F1..F23
-  std::vector<std::string> algorithms;  // dgwoa, gwo, pso
+  std::vector<std::string> algorithms;  // names of optim/registry.h
   // With named variants: run each for each algorithm (labelled "algorithm/variant") instead of
   // with the base's algorithm.
   bool cross_algorithms = false;

@@ -73,6 +73,11 @@ std::string EncodeState(const optim::OptimizerState& s) {
   pb.mutable_box_upper()->Add(s.box.upper.begin(), s.box.upper.end());
   pb.set_last_improvement_generation(static_cast<uint32_t>(s.last_improvement_generation));
   pb.set_awaiting_results(s.awaiting_results);
+  for (const auto& [name, values] : s.arrays) {  // a std::map: in name order, so the bytes are canonical
+    tuner::v1::NamedArray* a = pb.add_arrays();
+    a->set_name(name);
+    a->mutable_values()->Add(values.begin(), values.end());
+  }
   return pb.SerializeAsString();
 }
 
@@ -92,6 +97,11 @@ optim::OptimizerState DecodeState(const std::string& bytes) {
   s.box.upper.assign(pb.box_upper().begin(), pb.box_upper().end());
   s.last_improvement_generation = static_cast<int>(pb.last_improvement_generation());
   s.awaiting_results = pb.awaiting_results();
+  for (const tuner::v1::NamedArray& a : pb.arrays()) {
+    if (!s.arrays.emplace(a.name(), optim::Vector(a.values().begin(), a.values().end())).second) {
+      throw std::invalid_argument("saved optimiser state has the array '" + a.name() + "' twice");
+    }
+  }
   return s;
 }
 

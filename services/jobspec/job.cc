@@ -193,6 +193,7 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
     }
     opt.contraction.warmup = o.contraction_warmup();
   }
+  if (o.has_cmaes_sigma0()) opt.cmaes.sigma0 = o.cmaes_sigma0();
   if (o.has_epsilon_start()) opt.epsilon.start = o.epsilon_start();
   if (o.has_epsilon_until()) opt.epsilon.until = o.epsilon_until();
   opt.Validate();

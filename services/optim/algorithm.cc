@@ -117,9 +117,14 @@ GenerationStats Algorithm::Tell(const std::vector<Evaluation>& evals) {
   return s;
 }
 
+void Algorithm::RestoreOwn(const OptimizerState& s) {
+  if (!s.arrays.empty()) Fail("saved state has arrays ('" + s.arrays.begin()->first + "') that " + options_.algorithm + " does not keep");
+}
+
 OptimizerState Algorithm::Save() const {
   OptimizerState s = state_;
   s.rng = rng_.Text();
+  SaveOwn(s);
   return s;
 }
 
@@ -178,8 +183,10 @@ void Algorithm::Restore(const OptimizerState& s) {
   }
   Mt19937_64 rng;
   if (!rng.Read(s.rng)) Fail("saved state has an unreadable generator state");
+  RestoreOwn(s);
   rng_ = rng;
   state_ = s;
+  state_.arrays.clear();  // the algorithm holds its own part; Save writes it afresh
 }
 
 }  // namespace optim

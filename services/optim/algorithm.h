@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,8 @@ struct OptimizerState {
   Box box;
   int last_improvement_generation = 0;
   bool awaiting_results = false;   // Ask() was called and Tell() is pending
+  // What else an algorithm keeps, by name (CMA-ES: its mean, step size, paths and covariance).
+  std::map<std::string, Vector> arrays;
 };
 
 struct GenerationStats {
@@ -92,6 +95,11 @@ class Algorithm {
     long velocities = -1, pbest = 0, leaders = 0;
   };
   virtual Shape StateShape(const OptimizerState& s, bool proposed) const = 0;
+  // The algorithm's own part of the state (OptimizerState::arrays): written by Save; checked and
+  // taken by Restore after the common checks passed (throwing std::invalid_argument, with nothing
+  // changed, when it does not fit).
+  virtual void SaveOwn(OptimizerState&) const {}
+  virtual void RestoreOwn(const OptimizerState& s);
 
   double Uniform();
   // 0 for the first update, 1 for the last: generation g >= 1 is produced by update T = g - 1 of

@@ -75,6 +75,10 @@ void PsoOptions::Validate() const {
   RequireIn(v_max_fraction, v_max_fraction > 0 && v_max_fraction <= 1, "pso_v_max_fraction", "lie in (0, 1]");
 }
 
+void CmaesOptions::Validate() const {
+  RequireIn(sigma0, sigma0 > 0 && sigma0 <= 1, "cmaes_sigma0", "lie in (0, 1] (a fraction of each dimension's width)");
+}
+
 void EpsilonOptions::Validate() const {
   RequireIn(start, std::isfinite(start) && start >= 0, "epsilon_start", "be a finite number >= 0");
   RequireIn(until, until > 0 && until <= 1, "epsilon_until", "lie in (0, 1]");
@@ -97,6 +101,7 @@ void OptimizerOptions::Validate() const {
   if (generations < 0) Fail("optimizer.generations must be >= 0, got " + std::to_string(generations));
   dgwoa.Validate();
   pso.Validate();
+  cmaes.Validate();
   epsilon.Validate();
   contraction.Validate();
 }

@@ -31,6 +31,14 @@ struct PsoOptions {
   void Validate() const;
 };
 
+// CMA-ES (optim/cmaes.h): the initial step size, as a fraction of every dimension's width (the
+// search runs in the box's normalised coordinates). Lambda is optimizer.population; Hansen's
+// default for n free parameters is 4 + floor(3 ln n) (14 for 32, 16 for 72).
+struct CmaesOptions {
+  double sigma0 = 0.3;
+  void Validate() const;
+};
+
 // Search-box contraction (spec §9), shared by every algorithm (optim/box.h).
 //   kLiteral: the paper's rule as first implemented: after any generation in which more than half
 //     the batch is infeasible (failed evaluations included), contract around alpha; never expand.
@@ -71,6 +79,7 @@ struct OptimizerOptions {
   std::uint64_t seed = 1;
   DgwoaOptions dgwoa;
   PsoOptions pso;
+  CmaesOptions cmaes;
   ContractionOptions contraction;
   EpsilonOptions epsilon;
 

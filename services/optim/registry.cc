@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "optim/cmaes.h"
 #include "optim/dgwoa.h"
 #include "optim/gwo.h"
 #include "optim/pso.h"
@@ -23,6 +24,8 @@ const std::vector<AlgorithmInfo>& Algorithms() {
        Make<Dgwoa>},
       {"gwo", 4, " (three leaders and one follower)", "Grey Wolf Optimizer (eqs. 14-21)", Make<Gwo>},
       {"pso", 2, "", "particle swarm with a falling inertia weight (eqs. 12-13)", Make<Pso>},
+      {"cmaes", 4, " (two parents or more recombine)",
+       "CMA-ES (Hansen 2016): covariance matrix adaptation with the tutorial's default constants", Make<Cmaes>},
   };
   return kAll;
 }

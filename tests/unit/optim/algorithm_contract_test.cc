@@ -195,13 +195,13 @@ INSTANTIATE_TEST_SUITE_P(Registered, AlgorithmContract, ::testing::ValuesIn(Regi
 TEST(Registry, ListsTheAlgorithmsWithTheDefaultFirstAndRefusesUnknownNames) {
   ASSERT_FALSE(Algorithms().empty());
   EXPECT_EQ(Algorithms().front().name, OptimizerOptions{}.algorithm);
-  EXPECT_EQ(RegisteredNames(), (std::vector<std::string>{"dgwoa", "gwo", "pso"}));
+  EXPECT_EQ(RegisteredNames(), (std::vector<std::string>{"dgwoa", "gwo", "pso", "cmaes"}));
   for (const AlgorithmInfo& a : Algorithms()) {
     EXPECT_EQ(MakeAlgorithm(Options(a.name, 1, a.min_population), {0}, {1})->options().algorithm, a.name);
     EXPECT_FALSE(a.summary.empty()) << a.name;
   }
   EXPECT_EQ(ErrorOf([] { FindAlgorithm("abc"); }),
-            "optimizer.algorithm 'abc' is unknown; expected dgwoa, gwo or pso");
+            "optimizer.algorithm 'abc' is unknown; expected dgwoa, gwo, pso or cmaes");
 }
 
 }  // namespace
