@@ -8,6 +8,7 @@
 
 #include "common/job_state.h"
 #include "harness.h"
+#include "optim/registry.h"
 #include "service/client.h"
 #include "transport/bus.h"
 #include "tuning/fingerprint.h"
@@ -364,6 +365,39 @@ TEST(Service, RestartedCoordinatorResumesFromItsStore) {
   EXPECT_GT(submitted_ms, 0);
   EXPECT_LE(std::llabs(st->submitted_unix_ms() - submitted_ms), 1500) << st->submitted_unix_ms() << " vs " << submitted_ms;
   EXPECT_GE(st->finished_unix_ms(), st->submitted_unix_ms());
+}
+
+// Every registered algorithm runs distributed as it runs in process: two workers, a checkpoint
+// after every generation, the coordinator killed once the job is a few generations in and started
+// again on its store, so that the job resumes from that algorithm's own checkpoint (CMA-ES's
+// distribution among them); the result is the in-process run's, bit for bit.
+TEST(Service, EveryRegisteredAlgorithmResumesFromItsCheckpointAndEqualsItsInProcessRun) {
+  for (const optim::AlgorithmInfo& a : optim::Algorithms()) {
+    SCOPED_TRACE(a.name);
+    System sys("alg-" + a.name);
+    const std::vector<std::string> every_generation = {"--checkpoint-interval-ms", "0"};
+    auto coord = sys.Coordinator(every_generation);
+    auto w0 = sys.Worker("w0");
+    auto w1 = sys.Worker("w1");
+    const std::string spec = harness::QuickJob(8, 40, 10, 5, a.name.c_str());
+    std::string id;
+    {
+      service::Client c(sys.domain());
+      ASSERT_TRUE(c.Connect(20s));
+      id = c.Submit(spec);
+      ASSERT_TRUE(WaitForGeneration(c, id, 5));
+      coord->Signal(SIGKILL);
+      coord->Wait(10s);
+    }
+    auto again = sys.Coordinator(every_generation);
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    const auto r = RunToEnd(c, id, 120s);
+    EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
+    ExpectSameAsReference(r, harness::Reference(spec));
+    EXPECT_NE(again->Log().find("resumed at generation"), std::string::npos) << again->Log();
+    EXPECT_EQ(again->Log().find("resumed at generation 0"), std::string::npos) << again->Log();  // from a checkpoint
+  }
 }
 
 TEST(Service, FinishedJobsLeaveMemoryAndTheirResultsAreServedFromTheStore) {
