@@ -10,9 +10,12 @@
 #include "bench/cases.h"
 #include "common/guarded.h"
 #include "common/strings.h"
+#include "optim/registry.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Run GWO, DGWOA and PSO over seeds on a benchmark function or on the quadcopter "
+  std::string names;
+  for (const optim::AlgorithmInfo& a : optim::Algorithms()) names += (names.empty() ? "" : ", ") + a.name;
+  CLI::App app{"Run the optimisers (" + names + ") over seeds on a benchmark function or on the quadcopter "
                "tuning problem, in process."};
   std::string algorithms = "dgwoa,gwo,pso", problems = "F1", job_file, curves_file, params_out, plot_file;
   int seeds = 30, dim = 0, threads = 1, first_seed = 1;
@@ -23,7 +26,7 @@ int main(int argc, char** argv) {
   std::string per_seed_file, summary_file, summary_md_file, reference;
   double fail_above = NAN;
   CLI::Option* algorithms_opt =
-      app.add_option("--algorithms", algorithms, "Comma-separated: dgwoa, gwo, pso, cmaes")->capture_default_str();
+      app.add_option("--algorithms", algorithms, "Comma-separated: " + names)->capture_default_str();
   app.add_option("--problem", problems,
                  "Comma-separated benchmark functions (F1..F23, 'all'; F1sr..F13sr shifted and rotated), or 'quad' "
                  "for the job of --job")

@@ -19,6 +19,7 @@
 #include "common/job_state.h"
 #include "jobspec/jobspec.h"
 #include "report/job_text.h"
+#include "report/report.h"
 #include "service/client.h"
 
 namespace {
@@ -42,7 +43,7 @@ struct Options {
   cli::DdsOptions dds;
   bool domain_given = false;  // --domain on the command line
   std::chrono::seconds timeout{10};
-  std::string file, job_id, state_filter, name_filter, resume_id;
+  std::string file, job_id, state_filter, name_filter, resume_id, start_file;
   report::ResultOutputs result;  // the files and form of a result
   std::vector<std::string> compare_ids;
   bool wait = false, json = false, quiet = false;
@@ -134,7 +135,11 @@ void CatchInterrupts() {
 int SubmitAndFollow(service::Client& client, const Options& o, cli::LocalSystem* sys) {
   std::string id = o.resume_id;
   if (id.empty()) {
-    const std::string text = jobspec::ReadFile(o.file);
+    std::string text = jobspec::ReadFile(o.file);
+    if (!o.start_file.empty()) {
+      text = jobspec::WithStart(text, o.file,
+                                report::ParseNumberList(jobspec::ReadFile(o.start_file), o.start_file));
+    }
     // Catch what a local check can: the coordinator validates again and decides, with its own
     // limits on cost (which it may have raised), so only the structure is checked here.
     jobspec::ToTuningJob(jobspec::ParseJobText(text, o.file), jobspec::JobLimits::ForWorker(UINT64_MAX));
@@ -368,6 +373,11 @@ int main(int argc, char** argv) {
   run->add_flag("--dashboard", lo.dashboard, "Also start the web dashboard (see --dashboard-port)");
   run->add_option("--dashboard-port", lo.dashboard_port, "Port of the dashboard")->capture_default_str();
   submit->add_flag("--json", o.json, "With --wait: print the result as JSON");
+  for (auto* sc : {submit, run}) {
+    sc->add_option("--start", o.start_file,
+                   "Warm start: a parameter file (as --params-out writes) whose values the search starts from")
+        ->check(CLI::ExistingFile);
+  }
   submit->add_option("--params-out", o.result.params_out, "With --wait: write the best parameters for quadsim");
   submit->add_option("--plot", o.result.plot, "With --wait: write the convergence curve as SVG");
   for (auto* sc : {status, list, result, workers, run}) sc->add_flag("--json", o.json, "As JSON");

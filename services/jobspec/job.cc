@@ -194,6 +194,8 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
     opt.contraction.warmup = o.contraction_warmup();
   }
   if (o.has_cmaes_sigma0()) opt.cmaes.sigma0 = o.cmaes_sigma0();
+  opt.start.assign(o.start().begin(), o.start().end());  // free or all values: ToTuningJob takes the free ones
+  if (o.has_start_spread()) opt.start_spread = o.start_spread();
   if (o.has_epsilon_start()) opt.epsilon.start = o.epsilon_start();
   if (o.has_epsilon_until()) opt.epsilon.until = o.epsilon_until();
   opt.Validate();
@@ -251,7 +253,9 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
     for (const tuning::FlightTerm& term : tuning::FlightTerms()) {
       for (auto [name, member] : {std::pair{term.limit_field, term.limit}, {term.penalty_field, term.penalty}}) {
         const google::protobuf::FieldDescriptor* f = ob.GetDescriptor()->FindFieldByName(name);
-        TUNER_CHECK(f != nullptr, "every objective term is a field of tuner.v1.Objective");
+        TUNER_CHECK(f != nullptr && f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE &&
+                        f->has_presence(),
+                    "every objective term is an optional double of tuner.v1.Objective");
         if (fields.HasField(ob, f)) o.*member = fields.GetDouble(ob, f);
       }
     }
@@ -292,6 +296,29 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
   job.require_certificate = t.require_certificate();
 
   job.optimizer = ToOptimizerOptions(pb.optimizer());
+  if (std::vector<double>& start = job.optimizer.start; !start.empty()) {
+    const size_t free = static_cast<size_t>(job.space.NumFree());
+    const size_t all = static_cast<size_t>(quadsim::kNumParams);
+    if (start.size() == all && free != all) {
+      std::vector<double> taken;
+      for (int i : job.space.FreeIndices()) taken.push_back(start[static_cast<size_t>(i)]);
+      start = std::move(taken);
+    } else if (start.size() != free) {
+      throw std::invalid_argument("optimizer.start has " + std::to_string(start.size()) + " values; the tuning space has " +
+                                  std::to_string(free) + " free parameters (or give all " +
+                                  std::to_string(all) + ")");
+    }
+    const std::vector<std::string> names = job.space.FreeNames();
+    const std::vector<double> lo = job.space.FreeLower(), hi = job.space.FreeUpper();
+    for (size_t d = 0; d < free; ++d) {
+      if (!(start[d] >= lo[d] && start[d] <= hi[d])) {
+        std::ostringstream os;
+        os << "optimizer.start: " << names[d] << " = " << start[d] << " lies outside its range [" << lo[d] << ", "
+           << hi[d] << "]; widen it with tuning { param { name: \"" << names[d] << "\" lower: ... upper: ... } }";
+        throw std::invalid_argument(os.str());
+      }
+    }
+  }
 
   const auto& term = pb.termination();
   if (term.has_max_evaluations()) job.termination.max_evaluations = term.max_evaluations();

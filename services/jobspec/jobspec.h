@@ -18,6 +18,9 @@ namespace jobspec {
 // syntax error or an unknown field.
 tuner::v1::JobSpec ParseJobText(const std::string& text, const std::string& origin);
 tuner::v1::Scenario ParseScenarioText(const std::string& text, const std::string& origin);
+// The job text with its optimizer.start set to `start` (a parameter file's values: the free ones
+// or all 72), in text format again (comments do not survive). Throws as ParseJobText.
+std::string WithStart(const std::string& job_text, const std::string& origin, const std::vector<double>& start);
 // The limit on every file a tool reads (job, scenario and parameter files): 16 MiB.
 constexpr size_t kMaxInputFileBytes = size_t{16} << 20;
 // Reads a whole file; throws std::invalid_argument naming the file when it cannot be opened or is

@@ -118,6 +118,17 @@ tuner::v1::Scenario ParseScenarioText(const std::string& text, const std::string
   return ParseText<tuner::v1::Scenario>(text, origin);
 }
 
+std::string WithStart(const std::string& job_text, const std::string& origin, const std::vector<double>& start) {
+  tuner::v1::JobSpec pb = ParseJobText(job_text, origin);
+  pb.mutable_optimizer()->clear_start();
+  pb.mutable_optimizer()->mutable_start()->Add(start.begin(), start.end());
+  google::protobuf::TextFormat::Printer printer;
+  printer.SetUseShortRepeatedPrimitives(true);
+  std::string out;
+  printer.PrintToString(pb, &out);
+  return out;
+}
+
 tuner::v1::OptimizerSpec ParseOptimizerText(const std::string& text, const std::string& origin) {
   return ParseText<tuner::v1::OptimizerSpec>(text, origin);
 }

@@ -36,6 +36,19 @@ Algorithm::Algorithm(const char* name, const OptimizerOptions& options, Vector l
            Num(upper_[d]));
     }
   }
+  if (!options_.start.empty()) {
+    if (options_.start.size() != lower_.size()) {
+      Fail("optimizer.start has " + std::to_string(options_.start.size()) + " values for " +
+           std::to_string(lower_.size()) + " free parameters");
+    }
+    for (size_t d = 0; d < lower_.size(); ++d) {
+      const double v = options_.start[d];
+      if (!(v >= lower_[d] && v <= upper_[d])) {
+        Fail("optimizer.start[" + std::to_string(d) + "] = " + Num(v) + " lies outside its range [" + Num(lower_[d]) +
+             ", " + Num(upper_[d]) + "]");
+      }
+    }
+  }
   bounds_ = Box{lower_, upper_};
   state_.box = bounds_;
 }
@@ -60,8 +73,16 @@ const std::vector<Vector>& Algorithm::Ask() {
   if (state_.generation == 0) {
     const int n = options_.population, dims = dim();
     state_.positions.assign(n, Vector(dims));
+    const Vector& s = options_.start;
     for (int i = 0; i < n; ++i) {
-      for (int d = 0; d < dims; ++d) state_.positions[i][d] = lower_[d] + (upper_[d] - lower_[d]) * Uniform();
+      for (int d = 0; d < dims; ++d) {
+        const double width = upper_[d] - lower_[d];
+        // One draw per member and dimension either way, so a warm start changes no other draw's place.
+        const double u = Uniform();
+        state_.positions[i][d] = s.empty() ? lower_[d] + width * u
+                                 : i == 0  ? s[d]
+                                           : std::clamp(s[d] + options_.start_spread * width * (2 * u - 1), lower_[d], upper_[d]);
+      }
     }
     StartPopulation();
   } else {

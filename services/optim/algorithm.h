@@ -5,7 +5,8 @@
 // A generation is proposed whole, evaluated whole by whoever holds the evaluator, and only then
 // absorbed. The paper's pseudo-code updates the leaders wolf by wolf; the batch form is the one
 // that can be distributed, and it is what this library implements. Generation 0 is the initial
-// population, uniform in the bounds and the same for every algorithm for a seed.
+// population, uniform in the bounds (or spread around a warm start) and the same for every
+// algorithm for a seed.
 //
 // The public methods are not virtual: the checks and the bookkeeping every algorithm shares (the
 // generation count, the batch statistics, the box contraction of optim/box.h, the shape checks of

@@ -41,6 +41,10 @@ Cmaes::Cmaes(const OptimizerOptions& options, Vector lower, Vector upper)
   const int n = dim();
   k_ = MakeConstants(n, options_.population);
   mean_ = Eigen::VectorXd::Constant(n, 0.5);
+  for (int d = 0; d < n && !options_.start.empty(); ++d) {  // a warm start: the mean starts there
+    const double width = upper_[d] - lower_[d];
+    mean_[d] = width > 0 ? (options_.start[d] - lower_[d]) / width : 0.5;
+  }
   p_sigma_ = Eigen::VectorXd::Zero(n);
   p_c_ = Eigen::VectorXd::Zero(n);
   sigma_ = options_.cmaes.sigma0;

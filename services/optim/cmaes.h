@@ -4,9 +4,10 @@
 // from N(m, sigma^2 C), Tell ranks them and updates the distribution.
 //
 // Readings (docs/optimizers.md, "CMA-ES"):
-// - It works in the box's normalised coordinates u = (x - lower) / (upper - lower), so that one
-//   sigma fits dimensions of any width; it starts at the box's centre with sigma0 (CmaesOptions,
-//   default 0.3) and C = I.
+// - It works in coordinates normalised by the original bounds, u = (x - lower) / (upper - lower),
+//   so that one sigma fits dimensions of any width (the contracted box in force only clamps); it
+//   starts at the bounds' centre, or at a warm start, with sigma0 (CmaesOptions, default 0.3) and
+//   C = I.
 // - Generation 0 is the uniform batch every algorithm starts from; the distribution learns from it
 //   as from any other batch (its mean moves to the recombined best half).
 // - Bounds: a sample outside the search box is repaired onto it (clamped) and the update uses the

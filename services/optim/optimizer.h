@@ -1,7 +1,7 @@
 // An optimiser chosen by name at run time (pagmo2's type-erased `algorithm`): the algorithm the
 // options name, built through the registry, behind a value that callers hold without knowing
 // which it is. The algorithms themselves are optim::Algorithm's subclasses (gwo.h, dgwoa.h,
-// pso.h); everything they promise is stated in algorithm.h.
+// pso.h, cmaes.h, listed in registry.cc); everything they promise is stated in algorithm.h.
 #pragma once
 
 #include <memory>

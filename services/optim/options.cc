@@ -99,6 +99,7 @@ void OptimizerOptions::Validate() const {
          info.population_note + ", got " + std::to_string(population));
   }
   if (generations < 0) Fail("optimizer.generations must be >= 0, got " + std::to_string(generations));
+  RequireIn(start_spread, start_spread > 0 && start_spread <= 1, "start_spread", "lie in (0, 1] (a fraction of each width)");
   dgwoa.Validate();
   pso.Validate();
   cmaes.Validate();

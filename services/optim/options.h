@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace optim {
 
@@ -77,6 +78,12 @@ struct OptimizerOptions {
   int population = 50;
   int generations = 200;  // evaluated batches, the initial one included (50 x 200 = 10,000)
   std::uint64_t seed = 1;
+  // A warm start (docs/optimizers.md, "Warm start"): the free vector to start from, or empty for
+  // the uniform initial population. Generation 0 is then this point and, for every other member,
+  // the point moved by up to start_spread of each dimension's width, uniformly and independently,
+  // clamped into the bounds; CMA-ES's mean starts at it.
+  std::vector<double> start;
+  double start_spread = 0.1;
   DgwoaOptions dgwoa;
   PsoOptions pso;
   CmaesOptions cmaes;

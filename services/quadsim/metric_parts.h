@@ -3,8 +3,8 @@
 // and finishes into each lane's Metrics. Every operation is lane by lane and a dead lane (one that
 // has diverged) is never accumulated, so a lane's metrics equal its lone evaluation bit for bit.
 //
-// Adding a metric is a part here, a field of Metrics (evaluate.h), and two lines in SimulateLanes
-// (sim_kernel.h) that build it and finish it: nothing else in the loop changes.
+// Adding a metric is a part here, a field of Metrics (evaluate.h), and three lines in SimulateLanes
+// (sim_kernel.h) that build, feed and finish it: nothing else in the loop changes.
 #pragma once
 
 #include <vector>

@@ -464,7 +464,11 @@ void Coordinator::HandleWorkers() {
 }
 
 void Coordinator::PublishWorkers(bool force) {
-  if (!worker_publish_.Due(now_.steady) && !force) return;
+  if (force) {
+    worker_publish_.Restart(now_.steady);  // the next periodic list follows this one by the interval
+  } else if (!worker_publish_.Due(now_.steady)) {
+    return;
+  }
   for (const auto& [id, w] : core_.dispatch().workers()) {
     if (!w.matched) continue;  // listed once requests can reach it
     const tuner::v1::WorkerInfo& info = links_.at(id).info;
@@ -556,7 +560,16 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
       // The detailed metrics are added here, off the event thread; the event thread does not touch
       // the record again until `stored` says the store has it.
       writes_.Post([rec = u.record, job = std::move(r.job), elapsed = r.elapsed_s, stored = u.stored](store::JobStore& s) {
-        if (job && rec->metrics().values_size() == 0) report::AddJobMetrics(*job, *rec);
+        // A failure here must not fail the store write (which would be retried, and would pause
+        // every job): the result is stored without its detailed metrics, saying why.
+        if (job && rec->metrics().values_size() == 0 && rec->metrics_text().empty()) {
+          try {
+            report::AddJobMetrics(*job, *rec);
+          } catch (const std::exception& e) {
+            spdlog::error("job {}: its detailed metrics cannot be computed: {}", rec->job_id(), e.what());
+            rec->set_metrics_text(std::string("detailed metrics unavailable: ") + e.what() + "\n");
+          }
+        }
         s.Finish(rec->job_id(), rec->state(), rec->reason(), rec->SerializeAsString(), elapsed);
         stored->store(true);
       });

@@ -20,6 +20,11 @@ class Every {
  public:
   explicit Every(std::chrono::milliseconds interval) : interval_(interval) {}
   bool Due(ShellClock::time_point now);
+  // The work was done at `now` out of turn: the next time it is due is an interval later.
+  void Restart(ShellClock::time_point now) {
+    ever_ = true;
+    last_ = now;
+  }
 
  private:
   std::chrono::milliseconds interval_;

@@ -34,7 +34,8 @@ inline void PutScore(const optim::Evaluation& e, tuner::v1::CandidateScore* out)
   out->set_violation(e.violation);
   out->set_status(static_cast<tuner::v1::CandidateScore::Status>(e.status));
 }
-// A status the wire does not define is a failure.
+// A status the wire does not define is a failure here; the coordinator refuses such a result as
+// malformed before it asks (a worker of this build never sends one).
 inline optim::Evaluation ScoreOf(const tuner::v1::CandidateScore& s) {
   const bool known = tuner::v1::CandidateScore::Status_IsValid(s.status());
   return optim::Evaluation{s.f(), s.violation(), known ? static_cast<optim::EvalStatus>(s.status()) : optim::EvalStatus::kFailed};

@@ -99,7 +99,7 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
 }
 
 // The limits, the hover figures, then the penalties: the order the fingerprints of stored jobs
-// were made in.
+// were made in. A new row of FlightTerms() is hashed too, so it changes every job's fingerprint.
 void HashObjective(Hasher& h, const ObjectiveSpec& o) {
   for (const FlightTerm& t : FlightTerms()) h.D(o.*t.limit);
   h.D(o.stability_margin_per_s);

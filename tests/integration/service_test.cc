@@ -385,7 +385,8 @@ TEST(Service, EveryRegisteredAlgorithmResumesFromItsCheckpointAndEqualsItsInProc
       service::Client c(sys.domain());
       ASSERT_TRUE(c.Connect(20s));
       id = c.Submit(spec);
-      ASSERT_TRUE(WaitForGeneration(c, id, 5));
+      // Checkpoints go to the store on its own thread: by generation 8 several are there.
+      ASSERT_TRUE(WaitForGeneration(c, id, 8));
       coord->Signal(SIGKILL);
       coord->Wait(10s);
     }

@@ -304,3 +304,47 @@ TEST(JobSpec, EveryObjectiveTermIsReadAndCheckedByItsOwnFieldNames) {
 
 }  // namespace
 }  // namespace jobspec
+
+namespace jobspec {
+namespace {
+
+// A warm start in a job file: all 72 values (a result's parameter file) give the space's free
+// ones; the free values alone are taken as they are; another count, or a value outside its
+// range, is refused naming it; WithStart (tunectl --start) writes them into the job's text.
+TEST(JobSpec, AWarmStartTakesTheFreeValuesAndNamesWhatDoesNotFit) {
+  const std::string head = "scenario { } tuning { preset: \"nlpid-gains\" } optimizer { ";
+  const tuning::TuningJob base = FromText(head + "}");
+  const quadsim::Params mid = base.space.Expand(std::vector<double>(base.space.NumFree(), 0.0));
+  std::vector<double> all(mid.begin(), mid.end());
+  const std::vector<double> lo = base.space.FreeLower(), hi = base.space.FreeUpper();
+  std::vector<double> free;
+  for (size_t d = 0; d < lo.size(); ++d) free.push_back(0.5 * (lo[d] + hi[d]));
+  for (size_t d = 0; d < free.size(); ++d) all[static_cast<size_t>(base.space.FreeIndices()[d])] = free[d];
+  auto text_of = [](const std::vector<double>& v) {
+    std::string t;
+    for (double x : v) t += "start: " + std::to_string(x) + " ";
+    return t;
+  };
+  EXPECT_EQ(FromText(head + text_of(all) + "}").optimizer.start.size(), free.size());
+  const tuning::TuningJob from_all = FromText(head + text_of(all) + "start_spread: 0.2 }");
+  for (size_t d = 0; d < free.size(); ++d) EXPECT_NEAR(from_all.optimizer.start[d], free[d], 1e-6) << d;
+  EXPECT_EQ(from_all.optimizer.start_spread, 0.2);
+  EXPECT_EQ(FromText(head + text_of(free) + "}").optimizer.start.size(), free.size());
+  EXPECT_NE(ErrorOf([&] { FromText(head + "start: 1 start: 2 }"); })
+                .find("optimizer.start has 2 values; the tuning space has " + std::to_string(free.size())),
+            std::string::npos);
+  std::vector<double> out = free;
+  out[0] = hi[0] + 1;
+  const std::string err = ErrorOf([&] { FromText(head + text_of(out) + "}"); });
+  EXPECT_NE(err.find("optimizer.start: " + base.space.FreeNames()[0]), std::string::npos) << err;
+  EXPECT_NE(err.find("lies outside its range"), std::string::npos) << err;
+  // tunectl --start: the values go into the job's text, which parses to the same start.
+  const std::string with = WithStart(head + "population: 8 }", "job", free);
+  const tuning::TuningJob back = FromText(with);
+  EXPECT_EQ(back.optimizer.population, 8);
+  EXPECT_EQ(back.optimizer.start, free);
+}
+
+}  // namespace
+}  // namespace jobspec
+

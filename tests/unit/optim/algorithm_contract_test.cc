@@ -189,6 +189,41 @@ TEST_P(AlgorithmContract, AnEpsilonRunOfAConstrainedProblemEndsFeasible) {
   EXPECT_TRUE(opt.Best()->eval.Feasible());
 }
 
+// A warm start: generation 0 is the start itself and members spread around it by at most the
+// stated fraction of each width, inside the bounds; a start of the wrong size or out of range is
+// refused naming it; the run is as deterministic as a cold one, and finds at least the start.
+TEST_P(AlgorithmContract, AWarmStartSeedsGenerationZeroAroundTheStart) {
+  Constrained c;
+  SerialEvaluator ev(c);
+  OptimizerOptions o = Opts(9);
+  o.start = {-4.9, 0.2, 3.0};
+  o.start_spread = 0.05;
+  Optimizer warm(o, c.Lower(), c.Upper());
+  const std::vector<Vector> first = warm.Ask();
+  EXPECT_EQ(first[0], o.start);
+  for (const Vector& x : first) {
+    for (int d = 0; d < c.Dim(); ++d) {
+      EXPECT_LE(std::abs(x[d] - o.start[d]), 0.05 * 10 + 1e-12) << d;
+      EXPECT_GE(x[d], c.Lower()[d]);
+    }
+  }
+  warm.Tell(ev.Evaluate(first));
+  Optimizer again(o, c.Lower(), c.Upper());
+  const History a = RunAndRecord(warm, ev), b = (again.Ask(), again.Tell(ev.Evaluate(again.Ask())), RunAndRecord(again, ev));
+  EXPECT_TRUE(a == b);
+  EXPECT_TRUE(Better(warm.Best()->eval, c.Evaluate(o.start)) || warm.Best()->eval.f == c.Evaluate(o.start).f);
+  OptimizerOptions wrong = o;
+  wrong.start = {0, 0};
+  EXPECT_NE(ErrorOf([&] { Optimizer(wrong, c.Lower(), c.Upper()); }).find("optimizer.start has 2 values for 3"),
+            std::string::npos);
+  wrong.start = {0, 7, 0};
+  EXPECT_NE(ErrorOf([&] { Optimizer(wrong, c.Lower(), c.Upper()); }).find("optimizer.start[1] = 7 lies outside"),
+            std::string::npos);
+  wrong = o;
+  wrong.start_spread = 0;
+  EXPECT_NE(ErrorOf([&] { wrong.Validate(); }).find("optimizer.start_spread must lie in (0, 1]"), std::string::npos);
+}
+
 INSTANTIATE_TEST_SUITE_P(Registered, AlgorithmContract, ::testing::ValuesIn(RegisteredNames()),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 

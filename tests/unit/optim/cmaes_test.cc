@@ -36,6 +36,13 @@ TEST(Cmaes, TheConstantsAreTheTutorialsDefaults) {
   EXPECT_NEAR(k.c_mu, std::min(1 - k.c_1, 2 * (k.mu_eff - 2 + 1 / k.mu_eff) / (144 + k.mu_eff)), 1e-15);
   EXPECT_NEAR(k.d_sigma, 1 + k.c_sigma, 1e-15);  // mu_eff < n + 2: the max term is 0
   EXPECT_NEAR(k.chi_n, std::sqrt(10.0) * (1 - 1 / 40.0 + 1 / 2100.0), 1e-15);
+  // The same constants as numbers (worked out by hand from Table 1), so that a slip in the
+  // formulas above and in the code alike is caught.
+  EXPECT_NEAR(k.c_sigma, 0.284429, 1e-6);
+  EXPECT_NEAR(k.d_sigma, 1.284429, 1e-6);
+  EXPECT_NEAR(k.c_c, 0.294990, 1e-6);
+  EXPECT_NEAR(k.c_1, 0.0152838, 1e-7);
+  EXPECT_NEAR(k.c_mu, 0.0201543, 1e-7);
 }
 
 // On the sphere the mean walks to the optimum and the step size shrinks with the distance; the

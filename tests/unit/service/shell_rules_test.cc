@@ -21,6 +21,10 @@ TEST(ShellRules, EveryIsDueAtOnceThenOncePerInterval) {
   EXPECT_TRUE(e.Due(kT0 + 1700ms));
   EXPECT_FALSE(e.Due(kT0 + 2199ms));
   EXPECT_TRUE(e.Due(kT0 + 2200ms));
+  // Done out of turn (a forced worker list): the next time is an interval after that.
+  e.Restart(kT0 + 2500ms);
+  EXPECT_FALSE(e.Due(kT0 + 2700ms));
+  EXPECT_TRUE(e.Due(kT0 + 3000ms));
 }
 
 TEST(ShellRules, AServedResultLingersFromItsLastRequest) {
