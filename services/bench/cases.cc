@@ -76,6 +76,7 @@ std::unique_ptr<CaseSet> BuildCases(const CaseRequest& r) {
       if (r.population > 0) spec.set_population(static_cast<std::uint32_t>(r.population));
       if (r.generations > 0) spec.set_generations(static_cast<std::uint32_t>(r.generations));
       Variant v{name, jobspec::ToOptimizerOptions(spec), ""};
+      if (pname == "quad") jobspec::ResolveStart(set->quad_job.space, v.options);
       if (cross) v.label = v.options.algorithm + "/" + name;
       c.variants.push_back(std::move(v));
     };

@@ -202,6 +202,32 @@ optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& o) {
   return opt;
 }
 
+void ResolveStart(const quadsim::TuningSpace& space, optim::OptimizerOptions& optimizer) {
+  std::vector<double>& start = optimizer.start;
+  if (start.empty()) return;
+  const size_t free = static_cast<size_t>(space.NumFree());
+  const size_t all = static_cast<size_t>(quadsim::kNumParams);
+  if (start.size() == all && free != all) {
+    std::vector<double> taken;
+    for (int i : space.FreeIndices()) taken.push_back(start[static_cast<size_t>(i)]);
+    start = std::move(taken);
+  } else if (start.size() != free) {
+    throw std::invalid_argument("optimizer.start has " + std::to_string(start.size()) + " values; the tuning space has " +
+                                std::to_string(free) + " free parameters (or give all " +
+                                std::to_string(all) + ")");
+  }
+  const std::vector<std::string> names = space.FreeNames();
+  const std::vector<double> lo = space.FreeLower(), hi = space.FreeUpper();
+  for (size_t d = 0; d < free; ++d) {
+    if (!(start[d] >= lo[d] && start[d] <= hi[d])) {
+      std::ostringstream os;
+      os << "optimizer.start: " << names[d] << " = " << start[d] << " lies outside its range [" << lo[d] << ", "
+         << hi[d] << "]; widen it with tuning { param { name: \"" << names[d] << "\" lower: ... upper: ... } }";
+      throw std::invalid_argument(os.str());
+    }
+  }
+}
+
 tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& limits) {
   CheckStrings(pb, "", limits.max_string_bytes);
   if (static_cast<uint64_t>(pb.scenario_size()) + static_cast<uint64_t>(pb.holdout_size()) > limits.max_scenarios) {
@@ -296,29 +322,7 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
   job.require_certificate = t.require_certificate();
 
   job.optimizer = ToOptimizerOptions(pb.optimizer());
-  if (std::vector<double>& start = job.optimizer.start; !start.empty()) {
-    const size_t free = static_cast<size_t>(job.space.NumFree());
-    const size_t all = static_cast<size_t>(quadsim::kNumParams);
-    if (start.size() == all && free != all) {
-      std::vector<double> taken;
-      for (int i : job.space.FreeIndices()) taken.push_back(start[static_cast<size_t>(i)]);
-      start = std::move(taken);
-    } else if (start.size() != free) {
-      throw std::invalid_argument("optimizer.start has " + std::to_string(start.size()) + " values; the tuning space has " +
-                                  std::to_string(free) + " free parameters (or give all " +
-                                  std::to_string(all) + ")");
-    }
-    const std::vector<std::string> names = job.space.FreeNames();
-    const std::vector<double> lo = job.space.FreeLower(), hi = job.space.FreeUpper();
-    for (size_t d = 0; d < free; ++d) {
-      if (!(start[d] >= lo[d] && start[d] <= hi[d])) {
-        std::ostringstream os;
-        os << "optimizer.start: " << names[d] << " = " << start[d] << " lies outside its range [" << lo[d] << ", "
-           << hi[d] << "]; widen it with tuning { param { name: \"" << names[d] << "\" lower: ... upper: ... } }";
-        throw std::invalid_argument(os.str());
-      }
-    }
-  }
+  ResolveStart(job.space, job.optimizer);
 
   const auto& term = pb.termination();
   if (term.has_max_evaluations()) job.termination.max_evaluations = term.max_evaluations();

@@ -88,6 +88,10 @@ uint64_t PreparedTableBytes(const quadsim::Scenario& s);
 
 // The optimizer message alone, defaults applied and validated (ToTuningJob uses it).
 optim::OptimizerOptions ToOptimizerOptions(const tuner::v1::OptimizerSpec& pb);
+// A warm start's values (optimizer.start: the space's free values, or all 72, of which the free
+// ones are taken) as the free vector the optimiser starts from; throws std::invalid_argument naming
+// a count or a value that does not fit the space. ToTuningJob applies it.
+void ResolveStart(const quadsim::TuningSpace& space, optim::OptimizerOptions& optimizer);
 // Parses the text format of an OptimizerSpec (the inside of `optimizer { ... }`).
 tuner::v1::OptimizerSpec ParseOptimizerText(const std::string& text, const std::string& origin);
 
