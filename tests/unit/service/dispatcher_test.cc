@@ -402,22 +402,22 @@ TEST(Dispatcher, TheGenerationKeepsEachScoreAtItsCandidatesIndex) {
   f.Join("b", 1, 2);
   f.d.AddJob("j", 2);
   f.d.OpenGeneration("j", 0, 6);
-  std::vector<Dispatcher::Request> rs = f.d.Next(f.now);
-  ASSERT_FALSE(rs.empty());
-  std::reverse(rs.begin(), rs.end());
-  for (const auto& r : rs) {
-    std::vector<optim::Evaluation> scores;
-    for (uint32_t i : r.index) scores.push_back(optim::Evaluation{10.0 + i, 0, optim::EvalStatus::kOk});
-    f.d.Answered(r.id, r.worker, r.worker + "-p1", false, "", 0.001, scores);
-  }
-  while (!f.d.Complete("j")) {
-    const auto more = f.d.Next(f.now);
-    ASSERT_FALSE(more.empty());
-    for (const auto& r : more) {
+  // Each candidate i is scored 10 + i; the answers come back last request first.
+  auto answer = [&](std::vector<Dispatcher::Request> rs) {
+    std::reverse(rs.begin(), rs.end());
+    for (const auto& r : rs) {
       std::vector<optim::Evaluation> scores;
       for (uint32_t i : r.index) scores.push_back(optim::Evaluation{10.0 + i, 0, optim::EvalStatus::kOk});
       f.d.Answered(r.id, r.worker, r.worker + "-p1", false, "", 0.001, scores);
     }
+  };
+  std::vector<Dispatcher::Request> rs = f.d.Next(f.now);
+  ASSERT_FALSE(rs.empty());
+  answer(rs);
+  while (!f.d.Complete("j")) {
+    const auto more = f.d.Next(f.now);
+    ASSERT_FALSE(more.empty());
+    answer(more);
   }
   const std::vector<optim::Evaluation> got = f.d.Scores("j");
   ASSERT_EQ(got.size(), 6u);
