@@ -117,11 +117,15 @@ std::string StatusTable(const std::vector<tuner::v1::JobStatus>& statuses) {
 
 std::string WorkerTable(const std::vector<tuner::v1::WorkerStatus>& workers) {
   std::string out;
-  Add(out, "%-20s %-20s %8s %9s %6s %12s  %s\n", "worker", "host", "threads", "capacity", "busy", "evaluated", "build");
+  Add(out, "%-20s %-20s %12s %9s %6s %12s  %s\n", "worker", "host", "threads", "capacity", "busy", "evaluated",
+      "build");
   for (const auto& w : workers) {
-    Add(out, "%-20s %-20s %8u %9u %6u %12llu  %s%s\n", w.worker_id().c_str(), w.host().c_str(), w.threads(),
+    // Credited of announced: a worker is counted on for the threads it has shown it has.
+    const std::string threads = std::to_string(w.credited_threads()) + "/" + std::to_string(w.threads());
+    Add(out, "%-20s %-20s %12s %9u %6u %12llu  %s%s%s\n", w.worker_id().c_str(), w.host().c_str(), threads.c_str(),
         w.capacity(), w.in_flight(), static_cast<unsigned long long>(w.evaluated()), w.build().c_str(),
-        w.compatible() ? "" : " (another build: gets no work)");
+        w.compatible() ? "" : " (another build: gets no work)",
+        w.quarantined().empty() ? "" : (" QUARANTINED: " + w.quarantined()).c_str());
   }
   return out;
 }
@@ -139,6 +143,12 @@ std::string ResultText(const tuner::v1::JobRecord& r) {
         "and reassigned\n",
         static_cast<unsigned long long>(r.failed_requests()), static_cast<unsigned long long>(r.lost_requests()));
     for (const auto& f : r.failures()) Add(out, "  %s\n", f.c_str());
+  }
+  if (r.audited() + r.audits_waived() + r.rewinds() > 0) {
+    Add(out, "scores checked by a second worker: %llu agreed, %llu could not be (one worker)%s\n",
+        static_cast<unsigned long long>(r.audited()), static_cast<unsigned long long>(r.audits_waived()),
+        r.rewinds() > 0 ? (", " + std::to_string(r.rewinds()) + " rewinds past a quarantined worker's scores").c_str()
+                        : "");
   }
   if (!r.has_best()) return out + "no candidate was evaluated\n";
   Add(out, "best f = %.9g\n\nbest parameters (%s):\n", r.best_f(), r.tuning_preset().c_str());

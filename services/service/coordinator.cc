@@ -306,7 +306,12 @@ void Coordinator::PublishStored() {
     }
     const std::string id = it->job_id;
     core_.Published(id);
-    ListFinished(core_.Status(id, now_));
+    tuner::v1::JobStatus final_status = core_.Status(id, now_);
+    if (final_status.state() != it->record->state()) {  // the replay refused the result (ConfirmBest)
+      final_status.set_state(it->record->state());
+      final_status.set_message(it->record->reason());
+    }
+    ListFinished(final_status);
     tuner::v1::JobSpecRecord key;
     key.set_job_id(id);
     Send("job spec", [&] { specs_.Dispose(key); });
@@ -476,7 +481,9 @@ void Coordinator::PublishWorkers(bool force) {
     m.set_worker_id(id);
     m.set_host(info.host());
     m.set_threads(info.threads());
-    m.set_capacity(info.capacity());
+    m.set_credited_threads(w.threads);
+    m.set_capacity(w.capacity);
+    m.set_quarantined(w.quarantined);
     m.set_in_flight(static_cast<uint32_t>(w.in_flight));
     m.set_alive(true);
     m.set_evaluated(w.evaluated);
@@ -534,6 +541,14 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
   for (const std::string& w : a.hung) {
     spdlog::warn("worker {} did not answer a request in time: no more work for it until it answers", w);
   }
+  for (const CoordinatorCore::Quarantined& q : a.quarantined) {
+    const auto link = links_.find(q.worker);
+    spdlog::error("worker {} (host {}, participant {}) quarantined: {}", q.worker,
+                  link != links_.end() ? link->second.info.host() : "?",
+                  core_.dispatch().workers().count(q.worker) ? core_.dispatch().workers().at(q.worker).participant : "?",
+                  q.why);
+  }
+  if (!a.quarantined.empty()) PublishWorkers(true);
   for (const std::string& id : a.specs) PublishSpec(id);
   // Requests before statuses, progress and store posts: a worker waits on them.
   for (size_t k = 0; k < a.requests.size(); ++k) {
@@ -562,6 +577,8 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
       writes_.Post([rec = u.record, job = std::move(r.job), elapsed = r.elapsed_s, stored = u.stored](store::JobStore& s) {
         // A failure here must not fail the store write (which would be retried, and would pause
         // every job): the result is stored without its detailed metrics, saying why.
+        // The coordinator's own replay of the best must agree with the workers' (service/core.h).
+        if (job) ConfirmBest(*job, *rec);
         if (job && rec->metrics().values_size() == 0 && rec->metrics_text().empty()) {
           try {
             report::AddJobMetrics(*job, *rec);
@@ -586,8 +603,7 @@ bool Coordinator::SendRequest(const Dispatcher::Request& req) {
   msg.set_generation(req.generation);
   msg.mutable_index()->Add(req.index.begin(), req.index.end());
   msg.set_attempt(req.attempt);
-  const std::vector<optim::Vector>& batch = core_.Batch(req.job);
-  for (uint32_t i : req.index) msg.mutable_x()->Add(batch[i].begin(), batch[i].end());
+  for (const optim::Vector* x : core_.Payload(req)) msg.mutable_x()->Add(x->begin(), x->end());
   try {
     links_.at(req.worker).writer->Write(msg);
     return true;

@@ -3,7 +3,10 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <iterator>
+#include <set>
 #include <stdexcept>
 #include <utility>
 
@@ -15,6 +18,21 @@
 namespace service {
 
 using common::IsTerminal;
+
+std::string ConfirmBest(const tuning::TuningJob& job, tuner::v1::JobRecord& record) {
+  if (record.state() != tuner::v1::Job::DONE || !record.has_best()) return "";
+  const optim::Vector x(record.best_x().begin(), record.best_x().end());
+  const optim::Evaluation replay = tuning::TuningProblem(job).Evaluate(x);
+  const double claimed = record.best_f();
+  if (std::memcmp(&replay.f, &claimed, sizeof claimed) == 0) return "";
+  char why[200];
+  std::snprintf(why, sizeof why, "the best's score f = %.17g is not confirmed: the coordinator's replay gives f = %.17g",
+                claimed, replay.f);
+  record.set_state(tuner::v1::Job::FAILED);
+  record.set_reason(why);
+  spdlog::error("job {}: {}", record.job_id(), why);
+  return why;
+}
 
 CoordinatorCore::CoordinatorCore(const CoreOptions& options, uint64_t first_request_id)
     : options_(options), dispatch_(options.dispatch, first_request_id) {}
@@ -82,6 +100,7 @@ std::string CoordinatorCore::Resume(const Stored& s) {
       optim::OptimizerState state = checkpoint::DecodeState(s.checkpoint);
       state.awaiting_results = false;  // checkpoints are taken between generations
       j->opt->Restore(state);
+      j->start_state = std::make_shared<const optim::OptimizerState>(std::move(state));
     }
     for (const std::string& bytes : s.generations) {
       tuner::v1::GenerationRecord r;
@@ -144,6 +163,17 @@ const std::vector<optim::Vector>& CoordinatorCore::Batch(const std::string& job_
   return Get(job_id).driver->batch();
 }
 
+std::vector<const optim::Vector*> CoordinatorCore::Payload(const Dispatcher::Request& request) const {
+  std::vector<const optim::Vector*> out;
+  if (request.audit) {
+    for (const optim::Vector& x : request.x) out.push_back(&x);
+    return out;
+  }
+  const std::vector<optim::Vector>& batch = Batch(request.job);
+  for (uint32_t i : request.index) out.push_back(&batch[i]);
+  return out;
+}
+
 tuner::v1::JobStatus CoordinatorCore::Status(const std::string& job_id, const Now& now) const {
   const Job& j = Get(job_id);
   tuner::v1::JobStatus m;
@@ -186,7 +216,8 @@ Dispatcher::Outcome CoordinatorCore::Answered(uint64_t request_id, const std::st
                                               const std::vector<optim::Evaluation>& scores) {
   Dispatcher::Outcome o =
       dispatch_.Answered(request_id, worker, participant, handed_back, failure, eval_seconds, scores);
-  if (o.kind != Dispatcher::Outcome::Kind::kScored || o.accepted.empty()) return o;
+  for (const Dispatcher::Outcome::Mismatch& m : o.mismatches) disagreements_.push_back({m, o.request.job, worker});
+  if (o.kind != Dispatcher::Outcome::Kind::kScored || o.accepted.empty() || o.request.audit) return o;
   auto it = jobs_.find(o.request.job);
   if (it != jobs_.end()) it->second->timeline.answered = true;
   return o;
@@ -229,7 +260,19 @@ void CoordinatorCore::QueueProgress(Job& j, const Now& now) {
 void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
   TUNER_CHECK(dispatch_.Complete(j.id), "a generation is told to the optimiser only when every candidate is scored");
   const double elapsed = Elapsed(j, now.steady);
-  const optim::GenerationStats s = j.driver->Tell(dispatch_.Scores(j.id), elapsed).stats;
+  const int told = j.opt->generation();
+  const std::vector<optim::Evaluation> scores = dispatch_.Scores(j.id);
+  if (options_.audit) {
+    for (const Dispatcher::Work::Candidate& c : dispatch_.WorkOf(j.id).candidates) {
+      if (j.first_told.emplace(c.scorer, told).second) j.snapshots.emplace(told, j.start_state);
+    }
+  }
+  const std::vector<optim::Vector> batch = options_.audit ? j.driver->batch() : std::vector<optim::Vector>{};
+  const optim::GenerationStats s = j.driver->Tell(scores, elapsed).stats;
+  if (options_.audit) {
+    ChooseAudits(j, told, batch, scores);
+    j.start_state = std::make_shared<const optim::OptimizerState>(j.opt->Save());
+  }
   dispatch_.CloseGeneration(j.id);
   tuner::v1::GenerationRecord rec;
   rec.set_generation(static_cast<uint32_t>(s.generation));
@@ -257,6 +300,111 @@ void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
     Checkpoint(j, elapsed, now);
   }
   if (now.steady - j.last_status >= options_.status_interval) QueueStatus(j, now);
+}
+
+namespace {
+// A uniform draw in [0, 1) from a job's seed and a candidate's place (splitmix64): the audited
+// fraction is the same for every run of a job, whoever scores it.
+double AuditDraw(std::uint64_t seed, int generation, size_t index) {
+  std::uint64_t z = seed ^ (static_cast<std::uint64_t>(generation) << 32) ^ (0x9e3779b97f4a7c15ULL * (index + 1));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+}  // namespace
+
+void CoordinatorCore::ChooseAudits(Job& j, int generation, const std::vector<optim::Vector>& batch,
+                                   const std::vector<optim::Evaluation>& scores) {
+  if (scores.empty()) return;
+  std::set<size_t> chosen;
+  size_t best = 0;
+  for (size_t k = 1; k < scores.size(); ++k) best = optim::Better(scores[k], scores[best]) ? k : best;
+  chosen.insert(best);
+  // The optimiser's leader, when this generation gave it (its ranking may differ from Better's,
+  // as epsilon levels do): the final best is always an audited candidate.
+  if (const optim::Member* leader = j.opt->Best()) {
+    for (size_t k = 0; k < batch.size(); ++k) {
+      if (batch[k] == leader->x) {
+        chosen.insert(k);
+        break;
+      }
+    }
+  }
+  for (size_t k = 0; k < scores.size(); ++k) {
+    if (AuditDraw(j.job->optimizer.seed, generation, k) < options_.audit_fraction) chosen.insert(k);
+  }
+  const Dispatcher::Work& w = dispatch_.WorkOf(j.id);
+  for (size_t k : chosen) {
+    dispatch_.AddAudit(j.id, {.generation = static_cast<uint32_t>(generation), .index = static_cast<uint32_t>(k),
+                              .x = batch[k], .score = scores[k], .scorer = w.candidates[k].scorer});
+  }
+}
+
+void CoordinatorCore::Arbitrate(const Dispatcher::Outcome::Mismatch& m, const std::string& job_id,
+                                const std::string& auditor, const Now& now) {
+  auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) return;
+  Job& j = *it->second;
+  optim::Evaluation truth;
+  if (options_.replay) {
+    truth = options_.replay(*j.job, m.audit.x);
+  } else {
+    if (!j.referee) j.referee = std::make_unique<tuning::TuningProblem>(*j.job);
+    truth = j.referee->Evaluate(m.audit.x);
+  }
+  const std::string what = "candidate " + std::to_string(m.audit.index) + " of generation " +
+                           std::to_string(m.audit.generation + 1) + " of job " + j.id;
+  auto claim = [&](const optim::Evaluation& e) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "f = %.17g where the coordinator's replay gives f = %.17g", e.f, truth.f);
+    return std::string(buf);
+  };
+  spdlog::warn("audit of {}: {} scored f = {:.17g}, {} f = {:.17g}; the replay decides", what, m.audit.scorer,
+               m.audit.score.f, auditor, m.second.f);
+  if (!SameScore(m.audit.score, truth)) Quarantine(m.audit.scorer, "scored " + what + " " + claim(m.audit.score), now);
+  if (!SameScore(m.second, truth)) Quarantine(auditor, "scored " + what + " " + claim(m.second), now);
+}
+
+void CoordinatorCore::Quarantine(const std::string& worker, const std::string& why, const Now& now) {
+  if (!dispatch_.Quarantine(worker, why)) return;
+  spdlog::error("worker {} quarantined for the coordinator's life: it {}", worker, why);
+  out_.quarantined.push_back({worker, why});
+  for (auto& [id, j] : jobs_) {
+    if (IsTerminal(j->state)) continue;
+    const auto first = j->first_told.find(worker);
+    if (first != j->first_told.end()) Rewind(*j, first->second, "worker " + worker + " was quarantined", now);
+  }
+}
+
+// Back to the start of `generation`, the first one told a score of a worker now proven wrong:
+// the optimiser's state then, the records before it, and a checkpoint there, so that a restart
+// does not resume from a generation the wrong scores shaped.
+void CoordinatorCore::Rewind(Job& j, int generation, const std::string& why, const Now& now) {
+  const auto snap = j.snapshots.at(generation);
+  dispatch_.Rewind(j.id, static_cast<uint32_t>(generation));
+  j.opt = std::make_unique<optim::Optimizer>(j.job->optimizer, j.job->space.FreeLower(), j.job->space.FreeUpper());
+  if (snap) j.opt->Restore(*snap);
+  optim::Termination term = j.job->termination;
+  term.cancel = &j.cancel;
+  j.driver = std::make_unique<optim::Driver>(*j.opt, term);
+  j.history.resize(static_cast<size_t>(generation));
+  j.unsaved.clear();
+  std::erase_if(j.first_told, [&](const auto& e) { return e.second >= generation; });
+  std::erase_if(j.snapshots, [&](const auto& e) { return e.first > generation; });
+  j.start_state = snap;
+  j.stop = optim::StopReason::kNone;
+  const optim::Member* best = j.opt->Best();
+  j.best_feasible = best != nullptr && best->eval.Feasible();
+  j.progress_sent = std::min(j.progress_sent, static_cast<uint32_t>(generation));
+  ++j.rewinds;
+  j.message = "rewound to generation " + std::to_string(generation + 1) + ": " + why;
+  spdlog::warn("job {} {}", j.id, j.message);
+  out_.store.push_back(
+      SaveCheckpoint{j.id, generation, snap ? checkpoint::EncodeState(*snap) : std::string(), {}, Elapsed(j, now.steady)});
+  j.last_checkpoint = now.steady;
+  j.checkpointed = true;
+  QueueStatus(j, now);
 }
 
 void CoordinatorCore::Checkpoint(Job& j, double elapsed_s, const Now& now) {
@@ -299,6 +447,9 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   rec.set_name(j.job->name);
   rec.set_reason(j.message);
   rec.set_failed_requests(work.failed_requests);
+  rec.set_audited(work.audited);
+  rec.set_audits_waived(work.waived);
+  rec.set_rewinds(static_cast<uint32_t>(j.rewinds));
   rec.set_lost_requests(work.lost_requests);
   for (const auto& [why, n] : work.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
   rec.set_state(j.state);
@@ -335,12 +486,22 @@ void CoordinatorCore::Advance(Job& j, const Now& now) {
   // new one is started and no job is finished until the store can be written.
   if (store_failing_) return;
   if (!dispatch_.WorkOf(j.id).open) {
-    const optim::StopReason reason = j.driver->Next(Elapsed(j, now.steady));
+    const optim::StopReason reason = j.stop != optim::StopReason::kNone ? j.stop : j.driver->Next(Elapsed(j, now.steady));
     if (reason != optim::StopReason::kNone) {
-      Finish(j, reason, now);
-      return;
+      // The result waits for its audits (the final best among them); a cancel does not.
+      const size_t audits = dispatch_.WorkOf(j.id).audits.size();
+      if (audits == 0 || j.cancel || reason == optim::StopReason::kCancelled) {
+        Finish(j, j.cancel ? optim::StopReason::kCancelled : reason, now);
+        return;
+      }
+      if (j.stop == optim::StopReason::kNone) {
+        j.stop = reason;
+        j.message = "confirming the result: " + std::to_string(audits) + " audits out";
+        QueueStatus(j, now);
+      }
+    } else {
+      StartGeneration(j);
     }
-    StartGeneration(j);
   } else if (j.cancel) {
     Finish(j, optim::StopReason::kCancelled, now);
     return;
@@ -376,6 +537,9 @@ void CoordinatorCore::Advance(Job& j, const Now& now) {
 }
 
 void CoordinatorCore::Tick(const Now& now) {
+  std::vector<Disagreement> disagreements;
+  disagreements.swap(disagreements_);
+  for (const Disagreement& d : disagreements) Arbitrate(d.mismatch, d.job, d.auditor, now);
   for (auto& [id, j] : jobs_) {
     Job::Timeline& t = j->timeline;
     if (!t.answered) continue;

@@ -17,6 +17,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -47,6 +48,18 @@ struct CoreOptions {
   // more than a whole generation of cheap evaluations (docs/performance.md). 0: every generation.
   std::chrono::milliseconds checkpoint_interval{250};
   jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
+  // Scores are checked, not trusted. After every generation its best, the optimiser's new leader
+  // and a fraction `audit_fraction` of its candidates (drawn from the job's seed, so the same for
+  // every run of a job) are scored again by a worker other than the one that scored them; a job
+  // ends only when its audits are in. Two scores that differ are proof that one worker is wrong:
+  // the coordinator's own replay decides which, that worker is quarantined, and every job it
+  // scored for goes back to the generation before its first score and runs again without it
+  // (deterministic, so the result is the one honest workers give). An audit does not change the
+  // optimiser's evaluations or its result.
+  bool audit = true;
+  double audit_fraction = 0.02;
+  // The referee: the coordinator's own score of a candidate (default: tuning::TuningProblem).
+  std::function<optim::Evaluation(const tuning::TuningJob&, const optim::Vector&)> replay;
 };
 
 // The time of an event: the steady clock for deadlines, intervals and a job's elapsed time; the
@@ -55,6 +68,11 @@ struct Now {
   std::chrono::steady_clock::time_point steady{};
   int64_t unix_ms = 0;
 };
+
+// The coordinator's replay of a finished job's best: a job "done" whose best the replay does not
+// score to the same bits becomes "failed", saying so (no worker confirmed it: the audits were
+// waived, or the workers that scored it agree on a wrong score). Returns that reason, or empty.
+std::string ConfirmBest(const tuning::TuningJob& job, tuner::v1::JobRecord& record);
 
 class CoordinatorCore {
  public:
@@ -86,8 +104,12 @@ class CoordinatorCore {
   };
   using StoreWrite = std::variant<SaveState, SaveCheckpoint, SaveResult>;
 
+  struct Quarantined {
+    std::string worker, why;
+  };
   struct Actions {
     std::vector<std::string> hung;               // workers newly set aside: a request timed out
+    std::vector<Quarantined> quarantined;        // workers proven wrong by an audit
     std::vector<Dispatcher::Request> requests;   // to send, in order; the candidates: Batch()
     std::vector<std::string> specs;              // jobs whose specification to publish (Spec())
     std::vector<tuner::v1::JobStatus> statuses;  // to publish, as they were when asked for
@@ -127,8 +149,10 @@ class CoordinatorCore {
   tuner::v1::JobStatus Status(const std::string& job_id, const Now& now) const;
   const tuner::v1::JobSpec& SpecOf(const std::string& job_id) const;
   const std::string& FingerprintOf(const std::string& job_id) const;  // tuning::JobFingerprint
-  // The candidates of a job's open generation, by index (a request's payload).
+  // The candidates of a job's open generation, by index.
   const std::vector<optim::Vector>& Batch(const std::string& job_id) const;
+  // The free vectors a request carries, in its order (from the open generation, or an audit's own).
+  std::vector<const optim::Vector*> Payload(const Dispatcher::Request& request) const;
 
   // ---- workers ----
   // Workers announced, matched or gone, and requests that could not be sent, go to the
@@ -175,6 +199,15 @@ class CoordinatorCore {
     std::vector<std::string> unsaved;  // records of the generations since the last checkpoint
     bool checkpointed = false;         // since the job was admitted (or resumed)
     std::string fail_reason;  // set: the job ends "failed" with it
+    // The optimiser's state at the start of the open generation (null: the fresh one), and for
+    // each worker the first generation that told the optimiser a score of its, with the state
+    // before it (shared between workers that started together): where a quarantine rewinds to.
+    std::shared_ptr<const optim::OptimizerState> start_state;
+    std::map<std::string, int> first_told;
+    std::map<int, std::shared_ptr<const optim::OptimizerState>> snapshots;
+    optim::StopReason stop = optim::StopReason::kNone;  // the driver said stop; audits are still out
+    std::unique_ptr<tuning::TuningProblem> referee;     // built at the first disagreement
+    int rewinds = 0;
     // The open generation's timeline, for its record: when its first and last requests went out,
     // and the turns in which its first and last scored answers were taken. An answer is timed by
     // the Tick that follows it (the shell ticks in the turn it takes results in).
@@ -198,12 +231,25 @@ class CoordinatorCore {
   void Finish(Job& j, optim::StopReason reason, const Now& now);
   void Fail(Job& j, const std::string& why, const Now& now);
   void Advance(Job& j, const Now& now);
+  // The audits of a told generation (CoreOptions::audit), and what a disagreement proves.
+  void ChooseAudits(Job& j, int generation, const std::vector<optim::Vector>& batch,
+                    const std::vector<optim::Evaluation>& scores);
+  void Arbitrate(const Dispatcher::Outcome::Mismatch& m, const std::string& job_id, const std::string& auditor,
+                 const Now& now);
+  void Quarantine(const std::string& worker, const std::string& why, const Now& now);
+  void Rewind(Job& j, int generation, const std::string& why, const Now& now);
 
   CoreOptions options_;
   Dispatcher dispatch_;  // unfinished jobs' generations, workers and requests
   std::map<std::string, std::unique_ptr<Job>> jobs_;
   bool store_failing_ = false;
   std::string store_error_;
+  // Audits answered with another score, with the job and the auditor, settled at the next Tick.
+  struct Disagreement {
+    Dispatcher::Outcome::Mismatch mismatch;
+    std::string job, auditor;
+  };
+  std::vector<Disagreement> disagreements_;
   Actions out_;
 };
 

@@ -1,10 +1,30 @@
 #include "service/dispatcher.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 
 #include "common/check.h"
 
 namespace service {
+
+// A request carries about this much work once the cost of a candidate is known (Next).
+constexpr double kRequestSeconds = 0.05;
+
+bool SameScore(const optim::Evaluation& a, const optim::Evaluation& b) {
+  return std::memcmp(&a.f, &b.f, sizeof a.f) == 0 && std::memcmp(&a.violation, &b.violation, sizeof a.violation) == 0 &&
+         a.status == b.status;
+}
+
+std::string ScoreProblem(const optim::Evaluation& e) {
+  if (!std::isfinite(e.f)) return "f is " + std::to_string(e.f);
+  if (!std::isfinite(e.violation) || e.violation < 0) return "violation is " + std::to_string(e.violation);
+  if (e.status != optim::EvalStatus::kOk && e.status != optim::EvalStatus::kInfeasible &&
+      e.status != optim::EvalStatus::kFailed) {
+    return "status is " + std::to_string(static_cast<int>(e.status));
+  }
+  return "";
+}
 
 Dispatcher::Dispatcher(const DispatchLimits& limits, uint64_t first_request_id)
     : limits_(limits), next_request_(first_request_id) {}
@@ -54,6 +74,20 @@ std::vector<optim::Evaluation> Dispatcher::Scores(const std::string& job) const 
 
 const Dispatcher::Work& Dispatcher::WorkOf(const std::string& job) const { return jobs_.at(job); }
 
+void Dispatcher::AddAudit(const std::string& job, Work::Audit audit) {
+  audit.assigned = false;
+  jobs_.at(job).audits.push_back(std::move(audit));
+}
+
+void Dispatcher::Rewind(const std::string& job, uint32_t generation) {
+  for (const Request& r : RequestsWith(&Request::job, job)) Lose(r, false);
+  CloseGeneration(job);
+  auto& audits = jobs_.at(job).audits;
+  audits.erase(std::remove_if(audits.begin(), audits.end(),
+                              [&](const Work::Audit& a) { return a.generation >= generation; }),
+               audits.end());
+}
+
 // ---- workers ---------------------------------------------------------------------------------
 
 std::vector<Dispatcher::Request> Dispatcher::RequestsWith(std::string Request::*field, const std::string& value) const {
@@ -64,6 +98,12 @@ std::vector<Dispatcher::Request> Dispatcher::RequestsWith(std::string Request::*
   return out;
 }
 
+void Dispatcher::Credit(Worker& w, uint32_t credit) const {
+  w.threads = std::max<uint32_t>(1, std::min({w.announced_threads, credit, limits_.max_worker_threads}));
+  // Room to queue behind each credited thread (pipelining), within what the worker said it takes.
+  w.capacity = std::min(w.announced_capacity, 2 * w.threads);
+}
+
 Dispatcher::Announcement Dispatcher::Announced(const std::string& id, const std::string& participant,
                                                uint32_t threads, uint32_t capacity, bool compatible) {
   Announcement a;
@@ -71,9 +111,12 @@ Dispatcher::Announcement Dispatcher::Announced(const std::string& id, const std:
   if (it == workers_.end()) {
     Worker w;
     w.participant = participant;
-    w.threads = threads;
-    w.capacity = capacity;
+    w.announced_threads = threads;
+    w.announced_capacity = capacity;
     w.compatible = compatible;
+    const auto q = quarantined_.find(id);
+    if (q != quarantined_.end()) w.quarantined = q->second;
+    Credit(w, limits_.initial_worker_threads);
     workers_[id] = w;
     return a;
   }
@@ -88,9 +131,11 @@ Dispatcher::Announcement Dispatcher::Announced(const std::string& id, const std:
     a.lost = lost.size();
     w.participant = participant;
     w.hung = false;
+    w.threads = limits_.initial_worker_threads;  // a new incarnation earns its credit again
   }
-  w.threads = threads;
-  w.capacity = capacity;
+  w.announced_threads = threads;
+  w.announced_capacity = capacity;
+  Credit(w, w.threads);
   w.compatible = compatible;
   if (capacity == 0 && !w.leaving) {
     w.leaving = true;
@@ -116,6 +161,24 @@ bool Dispatcher::Left(const std::string& id, const std::string& participant, boo
   return true;
 }
 
+bool Dispatcher::Quarantine(const std::string& id, const std::string& why) {
+  if (!quarantined_.emplace(id, why).second) return false;
+  auto it = workers_.find(id);
+  if (it != workers_.end()) it->second.quarantined = why;
+  for (const Request& r : RequestsWith(&Request::worker, id)) Lose(r, false);
+  for (auto& [job, w] : jobs_) {
+    for (Work::Candidate& c : w.candidates) {
+      if (c.state != Work::Slot::kDone || c.scorer != id) continue;
+      c.state = Work::Slot::kPending;
+      c.scorer.clear();
+      --w.done;
+    }
+    w.audits.erase(std::remove_if(w.audits.begin(), w.audits.end(), [&](const Work::Audit& a) { return a.scorer == id; }),
+                   w.audits.end());
+  }
+  return true;
+}
+
 // ---- results ---------------------------------------------------------------------------------
 
 const Dispatcher::Request* Dispatcher::FindRequest(uint64_t id) const {
@@ -135,6 +198,13 @@ void Dispatcher::Lose(const Request& req, bool count, bool failure, const std::s
   Work& j = jit->second;
   if (count) ++(failure ? j.failed_requests : j.lost_requests);
   if (failure) ++j.failure_reasons[why];
+  if (req.audit) {
+    // An audit lost goes out again to another worker; it counts against no candidate.
+    for (Work::Audit& a : j.audits) {
+      if (a.assigned && a.request == req.id) a.assigned = false;
+    }
+    return;
+  }
   if (!j.open || req.generation != j.generation) return;
   for (uint32_t i : req.index) {
     Work::Candidate& s = j.candidates[i];
@@ -182,13 +252,42 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     Lose(req, true, true, failure);
     return out;
   }
-  out.kind = Outcome::Kind::kScored;
   TUNER_CHECK(scores.size() == req.index.size(), "a scored answer carries one score per candidate");
+  for (size_t k = 0; k < scores.size(); ++k) {
+    const std::string problem = ScoreProblem(scores[k]);
+    if (problem.empty()) continue;
+    // A score no evaluation can give is a failure of the worker that sent it, never a result.
+    const std::string why = "invalid score for candidate " + std::to_string(req.index[k]) + ": " + problem;
+    out.kind = Outcome::Kind::kFailed;
+    if (jit != jobs_.end()) jit->second.unable[worker] = why;
+    Lose(req, true, true, why);
+    return out;
+  }
+  out.kind = Outcome::Kind::kScored;
   requests_.erase(rit);
-  owner->second.in_flight = std::max(0, owner->second.in_flight - 1);
-  owner->second.evaluated += req.index.size();
+  Worker& w = owner->second;
+  // Every credited thread was busy and it answered: it has earned one more.
+  if (w.in_flight >= static_cast<int>(w.threads)) Credit(w, w.threads + 1);
+  w.in_flight = std::max(0, w.in_flight - 1);
+  w.evaluated += req.index.size();
   if (jit == jobs_.end()) return out;
   Work& j = jit->second;
+  if (req.audit) {
+    for (size_t k = 0; k < req.index.size(); ++k) {
+      auto a = std::find_if(j.audits.begin(), j.audits.end(), [&](const Work::Audit& x) {
+        return x.assigned && x.request == req.id && x.index == req.index[k];
+      });
+      if (a == j.audits.end()) continue;
+      if (SameScore(a->score, scores[k])) {
+        ++j.audited;
+      } else {
+        out.mismatches.push_back({*a, scores[k]});
+      }
+      out.accepted.push_back(k);
+      j.audits.erase(a);
+    }
+    return out;
+  }
   if (!req.index.empty()) {
     const double c = eval_seconds / static_cast<double>(req.index.size());
     j.cost_per_candidate_s = j.cost_per_candidate_s == 0 ? c : 0.8 * j.cost_per_candidate_s + 0.2 * c;
@@ -201,6 +300,7 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     if (s.state != Work::Slot::kAssigned || s.request != req.id) continue;
     s.state = Work::Slot::kDone;
     s.score = scores[k];
+    s.scorer = worker;
     ++j.done;
     out.accepted.push_back(k);
   }
@@ -221,6 +321,7 @@ std::vector<std::string> Dispatcher::Expire(Time now) {
     auto wit = workers_.find(req.worker);
     if (wit != workers_.end() && !wit->second.hung) {
       wit->second.hung = true;
+      Credit(wit->second, wit->second.threads / 2);
       hung.push_back(req.worker);
     }
     Lose(req, true);
@@ -231,14 +332,14 @@ std::vector<std::string> Dispatcher::Expire(Time now) {
 // ---- dispatch --------------------------------------------------------------------------------
 
 bool Dispatcher::Eligible(const Worker& w, const std::string& worker_id, const Work& work) const {
-  return w.matched && w.compatible && !w.hung && !w.leaving && !work.unable.count(worker_id);
+  return w.matched && w.compatible && !w.hung && !w.leaving && w.quarantined.empty() && !work.unable.count(worker_id);
 }
 
 Dispatcher::Reach Dispatcher::ReachOf(const std::string& job) const {
   const Work& j = jobs_.at(job);
   Reach r;
   for (const auto& [id, w] : workers_) {
-    if (!w.matched || w.leaving) continue;
+    if (!w.matched || w.leaving || !w.quarantined.empty()) continue;
     ++r.reachable;
     if (!w.compatible) {
       ++r.other_build;
@@ -247,6 +348,65 @@ Dispatcher::Reach Dispatcher::ReachOf(const std::string& job) const {
     }
   }
   return r;
+}
+
+bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vector<Request>& out) {
+  if (j.audits.empty()) return false;
+  bool any = false;
+  for (const auto& [id, w] : workers_) any = any || Eligible(w, id, j);
+  if (!any) return false;  // the job waits for workers; so do its audits
+  // An audit no other worker could take (the scorer is the only one left for the job) is waived:
+  // the coordinator's replay of the final best is then the only check (docs/architecture.md).
+  auto other = [&](const std::string& scorer) {
+    for (const auto& [id, w] : workers_) {
+      if (id != scorer && Eligible(w, id, j)) return true;
+    }
+    return false;
+  };
+  for (auto it = j.audits.begin(); it != j.audits.end();) {
+    if (!it->assigned && !other(it->scorer)) {
+      ++j.waived;
+      it = j.audits.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  Worker* target = nullptr;
+  const std::string* target_id = nullptr;
+  int best_free = 0;
+  for (auto& [id, w] : workers_) {
+    const int free = static_cast<int>(w.capacity) - w.in_flight;
+    if (free <= best_free || !Eligible(w, id, j)) continue;
+    const bool useful = std::any_of(j.audits.begin(), j.audits.end(),
+                                    [&](const Work::Audit& a) { return !a.assigned && a.scorer != id; });
+    if (!useful) continue;
+    best_free = free;
+    target = &w;
+    target_id = &id;
+  }
+  if (!target) return false;
+  const size_t limit =
+      j.cost_per_candidate_s > 0 ? static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)) : 4;
+  Request req;
+  req.id = next_request_++;
+  req.job = jid;
+  req.worker = *target_id;
+  req.audit = true;
+  req.deadline = now + limits_.request_timeout;
+  for (Work::Audit& a : j.audits) {
+    if (a.assigned || a.scorer == *target_id) continue;
+    if (req.index.empty()) req.generation = a.generation;
+    if (a.generation != req.generation) continue;  // a request carries one generation
+    a.assigned = true;
+    a.request = req.id;
+    req.index.push_back(a.index);
+    req.x.push_back(a.x);
+    if (req.index.size() >= limit) break;
+  }
+  target->in_flight += 1;
+  requests_[req.id] = req;
+  out.push_back(std::move(req));
+  return true;
 }
 
 std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
@@ -259,13 +419,22 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
     Worker* target = nullptr;
     const std::string* target_id = nullptr;
     size_t n = 0;
+    bool audit_sent = false;
     for (size_t k = 0; k < order_.size() && !job; ++k) {
       const std::string& jid = order_[(rr_next_ + k) % order_.size()];
       Work& j = jobs_.at(jid);
-      if (!j.open || !j.fail_reason.empty()) continue;
+      if (!j.fail_reason.empty()) continue;
       size_t pending = 0;
       for (const Work::Candidate& s : j.candidates) pending += s.state == Work::Slot::kPending ? 1 : 0;
-      if (pending == 0) continue;
+      if (pending == 0) {
+        // Audits fill what the job's generation leaves free (its tail), in the same rotation.
+        if (NextAudit(jid, j, now, out)) {
+          rr_next_ = (rr_next_ + k + 1) % order_.size();
+          audit_sent = true;
+          break;
+        }
+        continue;
+      }
       // Threads that could start a request now: with pipelining, those with room in their
       // worker's capacity; for long requests only idle ones (below).
       int free_threads = 0, idle_threads = 0;
@@ -283,7 +452,6 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       // chunks (eight lanes with AVX-512, four with AVX2), unless rounding up would leave free
       // threads without a request (256 candidates rounded to 32 requests of 8 kept half of 64
       // workers idle: 41 % efficiency instead of the 50 % a generation of two rounds allows).
-      constexpr double kRequestSeconds = 0.05;
       auto sized = [&](int threads) {
         const size_t spread = static_cast<size_t>(threads);
         size_t size = (pending + spread - 1) / spread;
@@ -340,6 +508,7 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       n = size;
       rr_next_ = (rr_next_ + k + 1) % order_.size();
     }
+    if (audit_sent) continue;
     if (!job) return out;
     TUNER_CHECK(n > 0 && target != nullptr, "a request is sized and addressed before it is sent");
     Request req;

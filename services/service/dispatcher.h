@@ -32,7 +32,20 @@ struct DispatchLimits {
   // answering) fails its job too: it may be what brings workers down. Below the limit a loss is
   // not held against it, so faults do not change a job's result.
   int max_losses = 10;
+  // The threads a worker is credited with are learnt, not believed: it starts with this many, and
+  // gains one each time it answers a request while every credited thread was busy, up to what it
+  // announced and at most `max_worker_threads`; a request it lets time out halves them. A worker
+  // that claims 64 threads gets 64 only by answering as 64 threads would.
+  uint32_t initial_worker_threads = 1;
+  uint32_t max_worker_threads = 256;
 };
+
+// Whether two scores are the same bits (the audit's comparison: every worker scores a candidate
+// bit for bit alike, so any difference is proof that one of them is wrong).
+bool SameScore(const optim::Evaluation& a, const optim::Evaluation& b);
+// Why a score cannot be a result (non-finite f, a negative or non-finite violation, a status the
+// optimiser does not know); empty when it can.
+std::string ScoreProblem(const optim::Evaluation& e);
 
 class Dispatcher {
  public:
@@ -40,7 +53,9 @@ class Dispatcher {
 
   struct Worker {
     std::string participant;  // the DDS participant that announced it: only it may answer for it
-    uint32_t threads = 1, capacity = 1;
+    uint32_t threads = 1, capacity = 1;  // credited (DispatchLimits::initial_worker_threads)
+    uint32_t announced_threads = 1, announced_capacity = 1;
+    std::string quarantined;  // why it gets no work for the service's life (its scores were wrong)
     bool matched = false;     // requests can reach it
     bool leaving = false;     // announced capacity 0: a clean shutdown is under way
     bool compatible = false;  // scores with the coordinator's build
@@ -55,6 +70,10 @@ class Dispatcher {
     std::vector<uint32_t> index;  // the candidates of the generation it carries
     uint32_t attempt = 0;         // the most tries any of them has had before
     Time deadline{};
+    // An audit: candidates of a generation already told, scored again by a worker other than the
+    // one that scored them; their free vectors travel with the request.
+    bool audit = false;
+    std::vector<optim::Vector> x;
   };
   // One job's side of dispatch: its open generation and what its requests met.
   struct Work {
@@ -65,12 +84,24 @@ class Dispatcher {
       int losses = 0;    // requests lost with their worker
       uint64_t request = 0;
       optim::Evaluation score;  // kDone: the score its answer gave it
+      std::string scorer;       // kDone: the worker that gave it
+    };
+    // A told candidate to be scored again elsewhere (the core chooses which: core.h).
+    struct Audit {
+      uint32_t generation = 0, index = 0;
+      optim::Vector x;
+      optim::Evaluation score;  // the first answer's
+      std::string scorer;       // whose answer it was: the audit goes to any other worker
+      bool assigned = false;
+      uint64_t request = 0;
     };
     int batch_size = 0;  // the job's fixed request size; 0: chosen here
     bool open = false;
     uint32_t generation = 0;
     std::vector<Candidate> candidates;
     size_t done = 0;
+    std::vector<Audit> audits;              // outstanding, oldest first
+    uint64_t audited = 0, waived = 0;       // audits that agreed; audits no other worker could take
     double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
     // Workers that reported they cannot evaluate this job, and why (they get none of its work).
     std::map<std::string, std::string> unable;
@@ -94,6 +125,11 @@ class Dispatcher {
   // The complete generation's scores, by candidate index.
   std::vector<optim::Evaluation> Scores(const std::string& job) const;
   const Work& WorkOf(const std::string& job) const;  // the job must have been added
+  // An audit of a told candidate; it goes out once the job's open generation is all assigned.
+  void AddAudit(const std::string& job, Work::Audit audit);
+  // The job goes back to before generation `generation`: its open generation closes, what is out
+  // for it is dropped (uncounted), and audits of that generation or later go.
+  void Rewind(const std::string& job, uint32_t generation);
   const std::vector<std::string>& jobs() const { return order_; }
 
   // ---- workers ----
@@ -103,7 +139,8 @@ class Dispatcher {
     size_t lost = 0;           // requests of the worker's previous incarnation, now lost
   };
   // A presence sample. The same id from another participant is a restarted worker: what its
-  // previous incarnation had is lost at once (counted), without waiting for the deadline.
+  // previous incarnation had is lost at once (counted), without waiting for the deadline. The
+  // threads and capacity are what the worker claims; it is credited with them as it earns them.
   Announcement Announced(const std::string& id, const std::string& participant, uint32_t threads,
                          uint32_t capacity, bool compatible);
   void Matched(const std::string& id);
@@ -113,6 +150,11 @@ class Dispatcher {
   // (a worker that comes back may be another build).
   bool Left(const std::string& id, const std::string& participant, bool clean, size_t* lost = nullptr);
   const std::map<std::string, Worker>& workers() const { return workers_; }
+  // A worker whose scores were proven wrong gets no work for the service's life, under its id
+  // (under DDS Security, its certificate's): what it has out is dropped uncounted, and the open
+  // generations' scores it gave are pending again. Returns false if it already was.
+  bool Quarantine(const std::string& id, const std::string& why);
+  const std::map<std::string, std::string>& quarantined() const { return quarantined_; }
 
   // ---- results ----
   const Request* FindRequest(uint64_t id) const;
@@ -129,6 +171,12 @@ class Dispatcher {
     // kScored: the positions k in request.index whose candidates take this answer's scores (the
     // others were scored already or belong to a generation that is over).
     std::vector<size_t> accepted;
+    // kScored audits whose two scores differ: one of the two workers is wrong.
+    struct Mismatch {
+      Work::Audit audit;          // the first score and its scorer
+      optim::Evaluation second;   // this answer's
+    };
+    std::vector<Mismatch> mismatches;
   };
   // An answer to request `id` from worker `worker` (as the sample claims) written by
   // `participant`. `failure` empty: it carries `scores`, one per candidate of the request (in its
@@ -162,6 +210,9 @@ class Dispatcher {
   // Puts a request's candidates back to pending. `count`: the loss (or, with `failure`, the
   // attempt) counts against the candidates' limits; a hand-back counts as nothing.
   void Lose(const Request& request, bool count, bool failure = false, const std::string& why = "");
+  // One audit request of job `jid` to the freest eligible worker that did not score what it
+  // carries; false if none can go now.
+  bool NextAudit(const std::string& jid, Work& j, Time now, std::vector<Request>& out);
   // Copies of the requests out whose `field` (job or worker) is `value`.
   std::vector<Request> RequestsWith(std::string Request::*field, const std::string& value) const;
 
@@ -169,7 +220,10 @@ class Dispatcher {
   std::map<std::string, Work> jobs_;
   std::vector<std::string> order_;  // arrival order
   size_t rr_next_ = 0;
+  // The credited threads and capacity of `w` from its credit.
+  void Credit(Worker& w, uint32_t credit) const;
   std::map<std::string, Worker> workers_;
+  std::map<std::string, std::string> quarantined_;  // by worker id: why
   std::map<uint64_t, Request> requests_;
   uint64_t next_request_;
 };

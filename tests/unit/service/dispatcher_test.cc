@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace service {
@@ -18,8 +19,16 @@ std::vector<optim::Evaluation> Blank(const Dispatcher::Request& r) {
   return std::vector<optim::Evaluation>(r.index.size());
 }
 
+// Limits that credit workers with what they announce from the start, for the tests of the sizing
+// rules (the credit is learnt otherwise: WorkersEarnTheThreadsTheyAreCreditedWith).
+DispatchLimits Trusting() {
+  DispatchLimits l;
+  l.initial_worker_threads = l.max_worker_threads;
+  return l;
+}
+
 struct Fixture {
-  DispatchLimits limits;
+  DispatchLimits limits = Trusting();
   Dispatcher::Time now{};  // virtual time
   Dispatcher d{limits, 1};
 
@@ -422,6 +431,135 @@ TEST(Dispatcher, TheGenerationKeepsEachScoreAtItsCandidatesIndex) {
   const std::vector<optim::Evaluation> got = f.d.Scores("j");
   ASSERT_EQ(got.size(), 6u);
   for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].f, 10.0 + static_cast<double>(i)) << i;
+}
+
+// A worker is credited with the threads it shows, not those it claims: one to start, one more
+// each time it answers with every credited thread busy, up to its claim; a timeout halves it.
+TEST(Dispatcher, WorkersEarnTheThreadsTheyAreCreditedWith) {
+  DispatchLimits l;  // the defaults: credit learnt from one thread
+  l.request_timeout = milliseconds(1000);
+  Fixture f(l);
+  f.Join("big", 64, 128);
+  EXPECT_EQ(f.d.workers().at("big").threads, 1u);
+  EXPECT_EQ(f.d.workers().at("big").capacity, 2u);
+  f.d.AddJob("j", 1);
+  f.d.OpenGeneration("j", 0, 10000);
+  // At first two requests (one credited thread and one queued behind it), then more each round
+  // as its answers show it keeps up: every answer with all credited threads busy earns one.
+  auto rs = f.d.Next(f.now);
+  EXPECT_EQ(rs.size(), 2u);
+  uint32_t before = 1;
+  for (int round = 0; round < 12 && before < 64; ++round) {
+    f.ScoreAll(rs);
+    const uint32_t now_credited = f.d.workers().at("big").threads;
+    EXPECT_GT(now_credited, before) << round;
+    EXPECT_LE(now_credited, 64u);
+    before = now_credited;
+    rs = f.d.Next(f.now);
+    EXPECT_EQ(rs.size(), std::min<size_t>(2 * now_credited, 128));
+  }
+  EXPECT_EQ(before, 64u);  // shown, the claim is honoured
+  const uint32_t earned = f.d.workers().at("big").threads;
+  EXPECT_LE(earned, 64u);
+  // A request it lets time out halves the credit.
+  ASSERT_FALSE(rs.empty());  // the last round's requests are still out
+  f.now += milliseconds(1001);
+  f.d.Expire(f.now);
+  EXPECT_EQ(f.d.workers().at("big").threads, std::max(1u, earned / 2));
+  // Never beyond the claim, nor beyond max_worker_threads.
+  DispatchLimits small;
+  small.initial_worker_threads = 1000;
+  small.max_worker_threads = 8;
+  Fixture g(small);
+  g.Join("liar", 64, 128);
+  EXPECT_EQ(g.d.workers().at("liar").threads, 8u);
+  g.Join("modest", 2, 4);
+  EXPECT_EQ(g.d.workers().at("modest").threads, 2u);
+}
+
+// A NaN, an infinite f or a negative violation is the worker's failure, never a score.
+TEST(Dispatcher, AnInvalidScoreIsAFailureOfItsWorker) {
+  Fixture f;
+  f.Join("a", 1, 1);
+  f.d.AddJob("j", 2);
+  f.d.OpenGeneration("j", 0, 2);
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  const auto o = f.d.Answered(rs[0].id, "a", "a-p1", false, "", 0.001,
+                              {optim::Evaluation{1, 0, optim::EvalStatus::kOk}, optim::Evaluation{std::nan(""), 0, optim::EvalStatus::kOk}});
+  EXPECT_EQ(o.kind, Kind::kFailed);
+  EXPECT_FALSE(f.d.Complete("j"));
+  EXPECT_EQ(f.d.WorkOf("j").unable.at("a"), "invalid score for candidate 1: f is nan");
+  EXPECT_EQ(ScoreProblem(optim::Evaluation{1, -1, optim::EvalStatus::kOk}), "violation is -1.000000");
+  EXPECT_EQ(ScoreProblem(optim::Evaluation{-HUGE_VAL, 0, optim::EvalStatus::kOk}), "f is -inf");
+  EXPECT_EQ(ScoreProblem(optim::Evaluation{-1e300, 0, optim::EvalStatus::kOk}), "");  // finite: for the audit
+}
+
+// An audit goes to a worker other than the scorer, carries its own free vector, and its answer
+// either confirms the score (the same bits) or reports the two scores; with no other worker it is
+// waived, counted.
+TEST(Dispatcher, AnAuditGoesToAnotherWorkerAndReportsADisagreement) {
+  Fixture f;
+  f.Join("a", 1, 2);
+  f.d.AddJob("j", 0);
+  const optim::Evaluation first{2.5, 0, optim::EvalStatus::kOk};
+  f.d.AddAudit("j", {.generation = 0, .index = 3, .x = {1, 2}, .score = first, .scorer = "a"});
+  f.d.AddAudit("j", {.generation = 0, .index = 5, .x = {3, 4}, .score = first, .scorer = "a"});
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // only the scorer: waived
+  EXPECT_EQ(f.d.WorkOf("j").waived, 2u);
+  EXPECT_TRUE(f.d.WorkOf("j").audits.empty());
+  f.Join("b", 1, 2);
+  f.d.AddAudit("j", {.generation = 1, .index = 3, .x = {1, 2}, .score = first, .scorer = "a"});
+  f.d.AddAudit("j", {.generation = 1, .index = 5, .x = {3, 4}, .score = first, .scorer = "a"});
+  const auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  EXPECT_TRUE(rs[0].audit);
+  EXPECT_EQ(rs[0].worker, "b");
+  EXPECT_EQ(rs[0].index, (std::vector<uint32_t>{3, 5}));
+  EXPECT_EQ(rs[0].x, (std::vector<optim::Vector>{{1, 2}, {3, 4}}));
+  const optim::Evaluation other{2.5000000000000004, 0, optim::EvalStatus::kOk};
+  const auto o = f.d.Answered(rs[0].id, "b", "b-p1", false, "", 0.001, {first, other});
+  EXPECT_EQ(o.kind, Kind::kScored);
+  EXPECT_EQ(f.d.WorkOf("j").audited, 1u);
+  ASSERT_EQ(o.mismatches.size(), 1u);
+  EXPECT_EQ(o.mismatches[0].audit.index, 5u);
+  EXPECT_EQ(o.mismatches[0].audit.scorer, "a");
+  EXPECT_TRUE(SameScore(o.mismatches[0].second, other));
+  EXPECT_TRUE(f.d.WorkOf("j").audits.empty());
+}
+
+// A quarantined worker gets nothing for the service's life, even back under a new participant;
+// what it had out is dropped uncounted, and the open generation's scores it gave are pending.
+TEST(Dispatcher, AQuarantinedWorkerGetsNothingAndItsOpenScoresArePendingAgain) {
+  Fixture f;
+  f.Join("a", 1, 1);
+  f.Join("liar", 1, 1);
+  f.d.AddJob("j", 1);
+  f.d.OpenGeneration("j", 0, 4);
+  auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 2u);
+  f.ScoreAll(rs);
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 2u);
+  const auto liars = std::count_if(rs.begin(), rs.end(), [](const auto& r) { return r.worker == "liar"; });
+  ASSERT_EQ(liars, 1);
+  for (const auto& r : rs) {
+    if (r.worker == "a") f.ScoreAll({r});
+  }
+  EXPECT_EQ(f.d.WorkOf("j").done, 3u);
+  EXPECT_TRUE(f.d.Quarantine("liar", "its scores were wrong"));
+  EXPECT_FALSE(f.d.Quarantine("liar", "again"));
+  EXPECT_EQ(f.d.WorkOf("j").done, 2u);  // its scored one is pending again, its request dropped
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests, 0u);
+  f.Join("liar", 1, 1, "liar-p2");  // back as a new participant: still quarantined
+  EXPECT_EQ(f.d.workers().at("liar").quarantined, "its scores were wrong");
+  while (!f.d.Complete("j")) {
+    rs = f.d.Next(f.now);
+    ASSERT_FALSE(rs.empty());
+    for (const auto& r : rs) EXPECT_EQ(r.worker, "a");
+    f.ScoreAll(rs);
+  }
+  EXPECT_EQ(f.d.ReachOf("j").reachable, 1);
 }
 
 }  // namespace

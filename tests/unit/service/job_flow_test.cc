@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -160,11 +161,23 @@ class Harness {
     return flows;
   }
 
+  // A worker `id` that announces `threads` threads and answers every request it gets, audits
+  // included, with `lie` applied to each true score.
+  void Liar(const std::string& id, uint32_t threads, std::function<optim::Evaluation(const optim::Evaluation&)> lie) {
+    participant_[id] = id + "-p";
+    lies_[id] = std::move(lie);
+    core_.dispatch().Announced(id, participant_[id], threads, 2 * threads, true);
+    core_.dispatch().Matched(id);
+  }
+  // Every worker quarantined so far, from the actions the runs took.
+  const std::vector<Core::Quarantined>& quarantined() const { return quarantined_; }
+
   const std::vector<Dispatcher::Request>& dropped() const { return dropped_; }
   const std::string& restarted() const { return restarted_; }
 
  private:
   void Record(const Core::Actions& a, std::map<std::string, Flow>& flows) {
+    quarantined_.insert(quarantined_.end(), a.quarantined.begin(), a.quarantined.end());
     for (const tuner::v1::JobStatus& st : a.statuses) flows[st.job_id()].statuses.push_back(st);
     for (const tuner::v1::Progress& p : a.progress) flows[p.job_id()].progress.push_back(p);
     for (const Core::StoreWrite& w : a.store) {
@@ -190,8 +203,11 @@ class Harness {
         problem = std::make_unique<tuning::TuningProblem>(jobspec::ToTuningJob(core_.SpecOf(r.job), jobspec::JobLimits{}));
       }
       std::vector<optim::Vector> xs;
-      for (uint32_t i : r.index) xs.push_back(core_.Batch(r.job)[i]);
+      for (const optim::Vector* x : core_.Payload(r)) xs.push_back(*x);
       scores = problem->EvaluateBatch(xs);
+      if (const auto lie = lies_.find(r.worker); lie != lies_.end()) {
+        for (optim::Evaluation& e : scores) e = lie->second(e);
+      }
     }
     core_.Answered(r.id, r.worker, participant_[r.worker], hand_back, failure, 0.001 * r.index.size(), scores);
   }
@@ -204,6 +220,8 @@ class Harness {
   std::map<std::string, std::unique_ptr<tuning::TuningProblem>> problems_;
   std::vector<Dispatcher::Request> dropped_;
   std::string restarted_;
+  std::map<std::string, std::function<optim::Evaluation(const optim::Evaluation&)>> lies_;
+  std::vector<Core::Quarantined> quarantined_;
 };
 
 // The same job in process: optim::Run over tuning::TuningProblem with a serial evaluator.
@@ -627,7 +645,12 @@ TEST(JobFlow, AnAnswerAfterTheJobEndedIsIgnored) {
 // request come back 5 ms after it went out and the rest 12 ms after it, and one request of the
 // second generation is lost and sent again when it times out (500 ms).
 TEST(JobFlow, AGenerationsRecordTellsWhenItsRequestsWentOutAndItsAnswersCameBack) {
-  Harness h;
+  // The timeline of the job's own requests: no audits between them, and the workers credited
+  // with their threads from the start, so that the requests are the ones counted below.
+  CoreOptions o = Harness::Options();
+  o.audit = false;
+  o.dispatch.initial_worker_threads = o.dispatch.max_worker_threads;
+  Harness h(o);
   h.Workers();
   ASSERT_EQ(h.core().Submit("j", "client", BenchJob("", 3), h.now()), "");
   tuning::TuningProblem problem(Resolve(BenchJob("", 3)));
@@ -686,6 +709,140 @@ TEST(JobFlow, TheDriverRefusesABatchOfTheWrongSize) {
   ASSERT_EQ(driver.Next(0), optim::StopReason::kNone);
   EXPECT_TRUE(driver.open());
   EXPECT_DEATH(driver.Tell(std::vector<optim::Evaluation>(3), 0), "one score per candidate");
+}
+
+
+// ---- scores checked, not trusted -----------------------------------------------------------------
+
+// The result of a run the liar took part in equals the honest in-process run: the same best, the
+// same evaluations and the same record of every generation (the records the store was given
+// before a rewind are superseded by the checkpoint the rewind writes).
+void ExpectHonestResult(const Flow& s, const optim::RunResult& r) {
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::DONE) << s.result->reason();
+  EXPECT_EQ(s.result->evaluations(), r.evaluations);
+  ASSERT_EQ(s.result->history().record_size(), static_cast<int>(r.history.size()));
+  for (size_t g = 0; g < r.history.size(); ++g) {
+    EXPECT_TRUE(SameBits(s.result->history().record(static_cast<int>(g)).best_f(), r.history[g].stats.best_f)) << g;
+    EXPECT_TRUE(SameBits(s.result->history().record(static_cast<int>(g)).mean_f(), r.history[g].stats.mean_f)) << g;
+  }
+  ASSERT_EQ(static_cast<size_t>(s.result->best_x_size()), r.best.x.size());
+  for (size_t i = 0; i < r.best.x.size(); ++i) EXPECT_TRUE(SameBits(s.result->best_x(static_cast<int>(i)), r.best.x[i]));
+  EXPECT_TRUE(SameBits(s.result->best_f(), r.best.eval.f));
+}
+
+// The attack of a valid worker credential: "w9" announces 64 threads and answers everything with
+// f = 1e-6. Its credit starts at one thread, the audit of the first generation's best (its lie)
+// disagrees with an honest worker, the replay proves w9 wrong, it is quarantined, and the job goes
+// back to before its first score: the result is the honest one, bit for bit.
+TEST(JobFlow, AWorkerThatClaimsPerfectScoresIsQuarantinedAndTheResultIsTheHonestOne) {
+  Harness h;
+  h.Workers();
+  h.Liar("w9", 64, [](const optim::Evaluation&) { return optim::Evaluation{1e-6, 0, optim::EvalStatus::kOk}; });
+  EXPECT_EQ(h.core().dispatch().workers().at("w9").threads, 1u);
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  const Flow s = h.Run()["j"];
+  ExpectHonestResult(s, RunInProcess(BenchJob()));
+  ASSERT_EQ(h.quarantined().size(), 1u);
+  EXPECT_EQ(h.quarantined()[0].worker, "w9");
+  EXPECT_NE(h.quarantined()[0].why.find("f = 9.9999999999999995e-07 where the coordinator's replay gives"),
+            std::string::npos)
+      << h.quarantined()[0].why;
+  EXPECT_GE(s.result->rewinds(), 1u);
+  EXPECT_GT(s.result->audited(), 0u);
+  EXPECT_EQ(h.core().dispatch().workers().at("w9").quarantined, h.quarantined()[0].why);
+  // The rewind's checkpoint goes back to the generation before w9's first score.
+  bool rewound = false;
+  for (const Core::SaveCheckpoint& c : s.saved) rewound = rewound || (c.records.empty() && c.generation == 0);
+  EXPECT_TRUE(rewound);
+}
+
+// Scores no evaluation gives (NaN, -inf) are failures, never results: the worker that sends them
+// is set aside for the job and the candidates go to the others. A finite lie (-1e300) is caught by
+// the audit as above. Either way the job ends done with the honest result.
+TEST(JobFlow, NonFiniteAndOutOfRangeScoresNeverBecomeResults) {
+  const optim::RunResult honest = RunInProcess(BenchJob());
+  for (double lie : {std::nan(""), -HUGE_VAL, -1e300}) {
+    SCOPED_TRACE(lie);
+    Harness h;
+    h.Workers();
+    h.Liar("w9", 4, [lie](const optim::Evaluation&) { return optim::Evaluation{lie, 0, optim::EvalStatus::kOk}; });
+    ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+    const Flow s = h.Run()["j"];
+    ExpectHonestResult(s, honest);
+    if (std::isfinite(lie)) {
+      ASSERT_EQ(h.quarantined().size(), 1u);
+    } else {
+      EXPECT_TRUE(h.quarantined().empty());
+      EXPECT_GE(s.result->failed_requests(), 1u);
+      ASSERT_FALSE(s.result->failures().empty());
+      EXPECT_NE(s.result->failures(0).find("invalid score"), std::string::npos) << s.result->failures(0);
+    }
+  }
+}
+
+// A worker that scores honestly but audits wrongly is caught as an auditor: the replay sides with
+// the first score, only the auditor is quarantined, and nothing needs to go back further than its
+// own scores did.
+TEST(JobFlow, AWrongAuditorIsQuarantinedAndTheFirstScoreStands) {
+  Harness h;
+  h.Workers();
+  int answered = 0;
+  // Honest on its first answers (so that it scores some of generation 1), wrong afterwards.
+  h.Liar("w9", 1, [&answered](const optim::Evaluation& e) {
+    return ++answered <= 3 ? e : optim::Evaluation{e.f * 2 + 1, e.violation, e.status};
+  });
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  const Flow s = h.Run()["j"];
+  ExpectHonestResult(s, RunInProcess(BenchJob()));
+  ASSERT_EQ(h.quarantined().size(), 1u);
+  EXPECT_EQ(h.quarantined()[0].worker, "w9");
+}
+
+// With one worker nobody can audit it: the audits are waived (counted), the job ends done on the
+// workers' word, and the coordinator's replay of the best (ConfirmBest, on the store thread) is
+// the check that turns a lie into a failed job with the two scores named.
+TEST(JobFlow, WithOneWorkerTheAuditsAreWaivedAndTheReplayOfTheBestDecides) {
+  CoreOptions o = Harness::Options();
+  Harness h(o);
+  h.Liar("w9", 1, [](const optim::Evaluation& e) { return optim::Evaluation{e.f / 2, e.violation, e.status}; });
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob("", 5), h.now()), "");
+  Flow s = h.Run()["j"];
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::DONE);
+  EXPECT_EQ(s.result->audited(), 0u);
+  EXPECT_GE(s.result->audits_waived(), 5u);  // at least the best of each generation
+  const tuning::TuningJob job = Resolve(BenchJob("", 5));
+  const std::string why = ConfirmBest(job, *s.result);
+  EXPECT_EQ(s.result->state(), tuner::v1::Job::FAILED);
+  EXPECT_NE(why.find("is not confirmed: the coordinator's replay gives"), std::string::npos) << why;
+  // An honest result is confirmed and left as it is.
+  Harness honest;
+  honest.Workers();
+  ASSERT_EQ(honest.core().Submit("j", "client", BenchJob("", 5), honest.now()), "");
+  Flow t = honest.Run()["j"];
+  ASSERT_TRUE(t.result);
+  EXPECT_EQ(ConfirmBest(job, *t.result), "");
+  EXPECT_EQ(t.result->state(), tuner::v1::Job::DONE);
+}
+
+// The audits change nothing in an honest run: with them on (the default) and off, the same job
+// gives the same result bit for bit, and with them on it confirms at least the best of every
+// generation.
+TEST(JobFlow, AuditsDoNotChangeAnHonestResult) {
+  CoreOptions off = Harness::Options();
+  off.audit = false;
+  Harness a, b(off);
+  a.Workers();
+  b.Workers();
+  ASSERT_EQ(a.core().Submit("j", "client", BenchJob(), a.now()), "");
+  ASSERT_EQ(b.core().Submit("j", "client", BenchJob(), b.now()), "");
+  const Flow on = a.Run()["j"], none = b.Run()["j"];
+  ExpectSameRun(on, RunInProcess(BenchJob()));
+  ExpectSameRun(none, RunInProcess(BenchJob()));
+  EXPECT_GE(on.result->audited(), 30u);
+  EXPECT_EQ(on.result->audits_waived(), 0u);
+  EXPECT_EQ(none.result->audited(), 0u);
 }
 
 }  // namespace
