@@ -45,6 +45,12 @@ int main(int argc, char** argv) {
   app.add_option("--fail-writes", opt.fail_writes,
                  "Tests only: the first N writes of each kind of sample fail, to show that they are tried again")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--audit-fraction", opt.core.audit_fraction,
+                 "Share of every generation's candidates scored again by a second worker, besides its best (0-1)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  bool no_audit = false;
+  app.add_flag("--no-audit", no_audit,
+               "Trust the workers' scores: no second scoring at all (the replay of each job's best still runs)");
   jobspec::JobLimits& lim = opt.core.limits;
   app.add_option("--max-population", lim.max_population, "Largest population a job may ask for")
       ->capture_default_str();
@@ -60,6 +66,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   // The store holds every job's text and result: only its owner reads it (0600, journals too).
   umask(077);
+  opt.core.audit = !no_audit;
   opt.core.dispatch.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.standby = std::chrono::milliseconds(standby_ms);
   opt.core.checkpoint_interval = std::chrono::milliseconds(checkpoint_ms);

@@ -3,6 +3,7 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 
@@ -765,16 +766,17 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
 // partition, and mistreats every request it gets: it answers each as failed, or never at all.
 class MisbehavingWorker {
  public:
-  enum class Mode { kFails, kHangs };
-  MisbehavingWorker(uint32_t domain, const std::string& id, Mode mode)
-      : mode_(mode), id_(id), d_(domain), info_(d_, "tuner.worker." + id), requests_(d_, "tuner.worker." + id),
+  // kLies: every request, audits included, is answered at once with every score f = `lie`.
+  enum class Mode { kFails, kHangs, kLies };
+  MisbehavingWorker(uint32_t domain, const std::string& id, Mode mode, uint32_t threads = 4, double lie = 0)
+      : mode_(mode), lie_(lie), id_(id), d_(domain), info_(d_, "tuner.worker." + id), requests_(d_, "tuner.worker." + id),
         results_(d_, "tuner.worker." + id) {
     tuner::v1::WorkerInfo me;
     me.set_worker_id(id);
     me.set_host("test");
     me.set_pid(static_cast<int32_t>(getpid()));
-    me.set_threads(4);
-    me.set_capacity(8);  // more free capacity than a real worker: it is chosen first
+    me.set_threads(threads);
+    me.set_capacity(2 * threads);
     me.set_build(tuning::BuildFingerprint());
     me.set_wire_revision(transport::kWireRevision);
     info_.Write(me);
@@ -792,8 +794,18 @@ class MisbehavingWorker {
       m.set_job_id(r.data.job_id());
       m.set_generation(r.data.generation());
       *m.mutable_index() = r.data.index();
-      m.set_status(tuner::v1::EvalResult::FAILED);
-      m.set_error("disk on fire");
+      if (mode_ == Mode::kLies) {
+        m.set_status(tuner::v1::EvalResult::OK);
+        for (int k = 0; k < r.data.index_size(); ++k) {
+          tuner::v1::CandidateScore* score = m.add_scores();
+          score->set_f(lie_);
+          score->set_status(tuner::v1::CandidateScore::OK);
+        }
+        m.set_eval_seconds(1e-6);
+      } else {
+        m.set_status(tuner::v1::EvalResult::FAILED);
+        m.set_error("disk on fire");
+      }
       results_.Write(m);
     }
     return n;
@@ -801,6 +813,7 @@ class MisbehavingWorker {
 
  private:
   Mode mode_;
+  double lie_;
   std::string id_;
   transport::Domain d_;
   transport::Writer<tuner::v1::WorkerInfo> info_;
@@ -874,6 +887,51 @@ TEST(Service, AHungWorkerIsDroppedAndItsWorkReassignedWithoutChangingTheResult) 
   EXPECT_GE(sent_to_hung, 1u);
   EXPECT_EQ(r->lost_requests(), sent_to_hung);  // each of its requests was lost once, then it got none
   EXPECT_EQ(r->failed_requests(), 0u);
+}
+
+// The attack of one valid worker credential: "w9" announces 64 threads and answers everything at
+// once with f = 1e-6 (before audits it drew every evaluation and the job ended done with that
+// best). Now it is credited with the threads it shows, an audit by an honest worker disagrees,
+// the coordinator's replay proves it wrong, it is quarantined (tunectl workers says so), and the
+// job runs again past its scores: done, with the in-process result bit for bit. Answers of NaN
+// and -inf are failures (retried elsewhere, never results); -1e300 is caught like 1e-6.
+TEST(Service, AWorkerThatLiesIsQuarantinedAndTheResultIsTheHonestOne) {
+  const std::string spec = harness::QuickJob(12, 5, 4, 29);
+  const optim::RunResult ref = harness::Reference(spec);
+  for (double lie : {1e-6, std::nan(""), -HUGE_VAL, -1e300}) {
+    SCOPED_TRACE(lie);
+    System sys("liar");
+    auto coord = sys.Coordinator();
+    auto a = sys.Worker("a");
+    auto b = sys.Worker("b");
+    MisbehavingWorker w9(sys.domain(), "w9", MisbehavingWorker::Mode::kLies, 64, lie);
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 3; }, 20s)) << coord->Log();
+    EXPECT_EQ(c.Workers().at("w9").credited_threads(), 1u);
+    const std::string id = c.Submit(spec);
+    size_t sent_to_liar = 0;
+    const auto end = c.WaitForEnd(id, 120s, [&] { sent_to_liar += w9.Pump(); });
+    ASSERT_TRUE(end.has_value()) << coord->Log();
+    EXPECT_EQ(end->state(), tuner::v1::Job::DONE) << end->message();
+    const auto r = c.Result(id);
+    ASSERT_TRUE(r.has_value());
+    ExpectSameAsReference(*r, ref);
+    EXPECT_GE(sent_to_liar, 1u);
+    EXPECT_GT(r->audited(), 0u);
+    if (std::isfinite(lie)) {
+      EXPECT_GE(r->rewinds(), 1u);
+      EXPECT_TRUE(c.WaitUntil([&] { return !c.Workers().at("w9").quarantined().empty(); }, 10s));
+      EXPECT_NE(c.Workers().at("w9").quarantined().find("where the coordinator's replay gives"), std::string::npos)
+          << c.Workers().at("w9").quarantined();
+      EXPECT_TRUE(LogShows(*coord, "worker w9 (host test, participant"));
+    } else {
+      EXPECT_TRUE(c.Workers().at("w9").quarantined().empty());
+      EXPECT_GE(r->failed_requests(), 1u);
+      ASSERT_GE(r->failures_size(), 1);
+      EXPECT_NE(r->failures(0).find("invalid score"), std::string::npos) << r->failures(0);
+    }
+  }
 }
 
 TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {

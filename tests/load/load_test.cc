@@ -84,7 +84,8 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
     EXPECT_EQ(r.evaluations(), ref.evaluations) << id;
   }
   uint64_t evaluations = 0, evaluated = 0;
-  for (const auto& [id, spec] : jobs) evaluations += watch.Result(id)->evaluations();
+  // Each evaluation once, and each audit once more (a second worker's score of a told candidate).
+  for (const auto& [id, spec] : jobs) evaluations += watch.Result(id)->evaluations() + watch.Result(id)->audited();
   // The workers' counts are republished twice a second: wait for the last of them.
   watch.WaitUntil(
       [&] {
