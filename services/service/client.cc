@@ -186,7 +186,6 @@ std::optional<tuner::v1::JobRecord> Client::Result(const std::string& id) const 
 
 std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id, std::chrono::milliseconds timeout,
                                                           const std::function<void()>& on_poll) {
-  std::optional<Clock::time_point> ended_at;
   WaitUntil(
       [&] {
         if (on_poll) on_poll();
@@ -195,8 +194,8 @@ std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id
         // A finished job's result follows its final status; a rejected one has none. A job that
         // ended before this client came has its result sent again on request.
         if (s->state() == tuner::v1::Job::REJECTED || Result(job_id)) return true;
-        if (!ended_at) ended_at = Clock::now();
-        if (Clock::now() - *ended_at >= std::chrono::seconds(1)) RequestResult(job_id);
+        const auto seen = ended_without_result_.try_emplace(job_id, Clock::now()).first->second;
+        if (Clock::now() - seen >= std::chrono::seconds(1)) RequestResult(job_id);
         return false;
       },
       timeout);

@@ -61,6 +61,9 @@ class Client {
   std::unique_ptr<transport::Writer<tuner::v1::JobControl>> control_;
   std::unique_ptr<transport::Writer<tuner::v1::ResultRequest>> result_request_;
   std::map<std::string, std::chrono::steady_clock::time_point> requested_;  // job -> last ask
+  // When this client first saw a job's final status without its result (over all waits, so that
+  // short repeated waits still come to ask for it).
+  std::map<std::string, std::chrono::steady_clock::time_point> ended_without_result_;
   std::set<std::string> submitted_;  // jobs whose submission is on the topic until the coordinator has them
   transport::Reader<tuner::v1::JobStatus> status_;
   transport::Reader<tuner::v1::Progress> progress_;

@@ -209,6 +209,14 @@ void Coordinator::HandleSubmits() {
   }
   if (store_failing_) return;  // they wait in the reader until the store works
   for (const auto& r : submits_.Take()) {
+    if (r.malformed && !r.data.job_id().empty() && !core_.Contains(r.data.job_id()) &&
+        !store_.Contains(r.data.job_id())) {
+      // The key is readable, the record is not (not protobuf, or text that is not UTF-8): the
+      // client is told, under the id it chose, instead of waiting for ever.
+      EndUnrun(r.data.job_id(), "", tuner::v1::Job::REJECTED,
+               "the submission's record does not parse (a tuner.v1.JobSubmit whose text fields are UTF-8)");
+      continue;
+    }
     if (!r.valid) continue;
     if (core_.Contains(r.data.job_id())) continue;  // a repeat of a job we are running
     Accept(r.data);

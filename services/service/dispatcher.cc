@@ -10,6 +10,10 @@ namespace service {
 
 // A request carries about this much work once the cost of a candidate is known (Next).
 constexpr double kRequestSeconds = 0.05;
+// Requests with less work than this are short: they may queue behind each other on a worker.
+constexpr double kShortRequestSeconds = 0.005;
+// The most candidates the simulation scores in lockstep (eight lanes with AVX-512).
+constexpr size_t kLaneBatch = 8;
 
 bool SameScore(const optim::Evaluation& a, const optim::Evaluation& b) {
   return std::memcmp(&a.f, &b.f, sizeof a.f) == 0 && std::memcmp(&a.violation, &b.violation, sizeof a.violation) == 0 &&
@@ -275,7 +279,7 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
   if (req.audit) {
     for (size_t k = 0; k < req.index.size(); ++k) {
       auto a = std::find_if(j.audits.begin(), j.audits.end(), [&](const Work::Audit& x) {
-        return x.assigned && x.request == req.id && x.index == req.index[k];
+        return x.assigned && x.request == req.id && x.slot == k;
       });
       if (a == j.audits.end()) continue;
       if (SameScore(a->score, scores[k])) {
@@ -356,7 +360,7 @@ bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vecto
   for (const auto& [id, w] : workers_) any = any || Eligible(w, id, j);
   if (!any) return false;  // the job waits for workers; so do its audits
   // An audit no other worker could take (the scorer is the only one left for the job) is waived:
-  // the coordinator's replay of the final best is then the only check (docs/architecture.md).
+  // the coordinator's replay of the final best is then the only check (docs/service.md).
   auto other = [&](const std::string& scorer) {
     for (const auto& [id, w] : workers_) {
       if (id != scorer && Eligible(w, id, j)) return true;
@@ -371,34 +375,45 @@ bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vecto
       ++it;
     }
   }
+  // Audits go out eight at a time, which fills the simulation's lockstep lanes: one candidate
+  // alone costs a worker about as long as four or eight together (the scalar path). So they wait
+  // for each other, over generations, and go out short of eight only when the job has no
+  // generation open (it is confirming its result); cheap candidates go in larger pieces.
+  auto due_for = [&](const std::string& id) {
+    size_t n = 0;
+    for (const Work::Audit& a : j.audits) n += !a.assigned && a.scorer != id ? 1 : 0;
+    return n;
+  };
   Worker* target = nullptr;
   const std::string* target_id = nullptr;
   int best_free = 0;
   for (auto& [id, w] : workers_) {
     const int free = static_cast<int>(w.capacity) - w.in_flight;
     if (free <= best_free || !Eligible(w, id, j)) continue;
-    const bool useful = std::any_of(j.audits.begin(), j.audits.end(),
-                                    [&](const Work::Audit& a) { return !a.assigned && a.scorer != id; });
-    if (!useful) continue;
+    const size_t due = due_for(id);
+    if (due == 0 || (due < kLaneBatch && j.open)) continue;
     best_free = free;
     target = &w;
     target_id = &id;
   }
   if (!target) return false;
   const size_t limit =
-      j.cost_per_candidate_s > 0 ? static_cast<size_t>(std::max(1.0, kRequestSeconds / j.cost_per_candidate_s)) : 4;
+      std::max(kLaneBatch, j.cost_per_candidate_s > 0
+                               ? static_cast<size_t>(kShortRequestSeconds / j.cost_per_candidate_s)
+                               : size_t{0});
   Request req;
   req.id = next_request_++;
   req.job = jid;
   req.worker = *target_id;
   req.audit = true;
   req.deadline = now + limits_.request_timeout;
+  // Candidates of several generations may share a request: each audit knows its place in it.
   for (Work::Audit& a : j.audits) {
     if (a.assigned || a.scorer == *target_id) continue;
     if (req.index.empty()) req.generation = a.generation;
-    if (a.generation != req.generation) continue;  // a request carries one generation
     a.assigned = true;
     a.request = req.id;
+    a.slot = static_cast<uint32_t>(req.index.size());
     req.index.push_back(a.index);
     req.x.push_back(a.x);
     if (req.index.size() >= limit) break;
@@ -476,7 +491,7 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       // 4, then 3, 2 and 1, and a second round for the rest: 60-67 % against 71-81 % with one
       // request of 4 per worker); sized over the idle threads alone, a worker answering on its
       // own took the whole rest of a generation while the others were about to be free.
-      const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= 0.005;
+      const bool long_requests = j.cost_per_candidate_s * static_cast<double>(size) >= kShortRequestSeconds;
       if (long_requests) {
         if (idle_threads == 0) continue;
         auto [share, fresh] = long_size.try_emplace(jid, 0);

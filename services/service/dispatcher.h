@@ -70,8 +70,8 @@ class Dispatcher {
     std::vector<uint32_t> index;  // the candidates of the generation it carries
     uint32_t attempt = 0;         // the most tries any of them has had before
     Time deadline{};
-    // An audit: candidates of a generation already told, scored again by a worker other than the
-    // one that scored them; their free vectors travel with the request.
+    // An audit: candidates of generations already told (`generation` is the first one's), scored
+    // again by a worker other than the ones that scored them; their free vectors travel with it.
     bool audit = false;
     std::vector<optim::Vector> x;
   };
@@ -94,6 +94,7 @@ class Dispatcher {
       std::string scorer;       // whose answer it was: the audit goes to any other worker
       bool assigned = false;
       uint64_t request = 0;
+      uint32_t slot = 0;  // its position in that request
     };
     int batch_size = 0;  // the job's fixed request size; 0: chosen here
     bool open = false;

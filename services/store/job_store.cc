@@ -1,5 +1,7 @@
 #include "store/job_store.h"
 
+#include <sys/stat.h>
+
 #include <sqlite3.h>
 
 #include <stdexcept>
@@ -60,6 +62,11 @@ JobStore::JobStore(const std::string& path) {
     sqlite3_close(db_);
     db_ = nullptr;
     throw std::runtime_error("job store: cannot open '" + path + "': " + msg);
+  }
+  // The store holds every job's text and result: only its owner reads it, even when the file
+  // (or its journals) existed before with a wider mode; new ones are made so by the umask.
+  if (path != ":memory:") {
+    for (const char* suffix : {"", "-wal", "-shm"}) ::chmod((path + suffix).c_str(), S_IRUSR | S_IWUSR);
   }
   sqlite3_busy_timeout(db_, 5000);
   Exec("PRAGMA journal_mode=WAL");

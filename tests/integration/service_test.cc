@@ -934,6 +934,31 @@ TEST(Service, AWorkerThatLiesIsQuarantinedAndTheResultIsTheHonestOne) {
   }
 }
 
+// A submission written on the topic directly whose record does not parse (here: job text that is
+// not UTF-8, which protobuf refuses) is rejected under the id its key carries, so that its client
+// is told rather than left waiting; a valid job goes on.
+TEST(Service, ASubmissionWhoseRecordDoesNotParseIsRejectedUnderItsId) {
+  System sys("badrecord");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  service::Client c(sys.domain());
+  ASSERT_TRUE(c.Connect(20s));
+  transport::Domain d(sys.domain());
+  transport::Writer<tuner::v1::JobSubmit> raw(d);
+  ASSERT_TRUE(raw.WaitForReaders(1, 10s));
+  tuner::v1::JobSubmit m;
+  m.set_job_id("jnotutf8000001");
+  m.set_client_id("raw");
+  m.set_spec_text("name: \"\xff\xfe\"");
+  raw.Write(m);
+  ASSERT_TRUE(c.WaitUntil([&] { return c.Status("jnotutf8000001").has_value(); }, 20s)) << coord->Log();
+  EXPECT_EQ(c.Status("jnotutf8000001")->state(), tuner::v1::Job::REJECTED);
+  EXPECT_NE(c.Status("jnotutf8000001")->message().find("does not parse"), std::string::npos)
+      << c.Status("jnotutf8000001")->message();
+  const std::string spec = harness::QuickJob(8, 2, 2, 3);
+  EXPECT_EQ(RunToEnd(c, c.Submit(spec)).state(), tuner::v1::Job::DONE);
+}
+
 TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {
   System sys("otherbuild");
   auto coord = sys.Coordinator();

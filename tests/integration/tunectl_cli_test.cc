@@ -122,6 +122,24 @@ TEST_F(TunectlCli, ProgressFitsTheTerminalAndIsPlainWithoutOne) {
   EXPECT_LE(lines, 15) << plain.out;
 }
 
+// A job that ended before the watcher came, and whose result has left the topic (its linger is
+// over): `tunectl watch` asks for it again and returns, instead of drawing "[done]" for ever.
+TEST_F(TunectlCli, WatchingAJobThatEndedLongAgoReturns) {
+  auto coord = sys_->Coordinator({"--result-linger-ms", "200"});
+  auto w = sys_->Worker("w0", 1);
+  const std::string job = WriteJob("old", harness::QuickJob(8, 2, 2, 5, "gwo"));
+  const Outcome run = Exec({Tunectl(), "submit", job, "--wait", "--quiet", "--domain", Domain()}, 0, 60s);
+  ASSERT_EQ(run.code, 0) << run.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(run.out, m, std::regex("job (j[0-9a-f]+) \\(")));
+  std::this_thread::sleep_for(1500ms);  // past the linger: the result is served from the store on request
+  const auto t0 = std::chrono::steady_clock::now();
+  const Outcome watch = Exec({Tunectl(), "watch", m[1], "--quiet", "--domain", Domain()}, 0, 60s);
+  EXPECT_EQ(watch.code, 0) << watch.out;
+  EXPECT_NE(watch.out.find("done"), std::string::npos) << watch.out;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 30s);
+}
+
 TEST_F(TunectlCli, OptionsListsExportsAndExitCodes) {
   // No coordinator on the domain yet: exit code 3, whichever side of the subcommand --domain is.
   EXPECT_EQ(Exec({Tunectl(), "list", "--domain", Domain(), "--timeout", "1"}, 0, 30s).code, 3);

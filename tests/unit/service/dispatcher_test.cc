@@ -511,6 +511,8 @@ TEST(Dispatcher, AnAuditGoesToAnotherWorkerAndReportsADisagreement) {
   f.Join("b", 1, 2);
   f.d.AddAudit("j", {.generation = 1, .index = 3, .x = {1, 2}, .score = first, .scorer = "a"});
   f.d.AddAudit("j", {.generation = 1, .index = 5, .x = {3, 4}, .score = first, .scorer = "a"});
+  // Between generations (nothing open: the job is confirming its result) they go out at once,
+  // together: one request.
   const auto rs = f.d.Next(f.now);
   ASSERT_EQ(rs.size(), 1u);
   EXPECT_TRUE(rs[0].audit);
@@ -526,6 +528,25 @@ TEST(Dispatcher, AnAuditGoesToAnotherWorkerAndReportsADisagreement) {
   EXPECT_EQ(o.mismatches[0].audit.scorer, "a");
   EXPECT_TRUE(SameScore(o.mismatches[0].second, other));
   EXPECT_TRUE(f.d.WorkOf("j").audits.empty());
+}
+
+// While a generation is open, audits wait until eight are due (one candidate alone costs a worker
+// about as long as a lockstep chunk of eight), and then fill what the generation leaves free.
+TEST(Dispatcher, AuditsWaitForALaneBatchWhileAGenerationIsOpen) {
+  Fixture f;
+  f.Join("a", 1, 2);
+  f.Join("b", 1, 2);
+  f.d.AddJob("j", 0);
+  f.d.OpenGeneration("j", 1, 2);
+  auto rs = f.d.Next(f.now);
+  f.ScoreAll(rs);  // the open generation is all scored: nothing of it is pending
+  for (uint32_t i = 0; i < 7; ++i) f.d.AddAudit("j", {.generation = 0, .index = i, .x = {0}, .score = {}, .scorer = "a"});
+  EXPECT_TRUE(f.d.Next(f.now).empty());
+  f.d.AddAudit("j", {.generation = 0, .index = 7, .x = {0}, .score = {}, .scorer = "a"});
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  EXPECT_EQ(rs[0].index.size(), 8u);
+  EXPECT_EQ(rs[0].worker, "b");
 }
 
 // A quarantined worker gets nothing for the service's life, even back under a new participant;

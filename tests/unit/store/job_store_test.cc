@@ -5,6 +5,10 @@
 #include <chrono>
 
 #include <filesystem>
+#include <fstream>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace store {
 namespace {
@@ -106,6 +110,22 @@ TEST(JobStore, ACheckpointStoresTheRecordsOfEveryGenerationSinceTheLastOne) {
   EXPECT_EQ(jobs[0].checkpoint_generation, 4);
   EXPECT_EQ(jobs[0].generations, (std::vector<std::string>{"r1", "r2", "r3", "r4"}));
   EXPECT_EQ(s.Generations("j", 2), (std::vector<std::string>{"r1", "r2"}));
+}
+
+// The store holds every job's text and result: a file that existed with a wider mode is made
+// its owner's only when the store opens it.
+TEST(JobStore, AnExistingStoreFileIsMadePrivate) {
+  const std::string path = FreshPath("wide");
+  { std::ofstream(path) << ""; }
+  ASSERT_EQ(::chmod(path.c_str(), 0644), 0);
+  {
+    JobStore s(path);
+    s.Insert("j", "c", "spec", tuner::v1::Job::QUEUED, "");
+  }
+  struct stat st {};
+  ASSERT_EQ(::stat(path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  std::filesystem::remove(path);
 }
 
 TEST(JobStore, UnopenablePathIsAClearError) {
