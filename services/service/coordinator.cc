@@ -550,11 +550,13 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
     spdlog::warn("worker {} did not answer a request in time: no more work for it until it answers", w);
   }
   for (const CoordinatorCore::Quarantined& q : a.quarantined) {
+    // Named by what is known of it: a worker that left already is named by its id alone.
     const auto link = links_.find(q.worker);
-    spdlog::error("worker {} (host {}, participant {}) quarantined: {}", q.worker,
-                  link != links_.end() ? link->second.info.host() : "?",
-                  core_.dispatch().workers().count(q.worker) ? core_.dispatch().workers().at(q.worker).participant : "?",
-                  q.why);
+    const auto known = core_.dispatch().workers().find(q.worker);
+    const std::string where = link != links_.end() && known != core_.dispatch().workers().end()
+                                  ? " (host " + link->second.info.host() + ", participant " + known->second.participant + ")"
+                                  : "";
+    spdlog::error("worker {}{} quarantined: {}", q.worker, where, q.why);
   }
   if (!a.quarantined.empty()) PublishWorkers(true);
   for (const std::string& id : a.specs) PublishSpec(id);

@@ -548,6 +548,9 @@ void CoordinatorCore::Tick(const Now& now) {
     t.last_answer = now.steady;
   }
   for (std::string& w : dispatch_.Expire(now.steady)) out_.hung.push_back(std::move(w));
+  // Workers set aside for losing request after request: nothing they scored was wrong, so no job
+  // goes back, but they are named as the quarantined are.
+  for (auto& [w, why] : dispatch_.TakeSetAside()) out_.quarantined.push_back({w, why});
   const std::vector<std::string> order = dispatch_.jobs();  // Finish() removes jobs from the rotation
   for (const std::string& id : order) {
     Job& j = Get(id);

@@ -193,10 +193,42 @@ const Dispatcher::Request* Dispatcher::FindRequest(uint64_t id) const {
 // A request that will not be answered: its candidates go back to pending, to be sent to another
 // worker. Failures reported by workers and losses are counted per candidate, against separate
 // limits; past either the job cannot go on, and its fail reason says why.
+bool Dispatcher::WorkerLost(const std::string& worker) {
+  Streak& st = streaks_[worker];
+  // The requests a worker loses at once (a crash, a lease, a restart with several out) are one
+  // loss of its: they all share the streak's count.
+  if (st.losses > 0 && st.last == now_) return st.losses == 1;
+  st.last = now_;
+  ++st.losses;
+  // Backoff: 250 ms, 500 ms, 1 s, ... at most 30 s, from the time last given.
+  const auto wait = std::min<std::chrono::milliseconds>(std::chrono::seconds(30),
+                                                        limits_.loss_backoff * (1 << std::min(st.losses - 1, 16)));
+  st.until = now_ + wait;
+  if (st.losses >= limits_.max_worker_losses && !quarantined_.count(worker)) {
+    const std::string why = "lost " + std::to_string(st.losses) +
+                            " requests in a row without answering one (it died, hung, reconnected or left each time)";
+    quarantined_[worker] = why;
+    auto it = workers_.find(worker);
+    if (it != workers_.end()) it->second.quarantined = why;
+    set_aside_.emplace_back(worker, why);
+  }
+  return st.losses == 1;
+}
+
+std::vector<std::pair<std::string, std::string>> Dispatcher::TakeSetAside() {
+  std::vector<std::pair<std::string, std::string>> out;
+  out.swap(set_aside_);
+  return out;
+}
+
 void Dispatcher::Lose(const Request& req, bool count, bool failure, const std::string& why) {
   requests_.erase(req.id);
   auto wit = workers_.find(req.worker);
   if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
+  // A worker that keeps losing requests pays for it, not the candidates: only the first loss of
+  // its streak counts against them (a candidate that brings down worker after worker still fails
+  // its job), and it waits before it gets more.
+  const bool charge = count && !failure ? WorkerLost(req.worker) : count;
   auto jit = jobs_.find(req.job);
   if (jit == jobs_.end()) return;
   Work& j = jit->second;
@@ -212,9 +244,15 @@ void Dispatcher::Lose(const Request& req, bool count, bool failure, const std::s
   if (!j.open || req.generation != j.generation) return;
   for (uint32_t i : req.index) {
     Work::Candidate& s = j.candidates[i];
-    if (s.state != Work::Slot::kAssigned || s.request != req.id) continue;
+    if (s.state != Work::Slot::kAssigned || (s.request != req.id && s.backup != req.id)) continue;
+    if (s.backup != 0) {
+      // The other copy is still out: the candidate waits for it.
+      s.request = s.request == req.id ? s.backup : s.request;
+      s.backup = 0;
+      continue;
+    }
     s.state = Work::Slot::kPending;
-    if (!count || !j.fail_reason.empty()) continue;
+    if (!charge || !j.fail_reason.empty()) continue;
     const std::string where = "candidate " + std::to_string(i) + " of generation " + std::to_string(req.generation + 1);
     if (failure && ++s.attempts >= limits_.max_attempts) {
       j.fail_reason = where + " could not be evaluated on " + std::to_string(s.attempts) + " attempts; last: " + why;
@@ -274,6 +312,7 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
   if (w.in_flight >= static_cast<int>(w.threads)) Credit(w, w.threads + 1);
   w.in_flight = std::max(0, w.in_flight - 1);
   w.evaluated += req.index.size();
+  streaks_.erase(worker);  // it answers: its streak of losses is over
   if (jit == jobs_.end()) return out;
   Work& j = jit->second;
   if (req.audit) {
@@ -301,8 +340,9 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     const uint32_t i = req.index[k];
     TUNER_CHECK(i < j.candidates.size(), "a request names only candidates of its generation");
     Work::Candidate& s = j.candidates[i];
-    if (s.state != Work::Slot::kAssigned || s.request != req.id) continue;
+    if (s.state != Work::Slot::kAssigned || (s.request != req.id && s.backup != req.id)) continue;
     s.state = Work::Slot::kDone;
+    s.backup = 0;
     s.score = scores[k];
     s.scorer = worker;
     ++j.done;
@@ -314,9 +354,17 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
 // ---- time ------------------------------------------------------------------------------------
 
 std::vector<std::string> Dispatcher::Expire(Time now) {
+  now_ = std::max(now_, now);
   std::vector<Request> late;
   for (const auto& [id, req] : requests_) {
-    if (now > req.deadline) late.push_back(req);
+    // A request sent before its job's cost was known had the long deadline; once the cost is
+    // known, it is held to what its work should take (a black hole holds nothing for a minute).
+    Time deadline = req.deadline;
+    const auto jit = jobs_.find(req.job);
+    if (jit != jobs_.end() && jit->second.cost_per_candidate_s > 0) {
+      deadline = std::min(deadline, DeadlineOf(jit->second, req.index.size(), req.sent));
+    }
+    if (now > deadline) late.push_back(req);
   }
   std::vector<std::string> hung;
   for (const Request& req : late) {
@@ -336,7 +384,11 @@ std::vector<std::string> Dispatcher::Expire(Time now) {
 // ---- dispatch --------------------------------------------------------------------------------
 
 bool Dispatcher::Eligible(const Worker& w, const std::string& worker_id, const Work& work) const {
-  return w.matched && w.compatible && !w.hung && !w.leaving && w.quarantined.empty() && !work.unable.count(worker_id);
+  if (!w.matched || !w.compatible || w.hung || w.leaving || !w.quarantined.empty() || work.unable.count(worker_id)) {
+    return false;
+  }
+  const auto st = streaks_.find(worker_id);
+  return st == streaks_.end() || now_ >= st->second.until;
 }
 
 Dispatcher::Reach Dispatcher::ReachOf(const std::string& job) const {
@@ -406,7 +458,7 @@ bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vecto
   req.job = jid;
   req.worker = *target_id;
   req.audit = true;
-  req.deadline = now + limits_.request_timeout;
+  req.sent = now;
   // Candidates of several generations may share a request: each audit knows its place in it.
   for (Work::Audit& a : j.audits) {
     if (a.assigned || a.scorer == *target_id) continue;
@@ -418,13 +470,71 @@ bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vecto
     req.x.push_back(a.x);
     if (req.index.size() >= limit) break;
   }
+  req.deadline = DeadlineOf(j, req.index.size(), now);
   target->in_flight += 1;
   requests_[req.id] = req;
   out.push_back(std::move(req));
   return true;
 }
 
+Dispatcher::Time Dispatcher::DeadlineOf(const Work& j, size_t size, Time now) const {
+  if (j.cost_per_candidate_s <= 0) return now + limits_.request_timeout;
+  const auto expected =
+      std::chrono::duration<double>(limits_.deadline_factor * j.cost_per_candidate_s * static_cast<double>(size));
+  const auto d = std::chrono::duration_cast<std::chrono::milliseconds>(expected);
+  return now + std::clamp(d, std::min(limits_.min_request_timeout, limits_.request_timeout), limits_.request_timeout);
+}
+
+bool Dispatcher::NextSpeculative(const std::string& jid, Work& j, Time now, std::vector<Request>& out) {
+  if (!j.open || j.cost_per_candidate_s <= 0 || j.done == j.candidates.size()) return false;
+  // An idle worker: nothing out at all.
+  Worker* idle = nullptr;
+  const std::string* idle_id = nullptr;
+  for (auto& [id, w] : workers_) {
+    if (w.in_flight == 0 && w.capacity > 0 && Eligible(w, id, j)) {
+      idle = &w;
+      idle_id = &id;
+      break;
+    }
+  }
+  if (!idle) return false;
+  // The oldest of the job's requests out for longer than it should take, with candidates that
+  // have no copy out yet.
+  const Request* straggler = nullptr;
+  for (const auto& [rid, r] : requests_) {
+    if (r.job != jid || r.audit || r.speculative || r.worker == *idle_id || r.generation != j.generation) continue;
+    const double expected = j.cost_per_candidate_s * static_cast<double>(r.index.size());
+    if (std::chrono::duration<double>(now - r.sent).count() < limits_.speculate_factor * expected) continue;
+    const bool uncovered = std::any_of(r.index.begin(), r.index.end(), [&](uint32_t i) {
+      const Work::Candidate& c = j.candidates[i];
+      return c.state == Work::Slot::kAssigned && c.request == r.id && c.backup == 0;
+    });
+    if (uncovered && (!straggler || r.sent < straggler->sent)) straggler = &r;
+  }
+  if (!straggler) return false;
+  Request copy;
+  copy.id = next_request_++;
+  copy.job = jid;
+  copy.worker = *idle_id;
+  copy.generation = straggler->generation;
+  copy.attempt = straggler->attempt;
+  copy.speculative = true;
+  for (uint32_t i : straggler->index) {
+    Work::Candidate& c = j.candidates[i];
+    if (c.state != Work::Slot::kAssigned || c.request != straggler->id || c.backup != 0) continue;
+    c.backup = copy.id;
+    copy.index.push_back(i);
+  }
+  copy.sent = now;
+  copy.deadline = DeadlineOf(j, copy.index.size(), now);
+  idle->in_flight += 1;
+  requests_[copy.id] = copy;
+  out.push_back(std::move(copy));
+  return true;
+}
+
 std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
+  now_ = std::max(now_, now);
   std::vector<Request> out;
   std::map<std::string, size_t> long_size;  // per job: its long requests' size in this call
   for (;;) {
@@ -442,8 +552,9 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
       size_t pending = 0;
       for (const Work::Candidate& s : j.candidates) pending += s.state == Work::Slot::kPending ? 1 : 0;
       if (pending == 0) {
-        // Audits fill what the job's generation leaves free (its tail), in the same rotation.
-        if (NextAudit(jid, j, now, out)) {
+        // Audits fill what the job's generation leaves free (its tail), in the same rotation;
+        // then an idle worker takes a copy of a straggler.
+        if (NextAudit(jid, j, now, out) || NextSpeculative(jid, j, now, out)) {
           rr_next_ = (rr_next_ + k + 1) % order_.size();
           audit_sent = true;
           break;
@@ -534,7 +645,8 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
     for (uint32_t i = 0; i < job->candidates.size() && req.index.size() < n; ++i) {
       if (job->candidates[i].state == Work::Slot::kPending) req.index.push_back(i);
     }
-    req.deadline = now + limits_.request_timeout;
+    req.sent = now;
+    req.deadline = DeadlineOf(*job, n, now);
     int attempt = 0;
     for (uint32_t i : req.index) {
       Work::Candidate& s = job->candidates[i];

@@ -38,6 +38,19 @@ struct DispatchLimits {
   // that claims 64 threads gets 64 only by answering as 64 threads would.
   uint32_t initial_worker_threads = 1;
   uint32_t max_worker_threads = 256;
+  // Once the cost of a candidate is known, a request's deadline is `deadline_factor` times its
+  // expected work, at least `min_request_timeout` and at most `request_timeout`.
+  double deadline_factor = 10;
+  std::chrono::milliseconds min_request_timeout{2000};
+  // A request out `speculate_factor` times its expected work while a worker sits idle, with
+  // nothing else of its job to send, is sent to that worker too; the first answer counts.
+  double speculate_factor = 3;
+  // A worker that loses requests (dies, hangs, reconnects or leaves with work) without answering
+  // one in between waits `loss_backoff`, doubled with each further loss (at most 30 s); losses
+  // after its first count against it, not against the candidates; at `max_worker_losses` in a
+  // row it is set aside for the service's life.
+  std::chrono::milliseconds loss_backoff{250};
+  int max_worker_losses = 5;
 };
 
 // Whether two scores are the same bits (the audit's comparison: every worker scores a candidate
@@ -69,7 +82,8 @@ class Dispatcher {
     uint32_t generation = 0;
     std::vector<uint32_t> index;  // the candidates of the generation it carries
     uint32_t attempt = 0;         // the most tries any of them has had before
-    Time deadline{};
+    Time sent{}, deadline{};
+    bool speculative = false;     // a copy of a request still out with another worker
     // An audit: candidates of generations already told (`generation` is the first one's), scored
     // again by a worker other than the ones that scored them; their free vectors travel with it.
     bool audit = false;
@@ -83,6 +97,7 @@ class Dispatcher {
       int attempts = 0;  // failures reported by workers
       int losses = 0;    // requests lost with their worker
       uint64_t request = 0;
+      uint64_t backup = 0;      // kAssigned: a speculative copy of its request, when one is out
       optim::Evaluation score;  // kDone: the score its answer gave it
       std::string scorer;       // kDone: the worker that gave it
     };
@@ -156,6 +171,9 @@ class Dispatcher {
   // generations' scores it gave are pending again. Returns false if it already was.
   bool Quarantine(const std::string& id, const std::string& why);
   const std::map<std::string, std::string>& quarantined() const { return quarantined_; }
+  // Workers set aside since the last call for losing request after request (they are
+  // quarantined as above, with that reason; nothing they scored was wrong).
+  std::vector<std::pair<std::string, std::string>> TakeSetAside();
 
   // ---- results ----
   const Request* FindRequest(uint64_t id) const;
@@ -223,8 +241,23 @@ class Dispatcher {
   size_t rr_next_ = 0;
   // The credited threads and capacity of `w` from its credit.
   void Credit(Worker& w, uint32_t credit) const;
+  // A speculative copy of job `jid`'s oldest straggling request for an idle worker; false if none.
+  bool NextSpeculative(const std::string& jid, Work& j, Time now, std::vector<Request>& out);
+  // The deadline of a request of `size` candidates of job `j` sent at `now`.
+  Time DeadlineOf(const Work& j, size_t size, Time now) const;
+  // A loss of `worker`'s: its streak grows, it waits, and at the limit it is set aside. Returns
+  // whether the loss may count against the request's candidates (the first of a streak only).
+  bool WorkerLost(const std::string& worker);
   std::map<std::string, Worker> workers_;
   std::map<std::string, std::string> quarantined_;  // by worker id: why
+  struct Streak {
+    int losses = 0;  // requests lost in a row, without a scored answer in between
+    Time until{};    // gets no work before then
+    Time last{};     // when the last loss was counted
+  };
+  std::map<std::string, Streak> streaks_;  // by worker id, across its incarnations
+  std::vector<std::pair<std::string, std::string>> set_aside_;
+  Time now_{};  // the latest time the dispatcher was given (Next, Expire)
   std::map<uint64_t, Request> requests_;
   uint64_t next_request_;
 };

@@ -767,27 +767,20 @@ TEST(Service, FailedEvaluationComesBackAsAFailedResult) {
 class MisbehavingWorker {
  public:
   // kLies: every request, audits included, is answered at once with every score f = `lie`.
-  enum class Mode { kFails, kHangs, kLies };
+  // kReconnects: every request that arrives is dropped and the worker comes back at once as a new
+  // DDS participant under the same id (the reconnect attack).
+  enum class Mode { kFails, kHangs, kLies, kReconnects };
   MisbehavingWorker(uint32_t domain, const std::string& id, Mode mode, uint32_t threads = 4, double lie = 0)
-      : mode_(mode), lie_(lie), id_(id), d_(domain), info_(d_, "tuner.worker." + id), requests_(d_, "tuner.worker." + id),
-        results_(d_, "tuner.worker." + id) {
-    tuner::v1::WorkerInfo me;
-    me.set_worker_id(id);
-    me.set_host("test");
-    me.set_pid(static_cast<int32_t>(getpid()));
-    me.set_threads(threads);
-    me.set_capacity(2 * threads);
-    me.set_build(tuning::BuildFingerprint());
-    me.set_wire_revision(transport::kWireRevision);
-    info_.Write(me);
+      : mode_(mode), lie_(lie), id_(id), domain_(domain), threads_(threads) {
+    Connect();
   }
   // Takes the requests that arrived; answers them as the mode says. Returns how many arrived.
   size_t Pump() {
     size_t n = 0;
-    for (const auto& r : requests_.Take()) {
+    for (const auto& r : requests_->Take()) {
       if (!r.valid) continue;
       ++n;
-      if (mode_ == Mode::kHangs) continue;
+      if (mode_ == Mode::kHangs || mode_ == Mode::kReconnects) continue;
       tuner::v1::EvalResult m;
       m.set_worker_id(id_);
       m.set_request_id(r.data.request_id());
@@ -806,19 +799,39 @@ class MisbehavingWorker {
         m.set_status(tuner::v1::EvalResult::FAILED);
         m.set_error("disk on fire");
       }
-      results_.Write(m);
+      results_->Write(m);
     }
+    if (n > 0 && mode_ == Mode::kReconnects) Connect();
     return n;
   }
 
  private:
+  void Connect() {
+    results_.reset();
+    requests_.reset();
+    info_.reset();
+    d_ = std::make_unique<transport::Domain>(domain_);
+    info_ = std::make_unique<transport::Writer<tuner::v1::WorkerInfo>>(*d_, "tuner.worker." + id_);
+    requests_ = std::make_unique<transport::Reader<tuner::v1::EvalRequest>>(*d_, "tuner.worker." + id_);
+    results_ = std::make_unique<transport::Writer<tuner::v1::EvalResult>>(*d_, "tuner.worker." + id_);
+    tuner::v1::WorkerInfo me;
+    me.set_worker_id(id_);
+    me.set_host("test");
+    me.set_pid(static_cast<int32_t>(getpid()));
+    me.set_threads(threads_);
+    me.set_capacity(2 * threads_);
+    me.set_build(tuning::BuildFingerprint());
+    me.set_wire_revision(transport::kWireRevision);
+    info_->Write(me);
+  }
   Mode mode_;
   double lie_;
   std::string id_;
-  transport::Domain d_;
-  transport::Writer<tuner::v1::WorkerInfo> info_;
-  transport::Reader<tuner::v1::EvalRequest> requests_;
-  transport::Writer<tuner::v1::EvalResult> results_;
+  uint32_t domain_, threads_;
+  std::unique_ptr<transport::Domain> d_;
+  std::unique_ptr<transport::Writer<tuner::v1::WorkerInfo>> info_;
+  std::unique_ptr<transport::Reader<tuner::v1::EvalRequest>> requests_;
+  std::unique_ptr<transport::Writer<tuner::v1::EvalResult>> results_;
 };
 
 TEST(Service, FailedEvaluationsAreRetriedOnAnotherWorkerAndCounted) {
@@ -957,6 +970,42 @@ TEST(Service, ASubmissionWhoseRecordDoesNotParseIsRejectedUnderItsId) {
       << c.Status("jnotutf8000001")->message();
   const std::string spec = harness::QuickJob(8, 2, 2, 3);
   EXPECT_EQ(RunToEnd(c, c.Submit(spec)).state(), tuner::v1::Job::DONE);
+}
+
+// The two other attacks of one valid worker credential. A black hole (takes requests, never
+// answers) used to hold a 3 s job for the 60 s request timeout: now its requests are copied to an
+// idle worker once they are three times late, so the job does not wait for that timeout (the
+// default, 60 s, is in force; the wait below is half of it). A worker that reconnects with each
+// request it gets used to fail the job ("candidate lost 10 times"): now only the first loss of its
+// streak counts against the candidates, it backs off, and at five in a row it is set aside.
+// Both jobs end done with the in-process result bit for bit.
+TEST(Service, ABlackHoleAndAReconnectingWorkerCostTheirWorkerNotTheJob) {
+  for (auto mode : {MisbehavingWorker::Mode::kHangs, MisbehavingWorker::Mode::kReconnects}) {
+    const bool hangs = mode == MisbehavingWorker::Mode::kHangs;
+    // The reconnecting worker needs a job long enough for five reconnects past its backoffs
+    // (0.25 + 0.5 + 1 + 2 s): 60 generations of 8 candidates at a fixed 10 ms each.
+    const std::string spec = hangs ? harness::QuickJob(12, 6, 5, 31)
+                                   : harness::QuickJob(8, 60, 2, 31) + "bench_sleep_ms: 10\n";
+    const optim::RunResult ref = harness::Reference(spec);
+    SCOPED_TRACE(hangs ? "black hole" : "reconnects");
+    System sys(hangs ? "blackhole" : "reconnects");
+    auto coord = sys.Coordinator();
+    auto good = sys.Worker("good");
+    MisbehavingWorker bad(sys.domain(), "w9", mode, 1);
+    service::Client c(sys.domain());
+    ASSERT_TRUE(c.Connect(20s));
+    ASSERT_TRUE(c.WaitUntil([&] { return c.Workers().size() == 2; }, 20s)) << coord->Log();
+    const std::string id = c.Submit(spec);
+    size_t sent_to_bad = 0;
+    const auto end = c.WaitForEnd(id, 30s, [&] { sent_to_bad += bad.Pump(); });
+    ASSERT_TRUE(end.has_value()) << coord->Log();
+    ASSERT_EQ(end->state(), tuner::v1::Job::DONE) << end->message() << coord->Log();
+    const auto r = c.Result(id);
+    ASSERT_TRUE(r.has_value());
+    ExpectSameAsReference(*r, ref);
+    EXPECT_GE(sent_to_bad, 1u);
+    if (!hangs) EXPECT_TRUE(LogShows(*coord, "lost 5 requests in a row")) << coord->Log();
+  }
 }
 
 TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {

@@ -332,7 +332,10 @@ TEST(Dispatcher, AWorkerRestartedUnderTheSameIdLosesItsRequestsAtOnce) {
   EXPECT_EQ(a.kind, Dispatcher::Announcement::Kind::kRestarted);
   EXPECT_EQ(a.lost, 1u);
   EXPECT_EQ(f.d.WorkOf("j").lost_requests, 1u);
-  const auto again = f.d.Next(f.now);  // no time has passed
+  // A loss is the worker's: it waits the first backoff (250 ms) before it gets work again.
+  EXPECT_TRUE(f.d.Next(f.now).empty());
+  f.now += milliseconds(250);
+  const auto again = f.d.Next(f.now);
   ASSERT_EQ(again.size(), 1u);
   EXPECT_EQ(again[0].index, rs[0].index);
   // The old incarnation's answer to its request: the request is gone.
@@ -581,6 +584,115 @@ TEST(Dispatcher, AQuarantinedWorkerGetsNothingAndItsOpenScoresArePendingAgain) {
     f.ScoreAll(rs);
   }
   EXPECT_EQ(f.d.ReachOf("j").reachable, 1);
+}
+
+// A worker that loses request after request (here: it restarts with each one out) pays for it:
+// only the first loss of its streak counts against the candidates, it waits longer after each
+// (250 ms, 500 ms, ...), and at five in a row it is set aside for good. The job does not fail,
+// even with a loss limit of three per candidate.
+TEST(Dispatcher, AWorkerThatKeepsLosingRequestsPaysForItNotTheCandidates) {
+  DispatchLimits l = Trusting();
+  l.max_losses = 3;
+  Fixture f(l);
+  f.Join("good", 1, 1);
+  f.Join("flaky", 1, 1, "flaky-0");
+  f.d.AddJob("j", 1);
+  f.d.OpenGeneration("j", 0, 100);
+  milliseconds wait(250);
+  for (int k = 1; k <= 5; ++k) {
+    const auto rs = f.d.Next(f.now);
+    const auto mine = std::find_if(rs.begin(), rs.end(), [](const auto& r) { return r.worker == "flaky"; });
+    ASSERT_NE(mine, rs.end()) << k;
+    for (const auto& r : rs) {
+      if (r.worker == "good") f.ScoreAll({r});
+    }
+    f.d.Announced("flaky", "flaky-" + std::to_string(k), 1, 1, true);  // back as a new participant
+    int charged = 0;
+    for (const auto& c : f.d.WorkOf("j").candidates) charged += c.losses;
+    EXPECT_EQ(charged, 1) << k;  // the first loss only
+    if (k == 5) break;
+    // It waits out its backoff, doubled each time; the good worker does not.
+    f.now += wait - milliseconds(1);
+    for (const auto& r : f.d.Next(f.now)) {
+      EXPECT_EQ(r.worker, "good");
+      f.ScoreAll({r});
+    }
+    f.now += milliseconds(1);
+    wait *= 2;
+  }
+  const auto set_aside = f.d.TakeSetAside();
+  ASSERT_EQ(set_aside.size(), 1u);
+  EXPECT_EQ(set_aside[0].first, "flaky");
+  EXPECT_NE(set_aside[0].second.find("lost 5 requests in a row"), std::string::npos);
+  EXPECT_EQ(f.d.WorkOf("j").fail_reason, "");
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests, 5u);
+  // A worker that answers ends its streak.
+  Fixture g(l);
+  g.Join("w", 1, 1);
+  g.d.AddJob("j", 1);
+  g.d.OpenGeneration("j", 0, 4);
+  g.d.Announced("w", "w-p2", 1, 1, true);
+  auto rs = g.d.Next(g.now);
+  ASSERT_EQ(rs.size(), 1u);
+  g.d.Announced("w", "w-p3", 1, 1, true);  // lost: its first
+  g.now += milliseconds(250);
+  rs = g.d.Next(g.now);
+  ASSERT_EQ(rs.size(), 1u);
+  g.d.Answered(rs[0].id, "w", "w-p3", false, "", 0.001, Blank(rs[0]));
+  rs = g.d.Next(g.now);
+  ASSERT_EQ(rs.size(), 1u);
+  g.d.Announced("w", "w-p4", 1, 1, true);  // a first loss again: charged
+  EXPECT_EQ(g.d.WorkOf("j").candidates[rs[0].index[0]].losses, 1);
+}
+
+// Once a candidate's cost is known, a request's deadline is ten times its expected work, at least
+// two seconds and at most the request timeout (60 s).
+TEST(Dispatcher, DeadlinesComeFromTheMeasuredCost) {
+  Fixture f;
+  f.Join("w", 1, 2);
+  f.d.AddJob("j", 5);
+  f.d.OpenGeneration("j", 0, 5);
+  auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  EXPECT_EQ(rs[0].deadline - f.now, milliseconds(60000));  // no cost known yet
+  f.ScoreAll(rs, 0.010);
+  f.d.CloseGeneration("j");
+  f.d.OpenGeneration("j", 1, 5);
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  EXPECT_EQ(rs[0].deadline - f.now, milliseconds(2000));  // 10 x 5 x 10 ms = 0.5 s: the floor
+  f.ScoreAll(rs, 0.2);  // now 0.8 x 10 + 0.2 x 200 ms = 48 ms a candidate
+  f.d.CloseGeneration("j");
+  f.d.OpenGeneration("j", 2, 5);
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  EXPECT_EQ(std::chrono::duration_cast<milliseconds>(rs[0].deadline - f.now), milliseconds(2400));
+}
+
+// A request out three times its expected work while another worker is idle, with nothing else of
+// its job to send, is copied to that worker; whichever answer comes first counts, and the other
+// changes nothing.
+TEST(Dispatcher, AStragglerIsCopiedToAnIdleWorkerAndTheFirstAnswerCounts) {
+  Fixture f;
+  f.Join("slow", 1, 1);
+  f.Join("fast", 1, 1);
+  f.LearnCostThenOpen(2, 0.010, 8);  // 10 ms a candidate; generation 1 of 8 candidates
+  auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 2u);
+  const auto slow = *std::find_if(rs.begin(), rs.end(), [](const auto& r) { return r.worker == "slow"; });
+  const auto fast = *std::find_if(rs.begin(), rs.end(), [](const auto& r) { return r.worker == "fast"; });
+  f.ScoreAll({fast});
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // not late yet
+  f.now += milliseconds(static_cast<int>(3 * 10 * slow.index.size()));
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  EXPECT_EQ(rs[0].worker, "fast");
+  EXPECT_EQ(rs[0].index, slow.index);
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // one copy only
+  EXPECT_EQ(f.ScoreAll(rs), slow.index.size());
+  EXPECT_TRUE(f.d.Complete("j"));
+  EXPECT_TRUE(f.ScoreAll({slow}) == 0);  // the original, late: nothing more
+  EXPECT_EQ(f.d.WorkOf("j").lost_requests, 0u);
 }
 
 }  // namespace
