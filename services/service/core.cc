@@ -450,6 +450,7 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   rec.set_audited(work.audited);
   rec.set_audits_waived(work.waived);
   rec.set_rewinds(static_cast<uint32_t>(j.rewinds));
+  rec.set_speculated(work.speculated);
   rec.set_lost_requests(work.lost_requests);
   for (const auto& [why, n] : work.failure_reasons) rec.add_failures(std::to_string(n) + " x " + why);
   rec.set_state(j.state);

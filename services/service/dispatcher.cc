@@ -527,6 +527,7 @@ bool Dispatcher::NextSpeculative(const std::string& jid, Work& j, Time now, std:
   }
   copy.sent = now;
   copy.deadline = DeadlineOf(j, copy.index.size(), now);
+  j.speculated += copy.index.size();
   idle->in_flight += 1;
   requests_[copy.id] = copy;
   out.push_back(std::move(copy));

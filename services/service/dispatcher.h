@@ -118,6 +118,7 @@ class Dispatcher {
     size_t done = 0;
     std::vector<Audit> audits;              // outstanding, oldest first
     uint64_t audited = 0, waived = 0;       // audits that agreed; audits no other worker could take
+    uint64_t speculated = 0;                // candidates sent again in copies of stragglers
     double cost_per_candidate_s = 0;  // moving average of the workers' reported evaluation time
     // Workers that reported they cannot evaluate this job, and why (they get none of its work).
     std::map<std::string, std::string> unable;

@@ -84,8 +84,13 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
     EXPECT_EQ(r.evaluations(), ref.evaluations) << id;
   }
   uint64_t evaluations = 0, evaluated = 0;
-  // Each evaluation once, and each audit once more (a second worker's score of a told candidate).
-  for (const auto& [id, spec] : jobs) evaluations += watch.Result(id)->evaluations() + watch.Result(id)->audited();
+  // Each evaluation once, each audit once more (a second worker's score of a told candidate), and
+  // at most once more each candidate sent again in a copy of a late request.
+  uint64_t speculated = 0;
+  for (const auto& [id, spec] : jobs) {
+    evaluations += watch.Result(id)->evaluations() + watch.Result(id)->audited();
+    speculated += watch.Result(id)->speculated();
+  }
   // The workers' counts are republished twice a second: wait for the last of them.
   watch.WaitUntil(
       [&] {
@@ -94,7 +99,11 @@ TEST(Load, TwoHundredTwentyOneJobsFromThreeClientsOnSixteenWorkersEqualTheirSolo
         return evaluated >= evaluations;
       },
       10s);
-  EXPECT_EQ(evaluated, evaluations);
+  EXPECT_GE(evaluated, evaluations);
+  EXPECT_LE(evaluated, evaluations + speculated);
+  std::printf("evaluations and audits: %llu; sent again to idle workers: %llu; evaluated: %llu\n",
+              static_cast<unsigned long long>(evaluations), static_cast<unsigned long long>(speculated),
+              static_cast<unsigned long long>(evaluated));
   std::this_thread::sleep_for(7s);  // past the results' linger
   const auto settled = Memory(coord->pid());
   // Two more waves of 221 jobs like the first: what the coordinator keeps must not grow with the
