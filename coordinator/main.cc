@@ -33,6 +33,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--max-jobs", opt.max_active_jobs, "Jobs queued or running at once; more are rejected")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--max-jobs-per-client", opt.max_jobs_per_client, "Of those, at most this many from one client")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--max-submission-bytes", opt.max_submission_bytes,
+                 "Largest job text accepted; a larger one is rejected before it is stored")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  size_t held_mb = opt.core.max_held_bytes >> 20;
+  app.add_option("--max-job-memory-mb", held_mb,
+                 "What unfinished jobs may hold in memory together (populations and optimiser states, estimated)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   int linger_ms = static_cast<int>(opt.result_linger.count());
   app.add_option("--result-linger-ms", linger_ms,
                  "How long a finished job's result stays published; later it is read from the store on request")
@@ -67,6 +76,7 @@ int main(int argc, char** argv) {
   // The store holds every job's text and result: only its owner reads it (0600, journals too).
   umask(077);
   opt.core.audit = !no_audit;
+  opt.core.max_held_bytes = held_mb << 20;
   opt.core.dispatch.request_timeout = std::chrono::milliseconds(timeout_ms);
   opt.standby = std::chrono::milliseconds(standby_ms);
   opt.core.checkpoint_interval = std::chrono::milliseconds(checkpoint_ms);

@@ -239,6 +239,19 @@ void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobSt
 
 void Coordinator::Accept(const tuner::v1::JobSubmit& m) {
   if (m.job_id().empty()) return;
+  if (m.spec_text().size() > options_.max_submission_bytes && !store_.Contains(m.job_id())) {
+    EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED,
+             "the job text is " + std::to_string(m.spec_text().size()) + " bytes, beyond the coordinator's limit of " +
+                 std::to_string(options_.max_submission_bytes) + " (--max-submission-bytes)");
+    return;
+  }
+  const int own = core_.ActiveOf(m.client_id());
+  if (own >= options_.max_jobs_per_client && !store_.Contains(m.job_id())) {
+    EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED,
+             "client " + m.client_id() + " has " + std::to_string(own) + " jobs queued or running, its limit " +
+                 "(--max-jobs-per-client " + std::to_string(options_.max_jobs_per_client) + "); submit it again later");
+    return;
+  }
   const int active = core_.Active();
   if (active >= options_.max_active_jobs && !store_.Contains(m.job_id())) {
     EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED, "the coordinator has " + std::to_string(active) +

@@ -32,6 +32,11 @@ struct CoordinatorOptions {
   // Jobs queued or running at once; a submission beyond it is rejected with the limit named (each
   // job holds its generation and optimiser state in memory).
   int max_active_jobs = 500;
+  // Of those, at most this many per client (by the client id its submissions carry; see
+  // docs/service.md for what authenticates it), so that one client cannot fill the service.
+  int max_jobs_per_client = 50;
+  // A submission larger than this is rejected before anything of it is stored, whoever wrote it.
+  size_t max_submission_bytes = size_t{4} << 20;
   // One coordinator per domain. At start a coordinator announces itself and listens for `probe`;
   // if an older one (earlier start, then smaller id) is alive, it waits up to `standby` for it to
   // go (a coordinator restarted after a crash waits for its predecessor's lease to end) and

@@ -67,7 +67,7 @@ void CoordinatorCore::Admit(std::unique_ptr<Job> j, const Now& now) {
   term.cancel = &j->cancel;
   j->driver = std::make_unique<optim::Driver>(*j->opt, term);
   out_.specs.push_back(j->id);
-  dispatch_.AddJob(j->id, j->job->batch_size);
+  dispatch_.AddJob(j->id, j->job->batch_size, j->client);
   Job& admitted = *j;
   jobs_[j->id] = std::move(j);
   QueueStatus(admitted, now);
@@ -83,6 +83,20 @@ std::string CoordinatorCore::Submit(const std::string& job_id, const std::string
   } catch (const std::exception& e) {
     if (name) *name = pb.name();
     return e.what();
+  }
+  size_t held = 0;
+  for (const auto& [id, other] : jobs_) {
+    if (!IsTerminal(other->state)) held += HeldBytes(*other->job, other->spec_bytes);
+  }
+  j->spec_bytes = spec_text.size();
+  const size_t needs = HeldBytes(*j->job, j->spec_bytes);
+  if (held + needs > options_.max_held_bytes) {
+    if (name) *name = pb.name();
+    auto mb = [](size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MB"; };
+    return "the unfinished jobs hold about " + mb(held) + " and this one (population " +
+           std::to_string(j->job->optimizer.population) + ") would hold " + mb(needs) +
+           " more, beyond the coordinator's budget of " + mb(options_.max_held_bytes) +
+           " (--max-job-memory-mb); submit it when others have finished";
   }
   j->submitted_unix_ms = now.unix_ms;
   spdlog::info("job {} ({}) accepted from {}: {} x {} {}", j->id, j->job->name, client_id,
@@ -124,6 +138,17 @@ bool CoordinatorCore::Cancel(const std::string& job_id) {
   spdlog::info("job {} cancelled", job_id);
   it->second->cancel = true;
   return true;
+}
+
+int CoordinatorCore::ActiveOf(const std::string& client_id) const {
+  int n = 0;
+  for (const auto& [id, j] : jobs_) n += !IsTerminal(j->state) && j->client == client_id ? 1 : 0;
+  return n;
+}
+
+size_t CoordinatorCore::HeldBytes(const tuning::TuningJob& job, size_t spec_bytes) {
+  const size_t dim = static_cast<size_t>(job.space.NumFree());
+  return spec_bytes + static_cast<size_t>(job.optimizer.population) * (8 * dim * sizeof(double) + 256);
 }
 
 int CoordinatorCore::Active() const {

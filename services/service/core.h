@@ -48,6 +48,9 @@ struct CoreOptions {
   // more than a whole generation of cheap evaluations (docs/performance.md). 0: every generation.
   std::chrono::milliseconds checkpoint_interval{250};
   jobspec::JobLimits limits;  // what a job may ask for; beyond it the job is rejected
+  // What the unfinished jobs may hold in memory together (their populations, optimiser states and
+  // texts, as HeldBytes estimates them); a job that would go beyond it is rejected, saying so.
+  size_t max_held_bytes = size_t{2} << 30;
   // Scores are checked, not trusted. After every generation its best, the optimiser's new leader
   // and a fraction `audit_fraction` of its candidates (drawn from the job's seed, so the same for
   // every run of a job) are scored again by a worker other than the one that scored them; a job
@@ -141,6 +144,11 @@ class CoordinatorCore {
   bool Cancel(const std::string& job_id);
   bool Contains(const std::string& job_id) const { return jobs_.count(job_id) > 0; }
   int Active() const;  // queued or running
+  int ActiveOf(const std::string& client_id) const;  // queued or running, submitted by `client_id`
+  // What a job holds while it runs, as estimated for the memory budget: its text and about eight
+  // vectors of the free parameters per member of its population (batch, positions, personal
+  // bests, velocities, the state kept for a rewind, the request payloads).
+  static size_t HeldBytes(const tuning::TuningJob& job, size_t spec_bytes);
   // The shell has published the finished job's result: its status no longer shows the store's
   // trouble. Remove() then forgets the job.
   void Published(const std::string& job_id);
@@ -179,6 +187,7 @@ class CoordinatorCore {
  private:
   struct Job {
     std::string id, client;
+    size_t spec_bytes = 0;
     tuner::v1::JobSpec pb;
     std::shared_ptr<const tuning::TuningJob> job;
     std::unique_ptr<optim::Optimizer> opt;

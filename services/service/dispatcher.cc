@@ -35,9 +35,18 @@ Dispatcher::Dispatcher(const DispatchLimits& limits, uint64_t first_request_id)
 
 // ---- jobs ------------------------------------------------------------------------------------
 
-void Dispatcher::AddJob(const std::string& job, int batch_size) {
+void Dispatcher::AddJob(const std::string& job, int batch_size, const std::string& client) {
   if (jobs_.count(job)) return;
+  bool active = false;
+  uint64_t least = UINT64_MAX;
+  for (const auto& [id, w] : jobs_) {
+    active = active || w.client == client;
+    least = std::min(least, served_[w.client]);
+  }
+  if (!active) served_[client] = std::max(served_[client], least == UINT64_MAX ? 0 : least);
   jobs_[job].batch_size = batch_size;
+  jobs_[job].client = client;
+  jobs_[job].ticket = ++tickets_;  // behind the jobs already there
   order_.push_back(job);
 }
 
@@ -45,7 +54,6 @@ void Dispatcher::RemoveJob(const std::string& job) {
   for (const Request& r : RequestsWith(&Request::job, job)) Lose(r, false);
   jobs_.erase(job);
   order_.erase(std::remove(order_.begin(), order_.end(), job), order_.end());
-  if (rr_next_ >= order_.size()) rr_next_ = 0;
 }
 
 void Dispatcher::OpenGeneration(const std::string& job, uint32_t generation, size_t candidates) {
@@ -221,7 +229,14 @@ std::vector<std::pair<std::string, std::string>> Dispatcher::TakeSetAside() {
   return out;
 }
 
+void Dispatcher::Track(const Request& r, int sign) {
+  const auto j = jobs_.find(r.job);
+  if (j == jobs_.end() || sign < 0) return;  // what was sent stays served, answered or not
+  served_[j->second.client] += r.index.size();
+}
+
 void Dispatcher::Lose(const Request& req, bool count, bool failure, const std::string& why) {
+  if (requests_.count(req.id)) Track(req, -1);
   requests_.erase(req.id);
   auto wit = workers_.find(req.worker);
   if (wit != workers_.end()) wit->second.in_flight = std::max(0, wit->second.in_flight - 1);
@@ -306,6 +321,7 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     return out;
   }
   out.kind = Outcome::Kind::kScored;
+  Track(rit->second, -1);
   requests_.erase(rit);
   Worker& w = owner->second;
   // Every credited thread was busy and it answered: it has earned one more.
@@ -473,6 +489,7 @@ bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vecto
   req.deadline = DeadlineOf(j, req.index.size(), now);
   target->in_flight += 1;
   requests_[req.id] = req;
+  Track(req, +1);
   out.push_back(std::move(req));
   return true;
 }
@@ -530,6 +547,7 @@ bool Dispatcher::NextSpeculative(const std::string& jid, Work& j, Time now, std:
   j.speculated += copy.index.size();
   idle->in_flight += 1;
   requests_[copy.id] = copy;
+  Track(copy, +1);
   out.push_back(std::move(copy));
   return true;
 }
@@ -546,8 +564,9 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
     const std::string* target_id = nullptr;
     size_t n = 0;
     bool audit_sent = false;
-    for (size_t k = 0; k < order_.size() && !job; ++k) {
-      const std::string& jid = order_[(rr_next_ + k) % order_.size()];
+    uint64_t chosen_load = 0;
+    for (size_t k = 0; k < order_.size(); ++k) {
+      const std::string& jid = order_[k];
       Work& j = jobs_.at(jid);
       if (!j.fail_reason.empty()) continue;
       size_t pending = 0;
@@ -556,7 +575,7 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
         // Audits fill what the job's generation leaves free (its tail), in the same rotation;
         // then an idle worker takes a copy of a straggler.
         if (NextAudit(jid, j, now, out) || NextSpeculative(jid, j, now, out)) {
-          rr_next_ = (rr_next_ + k + 1) % order_.size();
+          j.ticket = ++tickets_;
           audit_sent = true;
           break;
         }
@@ -619,23 +638,32 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
         size = std::min(share->second, pending);
       }
       int best_free = 0;
+      Worker* to = nullptr;
+      const std::string* to_id = nullptr;
       for (auto& [id, w] : workers_) {
         if (!Eligible(w, id, j)) continue;
         const int limit = long_requests ? static_cast<int>(std::min(w.threads, w.capacity)) : static_cast<int>(w.capacity);
         const int free = limit - w.in_flight;
         if (free > best_free) {
           best_free = free;
-          target = &w;
-          target_id = &id;
+          to = &w;
+          to_id = &id;
         }
       }
-      if (!target) continue;
+      if (!to) continue;
+      // Between clients, the one that has had the fewest candidates goes first; between equals
+      // (and a client's own jobs), the one whose last turn is the oldest: round-robin.
+      const uint64_t load = served_[j.client];
+      if (job && (load > chosen_load || (load == chosen_load && j.ticket >= job->ticket))) continue;
       job = &j;
       job_id = &jid;
+      target = to;
+      target_id = to_id;
       n = size;
-      rr_next_ = (rr_next_ + k + 1) % order_.size();
+      chosen_load = load;
     }
     if (audit_sent) continue;
+    if (job) job->ticket = ++tickets_;
     if (!job) return out;
     TUNER_CHECK(n > 0 && target != nullptr, "a request is sized and addressed before it is sent");
     Request req;
@@ -658,6 +686,7 @@ std::vector<Dispatcher::Request> Dispatcher::Next(Time now) {
     req.attempt = static_cast<uint32_t>(attempt);
     target->in_flight += 1;
     requests_[req.id] = req;
+    Track(req, +1);
     out.push_back(std::move(req));
   }
 }

@@ -112,6 +112,8 @@ class Dispatcher {
       uint32_t slot = 0;  // its position in that request
     };
     int batch_size = 0;  // the job's fixed request size; 0: chosen here
+    std::string client;
+    uint64_t ticket = 0;  // when it last had a turn (Next): the least recent goes first
     bool open = false;
     uint32_t generation = 0;
     std::vector<Candidate> candidates;
@@ -132,7 +134,9 @@ class Dispatcher {
   Dispatcher(const DispatchLimits& limits, uint64_t first_request_id);
 
   // ---- jobs, in arrival order (the round-robin order) ----
-  void AddJob(const std::string& job, int batch_size);
+  // `client`: who submitted it. Workers are shared between clients first (the client that has had
+  // the fewest candidates sent goes next), then between a client's jobs in turn.
+  void AddJob(const std::string& job, int batch_size, const std::string& client = "");
   // Leaves the rotation; what is still out for it is dropped (late replies find no request).
   void RemoveJob(const std::string& job);
   void OpenGeneration(const std::string& job, uint32_t generation, size_t candidates);
@@ -239,7 +243,7 @@ class Dispatcher {
   DispatchLimits limits_;
   std::map<std::string, Work> jobs_;
   std::vector<std::string> order_;  // arrival order
-  size_t rr_next_ = 0;
+  uint64_t tickets_ = 0;  // the turn counter: each job keeps the ticket of its last turn
   // The credited threads and capacity of `w` from its credit.
   void Credit(Worker& w, uint32_t credit) const;
   // A speculative copy of job `jid`'s oldest straggling request for an idle worker; false if none.
@@ -258,6 +262,11 @@ class Dispatcher {
   };
   std::map<std::string, Streak> streaks_;  // by worker id, across its incarnations
   std::vector<std::pair<std::string, std::string>> set_aside_;
+  // Candidates sent so far, by client (fair queuing: the client that has had the least goes next;
+  // one that becomes active starts level with the least served of those active, not with a
+  // backlog of turns).
+  std::map<std::string, uint64_t> served_;
+  void Track(const Request& r, int sign);  // a request begins (+1) or ends (-1)
   Time now_{};  // the latest time the dispatcher was given (Next, Expire)
   std::map<uint64_t, Request> requests_;
   uint64_t next_request_;

@@ -11,6 +11,7 @@
 #include "harness.h"
 #include "optim/registry.h"
 #include "service/client.h"
+#include "store/job_store.h"
 #include "transport/bus.h"
 #include "tuning/fingerprint.h"
 
@@ -1006,6 +1007,63 @@ TEST(Service, ABlackHoleAndAReconnectingWorkerCostTheirWorkerNotTheJob) {
     EXPECT_GE(sent_to_bad, 1u);
     if (!hangs) EXPECT_TRUE(LogShows(*coord, "lost 5 requests in a row")) << coord->Log();
   }
+}
+
+// Fair limits, written on the topic directly (not through the client, which caps its own
+// submissions): a submission beyond --max-submission-bytes is rejected before anything of it is
+// stored, and a burst from one client beyond --max-jobs-per-client is rejected beyond that
+// limit, while another client's job is accepted and runs.
+TEST(Service, AnOversizedSubmissionAndABurstFromOneClientAreRefusedAndOthersGoOn) {
+  System sys("limits");
+  auto coord = sys.Coordinator({"--max-submission-bytes", "100000", "--max-jobs-per-client", "3"});
+  auto w = sys.Worker("w");
+  service::Client bob(sys.domain(), "bob");
+  ASSERT_TRUE(bob.Connect(20s));
+  transport::Domain d(sys.domain());
+  transport::Writer<tuner::v1::JobSubmit> raw(d);
+  ASSERT_TRUE(raw.WaitForReaders(1, 10s));
+  tuner::v1::JobSubmit big;
+  big.set_job_id("jbig0000000001");
+  big.set_client_id("mallory");
+  big.set_spec_text(harness::QuickJob(8, 2, 2, 1) + "# " + std::string(200000, 'x') + "\n");
+  raw.Write(big);
+  // A burst of slow jobs (they stay queued or running while the burst arrives).
+  const std::string slow = harness::QuickJob(8, 200, 2, 2) + "bench_sleep_ms: 20\n";
+  for (int k = 0; k < 6; ++k) {
+    tuner::v1::JobSubmit m;
+    m.set_job_id("jburst" + std::to_string(100000 + k));
+    m.set_client_id("mallory");
+    m.set_spec_text(slow);
+    raw.Write(m);
+  }
+  ASSERT_TRUE(bob.WaitUntil([&] { return bob.Status("jbig0000000001") && bob.Status("jburst100005"); }, 20s))
+      << coord->Log();
+  EXPECT_EQ(bob.Status("jbig0000000001")->state(), tuner::v1::Job::REJECTED);
+  EXPECT_NE(bob.Status("jbig0000000001")->message().find("beyond the coordinator's limit of 100000"),
+            std::string::npos)
+      << bob.Status("jbig0000000001")->message();
+  int rejected = 0;
+  for (int k = 0; k < 6; ++k) {
+    const auto st = bob.Status("jburst" + std::to_string(100000 + k));
+    ASSERT_TRUE(st.has_value());
+    if (st->state() == tuner::v1::Job::REJECTED) {
+      ++rejected;
+      EXPECT_NE(st->message().find("--max-jobs-per-client 3"), std::string::npos) << st->message();
+    }
+  }
+  EXPECT_EQ(rejected, 3);
+  // Another client is not held back by the burst.
+  const std::string spec = harness::QuickJob(8, 2, 2, 4);
+  const tuner::v1::JobRecord r = RunToEnd(bob, bob.Submit(spec));
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
+  ExpectSameAsReference(r, harness::Reference(spec));
+  // Nothing of the oversized one is in the store.
+  for (const char* id : {"jburst100000", "jburst100001", "jburst100002"}) bob.Cancel(id);
+  coord->Signal(SIGTERM);
+  ASSERT_EQ(coord->Wait(20s), 0);
+  store::JobStore st(sys.store());
+  const auto stored = st.Load("jbig0000000001");
+  EXPECT_TRUE(!stored.has_value() || stored->spec_text.empty());
 }
 
 TEST(Service, AWorkerOfAnotherBuildGetsNoWorkAndTheStatusSaysWhy) {

@@ -695,5 +695,28 @@ TEST(Dispatcher, AStragglerIsCopiedToAnIdleWorkerAndTheFirstAnswerCounts) {
   EXPECT_EQ(f.d.WorkOf("j").lost_requests, 0u);
 }
 
+// Workers are shared between clients before jobs: a client with three jobs and one with a single
+// job take turns, the first client's jobs in rotation among themselves.
+TEST(Dispatcher, WorkersAreSharedBetweenClientsFirst) {
+  Fixture f;
+  f.Join("w", 1, 1);
+  for (const char* id : {"a1", "a2", "a3"}) {
+    f.d.AddJob(id, 2, "alice");
+    f.d.OpenGeneration(id, 0, 8);
+  }
+  f.d.AddJob("b1", 2, "bob");
+  f.d.OpenGeneration("b1", 0, 8);
+  std::vector<std::string> order;
+  for (int k = 0; k < 8; ++k) {
+    const auto rs = f.d.Next(f.now);
+    ASSERT_EQ(rs.size(), 1u);
+    order.push_back(rs[0].job);
+    f.ScoreAll(rs);
+  }
+  // Each turn goes to the client with nothing out, the rotation's next first: bob has one job,
+  // alice's three take her turns in order.
+  EXPECT_EQ(order, (std::vector<std::string>{"a1", "b1", "a2", "b1", "a3", "b1", "a1", "b1"}));
+}
+
 }  // namespace
 }  // namespace service

@@ -845,5 +845,23 @@ TEST(JobFlow, AuditsDoNotChangeAnHonestResult) {
   EXPECT_EQ(none.result->audited(), 0u);
 }
 
+// The memory budget: a job whose population would take the unfinished jobs beyond it is
+// rejected, naming both figures; once the others finish, it fits.
+TEST(JobFlow, AJobBeyondTheMemoryBudgetIsRejectedWithTheFigures) {
+  CoreOptions o = Harness::Options();
+  const tuning::TuningJob job = Resolve(BenchJob());
+  o.max_held_bytes = Core::HeldBytes(job, BenchJob().size()) * 3 / 2;  // room for one such job
+  Harness h(o);
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("a", "client", BenchJob(), h.now()), "");
+  const std::string why = h.core().Submit("b", "client", BenchJob(), h.now());
+  EXPECT_NE(why.find("beyond the coordinator's budget"), std::string::npos) << why;
+  EXPECT_NE(why.find("population 12"), std::string::npos) << why;
+  h.Run();
+  EXPECT_EQ(h.core().Submit("c", "client", BenchJob(), h.now()), "");
+  EXPECT_EQ(h.core().ActiveOf("client"), 1);
+  EXPECT_EQ(h.core().ActiveOf("someone else"), 0);
+}
+
 }  // namespace
 }  // namespace service
