@@ -34,7 +34,7 @@ struct CoordinatorOptions {
   int max_active_jobs = 500;
   // Of those, at most this many per client (by the client id its submissions carry; see
   // docs/service.md for what authenticates it), so that one client cannot fill the service.
-  int max_jobs_per_client = 50;
+  int max_jobs_per_client = 250;
   // A submission larger than this is rejected before anything of it is stored, whoever wrote it.
   size_t max_submission_bytes = size_t{4} << 20;
   // One coordinator per domain. At start a coordinator announces itself and listens for `probe`;

@@ -1036,7 +1036,14 @@ TEST(Service, AnOversizedSubmissionAndABurstFromOneClientAreRefusedAndOthersGoOn
     m.set_spec_text(slow);
     raw.Write(m);
   }
-  ASSERT_TRUE(bob.WaitUntil([&] { return bob.Status("jbig0000000001") && bob.Status("jburst100005"); }, 20s))
+  ASSERT_TRUE(bob.WaitUntil(
+      [&] {
+        for (int k = 0; k < 6; ++k) {
+          if (!bob.Status("jburst" + std::to_string(100000 + k))) return false;
+        }
+        return bob.Status("jbig0000000001").has_value();
+      },
+      20s))
       << coord->Log();
   EXPECT_EQ(bob.Status("jbig0000000001")->state(), tuner::v1::Job::REJECTED);
   EXPECT_NE(bob.Status("jbig0000000001")->message().find("beyond the coordinator's limit of 100000"),
