@@ -97,6 +97,10 @@ if(TUNER_BUILD_SERVICE)
     endforeach()")
 endif()
 install(DIRECTORY deploy/jobs deploy/scenarios deploy/params DESTINATION ${TUNER_SHARE})
+# The C port of the controller, for a flight controller's build (deploy/controller-c/README.md).
+install(FILES deploy/controller-c/nlpid_cascade.h deploy/controller-c/nlpid_cascade.c
+              deploy/controller-c/CMakeLists.txt deploy/controller-c/README.md
+        DESTINATION ${TUNER_SHARE}/controller-c)
 install(FILES README.md DESTINATION ${TUNER_DOC})
 install(DIRECTORY docs/ DESTINATION ${TUNER_DOC} FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "data" EXCLUDE)
 

@@ -30,6 +30,14 @@ std::string Shortest(double v) {
   return s;
 }
 
+// A double as a C constant expression: HUGE_VAL (C89's <math.h>) for an infinity, which an
+// integral limit may be ("no clamp").
+std::string CNumber(double v) {
+  if (std::isinf(v)) return v > 0 ? "HUGE_VAL" : "-HUGE_VAL";
+  if (std::isnan(v)) throw std::invalid_argument("export: a C header cannot carry NaN");
+  return Shortest(v);
+}
+
 std::string Quoted(const std::string& s) {
   std::string o = "\"";
   for (unsigned char c : s) {
@@ -207,6 +215,22 @@ ExportFormat ParseExportFormat(const std::string& text, const std::string& field
   throw std::invalid_argument(field + ": '" + text + "' is not an export format (json, yaml, c-header)");
 }
 
+tuner::v1::ExportedControllerOptions ControllerOptionsOf(const quadsim::Scenario& scenario) {
+  tuner::v1::ExportedControllerOptions c;
+  c.set_tilt_max_rad(scenario.controller.tilt_max_rad);
+  for (double v : scenario.controller.integral_max) c.add_integral_max(v);
+  c.set_control_divider(static_cast<unsigned>(scenario.controller.control_divider));
+  c.set_dt_s(scenario.dt_s);
+  c.set_anti_windup(quadsim::AntiWindupName(scenario.controller.anti_windup));
+  c.set_feedforward(quadsim::FeedforwardName(scenario.controller.feedforward));
+  const quadsim::PlantParams& p = scenario.plant;
+  c.set_mass_kg(p.mass_kg);
+  c.set_gravity_m_s2(p.gravity);
+  for (double v : {p.ixx, p.iyy, p.izz}) c.add_inertia_kg_m2(v);
+  for (double v : {p.drag_x, p.drag_y, p.drag_z}) c.add_drag_per_mass(v / p.mass_kg);
+  return c;
+}
+
 ExportSource FlightExportSource(const quadsim::Scenario& scenario, const quadsim::TuningSpace& space,
                                 const quadsim::Params& params, const quadsim::DetailedResult& r) {
   ExportSource in;
@@ -218,12 +242,7 @@ ExportSource FlightExportSource(const quadsim::Scenario& scenario, const quadsim
   in.params.assign(params.begin(), params.end());
   in.free_names = space.FreeNames();
   in.has_controller = true;
-  in.tilt_max_rad = scenario.controller.tilt_max_rad;
-  in.integral_max.assign(scenario.controller.integral_max.begin(), scenario.controller.integral_max.end());
-  in.control_divider = static_cast<unsigned>(scenario.controller.control_divider);
-  in.dt_s = scenario.dt_s;
-  in.anti_windup = quadsim::AntiWindupName(scenario.controller.anti_windup);
-  in.feedforward = quadsim::FeedforwardName(scenario.controller.feedforward);
+  in.controller = ControllerOptionsOf(scenario);
   common::JsonWriter mw;
   mw.BeginArray().BeginObject().Field("scenario", scenario.name).Key("result");
   WriteDetailedJson(mw, r);
@@ -258,15 +277,7 @@ tuner::v1::ControllerExport MakeExport(const ExportSource& in) {
     p->set_value(in.params[i]);
     p->set_free(free[i]);
   }
-  if (in.has_controller) {
-    auto* c = e.mutable_controller();
-    c->set_tilt_max_rad(in.tilt_max_rad);
-    for (double v : in.integral_max) c->add_integral_max(v);
-    c->set_control_divider(in.control_divider);
-    c->set_dt_s(in.dt_s);
-    c->set_anti_windup(in.anti_windup);
-    c->set_feedforward(in.feedforward);
-  }
+  if (in.has_controller) *e.mutable_controller() = in.controller;
   if (!in.metrics_json.empty()) {
     const auto st = pb::util::JsonStringToMessage(in.metrics_json, e.mutable_metrics());
     if (!st.ok()) throw std::invalid_argument("export: the metrics are not JSON: " + std::string(st.message()));
@@ -309,13 +320,14 @@ std::string ExportCHeader(const tuner::v1::ControllerExport& e) {
   o += " * m (g + U_z) / (cos phi cos theta) and the torques are I U_eta.\n";
   o += " */\n";
   o += "#ifndef " + guard + "\n#define " + guard + "\n\n";
+  o += "#include <math.h> /* HUGE_VAL, for a limit that is off */\n\n";
   o += "#define NLPID_NUM_CHANNELS 6\n#define NLPID_PARAMS_PER_CHANNEL 12\n\n";
   o += "/* Channel indices in nlpid_params[]. */\n";
   static const char* kCh[6] = {"X", "Y", "Z", "PHI", "THETA", "PSI"};
   for (int c = 0; c < 6; ++c) o += "#define NLPID_CH_" + std::string(kCh[c]) + " " + std::to_string(c) + "\n";
   o += "\n/* One parameter per line: NLPID_<channel>_<term>; 'free' marks a tuned value. */\n";
   for (const auto& p : e.parameters()) {
-    o += "#define NLPID_" + Upper(p.channel()) + "_" + Upper(p.term()) + " (" + Shortest(p.value()) + ")";
+    o += "#define NLPID_" + Upper(p.channel()) + "_" + Upper(p.term()) + " (" + CNumber(p.value()) + ")";
     o += p.free() ? "  /* free */\n" : "  /* fixed */\n";
   }
   o += "\n/* The same values grouped by channel, in the order of the #defines. Define your table with\n";
@@ -329,28 +341,52 @@ std::string ExportCHeader(const tuner::v1::ControllerExport& e) {
   for (int c = 0; c < 6; ++c) {
     o += "  { /* " + std::string(quadsim::ChannelName(c)) + " */ ";
     for (int k = 0; k < 12; ++k) {
-      o += (k ? ", " : "") + Shortest(e.parameters(c * 12 + k).value());
+      o += (k ? ", " : "") + CNumber(e.parameters(c * 12 + k).value());
     }
     o += c < 5 ? " }, \\\n" : " } \\\n";
   }
   o += "}\n";
-  if (e.has_controller()) {
-    const auto& c = e.controller();
-    o += "\n/* Controller options of the scenario these values were scored on. */\n";
-    o += "#define NLPID_TILT_MAX_RAD (" + Shortest(c.tilt_max_rad()) + ")\n";
-    for (int i = 0; i < c.integral_max_size() && i < 6; ++i) {
-      o += "#define NLPID_INTEGRAL_MAX_" + std::string(kCh[i]) + " (" + Shortest(c.integral_max(i)) + ")\n";
-    }
-    o += "#define NLPID_CONTROL_PERIOD_S (" + Shortest(c.dt_s() * c.control_divider()) + ")\n";
-    o += "/* anti-windup: " + CommentSafe(c.anti_windup()) +
-         " (clamp: |int e| <= integral_max; conditional: also no integration while saturated) */\n";
-    o += "/* feed-forward: " + CommentSafe(c.feedforward()) +
-         " (reference: U = r'' + NLPID; model: also drag, tilt and yaw rate and acceleration) */\n";
-  } else {
-    o += "\n/* The job's controller { } options apply as well: tilt_max (default 0.5 rad), integral_max\n";
-    o += " * per channel (default 10), anti_windup (default clamp), feedforward (default reference) and\n";
-    o += " * the control period (default dt = 1 ms). */\n";
+  // The options and model constants the parameters were scored with; a result from before they
+  // were recorded gets the defaults, said so.
+  const bool known = e.has_controller() && e.controller().integral_max_size() == 6 && e.controller().mass_kg() > 0;
+  const tuner::v1::ExportedControllerOptions c = known ? e.controller() : ControllerOptionsOf(quadsim::Scenario{});
+  o += known ? "\n/* Controller options and model constants of the scenario these values were scored on. */\n"
+             : "\n/* Not recorded with these values: the defaults of docs/model.md, which the job's controller { }\n"
+               " * and plant { } may have changed. */\n";
+  o += "#define NLPID_MASS_KG (" + CNumber(c.mass_kg()) + ")\n";
+  o += "#define NLPID_GRAVITY_M_S2 (" + CNumber(c.gravity_m_s2()) + ")\n";
+  static const char* kAxis[3] = {"X", "Y", "Z"};
+  for (int i = 0; i < 3 && i < c.inertia_kg_m2_size(); ++i) {
+    o += "#define NLPID_I" + std::string(1, "XYZ"[i]) + std::string(1, "XYZ"[i]) + "_KG_M2 (" +
+         CNumber(c.inertia_kg_m2(i)) + ")\n";
   }
+  o += "#define NLPID_TILT_MAX_RAD (" + CNumber(c.tilt_max_rad()) + ")\n";
+  for (int i = 0; i < c.integral_max_size() && i < 6; ++i) {
+    o += "#define NLPID_INTEGRAL_MAX_" + std::string(kCh[i]) + " (" + CNumber(c.integral_max(i)) + ")\n";
+  }
+  o += "#define NLPID_CONTROL_PERIOD_S (" + CNumber(c.dt_s() * c.control_divider()) + ")\n";
+  for (int i = 0; i < 3 && i < c.drag_per_mass_size(); ++i) {
+    o += "#define NLPID_DRAG_PER_MASS_" + std::string(kAxis[i]) + " (" + CNumber(c.drag_per_mass(i)) + ")\n";
+  }
+  o += "/* anti-windup: " + CommentSafe(c.anti_windup()) +
+       " (clamp: |int e| <= integral_max; conditional: also no integration while saturated) */\n";
+  o += "#define NLPID_ANTI_WINDUP " +
+       std::string(c.anti_windup() == "conditional" ? "NLPID_ANTI_WINDUP_CONDITIONAL" : "NLPID_ANTI_WINDUP_CLAMP") + "\n";
+  o += "/* feed-forward: " + CommentSafe(c.feedforward()) +
+       " (reference: U = r'' + NLPID; model: also drag, tilt and yaw rate and acceleration) */\n";
+  o += "#define NLPID_FEEDFORWARD " +
+       std::string(c.feedforward() == "model" ? "NLPID_FEEDFORWARD_MODEL" : "NLPID_FEEDFORWARD_REFERENCE") + "\n";
+  o += "\n/* The C port's configuration (deploy/controller-c/nlpid_cascade.h), every field in order:\n";
+  o += " *   static const nlpid_cascade_config cfg = NLPID_CONFIG_INITIALIZER;\n";
+  o += " * (the anti-windup and feed-forward names are that header's enumerators). */\n";
+  o += "#define NLPID_CONFIG_INITIALIZER { \\\n";
+  o += "  NLPID_MASS_KG, NLPID_GRAVITY_M_S2, {NLPID_IXX_KG_M2, NLPID_IYY_KG_M2, NLPID_IZZ_KG_M2}, \\\n";
+  o += "  NLPID_TILT_MAX_RAD, \\\n";
+  o += "  {NLPID_INTEGRAL_MAX_X, NLPID_INTEGRAL_MAX_Y, NLPID_INTEGRAL_MAX_Z, \\\n";
+  o += "   NLPID_INTEGRAL_MAX_PHI, NLPID_INTEGRAL_MAX_THETA, NLPID_INTEGRAL_MAX_PSI}, \\\n";
+  o += "  NLPID_CONTROL_PERIOD_S, NLPID_ANTI_WINDUP, NLPID_FEEDFORWARD, \\\n";
+  o += "  {NLPID_DRAG_PER_MASS_X, NLPID_DRAG_PER_MASS_Y, NLPID_DRAG_PER_MASS_Z} \\\n";
+  o += "}\n";
   o += "\n#endif /* " + guard + " */\n";
   return o;
 }

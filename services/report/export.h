@@ -25,14 +25,14 @@ struct ExportSource {
   std::vector<double> params;           // all 72, channel-major
   std::vector<std::string> free_names;  // which of them were tuned ("x.K11", ...)
   std::string metrics_json;             // the result's metrics (JSON), may be empty
-  // The cascade's options, when the scenario is at hand (quadsim).
+  // The cascade's options and model constants, when known (a scenario flown, a result that
+  // recorded them); otherwise an export states the defaults.
   bool has_controller = false;
-  double tilt_max_rad = 0, dt_s = 0;
-  std::vector<double> integral_max;
-  unsigned control_divider = 1;
-  std::string anti_windup;
-  std::string feedforward;
+  tuner::v1::ExportedControllerOptions controller;
 };
+
+// The cascade's options and the model constants it uses, of one scenario.
+tuner::v1::ExportedControllerOptions ControllerOptionsOf(const quadsim::Scenario& scenario);
 
 // What quadsim exports of one flight: the parameters flown, the scenario's controller options and
 // the flight's metrics (as one scenario of a job result's metrics).
@@ -45,8 +45,10 @@ tuner::v1::ControllerExport MakeExport(const ExportSource& in);
 std::string ExportJson(const tuner::v1::ControllerExport& e);
 std::string ExportYaml(const tuner::v1::ControllerExport& e);
 // A self-contained C89 header: one #define per parameter (NLPID_X_K11 ...), a per-channel struct
-// type with an initializer macro in the cascade's order, the controller options when known, and
-// the layout in a comment. It defines no object, so any number of files may include it.
+// type with an initializer macro in the cascade's order, the controller options and model
+// constants (the defaults, said so, when the export does not know them) with an initializer of
+// the C port's nlpid_cascade_config, and the layout in a comment. It defines no object, so any
+// number of files may include it.
 std::string ExportCHeader(const tuner::v1::ControllerExport& e);
 std::string RenderExport(const tuner::v1::ControllerExport& e, ExportFormat format);
 

@@ -6,6 +6,7 @@
 
 #include "common/check.h"
 #include "common/json_writer.h"
+#include "report/export.h"
 #include "report/report.h"
 #include "report/stability_report.h"
 #include "stability/stability.h"
@@ -48,6 +49,7 @@ void AddJobMetrics(const tuning::TuningJob& job, tuner::v1::JobRecord& record) {
   TUNER_CHECK(static_cast<size_t>(record.best_params_size()) == params.size(), "a result holds all the parameters");
   std::copy(record.best_params().begin(), record.best_params().end(), params.begin());
   std::string text;
+  if (!job.scenarios.empty()) *record.mutable_controller() = ControllerOptionsOf(job.scenarios.front());
   *record.mutable_metrics() = JobMetrics(job, params, &text);
   record.set_metrics_text(text);
 }

@@ -200,6 +200,10 @@ tuner::v1::ControllerExport ExportOf(const tuner::v1::JobRecord& r, const std::s
   in.params.assign(r.best_params().begin(), r.best_params().end());
   in.free_names.assign(r.free_names().begin(), r.free_names().end());
   if (r.has_metrics()) in.metrics_json = RecordJson(r.metrics());
+  if (r.has_controller()) {
+    in.has_controller = true;
+    in.controller = r.controller();
+  }
   return MakeExport(in);
 }
 

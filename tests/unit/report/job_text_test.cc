@@ -17,6 +17,7 @@
 #include "quadsim/scenario.h"
 #include "quadsim/tuning_space.h"
 #include "report/export.h"
+#include "report/job_metrics.h"
 #include "report/job_text.h"
 #include "report/report.h"
 #include "report/stability_report.h"
@@ -230,6 +231,31 @@ quadsim::Params FlownParams() {
                                      "helical-engineering.txt"));
 }
 
+// A job's result records the controller options and model constants of its first scenario when
+// its metrics are added, so that its export carries them: a job tuned with the model
+// feed-forward exports it (its header once said "feedforward (default reference)").
+TEST(JobText, AResultsExportCarriesTheJobsControllerOptions) {
+  tuning::TuningJob job;
+  quadsim::Scenario sc = quadsim::PresetScenario("helical");
+  sc.t_final_s = 1;
+  sc.controller.feedforward = quadsim::Feedforward::kModel;
+  sc.controller.tilt_max_rad = 0.35;
+  job.scenarios = {sc};
+  tuner::v1::JobRecord r;
+  r.set_job_id("jff");
+  r.set_has_best(true);
+  r.set_best_f(1);
+  const quadsim::Params p = FlownParams();
+  for (double v : p) r.add_best_params(v);
+  for (int i = 0; i < 36; ++i) r.add_best_x(0);
+  report::AddJobMetrics(job, r);
+  EXPECT_EQ(r.controller().feedforward(), "model");
+  const std::string h = report::ExportCHeader(report::ExportOf(r, "tunectl"));
+  EXPECT_NE(h.find("#define NLPID_FEEDFORWARD NLPID_FEEDFORWARD_MODEL\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define NLPID_TILT_MAX_RAD (0.35)\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define NLPID_MASS_KG (0.468)\n"), std::string::npos) << h;
+}
+
 TEST(FlightText, TheExportCarriesTheScenariosControllerAndTheFlightsMetrics) {
   quadsim::Scenario sc = quadsim::PresetScenario("helical");
   sc.t_final_s = 2;
@@ -242,8 +268,9 @@ TEST(FlightText, TheExportCarriesTheScenariosControllerAndTheFlightsMetrics) {
   EXPECT_EQ(in.name, "helical");
   EXPECT_EQ(in.best_f, r.metrics.f);
   EXPECT_TRUE(in.has_controller);
-  EXPECT_EQ(in.dt_s, sc.dt_s);
-  EXPECT_EQ(in.feedforward, "model");
+  EXPECT_EQ(in.controller.dt_s(), sc.dt_s);
+  EXPECT_EQ(in.controller.feedforward(), "model");
+  EXPECT_EQ(in.controller.mass_kg(), sc.plant.mass_kg);
   EXPECT_EQ(in.free_names.size(), 36u);
   const tuner::v1::ControllerExport e = report::MakeExport(in);  // the metrics parse as JSON
   EXPECT_EQ(e.parameters_size(), 72);

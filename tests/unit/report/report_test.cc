@@ -125,20 +125,70 @@ TEST(Export, CHeaderCompilesAndHoldsTheExactValues) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Export, CarriesTheControllerOptionsWhenKnown) {
+TEST(Export, CarriesTheControllerOptionsAndModelConstants) {
+  quadsim::Scenario sc;
+  sc.controller.tilt_max_rad = 0.4;
+  sc.controller.integral_max = {1, 2, 3, 4, 5, HUGE_VAL};
+  sc.controller.control_divider = 2;
+  sc.controller.feedforward = quadsim::Feedforward::kModel;
+  sc.dt_s = 0.001;
+  sc.plant.mass_kg = 0.5;
   auto in = Source();
   in.has_controller = true;
-  in.tilt_max_rad = 0.4;
-  in.integral_max = {1, 2, 3, 4, 5, 6};
-  in.control_divider = 2;
-  in.dt_s = 0.001;
+  in.controller = report::ControllerOptionsOf(sc);
   const std::string h = report::ExportCHeader(report::MakeExport(in));
   EXPECT_NE(h.find("#define NLPID_TILT_MAX_RAD (0.4)\n"), std::string::npos) << h;
   EXPECT_NE(h.find("#define NLPID_INTEGRAL_MAX_THETA (5.0)\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define NLPID_INTEGRAL_MAX_PSI (HUGE_VAL)\n"), std::string::npos) << h;
   EXPECT_NE(h.find("#define NLPID_CONTROL_PERIOD_S (0.002)\n"), std::string::npos) << h;
-  EXPECT_NE(report::ExportYaml(report::MakeExport(in)).find("  integral_max: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]\n"),
+  EXPECT_NE(h.find("#define NLPID_MASS_KG (0.5)\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define NLPID_DRAG_PER_MASS_X (0.5)\n"), std::string::npos) << h;  // 0.25 kg/s / 0.5 kg
+  EXPECT_NE(h.find("#define NLPID_FEEDFORWARD NLPID_FEEDFORWARD_MODEL\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("scored on"), std::string::npos) << h;
+  EXPECT_NE(report::ExportYaml(report::MakeExport(in)).find("  integral_max: [1.0, 2.0, 3.0, 4.0, 5.0, .inf]\n"),
             std::string::npos);
-  EXPECT_EQ(report::ExportCHeader(report::MakeExport(Source())).find("NLPID_TILT_MAX_RAD"), std::string::npos);
+  // Not known: the defaults, said so.
+  const std::string d = report::ExportCHeader(report::MakeExport(Source()));
+  EXPECT_NE(d.find("#define NLPID_TILT_MAX_RAD (0.5)\n"), std::string::npos) << d;
+  EXPECT_NE(d.find("Not recorded with these values"), std::string::npos) << d;
+}
+
+// docs/interface.md's C example, as printed there, compiles and links at -std=c99 -pedantic -Wall
+// -Wextra -Werror with the C port against the header of a flight (quadsim --export c-header) and of
+// a job's result (tunectl result --export c-header), and runs one control step.
+TEST(Export, TheDocumentedCExampleCompilesAgainstBothExports) {
+  const std::string doc = testutil::Slurp(std::string(TUNER_SOURCE_DIR) + "/docs/interface.md");
+  const size_t at = doc.find("```c\n#include <string.h>");
+  ASSERT_NE(at, std::string::npos);
+  const std::string example = doc.substr(at + 5, doc.find("```", at + 5) - at - 5);
+  const std::string cport = std::string(TUNER_SOURCE_DIR) + "/deploy/controller-c";
+  const auto dir = std::filesystem::temp_directory_path() / ("cexample_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  report::WriteTextFile((dir / "example.c").string(), example);
+  report::WriteTextFile((dir / "main.c").string(),
+                        "#include \"nlpid_cascade.h\"\n"
+                        "void controller_init(void);\n"
+                        "void controller_update(const nlpid_setpoint *sp, const double measured[12], int sat,"
+                        " nlpid_command *cmd);\n"
+                        "int main(void) {\n  nlpid_setpoint sp = {{1, 0, -1}, {0, 0, 0}, {0, 0, 0}, 0, {0, 0, 0},"
+                        " {0, 0, 0}, 0, 0};\n  double measured[12] = {0};\n  nlpid_command cmd;\n"
+                        "  controller_init();\n  controller_update(&sp, measured, 0, &cmd);\n"
+                        "  return cmd.thrust_N == cmd.thrust_N ? 0 : 1; /* a number */\n}\n");
+  quadsim::Scenario sc;
+  sc.controller.feedforward = quadsim::Feedforward::kModel;
+  auto flight = Source();
+  flight.source = "quadsim";
+  flight.has_controller = true;
+  flight.controller = report::ControllerOptionsOf(sc);
+  for (const auto& [what, in] : {std::pair<const char*, report::ExportSource>{"flight", flight}, {"result", Source()}}) {
+    report::WriteTextFile((dir / "gains.h").string(), report::ExportCHeader(report::MakeExport(in)));
+    const std::string cmd = "cc -std=c99 -pedantic -Wall -Wextra -Werror -I" + dir.string() + " -I" + cport + " -o " +
+                            (dir / "a.out").string() + " " + (dir / "example.c").string() + " " +
+                            (dir / "main.c").string() + " " + cport + "/nlpid_cascade.c -lm && " +
+                            (dir / "a.out").string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << what << ":\n" << example;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Export, RejectsBadInput) {
