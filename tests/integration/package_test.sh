@@ -36,7 +36,9 @@ for f in bin/coordinator bin/worker bin/tunectl bin/quadsim bin/tunebench \
   share/nlpid-tuner/cyclonedds-secure.xml share/nlpid-tuner/cyclonedds-cluster.xml \
   share/nlpid-tuner/secure/make-credentials.sh share/nlpid-tuner/jobs/quick.textproto \
   share/nlpid-tuner/etc/tuner.env share/nlpid-tuner/systemd/worker-secure.conf \
-  share/doc/nlpid-tuner/deploy.md share/doc/nlpid-tuner/service.md share/doc/nlpid-tuner/README.md; do
+  share/doc/nlpid-tuner/deploy.md share/doc/nlpid-tuner/service.md share/doc/nlpid-tuner/README.md \
+  share/nlpid-tuner/controller-c/nlpid_cascade.h share/nlpid-tuner/controller-c/nlpid_cascade.c \
+  share/nlpid-tuner/controller-c/README.md; do
   check "package holds /usr/$f" test -e "$ROOT/usr/$f"
   check "prefix holds $f" test -e "$PREFIX/$f"
 done
