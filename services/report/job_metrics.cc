@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/check.h"
 #include "common/json_writer.h"
@@ -10,16 +11,19 @@
 #include "report/report.h"
 #include "report/stability_report.h"
 #include "stability/stability.h"
+#include "tuning/objective.h"
 
 namespace report {
 
-google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text) {
+google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text,
+                                       std::vector<quadsim::Metrics>* tuned) {
   common::JsonWriter w;
   w.BeginArray();
   text->clear();
   // Tuned-for scenarios first, then the held-out ones the job reports robustness on.
   auto one = [&](const quadsim::Scenario& s, bool holdout) {
     const quadsim::DetailedResult r = quadsim::EvaluateDetailed(*quadsim::Prepare(s), params, false);
+    if (tuned && !holdout) tuned->push_back(r.metrics);
     stability::LinearOptions lin;
     lin.reference_points = 21;
     const stability::StabilityReport stab = stability::Analyze(s, params, lin);
@@ -43,6 +47,44 @@ google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quads
   return out;
 }
 
+tuner::v1::Verdict VerdictOf(const tuning::TuningJob& job, const quadsim::Params& params,
+                             const std::vector<quadsim::Metrics>& tuned) {
+  tuner::v1::Verdict v;
+  const tuning::ObjectiveSpec& o = job.objective;
+  // Binding: violated, or met with less than a tenth of the bound to spare.
+  auto add = [&](const std::string& name, const char* unit, double value, bool at_most, double bound,
+                 const std::string& scenario) {
+    tuner::v1::LimitCheck* c = v.add_limits();
+    c->set_name(name);
+    c->set_unit(unit);
+    c->set_value(value);
+    c->set_comparison(at_most ? "<=" : ">=");
+    c->set_bound(bound);
+    c->set_met(at_most ? value <= bound : value >= bound);
+    c->set_binding(!c->met() || std::abs(bound - value) < 0.1 * std::abs(bound));
+    c->set_scenario(scenario);
+  };
+  for (size_t s = 0; s < tuned.size() && s < job.scenarios.size(); ++s) {
+    if (tuned[s].status != quadsim::SimStatus::kOk) v.add_diverged(job.scenarios[s].name);
+  }
+  for (const tuning::FlightTerm& t : tuning::FlightTerms()) {
+    const double bound = o.*t.limit;
+    if (!std::isfinite(bound) || tuned.empty()) continue;
+    size_t worst = 0;
+    for (size_t s = 1; s < tuned.size(); ++s) worst = tuned[s].*t.metric > tuned[worst].*t.metric ? s : worst;
+    add(t.name, t.unit, tuned[worst].*t.metric, true, bound, job.scenarios[worst].name);
+  }
+  if (o.require_stable_hover) {
+    const tuning::QualityCheck q = tuning::CheckQuality(job, params, tuned);
+    add("hover spectral abscissa", "1/s", q.spectral_abscissa, true, -o.stability_margin_per_s, "");
+    add("hover least damping ratio", "", q.min_damping_ratio, false, o.min_damping_ratio, "");
+  }
+  bool feasible = v.diverged_size() == 0;
+  for (const auto& c : v.limits()) feasible = feasible && c.met();
+  v.set_feasible(feasible);
+  return v;
+}
+
 void AddJobMetrics(const tuning::TuningJob& job, tuner::v1::JobRecord& record) {
   if (!record.has_best()) return;
   quadsim::Params params{};
@@ -50,7 +92,9 @@ void AddJobMetrics(const tuning::TuningJob& job, tuner::v1::JobRecord& record) {
   std::copy(record.best_params().begin(), record.best_params().end(), params.begin());
   std::string text;
   if (!job.scenarios.empty()) *record.mutable_controller() = ControllerOptionsOf(job.scenarios.front());
-  *record.mutable_metrics() = JobMetrics(job, params, &text);
+  std::vector<quadsim::Metrics> tuned;
+  *record.mutable_metrics() = JobMetrics(job, params, &text, &tuned);
+  *record.mutable_verdict() = VerdictOf(job, params, tuned);
   record.set_metrics_text(text);
 }
 

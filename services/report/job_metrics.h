@@ -5,6 +5,7 @@
 #include <google/protobuf/struct.pb.h>
 
 #include <string>
+#include <vector>
 
 #include "quadsim/evaluate.h"
 #include "service.pb.h"
@@ -14,9 +15,18 @@ namespace report {
 
 // Full metrics (Table 3, stability analysis, ...) of one parameter vector on every scenario of a
 // job, one object per scenario (docs/interface.md); `text` receives the same as tables.
-google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text);
+// `tuned`, when given, receives the metrics of each tuned-for scenario, in the job's order.
+google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text,
+                                       std::vector<quadsim::Metrics>* tuned = nullptr);
 
-// The result's detailed metrics and their text, of the record's best_params (none without a best).
+// Whether `params` meets the job's limits, limit by limit, from the tuned scenarios' metrics: the
+// objective's table of flight terms (tuning/objective.h; the worst scenario each) and its hover
+// stability limits, by the same computation that scores a candidate (tuning::CheckQuality).
+tuner::v1::Verdict VerdictOf(const tuning::TuningJob& job, const quadsim::Params& params,
+                             const std::vector<quadsim::Metrics>& tuned);
+
+// The result's detailed metrics and their text, its verdict and the controller options of its
+// first scenario, of the record's best_params (none without a best).
 void AddJobMetrics(const tuning::TuningJob& job, tuner::v1::JobRecord& record);
 
 }  // namespace report

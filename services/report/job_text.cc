@@ -130,10 +130,33 @@ std::string WorkerTable(const std::vector<tuner::v1::WorkerStatus>& workers) {
   return out;
 }
 
+std::string VerdictLine(const tuner::v1::Verdict& v) {
+  std::string out = !v.feasible()          ? "NOT FEASIBLE"
+                    : v.limits_size() == 0 ? "FEASIBLE only in that no flight diverged: the objective sets no limits"
+                                           : "FEASIBLE: every limit met";
+  for (const std::string& s : v.diverged()) out += "; diverged on " + s;
+  auto one = [](const tuner::v1::LimitCheck& c) {
+    const std::string unit = c.unit().empty() ? "" : " " + c.unit();
+    const std::string cmp = c.met() ? c.comparison() : (c.comparison() == "<=" ? ">" : "<");
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%s %.4g%s %s %.4g%s%s%s", c.name().c_str(), c.value(), unit.c_str(), cmp.c_str(),
+                  c.bound(), unit.c_str(), c.scenario().empty() ? "" : (" (" + c.scenario() + ")").c_str(),
+                  !c.met() ? " VIOLATED" : c.binding() ? " [binding]" : "");
+    return std::string(buf);
+  };
+  for (bool violated : {true, false}) {
+    for (const auto& c : v.limits()) {
+      if (c.met() != violated) out += "; " + one(c);
+    }
+  }
+  return out;
+}
+
 std::string ResultText(const tuner::v1::JobRecord& r) {
   std::string out;
   Add(out, "job %s (%s): %s, %s\n", r.job_id().c_str(), r.name().c_str(), common::JobStateName(r.state()),
       r.reason().c_str());
+  if (r.has_verdict()) out += "verdict: " + VerdictLine(r.verdict()) + "\n";
   Add(out, "%llu evaluations in %.1f s (%.0f evals/s), %d generations\n",
       static_cast<unsigned long long>(r.evaluations()), r.elapsed_s(),
       r.elapsed_s() > 0 ? r.evaluations() / r.elapsed_s() : 0.0, r.history().record_size());
@@ -145,7 +168,7 @@ std::string ResultText(const tuner::v1::JobRecord& r) {
     for (const auto& f : r.failures()) Add(out, "  %s\n", f.c_str());
   }
   if (r.audited() + r.audits_waived() + r.rewinds() > 0) {
-    Add(out, "scores checked by a second worker: %llu agreed, %llu could not be (one worker)%s\n",
+    Add(out, "scores checked by a second worker: %llu agreed, %llu waived (no other worker to check them)%s\n",
         static_cast<unsigned long long>(r.audited()), static_cast<unsigned long long>(r.audits_waived()),
         r.rewinds() > 0 ? (", " + std::to_string(r.rewinds()) + " rewinds past a quarantined worker's scores").c_str()
                         : "");

@@ -48,7 +48,11 @@ std::string WorkerTable(const std::vector<tuner::v1::WorkerStatus>& workers);
 
 // A job's result as text: how it ended, its evaluations and failures, the best free parameters
 // three to a line, and the metrics table the coordinator rendered.
+// Led by the verdict (VerdictLine) when the result has one.
 std::string ResultText(const tuner::v1::JobRecord& r);
+// One line: FEASIBLE or NOT FEASIBLE, then each limit with its value, comparison and bound (and
+// where the worst value is), the violated ones first, the binding ones marked.
+std::string VerdictLine(const tuner::v1::Verdict& v);
 // All 72 parameters, one per line with its name, in the form `quadsim --params-file` reads.
 std::string ParamsFileText(const tuner::v1::JobRecord& r);
 // The best-so-far and generation-mean curves over the generations (SVG, log scale).

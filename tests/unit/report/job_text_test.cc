@@ -256,6 +256,62 @@ TEST(JobText, AResultsExportCarriesTheJobsControllerOptions) {
   EXPECT_NE(h.find("#define NLPID_MASS_KG (0.468)\n"), std::string::npos) << h;
 }
 
+// The verdict is the objective's own feasibility: feasible exactly when tuning::CheckQuality finds
+// no violation and no flight diverged, for a set that meets the engineering limits and one that
+// does not (the documented gains with the derivative terms zeroed: they overshoot).
+TEST(JobText, TheVerdictIsTheObjectivesOwnFeasibility) {
+  tuning::TuningJob job;
+  quadsim::Scenario sc = quadsim::PresetScenario("square");
+  sc.t_final_s = 12;
+  job.scenarios = {sc};
+  quadsim::Params soft = FlownParams();
+  for (int c = 0; c < quadsim::kNumChannels; ++c) {
+    soft[c * quadsim::kParamsPerChannel + 2] = 0;  // K21
+    soft[c * quadsim::kParamsPerChannel + 3] = 0;  // K22
+  }
+  int feasible = 0;
+  for (const quadsim::Params& p : {FlownParams(), soft}) {
+    std::string text;
+    std::vector<quadsim::Metrics> tuned;
+    report::JobMetrics(job, p, &text, &tuned);
+    const tuner::v1::Verdict v = report::VerdictOf(job, p, tuned);
+    const tuning::QualityCheck q = tuning::CheckQuality(job, p, tuned);
+    EXPECT_EQ(v.feasible(), q.violation == 0 && v.diverged_size() == 0) << report::VerdictLine(v);
+    feasible += v.feasible() ? 1 : 0;
+    ASSERT_EQ(v.limits_size(), 3);  // overshoot; hover abscissa and damping
+    EXPECT_EQ(v.limits(0).name(), "worst step overshoot");
+    EXPECT_EQ(v.limits(0).value(), tuned[0].max_overshoot_pct);
+    EXPECT_EQ(v.limits(1).value(), q.spectral_abscissa);
+    const std::string line = report::VerdictLine(v);
+    EXPECT_EQ(line.rfind(v.feasible() ? "FEASIBLE" : "NOT FEASIBLE", 0), 0u) << line;
+    if (!v.feasible()) EXPECT_NE(line.find("VIOLATED"), std::string::npos) << line;
+  }
+  EXPECT_EQ(feasible, 1) << "one of the two sets meets the limits, the other does not";
+}
+
+TEST(JobText, TheVerdictLineListsTheViolatedFirstAndMarksTheBinding) {
+  tuner::v1::Verdict v;
+  auto add = [&](const char* name, double value, const char* cmp, double bound, bool met, bool binding) {
+    auto* c = v.add_limits();
+    c->set_name(name);
+    c->set_unit("%");
+    c->set_value(value);
+    c->set_comparison(cmp);
+    c->set_bound(bound);
+    c->set_met(met);
+    c->set_binding(binding);
+  };
+  add("a", 9.5, "<=", 10, true, true);
+  add("b", 38, "<=", 10, false, true);
+  add("c", 1, "<=", 10, true, false);
+  EXPECT_EQ(report::VerdictLine(v),
+            "NOT FEASIBLE; b 38 % > 10 % VIOLATED; a 9.5 % <= 10 % [binding]; c 1 % <= 10 %");
+  tuner::v1::JobRecord r;
+  r.set_job_id("j");
+  *r.mutable_verdict() = v;
+  EXPECT_NE(report::ResultText(r).find("\nverdict: NOT FEASIBLE; b 38 %"), std::string::npos) << report::ResultText(r);
+}
+
 TEST(FlightText, TheExportCarriesTheScenariosControllerAndTheFlightsMetrics) {
   quadsim::Scenario sc = quadsim::PresetScenario("helical");
   sc.t_final_s = 2;
