@@ -51,9 +51,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-listed-finished", opt.max_listed_finished,
                  "Statuses of the most recent finished jobs kept published for listings")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("--fail-writes", opt.fail_writes,
-                 "Tests only: the first N writes of each kind of sample fail, to show that they are tried again")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  // Tests only (the first N writes of each kind of sample fail, to show that they are tried again):
+  // not in --help.
+  app.add_option("--fail-writes", opt.fail_writes)->check(CLI::NonNegativeNumber)->group("");
   app.add_option("--audit-fraction", opt.core.audit_fraction,
                  "Share of every generation's candidates scored again by a second worker, besides its best (0-1)")
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));

@@ -386,6 +386,18 @@ int main(int argc, char** argv) {
     sc->add_option("--plot", o.result.plot, "Write the convergence curve as SVG");
   }
   for (auto* sc : {submit, watch, run}) sc->add_flag("--quiet", o.quiet, "No progress bar");
+  // An unknown word where the subcommand goes is named, with the subcommands there are (CLI11 would
+  // only say that one is required).
+  std::string names;
+  bool known = false;
+  for (const CLI::App* sc : app.get_subcommands({})) {
+    names += (names.empty() ? "" : ", ") + sc->get_name();
+    known = known || (argc > 1 && sc->get_name() == argv[1]);
+  }
+  if (argc > 1 && argv[1][0] != '-' && !known) {
+    std::fprintf(stderr, "tunectl: '%s' is not a subcommand; expected one of %s\n", argv[1], names.c_str());
+    return kExitUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -150,6 +150,15 @@ TEST_F(TunectlCli, OptionsListsExportsAndExitCodes) {
     EXPECT_NE(v.out.find("nlpid-tuner 0."), std::string::npos) << bin << ": " << v.out;
   }
   EXPECT_EQ(Exec({Tunectl(), "list", "--no-such-option"}, 0, 10s).code, 2);
+  // A mistyped subcommand is named, with the ones there are.
+  const Outcome typo = Exec({Tunectl(), "lst"}, 0, 10s);
+  EXPECT_EQ(typo.code, 2);
+  EXPECT_NE(typo.out.find("'lst' is not a subcommand; expected one of submit, watch"), std::string::npos) << typo.out;
+  // The coordinator's --help shows no test-only option.
+  const Outcome help = Exec({sys_->Bin("coordinator"), "--help"}, 0, 10s);
+  EXPECT_EQ(help.code, 0);
+  EXPECT_EQ(help.out.find("fail-writes"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("--audit-fraction"), std::string::npos) << help.out;
 
   auto coord = sys_->Coordinator();
   auto w = sys_->Worker("w0", 1);
