@@ -6,6 +6,7 @@
 
 #include "common/job_state.h"
 #include "common/json_writer.h"
+#include "report/job_text.h"
 
 namespace dashboard {
 
@@ -152,6 +153,10 @@ std::string Model::StateJson(int64_t now_ns) const {
     w.Field("has_result", v.result.has_value());
     if (v.result) {
       w.Field("reason", v.result->reason()).Field("result_best_f", v.result->best_f());
+      // The result's first line, as tunectl prints it (report/job_text.h).
+      if (v.result->has_verdict()) {
+        w.Field("verdict", report::VerdictLine(v.result->verdict())).Field("feasible", v.result->verdict().feasible());
+      }
       std::string metrics;
       (void)google::protobuf::util::MessageToJsonString(v.result->metrics(), &metrics);
       w.RawField("metrics", metrics);

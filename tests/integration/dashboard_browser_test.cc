@@ -12,6 +12,7 @@
 
 #include "common/json_writer.h"
 #include "harness.h"
+#include "report/job_text.h"
 #include "service/client.h"
 
 namespace {
@@ -200,6 +201,10 @@ TEST(DashboardBrowser, ShowsAJobAdvancingAndItsResult) {
   const std::string row = browser.Eval("return document.querySelector('#jobs tbody tr').innerText;");
   EXPECT_NE(row.find(id), std::string::npos) << row;
   EXPECT_NE(row.find("60/60"), std::string::npos) << row;
+  // The result leads with the verdict tunectl prints.
+  const std::string verdict = browser.Eval("return document.getElementById('verdict').innerText;");
+  ASSERT_TRUE(client.Result(id)->has_verdict());
+  EXPECT_EQ(verdict, "verdict: " + report::VerdictLine(client.Result(id)->verdict())) << verdict;
   const std::string gains = browser.Eval("return document.getElementById('gains').innerText;");
   EXPECT_NE(gains.find("K11"), std::string::npos) << gains;
   const std::string shot = sys.LogPath("dashboard-done.png");

@@ -137,6 +137,9 @@ function renderResult(j) {
   $("result").hidden = !done;
   if (!done) { plotsShownFor = null; return; }
   $("result-line").textContent = `${j.state}, ${j.reason}, best f = ${fmt(j.result_best_f, 9)}`;
+  // The verdict leads the result, as in tunectl's: feasible or not, limit by limit.
+  $("verdict").textContent = j.verdict ? `verdict: ${j.verdict}` : "";
+  $("verdict").className = j.verdict ? (j.feasible ? "verdict ok" : "verdict bad") : "verdict";
   const per = Array.isArray(j.metrics) ? j.metrics : [];
   const row = (label, get) => `<tr><th>${label}</th>${per.map((m) => `<td class="num">${get(m)}</td>`).join("")}</tr>`;
   const r = (m, k, a) => fmt(m.result ? m.result[k][a] : (m[k] || {})[a], 4);
