@@ -24,12 +24,21 @@ void Model::OnStatus(const tuner::v1::JobStatus& m, int64_t source_time_ns) {
   ++version_;
 }
 
+GenerationPoint GenerationPoint::Of(const tuner::v1::GenerationRecord& g) {
+  GenerationPoint p{g.generation(), g.best_f(), g.mean_f(), g.infeasible()};
+  if (g.has_best_feasible_f()) p.best_feasible_f = g.best_feasible_f();
+  if (g.has_best_infeasible_f()) p.best_infeasible_f = g.best_infeasible_f();
+  // A record from before the split carries only the ranking's best: shown as it was.
+  if (!g.has_best_feasible_f() && !g.has_best_infeasible_f()) p.best_feasible_f = g.best_f();
+  return p;
+}
+
 void Model::OnProgress(const tuner::v1::Progress& m) {
   JobView& v = jobs_[m.job_id()];
   if (v.status.job_id().empty()) v.status.set_job_id(m.job_id());
   v.progress = m;
   const tuner::v1::GenerationRecord& g = m.latest();
-  if (g.generation() > 0) v.history[g.generation()] = GenerationPoint{g.generation(), g.best_f(), g.mean_f(), g.infeasible()};
+  if (g.generation() > 0) v.history[g.generation()] = GenerationPoint::Of(g);
   ++version_;
 }
 
@@ -38,7 +47,7 @@ void Model::OnResult(const tuner::v1::JobRecord& m) {
   if (v.status.job_id().empty()) v.status.set_job_id(m.job_id());
   // The result's history is complete; the progress samples seen live may have gaps.
   for (const auto& h : m.history().record()) {
-    v.history[h.generation()] = GenerationPoint{h.generation(), h.best_f(), h.mean_f(), h.infeasible()};
+    v.history[h.generation()] = GenerationPoint::Of(h);
   }
   v.result = m;
   ++version_;
@@ -112,12 +121,14 @@ std::string Model::StateJson(int64_t now_ns) const {
     w.Field("population", population);
     w.Key("history").BeginArray();
     for (const auto& [g, p] : v.history) {
-      w.BeginArray().Value(g).Value(p.best_f).Value(p.mean_f);
+      // [generation, best feasible f, mean f, feasible share, best infeasible f] (null: none)
+      w.BeginArray().Value(g).Value(p.best_feasible_f).Value(p.mean_f);
       if (population > 0) {
         w.Value(1.0 - static_cast<double>(p.infeasible) / population);
       } else {
         w.Value(NAN);
       }
+      w.Value(p.best_infeasible_f);
       w.EndArray();
     }
     w.EndArray();

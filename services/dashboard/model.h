@@ -2,6 +2,7 @@
 // the model is tested with plain values. Everything is rendered as JSON for the web page.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -18,6 +19,9 @@ struct GenerationPoint {
   uint32_t generation = 0;
   double best_f = 0, mean_f = 0;
   uint32_t infeasible = 0;
+  // The lowest f so far among feasible and infeasible candidates; NaN: none (GenerationRecord).
+  double best_feasible_f = NAN, best_infeasible_f = NAN;
+  static GenerationPoint Of(const tuner::v1::GenerationRecord& g);
 };
 
 struct JobView {

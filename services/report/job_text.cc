@@ -95,7 +95,14 @@ ProgressLine ProgressLineOf(const tuner::v1::JobStatus& st, const tuner::v1::Pro
   if (st.state() != tuner::v1::Job::RUNNING) {
     line.parts.push_back("[" + std::string(common::JobStateName(st.state())) + "]");
   }
-  if (p) line.parts.push_back("best f " + Num("%.6g", latest.best_f()));
+  // The best feasible f (monotone); before any feasible candidate, the best infeasible one, said so.
+  if (p && latest.has_best_feasible_f()) {
+    line.parts.push_back("best feasible f " + Num("%.6g", latest.best_feasible_f()));
+  } else if (p && latest.has_best_infeasible_f()) {
+    line.parts.push_back("no feasible yet (best infeasible f " + Num("%.6g", latest.best_infeasible_f()) + ")");
+  } else if (p) {
+    line.parts.push_back("best f " + Num("%.6g", latest.best_f()));
+  }
   if (p && gen > 0 && gen < total) {
     line.parts.push_back("ETA " + ClockDuration(latest.elapsed_s() / gen * (total - gen)));
   }
@@ -192,22 +199,37 @@ std::string ParamsFileText(const tuner::v1::JobRecord& r) {
 }
 
 std::string ConvergenceSvg(const tuner::v1::JobRecord& r) {
-  Series best, mean;
-  best.name = "best so far";
+  // The best feasible f so far (monotone) and, apart, the best infeasible one: the optimiser ranks
+  // any feasible candidate above any infeasible one (spec §9), so its own best can rise when the
+  // first feasible one is found. Records from before the split fall back to that best.
+  Series best, infeasible, mean;
+  best.name = "best feasible so far";
+  infeasible.name = "best infeasible so far";
+  infeasible.dashed = true;
   mean.name = "generation mean";
   mean.dashed = true;
+  bool split = false;
+  for (const auto& h : r.history().record()) split = split || h.has_best_feasible_f() || h.has_best_infeasible_f();
+  if (!split) best.name = "best so far (feasible first)";
   for (const auto& h : r.history().record()) {
-    best.x.push_back(h.generation());
-    best.y.push_back(h.best_f());
+    if (!split || h.has_best_feasible_f()) {
+      best.x.push_back(h.generation());
+      best.y.push_back(split ? h.best_feasible_f() : h.best_f());
+    }
+    if (h.has_best_infeasible_f()) {
+      infeasible.x.push_back(h.generation());
+      infeasible.y.push_back(h.best_infeasible_f());
+    }
     mean.x.push_back(h.generation());
     mean.y.push_back(h.mean_f());
   }
   Chart c;
-  c.title = "job " + r.job_id() + " (" + r.name() + "): convergence";
+  c.title = "job " + r.job_id() + " (" + r.name() + "): convergence (feasible candidates rank first)";
   c.x_label = "generation";
   c.y_label = "objective f";
   c.log_y = true;
   c.series = {best, mean};
+  if (!infeasible.x.empty()) c.series.push_back(infeasible);
   return RenderSvg({c});
 }
 

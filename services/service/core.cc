@@ -124,6 +124,11 @@ std::string CoordinatorCore::Resume(const Stored& s) {
   } catch (const std::exception& e) {
     return e.what();
   }
+  if (!j->history.empty()) {
+    const tuner::v1::GenerationRecord& last = j->history.back();
+    if (last.has_best_feasible_f()) j->best_feasible_f = last.best_feasible_f();
+    if (last.has_best_infeasible_f()) j->best_infeasible_f = last.best_infeasible_f();
+  }
   j->elapsed_before_s = s.elapsed_s;
   j->submitted_unix_ms = s.submitted_unix_ms;
   j->message = "resumed at generation " + std::to_string(j->opt->generation());
@@ -307,6 +312,13 @@ void CoordinatorCore::CompleteGeneration(Job& j, const Now& now) {
   rec.set_evaluations(s.evaluations);
   rec.set_elapsed_s(elapsed);
   rec.set_infeasible(static_cast<uint32_t>(s.infeasible));
+  for (const optim::Evaluation& e : scores) {
+    if (e.status == optim::EvalStatus::kFailed) continue;
+    std::optional<double>& slot = e.Feasible() ? j.best_feasible_f : j.best_infeasible_f;
+    if (!slot || e.f < *slot) slot = e.f;
+  }
+  if (j.best_feasible_f) rec.set_best_feasible_f(*j.best_feasible_f);
+  if (j.best_infeasible_f) rec.set_best_infeasible_f(*j.best_infeasible_f);
   const Job::Timeline& t = j.timeline;
   if (t.first_sent && t.last_sent && t.first_answer && t.last_answer) {
     auto seconds = [&](auto to) { return std::chrono::duration<double>(*to - *t.first_sent).count(); };
@@ -414,6 +426,12 @@ void CoordinatorCore::Rewind(Job& j, int generation, const std::string& why, con
   term.cancel = &j.cancel;
   j.driver = std::make_unique<optim::Driver>(*j.opt, term);
   j.history.resize(static_cast<size_t>(generation));
+  j.best_feasible_f.reset();
+  j.best_infeasible_f.reset();
+  if (!j.history.empty() && j.history.back().has_best_feasible_f()) j.best_feasible_f = j.history.back().best_feasible_f();
+  if (!j.history.empty() && j.history.back().has_best_infeasible_f()) {
+    j.best_infeasible_f = j.history.back().best_infeasible_f();
+  }
   j.unsaved.clear();
   std::erase_if(j.first_told, [&](const auto& e) { return e.second >= generation; });
   std::erase_if(j.snapshots, [&](const auto& e) { return e.first > generation; });

@@ -217,6 +217,8 @@ class CoordinatorCore {
     optim::StopReason stop = optim::StopReason::kNone;  // the driver said stop; audits are still out
     std::unique_ptr<tuning::TuningProblem> referee;     // built at the first disagreement
     int rewinds = 0;
+    // The lowest f so far among feasible and among infeasible candidates (GenerationRecord).
+    std::optional<double> best_feasible_f, best_infeasible_f;
     // The open generation's timeline, for its record: when its first and last requests went out,
     // and the turns in which its first and last scored answers were taken. An answer is timed by
     // the Tick that follows it (the shell ticks in the turn it takes results in).

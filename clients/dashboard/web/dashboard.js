@@ -75,7 +75,8 @@ function renderJob(j) {
 
 function renderChart(j) {
   const gens = j.history.map((h) => h[0]);
-  const data = [gens, j.history.map((h) => h[1]), j.history.map((h) => h[2]), j.history.map((h) => h[3])];
+  const data = [gens, j.history.map((h) => h[1]), j.history.map((h) => h[2]), j.history.map((h) => h[3]),
+    j.history.map((h) => h[4])];
   if (!chart || chartJob !== j.id) {
     if (chart) chart.destroy();
     chartJob = j.id;
@@ -90,9 +91,10 @@ function renderChart(j) {
       ],
       series: [
         { label: "generation" },
-        { label: "best f", scale: "f", stroke: "#1f77b4", width: 2 },
+        { label: "best feasible f", scale: "f", stroke: "#1f77b4", width: 2 },
         { label: "mean f", scale: "f", stroke: "#ff7f0e", dash: [6, 4] },
         { label: "feasible", scale: "share", stroke: "#2ca02c", value: (u, v) => v == null ? "-" : (100 * v).toFixed(0) + " %" },
+        { label: "best infeasible f", scale: "f", stroke: "#c0392b", dash: [2, 3] },
       ],
     }, data, $("chart"));
   } else {

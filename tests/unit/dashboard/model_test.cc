@@ -46,6 +46,14 @@ TEST(DashboardModel, BuildsTheStateFromMessages) {
     g->set_generation(static_cast<uint32_t>(h[0]));
     g->set_best_f(h[1]);
     g->set_mean_f(h[2]);
+    // Generation 1 had only infeasible candidates (its ranking's best is one of them); then a
+    // feasible one of f 7 came, and the feasible best goes down from there, never up.
+    if (h[0] == 1) {
+      g->set_best_infeasible_f(h[1]);
+    } else {
+      g->set_best_feasible_f(h[0] == 2 ? 7 : 4);
+      g->set_best_infeasible_f(3);
+    }
   }
   m.OnResult(r);
   tuner::v1::WorkerStatus w;
@@ -57,7 +65,8 @@ TEST(DashboardModel, BuildsTheStateFromMessages) {
   EXPECT_NE(js.find("\"submitted_ms\":1000000,\"submitted_exact\":true,\"finished_ms\":1000005"), std::string::npos)
       << js;
   // The result's complete history replaces what was seen live; no spec: no population, share null.
-  EXPECT_NE(js.find("\"history\":[[1,10,20,null],[2,5,18,null],[3,4,15,null]]"), std::string::npos) << js;
+  // [generation, best feasible f (null: none yet), mean f, feasible share, best infeasible f]
+  EXPECT_NE(js.find("\"history\":[[1,null,20,null,10],[2,7,18,null,3],[3,4,15,null,3]]"), std::string::npos) << js;
   EXPECT_NE(js.find("\"best_x\":[3,4]"), std::string::npos) << js;
   EXPECT_NE(js.find("\"metrics\":[{\"scenario\":\"helical\"}]"), std::string::npos) << js;
   EXPECT_NE(js.find("\"workers\":[{\"id\":\"w0\""), std::string::npos) << js;
@@ -85,7 +94,7 @@ TEST(DashboardModel, FeasibleShareNeedsThePopulationAndLateJobsGetAnEstimatedSta
   const std::string js = m.StateJson(0);
   EXPECT_NE(js.find("\"submitted_ms\":6000,\"submitted_exact\":false"), std::string::npos) << js;
   EXPECT_NE(js.find("\"population\":10"), std::string::npos) << js;
-  EXPECT_NE(js.find("[1,0,0,0.59999999999999998]"), std::string::npos) << js;
+  EXPECT_NE(js.find("[1,0,0,0.59999999999999998,null]"), std::string::npos) << js;
 }
 
 }  // namespace

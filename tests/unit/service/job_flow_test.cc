@@ -863,5 +863,33 @@ TEST(JobFlow, AJobBeyondTheMemoryBudgetIsRejectedWithTheFigures) {
   EXPECT_EQ(h.core().ActiveOf("someone else"), 0);
 }
 
+// Each generation's record keeps the lowest f so far among feasible candidates (monotone: it only
+// goes down, once there is one) and among infeasible ones, computed from the scores the optimiser
+// was told; the ranking's best is one of the two (the feasible one when there is one, spec §9).
+TEST(JobFlow, TheRecordsKeepTheBestFeasibleAndInfeasibleApart) {
+  // The square case at 6 s under the engineering objective: early candidates break its limits.
+  const std::string spec =
+      "name: \"split\"\n"
+      "scenario { trajectory { preset: \"square\" } t_final_s: 6 }\n"
+      "optimizer { algorithm: \"pso\" population: 8 generations: 8 seed: 5 }\n";
+  const Flow s = RunOne(spec);
+  ASSERT_TRUE(s.result);
+  ExpectSameRun(s, RunInProcess(spec));
+  bool any_infeasible = false;
+  std::optional<double> last_feasible;
+  for (const tuner::v1::GenerationRecord& g : s.result->history().record()) {
+    any_infeasible = any_infeasible || g.has_best_infeasible_f();
+    if (g.has_best_feasible_f()) {
+      if (last_feasible) EXPECT_LE(g.best_feasible_f(), *last_feasible) << g.generation();
+      last_feasible = g.best_feasible_f();
+      EXPECT_EQ(g.best_f(), g.best_feasible_f()) << g.generation();
+    } else {
+      ASSERT_TRUE(g.has_best_infeasible_f()) << g.generation();
+      EXPECT_GE(g.best_f(), g.best_infeasible_f()) << g.generation();
+    }
+  }
+  EXPECT_TRUE(any_infeasible);
+}
+
 }  // namespace
 }  // namespace service
