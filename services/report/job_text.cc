@@ -103,6 +103,13 @@ ProgressLine ProgressLineOf(const tuner::v1::JobStatus& st, const tuner::v1::Pro
   } else if (p) {
     line.parts.push_back("best f " + Num("%.6g", latest.best_f()));
   }
+  // The feasible share of the latest generation (each generation is one population).
+  if (p && latest.generation() > 0 && (latest.has_best_feasible_f() || latest.has_best_infeasible_f())) {
+    const double population = static_cast<double>(latest.evaluations()) / latest.generation();
+    if (population > 0) {
+      line.parts.push_back("feasible " + Num("%.0f", 100.0 * (1.0 - latest.infeasible() / population)) + " %");
+    }
+  }
   if (p && gen > 0 && gen < total) {
     line.parts.push_back("ETA " + ClockDuration(latest.elapsed_s() / gen * (total - gen)));
   }

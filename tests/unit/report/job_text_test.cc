@@ -132,6 +132,16 @@ TEST(JobText, TheProgressLineSaysWhereTheJobIsAndWhenItShouldEnd) {
   EXPECT_EQ(line.fraction, 0.25);
   EXPECT_EQ(line.parts, (std::vector<std::string>{"gen 10/40", "evals 500/2000", "1:01", "3 workers", "best f 12.3457",
                                                   "ETA 1:00"}));
+  // With the feasible and infeasible bests apart: the feasible one, and the feasible share of the
+  // latest generation (10 of its 50 infeasible); before any feasible one, the infeasible best, said so.
+  p.mutable_latest()->set_best_feasible_f(12.5);
+  p.mutable_latest()->set_best_infeasible_f(3);
+  p.mutable_latest()->set_infeasible(10);
+  EXPECT_EQ(report::ProgressLineOf(st, &p, 61, 3, 2000).parts,
+            (std::vector<std::string>{"gen 10/40", "evals 500/2000", "1:01", "3 workers", "best feasible f 12.5",
+                                      "feasible 80 %", "ETA 1:00"}));
+  p.mutable_latest()->clear_best_feasible_f();
+  EXPECT_EQ(report::ProgressLineOf(st, &p, 61, 3, 2000).parts[4], "no feasible yet (best infeasible f 3)");
   // Before the first progress sample, and not running: no best, no ETA, the state named.
   st.set_state(Job::WAITING_FOR_WORKERS);
   st.set_generation(0);
