@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -58,10 +59,16 @@ std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string&
                                           std::chrono::milliseconds timeout, uint64_t total_evals) {
   cli::TerminalProgress bar = cli::TerminalProgress::ForStderr(10);
   const auto t0 = std::chrono::steady_clock::now();
+  std::optional<double> offset;
   auto draw = [&] {
     if (quiet) return;
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double watched = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     auto st = c.Status(id);
+    // The job's own running time, not the time since this watch began: the first status that
+    // gives it sets the offset, and the clock runs on from there between statuses (a finished
+    // job's is its final time).
+    if (st && st->elapsed_s() > 0 && (!offset || common::IsTerminal(st->state()))) offset = st->elapsed_s() - watched;
+    const double wall = watched + offset.value_or(0);
     auto p = c.Progress(id);
     if (!st) {
       bar.Update(0, "job " + id + ": waiting for the coordinator");
@@ -116,8 +123,11 @@ std::optional<tuner::v1::JobRecord> Fetch(service::Client& client, const std::st
   if (!r) {
     auto s = client.Status(id);
     if (!s) throw std::invalid_argument("job '" + id + "' is unknown");
-    std::fprintf(stderr, "job %s has no result yet (%s %s)\n", id.c_str(), common::JobStateName(s->state()),
-                 s->message().c_str());
+    // "running, generation 12/40" rather than an empty message in parentheses.
+    std::string where = common::JobStateName(s->state());
+    if (s->generations() > 0) where += ", generation " + std::to_string(s->generation()) + "/" + std::to_string(s->generations());
+    if (!s->message().empty()) where += ": " + s->message();
+    std::fprintf(stderr, "job %s has no result yet (%s)\n", id.c_str(), where.c_str());
   }
   return r;
 }

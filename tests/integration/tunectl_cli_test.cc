@@ -132,6 +132,16 @@ TEST_F(TunectlCli, WatchingAJobThatEndedLongAgoReturns) {
   ASSERT_EQ(run.code, 0) << run.out;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(run.out, m, std::regex("job (j[0-9a-f]+) \\(")));
+  // A job still running has no result yet, and says where it is.
+  const std::string slow = WriteJob("slow", harness::QuickJob(8, 400, 2, 6, "gwo") + "bench_sleep_ms: 10\n");
+  const Outcome sub = Exec({Tunectl(), "submit", slow, "--domain", Domain(), "--timeout", "20"}, 0, 60s);
+  ASSERT_EQ(sub.code, 0) << sub.out;
+  const std::string slow_id = sub.out.substr(0, sub.out.find('\n'));
+  const Outcome early = Exec({Tunectl(), "result", slow_id, "--domain", Domain()}, 0, 60s);
+  EXPECT_EQ(early.code, 1) << early.out;
+  EXPECT_TRUE(std::regex_search(early.out, std::regex("has no result yet \\((queued|running, generation [0-9]+/400)")))
+      << early.out;
+  EXPECT_EQ(Exec({Tunectl(), "cancel", slow_id, "--domain", Domain()}, 0, 60s).code, 0);
   std::this_thread::sleep_for(1500ms);  // past the linger: the result is served from the store on request
   const auto t0 = std::chrono::steady_clock::now();
   const Outcome watch = Exec({Tunectl(), "watch", m[1], "--quiet", "--domain", Domain()}, 0, 60s);
