@@ -1,5 +1,7 @@
 #include "dashboard/server.h"
 
+#include <sys/socket.h>
+
 #include <httplib.h>
 
 #include <chrono>
@@ -105,11 +107,18 @@ void Server::Start() {
                }
                res.set_content(svg, "image/svg+xml");
              });
+  // cpp-httplib's default sets SO_REUSEPORT, with which a second dashboard binds the same port and
+  // the kernel shares requests between the two (two users on one machine saw each other's
+  // jobs). SO_REUSEADDR alone allows a quick restart and refuses a port another socket listens on.
+  http_->set_socket_options([](int sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   port_ = options_.port == 0 ? http_->bind_to_any_port(options_.bind_address)
                              : (http_->bind_to_port(options_.bind_address, options_.port) ? options_.port : -1);
   if (port_ <= 0) {
     throw std::runtime_error("dashboard: cannot listen on " + options_.bind_address + ":" +
-                             std::to_string(options_.port));
+                             std::to_string(options_.port) + " (taken by another program? choose one with --port)");
   }
   thread_ = std::thread([this] { http_->listen_after_bind(); });
 }

@@ -1,6 +1,13 @@
 #include "dashboard/model.h"
+#include "dashboard/server.h"
 
 #include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
 
 namespace {
 
@@ -121,6 +128,36 @@ TEST(DashboardModel, AsksForTheResultsOfTheMostRecentlyFinishedJobsOnly) {
   m.OnResult(r);
   EXPECT_EQ(m.RecentWithoutResult(2), (std::vector<std::string>{"newest", "newer"}));
   EXPECT_EQ(m.RecentWithoutResult(10), (std::vector<std::string>{"newest", "newer", "old"}));
+}
+
+}  // namespace
+
+namespace {
+
+// A port another dashboard (or any program) listens on is refused, naming it: with the library's
+// default SO_REUSEPORT both bound it and the kernel shared requests between them.
+TEST(DashboardServer, APortAlreadyListenedOnIsAnErrorNamingIt) {
+  // The page's files (their content does not matter here).
+  const auto assets = std::filesystem::temp_directory_path() / ("dashboard-assets-" + std::to_string(getpid()));
+  std::filesystem::create_directories(assets);
+  for (const char* f : {"index.html", "dashboard.js", "uPlot.iife.min.js"}) std::ofstream(assets / f) << "";
+  dashboard::ServerOptions o;
+  o.port = 0;
+  o.assets_dir = assets.string();
+  dashboard::Server first(o);
+  first.Start();
+  ASSERT_GT(first.port(), 0);
+  dashboard::ServerOptions same = o;
+  same.port = first.port();
+  dashboard::Server second(same);
+  try {
+    second.Start();
+    FAIL() << "a second server bound port " << same.port;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(":" + std::to_string(same.port)), std::string::npos) << e.what();
+  }
+  first.Stop();
+  std::filesystem::remove_all(assets);
 }
 
 }  // namespace
