@@ -425,6 +425,11 @@ void CoordinatorCore::Rewind(Job& j, int generation, const std::string& why, con
   optim::Termination term = j.job->termination;
   term.cancel = &j.cancel;
   j.driver = std::make_unique<optim::Driver>(*j.opt, term);
+  // The records not yet stored of the generations before `generation` go with the rewind's
+  // checkpoint (they are the honest ones); those from `generation` on are dropped.
+  const size_t told = j.history.size(), unsaved = j.unsaved.size();
+  const size_t keep = static_cast<size_t>(std::max<long>(0, static_cast<long>(generation) - static_cast<long>(told - unsaved)));
+  j.unsaved.resize(std::min(keep, unsaved));
   j.history.resize(static_cast<size_t>(generation));
   j.best_feasible_f.reset();
   j.best_infeasible_f.reset();
@@ -432,7 +437,6 @@ void CoordinatorCore::Rewind(Job& j, int generation, const std::string& why, con
   if (!j.history.empty() && j.history.back().has_best_infeasible_f()) {
     j.best_infeasible_f = j.history.back().best_infeasible_f();
   }
-  j.unsaved.clear();
   std::erase_if(j.first_told, [&](const auto& e) { return e.second >= generation; });
   std::erase_if(j.snapshots, [&](const auto& e) { return e.first > generation; });
   j.start_state = snap;
@@ -443,8 +447,9 @@ void CoordinatorCore::Rewind(Job& j, int generation, const std::string& why, con
   ++j.rewinds;
   j.message = "rewound to generation " + std::to_string(generation + 1) + ": " + why;
   spdlog::warn("job {} {}", j.id, j.message);
-  out_.store.push_back(
-      SaveCheckpoint{j.id, generation, snap ? checkpoint::EncodeState(*snap) : std::string(), {}, Elapsed(j, now.steady)});
+  out_.store.push_back(SaveCheckpoint{j.id, generation, snap ? checkpoint::EncodeState(*snap) : std::string(),
+                                      std::move(j.unsaved), Elapsed(j, now.steady)});
+  j.unsaved.clear();
   j.last_checkpoint = now.steady;
   j.checkpointed = true;
   QueueStatus(j, now);

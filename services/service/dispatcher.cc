@@ -43,7 +43,7 @@ void Dispatcher::AddJob(const std::string& job, int batch_size, const std::strin
     active = active || w.client == client;
     least = std::min(least, served_[w.client]);
   }
-  if (!active) served_[client] = std::max(served_[client], least == UINT64_MAX ? 0 : least);
+  if (!active) served_[client] = least == UINT64_MAX ? 0 : least;
   jobs_[job].batch_size = batch_size;
   jobs_[job].client = client;
   jobs_[job].ticket = ++tickets_;  // behind the jobs already there
@@ -174,7 +174,10 @@ bool Dispatcher::Left(const std::string& id, const std::string& participant, boo
 }
 
 bool Dispatcher::Quarantine(const std::string& id, const std::string& why) {
-  if (!quarantined_.emplace(id, why).second) return false;
+  // Once proven wrong is enough; a worker only set aside for its losses can still be proven wrong
+  // (and then its scores must go, which the caller's rewind does).
+  if (!proven_.insert(id).second) return false;
+  quarantined_[id] = why;
   auto it = workers_.find(id);
   if (it != workers_.end()) it->second.quarantined = why;
   for (const Request& r : RequestsWith(&Request::worker, id)) Lose(r, false);
@@ -283,7 +286,15 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
                                          const std::vector<optim::Evaluation>& scores) {
   Outcome out;
   auto rit = requests_.find(id);
-  if (rit == requests_.end() || rit->second.worker != worker) return out;
+  if (rit == requests_.end() || rit->second.worker != worker) {
+    // A late answer (its request expired) from the worker's own participant: it is alive again.
+    auto w = workers_.find(worker);
+    if (w != workers_.end() && w->second.participant == participant && w->second.hung) {
+      w->second.hung = false;
+      out.answered_again = true;
+    }
+    return out;
+  }
   auto owner = workers_.find(worker);
   if (owner == workers_.end() || owner->second.participant != participant) {
     out.kind = Outcome::Kind::kWrongParticipant;
@@ -347,8 +358,10 @@ Dispatcher::Outcome Dispatcher::Answered(uint64_t id, const std::string& worker,
     }
     return out;
   }
-  if (!req.index.empty()) {
-    const double c = eval_seconds / static_cast<double>(req.index.size());
+  if (!req.index.empty() && std::isfinite(eval_seconds) && eval_seconds >= 0) {
+    // The worker's own report of its time: believed within bounds (a microsecond to an hour a
+    // candidate), so that no answer can make a deadline or a request size meaningless.
+    const double c = std::clamp(eval_seconds / static_cast<double>(req.index.size()), 1e-6, 3600.0);
     j.cost_per_candidate_s = j.cost_per_candidate_s == 0 ? c : 0.8 * j.cost_per_candidate_s + 0.2 * c;
   }
   if (!j.open || req.generation != j.generation) return out;
@@ -427,11 +440,15 @@ bool Dispatcher::NextAudit(const std::string& jid, Work& j, Time now, std::vecto
   bool any = false;
   for (const auto& [id, w] : workers_) any = any || Eligible(w, id, j);
   if (!any) return false;  // the job waits for workers; so do its audits
-  // An audit no other worker could take (the scorer is the only one left for the job) is waived:
-  // the coordinator's replay of the final best is then the only check (docs/service.md).
+  // An audit no other worker could ever take (the scorer is the only one left for the job) is
+  // waived: the coordinator's replay of the final best is then the only check (docs/service.md).
+  // A worker that is there but cannot take work just now (backing off after a loss, not yet
+  // matched) still counts: the audit waits for it. A hung one does not (it may never answer).
   auto other = [&](const std::string& scorer) {
     for (const auto& [id, w] : workers_) {
-      if (id != scorer && Eligible(w, id, j)) return true;
+      if (id != scorer && w.compatible && !w.leaving && !w.hung && w.quarantined.empty() && !j.unable.count(id)) {
+        return true;
+      }
     }
     return false;
   };

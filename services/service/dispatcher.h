@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -255,6 +256,7 @@ class Dispatcher {
   bool WorkerLost(const std::string& worker);
   std::map<std::string, Worker> workers_;
   std::map<std::string, std::string> quarantined_;  // by worker id: why
+  std::set<std::string> proven_;                    // of those, the ones an audit proved wrong
   struct Streak {
     int losses = 0;  // requests lost in a row, without a scored answer in between
     Time until{};    // gets no work before then

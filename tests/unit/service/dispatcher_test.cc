@@ -626,6 +626,11 @@ TEST(Dispatcher, AWorkerThatKeepsLosingRequestsPaysForItNotTheCandidates) {
   EXPECT_NE(set_aside[0].second.find("lost 5 requests in a row"), std::string::npos);
   EXPECT_EQ(f.d.WorkOf("j").fail_reason, "");
   EXPECT_EQ(f.d.WorkOf("j").lost_requests, 5u);
+  // Set aside for its losses, it can still be proven wrong by an audit: that quarantine takes
+  // effect (its caller rewinds the jobs it scored for), once.
+  EXPECT_TRUE(f.d.Quarantine("flaky", "scored candidate 3 wrong"));
+  EXPECT_FALSE(f.d.Quarantine("flaky", "again"));
+  EXPECT_EQ(f.d.workers().at("flaky").quarantined, "scored candidate 3 wrong");
   // A worker that answers ends its streak.
   Fixture g(l);
   g.Join("w", 1, 1);
@@ -716,6 +721,36 @@ TEST(Dispatcher, WorkersAreSharedBetweenClientsFirst) {
   // Each turn goes to the client with nothing out, the rotation's next first: bob has one job,
   // alice's three take her turns in order.
   EXPECT_EQ(order, (std::vector<std::string>{"a1", "b1", "a2", "b1", "a3", "b1", "a1", "b1"}));
+}
+
+// A hung worker's late answer to a request that expired says it is alive: it gets work again (a
+// lone worker that paused past a deadline would otherwise never be sent anything more). A time
+// it reports that is not a number, or negative, leaves the job's cost as it was.
+TEST(Dispatcher, AHungWorkersLateAnswerBringsItBackAndABadTimeIsIgnored) {
+  DispatchLimits l;
+  l.request_timeout = milliseconds(1000);
+  Fixture f(l);
+  f.Join("w", 1, 1);
+  f.d.AddJob("j", 2);
+  f.d.OpenGeneration("j", 0, 4);
+  auto rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  f.ScoreAll(rs, 0.01);
+  const double cost = f.d.WorkOf("j").cost_per_candidate_s;
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  f.now += milliseconds(2001);
+  EXPECT_EQ(f.d.Expire(f.now), std::vector<std::string>{"w"});
+  EXPECT_TRUE(f.d.Next(f.now).empty());  // hung: nothing for it
+  const auto late = f.d.Answered(rs[0].id, "w", "w-p1", false, "", 0.02, Blank(rs[0]));
+  EXPECT_EQ(late.kind, Kind::kIgnored);
+  EXPECT_TRUE(late.answered_again);
+  EXPECT_FALSE(f.d.workers().at("w").hung);
+  f.now += milliseconds(500);  // past the backoff of its loss
+  rs = f.d.Next(f.now);
+  ASSERT_EQ(rs.size(), 1u);
+  f.d.Answered(rs[0].id, "w", "w-p1", false, "", std::nan(""), Blank(rs[0]));
+  EXPECT_EQ(f.d.WorkOf("j").cost_per_candidate_s, cost);
 }
 
 }  // namespace

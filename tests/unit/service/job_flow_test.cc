@@ -163,9 +163,11 @@ class Harness {
 
   // A worker `id` that announces `threads` threads and answers every request it gets, audits
   // included, with `lie` applied to each true score.
-  void Liar(const std::string& id, uint32_t threads, std::function<optim::Evaluation(const optim::Evaluation&)> lie) {
+  void Liar(const std::string& id, uint32_t threads, std::function<optim::Evaluation(const optim::Evaluation&)> lie,
+            bool in_audits = true) {
     participant_[id] = id + "-p";
     lies_[id] = std::move(lie);
+    if (!in_audits) honest_auditors_.insert(id);
     core_.dispatch().Announced(id, participant_[id], threads, 2 * threads, true);
     core_.dispatch().Matched(id);
   }
@@ -205,7 +207,7 @@ class Harness {
       std::vector<optim::Vector> xs;
       for (const optim::Vector* x : core_.Payload(r)) xs.push_back(*x);
       scores = problem->EvaluateBatch(xs);
-      if (const auto lie = lies_.find(r.worker); lie != lies_.end()) {
+      if (const auto lie = lies_.find(r.worker); lie != lies_.end() && !(r.audit && honest_auditors_.count(r.worker))) {
         for (optim::Evaluation& e : scores) e = lie->second(e);
       }
     }
@@ -221,6 +223,7 @@ class Harness {
   std::vector<Dispatcher::Request> dropped_;
   std::string restarted_;
   std::map<std::string, std::function<optim::Evaluation(const optim::Evaluation&)>> lies_;
+  std::set<std::string> honest_auditors_;  // liars that answer audits truly
   std::vector<Core::Quarantined> quarantined_;
 };
 
@@ -889,6 +892,53 @@ TEST(JobFlow, TheRecordsKeepTheBestFeasibleAndInfeasibleApart) {
     }
   }
   EXPECT_TRUE(any_infeasible);
+}
+
+// A worker that joins late and lies: the rewind goes back to the generation before its first
+// score, which is after the last checkpoint (checkpoints at most every 10 s here). The records of
+// the honest generations not yet stored go with the rewind's checkpoint, so what the store holds
+// (records by generation, replaced as they come, up to the last checkpoint) is the result's whole
+// history, and the result is the honest one.
+TEST(JobFlow, ARewindPastTheLastCheckpointKeepsTheHonestRecordsInTheStore) {
+  CoreOptions o = Harness::Options();
+  o.checkpoint_interval = milliseconds(10000);
+  Harness h(o);
+  h.Workers();
+  ASSERT_EQ(h.core().Submit("j", "client", BenchJob(), h.now()), "");
+  h.Run({}, 12);  // a few generations, honestly
+  const int joined_at = static_cast<int>(h.core().Status("j", h.now()).generation());
+  ASSERT_GE(joined_at, 2);
+  // It lies on its own scores only (audits it answers truly), so its lies are told before an
+  // honest worker's audit of them disagrees.
+  h.Liar("w9", 4, [](const optim::Evaluation&) { return optim::Evaluation{1e-9, 0, optim::EvalStatus::kOk}; }, false);
+  const Flow s = h.Run()["j"];
+  ExpectHonestResult(s, RunInProcess(BenchJob()));
+  ASSERT_EQ(h.quarantined().size(), 1u);
+  EXPECT_GE(s.result->rewinds(), 1u);
+  // The rewind's checkpoint went back past the last one before it, carrying records.
+  bool back_with_records = false;
+  for (size_t k = 1; k < s.saved.size(); ++k) {
+    back_with_records = back_with_records || (s.saved[k].generation <= s.saved[k - 1].generation + 0 &&
+                                              !s.saved[k].records.empty() && s.saved[k].generation > 1);
+  }
+  // (or, when the rewind came before any later checkpoint, it carries the unsaved ones forward)
+  bool rewind_carried = false;
+  for (const Core::SaveCheckpoint& c : s.saved) rewind_carried = rewind_carried || c.records.size() >= 2;
+  EXPECT_TRUE(back_with_records || rewind_carried);
+  std::map<int, std::string> stored;
+  int checkpoint = 0;
+  for (const Core::SaveCheckpoint& c : s.saved) {
+    const int first = c.generation - static_cast<int>(c.records.size()) + 1;
+    for (size_t k = 0; k < c.records.size(); ++k) stored[first + static_cast<int>(k)] = c.records[k];
+    checkpoint = c.generation;
+  }
+  ASSERT_EQ(checkpoint, s.result->history().record_size());
+  for (int g = 1; g <= checkpoint; ++g) {
+    ASSERT_TRUE(stored.count(g)) << "generation " << g << " never reached the store";
+    tuner::v1::GenerationRecord rec;
+    ASSERT_TRUE(rec.ParseFromString(stored[g]));
+    EXPECT_TRUE(SameBits(rec.best_f(), s.result->history().record(g - 1).best_f())) << g;
+  }
 }
 
 }  // namespace
