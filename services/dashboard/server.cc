@@ -121,6 +121,13 @@ void Server::Start() {
                              std::to_string(options_.port) + " (taken by another program? choose one with --port)");
   }
   thread_ = std::thread([this] { http_->listen_after_bind(); });
+  // httplib's stop() does nothing until its loop runs: a Stop() right after Start() (a test, a
+  // SIGTERM at start-up) would otherwise leave the thread in accept() and the join waiting for
+  // ever. Start returns once the server is running (bounded: the thread only has to begin).
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!http_->is_running() && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
 }
 
 void Server::Stop() {
