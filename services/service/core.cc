@@ -124,11 +124,7 @@ std::string CoordinatorCore::Resume(const Stored& s) {
   } catch (const std::exception& e) {
     return e.what();
   }
-  if (!j->history.empty()) {
-    const tuner::v1::GenerationRecord& last = j->history.back();
-    if (last.has_best_feasible_f()) j->best_feasible_f = last.best_feasible_f();
-    if (last.has_best_infeasible_f()) j->best_infeasible_f = last.best_infeasible_f();
-  }
+  BestsFromHistory(*j);
   j->elapsed_before_s = s.elapsed_s;
   j->submitted_unix_ms = s.submitted_unix_ms;
   j->message = "resumed at generation " + std::to_string(j->opt->generation());
@@ -351,6 +347,16 @@ double AuditDraw(std::uint64_t seed, int generation, size_t index) {
 }
 }  // namespace
 
+// The lowest feasible and infeasible f so far, as the last kept record has them (none: unknown).
+void CoordinatorCore::BestsFromHistory(Job& j) {
+  j.best_feasible_f.reset();
+  j.best_infeasible_f.reset();
+  if (j.history.empty()) return;
+  const tuner::v1::GenerationRecord& last = j.history.back();
+  if (last.has_best_feasible_f()) j.best_feasible_f = last.best_feasible_f();
+  if (last.has_best_infeasible_f()) j.best_infeasible_f = last.best_infeasible_f();
+}
+
 void CoordinatorCore::ChooseAudits(Job& j, int generation, const std::vector<optim::Vector>& batch,
                                    const std::vector<optim::Evaluation>& scores) {
   if (scores.empty()) return;
@@ -431,12 +437,7 @@ void CoordinatorCore::Rewind(Job& j, int generation, const std::string& why, con
   const size_t keep = static_cast<size_t>(std::max<long>(0, static_cast<long>(generation) - static_cast<long>(told - unsaved)));
   j.unsaved.resize(std::min(keep, unsaved));
   j.history.resize(static_cast<size_t>(generation));
-  j.best_feasible_f.reset();
-  j.best_infeasible_f.reset();
-  if (!j.history.empty() && j.history.back().has_best_feasible_f()) j.best_feasible_f = j.history.back().best_feasible_f();
-  if (!j.history.empty() && j.history.back().has_best_infeasible_f()) {
-    j.best_infeasible_f = j.history.back().best_infeasible_f();
-  }
+  BestsFromHistory(j);
   std::erase_if(j.first_told, [&](const auto& e) { return e.second >= generation; });
   std::erase_if(j.snapshots, [&](const auto& e) { return e.first > generation; });
   j.start_state = snap;

@@ -249,6 +249,7 @@ class CoordinatorCore {
                  const Now& now);
   void Quarantine(const std::string& worker, const std::string& why, const Now& now);
   void Rewind(Job& j, int generation, const std::string& why, const Now& now);
+  static void BestsFromHistory(Job& j);
 
   CoreOptions options_;
   Dispatcher dispatch_;  // unfinished jobs' generations, workers and requests
