@@ -111,6 +111,13 @@ if(TUNER_BUILD_SERVICE)
 endif()
 
 if(TUNER_BUILD_SERVICE)
+  add_test(NAME SplitBrain.TheYoungerStepsDownAndNoStoreRevivesACancelledJob
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/splitbrain_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+  set_tests_properties(SplitBrain.TheYoungerStepsDownAndNoStoreRevivesACancelledJob PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "integration;netns;faults")
+endif()
+
+if(TUNER_BUILD_SERVICE)
   add_test(NAME Package.DebAndInstallRunASecuredJob
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/package_test.sh ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
   set_tests_properties(Package.DebAndInstallRunASecuredJob PROPERTIES

@@ -51,6 +51,7 @@ struct Options {
   cli::LocalSystemOptions local;  // run's processes
   double wait_limit_s = 86400;
   std::string argv0;
+  std::string as, role;  // --as and --role: who this client is (else service::DefaultIdentity)
 };
 
 // A live progress line until the job ends (or Ctrl-C); returns its final status. `total_evals`
@@ -82,7 +83,7 @@ std::optional<tuner::v1::JobStatus> Watch(service::Client& c, const std::string&
   // Short waits so that Ctrl-C is noticed within a fraction of a second.
   while (!g_interrupted && std::chrono::steady_clock::now() < deadline) {
     const auto end = c.WaitForEnd(id, 250ms, draw);
-    if (end && common::IsTerminal(end->state()) && (end->state() == Job::REJECTED || c.Result(id).has_value())) {
+    if (end && common::IsTerminal(end->state()) && (!common::EndsWithResult(end->state()) || c.Result(id).has_value())) {
       break;
     }
   }
@@ -107,7 +108,10 @@ uint64_t TotalEvaluations(const std::string& file) {
 // answers.
 std::unique_ptr<service::Client> Connect(const Options& o, std::chrono::milliseconds timeout) {
   cli::ApplyDdsOptions(o.dds);
-  auto client = std::make_unique<service::Client>(o.dds.domain);
+  transport::Tenant me = service::DefaultIdentity();
+  if (!o.as.empty()) me.name = o.as;
+  if (!o.role.empty()) me.role = *transport::RoleFromName(o.role);  // checked by the option
+  auto client = std::make_unique<service::Client>(o.dds.domain, me);
   if (!client->Connect(timeout)) {
     std::fprintf(stderr, "tunectl: no coordinator answered on DDS domain %u\n", o.dds.domain);
     return nullptr;
@@ -188,6 +192,9 @@ int SubmitAndFollow(service::Client& client, const Options& o, cli::LocalSystem*
   } else if (end->state() == Job::REJECTED) {
     std::fprintf(stderr, "job %s rejected: %s\n", id.c_str(), end->message().c_str());
     rc = kExitUsage;
+  } else if (end->state() == Job::ABANDONED) {
+    std::fprintf(stderr, "job %s abandoned: %s\n", id.c_str(), end->message().c_str());
+    rc = kExitJobNotDone;
   } else if (auto r = client.Result(id)) {
     std::cout << report::WriteResult(*r, o.result);
     rc = end->state() == Job::DONE ? kExitOk : kExitJobNotDone;
@@ -315,6 +322,13 @@ int CompareCommand(const Options& o) {
 int CancelCommand(const Options& o) {
   auto client = Connect(o, o.timeout);
   if (!client) return kExitNoService;
+  // A client sees only its own jobs (an admin every job): one it cannot see is not its to cancel.
+  if (!client->Status(o.job_id)) {
+    throw std::invalid_argument("job '" + o.job_id + "' is unknown" +
+                                (client->identity().role == transport::Role::kClient
+                                     ? " among the jobs of client " + client->identity().name
+                                     : std::string()));
+  }
   client->Cancel(o.job_id);
   const bool ended = client->WaitUntil(
       [&] {
@@ -349,6 +363,11 @@ int main(int argc, char** argv) {
   cli::AddDdsOptions(app, &o.dds);
   int timeout_s = 10;
   app.add_option("--timeout", timeout_s, "Seconds to wait for the coordinator to answer")->capture_default_str();
+  app.add_option("--as", o.as, "Who this client is (default: TUNER_IDENTITY, else the login name); with DDS Security "
+                               "the name of its credentials");
+  app.add_option("--role", o.role, "client (its own jobs), admin (every job) or monitor (reads every job); default: "
+                                   "TUNER_ROLE, else the credentials' role file, else client")
+      ->check(CLI::IsMember({"client", "admin", "monitor"}));
 
   auto* submit = app.add_subcommand("submit", "Submit a job file (protobuf text format); prints the job id");
   submit->add_option("FILE", o.file, "Job file")->required()->check(CLI::ExistingFile);
@@ -360,7 +379,7 @@ int main(int argc, char** argv) {
   status->add_option("JOB", o.job_id, "Job id");
   auto* list = app.add_subcommand("list", "List the jobs, oldest first, with times, algorithm and evaluations");
   list->add_option("--state", o.state_filter, "Only jobs in this state (queued, waiting, running, done, rejected, "
-                                              "cancelled, failed, coordinator lost; a prefix is enough)");
+                                              "cancelled, failed, abandoned, coordinator lost; a prefix is enough)");
   list->add_option("--name", o.name_filter, "Only jobs whose name contains this text");
   auto* result = app.add_subcommand("result", "Print a finished job's best parameters, metrics and history");
   result->add_option("JOB", o.job_id, "Job id")->required();

@@ -5,17 +5,20 @@
 #       an identity CA and a permissions CA (keys in DIR/private/), and the governance document
 #       signed by the permissions CA (DIR/governance.p7s)
 #   make-credentials.sh add DIR ROLE NAME [--days N] [--expired]
-#       ROLE is coordinator, worker, client or monitor. Makes DIR/NAME/: a private key, a
-#       certificate signed by the identity CA (subject CN=NAME,O=nlpid-tuner,OU=ROLE), and the
-#       permissions of that role bound to that subject, signed by the permissions CA. A worker's
-#       NAME is its --id: it may write only in its own partition tuner.worker.NAME. Running `add`
+#       ROLE is coordinator, worker, client, admin or monitor. Makes DIR/NAME/: a private key, a
+#       certificate signed by the identity CA (subject CN=NAME,O=nlpid-tuner,OU=ROLE), the
+#       permissions of that role bound to that subject, signed by the permissions CA, and a file
+#       `role` that tells tunectl the role. A worker's NAME is its --id: it may write only in its
+#       own partition tuner.worker.NAME. A client writes and reads only in tuner.tenant.client.NAME
+#       (its own jobs); an admin writes in tuner.tenant.admin.NAME and reads every job. Running `add`
 #       again for the same NAME replaces its key, certificate and permissions and revokes the old
 #       certificate (rotation). --expired makes a certificate whose validity ended in the past.
 #   make-credentials.sh revoke DIR NAME
 #       revokes NAME's certificate; its folder is removed
 #   Both rewrite DIR/crl.pem, the identity CA's revocation list, which every host needs.
-#   make-credentials.sh all DIR [--workers "w1 w2"] [--clients "c1"] [--monitors "m1"]
-#       init, then a coordinator named "coordinator" and the named workers, clients, monitors.
+#   make-credentials.sh all DIR [--workers "w1 w2"] [--clients "c1"] [--admins "a1"] [--monitors "m1"]
+#       init, then a coordinator named "coordinator" and the named workers, clients, admins,
+#       monitors.
 #
 # A host needs DIR/identity_ca.pem, DIR/permissions_ca.pem, DIR/governance.p7s, DIR/crl.pem and
 # the folder of each participant it runs; DIR/private/ (the CA keys) never leaves the machine
@@ -146,8 +149,10 @@ role_rules() {
     coordinator)
       rule publish "" tuner_job_status tuner_job_spec tuner_progress tuner_job_result tuner_worker_status \
         tuner_coordinator
+      rule publish "tuner.tenant.*" tuner_job_status tuner_progress tuner_job_result
       rule publish "tuner.worker.*" tuner_eval_request
-      rule subscribe "" tuner_job_submit tuner_job_control tuner_result_request tuner_coordinator
+      rule subscribe "" tuner_result_request tuner_coordinator tuner_job_status
+      rule subscribe "tuner.tenant.*" tuner_job_submit tuner_job_control tuner_result_request
       rule subscribe "tuner.worker.*" tuner_worker_info tuner_eval_result
       ;;
     worker)
@@ -156,7 +161,12 @@ role_rules() {
       rule subscribe "" tuner_job_spec
       ;;
     client)
-      rule publish "" tuner_job_submit tuner_job_control tuner_result_request
+      rule publish "tuner.tenant.client.$name" tuner_job_submit tuner_job_control tuner_result_request
+      rule subscribe "tuner.tenant.client.$name" tuner_job_status tuner_progress tuner_job_result
+      rule subscribe "" tuner_worker_status
+      ;;
+    admin)
+      rule publish "tuner.tenant.admin.$name" tuner_job_submit tuner_job_control tuner_result_request
       rule subscribe "" tuner_job_status tuner_progress tuner_job_result tuner_worker_status
       ;;
     monitor)
@@ -218,7 +228,7 @@ cmd_init() {
 cmd_add() {
   local dir=$1 role=$2 name=$3 expired=$4
   [ -f "$dir/private/identity_ca.key" ] || die "$dir has no CAs: run '$0 init $dir' first"
-  case $role in coordinator | worker | client | monitor) ;; *) die "role '$role': use coordinator, worker, client or monitor" ;; esac
+  case $role in coordinator | worker | client | admin | monitor) ;; *) die "role '$role': use coordinator, worker, client, admin or monitor" ;; esac
   [[ $name =~ ^[A-Za-z0-9][A-Za-z0-9._-]*$ ]] || die "name '$name': use letters, digits, '.', '_' and '-' only"
   mkdir -p "$dir/$name"
   local start end nb na
@@ -245,6 +255,7 @@ cmd_add() {
   mv "$dir/$name/cert.pem.new" "$dir/$name/cert.pem"
   write_crl "$dir"
   write_permissions "$dir" "$role" "$name" "$nb" "$na"
+  echo "$role" > "$dir/$name/role"
   echo "$role $name: $dir/$name (valid until $na UTC)"
 }
 
@@ -288,11 +299,12 @@ case $CMD in
     echo "$1 revoked; distribute $DIR/crl.pem to every host and restart its processes"
     ;;
   all)
-    WORKERS="" CLIENTS="" MONITORS=""
+    WORKERS="" CLIENTS="" ADMINS="" MONITORS=""
     while [ $# -gt 0 ]; do
       case $1 in
         --workers) WORKERS=$2; shift 2 ;;
         --clients) CLIENTS=$2; shift 2 ;;
+        --admins) ADMINS=$2; shift 2 ;;
         --monitors) MONITORS=$2; shift 2 ;;
         --domains) DOMAINS=$2; shift 2 ;;
         --days) DAYS=$2; shift 2 ;;
@@ -305,6 +317,7 @@ case $CMD in
     cmd_add "$DIR" coordinator coordinator 0
     for n in $WORKERS; do cmd_add "$DIR" worker "$n" 0; done
     for n in $CLIENTS; do cmd_add "$DIR" client "$n" 0; done
+    for n in $ADMINS; do cmd_add "$DIR" admin "$n" 0; done
     for n in $MONITORS; do cmd_add "$DIR" monitor "$n" 0; done
     ;;
   *) usage ;;

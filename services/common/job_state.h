@@ -26,6 +26,8 @@ inline const char* JobStateName(tuner::v1::Job::State s) {
       return "coordinator lost";
     case tuner::v1::Job::PAUSED:
       return "paused";
+    case tuner::v1::Job::ABANDONED:
+      return "abandoned";
     default:
       return "?";
   }
@@ -33,7 +35,13 @@ inline const char* JobStateName(tuner::v1::Job::State s) {
 
 inline bool IsTerminal(tuner::v1::Job::State s) {
   return s == tuner::v1::Job::DONE || s == tuner::v1::Job::REJECTED || s == tuner::v1::Job::CANCELLED ||
-         s == tuner::v1::Job::FAILED;
+         s == tuner::v1::Job::FAILED || s == tuner::v1::Job::ABANDONED;
+}
+
+// Whether a job that ended this way has a result record: a rejected job never ran, and an
+// abandoned one was left to another coordinator (or to no one) without one.
+inline bool EndsWithResult(tuner::v1::Job::State s) {
+  return IsTerminal(s) && s != tuner::v1::Job::REJECTED && s != tuner::v1::Job::ABANDONED;
 }
 
 }  // namespace common

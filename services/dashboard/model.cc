@@ -73,7 +73,7 @@ std::vector<std::string> Model::RecentWithoutResult(size_t n) const {
   std::vector<std::pair<int64_t, std::string>> ended;
   for (const auto& [id, v] : jobs_) {
     const transport::JobState st = v.status.state();
-    if (v.result || !common::IsTerminal(st) || st == tuner::v1::Job::REJECTED) continue;
+    if (v.result || !common::EndsWithResult(st)) continue;
     ended.emplace_back(v.status.finished_unix_ms(), id);
   }
   const size_t k = std::min(n, ended.size());

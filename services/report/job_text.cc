@@ -118,11 +118,12 @@ ProgressLine ProgressLineOf(const tuner::v1::JobStatus& st, const tuner::v1::Pro
 
 std::string StatusTable(const std::vector<tuner::v1::JobStatus>& statuses) {
   std::string out;
-  Add(out, "%-14s %-22s %-11s %-6s %11s %13s %11s %-19s %-19s  %s\n", "job", "name", "state", "algo", "generation",
-      "best f", "evaluations", "started", "finished", "message");
+  Add(out, "%-14s %-22s %-11s %-16s %-6s %11s %13s %11s %-19s %-19s  %s\n", "job", "name", "state", "owner", "algo",
+      "generation", "best f", "evaluations", "started", "finished", "message");
   for (const auto& s : statuses) {
-    Add(out, "%-14s %-22s %-11s %-6s %5u/%-5u %13.6g %11llu %-19s %-19s  %s\n", s.job_id().c_str(), s.name().c_str(),
-        common::JobStateName(s.state()), s.algorithm().c_str(), s.generation(), s.generations(), s.best_f(),
+    Add(out, "%-14s %-22s %-11s %-16s %-6s %5u/%-5u %13.6g %11llu %-19s %-19s  %s\n", s.job_id().c_str(),
+        s.name().c_str(), common::JobStateName(s.state()), s.owner().empty() ? "-" : s.owner().c_str(),
+        s.algorithm().c_str(), s.generation(), s.generations(), s.best_f(),
         static_cast<unsigned long long>(s.evaluations()), LocalTime(s.submitted_unix_ms()).c_str(),
         LocalTime(s.finished_unix_ms()).c_str(), s.message().c_str());
   }

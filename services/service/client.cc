@@ -1,8 +1,12 @@
 #include "service/client.h"
 
+#include <pwd.h>
 #include <unistd.h>
 
+#include <cstdlib>
+#include <fstream>
 #include <random>
+#include <stdexcept>
 
 #include "common/job_state.h"
 #include "common/strings.h"
@@ -10,16 +14,68 @@
 namespace service {
 
 using Clock = std::chrono::steady_clock;
+using transport::Role;
 
-Client::Client(uint32_t domain_id, std::string client_id)
-    : client_id_(std::move(client_id)),
+namespace {
+std::string Env(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? v : "";
+}
+
+std::string LoginName() {
+  if (const passwd* pw = getpwuid(getuid()); pw != nullptr && pw->pw_name != nullptr) return pw->pw_name;
+  const std::string user = Env("USER");
+  return user.empty() ? "user" : user;
+}
+
+// A client reads its own jobs in its partition; admins and monitors read every job in the
+// default partition.
+std::string ReadPartition(const transport::Tenant& t) {
+  return t.role == Role::kClient ? transport::TenantPartition(t) : "";
+}
+// Where its submissions, cancels and result requests go (a monitor only asks for results).
+std::string WritePartition(const transport::Tenant& t) {
+  return t.role == Role::kMonitor ? "" : transport::TenantPartition(t);
+}
+}  // namespace
+
+transport::Tenant DefaultIdentity() {
+  transport::Tenant t;
+  t.name = Env("TUNER_IDENTITY");
+  std::string role = Env("TUNER_ROLE"), from = "TUNER_ROLE";
+  if (role.empty() && (!t.name.empty() || !Env("TUNER_OWN_DIR").empty())) {
+    // The same folder as the secure profile's (deploy/cyclonedds-secure.xml).
+    std::string dir = Env("TUNER_OWN_DIR");
+    if (dir.empty()) {
+      const std::string secure = Env("TUNER_SECURE_DIR");
+      dir = (secure.empty() ? std::string("/etc/tuner/secure") : secure) + "/" + t.name;
+    }
+    std::ifstream in(dir + "/role");
+    if (in >> role) from = dir + "/role";
+  }
+  if (t.name.empty()) t.name = LoginName();
+  common::RequirePlainName("TUNER_IDENTITY", t.name);
+  if (!role.empty()) {
+    const std::optional<Role> r = transport::RoleFromName(role);
+    if (!r) {
+      throw std::invalid_argument(from + " '" + role + "': tunectl runs as client, admin or monitor (identity " +
+                                  t.name + ")");
+    }
+    t.role = *r;
+  }
+  return t;
+}
+
+Client::Client(uint32_t domain_id, transport::Tenant identity)
+    : identity_(std::move(identity)),
       domain_(domain_id),
-      status_(domain_),
-      progress_(domain_),
-      result_(domain_),
+      status_(domain_, ReadPartition(identity_)),
+      progress_(domain_, ReadPartition(identity_)),
+      result_(domain_, ReadPartition(identity_)),
       worker_status_(domain_),
       waitset_(domain_) {
-  if (client_id_.empty()) client_id_ = common::HostName() + "-" + std::to_string(getpid());
+  if (identity_.name.empty()) throw std::invalid_argument("client identity: the name is empty");
+  common::RequirePlainName("client identity", identity_.name);
   waitset_.Attach(status_.condition());
   waitset_.Attach(progress_.condition());
   waitset_.Attach(result_.condition());
@@ -27,17 +83,20 @@ Client::Client(uint32_t domain_id, std::string client_id)
 }
 
 std::string Client::Submit(const std::string& spec_text) {
+  if (identity_.role == Role::kMonitor) {
+    throw std::invalid_argument("identity " + identity_.name + " is a monitor, which cannot submit jobs");
+  }
   std::random_device rd;
   char buf[64];
   std::snprintf(buf, sizeof buf, "j%08x%04x", static_cast<unsigned>(rd()), (++counter_) & 0xffff);
   tuner::v1::JobSubmit m;
   m.set_job_id(buf);
-  m.set_client_id(client_id_);
+  m.set_client_id(identity_.name);
   m.set_spec_text(spec_text);
   // The submission is durable for as long as this client lives; wait for the coordinator to
   // match so the first write is not lost in discovery (with DDS Security a new writer matches
   // only after its keys have been exchanged).
-  if (!submit_) submit_ = std::make_unique<transport::Writer<tuner::v1::JobSubmit>>(domain_);
+  if (!submit_) submit_ = std::make_unique<transport::Writer<tuner::v1::JobSubmit>>(domain_, WritePartition(identity_));
   submit_->WaitForReaders(1, std::chrono::seconds(10));
   submit_->Write(m);
   submitted_.insert(m.job_id());
@@ -45,7 +104,10 @@ std::string Client::Submit(const std::string& spec_text) {
 }
 
 void Client::Cancel(const std::string& job_id) {
-  if (!control_) control_ = std::make_unique<transport::Writer<tuner::v1::JobControl>>(domain_);
+  if (identity_.role == Role::kMonitor) {
+    throw std::invalid_argument("identity " + identity_.name + " is a monitor, which cannot cancel jobs");
+  }
+  if (!control_) control_ = std::make_unique<transport::Writer<tuner::v1::JobControl>>(domain_, WritePartition(identity_));
   control_->WaitForReaders(1, std::chrono::seconds(10));
   tuner::v1::JobControl m;
   m.set_job_id(job_id);
@@ -58,16 +120,19 @@ void Client::RequestResult(const std::string& job_id) {
   auto [it, fresh] = requested_.try_emplace(job_id, now);
   if (!fresh && now - it->second < std::chrono::seconds(2)) return;
   it->second = now;
-  if (!result_request_) {
-    result_request_ = std::make_unique<transport::Writer<tuner::v1::ResultRequest>>(domain_);
-    // The topic is volatile: a request written before the coordinator's reader matched is lost
-    // (and asked again two seconds later).
-    result_request_->WaitForReaders(1, std::chrono::seconds(5));
-  }
+  MakeResultRequestWriter();
   tuner::v1::ResultRequest m;
   m.set_job_id(job_id);
-  m.set_client_id(client_id_);
+  m.set_client_id(identity_.name);
   result_request_->WriteOnce(m);
+}
+
+void Client::MakeResultRequestWriter() {
+  if (result_request_) return;
+  result_request_ = std::make_unique<transport::Writer<tuner::v1::ResultRequest>>(domain_, WritePartition(identity_));
+  // The topic is volatile: a request written before the coordinator's reader matched is lost
+  // (and asked again two seconds later).
+  result_request_->WaitForReaders(1, std::chrono::seconds(5));
 }
 
 std::optional<tuner::v1::JobRecord> Client::FetchResult(const std::string& job_id,
@@ -75,7 +140,7 @@ std::optional<tuner::v1::JobRecord> Client::FetchResult(const std::string& job_i
   WaitUntil(
       [&] {
         auto s = Status(job_id);
-        if (Result(job_id) || (s && (!common::IsTerminal(s->state()) || s->state() == tuner::v1::Job::REJECTED))) {
+        if (Result(job_id) || (s && !common::EndsWithResult(s->state()))) {
           return true;
         }
         RequestResult(job_id);
@@ -86,11 +151,20 @@ std::optional<tuner::v1::JobRecord> Client::FetchResult(const std::string& job_i
 }
 
 bool Client::Connect(std::chrono::milliseconds timeout) {
-  if (!status_.WaitForWriters(1, timeout)) return false;
+  // The worker statuses' writer, in the default partition every role reads, is the coordinator.
+  if (!worker_status_.WaitForWriters(1, timeout)) return false;
   const auto end = Clock::now() + timeout;
   auto left = [&] { return std::max(std::chrono::milliseconds(1), std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now())); };
+  if (identity_.role == Role::kClient) {
+    // A client's partition has the coordinator's writers once the coordinator knows the client
+    // (from its store, or now, from this request for no job).
+    MakeResultRequestWriter();
+    tuner::v1::ResultRequest hello;
+    hello.set_client_id(identity_.name);
+    result_request_->WriteOnce(hello);
+  }
+  status_.WaitForWriters(1, left());
   result_.WaitForWriters(1, left());
-  worker_status_.WaitForWriters(1, left());
   progress_.WaitForWriters(1, left());
   status_.WaitForHistory(left());
   // Matching precedes the delivery of the durable history by a reliable-protocol round or two;
@@ -191,9 +265,9 @@ std::optional<tuner::v1::JobStatus> Client::WaitForEnd(const std::string& job_id
         if (on_poll) on_poll();
         auto s = Status(job_id);
         if (!s || !common::IsTerminal(s->state())) return false;
-        // A finished job's result follows its final status; a rejected one has none. A job that
+        // A finished job's result follows its final status; a rejected or abandoned one has none. A job that
         // ended before this client came has its result sent again on request.
-        if (s->state() == tuner::v1::Job::REJECTED || Result(job_id)) return true;
+        if (!common::EndsWithResult(s->state()) || Result(job_id)) return true;
         const auto seen = ended_without_result_.try_emplace(job_id, Clock::now()).first->second;
         if (Clock::now() - seen >= std::chrono::seconds(1)) RequestResult(job_id);
         return false;

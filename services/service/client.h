@@ -15,17 +15,31 @@
 
 namespace service {
 
+// Who this process is to the service: TUNER_IDENTITY (the name of its credentials, as for every
+// participant; else the login name) in the role TUNER_ROLE names, else the one the credentials'
+// folder records (make-credentials.sh writes <folder>/role), else "client". Throws
+// std::invalid_argument naming the variable and the value when either is unusable.
+transport::Tenant DefaultIdentity();
+
 class Client {
  public:
-  explicit Client(uint32_t domain_id, std::string client_id = "");
+  // A client submits, cancels and sees its own jobs; an admin sees and cancels every job; a
+  // monitor sees every job and changes nothing (docs/service.md, "Job ownership").
+  explicit Client(uint32_t domain_id, transport::Tenant identity = DefaultIdentity());
+  // A client of the given name.
+  Client(uint32_t domain_id, const std::string& name) : Client(domain_id, transport::Tenant{transport::Role::kClient, name}) {}
 
-  // Publishes the job (text format) under a fresh id and returns the id.
+  // Publishes the job (text format) under a fresh id and returns the id. Throws
+  // std::invalid_argument for a monitor, which may not submit.
   std::string Submit(const std::string& spec_text);
-  void Cancel(const std::string& job_id);
+  void Cancel(const std::string& job_id);  // likewise
+  const transport::Tenant& identity() const { return identity_; }
 
-  // Waits up to `timeout` for a coordinator and its durable state; false if none answered.
+  // Waits up to `timeout` for a coordinator and its durable state (for a client, the state of
+  // its own jobs); false if none answered.
   bool Connect(std::chrono::milliseconds timeout);
-  // The latest status of every job known so far (updated by Poll).
+  // The latest status of every job known so far (updated by Poll): this client's own, or every
+  // job for an admin or a monitor.
   const std::map<std::string, tuner::v1::JobStatus>& statuses() const { return statuses_; }
   std::optional<tuner::v1::JobStatus> Status(const std::string& job_id) const;
   std::optional<tuner::v1::Progress> Progress(const std::string& job_id) const;
@@ -53,13 +67,14 @@ class Client {
                                                     const std::function<void()>& on_poll = nullptr);
 
  private:
-  std::string client_id_;
+  transport::Tenant identity_;
   transport::Domain domain_;
   // Created on first use, so that a read-only client (a monitor's credentials permit no writes)
   // never asks for a writer.
   std::unique_ptr<transport::Writer<tuner::v1::JobSubmit>> submit_;
   std::unique_ptr<transport::Writer<tuner::v1::JobControl>> control_;
   std::unique_ptr<transport::Writer<tuner::v1::ResultRequest>> result_request_;
+  void MakeResultRequestWriter();
   std::map<std::string, std::chrono::steady_clock::time_point> requested_;  // job -> last ask
   // When this client first saw a job's final status without its result (over all waits, so that
   // short repeated waits still come to ask for it).

@@ -46,9 +46,10 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
       // touches a store (which may be the running coordinator's own file).
       store_((ClaimDomain(), options.store_path)),
       writes_(store_, [](const std::string& e) { spdlog::error("job store write failed: {}", e); }),
-      submits_(domain_),
-      controls_(domain_),
-      result_requests_(domain_),
+      submits_(domain_, transport::kEveryTenant),
+      controls_(domain_, transport::kEveryTenant),
+      result_requests_(domain_, transport::kEveryTenant),
+      monitor_requests_(domain_),
       // Workers write their presence and results in their own partitions; one wildcard reader
       // each, and every sample is checked against the partition of the worker it speaks for.
       results_(domain_, WorkerPartition("*")),
@@ -65,6 +66,7 @@ Coordinator::Coordinator(const CoordinatorOptions& options)
   waitset_.Attach(submits_.condition());
   waitset_.Attach(controls_.condition());
   waitset_.Attach(result_requests_.condition());
+  waitset_.Attach(monitor_requests_.condition());
   waitset_.Attach(results_.condition());
   waitset_.Attach(worker_info_.condition());
   now_ = Now{Clock::now(), NowUnixMs()};
@@ -83,7 +85,8 @@ void Coordinator::Run(const std::atomic<bool>& stop) {
     const tuner::v1::CoordinatorInfo* o = peer_check_.Due(now_.steady) ? OlderPeer() : nullptr;
     if (o != nullptr) {
       // Two coordinators met after all (a partition healed, or both started unseen): the younger
-      // gives way before it publishes another status or result, and its store keeps its jobs.
+      // gives way before it publishes another status or result.
+      StepDown(*o);
       throw std::runtime_error("coordinator " + o->coordinator_id() + " (" + o->host() + ", pid " + std::to_string(o->pid()) +
                                ") started earlier and serves this domain too: stopping");
     }
@@ -111,8 +114,10 @@ const tuner::v1::CoordinatorInfo* Coordinator::OlderPeer() {
     if (r.data.coordinator_id() == me_.coordinator_id()) continue;
     if (r.valid && r.state == transport::InstanceState::kAlive) {
       peer_map_[r.data.coordinator_id()] = r.data;
+      peer_participant_[r.data.coordinator_id()] = r.writer.participant;
     } else if (r.state != transport::InstanceState::kAlive) {
       peer_map_.erase(r.data.coordinator_id());
+      peer_participant_.erase(r.data.coordinator_id());
     }
   }
   for (const auto& [id, p] : peer_map_) {
@@ -154,6 +159,62 @@ void Coordinator::ClaimDomain() {
   }
 }
 
+void Coordinator::StepDown(const tuner::v1::CoordinatorInfo& older) {
+  const std::string who =
+      "coordinator " + older.coordinator_id() + " (" + older.host() + ", pid " + std::to_string(older.pid()) + ")";
+  const std::vector<std::string> mine = core_.Unfinished();
+  spdlog::warn("{} started earlier and serves this domain too: settling this coordinator's {} unfinished jobs",
+               who, mine.size());
+  // What the older one publishes of its jobs: the durable statuses of its writer (its
+  // participant), collected until nothing new has come for a while.
+  std::map<std::string, tuner::v1::JobStatus> theirs;
+  if (!mine.empty()) {
+    const std::string participant = peer_participant_[older.coordinator_id()];
+    transport::Reader<tuner::v1::JobStatus> statuses(domain_);
+    statuses.WaitForHistory(std::chrono::seconds(3));
+    const auto end = Clock::now() + std::chrono::seconds(5);
+    auto quiet_since = Clock::now();
+    while (Clock::now() < end && Clock::now() - quiet_since < std::chrono::milliseconds(500)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      for (const auto& r : statuses.Take()) {
+        if (!r.valid || r.writer.participant != participant) continue;
+        theirs[r.data.job_id()] = r.data;
+        quiet_since = Clock::now();
+      }
+    }
+  }
+  for (const std::string& id : mine) {
+    const auto it = theirs.find(id);
+    JobState state = tuner::v1::Job::ABANDONED;
+    std::string why;
+    if (it != theirs.end() && common::IsTerminal(it->second.state())) {
+      // It ended there (a cancel that reached only the older one, say): so it ends here too.
+      state = it->second.state();
+      const std::string& said = it->second.message();
+      why = std::string(common::JobStateName(state)) + " on " + who +
+            (said.empty() || said == common::JobStateName(state) ? "" : ": " + said);
+    } else if (it != theirs.end()) {
+      why = "handed over to " + who + ", which runs it";
+    } else {
+      why = "abandoned: " + who + " serves this domain and does not hold this job (the two coordinators were "
+            "partitioned); submit it again";
+    }
+    spdlog::warn("job {}: {}", id, why);
+    writes_.Post([id, state, why](store::JobStore& s) { s.Finish(id, state, why, "", 0); });
+    // The older coordinator speaks for the jobs it holds; the client of one it does not hold
+    // hears it from this one, which will say nothing more.
+    if (it == theirs.end()) {
+      tuner::v1::JobStatus m = core_.Status(id, now_);
+      m.set_state(state);
+      m.set_message(why);
+      m.set_finished_unix_ms(NowUnixMs());
+      PublishStatus(m);
+    }
+  }
+  writes_.Flush();
+  status_.WaitForAcks(std::chrono::seconds(2));
+}
+
 // ---- jobs arriving ---------------------------------------------------------------------------
 
 void Coordinator::Restore() {
@@ -168,6 +229,7 @@ void Coordinator::Restore() {
     }
     tuner::v1::JobStatus m;
     m.set_job_id(s.job_id);
+    m.set_owner(s.client_id);
     m.set_state(st);
     m.set_message(s.message);
     m.set_submitted_unix_ms(s.created_unix_ms);
@@ -188,7 +250,7 @@ void Coordinator::Restore() {
                                             .checkpoint = s.checkpoint,
                                             .generations = store_.Generations(s.job_id, s.checkpoint_generation),
                                             .elapsed_s = s.elapsed_s, .submitted_unix_ms = s.created_unix_ms});
-    if (!error.empty()) EndUnrun(s.job_id, "", tuner::v1::Job::FAILED, "cannot resume: " + error, s.created_unix_ms);
+    if (!error.empty()) EndUnrun(s.job_id, "", tuner::v1::Job::FAILED, "cannot resume: " + error, s.client_id, s.created_unix_ms);
   }
   Perform(core_.TakeActions());
 }
@@ -209,25 +271,49 @@ void Coordinator::HandleSubmits() {
   }
   if (store_failing_) return;  // they wait in the reader until the store works
   for (const auto& r : submits_.Take()) {
+    const std::optional<transport::Tenant> from = Sender(r.writer, "a submission");
+    if (!from) continue;
     if (r.malformed && !r.data.job_id().empty() && !core_.Contains(r.data.job_id()) &&
         !store_.Contains(r.data.job_id())) {
       // The key is readable, the record is not (not protobuf, or text that is not UTF-8): the
       // client is told, under the id it chose, instead of waiting for ever.
       EndUnrun(r.data.job_id(), "", tuner::v1::Job::REJECTED,
-               "the submission's record does not parse (a tuner.v1.JobSubmit whose text fields are UTF-8)");
+               "the submission's record does not parse (a tuner.v1.JobSubmit whose text fields are UTF-8)",
+               from->Key());
       continue;
     }
     if (!r.valid) continue;
     if (core_.Contains(r.data.job_id())) continue;  // a repeat of a job we are running
-    Accept(r.data);
+    // From here on the submission's client is the one its partition names, not the one it claims.
+    tuner::v1::JobSubmit m = r.data;
+    m.set_client_id(from->Key());
+    Accept(m);
   }
 }
 
+std::optional<transport::Tenant> Coordinator::Sender(const transport::WriterIdentity& w, const char* what) {
+  std::optional<transport::Tenant> t = w.known ? transport::TenantOfPartition(w.partition) : std::nullopt;
+  if (!t) {
+    const std::string who = w.known ? w.participant + " in partition '" + w.partition + "'" : "a writer already gone";
+    if (refused_writers_.insert(who + what).second) {
+      spdlog::warn("ignoring {} from {}: only a client's or an admin's own partition names its sender", what, who);
+    }
+    return std::nullopt;
+  }
+  if (opened_.insert(t->Key()).second) {
+    status_.Open(t->Key());
+    progress_.Open(t->Key());
+    result_.Open(t->Key());
+  }
+  return t;
+}
+
 void Coordinator::EndUnrun(const std::string& id, const std::string& name, JobState state, const std::string& why,
-                           int64_t submitted_unix_ms) {
+                           const std::string& owner, int64_t submitted_unix_ms) {
   spdlog::warn("job {} {}: {}", id, common::JobStateName(state), why);
   tuner::v1::JobStatus m;
   m.set_job_id(id);
+  m.set_owner(owner);
   m.set_name(name);
   m.set_state(state);
   m.set_message(why);
@@ -242,21 +328,24 @@ void Coordinator::Accept(const tuner::v1::JobSubmit& m) {
   if (m.spec_text().size() > options_.max_submission_bytes && !store_.Contains(m.job_id())) {
     EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED,
              "the job text is " + std::to_string(m.spec_text().size()) + " bytes, beyond the coordinator's limit of " +
-                 std::to_string(options_.max_submission_bytes) + " (--max-submission-bytes)");
+                 std::to_string(options_.max_submission_bytes) + " (--max-submission-bytes)",
+             m.client_id());
     return;
   }
   const int own = core_.ActiveOf(m.client_id());
   if (own >= options_.max_jobs_per_client && !store_.Contains(m.job_id())) {
     EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED,
              "client " + m.client_id() + " has " + std::to_string(own) + " jobs queued or running, its limit " +
-                 "(--max-jobs-per-client " + std::to_string(options_.max_jobs_per_client) + "); submit it again later");
+                 "(--max-jobs-per-client " + std::to_string(options_.max_jobs_per_client) + "); submit it again later",
+             m.client_id());
     return;
   }
   const int active = core_.Active();
   if (active >= options_.max_active_jobs && !store_.Contains(m.job_id())) {
     EndUnrun(m.job_id(), "", tuner::v1::Job::REJECTED, "the coordinator has " + std::to_string(active) +
                              " jobs queued or running, its limit (--max-jobs " +
-                             std::to_string(options_.max_active_jobs) + "); submit it again later");
+                             std::to_string(options_.max_active_jobs) + "); submit it again later",
+             m.client_id());
     return;
   }
   try {
@@ -271,7 +360,7 @@ void Coordinator::Accept(const tuner::v1::JobSubmit& m) {
   }
   std::string name;
   const std::string error = core_.Submit(m.job_id(), m.client_id(), m.spec_text(), now_, &name);
-  if (!error.empty()) EndUnrun(m.job_id(), name, tuner::v1::Job::REJECTED, error);
+  if (!error.empty()) EndUnrun(m.job_id(), name, tuner::v1::Job::REJECTED, error, m.client_id());
 }
 
 void Coordinator::PublishSpec(const std::string& job_id) {
@@ -380,8 +469,22 @@ void Coordinator::ListFinished(const tuner::v1::JobStatus& m) {
   }
 }
 
-void Coordinator::Serve(const std::string& job_id) {
-  if (served_.Renew(job_id, now_.steady)) return;  // still on the topic: a late reader gets it from history
+void Coordinator::Serve(const std::string& job_id, const std::optional<transport::Tenant>& asker) {
+  // A client reads its own jobs' results only; a monitor (asker nullopt) or an admin any job's.
+  auto may_read = [&](const std::string& owner) {
+    if (!asker || asker->role != transport::Role::kClient || asker->Key() == owner) return true;
+    if (refused_writers_.insert(asker->Key() + " asks for " + job_id).second) {
+      spdlog::warn("{} asked for the result of job {}, which {} owns: refused", asker->Key(), job_id,
+                   owner.empty() ? "no client" : owner);
+    }
+    return false;
+  };
+  if (served_.Has(job_id)) {
+    // Still on the topic: a late reader gets it from history, and its linger starts again.
+    const std::string* owner = result_.OwnerOf(job_id);
+    if (may_read(owner ? *owner : "")) served_.Renew(job_id, now_.steady);
+    return;
+  }
   std::optional<store::StoredJob> s;
   try {
     s = store_.Load(job_id);
@@ -389,15 +492,22 @@ void Coordinator::Serve(const std::string& job_id) {
     spdlog::warn("result of job {} cannot be read from the store: {}", job_id, e.what());
     return;
   }
+  if (!s || !may_read(s->client_id)) return;
   tuner::v1::JobRecord rec;
-  if (!s || s->result.empty() || !rec.ParseFromString(s->result)) return;  // unknown, rejected or unfinished
+  if (s->result.empty() || !rec.ParseFromString(s->result)) return;  // unknown, rejected or unfinished
+  rec.set_owner(s->client_id);  // (a record stored before owners were recorded has none)
   if (Send("result", [&] { result_.Write(rec); })) served_.Served(job_id, now_.steady);
 }
 
 void Coordinator::HandleResultRequests() {
   for (const auto& r : result_requests_.Take()) {
+    // A request for no job is a client's hello (Sender opens its partition's writers).
+    const std::optional<transport::Tenant> from = Sender(r.writer, "a result request");
     // A running job's result goes out once stored.
-    if (r.valid && !r.data.job_id().empty() && !core_.Contains(r.data.job_id())) Serve(r.data.job_id());
+    if (from && r.valid && !r.data.job_id().empty() && !core_.Contains(r.data.job_id())) Serve(r.data.job_id(), from);
+  }
+  for (const auto& r : monitor_requests_.Take()) {
+    if (r.valid && !r.data.job_id().empty() && !core_.Contains(r.data.job_id())) Serve(r.data.job_id(), std::nullopt);
   }
 }
 
@@ -414,7 +524,17 @@ void Coordinator::ExpireServed() {
 
 void Coordinator::HandleControls() {
   for (const auto& r : controls_.Take()) {
-    if (r.valid && r.data.command() == tuner::v1::JobControl::CANCEL) core_.Cancel(r.data.job_id());
+    const std::optional<transport::Tenant> from = Sender(r.writer, "a cancel");
+    if (!from || !r.valid || r.data.command() != tuner::v1::JobControl::CANCEL) continue;
+    const std::string* owner = core_.OwnerOf(r.data.job_id());
+    if (owner == nullptr) continue;  // finished, or never known: nothing to cancel
+    // A job is cancelled by its owner or by an admin; anyone else is refused (and logged).
+    if (from->role != transport::Role::kAdmin && from->Key() != *owner) {
+      spdlog::warn("{} may not cancel job {}, which {} owns: refused", from->Key(), r.data.job_id(), *owner);
+      continue;
+    }
+    if (from->Key() != *owner) spdlog::info("job {} of {} cancelled by {}", r.data.job_id(), *owner, from->Key());
+    core_.Cancel(r.data.job_id());
   }
 }
 

@@ -58,6 +58,60 @@ struct CoordinatorOptions {
   int fail_writes = 0;
 };
 
+// A topic the coordinator writes twice: in the default partition, which monitors and admins read
+// (every job), and in the owner's partition, which only that client may read (its own jobs). The
+// owner is the record's `owner` field; the key of every instance is its job id.
+template <class M>
+class OwnedTopic {
+ public:
+  explicit OwnedTopic(transport::Domain& domain) : domain_(domain), all_(domain) {}
+  void Write(const M& m) {
+    all_.Write(m);
+    if (auto* w = Writer(m.owner())) {
+      w->Write(m);
+      owner_of_[m.job_id()] = m.owner();
+    }
+  }
+  // Ends or lets go of a job's instance (by `key`'s job id) in both partitions.
+  void Dispose(const M& key) { Both(key, [](transport::Writer<M>& w, const M& k) { w.Dispose(k); }); }
+  void Unregister(const M& key) { Both(key, [](transport::Writer<M>& w, const M& k) { w.Unregister(k); }); }
+  // Creates the owner's writer before the owner has anything to read, so that its readers match
+  // (a client that connects is told of its jobs, or of having none, without waiting).
+  void Open(const std::string& owner) { Writer(owner); }
+  void WaitForAcks(std::chrono::milliseconds timeout) {
+    all_.WaitForAcks(timeout);
+    for (auto& [owner, w] : owners_) w->WaitForAcks(timeout);
+  }
+  // The owner of a job whose instance the owner's writer holds; nullptr if none does.
+  const std::string* OwnerOf(const std::string& job_id) const {
+    const auto it = owner_of_.find(job_id);
+    return it == owner_of_.end() ? nullptr : &it->second;
+  }
+
+ private:
+  transport::Writer<M>* Writer(const std::string& owner) {
+    const std::string partition = transport::OwnerPartition(owner);
+    if (partition.empty()) return nullptr;
+    auto& w = owners_[owner];
+    if (!w) w = std::make_unique<transport::Writer<M>>(domain_, partition);
+    return w.get();
+  }
+  template <class F>
+  void Both(const M& key, F&& f) {
+    f(all_, key);
+    const auto it = owner_of_.find(key.job_id());
+    if (it == owner_of_.end()) return;
+    const std::string owner = it->second;
+    owner_of_.erase(it);
+    f(*owners_.at(owner), key);
+  }
+
+  transport::Domain& domain_;
+  transport::Writer<M> all_;
+  std::map<std::string, std::unique_ptr<transport::Writer<M>>> owners_;  // by owner
+  std::map<std::string, std::string> owner_of_;  // job -> owner, while its instance is held in the owner's writer
+};
+
 class Coordinator {
  public:
   explicit Coordinator(const CoordinatorOptions& options);
@@ -86,12 +140,20 @@ class Coordinator {
   void ClaimDomain();
   // The older live coordinator among those seen so far, if any.
   const tuner::v1::CoordinatorInfo* OlderPeer();
+  // Gives way to the older coordinator `older` (met after a partition healed): every job this one
+  // has not ended is settled in its store so that no restart on it takes the job up again. A job
+  // the older one has ended takes its state; one it runs is handed over to it; one it does not
+  // hold is abandoned, and its client is told.
+  void StepDown(const tuner::v1::CoordinatorInfo& older);
   void Restore();
   void HandleSubmits();
   void Accept(const tuner::v1::JobSubmit& m);
   // A job that ends without running: rejected, or stored but impossible to resume.
   void EndUnrun(const std::string& id, const std::string& name, transport::JobState state, const std::string& why,
-               int64_t submitted_unix_ms = 0);
+               const std::string& owner, int64_t submitted_unix_ms = 0);
+  // The client or admin a sample of a tenant topic comes from, by its writer's partition (logs the
+  // first refusal per writer); opens that tenant's writers the first time.
+  std::optional<transport::Tenant> Sender(const transport::WriterIdentity& w, const char* what);
   // Notices the store failing or recovering, and tells the core.
   void WatchStore();
   // Carries out what the core asked for: DDS writes and store posts.
@@ -107,7 +169,8 @@ class Coordinator {
   // lately, and of the statuses of old finished jobs.
   void HandleResultRequests();
   void ExpireServed();
-  void Serve(const std::string& job_id);
+  // Writes a finished job's stored result again, if `asker` may read it (nullopt: a monitor).
+  void Serve(const std::string& job_id, const std::optional<transport::Tenant>& asker);
   // A finished job whose result and status are out leaves memory (once no write of it is pending).
   void RetireFinished();
   void ListFinished(const tuner::v1::JobStatus& m);  // publishes a finished job's final status
@@ -120,8 +183,8 @@ class Coordinator {
   bool FromWorkerPartition(const transport::WriterIdentity& w, const std::string& worker_id, const char* what);
   // Writes `m` (and with `dispose` ends its instance). A failed write is kept in `to_resend` under
   // `key` (its job or worker) to be tried again, unless a later one of the same key goes out first.
-  template <class M>
-  void Publish(const char* what, transport::Writer<M>& writer, std::map<std::string, M>& to_resend,
+  template <class W, class M>
+  void Publish(const char* what, W& writer, std::map<std::string, M>& to_resend,
                const std::string& key, const M& m, bool dispose = false) {
     const bool sent = Send(what, [&] {
       writer.Write(m);
@@ -145,17 +208,21 @@ class Coordinator {
   transport::Reader<tuner::v1::CoordinatorInfo> peers_;
   tuner::v1::CoordinatorInfo me_;
   std::map<std::string, tuner::v1::CoordinatorInfo> peer_map_;  // live ones, by id
+  std::map<std::string, std::string> peer_participant_;           // their participants, by id
   store::JobStore store_;
   store::WriteBehind writes_;
+  // Submissions, cancels and result requests come from the tenants' partitions (the writer's
+  // partition is the sender); monitors ask for results in the default partition.
   transport::Reader<tuner::v1::JobSubmit> submits_;
   transport::Reader<tuner::v1::JobControl> controls_;
   transport::Reader<tuner::v1::ResultRequest> result_requests_;
+  transport::Reader<tuner::v1::ResultRequest> monitor_requests_;
   transport::Reader<tuner::v1::EvalResult> results_;
   transport::Reader<tuner::v1::WorkerInfo> worker_info_;
-  transport::Writer<tuner::v1::JobStatus> status_;
+  OwnedTopic<tuner::v1::JobStatus> status_;
   transport::Writer<tuner::v1::JobSpecRecord> specs_;
-  transport::Writer<tuner::v1::Progress> progress_;
-  transport::Writer<tuner::v1::JobRecord> result_;
+  OwnedTopic<tuner::v1::Progress> progress_;
+  OwnedTopic<tuner::v1::JobRecord> result_;
   transport::Writer<tuner::v1::WorkerStatus> worker_status_;
   transport::WaitSet waitset_;
   transport::Guard wake_;  // triggered by Wake(): the stop request reaches the wait at once
@@ -164,6 +231,7 @@ class Coordinator {
   std::map<std::string, WorkerLink> links_;
   Every worker_publish_{std::chrono::milliseconds(500)};
   std::set<std::string> refused_writers_;
+  std::set<std::string> opened_;  // tenants whose partitions have the coordinator's writers
   bool store_failing_ = false;
   std::set<std::string> failing_writes_;  // kinds of write whose last attempt failed
   // Writes that failed, by job (or worker): sent again on the next turn.

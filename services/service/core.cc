@@ -141,6 +141,19 @@ bool CoordinatorCore::Cancel(const std::string& job_id) {
   return true;
 }
 
+std::vector<std::string> CoordinatorCore::Unfinished() const {
+  std::vector<std::string> out;
+  for (const auto& [id, j] : jobs_) {
+    if (!IsTerminal(j->state)) out.push_back(id);
+  }
+  return out;
+}
+
+const std::string* CoordinatorCore::OwnerOf(const std::string& job_id) const {
+  const auto it = jobs_.find(job_id);
+  return it == jobs_.end() ? nullptr : &it->second->client;
+}
+
 int CoordinatorCore::ActiveOf(const std::string& client_id) const {
   int n = 0;
   for (const auto& [id, j] : jobs_) n += !IsTerminal(j->state) && j->client == client_id ? 1 : 0;
@@ -204,6 +217,7 @@ tuner::v1::JobStatus CoordinatorCore::Status(const std::string& job_id, const No
   const Job& j = Get(job_id);
   tuner::v1::JobStatus m;
   m.set_job_id(j.id);
+  m.set_owner(j.client);
   m.set_name(j.job->name);
   m.set_state(j.state);
   m.set_message(j.message);
@@ -270,6 +284,7 @@ void CoordinatorCore::QueueProgress(Job& j, const Now& now) {
   const optim::Member* best = j.opt->Best();
   tuner::v1::Progress p;
   p.set_job_id(j.id);
+  p.set_owner(j.client);
   p.set_generations(static_cast<uint32_t>(j.job->optimizer.generations));
   p.set_best_feasible(j.best_feasible);
   p.set_evals_per_s(rec.elapsed_s() > 0 ? static_cast<double>(rec.evaluations()) / rec.elapsed_s() : 0);
@@ -493,6 +508,7 @@ void CoordinatorCore::Finish(Job& j, optim::StopReason reason, const Now& now) {
   if (!j.unsaved.empty() && between_generations) Checkpoint(j, elapsed, now);
   tuner::v1::JobRecord rec;
   rec.set_job_id(j.id);
+  rec.set_owner(j.client);
   rec.set_name(j.job->name);
   rec.set_reason(j.message);
   rec.set_failed_requests(work.failed_requests);

@@ -144,7 +144,10 @@ class CoordinatorCore {
   bool Cancel(const std::string& job_id);
   bool Contains(const std::string& job_id) const { return jobs_.count(job_id) > 0; }
   int Active() const;  // queued or running
+  std::vector<std::string> Unfinished() const;  // the ids of the jobs not ended, in id order
   int ActiveOf(const std::string& client_id) const;  // queued or running, submitted by `client_id`
+  // Who submitted a job this core holds ("client.alice", transport::Tenant::Key); nullptr if it holds none.
+  const std::string* OwnerOf(const std::string& job_id) const;
   // What a job holds while it runs, as estimated for the memory budget: its text and about eight
   // vectors of the free parameters per member of its population (batch, positions, personal
   // bests, velocities, the state kept for a rewind, the request payloads).

@@ -43,6 +43,7 @@ class ServedResults {
   // A client asked for the result at `now`: true (and its linger starts again) when it is still on
   // the topic, false when it must be read from the store and written again.
   bool Renew(const std::string& job_id, ShellClock::time_point now);
+  bool Has(const std::string& job_id) const { return until_.count(job_id) > 0; }
   // The results to take off the topic at `now`: those whose linger has ended, then the ones past
   // the cap, soonest-ending first. They are forgotten here.
   std::vector<std::string> Expire(ShellClock::time_point now);

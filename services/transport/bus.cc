@@ -301,6 +301,11 @@ bool Writer<M>::WaitForReaders(int n, Millis timeout) const {
 }
 
 template <class M>
+bool Writer<M>::WaitForAcks(Millis timeout) const {
+  return dds_wait_for_acks(writer_, ToDds(timeout)) == DDS_RETCODE_OK;
+}
+
+template <class M>
 Reader<M>::Reader(Domain& domain, const std::string& partition) {
   const int32_t topic = CreateTopic<M>(domain);
   subscriber_ = CreateScope(domain.participant(), false, partition);

@@ -97,6 +97,9 @@ class Writer {
   void Unregister(const M& key);
   int MatchedReaders() const;
   bool WaitForReaders(int n, Millis timeout) const;
+  // Waits until every matched reader has acknowledged what was written (before a process exits
+  // with something its readers must still be told).
+  bool WaitForAcks(Millis timeout) const;
   int32_t handle() const { return writer_; }
 
  private:

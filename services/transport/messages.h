@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,60 @@ constexpr uint32_t kWireRevision = 3;
 // The partition in which a worker announces itself, receives its requests and writes its results
 // ("*" for a reader of every worker's).
 inline std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
+
+// Whoever submits, cancels or asks for results writes in a partition of its own,
+// tuner.tenant.<role>.<name>, and a client reads its jobs' statuses, progress and results there;
+// under DDS Security its permissions grant it that one partition, so the partition a sample
+// arrived in names its sender (docs/service.md, "Job ownership"). Monitors write and read in the
+// default partition, where the coordinator publishes every job.
+enum class Role { kClient, kAdmin, kMonitor };
+inline const char* RoleName(Role r) {
+  switch (r) {
+    case Role::kClient:
+      return "client";
+    case Role::kAdmin:
+      return "admin";
+    case Role::kMonitor:
+      return "monitor";
+  }
+  return "?";
+}
+// "client", "admin" or "monitor"; nullopt for anything else.
+inline std::optional<Role> RoleFromName(const std::string& s) {
+  for (Role r : {Role::kClient, Role::kAdmin, Role::kMonitor}) {
+    if (s == RoleName(r)) return r;
+  }
+  return std::nullopt;
+}
+struct Tenant {
+  Role role = Role::kClient;
+  std::string name;
+  std::string Key() const { return std::string(RoleName(role)) + "." + name; }  // "client.alice", a job's owner
+};
+constexpr const char* kTenantPrefix = "tuner.tenant.";
+// A reader of every tenant's partition.
+constexpr const char* kEveryTenant = "tuner.tenant.*";
+// The partition of a client or an admin (a monitor writes in the default partition).
+inline std::string TenantPartition(const Tenant& t) { return kTenantPrefix + t.Key(); }
+// The tenant a writer's partition names; nullopt when it names none (the default partition, a
+// worker's, a monitor's, or no name).
+inline std::optional<Tenant> TenantOfPartition(const std::string& partition) {
+  const std::string prefix = kTenantPrefix;
+  if (partition.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
+  const std::string rest = partition.substr(prefix.size());
+  const size_t dot = rest.find('.');
+  if (dot == std::string::npos || dot + 1 == rest.size()) return std::nullopt;
+  const std::optional<Role> role = RoleFromName(rest.substr(0, dot));
+  if (!role || *role == Role::kMonitor) return std::nullopt;
+  return Tenant{*role, rest.substr(dot + 1)};
+}
+// The partition in which the coordinator publishes a copy of a job's statuses, progress and
+// result for its owner (a job's recorded owner, "client.alice"); "" when the owner is no tenant
+// (a job of a store written before owners were recorded).
+inline std::string OwnerPartition(const std::string& owner) {
+  const std::string p = kTenantPrefix + owner;
+  return TenantOfPartition(p) ? p : "";
+}
 
 // The job state (idl/service.proto; its names for people: common/job_state.h).
 using JobState = tuner::v1::Job::State;

@@ -8,6 +8,9 @@
 //   secure_probe ... discover SECONDS           "participants P writers W" found by discovery
 //   secure_probe ... forge-results VICTIM OWN SECONDS   answer every request sent to worker VICTIM
 //       (read in its partition) from partition OWN, claiming to be VICTIM, with f = 1e-6
+//   secure_probe ... submit FILE JOB_ID PARTITION READERS   submit job FILE as JOB_ID once
+//       READERS coordinators match (bounded by --wait), and keep it on the durable topic for
+//       --wait seconds more: "submitted (N readers)"
 //
 // Exit codes: 0 the attempt was allowed, 3 it was refused by security (or failed), 2 bad usage.
 #include <CLI/CLI.hpp>
@@ -156,6 +159,35 @@ int ForgeResults(Domain& d, const std::string& victim, const std::string& own, i
   }
 }
 
+// One submission that several coordinators receive (a client that reaches both sides of a
+// partition): it stays on the durable topic while the writer lives.
+int SubmitTo(Domain& d, const std::string& file, const std::string& job_id, const std::string& partition, int readers,
+             std::chrono::seconds wait) {
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (f == nullptr) {
+    std::fprintf(stderr, "secure_probe: cannot read %s\n", file.c_str());
+    return 2;
+  }
+  std::string text;
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) text.append(buf, n);
+  std::fclose(f);
+  try {
+    Writer<tuner::v1::JobSubmit> w(d, partition);
+    w.WaitForReaders(readers, wait);
+    tuner::v1::JobSubmit m;
+    m.set_job_id(job_id);
+    m.set_spec_text(text);
+    w.Write(m);
+    std::this_thread::sleep_for(wait);
+    std::printf("submitted (%d readers)\n", w.MatchedReaders());
+    return 0;
+  } catch (const Error& e) {
+    std::printf("refused: %s\n", e.what());
+    return kRefused;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -179,6 +211,13 @@ int main(int argc, char** argv) {
   forge->add_option("VICTIM", victim)->required();
   forge->add_option("OWN", own)->required();
   forge->add_option("SECONDS", seconds)->required();
+  std::string file, job_id;
+  int readers = 1;
+  auto* submit = app.add_subcommand("submit", "Submit a job once several coordinators match");
+  submit->add_option("FILE", file)->required();
+  submit->add_option("JOB_ID", job_id)->required();
+  submit->add_option("PARTITION", partition)->required();
+  submit->add_option("READERS", readers)->required();
   CLI11_PARSE(app, argc, argv);
   if (partition == "-") partition.clear();  // the default partition
   cli::ApplyDdsOptions(dds);
@@ -193,6 +232,7 @@ int main(int argc, char** argv) {
   if (*write) return Write(*d, topic, partition, wait);
   if (*read) return Read(*d, topic, partition, wait);
   if (*forge) return ForgeResults(*d, victim, own, seconds);
+  if (*submit) return SubmitTo(*d, file, job_id, partition, readers, wait);
   std::this_thread::sleep_for(std::chrono::seconds(seconds));
   std::printf("participants %d writers %d\n", d->RemoteParticipants(), d->RemoteWriters());
   return 0;

@@ -5,8 +5,9 @@
 # result bit for bit; that a participant without credentials discovers nothing; that a client
 # certificate cannot act as a worker or publish results; that a worker certificate cannot
 # submit or cancel jobs nor answer another worker's requests, even with permissions it rewrote and
-# signed itself; that a monitor only reads; and that a certificate from another CA, an expired, a
-# revoked and a rotated-out one are refused. Needs root (exit 77 otherwise).
+# signed itself; that a monitor only reads; that a client sees, cancels and reads only its own jobs
+# while an admin cancels any; and that a certificate from another CA, an expired, a revoked and a
+# rotated-out one are refused. Needs root (exit 77 otherwise).
 set -euo pipefail
 BIN=${1:?usage: secure_test.sh BIN_DIR SOURCE_DIR}
 SRC=${2:?usage: secure_test.sh BIN_DIR SOURCE_DIR}
@@ -16,7 +17,9 @@ netns_hosts h1 h2 h3 h4
 
 SEC=$WORK/secure
 MK="$SRC/deploy/secure/make-credentials.sh"
-bash "$MK" all "$SEC" --workers "w1 w2" --clients "c1 c2" --monitors m1 > /dev/null
+bash "$MK" all "$SEC" --workers "w1 w2" --clients "c1 c2 c3" --admins a1 --monitors m1 > /dev/null
+# tunectl finds its role (client, admin, monitor) next to its credentials.
+export TUNER_SECURE_DIR=$SEC
 bash "$MK" add "$SEC" client old --expired > /dev/null
 # What a host that missed the revocations still holds: c2 revoked, c1 rotated (re-issued).
 cp -r "$SEC" "$WORK/before"
@@ -130,6 +133,34 @@ refused_old() { ! old_creds "$1"; }
 check "a revoked certificate finds no coordinator" refused_old c2
 check "a rotated-out certificate finds no coordinator" refused_old c1
 check "the coordinator logs the revoked certificates" grep -q "certificate revoked" "$WORK/coordinator.log"
+
+# 8. Job ownership: the partition a client may write in names it, so c3 neither sees, reads nor
+#    cancels c1's jobs, nor writes or reads in c1's partition, nor passes for an admin; admin a1
+#    sees every job and cancels c1's.
+SLOW=$WORK/slow.textproto
+{ cat "$JOB"; echo 'bench_sleep_ms: 20'; } | sed 's/generations: 30/generations: 2000/' > "$SLOW"
+SLOW_ID=$(run h4 env TUNER_IDENTITY=c1 "$BIN/tunectl" "${P[@]}" submit "$SLOW")
+c3() { run h4 env TUNER_IDENTITY=c3 "$BIN/tunectl" "${P[@]}" --timeout 10 "$@"; }
+check "the coordinator records c1 as the job's owner" \
+  bash -c "ip netns exec $TAG-h4 env TUNER_IDENTITY=a1 $BIN/tunectl ${P[*]} status $JOB_ID --json | grep -q '\"owner\":\"client.c1\"'"
+list3=$(c3 list)
+check "c3 lists none of c1's jobs" bash -c "! grep -q -e $JOB_ID -e $SLOW_ID <<< '$list3'"
+check "c3 cannot read c1's result" bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c3 $BIN/tunectl ${P[*]} result $JOB_ID > /dev/null 2>&1"
+check "c3 cannot cancel c1's job" bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c3 $BIN/tunectl ${P[*]} cancel $SLOW_ID > $WORK/c3-cancel.out 2>&1"
+echo "    c3 cancel: $(tail -1 "$WORK/c3-cancel.out")"
+check "c3 cannot read statuses in c1's partition" refused c3 read tuner_job_status tuner.tenant.client.c1
+check "c3 cannot read results in c1's partition" refused c3 read tuner_job_result tuner.tenant.client.c1
+check "c3 cannot read every job's statuses" refused c3 read tuner_job_status -
+check "c3 cannot write cancels in c1's partition" refused c3 write tuner_job_control tuner.tenant.client.c1
+check "c3 cannot write cancels as an admin" refused c3 write tuner_job_control tuner.tenant.admin.c3
+check "tunectl --role admin with c3's certificate cannot cancel" \
+  bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c3 timeout 30 $BIN/tunectl ${P[*]} --role admin cancel $SLOW_ID > /dev/null 2>&1"
+state() { run h4 env TUNER_IDENTITY="$1" "$BIN/tunectl" "${P[@]}" status "$SLOW_ID" --json | grep -o '"state":"[^"]*"' | cut -d'"' -f4; }
+check "c1's job still runs after c3's attempts ($(state c1))" test "$(state c1)" = RUNNING
+check "the admin lists c1's jobs" bash -c "ip netns exec $TAG-h4 env TUNER_IDENTITY=a1 $BIN/tunectl ${P[*]} list | grep -q $SLOW_ID"
+check "the admin cancels c1's job" run h4 env TUNER_IDENTITY=a1 timeout 60 "$BIN/tunectl" "${P[@]}" --timeout 30 cancel "$SLOW_ID"
+check "c1 sees its job cancelled ($(state c1))" test "$(state c1)" = CANCELLED
+check "the coordinator logs the admin's cancel" grep -q "of client.c1 cancelled by admin.a1" "$WORK/coordinator.log"
 
 # The coordinator kept its two workers and nothing else.
 workers=$(run h4 env TUNER_IDENTITY=m1 "$BIN/tunectl" "${P[@]}" workers | tail -n +2 | awk '{print $1}' | sort | tr '\n' ' ')

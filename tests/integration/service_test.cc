@@ -285,7 +285,8 @@ TEST(Service, TwoClientsThreeConcurrentJobsNoCrossTalk) {
   // All three run at once: each gets generations before any finishes.
   bool overlapped = false;
   const auto r3 = b.WaitForEnd(id3, 120s, [&] {
-    auto p1 = b.Progress(id1), p2 = b.Progress(id2), p3 = b.Progress(id3);
+    auto p1 = a.Progress(id1), p2 = a.Progress(id2), p3 = b.Progress(id3);
+    a.Poll(0ms);
     if (p1 && p2 && p3 && p1->latest().generation() < 15 && p2->latest().generation() < 15 && p3->latest().generation() < 20) overlapped = true;
   });
   EXPECT_TRUE(overlapped);
@@ -311,6 +312,61 @@ TEST(Service, CancelStopsAJob) {
   EXPECT_EQ(r.reason(), "cancelled");
   EXPECT_LT(r.history().record_size(), 500);
   EXPECT_TRUE(r.has_best());
+}
+
+// Job ownership by the partition a client writes in (without DDS Security the name is claimed;
+// tests/integration/secure_test.sh shows the same with certificates): another client neither sees
+// a job nor cancels it nor reads its result; a monitor sees every job and its owner; an admin
+// cancels any job.
+TEST(Service, AJobIsItsClientsAndAnAdminsAndMonitorsSeeEveryJob) {
+  using transport::Role;
+  System sys("owners");
+  auto coord = sys.Coordinator();
+  auto w = sys.Worker("w");
+  service::Client alice(sys.domain(), "alice"), bob(sys.domain(), "bob");
+  service::Client monitor(sys.domain(), transport::Tenant{Role::kMonitor, "m"});
+  service::Client admin(sys.domain(), transport::Tenant{Role::kAdmin, "ops"});
+  for (service::Client* c : {&alice, &bob, &monitor, &admin}) ASSERT_TRUE(c->Connect(20s));
+  const std::string quick_spec = harness::QuickJob(8, 3, 2, 5);
+  const std::string quick = alice.Submit(quick_spec);
+  const std::string slow = alice.Submit(harness::QuickJob(8, 500, 2, 6) + "bench_sleep_ms: 10\n");
+  const tuner::v1::JobRecord r = RunToEnd(alice, quick);
+  EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
+  EXPECT_EQ(r.owner(), "client.alice");
+  ExpectSameAsReference(r, harness::Reference(quick_spec));
+  ASSERT_TRUE(WaitForGeneration(alice, slow, 1));
+
+  // Bob: nothing of alice's jobs, and his cancel and his request for her result are refused.
+  bob.Cancel(slow);
+  bob.RequestResult(quick);
+  EXPECT_TRUE(LogShows(*coord, "client.bob may not cancel job " + slow)) << coord->Log();
+  EXPECT_TRUE(LogShows(*coord, "client.bob asked for the result of job " + quick)) << coord->Log();
+  bob.Poll(500ms);
+  EXPECT_TRUE(bob.statuses().empty());
+  EXPECT_FALSE(bob.Result(quick).has_value());
+  EXPECT_FALSE(bob.Progress(slow).has_value());
+  alice.Poll(200ms);
+  ASSERT_TRUE(alice.Status(slow).has_value());
+  EXPECT_FALSE(common::IsTerminal(alice.Status(slow)->state()));
+
+  // The monitor sees both jobs, and whose they are; the admin cancels alice's running job.
+  ASSERT_TRUE(monitor.WaitUntil([&] { return monitor.Status(quick) && monitor.Status(slow); }, 10s));
+  EXPECT_EQ(monitor.Status(slow)->owner(), "client.alice");
+  EXPECT_TRUE(monitor.FetchResult(quick, 10s).has_value());
+  EXPECT_THROW(monitor.Cancel(slow), std::invalid_argument);
+  ASSERT_TRUE(admin.WaitUntil([&] { return admin.Status(slow).has_value(); }, 10s));
+  admin.Cancel(slow);
+  const tuner::v1::JobRecord cancelled = RunToEnd(alice, slow, 30s);
+  EXPECT_EQ(cancelled.state(), tuner::v1::Job::CANCELLED);
+  EXPECT_TRUE(LogShows(*coord, "job " + slow + " of client.alice cancelled by admin.ops")) << coord->Log();
+  bob.Poll(200ms);
+  EXPECT_TRUE(bob.statuses().empty());
+
+  // The store keeps the owner with the job.
+  coord->Signal(SIGTERM);
+  ASSERT_EQ(coord->Wait(20s), 0);
+  store::JobStore st(sys.store());
+  EXPECT_EQ(st.Load(slow)->client_id, "client.alice");
 }
 
 TEST(Service, JobWaitsForAWorkerThatStartsLater) {
@@ -958,7 +1014,7 @@ TEST(Service, ASubmissionWhoseRecordDoesNotParseIsRejectedUnderItsId) {
   service::Client c(sys.domain());
   ASSERT_TRUE(c.Connect(20s));
   transport::Domain d(sys.domain());
-  transport::Writer<tuner::v1::JobSubmit> raw(d);
+  transport::Writer<tuner::v1::JobSubmit> raw(d, transport::TenantPartition(c.identity()));
   ASSERT_TRUE(raw.WaitForReaders(1, 10s));
   tuner::v1::JobSubmit m;
   m.set_job_id("jnotutf8000001");
@@ -1019,8 +1075,11 @@ TEST(Service, AnOversizedSubmissionAndABurstFromOneClientAreRefusedAndOthersGoOn
   auto w = sys.Worker("w");
   service::Client bob(sys.domain(), "bob");
   ASSERT_TRUE(bob.Connect(20s));
+  // Mallory's jobs are not bob's to see: a monitor watches them, an admin cancels them.
+  service::Client monitor(sys.domain(), transport::Tenant{transport::Role::kMonitor, "m"});
+  ASSERT_TRUE(monitor.Connect(20s));
   transport::Domain d(sys.domain());
-  transport::Writer<tuner::v1::JobSubmit> raw(d);
+  transport::Writer<tuner::v1::JobSubmit> raw(d, transport::TenantPartition({transport::Role::kClient, "mallory"}));
   ASSERT_TRUE(raw.WaitForReaders(1, 10s));
   tuner::v1::JobSubmit big;
   big.set_job_id("jbig0000000001");
@@ -1036,22 +1095,23 @@ TEST(Service, AnOversizedSubmissionAndABurstFromOneClientAreRefusedAndOthersGoOn
     m.set_spec_text(slow);
     raw.Write(m);
   }
-  ASSERT_TRUE(bob.WaitUntil(
+  ASSERT_TRUE(monitor.WaitUntil(
       [&] {
         for (int k = 0; k < 6; ++k) {
-          if (!bob.Status("jburst" + std::to_string(100000 + k))) return false;
+          if (!monitor.Status("jburst" + std::to_string(100000 + k))) return false;
         }
-        return bob.Status("jbig0000000001").has_value();
+        return monitor.Status("jbig0000000001").has_value();
       },
       20s))
       << coord->Log();
-  EXPECT_EQ(bob.Status("jbig0000000001")->state(), tuner::v1::Job::REJECTED);
-  EXPECT_NE(bob.Status("jbig0000000001")->message().find("beyond the coordinator's limit of 100000"),
+  EXPECT_EQ(monitor.Status("jbig0000000001")->state(), tuner::v1::Job::REJECTED);
+  EXPECT_EQ(monitor.Status("jbig0000000001")->owner(), "client.mallory");
+  EXPECT_NE(monitor.Status("jbig0000000001")->message().find("beyond the coordinator's limit of 100000"),
             std::string::npos)
-      << bob.Status("jbig0000000001")->message();
+      << monitor.Status("jbig0000000001")->message();
   int rejected = 0;
   for (int k = 0; k < 6; ++k) {
-    const auto st = bob.Status("jburst" + std::to_string(100000 + k));
+    const auto st = monitor.Status("jburst" + std::to_string(100000 + k));
     ASSERT_TRUE(st.has_value());
     if (st->state() == tuner::v1::Job::REJECTED) {
       ++rejected;
@@ -1065,7 +1125,9 @@ TEST(Service, AnOversizedSubmissionAndABurstFromOneClientAreRefusedAndOthersGoOn
   EXPECT_EQ(r.state(), tuner::v1::Job::DONE);
   ExpectSameAsReference(r, harness::Reference(spec));
   // Nothing of the oversized one is in the store.
-  for (const char* id : {"jburst100000", "jburst100001", "jburst100002"}) bob.Cancel(id);
+  service::Client admin(sys.domain(), transport::Tenant{transport::Role::kAdmin, "root"});
+  ASSERT_TRUE(admin.Connect(20s));
+  for (const char* id : {"jburst100000", "jburst100001", "jburst100002"}) admin.Cancel(id);
   coord->Signal(SIGTERM);
   ASSERT_EQ(coord->Wait(20s), 0);
   store::JobStore st(sys.store());
