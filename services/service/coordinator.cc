@@ -624,7 +624,7 @@ void Coordinator::PublishWorkers(bool force) {
     m.set_threads(info.threads());
     m.set_credited_threads(w.threads);
     m.set_capacity(w.capacity);
-    m.set_quarantined(w.quarantined);
+    if (!w.quarantined.empty()) m.set_quarantined(w.quarantined + " [certificate " + transport::WorkerSubject(id) + "]");
     m.set_in_flight(static_cast<uint32_t>(w.in_flight));
     m.set_alive(true);
     m.set_evaluated(w.evaluated);
@@ -686,9 +686,11 @@ void Coordinator::Perform(CoordinatorCore::Actions&& a) {
     // Named by what is known of it: a worker that left already is named by its id alone.
     const auto link = links_.find(q.worker);
     const auto known = core_.dispatch().workers().find(q.worker);
-    const std::string where = link != links_.end() && known != core_.dispatch().workers().end()
-                                  ? " (host " + link->second.info.host() + ", participant " + known->second.participant + ")"
-                                  : "";
+    std::string where = " (certificate " + transport::WorkerSubject(q.worker) + " under DDS Security";
+    if (link != links_.end() && known != core_.dispatch().workers().end()) {
+      where += ", host " + link->second.info.host() + ", participant " + known->second.participant;
+    }
+    where += ")";
     spdlog::error("worker {}{} quarantined: {}", q.worker, where, q.why);
   }
   if (!a.quarantined.empty()) PublishWorkers(true);

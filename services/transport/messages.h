@@ -21,6 +21,9 @@ constexpr uint32_t kWireRevision = 3;
 // The partition in which a worker announces itself, receives its requests and writes its results
 // ("*" for a reader of every worker's).
 inline std::string WorkerPartition(const std::string& worker_id) { return "tuner.worker." + worker_id; }
+// The certificate subject whose permissions grant that partition, as deploy/secure/make-credentials.sh
+// binds them (under DDS Security, the only holder that can write there).
+inline std::string WorkerSubject(const std::string& worker_id) { return "CN=" + worker_id + ",O=nlpid-tuner,OU=worker"; }
 
 // Whoever submits, cancels or asks for results writes in a partition of its own,
 // tuner.tenant.<role>.<name>, and a client reads its jobs' statuses, progress and results there;

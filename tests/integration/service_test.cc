@@ -994,7 +994,10 @@ TEST(Service, AWorkerThatLiesIsQuarantinedAndTheResultIsTheHonestOne) {
       EXPECT_TRUE(c.WaitUntil([&] { return !c.Workers().at("w9").quarantined().empty(); }, 10s));
       EXPECT_NE(c.Workers().at("w9").quarantined().find("where the coordinator's replay gives"), std::string::npos)
           << c.Workers().at("w9").quarantined();
-      EXPECT_TRUE(LogShows(*coord, "worker w9 (host test, participant"));
+      EXPECT_NE(c.Workers().at("w9").quarantined().find("[certificate CN=w9,O=nlpid-tuner,OU=worker]"),
+                std::string::npos);
+      EXPECT_TRUE(LogShows(*coord, "worker w9 (certificate CN=w9,O=nlpid-tuner,OU=worker under DDS Security, host test, "
+                                   "participant"));
     } else {
       EXPECT_TRUE(c.Workers().at("w9").quarantined().empty());
       EXPECT_GE(r->failed_requests(), 1u);
