@@ -167,6 +167,17 @@ void ApplyControllerOptions(const tuner::v1::ControllerOptions& c, const std::st
                                 " values; give 1 (every channel) or 6");
   }
   if (c.has_control_divider()) out->control_divider = static_cast<int>(c.control_divider());
+  const auto& m = c.model();
+#define TUNER_MODEL_FIELD(name) \
+  if (m.has_##name()) out->model.name = m.name();
+  TUNER_MODEL_FIELD(mass_kg)
+  TUNER_MODEL_FIELD(ixx)
+  TUNER_MODEL_FIELD(iyy)
+  TUNER_MODEL_FIELD(izz)
+  TUNER_MODEL_FIELD(drag_x)
+  TUNER_MODEL_FIELD(drag_y)
+  TUNER_MODEL_FIELD(drag_z)
+#undef TUNER_MODEL_FIELD
   try {
     if (!c.anti_windup().empty()) out->anti_windup = quadsim::ParseAntiWindup(c.anti_windup());
     if (!c.feedforward().empty()) out->feedforward = quadsim::ParseFeedforward(c.feedforward());
@@ -257,6 +268,7 @@ quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& f
 
   try {
     s.Validate();
+    s.plant.RequireHoverAuthority();
   } catch (const std::invalid_argument& e) {
     // The quadsim messages start with "scenario." / "plant." / "controller."; anchor them here.
     std::string msg = e.what();

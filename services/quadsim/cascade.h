@@ -102,17 +102,21 @@ QS_INLINE void NlpidN(const Gains<T>& g, int c0, const T* beta, T* u) {
 }
 
 // What the step needs of the plant and the options, computed once per simulation.
+// The vehicle's constants are the ones the controller believes (ControllerOptions::model, by
+// default the plant's); gravity is the plant's.
 struct CascadeConfig {
   CascadeConfig(const PlantParams& pp, const ControllerOptions& co, double dt_ctrl)
+      : CascadeConfig(pp, co, dt_ctrl, BelievedModelOf(pp, co)) {}
+  CascadeConfig(const PlantParams& pp, const ControllerOptions& co, double dt_ctrl, const BelievedModel& m)
       : dt_ctrl_s(dt_ctrl),
         tilt_max_rad(co.tilt_max_rad),
         gravity(pp.gravity),
         inv_g(1.0 / pp.gravity),
-        mass_kg(pp.mass_kg),
-        inertia{pp.ixx, pp.iyy, pp.izz},
+        mass_kg(m.mass_kg),
+        inertia{m.inertia[0], m.inertia[1], m.inertia[2]},
         conditional(co.anti_windup == AntiWindup::kConditional),
         model_ff(co.feedforward == Feedforward::kModel),
-        drag_per_mass{pp.drag_x / pp.mass_kg, pp.drag_y / pp.mass_kg, pp.drag_z / pp.mass_kg} {
+        drag_per_mass{m.drag[0] / m.mass_kg, m.drag[1] / m.mass_kg, m.drag[2] / m.mass_kg} {
     for (int c = 0; c < 6; ++c) integral_max[c] = co.integral_max[c];
   }
   double dt_ctrl_s;

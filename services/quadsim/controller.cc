@@ -28,6 +28,33 @@ void ControllerOptions::Validate() const {
     throw std::invalid_argument("controller.control_divider must be >= 1, got " +
                                 std::to_string(control_divider));
   }
+  const std::pair<const char*, const std::optional<double>*> positive[] = {
+      {"mass_kg", &model.mass_kg}, {"ixx", &model.ixx}, {"iyy", &model.iyy}, {"izz", &model.izz}};
+  for (const auto& [name, v] : positive) {
+    if (*v && !(**v > 0 && std::isfinite(**v))) {
+      std::ostringstream os;
+      os << "controller.model." << name << " must be > 0, got " << **v;
+      throw std::invalid_argument(os.str());
+    }
+  }
+  const std::pair<const char*, const std::optional<double>*> drags[] = {
+      {"drag_x", &model.drag_x}, {"drag_y", &model.drag_y}, {"drag_z", &model.drag_z}};
+  for (const auto& [name, v] : drags) {
+    if (*v && !(**v >= 0 && std::isfinite(**v))) {
+      std::ostringstream os;
+      os << "controller.model." << name << " must be >= 0, got " << **v;
+      throw std::invalid_argument(os.str());
+    }
+  }
+}
+
+BelievedModel BelievedModelOf(const PlantParams& plant, const ControllerOptions& options) {
+  const ControllerModel& m = options.model;
+  BelievedModel b;
+  b.mass_kg = m.mass_kg.value_or(plant.mass_kg);
+  b.inertia = {m.ixx.value_or(plant.ixx), m.iyy.value_or(plant.iyy), m.izz.value_or(plant.izz)};
+  b.drag = {m.drag_x.value_or(plant.drag_x), m.drag_y.value_or(plant.drag_y), m.drag_z.value_or(plant.drag_z)};
+  return b;
 }
 
 const char* AntiWindupName(AntiWindup a) { return a == AntiWindup::kClamp ? "clamp" : "conditional"; }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include "quadsim/tuning_space.h"
@@ -33,6 +34,22 @@ const char* FeedforwardName(Feedforward f);
 Feedforward ParseFeedforward(const std::string& name);  // throws std::invalid_argument
 
 // Options of the cascade (spec §4). Defaults are the job specification's defaults.
+// What the cascade believes of the vehicle: the mass of the thrust law (eq. 30), the inertias of
+// tau = I U, the drag of the model feed-forward. An unset field is the plant's, so by default the
+// controller knows the plant exactly; set, the plant still flies the true values (a payload the
+// model does not know, a mis-measured inertia).
+struct ControllerModel {
+  std::optional<double> mass_kg, ixx, iyy, izz, drag_x, drag_y, drag_z;
+  bool Empty() const { return !mass_kg && !ixx && !iyy && !izz && !drag_x && !drag_y && !drag_z; }
+};
+// The model resolved against the plant: every value the cascade uses.
+struct BelievedModel {
+  double mass_kg = 0;
+  std::array<double, 3> inertia{};  // ixx, iyy, izz [kg m^2]
+  std::array<double, 3> drag{};     // A per axis [kg/s]
+};
+struct PlantParams;
+
 struct ControllerOptions {
   double tilt_max_rad = 0.5;  // clamp on the attitude setpoints phi_ref, theta_ref
   // Integral clamp |int e| <= i_max per channel (x, y, z, phi, theta, psi): the anti-windup.
@@ -41,9 +58,11 @@ struct ControllerOptions {
   int control_divider = 1;  // the controller runs every `control_divider` integration steps
   AntiWindup anti_windup = AntiWindup::kClamp;
   Feedforward feedforward = Feedforward::kReference;
+  ControllerModel model;
 
   void Validate() const;
 };
+BelievedModel BelievedModelOf(const PlantParams& plant, const ControllerOptions& options);
 
 // What the controller is asked to follow at one instant: position, its analytic rate and
 // acceleration (feed-forward, zero for steps), and yaw. The higher derivatives are read by the

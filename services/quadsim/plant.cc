@@ -57,6 +57,20 @@ void PlantParams::Validate() const {
   RequirePositive("rotor_speed_max", rotor_speed_max);
 }
 
+void PlantParams::RequireHoverAuthority() const {
+  // A plant that cannot hover, or only near full thrust, leaves no authority to control with: it
+  // is refused here rather than flown to a "diverged" score.
+  const double weight = mass_kg * gravity, max_thrust = 4.0 * thrust_coeff * rotor_speed_max * rotor_speed_max;
+  if (weight > kMaxHoverThrustFraction * max_thrust) {
+    std::ostringstream os;
+    os << "plant.mass_kg " << mass_kg << ": hovering needs m g = " << weight << " N, " << 100.0 * weight / max_thrust
+       << " % of the rotors' maximum thrust 4 b Omega_max^2 = " << max_thrust << " N (thrust_coeff " << thrust_coeff
+       << ", rotor_speed_max " << rotor_speed_max << "); at most " << 100.0 * kMaxHoverThrustFraction
+       << " % leaves authority to control with";
+    throw std::invalid_argument(os.str());
+  }
+}
+
 double PlantParams::HoverRotorSpeed() const {
   return std::sqrt(mass_kg * gravity / (4.0 * thrust_coeff));
 }

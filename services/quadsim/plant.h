@@ -8,6 +8,9 @@
 
 namespace quadsim {
 
+// The largest share of the rotors' maximum thrust that hovering may take (PlantParams::Validate).
+constexpr double kMaxHoverThrustFraction = 0.8;
+
 // Default values: Luukkonen 2011 (spec §2). Every field is an option of the scenario.
 struct PlantParams {
   double mass_kg = 0.468;
@@ -22,6 +25,10 @@ struct PlantParams {
 
   // Throws std::invalid_argument naming the field and value when a parameter is not physical.
   void Validate() const;
+  // Throws std::invalid_argument, with the weight and the maximum thrust, when hovering takes more
+  // than kMaxHoverThrustFraction of the rotors' thrust. Jobs and quadsim's scenarios are checked
+  // (jobspec::ToScenario); the kernel itself flies any valid plant (tests saturate on purpose).
+  void RequireHoverAuthority() const;
   // Rotor speed at which four rotors carry the weight: sqrt(m g / (4 b)).
   double HoverRotorSpeed() const;
 };

@@ -223,11 +223,12 @@ tuner::v1::ExportedControllerOptions ControllerOptionsOf(const quadsim::Scenario
   c.set_dt_s(scenario.dt_s);
   c.set_anti_windup(quadsim::AntiWindupName(scenario.controller.anti_windup));
   c.set_feedforward(quadsim::FeedforwardName(scenario.controller.feedforward));
-  const quadsim::PlantParams& p = scenario.plant;
-  c.set_mass_kg(p.mass_kg);
-  c.set_gravity_m_s2(p.gravity);
-  for (double v : {p.ixx, p.iyy, p.izz}) c.add_inertia_kg_m2(v);
-  for (double v : {p.drag_x, p.drag_y, p.drag_z}) c.add_drag_per_mass(v / p.mass_kg);
+  // What the controller believes (its model), which is what a flight controller must be given.
+  const quadsim::BelievedModel m = quadsim::BelievedModelOf(scenario.plant, scenario.controller);
+  c.set_mass_kg(m.mass_kg);
+  c.set_gravity_m_s2(scenario.plant.gravity);
+  for (double v : m.inertia) c.add_inertia_kg_m2(v);
+  for (double v : m.drag) c.add_drag_per_mass(v / m.mass_kg);
   return c;
 }
 

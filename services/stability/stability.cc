@@ -137,7 +137,28 @@ std::array<double, 18> ClosedLoopDerivative(const quadsim::Scenario& sc, const q
 
 LinearAnalysis LinearizeAtHover(const quadsim::Scenario& sc, const quadsim::Params& p, const LinearOptions& opt) {
   const quadsim::ControlSetpoint sp{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
-  return LinearizeAt(sc, p, sp, {}, {}, -1, opt);
+  std::array<double, 12> x{};
+  std::array<double, 6> integ{};
+  if (sc.controller.model.mass_kg && *sc.controller.model.mass_kg != sc.plant.mass_kg) {
+    // A controller that believes another mass does not hover at zero error: the trim is where the
+    // z integrator (or, without one, a height offset) makes up the thrust the thrust law gets
+    // wrong. Found by the secant method on the vertical acceleration.
+    const bool integral = IntegratorActs(sc, p, quadsim::kChZ);
+    auto accel = [&](double v) {
+      (integral ? integ[quadsim::kChZ] : x[quadsim::kZ]) = v;
+      return ClosedLoopDerivative(sc, p, sp, x, integ)[quadsim::kVz];
+    };
+    double a = 0, fa = accel(a), b = 1e-3, fb = accel(b);
+    for (int k = 0; k < 50 && fb != 0 && fb != fa && std::abs(b - a) > 1e-15; ++k) {
+      const double c = b - fb * (b - a) / (fb - fa);
+      a = b;
+      fa = fb;
+      b = c;
+      fb = accel(b);
+    }
+    accel(b);
+  }
+  return LinearizeAt(sc, p, sp, x, integ, -1, opt);
 }
 
 LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsim::Params& p, double t_s,
@@ -153,8 +174,9 @@ LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsi
   const double c = std::cos(sp.yaw), s = std::sin(sp.yaw);
   // The model feed-forward also asks for the tilt that carries the drag at the reference's speed.
   const bool model = sc.controller.feedforward == quadsim::Feedforward::kModel;
-  const double ux = sp.acc[0] + (model ? sc.plant.drag_x / sc.plant.mass_kg * sp.vel[0] : 0.0);
-  const double uy = sp.acc[1] + (model ? sc.plant.drag_y / sc.plant.mass_kg * sp.vel[1] : 0.0);
+  const quadsim::BelievedModel believed = quadsim::BelievedModelOf(sc.plant, sc.controller);
+  const double ux = sp.acc[0] + (model ? believed.drag[0] / believed.mass_kg * sp.vel[0] : 0.0);
+  const double uy = sp.acc[1] + (model ? believed.drag[1] / believed.mass_kg * sp.vel[1] : 0.0);
   x[quadsim::kTheta] = std::clamp((ux * c + uy * s) / g, -tilt, tilt);
   x[quadsim::kPhi] = std::clamp((ux * s - uy * c) / g, -tilt, tilt);
   x[quadsim::kPsi] = sp.yaw;
@@ -181,10 +203,20 @@ LinearAnalysis LinearizeAlongFlight(const quadsim::Scenario& sc, const quadsim::
 
 std::array<ChannelPolynomial, 4> ChannelPolynomials(const quadsim::Scenario& sc, const quadsim::Params& p) {
   using namespace quadsim;
+  // A controller whose model differs from the plant applies its gains scaled by what it believes
+  // over what is: m_model / m on z (the thrust law), I_model / I on each attitude axis (tau = I U).
+  const quadsim::BelievedModel believed = quadsim::BelievedModelOf(sc.plant, sc.controller);
+  const double plant_inertia[3] = {sc.plant.ixx, sc.plant.iyy, sc.plant.izz};
+  auto authority = [&](int c) {
+    if (c == kChZ) return believed.mass_kg / sc.plant.mass_kg;
+    if (c >= kChPhi) return believed.inertia[c - kChPhi] / plant_inertia[c - kChPhi];
+    return 1.0;
+  };
   auto gains = [&](int c, double* kp, double* kd, double* ki) {
-    *kp = EffectiveGain(p, c, 0);
-    *kd = EffectiveGain(p, c, 1);
-    *ki = sc.controller.integral_max[c] > 0 ? EffectiveGain(p, c, 2) : 0.0;
+    const double r = authority(c);
+    *kp = r * EffectiveGain(p, c, 0);
+    *kd = r * EffectiveGain(p, c, 1);
+    *ki = sc.controller.integral_max[c] > 0 ? r * EffectiveGain(p, c, 2) : 0.0;
   };
   // Cascaded translation channel at hover (spec §2, §4, psi = 0): x'' = g theta - a x',
   // theta'' = U_theta, theta_ref = U_x / g (y and phi: y'' = -g phi - a y', phi_ref = -U_y / g, the

@@ -94,6 +94,16 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
     h.S("feedforward");
     h.I(static_cast<uint64_t>(s.controller.feedforward));
   }
+  // The controller's own model likewise: each field hashed only when it is set.
+  const quadsim::ControllerModel& m = s.controller.model;
+  const std::pair<const char*, const std::optional<double>*> model[] = {
+      {"model.mass_kg", &m.mass_kg}, {"model.ixx", &m.ixx},       {"model.iyy", &m.iyy},      {"model.izz", &m.izz},
+      {"model.drag_x", &m.drag_x},   {"model.drag_y", &m.drag_y}, {"model.drag_z", &m.drag_z}};
+  for (const auto& [name, v] : model) {
+    if (!*v) continue;
+    h.S(name);
+    h.D(**v);
+  }
   for (double v : s.weights.itae) h.D(v);
   h.D(s.weights.energy);
 }

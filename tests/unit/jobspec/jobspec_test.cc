@@ -120,6 +120,27 @@ TEST(JobSpec, ErrorsNameTheFieldAndTheValue) {
   EXPECT_NE(budget.find("max_evaluations"), std::string::npos) << budget;
 }
 
+// The controller's own model: given fields are believed, the others are the plant's; a plant that
+// cannot hover with authority to spare is refused with its weight and the rotors' thrust.
+TEST(JobSpec, TheControllersModelAndAPlantThatCannotHover) {
+  const tuning::TuningJob job = FromText(
+      "controller { model { mass_kg: 0.468 } }\n"
+      "scenario { trajectory { preset: \"helical\" } plant { mass_kg: 0.5616 } }\n"
+      "scenario { trajectory { preset: \"square\" } controller { model { izz: 9e-3 } } }");
+  EXPECT_EQ(job.scenarios[0].controller.model.mass_kg, 0.468);
+  EXPECT_FALSE(job.scenarios[0].controller.model.ixx.has_value());
+  const quadsim::BelievedModel m = quadsim::BelievedModelOf(job.scenarios[0].plant, job.scenarios[0].controller);
+  EXPECT_EQ(m.mass_kg, 0.468);
+  EXPECT_EQ(m.inertia[0], job.scenarios[0].plant.ixx);
+  EXPECT_EQ(job.scenarios[1].controller.model.izz, 9e-3);
+  EXPECT_EQ(job.scenarios[1].controller.model.mass_kg, 0.468);  // the job's controller { } first
+  const std::string bad = ErrorOf([] { FromText("scenario { controller { model { mass_kg: -1 } } }"); });
+  EXPECT_NE(bad.find("scenario[0].controller.model.mass_kg must be > 0, got -1"), std::string::npos) << bad;
+  const std::string heavy = ErrorOf([] { FromText("scenario { plant { mass_kg: 2 } }"); });
+  EXPECT_NE(heavy.find("scenario[0].plant.mass_kg 2: hovering needs m g = 19.62 N"), std::string::npos) << heavy;
+  EXPECT_NE(heavy.find("maximum thrust 4 b Omega_max^2 = 11.92 N"), std::string::npos) << heavy;
+}
+
 // A string that is not UTF-8 reads from text but not from the binary form the workers receive
 // (found by tests/fuzz, regressions/job_text/scenario-name-not-utf8): refused at parsing, with
 // its field, at any depth, whether written as raw bytes or as an escape.

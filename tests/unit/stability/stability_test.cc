@@ -270,5 +270,90 @@ TEST(Linearisation, FrozenPointsAlongTheReferencePredictSimulatedDecay) {
   }
 }
 
+
+// ---- the controller's own model (ControllerOptions::model) ----------------------------------
+
+// A model equal to the plant is the plant: not one bit moves. A model that believes a lighter
+// vehicle than the plant flies changes the flight.
+TEST(ControllerModel, AModelEqualToThePlantChangesNoBitAndAMismatchChangesTheFlight) {
+  Scenario sc = PresetScenario("square");
+  sc.t_final_s = 20;
+  const Params p = DocumentedParams();
+  const double f = EvaluateOne(*Prepare(sc), p).f;
+  Scenario same = sc;
+  same.controller.model.mass_kg = sc.plant.mass_kg;
+  same.controller.model.ixx = sc.plant.ixx;
+  same.controller.model.drag_z = sc.plant.drag_z;
+  EXPECT_EQ(EvaluateOne(*Prepare(same), p).f, f);
+  Scenario payload = sc;  // 20 % heavier than the controller believes
+  payload.plant.mass_kg = 1.2 * sc.plant.mass_kg;
+  payload.controller.model.mass_kg = sc.plant.mass_kg;
+  const double f_payload = EvaluateOne(*Prepare(payload), p).f;
+  Scenario known = payload;  // the same payload, known to the controller
+  known.controller.model = {};
+  EXPECT_NE(f_payload, f);
+  EXPECT_NE(f_payload, EvaluateOne(*Prepare(known), p).f);
+  std::printf("square, 20 s: f %.4f; 20 %% payload unknown %.4f, known %.4f\n", f, f_payload,
+              EvaluateOne(*Prepare(known), p).f);
+}
+
+// How the z integral rejects a steady unmodelled force. With the thrust law's mass m_model below
+// the plant's m, holding height takes u_z = g (m / m_model - 1) from the NLPID. The integral
+// supplies at most K_I i_max of it (the clamp); the rest comes from a steady error
+// e = (u_z - K_I i_max) / K_P. So a clamp i_max >= u_z / K_I rejects the payload fully, and a
+// smaller one leaves exactly that offset (docs/model.md, "The controller's own model").
+TEST(ControllerModel, TheIntegralRejectsAnUnmodelledPayloadOnlyWithinItsClamp) {
+  const Params p = TamePid();  // linear: z has K_P 4, K_D 4, K_I 1
+  PlantParams plant;
+  plant.mass_kg = 1.2 * 0.468;
+  ControllerOptions co;
+  co.model.mass_kg = 0.468;
+  const double u_needed = plant.gravity * (plant.mass_kg / *co.model.mass_kg - 1);
+  auto offset = [&](double i_max, const ControllerOptions& options) {
+    ControllerOptions o = options;
+    o.integral_max[kChZ] = i_max;
+    State x0{};
+    x0[kZ] = 1;
+    double z = 0;
+    const bool ok = FlyScalar(
+        p, plant, o, 1e-3, 60000, [](double) { ControlSetpoint s; s.pos[2] = 1; return s; },
+        [&](double, const State& s, const ControllerState&) { z = s[kZ]; }, x0);
+    EXPECT_TRUE(ok);
+    return 1 - z;  // how far below the setpoint it hovers
+  };
+  const double small_clamp = 1.0;  // K_I i_max = 1 m/s^2 of the 1.962 needed
+  EXPECT_NEAR(offset(small_clamp, co), (u_needed - 1.0 * small_clamp) / 4.0, 1e-4);
+  EXPECT_LT(std::abs(offset(2 * u_needed / 1.0, co)), 1e-4);  // a clamp sized from the payload
+  EXPECT_LT(std::abs(offset(small_clamp, ControllerOptions{})), 1e-4);  // the payload known
+  std::printf("20 %% payload: u_z needed %.4f m/s^2; offset %.4f m with i_max 1, %.2e m with i_max %.2f\n", u_needed,
+              offset(small_clamp, co), offset(2 * u_needed, co), 2 * u_needed);
+}
+
+// The linear analysis knows the model too: the channels' gains act scaled by m_model / m (z) and
+// I_model / I (attitude), and the hover it linearises at is the trim the z integral holds; the
+// linearisation's eigenvalues are still the channel polynomials' roots.
+TEST(ControllerModel, TheHoverAnalysisScalesTheGainsByWhatTheModelBelieves) {
+  Scenario sc = Hover();
+  sc.plant.mass_kg = 1.2 * 0.468;
+  sc.plant.ixx = 1.3 * sc.plant.ixx;
+  sc.controller.model.mass_kg = 0.468;
+  sc.controller.model.ixx = 4.856e-3;
+  const Params p = TamePid();
+  const LinearAnalysis lin = LinearizeAtHover(sc, p);
+  std::vector<std::complex<double>> roots;
+  for (const auto& ch : ChannelPolynomials(sc, p)) {
+    for (const auto& r : PolynomialRoots(ch.coefficients)) roots.push_back(r);
+  }
+  ASSERT_EQ(roots.size(), lin.eigenvalues.size());
+  for (const auto& r : roots) {
+    double best = INFINITY;
+    for (const auto& l : lin.eigenvalues) best = std::min(best, std::abs(l - r));
+    EXPECT_LT(best, 1e-5 * std::max(1.0, std::abs(r))) << r;
+  }
+  // And the model moved them: the same gains on the known plant have other roots.
+  Scenario known = sc;
+  known.controller.model = {};
+  EXPECT_NE(LinearizeAtHover(known, p).spectral_abscissa, lin.spectral_abscissa);
+}
 }  // namespace
 }  // namespace stability

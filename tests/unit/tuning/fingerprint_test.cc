@@ -38,6 +38,9 @@ TEST(Fingerprint, JobFingerprintFollowsWhatScoresNotHowItIsSearched) {
   j.scenarios[0].controller.integral_max[4] = 9;
   EXPECT_NE(base, tuning::JobFingerprint(j));
   j = Resolve(kJob);
+  j.scenarios[0].controller.model.mass_kg = j.scenarios[0].plant.mass_kg;  // believed, even if equal
+  EXPECT_NE(base, tuning::JobFingerprint(j));
+  j = Resolve(kJob);
   j.objective.max_overshoot_pct = 11;
   EXPECT_NE(base, tuning::JobFingerprint(j));
   j = Resolve(kJob);

@@ -120,7 +120,7 @@ TEST(Objective, StabilityIsCheckedOnEveryPlant) {
   const auto p = DocumentedParams();
   const TuningJob one = Job("");
   const TuningJob same = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 }");
-  const TuningJob heavy = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 plant { mass_kg: 2.0 } }");
+  const TuningJob heavy = Job("scenario { trajectory { preset: \"square\" } t_final_s: 30 plant { mass_kg: 0.8 } }");
   const QualityCheck a = CheckQuality(one, p, {});
   const QualityCheck b = CheckQuality(same, p, {});
   const QualityCheck c = CheckQuality(heavy, p, {});
