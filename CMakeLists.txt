@@ -12,6 +12,11 @@ endif()
 # fast-math, and the baseline instruction set. The simulation kernel adds an AVX2 build of itself
 # that is selected at run time and computes the same operations in the same order.
 add_compile_options(-Wall -Wextra -Wno-psabi -ffp-contract=off -fno-fast-math -fno-math-errno)
+# GCC 12 warns -Wrestrict inside libstdc++'s char_traits for std::string's operator+ ("w" +
+# std::to_string(i)) at -O2, about overlaps that cannot happen (GCC bug 105329, fixed in 13).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 
 option(TUNER_BUILD_TESTS "Build the unit and integration tests" ON)
 option(TUNER_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
@@ -81,13 +86,15 @@ if(TUNER_BUILD_SERVICE)
           DESTINATION ${TUNER_SHARE})
   install(PROGRAMS deploy/secure/make-credentials.sh DESTINATION ${TUNER_SHARE}/secure)
   install(FILES deploy/systemd/tuner.env deploy/systemd/worker.env deploy/systemd/coordinator.env
+                deploy/systemd/dashboard.env
           DESTINATION ${TUNER_SHARE}/etc)
   install(FILES deploy/systemd/secure/coordinator-secure.conf deploy/systemd/secure/worker-secure.conf
+                deploy/systemd/secure/dashboard-secure.conf
           DESTINATION ${TUNER_SHARE}/systemd)
   # The units name their executables by absolute path: written at install time for the prefix in
   # effect then (`--prefix`, or /usr inside the package).
   install(CODE "
-    foreach(unit tuner-coordinator.service tuner-worker@.service)
+    foreach(unit tuner-coordinator.service tuner-worker@.service tuner-dashboard.service)
       file(READ \"${PROJECT_SOURCE_DIR}/deploy/systemd/\${unit}\" text)
       string(REPLACE \"/usr/bin/\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/\" text \"\${text}\")
       string(REPLACE \"/usr/share/\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/\" text \"\${text}\")

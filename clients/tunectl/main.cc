@@ -360,6 +360,9 @@ int main(int argc, char** argv) {
   app.fallthrough();
   Options o;
   o.argv0 = argv[0];
+  // The services' settings on an installed machine (/etc/tuner/tuner.env): its domain and profile.
+  // Not for `run`, whose system of its own is on the loopback profile.
+  if (argc < 2 || std::string(argv[1]) != "run") cli::LoadEnvironmentFile();
   cli::AddDdsOptions(app, &o.dds);
   int timeout_s = 10;
   app.add_option("--timeout", timeout_s, "Seconds to wait for the coordinator to answer")->capture_default_str();
@@ -415,6 +418,12 @@ int main(int argc, char** argv) {
     sc->add_option("--plot", o.result.plot, "Write the convergence curve as SVG");
   }
   for (auto* sc : {submit, watch, run}) sc->add_flag("--quiet", o.quiet, "No progress bar");
+  // A subcommand's --help names the options every subcommand takes (CLI11 lists only its own).
+  for (CLI::App* sc : app.get_subcommands({})) {
+    sc->footer("Global options (before or after the subcommand): --domain, --profile, --timeout, --as, --role; "
+               "see tunectl --help. On an installed machine /etc/tuner/tuner.env gives the domain and profile "
+               "(not to run).");
+  }
   // An unknown word where the subcommand goes is named, with the subcommands there are (CLI11 would
   // only say that one is required).
   std::string names;

@@ -21,9 +21,34 @@ void AddDdsOptions(CLI::App& app, DdsOptions* o) {
   const char* env_domain = std::getenv("TUNER_DOMAIN");
   if (env_domain != nullptr) o->domain = static_cast<uint32_t>(std::strtoul(env_domain, nullptr, 10));
   app.add_option("--domain", o->domain, "DDS domain id (default: $TUNER_DOMAIN or 0)")->check(CLI::Range(0, 230));
+  const char* env_profile = std::getenv("TUNER_PROFILE");
+  if (env_profile != nullptr) o->profile = env_profile;
   app.add_option("--profile", o->profile,
                  "Cyclone DDS configuration: a file, inline XML, or 'env' to use $CYCLONEDDS_URI "
-                 "(default: $CYCLONEDDS_URI if set, else the built-in loopback profile)");
+                 "(default: $TUNER_PROFILE, else $CYCLONEDDS_URI if set, else the built-in loopback profile)");
+}
+
+void LoadEnvironmentFile() {
+  const char* given = std::getenv("TUNER_ENV_FILE");
+  const std::string path = given != nullptr && *given != '\0' ? given : "/etc/tuner/tuner.env";
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) return;  // not installed here: nothing to read
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, f) != nullptr) {
+    std::string line(buf);
+    while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    const size_t start = line.find_first_not_of(" \t");
+    if (start == std::string::npos || line[start] == '#') continue;
+    const size_t eq = line.find('=', start);
+    if (eq == std::string::npos) continue;
+    const std::string key = line.substr(start, eq - start);
+    std::string value = line.substr(eq + 1);
+    if (value.size() >= 2 && (value.front() == '"' || value.front() == '\'') && value.back() == value.front()) {
+      value = value.substr(1, value.size() - 2);
+    }
+    if (key.rfind("TUNER_", 0) == 0) setenv(key.c_str(), value.c_str(), 0);
+  }
+  std::fclose(f);
 }
 
 void ApplyDdsOptions(const DdsOptions& o) {

@@ -21,6 +21,11 @@ struct DdsOptions {
 };
 
 void AddDdsOptions(CLI::App& app, DdsOptions* o);
+// Reads the services' environment file (KEY=VALUE lines, '#' comments; $TUNER_ENV_FILE, default
+// /etc/tuner/tuner.env) if there is one, and sets each TUNER_* variable it gives that the
+// environment does not set already: a client on an installed machine then meets the services'
+// domain and profile without --domain and --profile. Call it before AddDdsOptions.
+void LoadEnvironmentFile();
 // Sets CYCLONEDDS_URI for the chosen profile (before any participant exists).
 void ApplyDdsOptions(const DdsOptions& o);
 // The built-in loopback profile (deploy/cyclonedds-loopback.xml).

@@ -132,7 +132,8 @@ struct SaturatedSteps {
 template <class T>
 struct StepSegments {
   const PreparedScenario& ps;
-  T peak_over[3], last_out[3];
+  // Set at each segment's start before they are read (zero here only to say so to the compiler).
+  T peak_over[3] = {}, last_out[3] = {};
   T max_over = detmath::Splat<T>(0.0), max_settle = detmath::Splat<T>(0.0);
   size_t seg_i[3] = {0, 0, 0};
   bool in_seg[3] = {false, false, false};

@@ -169,9 +169,16 @@ std::string VerdictLine(const tuner::v1::Verdict& v) {
 
 std::string ResultText(const tuner::v1::JobRecord& r) {
   std::string out;
-  Add(out, "job %s (%s): %s, %s\n", r.job_id().c_str(), r.name().c_str(), common::JobStateName(r.state()),
-      r.reason().c_str());
+  // The verdict first: whether the best meets the objective's limits is what a reader needs before
+  // any number.
   if (r.has_verdict()) out += "verdict: " + VerdictLine(r.verdict()) + "\n";
+  // Why it ended, in words: the budget's stop reasons read as what happened.
+  const std::string why = r.reason() == "generations"
+                              ? " after its " + std::to_string(r.history().record_size()) + " generations"
+                          : r.reason() == "evaluation budget" ? ", its evaluation budget spent"
+                          : r.reason().empty()                ? ""
+                                                              : ", " + r.reason();
+  Add(out, "job %s (%s): %s%s\n", r.job_id().c_str(), r.name().c_str(), common::JobStateName(r.state()), why.c_str());
   Add(out, "%llu evaluations in %.1f s (%.0f evals/s), %d generations\n",
       static_cast<unsigned long long>(r.evaluations()), r.elapsed_s(),
       r.elapsed_s() > 0 ? r.evaluations() / r.elapsed_s() : 0.0, r.history().record_size());

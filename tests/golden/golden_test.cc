@@ -92,7 +92,7 @@ TEST(Golden, TheBenchmarkTablesRows) {
       spec.set_algorithm(alg);
       spec.set_population(30);
       spec.set_generations(500);
-      const bench::Variant v{alg, jobspec::ToOptimizerOptions(spec)};
+      const bench::Variant v{alg, jobspec::ToOptimizerOptions(spec), ""};
       const auto runs = bench::RunSeeds(*fn, problem, ev, v, optim::Termination{}, 1, 30, -INFINITY);
       std::vector<double> f;
       for (const auto& r : runs) f.push_back(r.f);

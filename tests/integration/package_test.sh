@@ -24,7 +24,7 @@ touch "$ROOT/var/lib/dpkg/status"
 dpkg_root() { dpkg --root="$ROOT" --force-depends --force-script-chrootless --log=/dev/null "$@"; }
 dpkg_root -i "$DEB" > "$WORK/dpkg.log" 2>&1 || { cat "$WORK/dpkg.log"; exit 1; }
 check "dpkg lists the package as installed" bash -c "dpkg --root=$ROOT -l nlpid-tuner | grep -q '^ii'"
-for f in tuner.env worker.env coordinator.env cyclonedds.xml; do
+for f in tuner.env worker.env coordinator.env dashboard.env cyclonedds.xml; do
   check "postinst put /etc/tuner/$f" test -e "$ROOT/etc/tuner/$f"
 done
 PREFIX=$WORK/prefix
@@ -32,10 +32,10 @@ cmake --install "$BUILD" --prefix "$PREFIX" > "$WORK/install.log"
 echo "    package $(basename "$DEB"): $(dpkg-deb -f "$DEB" Depends)"
 
 for f in bin/coordinator bin/worker bin/tunectl bin/quadsim bin/tunebench \
-  lib/systemd/system/tuner-coordinator.service lib/systemd/system/tuner-worker@.service \
+  lib/systemd/system/tuner-coordinator.service lib/systemd/system/tuner-worker@.service lib/systemd/system/tuner-dashboard.service \
   share/nlpid-tuner/cyclonedds-secure.xml share/nlpid-tuner/cyclonedds-cluster.xml \
   share/nlpid-tuner/secure/make-credentials.sh share/nlpid-tuner/jobs/quick.textproto \
-  share/nlpid-tuner/etc/tuner.env share/nlpid-tuner/systemd/worker-secure.conf \
+  share/nlpid-tuner/etc/tuner.env share/nlpid-tuner/systemd/worker-secure.conf share/nlpid-tuner/systemd/dashboard-secure.conf \
   share/doc/nlpid-tuner/deploy.md share/doc/nlpid-tuner/service.md share/doc/nlpid-tuner/README.md \
   share/nlpid-tuner/controller-c/nlpid_cascade.h share/nlpid-tuner/controller-c/nlpid_cascade.c \
   share/nlpid-tuner/controller-c/README.md; do

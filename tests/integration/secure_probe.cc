@@ -106,6 +106,14 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
     m.set_capacity(2);
     return TryWrite(d, partition, m, wait);
   }
+  if (topic == "tuner_coordinator") {
+    // A presence older than any real coordinator's: believed, it would make the running one give way.
+    tuner::v1::CoordinatorInfo m;
+    m.set_coordinator_id("probe");
+    m.set_host("probe");
+    m.set_started_unix_ms(1);
+    return TryWrite(d, partition, m, wait);
+  }
   if (topic == "tuner_job_spec") {
     tuner::v1::JobSpecRecord m;
     m.set_job_id("jprobe0000001");

@@ -75,6 +75,8 @@ check "client cannot announce a worker" refused c1 write tuner_worker_info tuner
 check "client cannot write evaluation results" refused c1 write tuner_eval_result tuner.worker.w1
 check "client cannot write job results" refused c1 write tuner_job_result -
 check "client cannot write job statuses" refused c1 write tuner_job_status -
+check "client cannot write a coordinator presence" refused c1 write tuner_coordinator -
+check "worker cannot write a coordinator presence" refused w1 write tuner_coordinator -
 check "client cannot read evaluation requests" refused c1 read tuner_eval_request tuner.worker.w1
 check "a worker run with a client certificate does not start" \
   bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c1 timeout 20 $BIN/worker ${P[*]} --id c1 --threads 1 > $WORK/c1-worker.log 2>&1"

@@ -1064,7 +1064,9 @@ TEST(Service, ABlackHoleAndAReconnectingWorkerCostTheirWorkerNotTheJob) {
     ASSERT_TRUE(r.has_value());
     ExpectSameAsReference(*r, ref);
     EXPECT_GE(sent_to_bad, 1u);
-    if (!hangs) EXPECT_TRUE(LogShows(*coord, "lost 5 requests in a row")) << coord->Log();
+    if (!hangs) {
+      EXPECT_TRUE(LogShows(*coord, "lost 5 requests in a row")) << coord->Log();
+    }
   }
 }
 

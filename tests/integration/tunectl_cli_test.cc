@@ -287,3 +287,38 @@ TEST_F(TunectlCli, CtrlCOnRunSaysHowToResumeAndTheResumeFinishesTheJob) {
 }
 
 }  // namespace
+
+// On an installed machine tunectl reads the services' environment file for the domain and the
+// profile; a subcommand's --help names the global options; a client cannot cancel another's job.
+TEST_F(TunectlCli, TheEnvironmentFileTheGlobalOptionsAndAnotherClientsJob) {
+  const Outcome help = Exec({Tunectl(), "cancel", "--help"}, 0, 10s);
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("Global options (before or after the subcommand): --domain, --profile, --timeout, --as, --role"),
+            std::string::npos)
+      << help.out;
+  auto coord = sys_->Coordinator();
+  auto w = sys_->Worker("w0", 1);
+  const std::string env = sys_->LogPath("tuner.env");
+  std::ofstream(env) << "# as /etc/tuner/tuner.env\nTUNER_DOMAIN=" << Domain() << "\n";
+  setenv("TUNER_ENV_FILE", env.c_str(), 1);
+  const Outcome workers = Exec({Tunectl(), "workers", "--timeout", "20"}, 0, 60s);
+  unsetenv("TUNER_ENV_FILE");
+  EXPECT_EQ(workers.code, 0) << workers.out;
+  EXPECT_NE(workers.out.find("w0"), std::string::npos) << workers.out;
+
+  const std::string job = WriteJob("mine", harness::QuickJob(8, 400, 2, 3) + "bench_sleep_ms: 10\n");
+  const Outcome sub = Exec({Tunectl(), "--as", "alice", "submit", job, "--domain", Domain(), "--timeout", "20"}, 0, 60s);
+  ASSERT_EQ(sub.code, 0) << sub.out;
+  const std::string id = sub.out.substr(0, sub.out.find('\n'));
+  const Outcome theirs = Exec({Tunectl(), "--as", "mallory", "cancel", id, "--domain", Domain()}, 0, 60s);
+  EXPECT_EQ(theirs.code, 2) << theirs.out;
+  EXPECT_NE(theirs.out.find("job '" + id + "' is unknown among the jobs of client mallory"), std::string::npos)
+      << theirs.out;
+  const Outcome listed = Exec({Tunectl(), "--as", "mallory", "list", "--domain", Domain()}, 0, 60s);
+  EXPECT_EQ(listed.out.find(id), std::string::npos) << listed.out;
+  const Outcome admin = Exec({Tunectl(), "--as", "ops", "--role", "admin", "list", "--domain", Domain()}, 0, 60s);
+  EXPECT_NE(admin.out.find("client.alice"), std::string::npos) << admin.out;
+  const Outcome mine = Exec({Tunectl(), "--as", "alice", "cancel", id, "--domain", Domain(), "--timeout", "30"}, 0, 60s);
+  EXPECT_EQ(mine.code, 0) << mine.out;
+  EXPECT_NE(mine.out.find("cancelled"), std::string::npos) << mine.out;
+}

@@ -9,12 +9,13 @@ command -v systemd-analyze > /dev/null || { echo "skipped: needs systemd-analyze
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 cp "$SRC"/deploy/systemd/*.service "$WORK/"
-mkdir -p "$WORK/tuner-coordinator.service.d" "$WORK/tuner-worker@.service.d"
+mkdir -p "$WORK/tuner-coordinator.service.d" "$WORK/tuner-worker@.service.d" "$WORK/tuner-dashboard.service.d"
 cp "$SRC/deploy/systemd/secure/coordinator-secure.conf" "$WORK/tuner-coordinator.service.d/secure.conf"
 cp "$SRC/deploy/systemd/secure/worker-secure.conf" "$WORK/tuner-worker@.service.d/secure.conf"
+cp "$SRC/deploy/systemd/secure/dashboard-secure.conf" "$WORK/tuner-dashboard.service.d/secure.conf"
 fail=0
 cd "$WORK"
-for unit in tuner-coordinator.service tuner-worker@.service; do
+for unit in tuner-coordinator.service tuner-worker@.service tuner-dashboard.service; do
   problems=$(systemd-analyze verify "./$unit" 2>&1 | grep -v "is not executable: No such file" || true)
   if [ -n "$problems" ]; then
     echo "FAIL: $unit: $problems"

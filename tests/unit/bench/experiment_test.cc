@@ -15,7 +15,7 @@ namespace bench {
 namespace {
 
 Variant Make(const std::string& name, const std::string& a, int pop = 10, int gens = 20) {
-  Variant v{name, {}};
+  Variant v{name, {}, ""};
   v.options.algorithm = a;
   v.options.population = pop;
   v.options.generations = gens;
@@ -220,7 +220,9 @@ TEST(Experiment, CurvesHaveALinePerGenerationAndTheBestRowIsTheLowest) {
   ASSERT_NE(best, nullptr);
   EXPECT_EQ(best->problem, "F1");
   for (const CaseRow& r : ex.rows) {
-    if (r.problem == "F1") EXPECT_LE(best->stats.best, r.stats.best);
+    if (r.problem == "F1") {
+      EXPECT_LE(best->stats.best, r.stats.best);
+    }
   }
   EXPECT_EQ(BestRow(ex.rows, "F9"), &ex.rows[2]);
   EXPECT_EQ(BestRow(ex.rows, "quad"), nullptr);

@@ -76,7 +76,7 @@ TEST(JobText, TheResultListsTheFreeParametersThreeToALineAndEndsWithTheMetrics) 
   r.set_failed_requests(2);
   r.add_failures("2 x worker w1: simulation threw");
   const std::string t = report::ResultText(r);
-  EXPECT_NE(t.find("job j1 (helical): done, generations\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("job j1 (helical): done after its 2 generations\n"), std::string::npos) << t;
   EXPECT_NE(t.find("100 evaluations in 4.0 s (25 evals/s), 2 generations"), std::string::npos) << t;
   EXPECT_NE(t.find("2 requests could not be evaluated"), std::string::npos) << t;
   EXPECT_NE(t.find("  2 x worker w1: simulation threw\n"), std::string::npos) << t;
@@ -294,7 +294,9 @@ TEST(JobText, TheVerdictIsTheObjectivesOwnFeasibility) {
     EXPECT_EQ(v.limits(1).value(), q.spectral_abscissa);
     const std::string line = report::VerdictLine(v);
     EXPECT_EQ(line.rfind(v.feasible() ? "FEASIBLE" : "NOT FEASIBLE", 0), 0u) << line;
-    if (!v.feasible()) EXPECT_NE(line.find("VIOLATED"), std::string::npos) << line;
+    if (!v.feasible()) {
+      EXPECT_NE(line.find("VIOLATED"), std::string::npos) << line;
+    }
   }
   EXPECT_EQ(feasible, 1) << "one of the two sets meets the limits, the other does not";
 }
@@ -319,7 +321,7 @@ TEST(JobText, TheVerdictLineListsTheViolatedFirstAndMarksTheBinding) {
   tuner::v1::JobRecord r;
   r.set_job_id("j");
   *r.mutable_verdict() = v;
-  EXPECT_NE(report::ResultText(r).find("\nverdict: NOT FEASIBLE; b 38 %"), std::string::npos) << report::ResultText(r);
+  EXPECT_EQ(report::ResultText(r).find("verdict: NOT FEASIBLE; b 38 %"), 0u) << report::ResultText(r);
 }
 
 TEST(FlightText, TheExportCarriesTheScenariosControllerAndTheFlightsMetrics) {

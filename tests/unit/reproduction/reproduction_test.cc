@@ -168,7 +168,7 @@ TEST(Reproduction, ConvergenceMeasuresAndTheReportFromData) {
   auto f = optim::MakeBenchmark("F10", 5);
   optim::SerialEvaluator ev(*f);
   for (const char* name : {"dgwoa", "gwo", "pso"}) {
-    bench::Variant v{name, {}};
+    bench::Variant v{name, {}, ""};
     v.options.algorithm = name;
     v.options.population = 10;
     v.options.generations = 15;

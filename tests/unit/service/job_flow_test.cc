@@ -883,7 +883,9 @@ TEST(JobFlow, TheRecordsKeepTheBestFeasibleAndInfeasibleApart) {
   for (const tuner::v1::GenerationRecord& g : s.result->history().record()) {
     any_infeasible = any_infeasible || g.has_best_infeasible_f();
     if (g.has_best_feasible_f()) {
-      if (last_feasible) EXPECT_LE(g.best_feasible_f(), *last_feasible) << g.generation();
+      if (last_feasible) {
+        EXPECT_LE(g.best_feasible_f(), *last_feasible) << g.generation();
+      }
       last_feasible = g.best_feasible_f();
       EXPECT_EQ(g.best_f(), g.best_feasible_f()) << g.generation();
     } else {
