@@ -22,6 +22,12 @@ tuner_unit_test(quadsim_test
 set(TUNER_TEST_LIBS stability)
 tuner_unit_test(stability_test unit/stability/stability_test.cc)
 
+# The margins flown: 100-s simulations, so not a unit test (and not under the sanitizers).
+add_executable(margins_sim_test unit/stability/margins_sim_test.cc)
+target_link_libraries(margins_sim_test PRIVATE GTest::gtest_main stability)
+target_compile_definitions(margins_sim_test PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(margins_sim_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 600)
+
 set(TUNER_TEST_LIBS optim parallel jobspec checkpoint)
 tuner_unit_test(optim_test unit/optim/optimizer_test.cc unit/optim/algorithm_contract_test.cc unit/optim/cmaes_test.cc
   unit/optim/random_test.cc)

@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     stability::LinearOptions lin;
     lin.reference_points = reference_points;
+    lin.margins = true;
     const stability::StabilityReport stab = stability::Analyze(scenario, params, lin);
     if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every);
     if (!plot_file.empty()) report::WriteTextFile(plot_file, report::TrajectorySvg(r.trace, scenario.name));

@@ -1,5 +1,6 @@
 #include "report/stability_report.h"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -74,7 +75,50 @@ void WriteStabilityJson(common::JsonWriter& w, const stability::StabilityReport&
     w.EndObject();
   }
   w.EndObject();
+  if (r.margins) {
+    // An infinite margin (none within a factor of 1e6) is written as null.
+    w.Key("margins_at_plant_input").BeginArray();
+    for (const stability::LoopMargins& m : *r.margins) {
+      w.BeginObject();
+      w.Field("loop", stability::PlantInputName(m.input));
+      w.Field("closed_loop_stable", m.closed_loop_stable);
+      w.Field("gain_margin_up_db", m.gain_margin_up_db());
+      w.Field("gain_margin_down_db", m.gain_margin_down_db());
+      w.Field("phase_margin_deg", m.phase_margin_deg);
+      w.Field("crossover_rad_s", m.crossover_rad_s);
+      w.Field("delay_margin_ms", 1e3 * m.delay_margin_s);
+      w.Field("sensitivity_peak", m.sensitivity_peak);
+      w.Field("disk_margin", m.disk_margin);
+      w.Field("disk_gain_low", m.disk_gain_low);
+      w.Field("disk_gain_high", m.disk_gain_high);
+      w.Field("disk_phase_deg", m.disk_phase_deg);
+      w.EndObject();
+    }
+    w.EndArray();
+  }
   w.EndObject();
+}
+
+std::string MarginsTable(const std::array<stability::LoopMargins, stability::kNumPlantInputs>& margins) {
+  std::ostringstream os;
+  char buf[320];
+  auto db = [](double v) {
+    char b[32];
+    if (std::isinf(v)) return std::string(v > 0 ? "inf" : "-inf");
+    std::snprintf(b, sizeof b, "%.1f", v);
+    return std::string(b);
+  };
+  os << "margins at the plant input, loop broken one at a time at hover (docs/model.md, \"Margins\"):\n"
+        "loop            GM up [dB]  GM down [dB]  PM [deg]  at [rad/s]  delay [ms]    Ms   disk alpha (gain, phase)\n";
+  for (const stability::LoopMargins& m : margins) {
+    std::snprintf(buf, sizeof buf, "%-14s %11s %13s %9s %11.3g %11s %5.2f   %.3f (x%.2f..x%s, +-%.1f deg)%s\n",
+                  stability::PlantInputName(m.input), db(m.gain_margin_up_db()).c_str(),
+                  db(-m.gain_margin_down_db()).c_str(), db(m.phase_margin_deg).c_str(), m.crossover_rad_s,
+                  db(1e3 * m.delay_margin_s).c_str(), m.sensitivity_peak, m.disk_margin, m.disk_gain_low,
+                  db(m.disk_gain_high).c_str(), m.disk_phase_deg, m.closed_loop_stable ? "" : "  UNSTABLE");
+    os << buf;
+  }
+  return os.str();
 }
 
 std::string StabilityTable(const stability::StabilityReport& r) {
@@ -102,6 +146,7 @@ std::string StabilityTable(const stability::StabilityReport& r) {
                   cc.kd_max, cc.ki_min, cc.ki_max);
     os << buf;
   }
+  if (r.margins) os << "\n" << MarginsTable(*r.margins);
   return os.str();
 }
 

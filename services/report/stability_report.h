@@ -14,6 +14,8 @@ namespace report {
 // polynomials with Routh-Hurwitz, and Theorem 1's per-channel sector condition.
 void WriteStabilityJson(common::JsonWriter& w, const stability::StabilityReport& r);
 std::string StabilityTable(const stability::StabilityReport& r);
+// The margins at the plant input, a loop per line (GM down as the dB the gain may lose).
+std::string MarginsTable(const std::array<stability::LoopMargins, stability::kNumPlantInputs>& margins);
 // One line: "closed-loop stable at hover (spectral abscissa -0.066 1/s, ...)" or "UNSTABLE ...".
 std::string StabilityVerdict(const stability::StabilityReport& r);
 

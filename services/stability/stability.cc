@@ -115,6 +115,21 @@ std::array<double, 18> ClosedLoopDerivative(const quadsim::Scenario& sc, const q
                                             const quadsim::ControlSetpoint& sp,
                                             const std::array<double, 12>& x,
                                             const std::array<double, 6>& integ) {
+  return BrokenLoopDerivative(sc, p, sp, x, integ, -1, 0.0, nullptr);
+}
+
+std::vector<int> ActingIntegrators(const quadsim::Scenario& sc, const quadsim::Params& p) {
+  std::vector<int> out;
+  for (int c = 0; c < kNumChannels; ++c) {
+    if (IntegratorActs(sc, p, c)) out.push_back(c);
+  }
+  return out;
+}
+
+std::array<double, 18> BrokenLoopDerivative(const quadsim::Scenario& sc, const quadsim::Params& p,
+                                            const quadsim::ControlSetpoint& sp, const std::array<double, 12>& x,
+                                            const std::array<double, 6>& integ, int broken_input, double v,
+                                            double* command) {
   // The controller's integrators are states here: ControllerStep with dt = 0 reads them without
   // integrating, and their derivative is the error it reports. Anti-windup acts only at the
   // clamps, away from the operating point, so the clamp rule is the linear one.
@@ -123,7 +138,15 @@ std::array<double, 18> ClosedLoopDerivative(const quadsim::Scenario& sc, const q
   quadsim::ControllerState st;
   st.integral = integ;
   const quadsim::ControllerCommand cmd = quadsim::ControllerStep(p, sc.plant, co, 0.0, sp, x, false, &st);
-  const quadsim::MixerOutput mix = quadsim::Mix(sc.plant, cmd.thrust_N, cmd.torque_B);
+  // The wrench the plant receives: the controller's, or `v` on the broken input.
+  double thrust = cmd.thrust_N;
+  std::array<double, 3> torque = cmd.torque_B;
+  if (broken_input >= 0) {
+    double& u = broken_input == 0 ? thrust : torque[broken_input - 1];
+    if (command != nullptr) *command = u;
+    u = v;
+  }
+  const quadsim::MixerOutput mix = quadsim::Mix(sc.plant, thrust, torque);
   quadsim::PlantInput in;
   in.thrust_N = mix.thrust_N;
   in.torque_B = mix.torque_B;
@@ -136,6 +159,15 @@ std::array<double, 18> ClosedLoopDerivative(const quadsim::Scenario& sc, const q
 }
 
 LinearAnalysis LinearizeAtHover(const quadsim::Scenario& sc, const quadsim::Params& p, const LinearOptions& opt) {
+  const quadsim::ControlSetpoint sp{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
+  std::array<double, 12> x{};
+  std::array<double, 6> integ{};
+  HoverTrim(sc, p, &x, &integ);
+  return LinearizeAt(sc, p, sp, x, integ, -1, opt);
+}
+
+void HoverTrim(const quadsim::Scenario& sc, const quadsim::Params& p, std::array<double, 12>* x_out,
+               std::array<double, 6>* integ_out) {
   const quadsim::ControlSetpoint sp{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
   std::array<double, 12> x{};
   std::array<double, 6> integ{};
@@ -158,7 +190,8 @@ LinearAnalysis LinearizeAtHover(const quadsim::Scenario& sc, const quadsim::Para
     }
     accel(b);
   }
-  return LinearizeAt(sc, p, sp, x, integ, -1, opt);
+  *x_out = x;
+  *integ_out = integ;
 }
 
 LinearAnalysis LinearizeAlongReference(const quadsim::Scenario& sc, const quadsim::Params& p, double t_s,
@@ -322,6 +355,11 @@ StabilityReport Analyze(const quadsim::Scenario& sc, const quadsim::Params& p, c
   }
   r.channels = ChannelPolynomials(sc, p);
   r.sector = quadsim::Certify(p);
+  if (opt.margins) {
+    MarginOptions mo;
+    mo.jacobian_step = opt.step;
+    r.margins = PlantInputMargins(sc, p, mo);
+  }
   return r;
 }
 

@@ -19,11 +19,13 @@
 
 #include <array>
 #include <complex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "quadsim/evaluate.h"
 #include "quadsim/scenario.h"
+#include "stability/margins.h"
 
 namespace stability {
 
@@ -33,6 +35,8 @@ struct LinearOptions {
   double step = 1e-6;
   // Frozen-time points along the reference (evenly spaced over [0, t_f]); 0: hover only.
   int reference_points = 0;
+  // Also the classical margins of the loops at the plant input (stability/margins.h).
+  bool margins = false;
 };
 
 // The eigen-structure of one linearisation.
@@ -66,6 +70,9 @@ struct StabilityReport {
   double worst_min_damping_ratio = 1;
   std::array<ChannelPolynomial, 4> channels;
   std::array<quadsim::ChannelCertificate, quadsim::kNumChannels> sector;  // Theorem 1
+  // Gain, phase, delay and disk margins and the sensitivity peak at the plant input, at hover
+  // (when LinearOptions::margins asked for them).
+  std::optional<std::array<LoopMargins, kNumPlantInputs>> margins;
 };
 
 // The closed-loop vector field at plant state x and integrator values `integ` for a frozen
@@ -75,7 +82,22 @@ std::array<double, 18> ClosedLoopDerivative(const quadsim::Scenario& scenario, c
                                             const std::array<double, 12>& x,
                                             const std::array<double, 6>& integ);
 
-// Linearisation at hover (x = 0 except the setpoint's position, all integrators 0).
+// The closed loop's field with one plant input broken (0 thrust, 1-3 the body torques; -1: none):
+// the plant receives `v` there, and `command` (if given) receives what the controller commands on
+// it. The margins at the plant input are linearised from it (stability/margins.h).
+std::array<double, 18> BrokenLoopDerivative(const quadsim::Scenario& scenario, const quadsim::Params& params,
+                                            const quadsim::ControlSetpoint& setpoint, const std::array<double, 12>& x,
+                                            const std::array<double, 6>& integ, int broken_input, double v,
+                                            double* command);
+// The channels whose integrators are states of the closed loop (K_I != 0 and i_max > 0).
+std::vector<int> ActingIntegrators(const quadsim::Scenario& scenario, const quadsim::Params& params);
+// The hover the closed loop holds at the origin: all zero, except that a controller believing
+// another mass than the plant's needs its z integrator (or, without one, a height offset) to make
+// up the thrust its thrust law gets wrong; found by the secant method.
+void HoverTrim(const quadsim::Scenario& scenario, const quadsim::Params& params, std::array<double, 12>* x,
+               std::array<double, 6>* integ);
+
+// Linearisation at hover (the trim above; the setpoint at the origin).
 LinearAnalysis LinearizeAtHover(const quadsim::Scenario& scenario, const quadsim::Params& params,
                                 const LinearOptions& options = {});
 // Linearisation at the reference's point at time t (frozen time): state on the reference with the

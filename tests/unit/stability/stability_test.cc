@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "quadsim/evaluate.h"
 #include "quadsim/scenario.h"
+#include "stability/margins.h"
 
 namespace stability {
 namespace {
@@ -355,5 +357,45 @@ TEST(ControllerModel, TheHoverAnalysisScalesTheGainsByWhatTheModelBelieves) {
   known.controller.model = {};
   EXPECT_NE(LinearizeAtHover(known, p).spectral_abscissa, lin.spectral_abscissa);
 }
+
+// ---- margins at the plant input (stability/margins.h) ------------------------------------------
+
+// The thrust loop at hover has a closed form: with the z channel's linear PID (K_P, K_D, K_I) and
+// drag a = A / m, L(s) = (m_model / m) (K_D s^2 + K_P s + K_I) / (s^2 (s + a)). Its closed loop
+// s^3 + (a + k K_D) s^2 + k K_P s + k K_I is stable (Routh) while (a + k K_D) K_P > K_I, so the gain
+// may fall to k* = (K_I / K_P - a) / K_D; the phase margin follows from |L(j w_c)| = 1.
+TEST(Margins, TheThrustLoopHasItsClosedFormMargins) {
+  Params p = TamePid();
+  p[IndexK1(kChZ, 2)] = 4;  // K_I = K_P: a finite downward gain margin
+  Scenario sc = Hover();
+  const double a = sc.plant.drag_z / sc.plant.mass_kg, kp = 4, kd = 4, ki = 4;
+  const auto m = PlantInputMargins(sc, p);
+  const LoopMargins& t = m[0];
+  ASSERT_TRUE(t.closed_loop_stable);
+  EXPECT_TRUE(std::isinf(t.gain_margin_up));
+  const double k_star = (ki / kp - a) / kd;
+  EXPECT_NEAR(t.gain_margin_down, 1.0 / k_star, 1e-6 / k_star);
+  auto l = [&](double w) {
+    const std::complex<double> s(0, w);
+    return (kd * s * s + kp * s + ki) / (s * s * (s + a));
+  };
+  double lo = 1e-3, hi = 1e3;  // |L| falls through 1 once
+  for (int i = 0; i < 200; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (std::abs(l(mid)) > 1 ? lo : hi) = mid;
+  }
+  const double wc = std::sqrt(lo * hi);
+  EXPECT_NEAR(t.crossover_rad_s, wc, 1e-6 * wc);
+  EXPECT_NEAR(t.phase_margin_deg, 180.0 - std::abs(std::arg(l(wc))) * 180.0 / M_PI, 1e-5);
+  double ms = 0;
+  for (int i = 0; i <= 3000; ++i) ms = std::max(ms, std::abs(1.0 / (1.0 + l(std::pow(10.0, -3 + 6.0 * i / 3000)))));
+  EXPECT_NEAR(t.sensitivity_peak, ms, 1e-6 * ms);
+  // A controller that believes a heavier vehicle has that much more loop gain.
+  Scenario believes = sc;
+  believes.controller.model.mass_kg = 2 * sc.plant.mass_kg;
+  EXPECT_NEAR(PlantInputMargins(believes, p)[0].gain_margin_down, 2.0 / k_star, 1e-5);
+}
+
+
 }  // namespace
 }  // namespace stability

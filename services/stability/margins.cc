@@ -1,0 +1,207 @@
+#include "stability/margins.h"
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <complex>
+#include <functional>
+#include <stdexcept>
+
+#include "stability/stability.h"
+
+namespace stability {
+namespace {
+
+using Complex = std::complex<double>;
+
+// x' = A x + B v, y = C x: the closed loop with one plant input broken, linearised at hover.
+struct BrokenLoop {
+  Eigen::MatrixXd a;
+  Eigen::VectorXd b;
+  Eigen::RowVectorXd c;
+};
+
+BrokenLoop Linearise(const quadsim::Scenario& sc, const quadsim::Params& p, PlantInput input, double step) {
+  const quadsim::ControlSetpoint sp{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
+  std::array<double, 12> x0{};
+  std::array<double, 6> integ0{};
+  HoverTrim(sc, p, &x0, &integ0);
+  const std::vector<int> chans = ActingIntegrators(sc, p);
+  const int n = 12 + static_cast<int>(chans.size());
+  const int broken = static_cast<int>(input);
+  // The field and the controller's command on the broken input, at state z and input v.
+  auto eval = [&](const Eigen::VectorXd& z, double v, Eigen::VectorXd* dz, double* y) {
+    std::array<double, 12> x;
+    std::array<double, 6> integ{};
+    for (int i = 0; i < 12; ++i) x[i] = z[i];
+    for (size_t k = 0; k < chans.size(); ++k) integ[chans[k]] = z[12 + static_cast<int>(k)];
+    double cmd = 0;
+    const std::array<double, 18> d = BrokenLoopDerivative(sc, p, sp, x, integ, broken, v, &cmd);
+    if (dz != nullptr) {
+      dz->resize(n);
+      for (int i = 0; i < 12; ++i) (*dz)[i] = d[i];
+      for (size_t k = 0; k < chans.size(); ++k) (*dz)[12 + static_cast<int>(k)] = d[12 + chans[k]];
+    }
+    if (y != nullptr) *y = cmd;
+  };
+  Eigen::VectorXd z0 = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < 12; ++i) z0[i] = x0[i];
+  for (size_t k = 0; k < chans.size(); ++k) z0[12 + static_cast<int>(k)] = integ0[chans[k]];
+  double v0 = 0;
+  eval(z0, 0.0, nullptr, &v0);  // closed at the trim: the plant receives what is commanded
+  BrokenLoop out;
+  out.a.resize(n, n);
+  out.c.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const double h = step * std::max(1.0, std::abs(z0[i]));
+    Eigen::VectorXd zp = z0, zm = z0, dp, dm;
+    zp[i] += h;
+    zm[i] -= h;
+    double yp = 0, ym = 0;
+    eval(zp, v0, &dp, &yp);
+    eval(zm, v0, &dm, &ym);
+    out.a.col(i) = (dp - dm) / (2 * h);
+    out.c[i] = (yp - ym) / (2 * h);
+  }
+  const double hv = step * std::max(1.0, std::abs(v0));
+  Eigen::VectorXd dp, dm;
+  eval(z0, v0 + hv, &dp, nullptr);
+  eval(z0, v0 - hv, &dm, nullptr);
+  out.b = (dp - dm) / (2 * hv);
+  return out;
+}
+
+double Abscissa(const Eigen::MatrixXd& m) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(m, false);
+  if (es.info() != Eigen::Success) throw std::runtime_error("eigenvalue computation did not converge");
+  double out = -INFINITY;
+  for (int i = 0; i < es.eigenvalues().size(); ++i) out = std::max(out, es.eigenvalues()[i].real());
+  return out;
+}
+
+// The loop closed with gain k (v = k y) is stable: every eigenvalue of A + k B C in the open left
+// half-plane (a tolerance for the zero eigenvalues of a loop opened at k -> 0).
+bool StableAt(const BrokenLoop& l, double k) { return Abscissa(l.a + k * l.b * l.c) < -1e-9; }
+
+// The first factor, going from 1 by `ratio` per step up to 1e6 (or down to 1e-6), at which the loop
+// is unstable, refined by bisection in log k; +infinity when there is none.
+double FirstUnstable(const BrokenLoop& l, double ratio) {
+  double good = 1;
+  for (int i = 1; i <= 120; ++i) {  // 1 dB steps over six decades
+    const double k = std::pow(ratio, i);
+    if (StableAt(l, k)) {
+      good = k;
+      continue;
+    }
+    double lo = std::log(good), hi = std::log(k);
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (StableAt(l, std::exp(mid)) ? lo : hi) = mid;
+    }
+    return std::exp(0.5 * (lo + hi));
+  }
+  return INFINITY;
+}
+
+// L(jw) = -C (jw I - A)^-1 B.
+Complex ReturnRatio(const BrokenLoop& l, double w) {
+  const int n = static_cast<int>(l.a.rows());
+  const Eigen::MatrixXcd m = Complex(0, w) * Eigen::MatrixXcd::Identity(n, n) - l.a.cast<Complex>();
+  const Eigen::VectorXcd s = m.partialPivLu().solve(l.b.cast<Complex>());
+  return -(l.c.cast<Complex>() * s)(0);
+}
+
+// Refines a root of g between log-frequencies a and b (g(a) and g(b) of opposite signs).
+double Bisect(const std::function<double(double)>& g, double a, double b) {
+  double ga = g(std::exp(a));
+  for (int it = 0; it < 60; ++it) {
+    const double m = 0.5 * (a + b);
+    const double gm = g(std::exp(m));
+    if ((gm < 0) == (ga < 0)) {
+      a = m;
+      ga = gm;
+    } else {
+      b = m;
+    }
+  }
+  return std::exp(0.5 * (a + b));
+}
+
+}  // namespace
+
+const char* PlantInputName(PlantInput u) {
+  switch (u) {
+    case PlantInput::kThrust:
+      return "thrust";
+    case PlantInput::kTorqueX:
+      return "roll torque";
+    case PlantInput::kTorqueY:
+      return "pitch torque";
+    case PlantInput::kTorqueZ:
+      return "yaw torque";
+  }
+  return "?";
+}
+
+double LoopMargins::gain_margin_up_db() const { return 20 * std::log10(gain_margin_up); }
+double LoopMargins::gain_margin_down_db() const { return 20 * std::log10(gain_margin_down); }
+
+std::array<LoopMargins, kNumPlantInputs> PlantInputMargins(const quadsim::Scenario& sc, const quadsim::Params& p,
+                                                          const MarginOptions& opt) {
+  if (!(opt.w_min_rad_s > 0) || !(opt.w_max_rad_s > opt.w_min_rad_s) || opt.grid_points < 10) {
+    throw std::invalid_argument("PlantInputMargins: the frequency grid needs 0 < w_min < w_max and >= 10 points");
+  }
+  std::array<LoopMargins, kNumPlantInputs> out;
+  for (int u = 0; u < kNumPlantInputs; ++u) {
+    LoopMargins& m = out[u];
+    m.input = static_cast<PlantInput>(u);
+    const BrokenLoop l = Linearise(sc, p, m.input, opt.jacobian_step);
+    m.closed_loop_stable = StableAt(l, 1.0);
+    if (m.closed_loop_stable) {
+      m.gain_margin_up = FirstUnstable(l, std::pow(10.0, 0.05));  // steps of 1 dB
+      const double down = FirstUnstable(l, std::pow(10.0, -0.05));
+      m.gain_margin_down = std::isinf(down) ? INFINITY : 1.0 / down;
+    } else {
+      m.gain_margin_up = m.gain_margin_down = 0;
+    }
+    // The frequency response on the grid: crossovers, the sensitivity peak and the disk margin.
+    const double lw0 = std::log(opt.w_min_rad_s), lw1 = std::log(opt.w_max_rad_s);
+    double prev_lw = lw0, prev_mag = std::abs(ReturnRatio(l, opt.w_min_rad_s));
+    double worst_disk = 0;
+    m.sensitivity_peak = 0;
+    for (int i = 0; i < opt.grid_points; ++i) {
+      const double lw = lw0 + (lw1 - lw0) * i / (opt.grid_points - 1);
+      const double w = std::exp(lw);
+      const Complex lj = ReturnRatio(l, w);
+      const Complex s = 1.0 / (1.0 + lj);
+      if (std::abs(s) > m.sensitivity_peak) {
+        m.sensitivity_peak = std::abs(s);
+        m.sensitivity_peak_rad_s = w;
+      }
+      worst_disk = std::max(worst_disk, std::abs(s - 0.5));
+      const double mag = std::abs(lj);
+      if (i > 0 && (mag - 1) * (prev_mag - 1) <= 0 && mag != prev_mag) {
+        const double wc = Bisect([&](double f) { return std::abs(ReturnRatio(l, f)) - 1; }, prev_lw, lw);
+        const double pm = 180.0 - std::abs(std::arg(ReturnRatio(l, wc))) * 180.0 / M_PI;
+        if (pm < m.phase_margin_deg) {
+          m.phase_margin_deg = pm;
+          m.crossover_rad_s = wc;
+        }
+        // A delay tau lags L by w tau: the loop reaches -1 once the lag turns L onto the negative
+        // real axis, clockwise from where it is (more than the phase margin when arg L > 0).
+        const double lag = std::fmod(std::arg(ReturnRatio(l, wc)) + 3 * M_PI, 2 * M_PI);
+        m.delay_margin_s = std::min(m.delay_margin_s, lag / wc);
+      }
+      prev_lw = lw;
+      prev_mag = mag;
+    }
+    m.disk_margin = worst_disk > 0 ? 1.0 / worst_disk : INFINITY;
+    const double a = m.disk_margin;
+    m.disk_gain_low = a >= 2 ? 0.0 : (2 - a) / (2 + a);
+    m.disk_gain_high = a >= 2 ? INFINITY : (2 + a) / (2 - a);
+    m.disk_phase_deg = 2 * std::atan(a / 2) * 180.0 / M_PI;
+  }
+  return out;
+}
+
+}  // namespace stability
