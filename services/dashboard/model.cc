@@ -98,7 +98,7 @@ std::string Model::StateJson(int64_t now_ns) const {
     const auto& s = v.status;
     w.BeginObject();
     w.Field("id", id).Field("name", s.name()).Field("state", common::JobStateName(s.state()));
-    w.Field("message", s.message()).Field("algorithm", s.algorithm());
+    w.Field("message", s.message()).Field("algorithm", s.algorithm()).Field("owner", s.owner());
     w.Field("generation", v.progress ? std::max(v.progress->latest().generation(), s.generation()) : s.generation());
     w.Field("generations", s.generations()).Field("evaluations", s.evaluations()).Field("best_f", s.best_f());
     w.Field("evals_per_s", s.evals_per_s()).Field("elapsed_s", s.elapsed_s());

@@ -40,7 +40,7 @@ function render() {
     const frac = j.generations ? Math.min(1, j.generation / j.generations) : 0;
     return `<tr data-job="${esc(j.id)}" class="${j.id === selected ? "selected" : ""}">
       <td><code>${esc(j.id)}</code></td><td>${esc(j.name)}</td>
-      <td class="state-${esc(j.state.split(" ")[0])}">${esc(j.state)}</td><td>${esc(j.algorithm)}</td>
+      <td class="state-${esc(j.state.split(" ")[0])}">${esc(j.state)}</td><td>${esc(j.owner || "-")}</td><td>${esc(j.algorithm)}</td>
       <td><span class="bar"><span style="width:${(100 * frac).toFixed(1)}%"></span></span>
         <span class="gen" data-generation="${j.generation}">${j.generation}/${j.generations}</span></td>
       <td class="num">${fmt(j.best_f)}</td><td class="num">${j.evaluations}</td>
@@ -64,7 +64,7 @@ function renderJob(j) {
   $("job").dataset.state = j.state;
   $("job").dataset.generation = j.generation;
   $("job-line").innerHTML = `<span class="state-${esc(j.state.split(" ")[0])}">${esc(j.state)}</span>
-    ${esc(j.message)} &middot; ${esc(j.algorithm)} &middot; generation <b id="job-generation">${j.generation}</b>/${j.generations}
+    ${esc(j.message)} &middot; ${esc(j.owner || "no owner recorded")} &middot; ${esc(j.algorithm)} &middot; generation <b id="job-generation">${j.generation}</b>/${j.generations}
     &middot; best f <b id="job-best">${fmt(j.best_f)}</b> &middot; ${j.evaluations} evaluations
     &middot; ${fmt(j.evals_per_s, 4)} evals/s &middot; ${fmt(j.elapsed_s, 4)} s`;
   renderChart(j);

@@ -21,6 +21,7 @@ TEST(DashboardModel, BuildsTheStateFromMessages) {
   s.set_name("helical");
   s.set_state(tuner::v1::Job::QUEUED);
   s.set_algorithm("dgwoa");
+  s.set_owner("client.alice");
   s.set_generations(3);
   m.OnStatus(s, 1'000'000'000'000);  // first seen queued: the submission time is exact
   EXPECT_GT(m.version(), v0);
@@ -75,6 +76,7 @@ TEST(DashboardModel, BuildsTheStateFromMessages) {
   // [generation, best feasible f (null: none yet), mean f, feasible share, best infeasible f]
   EXPECT_NE(js.find("\"history\":[[1,null,20,null,10],[2,7,18,null,3],[3,4,15,null,3]]"), std::string::npos) << js;
   EXPECT_NE(js.find("\"best_x\":[3,4]"), std::string::npos) << js;
+  EXPECT_NE(js.find("\"algorithm\":\"dgwoa\",\"owner\":\"client.alice\""), std::string::npos) << js;
   EXPECT_NE(js.find("\"metrics\":[{\"scenario\":\"helical\"}]"), std::string::npos) << js;
   EXPECT_NE(js.find("\"workers\":[{\"id\":\"w0\""), std::string::npos) << js;
   m.OnWorker(w, false);
