@@ -157,11 +157,19 @@ bool Client::Connect(std::chrono::milliseconds timeout) {
   auto left = [&] { return std::max(std::chrono::milliseconds(1), std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now())); };
   if (identity_.role == Role::kClient) {
     // A client's partition has the coordinator's writers once the coordinator knows the client
-    // (from its store, or now, from this request for no job).
+    // (from its store, or now, from this request for no job). The request is volatile: it is sent
+    // again every half second until the three writers have matched.
     MakeResultRequestWriter();
     tuner::v1::ResultRequest hello;
     hello.set_client_id(identity_.name);
-    result_request_->WriteOnce(hello);
+    while (Clock::now() < end) {
+      result_request_->WriteOnce(hello);
+      if (status_.WaitForWriters(1, std::min(left(), std::chrono::milliseconds(500))) &&
+          result_.WaitForWriters(1, std::min(left(), std::chrono::milliseconds(500))) &&
+          progress_.WaitForWriters(1, std::min(left(), std::chrono::milliseconds(500)))) {
+        break;
+      }
+    }
   }
   status_.WaitForWriters(1, left());
   result_.WaitForWriters(1, left());

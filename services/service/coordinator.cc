@@ -166,15 +166,21 @@ void Coordinator::StepDown(const tuner::v1::CoordinatorInfo& older) {
   spdlog::warn("{} started earlier and serves this domain too: settling this coordinator's {} unfinished jobs",
                who, mine.size());
   // What the older one publishes of its jobs: the durable statuses of its writer (its
-  // participant), collected until nothing new has come for a while.
+  // participant). Its history arrives once the new reader has matched that writer (under DDS
+  // Security after a key exchange), then samples come until nothing new has come for a while.
   std::map<std::string, tuner::v1::JobStatus> theirs;
+  bool heard = false;
   if (!mine.empty()) {
     const std::string participant = peer_participant_[older.coordinator_id()];
     transport::Reader<tuner::v1::JobStatus> statuses(domain_);
-    statuses.WaitForHistory(std::chrono::seconds(3));
-    const auto end = Clock::now() + std::chrono::seconds(5);
+    const auto match_end = Clock::now() + std::chrono::seconds(10);
+    while (!(heard = statuses.HasWriterOf(participant)) && Clock::now() < match_end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!heard) spdlog::error("the statuses of {} could not be read: its jobs are not known here", who);
+    const auto end = Clock::now() + std::chrono::seconds(10);
     auto quiet_since = Clock::now();
-    while (Clock::now() < end && Clock::now() - quiet_since < std::chrono::milliseconds(500)) {
+    while (heard && Clock::now() < end && Clock::now() - quiet_since < std::chrono::milliseconds(500)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       for (const auto& r : statuses.Take()) {
         if (!r.valid || r.writer.participant != participant) continue;
@@ -188,13 +194,16 @@ void Coordinator::StepDown(const tuner::v1::CoordinatorInfo& older) {
     JobState state = tuner::v1::Job::ABANDONED;
     std::string why;
     if (it != theirs.end() && common::IsTerminal(it->second.state())) {
-      // It ended there (a cancel that reached only the older one, say): so it ends here too.
-      state = it->second.state();
+      // It ended there (a cancel that reached only the older one, say): it ends here too, and
+      // abandoned, since its result (if any) is in the other store.
+      const JobState there = it->second.state();
       const std::string& said = it->second.message();
-      why = std::string(common::JobStateName(state)) + " on " + who +
-            (said.empty() || said == common::JobStateName(state) ? "" : ": " + said);
+      why = std::string(common::JobStateName(there)) + " on " + who +
+            (said.empty() || said == common::JobStateName(there) ? "" : ": " + said) + "; its result is there";
     } else if (it != theirs.end()) {
       why = "handed over to " + who + ", which runs it";
+    } else if (!heard) {
+      why = "left to " + who + ", whose jobs could not be read here";
     } else {
       why = "abandoned: " + who + " serves this domain and does not hold this job (the two coordinators were "
             "partitioned); submit it again";
@@ -203,7 +212,7 @@ void Coordinator::StepDown(const tuner::v1::CoordinatorInfo& older) {
     writes_.Post([id, state, why](store::JobStore& s) { s.Finish(id, state, why, "", 0); });
     // The older coordinator speaks for the jobs it holds; the client of one it does not hold
     // hears it from this one, which will say nothing more.
-    if (it == theirs.end()) {
+    if (heard && it == theirs.end()) {
       tuner::v1::JobStatus m = core_.Status(id, now_);
       m.set_state(state);
       m.set_message(why);
@@ -211,7 +220,11 @@ void Coordinator::StepDown(const tuner::v1::CoordinatorInfo& older) {
       PublishStatus(m);
     }
   }
-  writes_.Flush();
+  // Bounded: a store that cannot be written must not keep this coordinator from giving way.
+  if (!writes_.FlushFor(std::chrono::seconds(10))) {
+    spdlog::error("job store {} could not take the settled jobs in 10 s: a restart on it may resume them",
+                  options_.store_path);
+  }
   status_.WaitForAcks(std::chrono::seconds(2));
 }
 

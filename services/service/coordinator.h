@@ -78,9 +78,15 @@ class OwnedTopic {
   // Creates the owner's writer before the owner has anything to read, so that its readers match
   // (a client that connects is told of its jobs, or of having none, without waiting).
   void Open(const std::string& owner) { Writer(owner); }
+  // One deadline for all the writers (a reader that has died stays matched until its lease ends).
   void WaitForAcks(std::chrono::milliseconds timeout) {
-    all_.WaitForAcks(timeout);
-    for (auto& [owner, w] : owners_) w->WaitForAcks(timeout);
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    auto left = [&] {
+      return std::max(std::chrono::milliseconds(0), std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                         end - std::chrono::steady_clock::now()));
+    };
+    all_.WaitForAcks(left());
+    for (auto& [owner, w] : owners_) w->WaitForAcks(left());
   }
   // The owner of a job whose instance the owner's writer holds; nullptr if none does.
   const std::string* OwnerOf(const std::string& job_id) const {
@@ -96,14 +102,14 @@ class OwnedTopic {
     if (!w) w = std::make_unique<transport::Writer<M>>(domain_, partition);
     return w.get();
   }
+  // The owner's copy first, and forgotten only once both writes have gone (a write that throws
+  // leaves the job known to the owner's writer for the next attempt).
   template <class F>
   void Both(const M& key, F&& f) {
-    f(all_, key);
     const auto it = owner_of_.find(key.job_id());
-    if (it == owner_of_.end()) return;
-    const std::string owner = it->second;
-    owner_of_.erase(it);
-    f(*owners_.at(owner), key);
+    if (it != owner_of_.end()) f(*owners_.at(it->second), key);
+    f(all_, key);
+    if (it != owner_of_.end()) owner_of_.erase(it);
   }
 
   transport::Domain& domain_;

@@ -14,6 +14,17 @@
 namespace transport {
 namespace {
 
+// A participant's GUID as 32 hex digits (WriterIdentity::participant).
+std::string ParticipantHex(const dds_guid_t& g) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (int k = 0; k < 16; ++k) {
+    out += kHex[g.v[k] >> 4];
+    out += kHex[g.v[k] & 15];
+  }
+  return out;
+}
+
 int32_t Check(dds_return_t rc, const char* what) {
   if (rc < 0) throw Error(std::string(what) + ": " + dds_strretcode(rc), rc);
   return rc;
@@ -358,13 +369,23 @@ const WriterIdentity& Reader<M>::IdentityOf(uint64_t publication_handle) {
   if (ep->qos != nullptr && dds_qget_partition(ep->qos, &n, &names) && n > 0) id.partition = names[0];
   for (uint32_t k = 0; k < n; ++k) dds_free(names[k]);
   dds_free(names);
-  static const char kHex[] = "0123456789abcdef";
-  for (int k = 0; k < 16; ++k) {
-    id.participant += kHex[ep->participant_key.v[k] >> 4];
-    id.participant += kHex[ep->participant_key.v[k] & 15];
-  }
+  id.participant = ParticipantHex(ep->participant_key);
   dds_builtintopic_free_endpoint(ep);
   return writers_.emplace(publication_handle, std::move(id)).first->second;
+}
+
+template <class M>
+bool Reader<M>::HasWriterOf(const std::string& participant) const {
+  dds_instance_handle_t handles[256];
+  const dds_return_t n = dds_get_matched_publications(reader_, handles, 256);
+  for (dds_return_t k = 0; k < n; ++k) {
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader_, handles[k]);
+    if (ep == nullptr) continue;
+    const bool of = ParticipantHex(ep->participant_key) == participant;
+    dds_builtintopic_free_endpoint(ep);
+    if (of) return true;
+  }
+  return false;
 }
 
 template <class M>

@@ -119,6 +119,8 @@ class Reader {
   std::vector<Received<M>> Take();
   int MatchedWriters() const;
   bool WaitForWriters(int n, Millis timeout) const;
+  // Whether a writer of the participant (its GUID as WriterIdentity gives it) has matched.
+  bool HasWriterOf(const std::string& participant) const;
   // For durable topics: waits until the matched writers' history has arrived.
   bool WaitForHistory(Millis timeout) const;
   // A condition that is triggered while samples are available, for a WaitSet.

@@ -2,7 +2,7 @@
 // happened, for tests/integration/secure_test.sh. It runs with whatever credentials its profile
 // names, so the test can show what each role is and is not allowed to do.
 //
-//   secure_probe [--domain N --profile P] write TOPIC PARTITION   create a writer, wait for a
+//   secure_probe [--domain N --profile P] write TOPIC PARTITION [--job ID]   create a writer, wait for a
 //       reader (bounded) and write one sample: prints "refused: ..." or "wrote (N readers)"
 //   secure_probe ... read TOPIC PARTITION       create a reader: "refused: ..." or "created (N writers)"
 //   secure_probe ... discover SECONDS           "participants P writers W" found by discovery
@@ -58,7 +58,8 @@ int TryRead(Domain& d, const std::string& partition, std::chrono::seconds wait) 
   }
 }
 
-int Write(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait) {
+int Write(Domain& d, const std::string& topic, const std::string& partition, std::chrono::seconds wait,
+          const std::string& job_id) {
   if (topic == "tuner_job_submit") {
     tuner::v1::JobSubmit m;
     m.set_job_id("jprobe0000001");
@@ -68,7 +69,7 @@ int Write(Domain& d, const std::string& topic, const std::string& partition, std
   }
   if (topic == "tuner_job_control") {
     tuner::v1::JobControl m;
-    m.set_job_id("jprobe0000001");
+    m.set_job_id(job_id);
     m.set_command(tuner::v1::JobControl::CANCEL);
     return TryWrite(d, partition, m, wait);
   }
@@ -210,6 +211,8 @@ int main(int argc, char** argv) {
   auto* write = app.add_subcommand("write", "Create a writer and write one sample");
   write->add_option("TOPIC", topic)->required();
   write->add_option("PARTITION", partition)->required();
+  std::string control_job = "jprobe0000001";
+  write->add_option("--job", control_job, "The job a control sample names");
   auto* read = app.add_subcommand("read", "Create a reader");
   read->add_option("TOPIC", topic)->required();
   read->add_option("PARTITION", partition)->required();
@@ -237,7 +240,7 @@ int main(int argc, char** argv) {
     return kRefused;
   }
   const auto wait = std::chrono::seconds(wait_s);
-  if (*write) return Write(*d, topic, partition, wait);
+  if (*write) return Write(*d, topic, partition, wait, control_job);
   if (*read) return Read(*d, topic, partition, wait);
   if (*forge) return ForgeResults(*d, victim, own, seconds);
   if (*submit) return SubmitTo(*d, file, job_id, partition, readers, wait);

@@ -155,6 +155,11 @@ check "c3 cannot read results in c1's partition" refused c3 read tuner_job_resul
 check "c3 cannot read every job's statuses" refused c3 read tuner_job_status -
 check "c3 cannot write cancels in c1's partition" refused c3 write tuner_job_control tuner.tenant.client.c1
 check "c3 cannot write cancels as an admin" refused c3 write tuner_job_control tuner.tenant.admin.c3
+# A cancel that c3 may write (in its own partition) for c1's job reaches the coordinator, which refuses it.
+out=$(probe c3 write tuner_job_control tuner.tenant.client.c3 --job "$SLOW_ID" 2>/dev/null || true)
+echo "    c3's own cancel of c1's job: $out"
+check "the coordinator refuses c3's cancel of c1's job" \
+  wait_for 20 grep -q "client.c3 may not cancel job $SLOW_ID, which client.c1 owns: refused" "$WORK/coordinator.log"
 check "tunectl --role admin with c3's certificate cannot cancel" \
   bash -c "! ip netns exec $TAG-h4 env TUNER_IDENTITY=c3 timeout 30 $BIN/tunectl ${P[*]} --role admin cancel $SLOW_ID > /dev/null 2>&1"
 state() { run h4 env TUNER_IDENTITY="$1" "$BIN/tunectl" "${P[@]}" status "$SLOW_ID" --json | grep -o '"state":"[^"]*"' | cut -d'"' -f4; }

@@ -7,7 +7,7 @@
 #   3. C2 is killed and restarted on its own store while still partitioned: it takes J and J2 up
 #      again (the partition's window, which no store can close);
 #   4. the partition heals: C2 meets the older C1 and steps down. J, which C1 cancelled, is
-#      cancelled in store B too; J3, which C1 runs, is handed over to it; J2, which C1 never had,
+#      settled in store B as "cancelled on C1" (abandoned there: its result is in store A); J3, which C1 runs, is handed over to it; J2, which C1 never had,
 #      is abandoned in store B, and the client watching it is told; C2 stops.
 #   5. C1 stops and C2 is started again on store B: it revives neither job.
 # Routes are cut with blackhole routes in each host, so the client host keeps both sides.
@@ -71,16 +71,16 @@ spawn h2 "$WORK/c2b.log" "$BIN/coordinator" "${P[@]}" --store "$WORK/b.sqlite"
 C2=$LAST_PID
 check "the restarted C2 resumes J and J2 while partitioned" \
   wait_for 40 bash -c "grep -q 'job $J resumed' $WORK/c2b.log && grep -q 'job $J2 resumed' $WORK/c2b.log && grep -q 'job $J3 resumed' $WORK/c2b.log"
-spawn h3 "$WORK/watch.out" env TUNER_IDENTITY=alice "$BIN/tunectl" "${P[@]}" --timeout 20 watch --quiet "$J2"
+spawn h3 "$WORK/watch.out" env TUNER_IDENTITY=alice "$BIN/tunectl" "${P[@]}" --timeout 20 watch "$J2"
 WATCH=$LAST_PID
-wait_for 20 bash -c "! grep -q 'no coordinator' $WORK/watch.out" > /dev/null || true
-sleep 3
+# Its progress lines say it follows J2 on C2 before the partition heals.
+check "a client watches J2 on C2" wait_for 30 grep -q "gen " "$WORK/watch.out"
 
 # 4. The partition heals: C2 steps down and settles both jobs in store B.
 mend h1 h2
 mend h3 h1
 check "C2 meets C1 and stops" wait_for 90 bash -c "! kill -0 $C2 2>/dev/null"
-check "C2 takes C1's cancel of J into its store" logs c2b "job $J: cancelled on coordinator"
+check "C2 takes C1's cancel of J into its store" logs c2b "job $J: cancelled on coordinator .*; its result is there"
 check "C2 abandons J2, which C1 never had" logs c2b "job $J2: abandoned: coordinator"
 check "C2 hands J3 over to C1, which runs it" logs c2b "job $J3: handed over to coordinator"
 check "C1 still runs J3" is_state $J3 RUNNING
@@ -93,7 +93,10 @@ kill -TERM $C1
 wait_for 20 bash -c "! kill -0 $C1 2>/dev/null" || true
 spawn h2 "$WORK/c2c.log" "$BIN/coordinator" "${P[@]}" --store "$WORK/b.sqlite"
 check "C2 serves again on store B" wait_for 30 logs c2c "coordinator serving"
-check "store B keeps J cancelled" wait_for 30 is_state $J CANCELLED
+message_of() { tctl status "$1" --json 2>/dev/null | grep -o '"message":"[^"]*"' | cut -d'"' -f4 || true; }
+check "store B keeps J abandoned (its result is in store A)" wait_for 30 is_state $J ABANDONED
+msg=$(message_of $J)
+check "J's message there names the cancel on C1 ($msg)" grep -q "cancelled on coordinator" <<< "$msg"
 check "store B keeps J2 abandoned" is_state "$J2" ABANDONED
 check "store B keeps J3 handed over" is_state "$J3" ABANDONED
 check "C2 resumed neither" bash -c "! grep -q resumed $WORK/c2c.log"

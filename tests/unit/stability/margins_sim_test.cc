@@ -11,22 +11,13 @@
 #include "quadsim/tuning_space.h"
 #include "stability/margins.h"
 #include "stability/stability.h"
+#include "stability_fixtures.h"
 
 namespace stability {
 namespace {
 
 using namespace quadsim;
-
-Params DocumentedParams() {
-  return TuningSpace::Preset("nlpid-gains").Expand(
-      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
-}
-
-Scenario Hover() {
-  Scenario sc = PresetScenario("helical");
-  for (auto& a : sc.trajectory.axis) a = AxisReference{};
-  return sc;
-}
+using namespace fixtures;
 
 // Whether small perturbations of the hover grow: the error's envelope over the last 20 s of a
 // 100-s flight against the 20 s before (a flight that diverges grows). The first 60 s let the

@@ -13,42 +13,26 @@
 #include "quadsim/evaluate.h"
 #include "quadsim/scenario.h"
 #include "stability/margins.h"
+#include "stability_fixtures.h"
 
 namespace stability {
 namespace {
 
 using namespace quadsim;
+using namespace fixtures;
 
-Params Linear(std::array<std::array<double, 3>, 6> pdi) {
-  Params p{};
-  for (int c = 0; c < kNumChannels; ++c) {
-    for (int j = 0; j < 3; ++j) {
-      p[IndexK1(c, j)] = pdi[c][j];
-      p[IndexAlpha(c, j)] = 1.0;
-      p[IndexMu(c, j)] = 1.0;
-    }
+// Every eigenvalue of the hover linearisation is a root of one of the channel polynomials.
+void ExpectEigenvaluesAreTheChannelRoots(const Scenario& sc, const Params& p, const LinearAnalysis& lin) {
+  std::vector<std::complex<double>> roots;
+  for (const auto& ch : ChannelPolynomials(sc, p)) {
+    for (const auto& r : PolynomialRoots(ch.coefficients)) roots.push_back(r);
   }
-  return p;
-}
-
-// The example of an unstable loop that Theorem 1 certifies channel by channel: x 10, 10, 1 and
-// theta 10, 6, 1 (P, D, I; K_j2 = 0), other channels moderate.
-Params CertifiedButUnstable() {
-  return Linear({{{10, 10, 1}, {2, 3, 0.5}, {4, 4, 1}, {20, 8, 2}, {10, 6, 1}, {4, 3, 0.5}}});
-}
-
-// A well-damped linear PID.
-Params TamePid() { return Linear({{{1, 1.5, 0.05}, {1, 1.5, 0.05}, {4, 4, 1}, {40, 10, 2}, {40, 10, 2}, {4, 3, 0.5}}}); }
-
-Params DocumentedParams() {
-  return TuningSpace::Preset("nlpid-gains").Expand(
-      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
-}
-
-Scenario Hover() {
-  Scenario sc = PresetScenario("helical");
-  for (auto& a : sc.trajectory.axis) a = AxisReference{};
-  return sc;
+  ASSERT_EQ(roots.size(), lin.eigenvalues.size());
+  for (const auto& r : roots) {
+    double best = INFINITY;
+    for (const auto& l : lin.eigenvalues) best = std::min(best, std::abs(l - r));
+    EXPECT_LT(best, 1e-5 * std::max(1.0, std::abs(r))) << r;
+  }
 }
 
 TEST(Routh, CountsRightHalfPlaneRoots) {
@@ -72,16 +56,7 @@ TEST(Linearisation, HoverEigenvaluesAreTheChannelPolynomialsRoots) {
     const Scenario sc = Hover();
     const LinearAnalysis lin = LinearizeAtHover(sc, p);
     EXPECT_EQ(lin.num_states, 18);
-    std::vector<std::complex<double>> roots;
-    for (const auto& ch : ChannelPolynomials(sc, p)) {
-      for (const auto& r : PolynomialRoots(ch.coefficients)) roots.push_back(r);
-    }
-    ASSERT_EQ(roots.size(), lin.eigenvalues.size());
-    for (const auto& r : roots) {
-      double best = INFINITY;
-      for (const auto& l : lin.eigenvalues) best = std::min(best, std::abs(l - r));
-      EXPECT_LT(best, 1e-5 * std::max(1.0, std::abs(r))) << r;
-    }
+    ExpectEigenvaluesAreTheChannelRoots(sc, p, lin);
   }
 }
 
@@ -342,16 +317,7 @@ TEST(ControllerModel, TheHoverAnalysisScalesTheGainsByWhatTheModelBelieves) {
   sc.controller.model.ixx = 4.856e-3;
   const Params p = TamePid();
   const LinearAnalysis lin = LinearizeAtHover(sc, p);
-  std::vector<std::complex<double>> roots;
-  for (const auto& ch : ChannelPolynomials(sc, p)) {
-    for (const auto& r : PolynomialRoots(ch.coefficients)) roots.push_back(r);
-  }
-  ASSERT_EQ(roots.size(), lin.eigenvalues.size());
-  for (const auto& r : roots) {
-    double best = INFINITY;
-    for (const auto& l : lin.eigenvalues) best = std::min(best, std::abs(l - r));
-    EXPECT_LT(best, 1e-5 * std::max(1.0, std::abs(r))) << r;
-  }
+  ExpectEigenvaluesAreTheChannelRoots(sc, p, lin);
   // And the model moved them: the same gains on the known plant have other roots.
   Scenario known = sc;
   known.controller.model = {};
