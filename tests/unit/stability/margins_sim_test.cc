@@ -55,14 +55,7 @@ TEST(Margins, ThePredictedGainMarginsAreWhereTheSimulatedHoverTurnsUnstable) {
     }
     if (LinearizeAtHover(Hover(), p).Stable(0.05)) sets.emplace_back("random " + std::to_string(sets.size()), p);
   }
-  Scenario hover = Hover();  // 1 mm and 1 mrad steps at t = 0 on every axis
-  hover.t_final_s = 100;
-  for (int a = 0; a < 4; ++a) {
-    TrajectoryTerm step;
-    step.kind = TrajectoryTerm::Kind::kStep;
-    step.amplitude = 1e-3;
-    hover.trajectory.axis[a].terms = {step};
-  }
+  const Scenario hover = PerturbedHover(100);
   int checked = 0;
   for (const auto& [name, p] : sets) {
     const auto margins = PlantInputMargins(Hover(), p);

@@ -46,5 +46,18 @@ inline Scenario Hover() {
   return sc;
 }
 
+// A hover of t_final_s perturbed by 1 mm steps on x, y, z and a 1 mrad yaw step at t = 0.
+inline Scenario PerturbedHover(double t_final_s) {
+  Scenario sc = Hover();
+  sc.t_final_s = t_final_s;
+  for (int a = 0; a < 4; ++a) {
+    TrajectoryTerm step;
+    step.kind = TrajectoryTerm::Kind::kStep;
+    step.amplitude = 1e-3;
+    sc.trajectory.axis[a].terms = {step};
+  }
+  return sc;
+}
+
 }  // namespace fixtures
 }  // namespace stability

@@ -128,14 +128,7 @@ TEST(Linearisation, PredictedRatesMatchSimulatedTraces) {
   };
   for (const Case& c : {Case{"certified-but-unstable", CertifiedButUnstable()}, Case{"tame-pid", TamePid()},
                         Case{"documented", DocumentedParams()}}) {
-    Scenario sc = Hover();
-    sc.t_final_s = 90;
-    for (int a = 0; a < 4; ++a) {
-      TrajectoryTerm step;
-      step.kind = TrajectoryTerm::Kind::kStep;
-      step.amplitude = 1e-3;
-      sc.trajectory.axis[a].terms = {step};
-    }
+    const Scenario sc = PerturbedHover(90);
     const LinearAnalysis lin = LinearizeAtHover(sc, c.p);
     const auto ps = Prepare(sc);
     const DetailedResult r = EvaluateDetailed(*ps, c.p, true);
