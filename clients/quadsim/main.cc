@@ -37,6 +37,17 @@ int main(int argc, char** argv) {
   app.add_option("--noise-seed", noise_seed, "Seed of the measurement noise");
   app.add_option("--feedforward", feedforward,
                  "Controller feed-forward: reference (eq. 31, the default) or model (also drag, tilt and yaw rates)");
+  // The rotors' and the firmware's dynamics (docs/model.md "Sensors and firmware"); a scenario file
+  // gives them too.
+  double motor_tau_up = 0, motor_tau_down = 0, estimator_cutoff = 0, rate_cutoff = 0, d_cutoff = 0;
+  unsigned delay_periods = 0, control_divider = 1;
+  app.add_option("--motor-tau-up", motor_tau_up, "Rotor time constant while speeding up [s]");
+  app.add_option("--motor-tau-down", motor_tau_down, "Rotor time constant while slowing down [s]");
+  app.add_option("--control-divider", control_divider, "Run the controller every N integration steps");
+  app.add_option("--delay-periods", delay_periods, "Measurement delay in control periods");
+  app.add_option("--estimator-cutoff", estimator_cutoff, "Estimator low-pass cut-off on position, velocity, attitude [Hz]");
+  app.add_option("--rate-cutoff", rate_cutoff, "Gyro low-pass cut-off on the body rates [Hz]");
+  app.add_option("--d-cutoff", d_cutoff, "D-term low-pass cut-off [Hz]");
   app.add_option("--t-final", t_final, "Override t_f [s]");
   app.add_option("--dt", dt, "Override the integration step [s]");
   app.add_flag("--json", json, "Print the result as JSON");
@@ -73,6 +84,14 @@ int main(int argc, char** argv) {
     if (app.count("--t-final") > 0) pb.set_t_final_s(t_final);
     if (app.count("--dt") > 0) pb.set_dt_s(dt);
     if (!feedforward.empty()) pb.mutable_controller()->set_feedforward(feedforward);
+    if (app.count("--motor-tau-up") > 0) pb.mutable_plant()->set_motor_tau_up_s(motor_tau_up);
+    if (app.count("--motor-tau-down") > 0) pb.mutable_plant()->set_motor_tau_down_s(motor_tau_down);
+    auto* ctl = pb.mutable_controller();
+    if (app.count("--control-divider") > 0) ctl->set_control_divider(control_divider);
+    if (app.count("--delay-periods") > 0) ctl->set_delay_periods(delay_periods);
+    if (app.count("--estimator-cutoff") > 0) ctl->set_estimator_cutoff_hz(estimator_cutoff);
+    if (app.count("--rate-cutoff") > 0) ctl->set_rate_cutoff_hz(rate_cutoff);
+    if (app.count("--d-cutoff") > 0) ctl->set_d_cutoff_hz(d_cutoff);
     const quadsim::Scenario scenario = jobspec::ToScenario(pb, "scenario");
 
     if (params_text.empty() == params_file.empty()) {

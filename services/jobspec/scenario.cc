@@ -167,6 +167,16 @@ void ApplyControllerOptions(const tuner::v1::ControllerOptions& c, const std::st
                                 " values; give 1 (every channel) or 6");
   }
   if (c.has_control_divider()) out->control_divider = static_cast<int>(c.control_divider());
+  if (c.has_delay_periods()) {
+    if (c.delay_periods() > static_cast<uint32_t>(quadsim::kMaxDelayPeriods)) {
+      throw std::invalid_argument(field + ".delay_periods must be at most " + std::to_string(quadsim::kMaxDelayPeriods) +
+                                  ", got " + std::to_string(c.delay_periods()));
+    }
+    out->delay_periods = static_cast<int>(c.delay_periods());
+  }
+  if (c.has_estimator_cutoff_hz()) out->estimator_cutoff_hz = c.estimator_cutoff_hz();
+  if (c.has_rate_cutoff_hz()) out->rate_cutoff_hz = c.rate_cutoff_hz();
+  if (c.has_d_cutoff_hz()) out->d_cutoff_hz = c.d_cutoff_hz();
   const auto& m = c.model();
 #define TUNER_MODEL_FIELD(name) \
   if (m.has_##name()) out->model.name = m.name();
@@ -253,6 +263,9 @@ quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& f
   TUNER_PLANT_FIELD(drag_z)
   TUNER_PLANT_FIELD(gravity)
   TUNER_PLANT_FIELD(rotor_speed_max)
+  TUNER_PLANT_FIELD(rotor_speed_min)
+  TUNER_PLANT_FIELD(motor_tau_up_s)
+  TUNER_PLANT_FIELD(motor_tau_down_s)
 #undef TUNER_PLANT_FIELD
 
   ApplyControllerOptions(pb.controller(), field, &s.controller);

@@ -12,6 +12,7 @@
 #include "quadsim/controller.h"
 #include "quadsim/detmath.h"
 #include "quadsim/plant.h"
+#include "quadsim/sensing_impl.h"
 
 namespace quadsim::impl {
 
@@ -116,7 +117,8 @@ struct CascadeConfig {
         inertia{m.inertia[0], m.inertia[1], m.inertia[2]},
         conditional(co.anti_windup == AntiWindup::kConditional),
         model_ff(co.feedforward == Feedforward::kModel),
-        drag_per_mass{m.drag[0] / m.mass_kg, m.drag[1] / m.mass_kg, m.drag[2] / m.mass_kg} {
+        drag_per_mass{m.drag[0] / m.mass_kg, m.drag[1] / m.mass_kg, m.drag[2] / m.mass_kg},
+        dterm(dt_ctrl > 0 ? LowPass(co.d_cutoff_hz, dt_ctrl) : LowPass()) {
     for (int c = 0; c < 6; ++c) integral_max[c] = co.integral_max[c];
   }
   double dt_ctrl_s;
@@ -127,6 +129,7 @@ struct CascadeConfig {
   bool conditional;  // AntiWindup::kConditional
   bool model_ff;     // Feedforward::kModel
   double drag_per_mass[3];  // A / m per axis: the drag the model feed-forward carries
+  LowPass dterm;            // the D-term low-pass on each channel's error rate (off by default)
 };
 
 // The measured state, the sine and cosine of the measured Euler angles and 1 / cos theta (the
@@ -145,6 +148,8 @@ struct CascadeState {
   T att_ref[3];  // phi_ref, theta_ref, psi_ref of the last update
   T u_prev[6];   // the channels' NLPID outputs of the last update (anti-windup)
   typename detmath::Lane<T>::Mask tilt_clamped;  // a tilt setpoint was clamped at the last update
+  T d_in[6], d_out[6];  // the D-term low-pass's last input and output per channel
+  bool d_primed;        // it has seen its first sample (and starts at it)
 };
 
 template <class T>
@@ -153,6 +158,16 @@ QS_INLINE void ResetCascade(CascadeState<T>* st) {
   for (int c = 0; c < 6; ++c) st->integ[c] = st->u_prev[c] = Splat<T>(0.0);
   for (int a = 0; a < 3; ++a) st->att_ref[a] = Splat<T>(0.0);
   st->tilt_clamped = Splat<T>(1.0) == 0.0;  // all lanes false
+  for (int c = 0; c < 6; ++c) st->d_in[c] = st->d_out[c] = Splat<T>(0.0);
+  st->d_primed = false;
+}
+
+// The D input of channel c (its error rate) through the D-term low-pass, when there is one.
+template <class T>
+QS_INLINE T FilterErrorRate(const CascadeConfig& cfg, int c, T rate, CascadeState<T>* st) {
+  if (!cfg.dterm.on) return rate;
+  if (!st->d_primed) st->d_in[c] = st->d_out[c] = rate;
+  return cfg.dterm.Step(rate, &st->d_in[c], &st->d_out[c]);
 }
 
 template <class T>
@@ -193,7 +208,7 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
     st->integ[a] = IntegrateChannel(cfg, a, st->integ[a], e, st->u_prev[a], sat);
     out->err[a] = e;
     beta[3 * a] = e;
-    beta[3 * a + 1] = r.vel[a] - m.vel[a];
+    beta[3 * a + 1] = FilterErrorRate<T>(cfg, a, r.vel[a] - m.vel[a], st);
     beta[3 * a + 2] = st->integ[a];
   }
   NlpidN<3>(g, kChX, beta, u);
@@ -249,7 +264,7 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
     st->integ[c] = IntegrateChannel(cfg, c, st->integ[c], e, st->u_prev[c], rotor_saturated);
     out->err[c] = e;
     beta[3 * a] = e;
-    beta[3 * a + 1] = cfg.model_ff ? rate_ref[a] - rate[a] : 0.0 - rate[a];
+    beta[3 * a + 1] = FilterErrorRate<T>(cfg, c, cfg.model_ff ? rate_ref[a] - rate[a] : 0.0 - rate[a], st);
     beta[3 * a + 2] = st->integ[c];
   }
   NlpidN<3>(g, kChPhi, beta, u + 3);
@@ -259,6 +274,7 @@ QS_INLINE void CascadeStep(const Gains<T>& g, const CascadeConfig& cfg, const Co
     for (int a = 0; a < 3; ++a) out->torque[a] = cfg.inertia[a] * u[3 + a];
   }
   for (int c = 0; c < 6; ++c) st->u_prev[c] = out->u[c] = u[c];
+  st->d_primed = true;
 }
 
 }  // namespace quadsim::impl

@@ -28,6 +28,19 @@ void ControllerOptions::Validate() const {
     throw std::invalid_argument("controller.control_divider must be >= 1, got " +
                                 std::to_string(control_divider));
   }
+  if (delay_periods < 0 || delay_periods > kMaxDelayPeriods) {
+    throw std::invalid_argument("controller.delay_periods must lie in [0, " + std::to_string(kMaxDelayPeriods) +
+                                "], got " + std::to_string(delay_periods));
+  }
+  const std::pair<const char*, double> cutoffs[] = {
+      {"estimator_cutoff_hz", estimator_cutoff_hz}, {"rate_cutoff_hz", rate_cutoff_hz}, {"d_cutoff_hz", d_cutoff_hz}};
+  for (const auto& [name, v] : cutoffs) {
+    if (!(v >= 0) || !std::isfinite(v)) {
+      std::ostringstream os;
+      os << "controller." << name << " must be >= 0 (0: no filter), got " << v;
+      throw std::invalid_argument(os.str());
+    }
+  }
   const std::pair<const char*, const std::optional<double>*> positive[] = {
       {"mass_kg", &model.mass_kg}, {"ixx", &model.ixx}, {"iyy", &model.iyy}, {"izz", &model.izz}};
   for (const auto& [name, v] : positive) {
@@ -43,6 +56,20 @@ void ControllerOptions::Validate() const {
     if (*v && !(**v >= 0 && std::isfinite(**v))) {
       std::ostringstream os;
       os << "controller.model." << name << " must be >= 0, got " << **v;
+      throw std::invalid_argument(os.str());
+    }
+  }
+}
+
+void ControllerOptions::ValidateRates(double control_period_s) const {
+  const double nyquist = 0.5 / control_period_s;
+  const std::pair<const char*, double> cutoffs[] = {
+      {"estimator_cutoff_hz", estimator_cutoff_hz}, {"rate_cutoff_hz", rate_cutoff_hz}, {"d_cutoff_hz", d_cutoff_hz}};
+  for (const auto& [name, v] : cutoffs) {
+    if (v > 0 && !(v < nyquist)) {
+      std::ostringstream os;
+      os << "controller." << name << " " << v << " Hz must be below the control rate's Nyquist frequency " << nyquist
+         << " Hz (control period " << control_period_s << " s)";
       throw std::invalid_argument(os.str());
     }
   }
@@ -97,6 +124,11 @@ ControllerCommand ControllerStep(const std::array<double, kNumParams>& params, c
   }
   for (int a = 0; a < 3; ++a) st.att_ref[a] = state->attitude_ref[a];
   st.tilt_clamped = state->tilt_clamped;
+  for (int c = 0; c < kNumChannels; ++c) {
+    st.d_in[c] = state->d_in[c];
+    st.d_out[c] = state->d_out[c];
+  }
+  st.d_primed = state->d_primed;
   impl::CascadeCommand<double> out;
   impl::CascadeStep<double>(g, cfg, setpoint, m, rotor_saturated, &st, &out);
   for (int c = 0; c < kNumChannels; ++c) {
@@ -105,6 +137,11 @@ ControllerCommand ControllerStep(const std::array<double, kNumParams>& params, c
   }
   for (int a = 0; a < 3; ++a) state->attitude_ref[a] = st.att_ref[a];
   state->tilt_clamped = st.tilt_clamped;
+  for (int c = 0; c < kNumChannels; ++c) {
+    state->d_in[c] = st.d_in[c];
+    state->d_out[c] = st.d_out[c];
+  }
+  state->d_primed = st.d_primed;
   ControllerCommand c;
   c.thrust_N = out.thrust;
   for (int a = 0; a < 3; ++a) c.torque_B[a] = out.torque[a];

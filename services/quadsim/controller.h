@@ -56,12 +56,26 @@ struct ControllerOptions {
   // 0 disables the integral; +infinity disables the clamp.
   std::array<double, kNumChannels> integral_max{10, 10, 10, 10, 10, 10};
   int control_divider = 1;  // the controller runs every `control_divider` integration steps
+  // What the firmware sees (docs/model.md "Sensors and firmware"), each off by default: the
+  // measurement reaches the controller `delay_periods` control periods late; the estimator's
+  // first-order low-pass on position, velocity and attitude, the gyro's on the body rates, and the
+  // D-term low-pass on every channel's error rate, each with its -3 dB cut-off [Hz] (0: no filter).
+  int delay_periods = 0;
+  double estimator_cutoff_hz = 0, rate_cutoff_hz = 0, d_cutoff_hz = 0;
   AntiWindup anti_windup = AntiWindup::kClamp;
   Feedforward feedforward = Feedforward::kReference;
   ControllerModel model;
 
   void Validate() const;
+  // Throws std::invalid_argument when a filter's cut-off is not below the control rate's Nyquist
+  // frequency 1 / (2 period).
+  void ValidateRates(double control_period_s) const;
+  bool Sensing() const {
+    return delay_periods > 0 || estimator_cutoff_hz > 0 || rate_cutoff_hz > 0;
+  }
 };
+// The longest measurement delay a scenario may ask for, in control periods.
+constexpr int kMaxDelayPeriods = 50;
 BelievedModel BelievedModelOf(const PlantParams& plant, const ControllerOptions& options);
 
 // What the controller is asked to follow at one instant: position, its analytic rate and
@@ -79,6 +93,10 @@ struct ControllerState {
   std::array<double, 3> attitude_ref{};  // phi_ref, theta_ref, psi_ref
   std::array<double, kNumChannels> u_prev{};
   bool tilt_clamped = false;
+  // The D-term low-pass's last input and output per channel (ControllerOptions::d_cutoff_hz),
+  // and whether it has seen its first sample (it starts at that sample).
+  std::array<double, kNumChannels> d_in{}, d_out{};
+  bool d_primed = false;
 };
 
 struct ControllerCommand {

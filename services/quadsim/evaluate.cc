@@ -239,19 +239,35 @@ bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerO
   ControllerState cs;
   MixerOutput mix;
   const int divider = std::max(1, options.control_divider);
+  // The kernel's sensor chain and rotor lag (sim_kernel.h), over one lane.
+  impl::SensorChain<double> sensors(options, divider * dt_s);
+  const impl::MotorConsts motors(plant, dt_s);
+  std::array<double, 4> w_rotor;
+  w_rotor.fill(std::clamp(plant.HoverRotorSpeed(), plant.rotor_speed_min, plant.rotor_speed_max));
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt_s;
     visit(t, x, cs);
     if (k % divider == 0) {
+      State seen = x;
+      if (options.Sensing()) sensors.Sample(x.data(), seen.data());
       const ControllerCommand cmd =
-          ControllerStep(params, plant, options, divider * dt_s, setpoint(t), x, mix.saturated, &cs);
+          ControllerStep(params, plant, options, divider * dt_s, setpoint(t), seen, mix.saturated, &cs);
       mix = Mix(plant, cmd.thrust_N, cmd.torque_B);
     }
     PlantInput u;
-    u.thrust_N = mix.thrust_N;
-    u.torque_B = mix.torque_B;
-    u.rotor_speed_sum = mix.rotor_speed_sum;
+    if (motors.on) {
+      impl::LaneMix<double> rotors;
+      impl::RotorWrench<double>(plant, w_rotor.data(), &rotors);
+      u.thrust_N = rotors.thrust;
+      u.torque_B = {rotors.tau_x, rotors.tau_y, rotors.tau_z};
+      u.rotor_speed_sum = rotors.rotor_sum;
+    } else {
+      u.thrust_N = mix.thrust_N;
+      u.torque_B = mix.torque_B;
+      u.rotor_speed_sum = mix.rotor_speed_sum;
+    }
     x = Rk4Step(plant, x, u, dt_s);
+    if (motors.on) impl::MotorStep<double>(motors, mix.rotor_speed.data(), w_rotor.data());
     for (double v : x) {
       if (!std::isfinite(v)) return false;
     }

@@ -55,6 +55,14 @@ void PlantParams::Validate() const {
   RequireNonNegative("drag_z", drag_z);
   RequirePositive("gravity", gravity);
   RequirePositive("rotor_speed_max", rotor_speed_max);
+  RequireNonNegative("rotor_speed_min", rotor_speed_min);
+  if (!(rotor_speed_min < rotor_speed_max)) {
+    std::ostringstream os;
+    os << "plant.rotor_speed_min must be below rotor_speed_max " << rotor_speed_max << ", got " << rotor_speed_min;
+    throw std::invalid_argument(os.str());
+  }
+  RequireNonNegative("motor_tau_up_s", motor_tau_up_s);
+  RequireNonNegative("motor_tau_down_s", motor_tau_down_s);
 }
 
 void PlantParams::RequireHoverAuthority() const {

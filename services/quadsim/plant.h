@@ -22,6 +22,12 @@ struct PlantParams {
   double drag_x = 0.25, drag_y = 0.25, drag_z = 0.25;      // A [kg/s]
   double gravity = 9.81;                                   // [m/s^2]
   double rotor_speed_max = 1000.0;                         // Omega_max [rad/s]
+  double rotor_speed_min = 0.0;                            // idle speed Omega_min [rad/s]
+  // First-order rotor dynamics, Omega' = (Omega_cmd - Omega) / tau, with one time constant while
+  // speeding up and another while slowing down (PX4's simulated motor model has both). 0 (the
+  // default): the rotors reach the commanded speed at once, as in spec §2.
+  double motor_tau_up_s = 0.0, motor_tau_down_s = 0.0;
+  bool MotorLag() const { return motor_tau_up_s > 0 || motor_tau_down_s > 0; }
 
   // Throws std::invalid_argument naming the field and value when a parameter is not physical.
   void Validate() const;

@@ -123,11 +123,12 @@ QS_INLINE void MixLanes(const PlantParams& pp, const PlantConsts& kc, T thrust, 
   const T s13 = 0.5 * (s - zr), s24 = 0.5 * (s + zr);
   T sq[4] = {0.5 * (s13 - xr), 0.5 * (s24 - yr), 0.5 * (s13 + xr), 0.5 * (s24 + yr)};
   const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;
-  auto sat = detmath::Lt(sq[0], 0.0) | detmath::Gt(sq[0], sq_max);
-  for (int i = 1; i < 4; ++i) sat = sat | detmath::Lt(sq[i], 0.0) | detmath::Gt(sq[i], sq_max);
+  const double sq_min = pp.rotor_speed_min * pp.rotor_speed_min;  // 0 by default: the same bits
+  auto sat = detmath::Lt(sq[0], sq_min) | detmath::Gt(sq[0], sq_max);
+  for (int i = 1; i < 4; ++i) sat = sat | detmath::Lt(sq[i], sq_min) | detmath::Gt(sq[i], sq_max);
   out->saturated = sat;
   for (int i = 0; i < 4; ++i) {
-    sq[i] = Clamp(sq[i], Splat<T>(0.0), Splat<T>(sq_max));
+    sq[i] = Clamp(sq[i], Splat<T>(sq_min), Splat<T>(sq_max));
     out->w[i] = detmath::Sqrt(sq[i]);
   }
   out->thrust = b * (sq[0] + sq[1] + sq[2] + sq[3]);
@@ -135,6 +136,47 @@ QS_INLINE void MixLanes(const PlantParams& pp, const PlantConsts& kc, T thrust, 
   out->tau_y = lb * (sq[3] - sq[1]);
   out->tau_z = d * (sq[1] + sq[3] - sq[0] - sq[2]);
   out->rotor_sum = out->w[1] + out->w[3] - out->w[0] - out->w[2];
+}
+
+// The rotors' first-order lag (PlantParams::motor_tau_*), one integration step at a time:
+// Omega(t + dt) = Omega_cmd + (Omega(t) - Omega_cmd) exp(-dt / tau), the exact solution for a
+// command held over the step, with tau_up while the rotor speeds up and tau_down while it slows.
+// The plant flies each step on the speeds at the step's start. The decays are computed with the
+// deterministic exp, so every worker has the same bits.
+struct MotorConsts {
+  MotorConsts(const PlantParams& pp, double dt)
+      : on(pp.MotorLag()),
+        decay_up(pp.motor_tau_up_s > 0 ? detmath::Exp(-dt / pp.motor_tau_up_s) : 0.0),
+        decay_down(pp.motor_tau_down_s > 0 ? detmath::Exp(-dt / pp.motor_tau_down_s) : 0.0) {}
+  bool on;
+  double decay_up, decay_down;  // exp(-dt / tau); 0 for a rotor without lag in that direction
+};
+
+template <class T>
+QS_INLINE void MotorStep(const MotorConsts& mc, const T* command, T* w) {
+  using detmath::Select;
+  using detmath::Splat;
+  for (int i = 0; i < 4; ++i) {
+    const T decay = Select(detmath::Gt(command[i], w[i]), Splat<T>(mc.decay_up), Splat<T>(mc.decay_down));
+    w[i] = command[i] + (w[i] - command[i]) * decay;
+  }
+}
+
+// Eq. 8 forward: the wrench that rotor speeds w produce (what the lagging rotors give the plant).
+// `out->saturated` is left as it is: it is the mixer's verdict on the command.
+template <class T>
+QS_INLINE void RotorWrench(const PlantParams& pp, const T* w, LaneMix<T>* out) {
+  const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
+  T sq[4];
+  for (int i = 0; i < 4; ++i) {
+    out->w[i] = w[i];
+    sq[i] = w[i] * w[i];
+  }
+  out->thrust = b * (sq[0] + sq[1] + sq[2] + sq[3]);
+  out->tau_x = lb * (sq[2] - sq[0]);
+  out->tau_y = lb * (sq[3] - sq[1]);
+  out->tau_z = d * (sq[1] + sq[3] - sq[0] - sq[2]);
+  out->rotor_sum = w[1] + w[3] - w[0] - w[2];
 }
 
 }  // namespace quadsim::impl

@@ -34,6 +34,7 @@ void Scenario::Validate() const {
   trajectory.Validate();
   plant.Validate();
   controller.Validate();
+  controller.ValidateRates(dt_s * controller.control_divider);
   for (size_t i = 0; i < wind.size(); ++i) {
     const std::string f = "scenario.wind[" + std::to_string(i) + "]";
     if (!std::isfinite(wind[i].start_s)) FailField(f + ".start_s", "must be finite", wind[i].start_s);

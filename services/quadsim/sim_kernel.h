@@ -15,6 +15,7 @@
 #include "quadsim/evaluate.h"
 #include "quadsim/metric_parts.h"
 #include "quadsim/plant_impl.h"
+#include "quadsim/sensing_impl.h"
 
 namespace quadsim::impl {
 
@@ -81,6 +82,20 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   MixLanes<T>(pp, kc, Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), &mix);
   CascadeCommand<T> cmd;
   cmd.thrust = cmd.torque[0] = cmd.torque[1] = cmd.torque[2] = Splat<T>(0.0);
+  // The firmware's view (delay, estimator and gyro filters) and the rotors' lag, when asked for.
+  // Off, neither touches an operation of the paths below, so the results are today's bits.
+  const bool sensing = co.Sensing();
+  SensorChain<T> sensors(co, dt_ctrl);
+  const MotorConsts motors(pp, dt);
+  // Lagging rotors start at the hover speed (the vehicle starts hovering at the origin) and the
+  // plant flies on `rotors`, the wrench of their actual speeds.
+  LaneMix<T> rotors = mix;
+  T w_rotor[4];
+  if (motors.on) {
+    const double hover = Clamp(pp.HoverRotorSpeed(), pp.rotor_speed_min, pp.rotor_speed_max);
+    for (int i = 0; i < 4; ++i) w_rotor[i] = Splat<T>(hover);
+    RotorWrench<T>(pp, w_rotor, &rotors);
+  }
 
   // The metric parts (metric_parts.h), each fed every step while its lane flies. They are called
   // one by one rather than through a tuple and a generic lambda: a lambda is not always inlined,
@@ -114,13 +129,25 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     if (k % divider == 0) {
       const double* nz = noisy ? &ps.noise[static_cast<size_t>(k / divider) * 12] : kZeroNoise;
       CascadeMeasurement<T> m;
-      for (int a = 0; a < 3; ++a) {
-        m.pos[a] = x.s[a] + nz[a];
-        m.vel[a] = x.s[3 + a] + nz[3 + a];
-        m.eul[a] = x.s[6 + a] + nz[6 + a];
-        m.rate_B[a] = x.s[9 + a] + nz[9 + a];
+      if (sensing) {
+        T raw[12], seen[12];
+        for (int i = 0; i < 12; ++i) raw[i] = x.s[i] + nz[i];
+        sensors.Sample(raw, seen);
+        for (int a = 0; a < 3; ++a) {
+          m.pos[a] = seen[a];
+          m.vel[a] = seen[3 + a];
+          m.eul[a] = seen[6 + a];
+          m.rate_B[a] = seen[9 + a];
+        }
+      } else {
+        for (int a = 0; a < 3; ++a) {
+          m.pos[a] = x.s[a] + nz[a];
+          m.vel[a] = x.s[3 + a] + nz[3 + a];
+          m.eul[a] = x.s[6 + a] + nz[6 + a];
+          m.rate_B[a] = x.s[9 + a] + nz[9 + a];
+        }
       }
-      if (noisy) {
+      if (noisy || sensing) {
         SinCosN<3>(m.eul, m.sin_eul, m.cos_eul);
         m.inv_cos_theta = 1.0 / m.cos_eul[1];
       } else {
@@ -159,11 +186,24 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       // Park the dead lanes at rest so their arithmetic stays finite and cheap.
       for (int i = 0; i < 12; ++i) x.s[i] = Select(alive, x.s[i], Splat<T>(0.0));
       for (int c = 0; c < 6; ++c) cst.integ[c] = Select(alive, cst.integ[c], Splat<T>(0.0));
+      if (cfg.dterm.on) {
+        for (int c = 0; c < 6; ++c) {
+          cst.d_in[c] = Select(alive, cst.d_in[c], Splat<T>(0.0));
+          cst.d_out[c] = Select(alive, cst.d_out[c], Splat<T>(0.0));
+        }
+      }
+      if (sensing) sensors.Park(alive);
+      if (motors.on) {
+        for (int i = 0; i < 4; ++i) w_rotor[i] = Select(alive, w_rotor[i], Splat<T>(0.0));
+        RotorWrench<T>(pp, w_rotor, &rotors);
+      }
       SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
       inv_cth_x = 1.0 / cs_x[1];
     }
 
-    const StepView<T> view{k, t, dt, r, x, e, cmd, att_ref, mix, alive};
+    if (motors.on) rotors.saturated = mix.saturated;
+    const LaneMix<T>& applied = motors.on ? rotors : mix;
+    const StepView<T> view{k, t, dt, r, x, e, cmd, att_ref, applied, alive};
     tracking.Accumulate(view);
     energy.Accumulate(view);
     tilt.Accumulate(view);
@@ -172,11 +212,11 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     recorder.Accumulate(view);
 
     LaneInput<T> in;
-    in.thrust = mix.thrust;
-    in.tau_x = mix.tau_x;
-    in.tau_y = mix.tau_y;
-    in.tau_z = mix.tau_z;
-    in.rotor_sum = mix.rotor_sum;
+    in.thrust = applied.thrust;
+    in.tau_x = applied.tau_x;
+    in.tau_y = applied.tau_y;
+    in.tau_z = applied.tau_z;
+    in.rotor_sum = applied.rotor_sum;
     const int wi = ps.wind_index[k];
     for (int i = 0; i < 3; ++i) {
       in.fw[i] = wi >= 0 ? sc.wind[wi].force_W[i] : 0.0;
@@ -184,6 +224,10 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     }
 
     Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x, inv_cth_x);
+    if (motors.on) {
+      MotorStep<T>(motors, mix.w, w_rotor);
+      RotorWrench<T>(pp, w_rotor, &rotors);
+    }
   }
 
   const double t_f = n * dt;

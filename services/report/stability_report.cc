@@ -28,6 +28,46 @@ void WriteLinear(common::JsonWriter& w, const stability::LinearAnalysis& l) {
 
 }  // namespace
 
+void WriteFlownJson(common::JsonWriter& w, const quadsim::Scenario& sc) {
+  const quadsim::PlantParams& p = sc.plant;
+  const quadsim::ControllerOptions& co = sc.controller;
+  const double period = sc.dt_s * co.control_divider;
+  w.BeginObject();
+  w.Key("plant").BeginObject();
+  w.Field("frame", "+");
+  w.Field("rotors", 4);
+  w.Field("mass_kg", p.mass_kg);
+  w.ArrayField("inertia_kg_m2", std::vector<double>{p.ixx, p.iyy, p.izz});
+  w.ArrayField("drag_kg_s", std::vector<double>{p.drag_x, p.drag_y, p.drag_z});
+  w.Field("arm_m", p.arm_m);
+  w.Field("thrust_coeff", p.thrust_coeff);
+  w.Field("drag_coeff", p.drag_coeff);
+  w.Field("rotor_speed_min_rad_s", p.rotor_speed_min);
+  w.Field("rotor_speed_max_rad_s", p.rotor_speed_max);
+  w.Field("motor_tau_up_s", p.motor_tau_up_s);
+  w.Field("motor_tau_down_s", p.motor_tau_down_s);
+  w.Field("hover_thrust_fraction", p.mass_kg * p.gravity / (4 * p.thrust_coeff * p.rotor_speed_max * p.rotor_speed_max));
+  w.EndObject();
+  w.Key("firmware").BeginObject();
+  w.Field("control_rate_hz", 1.0 / period);
+  w.Field("delay_periods", co.delay_periods);
+  w.Field("delay_ms", 1e3 * period * co.delay_periods);
+  // A cut-off of 0 is no filter, written as null.
+  auto cutoff = [&](const char* key, double hz) { w.Field(key, hz > 0 ? hz : NAN); };
+  cutoff("estimator_cutoff_hz", co.estimator_cutoff_hz);
+  cutoff("rate_cutoff_hz", co.rate_cutoff_hz);
+  cutoff("d_cutoff_hz", co.d_cutoff_hz);
+  w.EndObject();
+  const quadsim::BelievedModel m = quadsim::BelievedModelOf(p, co);
+  w.Key("controller_believes").BeginObject();
+  w.Field("mass_kg", m.mass_kg);
+  w.ArrayField("inertia_kg_m2", std::vector<double>(m.inertia.begin(), m.inertia.end()));
+  w.ArrayField("drag_kg_s", std::vector<double>(m.drag.begin(), m.drag.end()));
+  w.Field("is_the_plant", co.model.Empty());
+  w.EndObject();
+  w.EndObject();
+}
+
 std::string StabilityVerdict(const stability::StabilityReport& r) {
   char buf[256];
   const auto& h = r.hover;
@@ -37,13 +77,21 @@ std::string StabilityVerdict(const stability::StabilityReport& r) {
                 h.Stable() ? "closed-loop stable" : "closed-loop UNSTABLE", h.num_states, h.spectral_abscissa,
                 h.min_damping_ratio, h.least_damped_frequency_rad_s,
                 r.exact ? "" : "; alpha != 1: secant estimate, the linearisation does not exist");
-  return buf;
+  std::string out = buf;
+  if (!r.unmodelled.empty()) {
+    out += "; not in the linearisation: ";
+    for (size_t i = 0; i < r.unmodelled.size(); ++i) out += (i ? ", " : "") + r.unmodelled[i];
+  }
+  return out;
 }
 
 void WriteStabilityJson(common::JsonWriter& w, const stability::StabilityReport& r) {
   w.BeginObject();
   w.Field("verdict", StabilityVerdict(r));
   w.Field("exact", r.exact);
+  w.Key("not_in_linearisation").BeginArray();
+  for (const std::string& u : r.unmodelled) w.Value(u);
+  w.EndArray();
   w.Key("hover");
   WriteLinear(w, r.hover);
   w.Field("worst_spectral_abscissa_per_s", r.worst_spectral_abscissa);
@@ -157,6 +205,8 @@ std::string FlightJson(const quadsim::Scenario& scenario, const quadsim::Detaile
   w.Field("scenario", scenario.name);
   w.Field("t_final_s", scenario.t_final_s);
   w.Field("dt_s", scenario.dt_s);
+  w.Key("flown");
+  WriteFlownJson(w, scenario);
   w.Key("result");
   WriteDetailedJson(w, r);
   w.Key("stability");

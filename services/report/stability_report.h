@@ -20,6 +20,9 @@ std::string MarginsTable(const std::array<stability::LoopMargins, stability::kNu
 std::string StabilityVerdict(const stability::StabilityReport& r);
 
 // quadsim --json: the scenario's time base, the flight's detailed result and the stability analysis.
+// What the scenario flew: the plant with its rotors, the firmware's rate, delay and filters, and
+// the model the controller believed.
+void WriteFlownJson(common::JsonWriter& w, const quadsim::Scenario& scenario);
 std::string FlightJson(const quadsim::Scenario& scenario, const quadsim::DetailedResult& r,
                        const stability::StabilityReport& stability);
 

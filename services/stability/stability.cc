@@ -341,8 +341,21 @@ std::vector<std::complex<double>> PolynomialRoots(const std::vector<double>& coe
   return out;
 }
 
+std::vector<std::string> UnmodelledDynamics(const quadsim::Scenario& sc) {
+  const quadsim::ControllerOptions& co = sc.controller;
+  std::vector<std::string> out;
+  if (co.control_divider > 1) out.push_back("control period (zero-order hold)");
+  if (sc.plant.MotorLag()) out.push_back("motor lag");
+  if (co.delay_periods > 0) out.push_back("measurement delay");
+  if (co.estimator_cutoff_hz > 0) out.push_back("estimator low-pass");
+  if (co.rate_cutoff_hz > 0) out.push_back("gyro low-pass");
+  if (co.d_cutoff_hz > 0) out.push_back("D-term low-pass");
+  return out;
+}
+
 StabilityReport Analyze(const quadsim::Scenario& sc, const quadsim::Params& p, const LinearOptions& opt) {
   StabilityReport r;
+  r.unmodelled = UnmodelledDynamics(sc);
   r.exact = AllAlphaOne(p);
   r.hover = LinearizeAtHover(sc, p, opt);
   r.worst_spectral_abscissa = r.hover.spectral_abscissa;

@@ -73,7 +73,15 @@ struct StabilityReport {
   // Gain, phase, delay and disk margins and the sensitivity peak at the plant input, at hover
   // (when LinearOptions::margins asked for them).
   std::optional<std::array<LoopMargins, kNumPlantInputs>> margins;
+  // What the scenario flies that the continuous-time linearisation leaves out (UnmodelledDynamics).
+  std::vector<std::string> unmodelled;
 };
+
+// The scenario's dynamics that the linearisation above does not contain: the control period's
+// zero-order hold (control_divider > 1), the rotors' lag, the measurement delay and the estimator,
+// gyro and D-term low-passes. Empty for the model of spec §1-4. Each lowers the true margins below
+// the figures here; the simulation flies all of them.
+std::vector<std::string> UnmodelledDynamics(const quadsim::Scenario& scenario);
 
 // The closed-loop vector field at plant state x and integrator values `integ` for a frozen
 // setpoint: the plant's derivative under the controller's command, and the integrators' e.

@@ -104,6 +104,20 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
     h.S(name);
     h.D(**v);
   }
+  // The rotors' lag and idle speed and what the firmware sees: each hashed only when it is not
+  // its default (0, off), for the same reason.
+  const std::pair<const char*, double> dynamics[] = {{"plant.rotor_speed_min", p.rotor_speed_min},
+                                                     {"plant.motor_tau_up_s", p.motor_tau_up_s},
+                                                     {"plant.motor_tau_down_s", p.motor_tau_down_s},
+                                                     {"delay_periods", static_cast<double>(s.controller.delay_periods)},
+                                                     {"estimator_cutoff_hz", s.controller.estimator_cutoff_hz},
+                                                     {"rate_cutoff_hz", s.controller.rate_cutoff_hz},
+                                                     {"d_cutoff_hz", s.controller.d_cutoff_hz}};
+  for (const auto& [name, v] : dynamics) {
+    if (v == 0) continue;
+    h.S(name);
+    h.D(v);
+  }
   for (double v : s.weights.itae) h.D(v);
   h.D(s.weights.energy);
 }

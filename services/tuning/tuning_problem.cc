@@ -36,7 +36,10 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
              p.rotor_inertia == r.rotor_inertia && p.drag_x == r.drag_x && p.drag_y == r.drag_y &&
              p.drag_z == r.drag_z && p.gravity == r.gravity && p.rotor_speed_max == r.rotor_speed_max &&
              c.tilt_max_rad == d.tilt_max_rad && c.integral_max == d.integral_max &&
-             c.control_divider == d.control_divider;
+             c.control_divider == d.control_divider && c.anti_windup == d.anti_windup &&
+             c.feedforward == d.feedforward && c.model.mass_kg == d.model.mass_kg && c.model.ixx == d.model.ixx &&
+             c.model.iyy == d.model.iyy && c.model.izz == d.model.izz && c.model.drag_x == d.model.drag_x &&
+             c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z;
     };
     for (size_t i = 0; i < job.scenarios.size(); ++i) {
       const quadsim::Scenario& sc = job.scenarios[i];
