@@ -26,6 +26,23 @@ void nlpid_cascade_reset(nlpid_cascade_state *state) {
   for (c = 0; c < NLPID_CASCADE_NUM_CHANNELS; ++c) state->integral[c] = state->u_prev[c] = 0.0;
   for (c = 0; c < 3; ++c) state->attitude_ref_rad[c] = 0.0;
   state->tilt_clamped = 0;
+  for (c = 0; c < NLPID_CASCADE_NUM_CHANNELS; ++c) state->d_in[c] = state->d_out[c] = 0.0;
+  state->d_primed = 0;
+}
+
+/* The D-term low-pass of channel c: y = a (x + x_prev) + b y_prev, a = K / (1 + K),
+ * b = (1 - K) / (1 + K), K = tan(pi f_c dt) (the simulator's impl::LowPass). */
+static double filter_rate(const nlpid_cascade_config *cfg, int c, double rate, nlpid_cascade_state *state) {
+  double k, a, b, y;
+  if (!(cfg->d_cutoff_hz > 0.0) || !(cfg->dt_s > 0.0)) return rate;
+  if (!state->d_primed) state->d_in[c] = state->d_out[c] = rate;
+  k = tan(3.14159265358979323846 * cfg->d_cutoff_hz * cfg->dt_s);
+  a = k / (1.0 + k);
+  b = (1.0 - k) / (1.0 + k);
+  y = a * (rate + state->d_in[c]) + b * state->d_out[c];
+  state->d_in[c] = rate;
+  state->d_out[c] = y;
+  return y;
 }
 
 /* Eq. 27 in its smooth form (spec §4): F(beta) = K(beta) |beta|^alpha sign(beta),
@@ -98,7 +115,8 @@ void nlpid_cascade_step(const double params[NLPID_CASCADE_NUM_PARAMS],
     const int saturated = a < 2 ? state->tilt_clamped : rotor_saturated;
     state->integral[a] = integrate(config, a, state->integral[a], e, state->u_prev[a], saturated);
     out->error[a] = e;
-    out->u[a] = nlpid_channel(params, a, e, setpoint->vel_m_s[a] - vel[a], state->integral[a]);
+    out->u[a] = nlpid_channel(params, a, e, filter_rate(config, a, setpoint->vel_m_s[a] - vel[a], state),
+                              state->integral[a]);
     acc[a] = acc_ff[a] + out->u[a];
   }
 
@@ -142,8 +160,9 @@ void nlpid_cascade_step(const double params[NLPID_CASCADE_NUM_PARAMS],
     const double e = state->attitude_ref_rad[a] - eul[a];
     state->integral[c] = integrate(config, c, state->integral[c], e, state->u_prev[c], rotor_saturated);
     out->error[c] = e;
-    out->u[c] = nlpid_channel(params, c, e, rate_ref[a] - rate[a], state->integral[c]);
+    out->u[c] = nlpid_channel(params, c, e, filter_rate(config, c, rate_ref[a] - rate[a], state), state->integral[c]);
     out->torque_Nm[a] = config->inertia_kg_m2[a] * (model ? att_acc_ff[a] + out->u[c] : out->u[c]);
   }
   for (a = 0; a < NLPID_CASCADE_NUM_CHANNELS; ++a) state->u_prev[a] = out->u[a];
+  state->d_primed = 1;
 }

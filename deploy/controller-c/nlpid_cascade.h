@@ -63,6 +63,9 @@ typedef struct {
   nlpid_anti_windup anti_windup;
   nlpid_feedforward feedforward;
   double drag_per_mass[3]; /* A / m per axis [1/s]: read by NLPID_FEEDFORWARD_MODEL only */
+  /* -3 dB cut-off [Hz] of the first-order low-pass on every channel's error rate (the D term's
+   * input), bilinear with the cut-off pre-warped to the control period dt_s; 0: no filter. */
+  double d_cutoff_hz;
 } nlpid_cascade_config;
 
 typedef struct {
@@ -83,6 +86,8 @@ typedef struct {
   double attitude_ref_rad[3];                  /* phi_ref, theta_ref, psi_ref of the last update */
   double u_prev[NLPID_CASCADE_NUM_CHANNELS];   /* the last NLPID outputs (conditional anti-windup) */
   int tilt_clamped; /* a tilt setpoint was clamped at the last update (conditional anti-windup) */
+  double d_in[NLPID_CASCADE_NUM_CHANNELS], d_out[NLPID_CASCADE_NUM_CHANNELS]; /* D-term low-pass */
+  int d_primed; /* the D-term low-pass has had its first sample (it starts at it) */
 } nlpid_cascade_state;
 
 typedef struct {

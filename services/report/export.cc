@@ -229,6 +229,7 @@ tuner::v1::ExportedControllerOptions ControllerOptionsOf(const quadsim::Scenario
   c.set_gravity_m_s2(scenario.plant.gravity);
   for (double v : m.inertia) c.add_inertia_kg_m2(v);
   for (double v : m.drag) c.add_drag_per_mass(v / m.mass_kg);
+  c.set_d_cutoff_hz(scenario.controller.d_cutoff_hz);
   return c;
 }
 
@@ -369,6 +370,8 @@ std::string ExportCHeader(const tuner::v1::ControllerExport& e) {
   for (int i = 0; i < 3 && i < c.drag_per_mass_size(); ++i) {
     o += "#define NLPID_DRAG_PER_MASS_" + std::string(kAxis[i]) + " (" + CNumber(c.drag_per_mass(i)) + ")\n";
   }
+  o += "/* D-term low-pass cut-off [Hz]; 0: none */\n";
+  o += "#define NLPID_D_CUTOFF_HZ (" + CNumber(c.d_cutoff_hz()) + ")\n";
   o += "/* anti-windup: " + CommentSafe(c.anti_windup()) +
        " (clamp: |int e| <= integral_max; conditional: also no integration while saturated) */\n";
   o += "#define NLPID_ANTI_WINDUP " +
@@ -386,7 +389,8 @@ std::string ExportCHeader(const tuner::v1::ControllerExport& e) {
   o += "  {NLPID_INTEGRAL_MAX_X, NLPID_INTEGRAL_MAX_Y, NLPID_INTEGRAL_MAX_Z, \\\n";
   o += "   NLPID_INTEGRAL_MAX_PHI, NLPID_INTEGRAL_MAX_THETA, NLPID_INTEGRAL_MAX_PSI}, \\\n";
   o += "  NLPID_CONTROL_PERIOD_S, NLPID_ANTI_WINDUP, NLPID_FEEDFORWARD, \\\n";
-  o += "  {NLPID_DRAG_PER_MASS_X, NLPID_DRAG_PER_MASS_Y, NLPID_DRAG_PER_MASS_Z} \\\n";
+  o += "  {NLPID_DRAG_PER_MASS_X, NLPID_DRAG_PER_MASS_Y, NLPID_DRAG_PER_MASS_Z}, \\\n";
+  o += "  NLPID_D_CUTOFF_HZ \\\n";
   o += "}\n";
   o += "\n#endif /* " + guard + " */\n";
   return o;

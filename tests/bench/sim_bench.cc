@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstring>
+#include <memory>
 #include <fstream>
 #include <string>
 #include <stdexcept>
@@ -165,9 +166,45 @@ void BM_ElementaryGroup(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// The rotors' and firmware's dynamics (docs/model.md "Sensors and firmware") against today's
+// case, in one run so that their ratio is measured under the same load. range(0): 0 = none (the
+// helical case as BM_Batch flies it), 1 = motor lag, 2 = lag, one period of delay and the
+// estimator, gyro and D-term low-passes with the controller at 1 kHz (every step: the most they
+// can cost), 3 = the same at 250 Hz (control_divider 4).
+const PreparedScenario& WithDynamics(int kind) {
+  static const auto make = [](int k) {
+    Scenario sc = PresetScenario("helical");
+    if (k >= 1) {
+      sc.plant.motor_tau_up_s = 0.0125;
+      sc.plant.motor_tau_down_s = 0.025;
+    }
+    if (k >= 2) {
+      sc.controller.delay_periods = 1;
+      sc.controller.estimator_cutoff_hz = 30;
+      sc.controller.rate_cutoff_hz = 60;
+      sc.controller.d_cutoff_hz = 40;
+    }
+    if (k == 3) sc.controller.control_divider = 4;
+    return Prepare(sc);
+  };
+  static const std::shared_ptr<const PreparedScenario> all[] = {make(0), make(1), make(2), make(3)};
+  return *all[kind];
+}
+
+void BM_BatchDynamics(benchmark::State& state) {
+  static const char* const kLabels[] = {"none (today)", "motor lag", "lag+delay+filters 1 kHz",
+                                        "lag+delay+filters 250 Hz"};
+  const PreparedScenario& ps = WithDynamics(static_cast<int>(state.range(0)));
+  const std::vector<Params> batch(16, Documented());
+  for (auto _ : state) benchmark::DoNotOptimize(EvaluateBatch(ps, batch));
+  state.SetLabel(std::string(kLabels[state.range(0)]) + ", " + KernelVariant());
+  PerCandidate(state, 16);
+}
+
 // range(0): 0 = documented nlpid-gains, 1 = pid (no exp), 2 = alpha != 1.
 BENCHMARK(BM_Scalar)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_Batch)->Args({0, 1})->Args({0, 16})->Args({1, 16})->Args({2, 16})->Unit(benchmark::kMillisecond)->MinTime(1.0);
+BENCHMARK(BM_BatchDynamics)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_BatchBaselineBuild)->Args({0, 16})->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_ElementaryGroup)->ArgsProduct({{0, 1, 2}, {0, 1, 2}})->MinTime(0.3);
 BENCHMARK(BM_BatchBuild)

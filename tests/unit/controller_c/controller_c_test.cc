@@ -79,6 +79,7 @@ nlpid_cascade_config CConfig(const Scenario& sc) {
   cfg.drag_per_mass[0] = sc.plant.drag_x / sc.plant.mass_kg;
   cfg.drag_per_mass[1] = sc.plant.drag_y / sc.plant.mass_kg;
   cfg.drag_per_mass[2] = sc.plant.drag_z / sc.plant.mass_kg;
+  cfg.d_cutoff_hz = sc.controller.d_cutoff_hz;
   return cfg;
 }
 
@@ -177,6 +178,7 @@ ReplayResult Replay(const Scenario& sc, const Params& p) {
 struct Case {
   std::string scenario;
   bool disturbed;  // paper noise and wind, rotors limited to 700 rad/s, controller every 2 steps
+  double d_cutoff_hz = 0;  // the D-term low-pass
 };
 
 Scenario MakeScenario(const Case& c, AntiWindup aw, Feedforward ff) {
@@ -188,13 +190,17 @@ Scenario MakeScenario(const Case& c, AntiWindup aw, Feedforward ff) {
     sc.plant.rotor_speed_max = 680;  // hover is about 620 rad/s
     sc.controller.control_divider = 2;
   }
+  if (c.d_cutoff_hz > 0) {
+    sc.name += "+dterm-lowpass";
+    sc.controller.d_cutoff_hz = c.d_cutoff_hz;
+  }
   sc.controller.anti_windup = aw;
   sc.controller.feedforward = ff;
   return sc;
 }
 
 TEST(ControllerC, MatchesTheSimulatorsControllerOnRecordedRuns) {
-  const std::vector<Case> cases = {{"square", false}, {"helical", false}, {"helical", true}};
+  const std::vector<Case> cases = {{"square", false}, {"helical", false}, {"helical", true}, {"helical", true, 40}};
   const std::vector<std::pair<const char*, Params>> sets = {
       {"documented", DocumentedParams()}, {"nonlinear", NonlinearParams()}, {"linear", LinearParams()}};
   const std::vector<std::pair<AntiWindup, Feedforward>> options = {

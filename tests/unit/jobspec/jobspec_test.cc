@@ -62,6 +62,35 @@ TEST(JobSpec, OverridesAreApplied) {
   EXPECT_EQ(*job.termination.max_evaluations, 1000u);
 }
 
+TEST(JobSpec, TheRotorsAndTheFirmwaresDynamicsAreReadAndChecked) {
+  const tuning::TuningJob job = FromText(R"(
+    controller { delay_periods: 1 d_cutoff_hz: 40 }
+    scenario {
+      trajectory { preset: "helical" }
+      plant { motor_tau_up_s: 0.0125 motor_tau_down_s: 0.025 rotor_speed_min: 100 }
+      controller { control_divider: 4 estimator_cutoff_hz: 30 rate_cutoff_hz: 60 }
+    }
+  )");
+  const quadsim::Scenario& s = job.scenarios[0];
+  EXPECT_EQ(s.plant.motor_tau_up_s, 0.0125);
+  EXPECT_EQ(s.plant.motor_tau_down_s, 0.025);
+  EXPECT_EQ(s.plant.rotor_speed_min, 100);
+  EXPECT_EQ(s.controller.delay_periods, 1);
+  EXPECT_EQ(s.controller.d_cutoff_hz, 40);
+  EXPECT_EQ(s.controller.estimator_cutoff_hz, 30);
+  EXPECT_EQ(s.controller.rate_cutoff_hz, 60);
+  // 250 Hz control: a 125 Hz D-term cut-off is at Nyquist.
+  const std::string e = ErrorOf([] {
+    FromText(R"(scenario { trajectory { preset: "helical" } controller { control_divider: 4 d_cutoff_hz: 125 } })");
+  });
+  EXPECT_NE(e.find("controller.d_cutoff_hz 125 Hz"), std::string::npos) << e;
+  EXPECT_NE(e.find("125 Hz (control period 0.004 s)"), std::string::npos) << e;
+  const std::string d = ErrorOf([] {
+    FromText(R"(scenario { trajectory { preset: "helical" } controller { delay_periods: 80 } })");
+  });
+  EXPECT_NE(d.find("controller.delay_periods must be at most 50, got 80"), std::string::npos) << d;
+}
+
 // The job's controller { } is where every scenario's and holdout's controller starts; a
 // scenario's own fields override it one by one.
 TEST(JobSpec, TheJobsControllerOptionsReachEveryScenario) {

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <set>
+
 #include "jobspec/jobspec.h"
 
 namespace {
@@ -77,6 +80,36 @@ TEST(Fingerprint, JobFingerprintIsStableForJobsWithoutTheBenchmarkKind) {
   job.scenarios = {s};
   job.scenario_weights = {1.0};
   EXPECT_EQ(tuning::JobFingerprint(job), "23283daab4a5e964");
+}
+
+// The rotors' and the firmware's dynamics score differently, so each changes the fingerprint when
+// set; at its default (0) it is not hashed, and the golden value above holds.
+TEST(Fingerprint, EachRotorAndFirmwareDynamicChangesTheJobFingerprintOnlyWhenSet) {
+  tuning::TuningJob job;
+  job.name = "golden";
+  quadsim::Scenario s = quadsim::PresetScenario("helical");
+  s.t_final_s = 5;
+  job.scenarios = {s};
+  job.scenario_weights = {1.0};
+  const std::string base = tuning::JobFingerprint(job);
+  std::set<std::string> seen{base};
+  const std::function<void(quadsim::Scenario&)> changes[] = {
+      [](quadsim::Scenario& x) { x.plant.motor_tau_up_s = 0.01; },
+      [](quadsim::Scenario& x) { x.plant.motor_tau_down_s = 0.01; },
+      [](quadsim::Scenario& x) { x.plant.rotor_speed_min = 50; },
+      [](quadsim::Scenario& x) { x.controller.delay_periods = 1; },
+      [](quadsim::Scenario& x) { x.controller.estimator_cutoff_hz = 30; },
+      [](quadsim::Scenario& x) { x.controller.rate_cutoff_hz = 30; },
+      [](quadsim::Scenario& x) { x.controller.d_cutoff_hz = 30; }};
+  for (const auto& change : changes) {
+    tuning::TuningJob j = job;
+    change(j.scenarios[0]);
+    EXPECT_TRUE(seen.insert(tuning::JobFingerprint(j)).second);
+  }
+  tuning::TuningJob zeros = job;
+  zeros.scenarios[0].plant.motor_tau_up_s = 0;
+  zeros.scenarios[0].controller.delay_periods = 0;
+  EXPECT_EQ(tuning::JobFingerprint(zeros), base);
 }
 
 }  // namespace
