@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
     lin.reference_points = reference_points;
     lin.margins = true;
     const stability::StabilityReport stab = stability::Analyze(scenario, params, lin);
-    if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every);
+    if (!trace_file.empty()) report::WriteTraceCsv(trace_file, r.trace, trace_every, scenario.plant.NumRotors());
     if (!plot_file.empty()) report::WriteTextFile(plot_file, report::TrajectorySvg(r.trace, scenario.name));
     if (extra_plots) {
       std::vector<quadsim::TraceRow> thin;

@@ -248,6 +248,13 @@ quadsim::Scenario ToScenario(const tuner::v1::Scenario& pb, const std::string& f
 
   const auto& p = pb.plant();
   quadsim::PlantParams& q = s.plant;
+  try {
+    if (!p.airframe().empty()) q = quadsim::AirframePreset(p.airframe());
+    if (!p.frame().empty()) q.frame = quadsim::ParseFrame(p.frame());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(field + "." + e.what());
+  }
+  for (const auto& r : p.rotor()) q.rotors.push_back({r.x_m(), r.y_m(), r.thrust_coeff(), r.torque_coeff(), r.sign()});
 #define TUNER_PLANT_FIELD(name) \
   if (p.has_##name()) q.name = p.name();
   TUNER_PLANT_FIELD(mass_kg)

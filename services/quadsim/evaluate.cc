@@ -242,8 +242,9 @@ bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerO
   // The kernel's sensor chain and rotor lag (sim_kernel.h), over one lane.
   impl::SensorChain<double> sensors(options, divider * dt_s);
   const impl::MotorConsts motors(plant, dt_s);
-  std::array<double, 4> w_rotor;
-  w_rotor.fill(std::clamp(plant.HoverRotorSpeed(), plant.rotor_speed_min, plant.rotor_speed_max));
+  const impl::PlantConsts kc(plant);
+  std::array<double, kMaxRotors> w_rotor = plant.HoverRotorSpeeds();
+  for (int i = 0; i < kc.num_rotors; ++i) w_rotor[i] = std::clamp(w_rotor[i], plant.rotor_speed_min, plant.rotor_speed_max);
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt_s;
     visit(t, x, cs);
@@ -257,7 +258,7 @@ bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerO
     PlantInput u;
     if (motors.on) {
       impl::LaneMix<double> rotors;
-      impl::RotorWrench<double>(plant, w_rotor.data(), &rotors);
+      impl::RotorWrench<double>(plant, kc, w_rotor.data(), &rotors);
       u.thrust_N = rotors.thrust;
       u.torque_B = {rotors.tau_x, rotors.tau_y, rotors.tau_z};
       u.rotor_speed_sum = rotors.rotor_sum;
@@ -267,7 +268,7 @@ bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerO
       u.rotor_speed_sum = mix.rotor_speed_sum;
     }
     x = Rk4Step(plant, x, u, dt_s);
-    if (motors.on) impl::MotorStep<double>(motors, mix.rotor_speed.data(), w_rotor.data());
+    if (motors.on) impl::MotorStep<double>(motors, kc.num_rotors, mix.rotor_speed.data(), w_rotor.data());
     for (double v : x) {
       if (!std::isfinite(v)) return false;
     }

@@ -65,7 +65,7 @@ struct TraceRow {
   double ref[4];        // x, y, z, yaw
   double state[12];
   double cmd[4];        // ft, tau_x, tau_y, tau_z applied (after saturation)
-  double rotor[4];      // Omega_i
+  double rotor[kMaxRotors];  // Omega_i (0 beyond the plant's rotors)
   double demand[4];     // ft, tau_x, tau_y, tau_z the controller asked for (before the mixer)
   double att_ref[3];    // phi_ref, theta_ref, psi_ref in force over the step
 };

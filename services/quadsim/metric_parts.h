@@ -81,19 +81,27 @@ struct TrackingIntegrals {
 };
 
 // Spec §6's control effort: the integral of sum_i (Omega_i^2 / Omega_hover^2 - 1)^2.
+// Omega_hover,i is each rotor's hover speed (all the same for spec §2's "+").
 template <class T>
 struct ControlEnergy {
   T energy = detmath::Splat<T>(0.0);
-  double inv_hover_sq;
+  int num_rotors = 4;
+  double inv_hover_sq[kMaxRotors];
   explicit ControlEnergy(const PreparedScenario& ps) {
     const PlantParams& pp = ps.scenario.plant;
-    inv_hover_sq = 1.0 / (pp.mass_kg * pp.gravity / (4.0 * pp.thrust_coeff));
+    if (pp.SpecMixer()) {
+      for (int i = 0; i < 4; ++i) inv_hover_sq[i] = 1.0 / (pp.mass_kg * pp.gravity / (4.0 * pp.thrust_coeff));
+      return;
+    }
+    const std::array<double, kMaxRotors> w = pp.HoverRotorSpeeds();
+    num_rotors = pp.NumRotors();
+    for (int i = 0; i < num_rotors; ++i) inv_hover_sq[i] = 1.0 / (w[i] * w[i]);
   }
   QS_INLINE void Accumulate(const StepView<T>& v) {
     using namespace detmath;
     T dev = Splat<T>(0.0);
-    for (int i = 0; i < 4; ++i) {
-      const T q = v.mix.w[i] * v.mix.w[i] * inv_hover_sq - 1.0;
+    for (int i = 0; i < num_rotors; ++i) {
+      const T q = v.mix.w[i] * v.mix.w[i] * inv_hover_sq[i] - 1.0;
       dev = dev + q * q;
     }
     energy = energy + Select(v.alive, dev * v.dt, Splat<T>(0.0));
@@ -177,7 +185,8 @@ struct StepSegments {
 template <class T>
 struct Trace {
   std::vector<TraceRow>* rows;
-  Trace(const PreparedScenario&, std::vector<TraceRow>* out) : rows(out) {}
+  int num_rotors;
+  Trace(const PreparedScenario& ps, std::vector<TraceRow>* out) : rows(out), num_rotors(ps.scenario.plant.NumRotors()) {}
   QS_INLINE void Accumulate(const StepView<T>& v) {
     if (rows == nullptr) return;
     TraceRow row;
@@ -189,7 +198,7 @@ struct Trace {
     row.cmd[1] = GetLane(v.mix.tau_x, 0);
     row.cmd[2] = GetLane(v.mix.tau_y, 0);
     row.cmd[3] = GetLane(v.mix.tau_z, 0);
-    for (int i = 0; i < 4; ++i) row.rotor[i] = GetLane(v.mix.w[i], 0);
+    for (int i = 0; i < kMaxRotors; ++i) row.rotor[i] = i < num_rotors ? GetLane(v.mix.w[i], 0) : 0.0;
     row.demand[0] = GetLane(v.demand.thrust, 0);
     for (int a = 0; a < 3; ++a) row.demand[1 + a] = GetLane(v.demand.torque[a], 0);
     for (int a = 0; a < 3; ++a) row.att_ref[a] = GetLane(v.att_ref[a], 0);

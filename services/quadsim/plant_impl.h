@@ -13,6 +13,11 @@ struct LaneState {
 
 // Reciprocals and products of the plant parameters, computed once per simulation so that the
 // per-step arithmetic multiplies instead of divides. Every path uses them, so results agree.
+//
+// A layout other than spec §2's "+" is mixed through its allocation: the effectiveness matrix B
+// (rows thrust, tau_x, tau_y, tau_z; column i is rotor i's b_i, y_i b_i, -x_i b_i, sign_i d_i) maps
+// squared speeds to the wrench, and its pseudo-inverse A = B^T (B B^T)^-1 (B^-1 for four rotors)
+// gives the squared speeds that produce a wrench with the least sum of squares.
 struct PlantConsts {
   explicit PlantConsts(const PlantParams& pp)
       : inv_m(1.0 / pp.mass_kg),
@@ -24,8 +29,73 @@ struct PlantConsts {
         ixx_iyy(pp.ixx - pp.iyy),
         inv_b(1.0 / pp.thrust_coeff),
         inv_lb(1.0 / (pp.arm_m * pp.thrust_coeff)),
-        inv_d(1.0 / pp.drag_coeff) {}
+        inv_d(1.0 / pp.drag_coeff),
+        spec_mixer(pp.SpecMixer()) {
+    if (spec_mixer) {
+      num_rotors = 4;
+      return;
+    }
+    Rotor r[kMaxRotors];
+    num_rotors = pp.Layout(r);
+    for (int i = 0; i < num_rotors; ++i) {
+      effect[0][i] = r[i].thrust_coeff;
+      effect[1][i] = r[i].y_m * r[i].thrust_coeff;
+      effect[2][i] = -r[i].x_m * r[i].thrust_coeff;
+      effect[3][i] = r[i].sign * r[i].torque_coeff;
+      sign[i] = r[i].sign;
+    }
+    allocation_ok = PseudoInverse();
+  }
   double inv_m, inv_ixx, inv_iyy, inv_izz, iyy_izz, izz_ixx, ixx_iyy, inv_b, inv_lb, inv_d;
+  bool spec_mixer;     // eq. 8's closed form ("+", no custom rotors)
+  int num_rotors = 4;
+  double effect[4][kMaxRotors] = {};  // B
+  double alloc[kMaxRotors][4] = {};   // A
+  double sign[kMaxRotors] = {};
+  bool allocation_ok = true;  // B B^T is invertible: the rotors can produce any wrench
+
+ private:
+  // A = B^T (B B^T)^-1 by Gauss-Jordan elimination with partial pivoting on the 4 x 4 B B^T: plain
+  // IEEE arithmetic in a fixed order, the same bits on every worker.
+  bool PseudoInverse() {
+    double m[4][8] = {};
+    double scale = 0;
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) {
+        for (int i = 0; i < num_rotors; ++i) m[a][b] += effect[a][i] * effect[b][i];
+      }
+      m[a][4 + a] = 1.0;
+      for (int b = 0; b < 4; ++b) scale = m[a][b] > scale ? m[a][b] : scale;
+    }
+    for (int c = 0; c < 4; ++c) {
+      int piv = c;
+      for (int r = c + 1; r < 4; ++r) {
+        if ((m[r][c] < 0 ? -m[r][c] : m[r][c]) > (m[piv][c] < 0 ? -m[piv][c] : m[piv][c])) piv = r;
+      }
+      const double p = m[piv][c] < 0 ? -m[piv][c] : m[piv][c];
+      if (!(p > 1e-12 * scale)) return false;
+      for (int k = 0; k < 8; ++k) {
+        const double t = m[c][k];
+        m[c][k] = m[piv][k];
+        m[piv][k] = t;
+      }
+      const double inv = 1.0 / m[c][c];
+      for (int k = 0; k < 8; ++k) m[c][k] *= inv;
+      for (int r = 0; r < 4; ++r) {
+        if (r == c) continue;
+        const double f = m[r][c];
+        for (int k = 0; k < 8; ++k) m[r][k] -= f * m[c][k];
+      }
+    }
+    for (int i = 0; i < num_rotors; ++i) {
+      for (int b = 0; b < 4; ++b) {
+        double v = 0;
+        for (int a = 0; a < 4; ++a) v += effect[a][i] * m[a][4 + b];
+        alloc[i][b] = v;
+      }
+    }
+    return true;
+  }
 };
 
 template <class T>
@@ -106,10 +176,49 @@ QS_INLINE void Rk4(const PlantParams& pp, const PlantConsts& kc, LaneState<T>* x
 
 template <class T>
 struct LaneMix {
-  T w[4];  // Omega_i [rad/s]
+  T w[kMaxRotors];  // Omega_i [rad/s], the first num_rotors of them
   T thrust, tau_x, tau_y, tau_z, rotor_sum;
   typename detmath::Lane<T>::Mask saturated;
 };
+
+// The wrench that squared rotor speeds sq produce through the allocation's B.
+template <class T>
+QS_INLINE void AllocatedWrench(const PlantConsts& kc, const T* sq, const T* w, LaneMix<T>* out) {
+  using detmath::Splat;
+  T f[4] = {Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0), Splat<T>(0.0)};
+  T sum = Splat<T>(0.0);
+  for (int i = 0; i < kc.num_rotors; ++i) {
+    for (int a = 0; a < 4; ++a) f[a] = f[a] + kc.effect[a][i] * sq[i];
+    sum = sum + kc.sign[i] * w[i];
+  }
+  out->thrust = f[0];
+  out->tau_x = f[1];
+  out->tau_y = f[2];
+  out->tau_z = f[3];
+  out->rotor_sum = sum;
+}
+
+// Any other layout: the allocation A gives the squared speeds, each clamped as below, and the
+// wrench is what the clamped rotors produce (B sq). No desaturation: a rotor at its limit simply
+// stays there, as spec §2's mixer does.
+template <class T>
+QS_INLINE void MixAllocated(const PlantParams& pp, const PlantConsts& kc, T thrust, T tau_x, T tau_y, T tau_z,
+                            LaneMix<T>* out) {
+  using detmath::Clamp;
+  using detmath::Splat;
+  const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;
+  const double sq_min = pp.rotor_speed_min * pp.rotor_speed_min;
+  T sq[kMaxRotors];
+  auto sat = detmath::Lt(thrust, 0.0) & detmath::Gt(thrust, 0.0);  // all lanes false
+  for (int i = 0; i < kc.num_rotors; ++i) {
+    sq[i] = kc.alloc[i][0] * thrust + kc.alloc[i][1] * tau_x + kc.alloc[i][2] * tau_y + kc.alloc[i][3] * tau_z;
+    sat = sat | detmath::Lt(sq[i], sq_min) | detmath::Gt(sq[i], sq_max);
+    sq[i] = Clamp(sq[i], Splat<T>(sq_min), Splat<T>(sq_max));
+    out->w[i] = detmath::Sqrt(sq[i]);
+  }
+  out->saturated = sat;
+  AllocatedWrench<T>(kc, sq, out->w, out);
+}
 
 // Eq. 8 inverted for the squared rotor speeds, each clamped to [0, Omega_max^2]; the returned
 // wrench is what the clamped rotors produce, so saturation acts on the plant.
@@ -118,6 +227,10 @@ QS_INLINE void MixLanes(const PlantParams& pp, const PlantConsts& kc, T thrust, 
                         LaneMix<T>* out) {
   using detmath::Clamp;
   using detmath::Splat;
+  if (!kc.spec_mixer) {
+    MixAllocated<T>(pp, kc, thrust, tau_x, tau_y, tau_z, out);
+    return;
+  }
   const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
   const T s = thrust * kc.inv_b, xr = tau_x * kc.inv_lb, yr = tau_y * kc.inv_lb, zr = tau_z * kc.inv_d;
   const T s13 = 0.5 * (s - zr), s24 = 0.5 * (s + zr);
@@ -153,10 +266,10 @@ struct MotorConsts {
 };
 
 template <class T>
-QS_INLINE void MotorStep(const MotorConsts& mc, const T* command, T* w) {
+QS_INLINE void MotorStep(const MotorConsts& mc, int num_rotors, const T* command, T* w) {
   using detmath::Select;
   using detmath::Splat;
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < num_rotors; ++i) {
     const T decay = Select(detmath::Gt(command[i], w[i]), Splat<T>(mc.decay_up), Splat<T>(mc.decay_down));
     w[i] = command[i] + (w[i] - command[i]) * decay;
   }
@@ -165,13 +278,17 @@ QS_INLINE void MotorStep(const MotorConsts& mc, const T* command, T* w) {
 // Eq. 8 forward: the wrench that rotor speeds w produce (what the lagging rotors give the plant).
 // `out->saturated` is left as it is: it is the mixer's verdict on the command.
 template <class T>
-QS_INLINE void RotorWrench(const PlantParams& pp, const T* w, LaneMix<T>* out) {
-  const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
-  T sq[4];
-  for (int i = 0; i < 4; ++i) {
+QS_INLINE void RotorWrench(const PlantParams& pp, const PlantConsts& kc, const T* w, LaneMix<T>* out) {
+  T sq[kMaxRotors];
+  for (int i = 0; i < kc.num_rotors; ++i) {
     out->w[i] = w[i];
     sq[i] = w[i] * w[i];
   }
+  if (!kc.spec_mixer) {
+    AllocatedWrench<T>(kc, sq, w, out);
+    return;
+  }
+  const double b = pp.thrust_coeff, lb = pp.arm_m * pp.thrust_coeff, d = pp.drag_coeff;
   out->thrust = b * (sq[0] + sq[1] + sq[2] + sq[3]);
   out->tau_x = lb * (sq[2] - sq[0]);
   out->tau_y = lb * (sq[3] - sq[1]);

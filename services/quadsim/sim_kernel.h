@@ -90,11 +90,12 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   // Lagging rotors start at the hover speed (the vehicle starts hovering at the origin) and the
   // plant flies on `rotors`, the wrench of their actual speeds.
   LaneMix<T> rotors = mix;
-  T w_rotor[4];
+  const int nr = kc.num_rotors;
+  T w_rotor[kMaxRotors];
   if (motors.on) {
-    const double hover = Clamp(pp.HoverRotorSpeed(), pp.rotor_speed_min, pp.rotor_speed_max);
-    for (int i = 0; i < 4; ++i) w_rotor[i] = Splat<T>(hover);
-    RotorWrench<T>(pp, w_rotor, &rotors);
+    const std::array<double, kMaxRotors> hover = pp.HoverRotorSpeeds();
+    for (int i = 0; i < nr; ++i) w_rotor[i] = Splat<T>(Clamp(hover[i], pp.rotor_speed_min, pp.rotor_speed_max));
+    RotorWrench<T>(pp, kc, w_rotor, &rotors);
   }
 
   // The metric parts (metric_parts.h), each fed every step while its lane flies. They are called
@@ -194,8 +195,8 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
       }
       if (sensing) sensors.Park(alive);
       if (motors.on) {
-        for (int i = 0; i < 4; ++i) w_rotor[i] = Select(alive, w_rotor[i], Splat<T>(0.0));
-        RotorWrench<T>(pp, w_rotor, &rotors);
+        for (int i = 0; i < nr; ++i) w_rotor[i] = Select(alive, w_rotor[i], Splat<T>(0.0));
+        RotorWrench<T>(pp, kc, w_rotor, &rotors);
       }
       SinCosN<3>(&x.s[kPhi], sn_x, cs_x);
       inv_cth_x = 1.0 / cs_x[1];
@@ -225,8 +226,8 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
 
     Rk4Trig<T>(pp, kc, &x, in, dt, sn_x, cs_x, inv_cth_x);
     if (motors.on) {
-      MotorStep<T>(motors, mix.w, w_rotor);
-      RotorWrench<T>(pp, w_rotor, &rotors);
+      MotorStep<T>(motors, nr, mix.w, w_rotor);
+      RotorWrench<T>(pp, kc, w_rotor, &rotors);
     }
   }
 

@@ -264,15 +264,30 @@ std::string TrackingErrorSvg(const std::vector<quadsim::TraceRow>& trace,
 std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const quadsim::PlantParams& plant,
                              const std::string& title) {
   const double w2 = plant.rotor_speed_max * plant.rotor_speed_max;
-  const double ft_max = 4 * plant.thrust_coeff * w2;
-  const double tau_xy_max = plant.arm_m * plant.thrust_coeff * w2;
-  const double tau_z_max = 2 * plant.drag_coeff * w2;
-  const double hover = plant.HoverRotorSpeed();
+  const bool spec = plant.SpecMixer();
+  double ft_max = 4 * plant.thrust_coeff * w2;
+  double tau_xy_max = plant.arm_m * plant.thrust_coeff * w2;
+  double tau_z_max = 2 * plant.drag_coeff * w2;
+  double hover = plant.HoverRotorSpeed();
+  quadsim::Rotor layout[quadsim::kMaxRotors];
+  const int n = plant.Layout(layout);
+  if (!spec) {
+    // Another layout: each limit is what its rotors on one side at full speed give.
+    ft_max = plant.MaxThrust();
+    double roll = 0, yaw = 0;
+    for (int i = 0; i < n; ++i) {
+      roll += layout[i].y_m > 0 ? layout[i].y_m * layout[i].thrust_coeff * w2 : 0.0;
+      yaw += layout[i].sign > 0 ? layout[i].torque_coeff * w2 : 0.0;
+    }
+    tau_xy_max = roll;
+    tau_z_max = yaw;
+    hover = plant.HoverRotorSpeeds()[0];
+  }
   std::vector<double> t;
   Series ft{"f_t", {}, {}, false, 0};
   Series tau[3] = {{"τx", {}, {}, false, 0}, {"τy", {}, {}, false, 1}, {"τz", {}, {}, false, 2}};
-  Series rotor[4] = {{"Ω1", {}, {}, false, 0}, {"Ω2", {}, {}, false, 1}, {"Ω3", {}, {}, false, 2},
-                     {"Ω4", {}, {}, false, 3}};
+  std::vector<Series> rotor;
+  for (int i = 0; i < n; ++i) rotor.push_back({"Ω" + std::to_string(i + 1), {}, {}, false, i});
   for (const auto& r : trace) {
     ft.x.push_back(r.t);
     ft.y.push_back(r.cmd[0]);
@@ -280,9 +295,9 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
       tau[i].x.push_back(r.t);
       tau[i].y.push_back(r.cmd[1 + i]);
     }
-    for (int i = 0; i < 4; ++i) {
-      rotor[i].x.push_back(r.t);
-      rotor[i].y.push_back(r.rotor[i]);
+    for (int i = 0; i < n; ++i) {
+      rotor[static_cast<size_t>(i)].x.push_back(r.t);
+      rotor[static_cast<size_t>(i)].y.push_back(r.rotor[i]);
     }
   }
   Chart c_ft;
@@ -290,26 +305,26 @@ std::string ControlInputsSvg(const std::vector<quadsim::TraceRow>& trace, const 
   c_ft.x_label = "t [s]";
   c_ft.y_label = "f_t [N]";
   c_ft.series = {ft};
-  c_ft.hlines = {{"max 4bΩmax² " + Num4g(ft_max) + " N", ft_max},
+  c_ft.hlines = {{(spec ? "max 4bΩmax² " : "max Σb_iΩmax² ") + Num4g(ft_max) + " N", ft_max},
                  {"weight mg " + Num4g(plant.mass_kg * plant.gravity) + " N", plant.mass_kg * plant.gravity}};
   Chart c_xy;
   c_xy.title = title + ": roll and pitch torques";
   c_xy.x_label = "t [s]";
   c_xy.y_label = "τ [N m]";
   c_xy.series = {tau[0], tau[1]};
-  c_xy.hlines = {{"±lbΩmax² " + Num4g(tau_xy_max) + " N m", tau_xy_max}, {"", -tau_xy_max}};
+  c_xy.hlines = {{(spec ? "±lbΩmax² " : "±max ") + Num4g(tau_xy_max) + " N m", tau_xy_max}, {"", -tau_xy_max}};
   Chart c_z;
   c_z.title = title + ": yaw torque";
   c_z.x_label = "t [s]";
   c_z.y_label = "τz [N m]";
   c_z.series = {tau[2]};
-  c_z.hlines = {{"±2dΩmax² " + Num4g(tau_z_max) + " N m", tau_z_max}, {"", -tau_z_max}};
+  c_z.hlines = {{(spec ? "±2dΩmax² " : "±max ") + Num4g(tau_z_max) + " N m", tau_z_max}, {"", -tau_z_max}};
   c_z.series[0].colour = 2;
   Chart c_r;
   c_r.title = title + ": rotor speeds";
   c_r.x_label = "t [s]";
   c_r.y_label = "Ω [rad/s]";
-  c_r.series = {rotor[0], rotor[1], rotor[2], rotor[3]};
+  c_r.series = rotor;
   c_r.hlines = {{"Ωmax " + Num4g(plant.rotor_speed_max) + " rad/s", plant.rotor_speed_max},
                 {"hover " + Num4g(hover) + " rad/s", hover},
                 {"", 0.0}};

@@ -97,11 +97,12 @@ std::string DetailedTable(const quadsim::DetailedResult& r) {
   return os.str();
 }
 
-void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>& trace, int every) {
+void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>& trace, int every, int rotors) {
   std::ofstream out(path);
   if (!out) throw std::invalid_argument("cannot write trace file '" + path + "'");
-  out << "t,x_ref,y_ref,z_ref,yaw_ref,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,ft,tau_x,tau_y,tau_z,"
-         "omega1,omega2,omega3,omega4\n";
+  out << "t,x_ref,y_ref,z_ref,yaw_ref,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,ft,tau_x,tau_y,tau_z";
+  for (int i = 0; i < rotors; ++i) out << ",omega" << i + 1;
+  out << "\n";
   char buf[64];
   for (size_t k = 0; k < trace.size(); k += static_cast<size_t>(every)) {
     const auto& row = trace[k];
@@ -115,7 +116,7 @@ void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>
     for (double v : row.ref) put(v);
     for (double v : row.state) put(v);
     for (double v : row.cmd) put(v);
-    for (double v : row.rotor) put(v);
+    for (int i = 0; i < rotors; ++i) put(row.rotor[i]);
     out << line << '\n';
   }
 }
@@ -198,7 +199,7 @@ std::string ParameterFile(const quadsim::TuningSpace& space, const std::vector<d
 
 RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) {
   RiseTimeBound b;
-  b.horizontal_accel = 4.0 * plant.thrust_coeff * plant.rotor_speed_max * plant.rotor_speed_max / plant.mass_kg;
+  b.horizontal_accel = plant.MaxThrust() / plant.mass_kg;
   b.vertical_accel = b.horizontal_accel - plant.gravity;
   const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_m));
   b.horizontal_rise_s = b.horizontal_accel > 0 ? k / std::sqrt(b.horizontal_accel) : INFINITY;
@@ -209,8 +210,18 @@ RiseTimeBound StepRiseBound(const quadsim::PlantParams& plant, double height_m) 
 AttitudeRiseBound AttitudeStepRiseBound(const quadsim::PlantParams& plant, double height_rad) {
   AttitudeRiseBound b;
   const double w2 = plant.rotor_speed_max * plant.rotor_speed_max;
-  b.roll_pitch_accel = plant.arm_m * plant.thrust_coeff * w2 / std::min(plant.ixx, plant.iyy);
-  b.yaw_accel = 2.0 * plant.drag_coeff * w2 / plant.izz;
+  // The most torque each axis can get: the rotors on its positive side at full speed, the others
+  // stopped (for "+": l b Omega_max^2 and 2 d Omega_max^2).
+  quadsim::Rotor r[quadsim::kMaxRotors];
+  const int n = plant.Layout(r);
+  double roll = 0, pitch = 0, yaw = 0;
+  for (int i = 0; i < n; ++i) {
+    roll += r[i].y_m > 0 ? r[i].y_m * r[i].thrust_coeff * w2 : 0.0;
+    pitch += r[i].x_m < 0 ? -r[i].x_m * r[i].thrust_coeff * w2 : 0.0;
+    yaw += r[i].sign > 0 ? r[i].torque_coeff * w2 : 0.0;
+  }
+  b.roll_pitch_accel = std::max(roll / plant.ixx, pitch / plant.iyy);  // the faster axis: a bound for both
+  b.yaw_accel = yaw / plant.izz;
   const double k = (std::sqrt(1.8) - std::sqrt(0.2)) * std::sqrt(std::abs(height_rad));
   b.roll_pitch_rise_s = k / std::sqrt(b.roll_pitch_accel);
   b.yaw_rise_s = k / std::sqrt(b.yaw_accel);

@@ -15,7 +15,8 @@ void WriteDetailedJson(common::JsonWriter& w, const quadsim::DetailedResult& r);
 // The same as aligned text tables.
 std::string DetailedTable(const quadsim::DetailedResult& r);
 // Time series as CSV: t, reference, 12 states, applied (ft, tau), rotor speeds. Every `every`-th row.
-void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>& trace, int every);
+// `rotors`: how many rotor-speed columns (the plant's NumRotors()).
+void WriteTraceCsv(const std::string& path, const std::vector<quadsim::TraceRow>& trace, int every, int rotors = 4);
 // Numbers separated by commas, spaces or newlines; '#' starts a comment. Throws
 // std::invalid_argument naming the token that is not a number.
 std::vector<double> ParseNumberList(const std::string& text, const std::string& origin);

@@ -34,8 +34,9 @@ void WriteFlownJson(common::JsonWriter& w, const quadsim::Scenario& sc) {
   const double period = sc.dt_s * co.control_divider;
   w.BeginObject();
   w.Key("plant").BeginObject();
-  w.Field("frame", "+");
-  w.Field("rotors", 4);
+  w.Field("airframe", p.airframe);
+  w.Field("frame", p.rotors.empty() ? std::string(quadsim::FrameName(p.frame)) : "custom");
+  w.Field("rotors", p.NumRotors());
   w.Field("mass_kg", p.mass_kg);
   w.ArrayField("inertia_kg_m2", std::vector<double>{p.ixx, p.iyy, p.izz});
   w.ArrayField("drag_kg_s", std::vector<double>{p.drag_x, p.drag_y, p.drag_z});
@@ -46,7 +47,7 @@ void WriteFlownJson(common::JsonWriter& w, const quadsim::Scenario& sc) {
   w.Field("rotor_speed_max_rad_s", p.rotor_speed_max);
   w.Field("motor_tau_up_s", p.motor_tau_up_s);
   w.Field("motor_tau_down_s", p.motor_tau_down_s);
-  w.Field("hover_thrust_fraction", p.mass_kg * p.gravity / (4 * p.thrust_coeff * p.rotor_speed_max * p.rotor_speed_max));
+  w.Field("hover_thrust_fraction", p.mass_kg * p.gravity / p.MaxThrust());
   w.EndObject();
   w.Key("firmware").BeginObject();
   w.Field("control_rate_hz", 1.0 / period);

@@ -118,6 +118,15 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
     h.S(name);
     h.D(v);
   }
+  // The rotor layout likewise: spec §2's "+" is not hashed.
+  if (p.frame != quadsim::Frame::kPlus) {
+    h.S("plant.frame");
+    h.I(static_cast<uint64_t>(p.frame));
+  }
+  for (const quadsim::Rotor& r : p.rotors) {
+    h.S("plant.rotor");
+    for (double v : {r.x_m, r.y_m, r.thrust_coeff, r.torque_coeff, static_cast<double>(r.sign)}) h.D(v);
+  }
   for (double v : s.weights.itae) h.D(v);
   h.D(s.weights.energy);
 }

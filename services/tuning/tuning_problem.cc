@@ -39,7 +39,8 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
              c.control_divider == d.control_divider && c.anti_windup == d.anti_windup &&
              c.feedforward == d.feedforward && c.model.mass_kg == d.model.mass_kg && c.model.ixx == d.model.ixx &&
              c.model.iyy == d.model.iyy && c.model.izz == d.model.izz && c.model.drag_x == d.model.drag_x &&
-             c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z;
+             c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z && p.frame == r.frame &&
+             p.rotors == r.rotors;
     };
     for (size_t i = 0; i < job.scenarios.size(); ++i) {
       const quadsim::Scenario& sc = job.scenarios[i];

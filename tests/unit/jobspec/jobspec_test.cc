@@ -167,7 +167,7 @@ TEST(JobSpec, TheControllersModelAndAPlantThatCannotHover) {
   EXPECT_NE(bad.find("scenario[0].controller.model.mass_kg must be > 0, got -1"), std::string::npos) << bad;
   const std::string heavy = ErrorOf([] { FromText("scenario { plant { mass_kg: 2 } }"); });
   EXPECT_NE(heavy.find("scenario[0].plant.mass_kg 2: hovering needs m g = 19.62 N"), std::string::npos) << heavy;
-  EXPECT_NE(heavy.find("maximum thrust 4 b Omega_max^2 = 11.92 N"), std::string::npos) << heavy;
+  EXPECT_NE(heavy.find("maximum thrust sum b_i Omega_max^2 = 11.92 N (4 rotors"), std::string::npos) << heavy;
 }
 
 // A string that is not UTF-8 reads from text but not from the binary form the workers receive

@@ -47,12 +47,12 @@ TEST(Dynamics, ARotorReaches63PercentOfAStepAtOneTimeConstantEachWay) {
   ASSERT_TRUE(mc.on);
   // Up: 400 -> 800 rad/s; after tau_up the rotor has covered 1 - 1/e of the step.
   double w[4] = {400, 400, 400, 400}, cmd[4] = {800, 800, 800, 800};
-  for (int k = 0; k < static_cast<int>(std::lround(p.motor_tau_up_s / dt)); ++k) impl::MotorStep<double>(mc, cmd, w);
+  for (int k = 0; k < static_cast<int>(std::lround(p.motor_tau_up_s / dt)); ++k) impl::MotorStep<double>(mc, 4, cmd, w);
   EXPECT_NEAR((w[0] - 400) / 400, 1 - std::exp(-1.0), 1e-9);
   EXPECT_NEAR((w[0] - 400) / 400, 0.632, 1e-3);
   // Down: 800 -> 400 with tau_down.
   double v[4] = {800, 800, 800, 800}, down[4] = {400, 400, 400, 400};
-  for (int k = 0; k < static_cast<int>(std::lround(p.motor_tau_down_s / dt)); ++k) impl::MotorStep<double>(mc, down, v);
+  for (int k = 0; k < static_cast<int>(std::lround(p.motor_tau_down_s / dt)); ++k) impl::MotorStep<double>(mc, 4, down, v);
   EXPECT_NEAR((800 - v[0]) / 400, 1 - std::exp(-1.0), 1e-9);
   // No lag: the rotors are at the command at once, and the option is off.
   EXPECT_FALSE(impl::MotorConsts(PlantParams{}, dt).on);

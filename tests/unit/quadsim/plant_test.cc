@@ -109,7 +109,7 @@ TEST(Plant, MixerSaturatesAndReportsTheRealWrench) {
   const MixerOutput m = Mix(p, 100.0, {0, 0, 0});  // beyond 4 b Omega_max^2 = 11.9 N
   EXPECT_TRUE(m.saturated);
   EXPECT_NEAR(m.thrust_N, 4 * p.thrust_coeff * p.rotor_speed_max * p.rotor_speed_max, 1e-9);
-  for (double w : m.rotor_speed) EXPECT_DOUBLE_EQ(w, p.rotor_speed_max);
+  for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(m.rotor_speed[i], p.rotor_speed_max);
   const MixerOutput neg = Mix(p, 1.0, {1.0, 0, 0});  // asks for negative squared speeds
   EXPECT_TRUE(neg.saturated);
   for (double w : neg.rotor_speed) EXPECT_GE(w, 0.0);
