@@ -18,7 +18,8 @@ tuner_unit_test(quadsim_test
   unit/quadsim/controller_test.cc
   unit/quadsim/evaluate_test.cc
   unit/quadsim/metric_parts_test.cc
-  unit/quadsim/dynamics_test.cc)
+  unit/quadsim/dynamics_test.cc
+  unit/quadsim/frames_test.cc)
 
 set(TUNER_TEST_LIBS stability)
 tuner_unit_test(stability_test unit/stability/stability_test.cc)

@@ -91,6 +91,32 @@ TEST(JobSpec, TheRotorsAndTheFirmwaresDynamicsAreReadAndChecked) {
   EXPECT_NE(d.find("controller.delay_periods must be at most 50, got 80"), std::string::npos) << d;
 }
 
+TEST(JobSpec, AirframesFramesAndRotorsAreReadAndAFieldOverridesItsPreset) {
+  const tuning::TuningJob job = FromText(R"(
+    scenario { trajectory { preset: "helical" } plant { airframe: "x500" mass_kg: 2.2 } }
+    scenario { trajectory { preset: "helical" } plant { frame: "hex-x" } }
+    scenario {
+      trajectory { preset: "helical" }
+      plant {
+        rotor { x_m: 0.16 y_m: -0.16 thrust_coeff: 2.98e-6 torque_coeff: 1.14e-7 sign: -1 }
+        rotor { x_m: -0.16 y_m: 0.16 thrust_coeff: 2.98e-6 torque_coeff: 1.14e-7 sign: -1 }
+        rotor { x_m: 0.16 y_m: 0.16 thrust_coeff: 2.98e-6 torque_coeff: 1.14e-7 sign: 1 }
+        rotor { x_m: -0.16 y_m: -0.16 thrust_coeff: 2.98e-6 torque_coeff: 1.14e-7 sign: 1 }
+      }
+    }
+  )");
+  EXPECT_EQ(job.scenarios[0].plant.airframe, "x500");
+  EXPECT_EQ(job.scenarios[0].plant.frame, quadsim::Frame::kQuadX);
+  EXPECT_EQ(job.scenarios[0].plant.mass_kg, 2.2);
+  EXPECT_EQ(job.scenarios[0].plant.thrust_coeff, 8.54858e-06);
+  EXPECT_EQ(job.scenarios[1].plant.NumRotors(), 6);
+  EXPECT_EQ(job.scenarios[2].plant.rotors.size(), 4u);
+  const std::string e = ErrorOf([] { FromText(R"(scenario { trajectory { preset: "helical" } plant { airframe: "f450" } })"); });
+  EXPECT_NE(e.find("scenario[0].plant.airframe must be 'paper', 'x500' or 'crazyflie', got 'f450'"), std::string::npos) << e;
+  const std::string f = ErrorOf([] { FromText(R"(scenario { trajectory { preset: "helical" } plant { frame: "y6" } })"); });
+  EXPECT_NE(f.find("plant.frame must be '+', 'x' or 'hex-x', got 'y6'"), std::string::npos) << f;
+}
+
 // The job's controller { } is where every scenario's and holdout's controller starts; a
 // scenario's own fields override it one by one.
 TEST(JobSpec, TheJobsControllerOptionsReachEveryScenario) {
