@@ -36,7 +36,7 @@ tuner_unit_test(optim_test unit/optim/optimizer_test.cc unit/optim/algorithm_con
 
 set(TUNER_TEST_LIBS jobspec)
 tuner_unit_test(jobspec_test unit/jobspec/jobspec_test.cc)
-tuner_unit_test(tuning_test unit/tuning/tuning_test.cc unit/tuning/fingerprint_test.cc)
+tuner_unit_test(tuning_test unit/tuning/tuning_test.cc unit/tuning/fingerprint_test.cc unit/tuning/uncertainty_test.cc)
 
 if(TUNER_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -228,6 +229,48 @@ void ResolveStart(const quadsim::TuningSpace& space, optim::OptimizerOptions& op
   }
 }
 
+namespace {
+
+// The scenario's uncertainty { }, or nothing when it asks for no draws.
+std::optional<tuning::Uncertainty> ToUncertainty(const tuner::v1::Uncertainty& pb, const std::string& field) {
+  if (!pb.has_samples() || pb.samples() == 0) {
+    if (pb.has_mass_pct() || pb.has_inertia_pct() || pb.has_thrust_coeff_pct() || pb.has_motor_tau_pct() ||
+        pb.has_delay_periods()) {
+      throw std::invalid_argument(field + ".samples is missing: give the number of plants to draw (1 to 1000)");
+    }
+    return std::nullopt;
+  }
+  tuning::Uncertainty u;
+  u.mass_pct = pb.mass_pct();
+  u.inertia_pct = pb.inertia_pct();
+  u.thrust_coeff_pct = pb.thrust_coeff_pct();
+  u.motor_tau_pct = pb.motor_tau_pct();
+  u.delay_periods = static_cast<int>(std::min<uint32_t>(pb.delay_periods(), 1000));
+  u.samples = static_cast<int>(std::min<uint32_t>(pb.samples(), 100000));
+  if (pb.has_seed()) u.seed = pb.seed();
+  try {
+    u.aggregate = tuning::ParseDrawAggregate(pb.aggregate());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(field.substr(0, field.rfind('.') + 1) + e.what());
+  }
+  if (pb.has_cvar_alpha()) u.cvar_alpha = pb.cvar_alpha();
+  u.Validate(field);
+  return u;
+}
+
+// A drawn plant is a plant of the job: it must be valid and able to hover, as the nominal one is.
+void ValidateDraw(const quadsim::Scenario& d, const std::string& field) {
+  try {
+    d.Validate();
+    d.plant.RequireHoverAuthority();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(field + ".uncertainty: " + d.name + ": " + e.what() +
+                                "; narrow the tolerances");
+  }
+}
+
+}  // namespace
+
 tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& limits) {
   CheckStrings(pb, "", limits.max_string_bytes);
   if (static_cast<uint64_t>(pb.scenario_size()) + static_cast<uint64_t>(pb.holdout_size()) > limits.max_scenarios) {
@@ -246,10 +289,27 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
   controller.Validate();
   for (int i = 0; i < pb.scenario_size(); ++i) {
     const std::string field = "scenario[" + std::to_string(i) + "]";
-    job.scenarios.push_back(ToScenario(pb.scenario(i), field, controller));
+    const quadsim::Scenario nominal = ToScenario(pb.scenario(i), field, controller);
     const double w = pb.scenario(i).has_weight() ? pb.scenario(i).weight() : 1.0;
     if (!std::isfinite(w) || w < 0) Fail(field + ".weight", "must be >= 0", w);
-    job.scenario_weights.push_back(w);
+    const std::optional<tuning::Uncertainty> u = ToUncertainty(pb.scenario(i).uncertainty(), field + ".uncertainty");
+    if (!u) {
+      job.scenarios.push_back(nominal);
+      job.scenario_weights.push_back(w);
+      continue;
+    }
+    tuning::DrawGroup g;
+    g.name = nominal.name;
+    g.first = static_cast<int>(job.scenarios.size());
+    g.count = u->samples;
+    g.aggregate = u->aggregate;
+    g.cvar_alpha = u->cvar_alpha;
+    job.groups.push_back(g);
+    for (quadsim::Scenario& d : tuning::DrawScenarios(nominal, *u)) {
+      ValidateDraw(d, field);
+      job.scenarios.push_back(std::move(d));
+      job.scenario_weights.push_back(w);
+    }
   }
   if (pb.aggregate().empty() || pb.aggregate() == "sum") {
     job.aggregate = tuning::Aggregate::kWeightedSum;
@@ -268,7 +328,18 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
     job.worst_k = static_cast<int>(pb.worst_k());
   }
   for (int i = 0; i < pb.holdout_size(); ++i) {
-    job.holdout.push_back(ToScenario(pb.holdout(i), "holdout[" + std::to_string(i) + "]", controller));
+    const std::string field = "holdout[" + std::to_string(i) + "]";
+    const quadsim::Scenario nominal = ToScenario(pb.holdout(i), field, controller);
+    const std::optional<tuning::Uncertainty> u = ToUncertainty(pb.holdout(i).uncertainty(), field + ".uncertainty");
+    if (!u) {
+      job.holdout.push_back(nominal);
+      continue;
+    }
+    // Held-out draws are reported one by one (the spread of the tuned controller over them).
+    for (quadsim::Scenario& d : tuning::DrawScenarios(nominal, *u)) {
+      ValidateDraw(d, field);
+      job.holdout.push_back(std::move(d));
+    }
   }
   {
     const auto& ob = pb.objective();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "common/check.h"
 #include "common/json_writer.h"
@@ -14,6 +15,33 @@
 #include "tuning/objective.h"
 
 namespace report {
+
+std::string DrawSpreadText(const tuning::TuningJob& job, const std::vector<quadsim::Metrics>& per_scenario) {
+  std::string out;
+  char buf[400];
+  for (const tuning::DrawGroup& g : job.groups) {
+    std::vector<double> f, overshoot;
+    int diverged = 0;
+    for (int k = g.first; k < g.first + g.count && k < static_cast<int>(per_scenario.size()); ++k) {
+      const quadsim::Metrics& m = per_scenario[static_cast<size_t>(k)];
+      f.push_back(m.f);
+      overshoot.push_back(m.max_overshoot_pct);
+      diverged += m.status == quadsim::SimStatus::kOk ? 0 : 1;
+    }
+    if (f.empty()) continue;
+    std::vector<double> fs = f, os = overshoot;
+    std::sort(fs.begin(), fs.end());
+    std::sort(os.begin(), os.end());
+    std::snprintf(buf, sizeof buf,
+                  "scenario %s over its %d drawn plants (scored by the %s%s): f min %.6g, median %.6g, max %.6g; "
+                  "worst step overshoot min %.3g %%, median %.3g %%, max %.3g %%; %d diverged\n",
+                  g.name.c_str(), g.count, tuning::DrawAggregateName(g.aggregate),
+                  g.aggregate == tuning::DrawAggregate::kCvar ? (" at alpha " + std::to_string(g.cvar_alpha)).c_str() : "",
+                  fs.front(), fs[fs.size() / 2], fs.back(), os.front(), os[os.size() / 2], os.back(), diverged);
+    out += buf;
+  }
+  return out;
+}
 
 google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text,
                                        std::vector<quadsim::Metrics>* tuned) {
@@ -41,6 +69,14 @@ google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quads
   for (const quadsim::Scenario& s : job.scenarios) one(s, false);
   for (const quadsim::Scenario& s : job.holdout) one(s, true);
   w.EndArray();
+  // The spread over each scenario's drawn plants, ahead of the draws one by one.
+  std::vector<quadsim::Metrics> flown;
+  if (!job.groups.empty()) {
+    if (!tuned) {
+      for (const quadsim::Scenario& s : job.scenarios) flown.push_back(quadsim::EvaluateOne(*quadsim::Prepare(s), params));
+    }
+    *text = DrawSpreadText(job, tuned ? *tuned : flown) + "\n" + *text;
+  }
   google::protobuf::ListValue out;
   const auto st = google::protobuf::util::JsonStringToMessage(w.str(), &out);
   TUNER_CHECK(st.ok(), "the detailed metrics are JSON");

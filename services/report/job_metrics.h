@@ -16,6 +16,9 @@ namespace report {
 // Full metrics (Table 3, stability analysis, ...) of one parameter vector on every scenario of a
 // job, one object per scenario (docs/interface.md); `text` receives the same as tables.
 // `tuned`, when given, receives the metrics of each tuned-for scenario, in the job's order.
+// One line per group of drawn plants (TuningJob::groups): f and the worst step overshoot over the
+// draws (min, median, max) and how many diverged, from the per-scenario metrics of the job's order.
+std::string DrawSpreadText(const tuning::TuningJob& job, const std::vector<quadsim::Metrics>& per_scenario);
 google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quadsim::Params& params, std::string* text,
                                        std::vector<quadsim::Metrics>* tuned = nullptr);
 

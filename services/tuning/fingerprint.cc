@@ -194,6 +194,15 @@ std::string JobFingerprint(const TuningJob& job) {
   // The benchmark kind scores by another function. Hashed only when set, so that every other
   // job keeps the fingerprint it had before the kind existed (workers of earlier builds still
   // agree on them, and disagree on a benchmark job, which they would simulate).
+  // Groups of drawn plants (their scenarios are hashed above, draw by draw) combine by their own
+  // rule: hashed when there are any.
+  for (const DrawGroup& g : job.groups) {
+    h.S("draw-group");
+    h.I(static_cast<uint64_t>(g.first));
+    h.I(static_cast<uint64_t>(g.count));
+    h.I(static_cast<uint64_t>(g.aggregate));
+    h.D(g.cvar_alpha);
+  }
   if (job.bench_sleep_ms) {
     h.S("bench-sleep");
     h.D(*job.bench_sleep_ms);

@@ -64,7 +64,8 @@ optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& pa
   optim::Evaluation e;
   const ObjectiveSpec& o = job.objective;
   double f = 0, violation = 0;
-  std::vector<double> fs;
+  std::vector<double> fs, all(per_scenario.size());
+  const bool grouped = !job.groups.empty();
   for (size_t s = 0; s < per_scenario.size(); ++s) {
     const quadsim::Metrics& m = per_scenario[s];
     const double w = job.scenario_weights.empty() ? 1.0 : job.scenario_weights[s];
@@ -73,7 +74,10 @@ optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& pa
     for (const FlightTerm& t : FlightTerms()) {
       if (o.*t.penalty > 0) fm += o.*t.penalty * m.*t.metric;
     }
-    if (job.aggregate == Aggregate::kMax) {
+    all[s] = fm;
+    if (grouped) {
+      // combined below, group by group
+    } else if (job.aggregate == Aggregate::kMax) {
       f = s == 0 ? fm : std::max(f, fm);
     } else if (job.aggregate == Aggregate::kWorstMean) {
       fs.push_back(fm);
@@ -83,6 +87,28 @@ optim::Evaluation CombineMetrics(const TuningJob& job, const quadsim::Params& pa
     if (m.status == quadsim::SimStatus::kDiverged) {
       const double t_f = job.scenarios[s].t_final_s;
       violation += (t_f - m.t_end_s) / t_f + 1e-9;  // strictly positive even at the last step
+    }
+  }
+  if (grouped) {
+    // One score per group of draws and per scenario outside a group, in the job's order, each with
+    // its scenario's weight; then the job's rule over them.
+    std::vector<std::pair<double, double>> units;  // (score, weight)
+    size_t s = 0;
+    for (const DrawGroup& g : job.groups) {
+      for (; s < static_cast<size_t>(g.first); ++s) units.push_back({all[s], job.scenario_weights[s]});
+      const std::vector<double> draws(all.begin() + g.first, all.begin() + g.first + g.count);
+      units.push_back({AggregateDraws(g, draws), job.scenario_weights[static_cast<size_t>(g.first)]});
+      s = static_cast<size_t>(g.first + g.count);
+    }
+    for (; s < all.size(); ++s) units.push_back({all[s], job.scenario_weights[s]});
+    for (size_t u = 0; u < units.size(); ++u) {
+      if (job.aggregate == Aggregate::kMax) {
+        f = u == 0 ? units[u].first : std::max(f, units[u].first);
+      } else if (job.aggregate == Aggregate::kWorstMean) {
+        fs.push_back(units[u].first);
+      } else {
+        f += units[u].second * units[u].first;
+      }
     }
   }
   if (job.aggregate == Aggregate::kWorstMean) {

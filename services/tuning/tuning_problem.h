@@ -16,6 +16,7 @@
 #include "optim/run.h"
 #include "quadsim/evaluate.h"
 #include "tuning/objective.h"
+#include "tuning/uncertainty.h"
 
 namespace tuning {
 
@@ -32,6 +33,10 @@ struct TuningJob {
   std::vector<double> scenario_weights;
   Aggregate aggregate = Aggregate::kWeightedSum;
   int worst_k = 1;  // for Aggregate::kWorstMean
+  // Scenarios drawn from one scenario's uncertainty (tuning/uncertainty.h) are a group: the draws'
+  // f combine by the group's rule into one score, and `aggregate` combines the groups and the
+  // other scenarios. Empty when no scenario has uncertainty (then every scenario stands alone).
+  std::vector<DrawGroup> groups;
   ObjectiveSpec objective;
   // Scenarios the tuned controller is reported on but not tuned for (robustness held out).
   std::vector<quadsim::Scenario> holdout;
