@@ -64,6 +64,10 @@ if(TUNER_BUILD_SERVICE)
 endif()
 
 if(TUNER_BUILD_SERVICE AND TUNER_BUILD_BENCHMARKS)
+  # Tuned over drawn plants against tuned on the nominal one (docs/results.md).
+  add_executable(robust_study bench/robust_study.cc)
+  target_link_libraries(robust_study PRIVATE tuning jobspec bench parallel report stats CLI11::CLI11)
+  target_compile_definitions(robust_study PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(service_bench bench/service_bench.cc)
   target_link_libraries(service_bench PRIVATE service cli)
   target_compile_definitions(service_bench PRIVATE TUNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
