@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
     } else {
       std::printf("scenario %s: t_f = %g s, dt = %g s, %d steps (%.1f ms)\n\n", scenario.name.c_str(),
                   scenario.t_final_s, scenario.dt_s, scenario.NumSteps(), ms);
-      std::cout << report::DetailedTable(r) << "\n" << report::StabilityTable(stab);
+      std::cout << report::FlownText(scenario) << report::DetailedTable(r) << "\n" << report::StabilityTable(stab);
       if (!trace_file.empty()) std::printf("\ntrace written to %s\n", trace_file.c_str());
       if (!plot_file.empty()) std::printf("plot written to %s\n", plot_file.c_str());
     }

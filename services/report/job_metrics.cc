@@ -58,12 +58,14 @@ google::protobuf::ListValue JobMetrics(const tuning::TuningJob& job, const quads
     w.BeginObject();
     w.Field("scenario", s.name);
     w.Field("holdout", holdout);
+    w.Key("flown");
+    WriteFlownJson(w, s);
     w.Key("result");
     WriteDetailedJson(w, r);
     w.Key("stability");
     WriteStabilityJson(w, stab);
     w.EndObject();
-    *text += std::string(holdout ? "held-out scenario " : "scenario ") + s.name + "\n" + DetailedTable(r) + "\n" +
+    *text += std::string(holdout ? "held-out scenario " : "scenario ") + s.name + "\n" + FlownText(s) + DetailedTable(r) + "\n" +
              StabilityTable(stab) + "\n";
   };
   for (const quadsim::Scenario& s : job.scenarios) one(s, false);

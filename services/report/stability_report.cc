@@ -69,6 +69,33 @@ void WriteFlownJson(common::JsonWriter& w, const quadsim::Scenario& sc) {
   w.EndObject();
 }
 
+std::string FlownText(const quadsim::Scenario& sc) {
+  const quadsim::PlantParams& p = sc.plant;
+  const quadsim::ControllerOptions& co = sc.controller;
+  const double period = sc.dt_s * co.control_divider;
+  char buf[600];
+  std::string filters;
+  const std::pair<const char*, double> f[] = {
+      {"estimator", co.estimator_cutoff_hz}, {"gyro", co.rate_cutoff_hz}, {"D-term", co.d_cutoff_hz}};
+  for (const auto& [name, hz] : f) {
+    if (hz > 0) filters += (filters.empty() ? "" : ", ") + std::string(name) + " " + std::to_string(static_cast<int>(std::lround(hz))) + " Hz";
+  }
+  const quadsim::BelievedModel m = quadsim::BelievedModelOf(p, co);
+  char lag_buf[64];
+  std::snprintf(lag_buf, sizeof lag_buf, "%.3g / %.3g ms", 1e3 * p.motor_tau_up_s, 1e3 * p.motor_tau_down_s);
+  const std::string lag = p.MotorLag() ? lag_buf : "none";
+  std::snprintf(buf, sizeof buf,
+                "flown: airframe %s, frame %s, %d rotors, %.4g kg, hover at %.1f %% of the maximum thrust, rotor lag %s; "
+                "control at %.4g Hz, measurement delay %d periods (%.3g ms), filters %s; the controller believes %.4g kg "
+                "and inertias %.4g, %.4g, %.4g kg m^2%s\n",
+                p.airframe.c_str(), p.rotors.empty() ? quadsim::FrameName(p.frame) : "custom", p.NumRotors(), p.mass_kg,
+                100.0 * p.mass_kg * p.gravity / p.MaxThrust(),
+                lag.c_str(),
+                1.0 / period, co.delay_periods, 1e3 * period * co.delay_periods, filters.empty() ? "none" : filters.c_str(),
+                m.mass_kg, m.inertia[0], m.inertia[1], m.inertia[2], co.model.Empty() ? " (the plant's)" : "");
+  return buf;
+}
+
 std::string StabilityVerdict(const stability::StabilityReport& r) {
   char buf[256];
   const auto& h = r.hover;

@@ -22,6 +22,8 @@ std::string StabilityVerdict(const stability::StabilityReport& r);
 // quadsim --json: the scenario's time base, the flight's detailed result and the stability analysis.
 // What the scenario flew: the plant with its rotors, the firmware's rate, delay and filters, and
 // the model the controller believed.
+// The same in one line of text.
+std::string FlownText(const quadsim::Scenario& scenario);
 void WriteFlownJson(common::JsonWriter& w, const quadsim::Scenario& scenario);
 std::string FlightJson(const quadsim::Scenario& scenario, const quadsim::DetailedResult& r,
                        const stability::StabilityReport& stability);
