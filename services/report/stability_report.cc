@@ -106,9 +106,9 @@ std::string StabilityVerdict(const stability::StabilityReport& r) {
                 h.min_damping_ratio, h.least_damped_frequency_rad_s,
                 r.exact ? "" : "; alpha != 1: secant estimate, the linearisation does not exist");
   std::string out = buf;
-  if (!r.unmodelled.empty()) {
-    out += "; not in the linearisation: ";
-    for (size_t i = 0; i < r.unmodelled.size(); ++i) out += (i ? ", " : "") + r.unmodelled[i];
+  if (!r.dynamics.empty()) {
+    out += "; the linearisation holds ";
+    for (size_t i = 0; i < r.dynamics.size(); ++i) out += (i ? ", " : "") + r.dynamics[i];
   }
   return out;
 }
@@ -117,8 +117,8 @@ void WriteStabilityJson(common::JsonWriter& w, const stability::StabilityReport&
   w.BeginObject();
   w.Field("verdict", StabilityVerdict(r));
   w.Field("exact", r.exact);
-  w.Key("not_in_linearisation").BeginArray();
-  for (const std::string& u : r.unmodelled) w.Value(u);
+  w.Key("dynamics_in_linearisation").BeginArray();
+  for (const std::string& u : r.dynamics) w.Value(u);
   w.EndArray();
   w.Key("hover");
   WriteLinear(w, r.hover);

@@ -7,6 +7,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "stability/closed_loop.h"
 #include "stability/stability.h"
 
 namespace stability {
@@ -26,48 +27,29 @@ BrokenLoop Linearise(const quadsim::Scenario& sc, const quadsim::Params& p, Plan
   std::array<double, 12> x0{};
   std::array<double, 6> integ0{};
   HoverTrim(sc, p, &x0, &integ0);
-  const std::vector<int> chans = ActingIntegrators(sc, p);
-  const int n = 12 + static_cast<int>(chans.size());
+  // The plant, the acting integrators and the scenario's rotor and firmware dynamics
+  // (closed_loop.h), broken where the command on `input` enters the rotors.
+  const ClosedLoop loop(sc, p, sp);
+  const int n = loop.size();
   const int broken = static_cast<int>(input);
-  // The field and the controller's command on the broken input, at state z and input v.
-  auto eval = [&](const Eigen::VectorXd& z, double v, Eigen::VectorXd* dz, double* y) {
-    std::array<double, 12> x;
-    std::array<double, 6> integ{};
-    for (int i = 0; i < 12; ++i) x[i] = z[i];
-    for (size_t k = 0; k < chans.size(); ++k) integ[chans[k]] = z[12 + static_cast<int>(k)];
-    double cmd = 0;
-    const std::array<double, 18> d = BrokenLoopDerivative(sc, p, sp, x, integ, broken, v, &cmd);
-    if (dz != nullptr) {
-      dz->resize(n);
-      for (int i = 0; i < 12; ++i) (*dz)[i] = d[i];
-      for (size_t k = 0; k < chans.size(); ++k) (*dz)[12 + static_cast<int>(k)] = d[12 + chans[k]];
-    }
-    if (y != nullptr) *y = cmd;
-  };
-  Eigen::VectorXd z0 = Eigen::VectorXd::Zero(n);
-  for (int i = 0; i < 12; ++i) z0[i] = x0[i];
-  for (size_t k = 0; k < chans.size(); ++k) z0[12 + static_cast<int>(k)] = integ0[chans[k]];
+  const Eigen::VectorXd z0 = loop.Equilibrium(x0, integ0);
   double v0 = 0;
-  eval(z0, 0.0, nullptr, &v0);  // closed at the trim: the plant receives what is commanded
+  loop.Derivative(z0, broken, 0.0, &v0);  // closed at the trim: the plant receives what is commanded
   BrokenLoop out;
   out.a.resize(n, n);
   out.c.resize(n);
   for (int i = 0; i < n; ++i) {
     const double h = step * std::max(1.0, std::abs(z0[i]));
-    Eigen::VectorXd zp = z0, zm = z0, dp, dm;
+    Eigen::VectorXd zp = z0, zm = z0;
     zp[i] += h;
     zm[i] -= h;
     double yp = 0, ym = 0;
-    eval(zp, v0, &dp, &yp);
-    eval(zm, v0, &dm, &ym);
+    const Eigen::VectorXd dp = loop.Derivative(zp, broken, v0, &yp), dm = loop.Derivative(zm, broken, v0, &ym);
     out.a.col(i) = (dp - dm) / (2 * h);
     out.c[i] = (yp - ym) / (2 * h);
   }
   const double hv = step * std::max(1.0, std::abs(v0));
-  Eigen::VectorXd dp, dm;
-  eval(z0, v0 + hv, &dp, nullptr);
-  eval(z0, v0 - hv, &dm, nullptr);
-  out.b = (dp - dm) / (2 * hv);
+  out.b = (loop.Derivative(z0, broken, v0 + hv, nullptr) - loop.Derivative(z0, broken, v0 - hv, nullptr)) / (2 * hv);
   return out;
 }
 

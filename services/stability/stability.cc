@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "quadsim/plant.h"
+#include "stability/closed_loop.h"
 
 namespace stability {
 namespace {
@@ -79,32 +80,18 @@ LinearAnalysis Eigenstructure(const Eigen::MatrixXd& jac, double t_s) {
 LinearAnalysis LinearizeAt(const quadsim::Scenario& sc, const quadsim::Params& p,
                            const quadsim::ControlSetpoint& sp, const std::array<double, 12>& x0,
                            const std::array<double, 6>& integ0, double t_s, const LinearOptions& opt) {
-  std::vector<int> integ_channels;
-  for (int c = 0; c < kNumChannels; ++c) {
-    if (IntegratorActs(sc, p, c)) integ_channels.push_back(c);
-  }
-  const int n = 12 + static_cast<int>(integ_channels.size());
-  auto field = [&](const Eigen::VectorXd& z) {
-    std::array<double, 12> x;
-    std::array<double, 6> integ{};
-    for (int i = 0; i < 12; ++i) x[i] = z[i];
-    for (size_t k = 0; k < integ_channels.size(); ++k) integ[integ_channels[k]] = z[12 + k];
-    const std::array<double, 18> d = ClosedLoopDerivative(sc, p, sp, x, integ);
-    Eigen::VectorXd out(n);
-    for (int i = 0; i < 12; ++i) out[i] = d[i];
-    for (size_t k = 0; k < integ_channels.size(); ++k) out[12 + k] = d[12 + integ_channels[k]];
-    return out;
-  };
-  Eigen::VectorXd z0 = Eigen::VectorXd::Zero(n);
-  for (int i = 0; i < 12; ++i) z0[i] = x0[i];
-  for (size_t k = 0; k < integ_channels.size(); ++k) z0[12 + k] = integ0[integ_channels[k]];
+  // The plant, the acting integrators and whatever linear dynamics the scenario flies between
+  // them (closed_loop.h).
+  const ClosedLoop loop(sc, p, sp);
+  const int n = loop.size();
+  const Eigen::VectorXd z0 = loop.Equilibrium(x0, integ0);
   Eigen::MatrixXd jac(n, n);
   for (int i = 0; i < n; ++i) {
     const double h = opt.step * std::max(1.0, std::abs(z0[i]));
     Eigen::VectorXd zp = z0, zm = z0;
     zp[i] += h;
     zm[i] -= h;
-    jac.col(i) = (field(zp) - field(zm)) / (2 * h);
+    jac.col(i) = (loop.Derivative(zp, -1, 0.0, nullptr) - loop.Derivative(zm, -1, 0.0, nullptr)) / (2 * h);
   }
   return Eigenstructure(jac, t_s);
 }
@@ -341,21 +328,14 @@ std::vector<std::complex<double>> PolynomialRoots(const std::vector<double>& coe
   return out;
 }
 
-std::vector<std::string> UnmodelledDynamics(const quadsim::Scenario& sc) {
-  const quadsim::ControllerOptions& co = sc.controller;
-  std::vector<std::string> out;
-  if (co.control_divider > 1) out.push_back("control period (zero-order hold)");
-  if (sc.plant.MotorLag()) out.push_back("motor lag");
-  if (co.delay_periods > 0) out.push_back("measurement delay");
-  if (co.estimator_cutoff_hz > 0) out.push_back("estimator low-pass");
-  if (co.rate_cutoff_hz > 0) out.push_back("gyro low-pass");
-  if (co.d_cutoff_hz > 0) out.push_back("D-term low-pass");
-  return out;
+std::vector<std::string> DynamicsInTheLinearisation(const quadsim::Scenario& sc) {
+  const quadsim::Params none{};
+  return ClosedLoop(sc, none, quadsim::ControlSetpoint{}).Modelled();
 }
 
 StabilityReport Analyze(const quadsim::Scenario& sc, const quadsim::Params& p, const LinearOptions& opt) {
   StabilityReport r;
-  r.unmodelled = UnmodelledDynamics(sc);
+  r.dynamics = DynamicsInTheLinearisation(sc);
   r.exact = AllAlphaOne(p);
   r.hover = LinearizeAtHover(sc, p, opt);
   r.worst_spectral_abscissa = r.hover.spectral_abscissa;

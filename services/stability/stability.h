@@ -1,9 +1,10 @@
 // Closed-loop stability of the cascaded NLPID quadcopter (spec §7), with Eigen.
 //
 // Three statements, each named for what it is:
-//  1. The closed-loop linearisation: the 12 plant states plus the controller's integrators, the
-//     vector field of the very controller the simulation runs (quadsim::ControllerStep) and the
-//     plant's equations, differentiated numerically at hover and at frozen points along the
+//  1. The closed-loop linearisation: the 12 plant states plus the controller's integrators (and the
+//     rotors' lag, the measurement delay and the filters when the scenario flies them,
+//     closed_loop.h), the vector field of the very controller the simulation runs
+//     (quadsim::ControllerStep) and the plant's equations, differentiated numerically at hover and at frozen points along the
 //     reference. Its eigenvalues give the spectral abscissa (the slowest growth/decay rate, 1/s)
 //     and the least-damped mode. This is what stability statements rest on.
 //  2. The exact linear test of the coupled channels at hover: the characteristic polynomial of
@@ -73,15 +74,14 @@ struct StabilityReport {
   // Gain, phase, delay and disk margins and the sensitivity peak at the plant input, at hover
   // (when LinearOptions::margins asked for them).
   std::optional<std::array<LoopMargins, kNumPlantInputs>> margins;
-  // What the scenario flies that the continuous-time linearisation leaves out (UnmodelledDynamics).
-  std::vector<std::string> unmodelled;
+  // What the linearisation holds beyond spec §1-4 (DynamicsInTheLinearisation).
+  std::vector<std::string> dynamics;
 };
 
-// The scenario's dynamics that the linearisation above does not contain: the control period's
-// zero-order hold (control_divider > 1), the rotors' lag, the measurement delay and the estimator,
-// gyro and D-term low-passes. Empty for the model of spec §1-4. Each lowers the true margins below
-// the figures here; the simulation flies all of them.
-std::vector<std::string> UnmodelledDynamics(const quadsim::Scenario& scenario);
+// The scenario's rotor and firmware dynamics as the linearisations hold them (closed_loop.h): the
+// rotors' lag (the mean time constant), the measurement delay and half a control period as
+// all-pass sections, and the estimator, gyro and D-term low-passes. Empty for spec §1-4's model.
+std::vector<std::string> DynamicsInTheLinearisation(const quadsim::Scenario& scenario);
 
 // The closed-loop vector field at plant state x and integrator values `integ` for a frozen
 // setpoint: the plant's derivative under the controller's command, and the integrators' e.

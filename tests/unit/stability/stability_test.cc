@@ -1,3 +1,4 @@
+#include "stability/closed_loop.h"
 #include "stability/stability.h"
 
 #include <gtest/gtest.h>
@@ -355,6 +356,71 @@ TEST(Margins, TheThrustLoopHasItsClosedFormMargins) {
   EXPECT_NEAR(PlantInputMargins(believes, p)[0].gain_margin_down, 2.0 / k_star, 1e-5);
 }
 
+
+// The thrust loop is decoupled from the others at hover, so the rotors' lag (here the same up and
+// down) and a measurement delay enter it as the factors 1 / (1 + s tau) and exp(-s delay): its
+// margins have the closed form of the test above times those factors. The delay is held by
+// all-pass sections (closed_loop.h), which the figures must not show at these frequencies.
+TEST(Margins, TheThrustLoopWithRotorLagAndDelayHasItsClosedFormMargins) {
+  Params p = TamePid();
+  p[IndexK1(kChZ, 2)] = 4;
+  Scenario sc = Hover();
+  sc.plant.motor_tau_up_s = sc.plant.motor_tau_down_s = 0.05;
+  sc.controller.delay_periods = 30;  // 30 ms at 1 kHz (no hold: the controller runs every step)
+  const double a = sc.plant.drag_z / sc.plant.mass_kg, kp = 4, kd = 4, ki = 4, tau = 0.05, delay = 0.03;
+  auto l = [&](double w) {
+    const std::complex<double> s(0, w);
+    return (kd * s * s + kp * s + ki) / (s * s * (s + a)) / (1.0 + s * tau) * std::exp(-s * delay);
+  };
+  const LoopMargins t = PlantInputMargins(sc, p)[0];
+  ASSERT_TRUE(t.closed_loop_stable);
+  double lo = 1e-3, hi = 1e3;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (std::abs(l(mid)) > 1 ? lo : hi) = mid;
+  }
+  const double wc = std::sqrt(lo * hi);
+  EXPECT_NEAR(t.crossover_rad_s, wc, 1e-5 * wc);
+  const double pm = 180.0 - std::abs(std::arg(l(wc))) * 180.0 / M_PI;
+  EXPECT_NEAR(t.phase_margin_deg, pm, 0.01);
+  EXPECT_NEAR(t.delay_margin_s, pm * M_PI / 180.0 / wc, 1e-3 * t.delay_margin_s);
+  // Against the loop without them: the lag and the delay cost phase and delay margin.
+  Scenario ideal = sc;
+  ideal.plant.motor_tau_up_s = ideal.plant.motor_tau_down_s = 0;
+  ideal.controller.delay_periods = 0;
+  const LoopMargins t0 = PlantInputMargins(ideal, p)[0];
+  EXPECT_LT(t.phase_margin_deg, t0.phase_margin_deg - 5);
+  EXPECT_LT(t.delay_margin_s, t0.delay_margin_s - delay);
+  double ms = 0;
+  for (int i = 0; i <= 3000; ++i) ms = std::max(ms, std::abs(1.0 / (1.0 + l(std::pow(10.0, -3 + 6.0 * i / 3000)))));
+  EXPECT_NEAR(t.sensitivity_peak, ms, 2e-3 * ms);
+  // The report names what the linearisation holds.
+  const StabilityReport r = Analyze(sc, p);
+  ASSERT_EQ(r.dynamics.size(), 2u);
+  EXPECT_EQ(r.dynamics[0], "motor lag 50 ms (the mean of up and down)");
+  EXPECT_EQ(r.dynamics[1], "measurement delay 30 ms as 4 all-pass sections");
+  EXPECT_EQ(r.hover.num_states, 12 + 6 + 4 + 12 * kDelaySections);
+}
+
+// The filters are states of the linearisation too: a D-term low-pass lowers the damping the
+// D terms give, and the eigenvalues see it.
+TEST(Stability, TheFiltersAndTheRotorLagAreStatesOfTheLinearisation) {
+  const Params p = DocumentedParams();
+  Scenario sc = Hover();
+  const LinearAnalysis ideal = LinearizeAtHover(sc, p);
+  sc.controller.d_cutoff_hz = 2;  // far into the loops' band
+  sc.controller.estimator_cutoff_hz = 20;
+  sc.controller.rate_cutoff_hz = 40;
+  const LinearAnalysis filtered = LinearizeAtHover(sc, p);
+  EXPECT_EQ(filtered.num_states, ideal.num_states + 12 + 6);
+  EXPECT_NE(filtered.min_damping_ratio, ideal.min_damping_ratio);
+  // Off, the linearisation is the spec's to the bit.
+  Scenario zeros = Hover();
+  zeros.controller.d_cutoff_hz = 0;
+  const LinearAnalysis again = LinearizeAtHover(zeros, p);
+  EXPECT_EQ(again.spectral_abscissa, ideal.spectral_abscissa);
+  EXPECT_EQ(again.num_states, ideal.num_states);
+}
 
 }  // namespace
 }  // namespace stability
