@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-scenarios", lim.max_scenarios, "Most scenarios (with held-out ones) per job")
       ->capture_default_str();
+  app.add_option("--max-flown-scenarios", lim.max_flown_scenarios,
+                 "Most scenarios per job once each uncertainty's plants are drawn (every draw is a flight)")
+      ->capture_default_str();
   app.add_option("--max-steps-per-candidate", lim.max_steps_per_candidate,
                  "Most integration steps of one candidate's evaluation, over all scenarios")
       ->capture_default_str();

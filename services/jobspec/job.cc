@@ -235,7 +235,7 @@ namespace {
 std::optional<tuning::Uncertainty> ToUncertainty(const tuner::v1::Uncertainty& pb, const std::string& field) {
   if (!pb.has_samples() || pb.samples() == 0) {
     if (pb.has_mass_pct() || pb.has_inertia_pct() || pb.has_thrust_coeff_pct() || pb.has_motor_tau_pct() ||
-        pb.has_delay_periods()) {
+        pb.has_delay_periods() || pb.has_seed() || pb.has_cvar_alpha() || !pb.aggregate().empty()) {
       throw std::invalid_argument(field + ".samples is missing: give the number of plants to draw (1 to 1000)");
     }
     return std::nullopt;
@@ -359,6 +359,11 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
     if (ob.has_require_stable_hover()) o.require_stable_hover = ob.require_stable_hover();
     if (ob.has_stability_margin_per_s()) o.stability_margin_per_s = ob.stability_margin_per_s();
     if (ob.has_min_damping_ratio()) o.min_damping_ratio = ob.min_damping_ratio();
+    if (ob.has_min_gain_margin_db()) o.min_gain_margin_db = ob.min_gain_margin_db();
+    if (ob.has_min_phase_margin_deg()) o.min_phase_margin_deg = ob.min_phase_margin_deg();
+    if (ob.has_min_delay_margin_ms()) o.min_delay_margin_ms = ob.min_delay_margin_ms();
+    if (ob.has_min_disk_margin()) o.min_disk_margin = ob.min_disk_margin();
+    if (ob.has_max_sensitivity_peak()) o.max_sensitivity_peak = ob.max_sensitivity_peak();
     o.Validate();
   }
 
@@ -417,6 +422,11 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
   }
 
   // What the job costs: checked after validation, so that the numbers are the resolved ones.
+  if (job.scenarios.size() + job.holdout.size() > limits.max_flown_scenarios) {
+    Fail("scenario", "and holdout, with every uncertainty's draws, must number at most " +
+                         std::to_string(limits.max_flown_scenarios),
+         static_cast<double>(job.scenarios.size() + job.holdout.size()));
+  }
   if (static_cast<uint32_t>(job.optimizer.population) > limits.max_population) {
     Fail("optimizer.population", "is above the limit of " + std::to_string(limits.max_population),
          job.optimizer.population);

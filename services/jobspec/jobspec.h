@@ -48,7 +48,9 @@ namespace jobspec {
 // worker within about 1 GiB per job; a coordinator can raise or lower them (its --max-* options).
 struct JobLimits {
   uint32_t max_population = 20000;
-  uint32_t max_scenarios = 64;  // tuned-for and held-out scenarios together
+  uint32_t max_scenarios = 64;  // tuned-for and held-out scenarios together, as written
+  // ... and once each uncertainty { } is drawn: every draw is a flight and, at the end, an analysis.
+  uint32_t max_flown_scenarios = 2000;
   // Integration steps of one candidate's evaluation, summed over the scenarios (5e6: 5000 s of
   // flight at dt = 1 ms, about half a second of one core).
   uint64_t max_steps_per_candidate = 5'000'000;
@@ -66,6 +68,7 @@ struct JobLimits {
     JobLimits l;
     l.max_population = UINT32_MAX;
     l.max_scenarios = UINT32_MAX;
+    l.max_flown_scenarios = UINT32_MAX;
     l.max_steps_per_candidate = UINT64_MAX;
     l.max_job_steps = INFINITY;
     l.max_table_bytes = table_bytes;

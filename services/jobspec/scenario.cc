@@ -187,6 +187,7 @@ void ApplyControllerOptions(const tuner::v1::ControllerOptions& c, const std::st
   TUNER_MODEL_FIELD(drag_x)
   TUNER_MODEL_FIELD(drag_y)
   TUNER_MODEL_FIELD(drag_z)
+  TUNER_MODEL_FIELD(thrust_coeff)
 #undef TUNER_MODEL_FIELD
   try {
     if (!c.anti_windup().empty()) out->anti_windup = quadsim::ParseAntiWindup(c.anti_windup());

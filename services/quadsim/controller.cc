@@ -42,7 +42,8 @@ void ControllerOptions::Validate() const {
     }
   }
   const std::pair<const char*, const std::optional<double>*> positive[] = {
-      {"mass_kg", &model.mass_kg}, {"ixx", &model.ixx}, {"iyy", &model.iyy}, {"izz", &model.izz}};
+      {"mass_kg", &model.mass_kg}, {"ixx", &model.ixx}, {"iyy", &model.iyy}, {"izz", &model.izz},
+      {"thrust_coeff", &model.thrust_coeff}};
   for (const auto& [name, v] : positive) {
     if (*v && !(**v > 0 && std::isfinite(**v))) {
       std::ostringstream os;
@@ -81,7 +82,12 @@ BelievedModel BelievedModelOf(const PlantParams& plant, const ControllerOptions&
   b.mass_kg = m.mass_kg.value_or(plant.mass_kg);
   b.inertia = {m.ixx.value_or(plant.ixx), m.iyy.value_or(plant.iyy), m.izz.value_or(plant.izz)};
   b.drag = {m.drag_x.value_or(plant.drag_x), m.drag_y.value_or(plant.drag_y), m.drag_z.value_or(plant.drag_z)};
+  b.thrust_coeff = m.thrust_coeff.value_or(plant.thrust_coeff);
   return b;
+}
+
+double ThrustCoeffRatio(const PlantParams& plant, const ControllerOptions& options) {
+  return options.model.thrust_coeff ? plant.thrust_coeff / *options.model.thrust_coeff : 1.0;
 }
 
 const char* AntiWindupName(AntiWindup a) { return a == AntiWindup::kClamp ? "clamp" : "conditional"; }

@@ -40,13 +40,17 @@ Feedforward ParseFeedforward(const std::string& name);  // throws std::invalid_a
 // model does not know, a mis-measured inertia).
 struct ControllerModel {
   std::optional<double> mass_kg, ixx, iyy, izz, drag_x, drag_y, drag_z;
-  bool Empty() const { return !mass_kg && !ixx && !iyy && !izz && !drag_x && !drag_y && !drag_z; }
+  // The rotors' thrust coefficient b the flight controller's mixer inverts with: a true b off by a
+  // factor makes the thrust and the roll and pitch torques off by it.
+  std::optional<double> thrust_coeff;
+  bool Empty() const { return !mass_kg && !ixx && !iyy && !izz && !drag_x && !drag_y && !drag_z && !thrust_coeff; }
 };
 // The model resolved against the plant: every value the cascade uses.
 struct BelievedModel {
   double mass_kg = 0;
   std::array<double, 3> inertia{};  // ixx, iyy, izz [kg m^2]
   std::array<double, 3> drag{};     // A per axis [kg/s]
+  double thrust_coeff = 0;          // b of the mixer [N s^2]
 };
 struct PlantParams;
 
@@ -77,6 +81,9 @@ struct ControllerOptions {
 // The longest measurement delay a scenario may ask for, in control periods.
 constexpr int kMaxDelayPeriods = 50;
 BelievedModel BelievedModelOf(const PlantParams& plant, const ControllerOptions& options);
+// What the rotors give for what the controller's mixer asks: b / b_believed on the thrust and the
+// roll and pitch torques (1 when the controller knows b).
+double ThrustCoeffRatio(const PlantParams& plant, const ControllerOptions& options);
 
 // What the controller is asked to follow at one instant: position, its analytic rate and
 // acceleration (feed-forward, zero for steps), and yaw. The higher derivatives are read by the

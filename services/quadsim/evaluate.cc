@@ -253,7 +253,9 @@ bool FlyScalar(const Params& params, const PlantParams& plant, const ControllerO
       if (options.Sensing()) sensors.Sample(x.data(), seen.data());
       const ControllerCommand cmd =
           ControllerStep(params, plant, options, divider * dt_s, setpoint(t), seen, mix.saturated, &cs);
-      mix = Mix(plant, cmd.thrust_N, cmd.torque_B);
+      const double r = ThrustCoeffRatio(plant, options);
+      mix = r == 1.0 ? Mix(plant, cmd.thrust_N, cmd.torque_B)
+                     : Mix(plant, r * cmd.thrust_N, {r * cmd.torque_B[0], r * cmd.torque_B[1], cmd.torque_B[2]});
     }
     PlantInput u;
     if (motors.on) {

@@ -220,6 +220,7 @@ void PlantParams::Validate() const {
 }
 
 void PlantParams::RequireHoverAuthority() const {
+  RequireHoverAllocation();
   // A plant that cannot hover, or only near full thrust, leaves no authority to control with: it
   // is refused here rather than flown to a "diverged" score.
   const double weight = mass_kg * gravity, max_thrust = MaxThrust();
@@ -230,6 +231,26 @@ void PlantParams::RequireHoverAuthority() const {
        << " rotors, thrust_coeff " << thrust_coeff << ", rotor_speed_max " << rotor_speed_max << "); at most "
        << 100.0 * kMaxHoverThrustFraction << " % leaves authority to control with";
     throw std::invalid_argument(os.str());
+  }
+}
+
+void PlantParams::RequireHoverAllocation() const {
+  // Each rotor's share of the hover (the allocation of (m g, 0, 0, 0)) must be a speed it can
+  // turn at: a layout that needs a negative squared speed, or one beyond the limits, cannot hover
+  // level however the gains are tuned.
+  const impl::PlantConsts k(*this);
+  Rotor r[kMaxRotors];
+  Layout(r);
+  for (int i = 0; i < k.num_rotors; ++i) {
+    const double sq = SpecMixer() ? mass_kg * gravity / (4 * thrust_coeff) : k.alloc[i][0] * mass_kg * gravity;
+    if (!(sq > rotor_speed_min * rotor_speed_min) || !(sq < rotor_speed_max * rotor_speed_max)) {
+      std::ostringstream os;
+      os << "plant: rotor " << i + 1 << " (at x " << r[i].x_m << ", y " << r[i].y_m << " m) would hover at "
+         << (sq > 0 ? std::sqrt(sq) : -std::sqrt(-sq)) << " rad/s"
+         << (sq > 0 ? "" : " (a negative squared speed: the layout cannot balance the weight)")
+         << ", outside its range (rotor_speed_min " << rotor_speed_min << ", rotor_speed_max " << rotor_speed_max << ")";
+      throw std::invalid_argument(os.str());
+    }
   }
 }
 

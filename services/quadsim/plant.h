@@ -69,6 +69,10 @@ struct PlantParams {
   // than kMaxHoverThrustFraction of the rotors' thrust. Jobs and quadsim's scenarios are checked
   // (jobspec::ToScenario); the kernel itself flies any valid plant (tests saturate on purpose).
   void RequireHoverAuthority() const;
+  // Throws std::invalid_argument, naming the rotor, when a rotor's hover speed (its share of the
+  // weight through the allocation) lies outside (rotor_speed_min, rotor_speed_max). Part of
+  // RequireHoverAuthority.
+  void RequireHoverAllocation() const;
   // Rotor speed at which four rotors carry the weight: sqrt(m g / (4 b)) (spec §2's "+" frame).
   double HoverRotorSpeed() const;
   // Each rotor's speed at hover: the allocation of (m g, 0, 0, 0) (HoverRotorSpeed for "+").

@@ -42,7 +42,9 @@ struct LowPass {
 template <class T>
 struct SensorChain {
   SensorChain(const ControllerOptions& co, double period_s)
-      : delay(co.delay_periods), estimator(co.estimator_cutoff_hz, period_s), gyro(co.rate_cutoff_hz, period_s) {}
+      : delay(co.delay_periods < 0 ? 0 : co.delay_periods > kMaxDelayPeriods ? kMaxDelayPeriods : co.delay_periods),
+        estimator(co.estimator_cutoff_hz, period_s),
+        gyro(co.rate_cutoff_hz, period_s) {}  // the delay bounded to the ring (Validate refuses more)
 
   // `raw`: the 12 measured states (spec §1 layout) at this control update; `out`: what the
   // controller gets.

@@ -85,6 +85,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
   // The firmware's view (delay, estimator and gyro filters) and the rotors' lag, when asked for.
   // Off, neither touches an operation of the paths below, so the results are today's bits.
   const bool sensing = co.Sensing();
+  const double b_ratio = ThrustCoeffRatio(pp, co);
   SensorChain<T> sensors(co, dt_ctrl);
   const MotorConsts motors(pp, dt);
   // Lagging rotors start at the hover speed (the vehicle starts hovering at the origin) and the
@@ -159,7 +160,13 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
         m.inv_cos_theta = inv_cth_x;
       }
       CascadeStep<T>(g, cfg, r, m, mix.saturated, &cst, &cmd);
-      MixLanes<T>(pp, kc, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2], &mix);
+      if (b_ratio == 1.0) {
+        MixLanes<T>(pp, kc, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2], &mix);
+      } else {
+        // The controller's mixer inverts with the b it believes: the rotors give b / b_believed of
+        // the thrust and the roll and pitch torques it asked for.
+        MixLanes<T>(pp, kc, b_ratio * cmd.thrust, b_ratio * cmd.torque[0], b_ratio * cmd.torque[1], cmd.torque[2], &mix);
+      }
     }
 
     // Divergence (spec §6) on the true state at t_k.

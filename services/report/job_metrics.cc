@@ -33,7 +33,7 @@ std::string DrawSpreadText(const tuning::TuningJob& job, const std::vector<quads
     std::sort(fs.begin(), fs.end());
     std::sort(os.begin(), os.end());
     std::snprintf(buf, sizeof buf,
-                  "scenario %s over its %d drawn plants (scored by the %s%s): f min %.6g, median %.6g, max %.6g; "
+                  "scenario %s over its %d drawn plants (scored by the %s%s): f (eq. 29, before penalties) min %.6g, median %.6g, max %.6g; "
                   "worst step overshoot min %.3g %%, median %.3g %%, max %.3g %%; %d diverged\n",
                   g.name.c_str(), g.count, tuning::DrawAggregateName(g.aggregate),
                   g.aggregate == tuning::DrawAggregate::kCvar ? (" at alpha " + std::to_string(g.cvar_alpha)).c_str() : "",
@@ -112,10 +112,19 @@ tuner::v1::Verdict VerdictOf(const tuning::TuningJob& job, const quadsim::Params
     for (size_t s = 1; s < tuned.size(); ++s) worst = tuned[s].*t.metric > tuned[worst].*t.metric ? s : worst;
     add(t.name, t.unit, tuned[worst].*t.metric, true, bound, job.scenarios[worst].name);
   }
-  if (o.require_stable_hover) {
+  if (o.require_stable_hover || o.HasMarginLimits()) {
     const tuning::QualityCheck q = tuning::CheckQuality(job, params, tuned);
-    add("hover spectral abscissa", "1/s", q.spectral_abscissa, true, -o.stability_margin_per_s, "");
-    add("hover least damping ratio", "", q.min_damping_ratio, false, o.min_damping_ratio, "");
+    if (o.require_stable_hover) {
+      add("hover spectral abscissa", "1/s", q.spectral_abscissa, true, -o.stability_margin_per_s, "");
+      add("hover least damping ratio", "", q.min_damping_ratio, false, o.min_damping_ratio, "");
+    }
+    if (o.min_gain_margin_db > 0) add("least gain margin", "dB", q.gain_margin_db, false, o.min_gain_margin_db, "");
+    if (o.min_phase_margin_deg > 0) add("least phase margin", "deg", q.phase_margin_deg, false, o.min_phase_margin_deg, "");
+    if (o.min_delay_margin_ms > 0) add("least delay margin", "ms", q.delay_margin_ms, false, o.min_delay_margin_ms, "");
+    if (o.min_disk_margin > 0) add("least disk margin", "", q.disk_margin, false, o.min_disk_margin, "");
+    if (std::isfinite(o.max_sensitivity_peak)) {
+      add("largest sensitivity peak", "", q.sensitivity_peak, true, o.max_sensitivity_peak, "");
+    }
   }
   bool feasible = v.diverged_size() == 0;
   for (const auto& c : v.limits()) feasible = feasible && c.met();

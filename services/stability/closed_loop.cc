@@ -117,6 +117,10 @@ Eigen::VectorXd ClosedLoop::Derivative(const Eigen::VectorXd& z, int broken_inpu
       wrench[k] = z[off_lag_ + k];
     }
   }
+  const double r = quadsim::ThrustCoeffRatio(sc_.plant, sc_.controller);
+  if (r != 1.0) {
+    for (int k = 0; k < 3; ++k) wrench[k] *= r;  // the mixer inverts with the believed b
+  }
   const quadsim::MixerOutput mix = quadsim::Mix(sc_.plant, wrench[0], {wrench[1], wrench[2], wrench[3]});
   quadsim::PlantInput in;
   in.thrust_N = mix.thrust_N;

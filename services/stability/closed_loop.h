@@ -7,7 +7,7 @@
 //  - the measurement delay, plus half a control period for the zero-order hold when the controller
 //    runs slower than the integration step, as a cascade of kDelaySections first-order all-pass
 //    sections (1 - s a) / (1 + s a), a = delay / (2 kDelaySections), per measured state: the
-//    phase is -2 kDelaySections atan(w delay / 2 kDelaySections), within 0.5 % of the exact
+//    phase is -2 kDelaySections atan(w delay / 2 kDelaySections), within 0.52 % of the exact
 //    -w delay for w delay <= 1 and the gain exactly 1;
 //  - the estimator's and the gyro's first-order low-passes, 1 / (1 + s / (2 pi f_c)), on the
 //    states they filter, and the D-term low-pass on the velocity and the body rates, the only

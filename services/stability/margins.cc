@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <functional>
@@ -20,6 +21,10 @@ struct BrokenLoop {
   Eigen::MatrixXd a;
   Eigen::VectorXd b;
   Eigen::RowVectorXd c;
+  // A = Q H Q^T with H upper Hessenberg, and Q^T B, C Q: a frequency response then costs O(n^2).
+  Eigen::MatrixXd h;
+  Eigen::VectorXd bq;
+  Eigen::RowVectorXd cq;
 };
 
 BrokenLoop Linearise(const quadsim::Scenario& sc, const quadsim::Params& p, PlantInput input, double step) {
@@ -50,6 +55,11 @@ BrokenLoop Linearise(const quadsim::Scenario& sc, const quadsim::Params& p, Plan
   }
   const double hv = step * std::max(1.0, std::abs(v0));
   out.b = (loop.Derivative(z0, broken, v0 + hv, nullptr) - loop.Derivative(z0, broken, v0 - hv, nullptr)) / (2 * hv);
+  const Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(out.a);
+  out.h = hd.matrixH();
+  const Eigen::MatrixXd q = hd.matrixQ();
+  out.bq = q.transpose() * out.b;
+  out.cq = out.c * q;
   return out;
 }
 
@@ -65,32 +75,66 @@ double Abscissa(const Eigen::MatrixXd& m) {
 // half-plane (a tolerance for the zero eigenvalues of a loop opened at k -> 0).
 bool StableAt(const BrokenLoop& l, double k) { return Abscissa(l.a + k * l.b * l.c) < -1e-9; }
 
-// The first factor, going from 1 by `ratio` per step up to 1e6 (or down to 1e-6), at which the loop
-// is unstable, refined by bisection in log k; +infinity when there is none.
-double FirstUnstable(const BrokenLoop& l, double ratio) {
-  double good = 1;
-  for (int i = 1; i <= 120; ++i) {  // 1 dB steps over six decades
-    const double k = std::pow(ratio, i);
-    if (StableAt(l, k)) {
-      good = k;
-      continue;
+// L(jw) = -C (jw I - A)^-1 B = -C Q (jw I - H)^-1 Q^T B: Gaussian elimination on the Hessenberg
+// matrix, pivoting between the two rows that hold each column's only entries below the diagonal.
+Complex ReturnRatio(const BrokenLoop& l, double w) {
+  const int n = static_cast<int>(l.h.rows());
+  Eigen::MatrixXcd m = -l.h.cast<Complex>();
+  m.diagonal().array() += Complex(0, w);
+  Eigen::VectorXcd y = l.bq.cast<Complex>();
+  for (int k = 0; k + 1 < n; ++k) {
+    if (std::abs(m(k + 1, k)) > std::abs(m(k, k))) {
+      m.row(k).segment(k, n - k).swap(m.row(k + 1).segment(k, n - k));
+      std::swap(y[k], y[k + 1]);
     }
-    double lo = std::log(good), hi = std::log(k);
-    for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (StableAt(l, std::exp(mid)) ? lo : hi) = mid;
-    }
-    return std::exp(0.5 * (lo + hi));
+    if (m(k + 1, k) == Complex(0, 0)) continue;
+    const Complex f = m(k + 1, k) / m(k, k);
+    m.row(k + 1).segment(k, n - k) -= f * m.row(k).segment(k, n - k);
+    y[k + 1] -= f * y[k];
   }
-  return INFINITY;
+  for (int k = n - 1; k >= 0; --k) {
+    Complex acc = y[k];
+    for (int j = k + 1; j < n; ++j) acc -= m(k, j) * y[j];
+    y[k] = acc / m(k, k);
+  }
+  Complex out(0, 0);
+  for (int i = 0; i < n; ++i) out += l.cq[i] * y[i];
+  return -out;
 }
 
-// L(jw) = -C (jw I - A)^-1 B.
-Complex ReturnRatio(const BrokenLoop& l, double w) {
-  const int n = static_cast<int>(l.a.rows());
-  const Eigen::MatrixXcd m = Complex(0, w) * Eigen::MatrixXcd::Identity(n, n) - l.a.cast<Complex>();
-  const Eigen::VectorXcd s = m.partialPivLu().solve(l.b.cast<Complex>());
-  return -(l.c.cast<Complex>() * s)(0);
+// The gains k at which the loop closed with gain k may change stability: an eigenvalue of
+// A + k B C crosses the imaginary axis at s = j w only where 1 + k L(j w) = 0, that is where L(j w)
+// is real and negative (k = -1 / L), found on the grid where Im L changes sign and refined by
+// bisection; and at w = 0 when L(0) is finite, real and negative.
+std::vector<double> CrossingGains(const BrokenLoop& l, const MarginOptions& opt) {
+  std::vector<double> ks;
+  const Complex l0 = ReturnRatio(l, 0.0);
+  if (std::isfinite(l0.real()) && l0.real() < 0) ks.push_back(-1.0 / l0.real());
+  const double lw0 = std::log(opt.w_min_rad_s), lw1 = std::log(opt.w_max_rad_s);
+  double prev_lw = lw0, prev_im = ReturnRatio(l, opt.w_min_rad_s).imag();
+  for (int i = 1; i < opt.grid_points; ++i) {
+    const double lw = lw0 + (lw1 - lw0) * i / (opt.grid_points - 1);
+    const double im = ReturnRatio(l, std::exp(lw)).imag();
+    if ((im < 0) != (prev_im < 0)) {
+      double a = prev_lw, b = lw, ga = prev_im;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (a + b);
+        const double gm = ReturnRatio(l, std::exp(mid)).imag();
+        if ((gm < 0) == (ga < 0)) {
+          a = mid;
+          ga = gm;
+        } else {
+          b = mid;
+        }
+      }
+      const Complex lc = ReturnRatio(l, std::exp(0.5 * (a + b)));
+      if (lc.real() < 0 && std::isfinite(lc.real())) ks.push_back(-1.0 / lc.real());
+    }
+    prev_lw = lw;
+    prev_im = im;
+  }
+  std::sort(ks.begin(), ks.end());
+  return ks;
 }
 
 // Refines a root of g between log-frequencies a and b (g(a) and g(b) of opposite signs).
@@ -107,6 +151,23 @@ double Bisect(const std::function<double(double)>& g, double a, double b) {
     }
   }
   return std::exp(0.5 * (a + b));
+}
+
+// The first factor above 1 (up) or below 1 (down), within 1e6, past which the loop closed with it
+// is unstable. Stability can change only at the crossing gains, so it is constant between two of
+// them: each interval beyond a crossing is checked at its geometric midpoint on the eigenvalues of
+// A + k B C (exact for any open loop), and the first unstable one ends the margin.
+double FirstUnstable(const BrokenLoop& l, const std::vector<double>& ks, bool up) {
+  std::vector<double> beyond;
+  for (double k : ks) {
+    if (up ? (k > 1 && k < 1e6) : (k < 1 && k > 1e-6)) beyond.push_back(k);
+  }
+  if (!up) std::reverse(beyond.begin(), beyond.end());
+  for (size_t i = 0; i < beyond.size(); ++i) {
+    const double next = i + 1 < beyond.size() ? beyond[i + 1] : (up ? 2 * beyond[i] : 0.5 * beyond[i]);
+    if (!StableAt(l, std::sqrt(beyond[i] * next))) return beyond[i];
+  }
+  return INFINITY;
 }
 
 }  // namespace
@@ -140,8 +201,9 @@ std::array<LoopMargins, kNumPlantInputs> PlantInputMargins(const quadsim::Scenar
     const BrokenLoop l = Linearise(sc, p, m.input, opt.jacobian_step);
     m.closed_loop_stable = StableAt(l, 1.0);
     if (m.closed_loop_stable) {
-      m.gain_margin_up = FirstUnstable(l, std::pow(10.0, 0.05));  // steps of 1 dB
-      const double down = FirstUnstable(l, std::pow(10.0, -0.05));
+      const std::vector<double> ks = CrossingGains(l, opt);
+      m.gain_margin_up = FirstUnstable(l, ks, true);
+      const double down = FirstUnstable(l, ks, false);
       m.gain_margin_down = std::isinf(down) ? INFINITY : 1.0 / down;
     } else {
       m.gain_margin_up = m.gain_margin_down = 0;

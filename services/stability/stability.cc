@@ -133,6 +133,12 @@ std::array<double, 18> BrokenLoopDerivative(const quadsim::Scenario& sc, const q
     if (command != nullptr) *command = u;
     u = v;
   }
+  const double ratio = quadsim::ThrustCoeffRatio(sc.plant, sc.controller);
+  if (ratio != 1.0) {
+    thrust *= ratio;  // the mixer inverts with the believed b
+    torque[0] *= ratio;
+    torque[1] *= ratio;
+  }
   const quadsim::MixerOutput mix = quadsim::Mix(sc.plant, thrust, torque);
   quadsim::PlantInput in;
   in.thrust_N = mix.thrust_N;
@@ -158,7 +164,8 @@ void HoverTrim(const quadsim::Scenario& sc, const quadsim::Params& p, std::array
   const quadsim::ControlSetpoint sp{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
   std::array<double, 12> x{};
   std::array<double, 6> integ{};
-  if (sc.controller.model.mass_kg && *sc.controller.model.mass_kg != sc.plant.mass_kg) {
+  if ((sc.controller.model.mass_kg && *sc.controller.model.mass_kg != sc.plant.mass_kg) ||
+      quadsim::ThrustCoeffRatio(sc.plant, sc.controller) != 1.0) {
     // A controller that believes another mass does not hover at zero error: the trim is where the
     // z integrator (or, without one, a height offset) makes up the thrust the thrust law gets
     // wrong. Found by the secant method on the vertical acceleration.
@@ -227,9 +234,16 @@ std::array<ChannelPolynomial, 4> ChannelPolynomials(const quadsim::Scenario& sc,
   // over what is: m_model / m on z (the thrust law), I_model / I on each attitude axis (tau = I U).
   const quadsim::BelievedModel believed = quadsim::BelievedModelOf(sc.plant, sc.controller);
   const double plant_inertia[3] = {sc.plant.ixx, sc.plant.iyy, sc.plant.izz};
+  // A mixer that inverts with another b than the rotors' scales the thrust and the roll and pitch
+  // torques by b / b_model as well.
+  const double b_ratio = quadsim::ThrustCoeffRatio(sc.plant, sc.controller);
   auto authority = [&](int c) {
-    if (c == kChZ) return believed.mass_kg / sc.plant.mass_kg;
-    if (c >= kChPhi) return believed.inertia[c - kChPhi] / plant_inertia[c - kChPhi];
+    if (c == kChZ) return b_ratio == 1.0 ? believed.mass_kg / sc.plant.mass_kg : b_ratio * believed.mass_kg / sc.plant.mass_kg;
+    if (c == kChPsi) return believed.inertia[2] / plant_inertia[2];
+    if (c >= kChPhi) {
+      const double r = believed.inertia[c - kChPhi] / plant_inertia[c - kChPhi];
+      return b_ratio == 1.0 ? r : b_ratio * r;
+    }
     return 1.0;
   };
   auto gains = [&](int c, double* kp, double* kd, double* ki) {

@@ -1,5 +1,8 @@
 #include "tuning/fingerprint.h"
 
+#include <cmath>
+#include <tuple>
+
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -98,7 +101,8 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
   const quadsim::ControllerModel& m = s.controller.model;
   const std::pair<const char*, const std::optional<double>*> model[] = {
       {"model.mass_kg", &m.mass_kg}, {"model.ixx", &m.ixx},       {"model.iyy", &m.iyy},      {"model.izz", &m.izz},
-      {"model.drag_x", &m.drag_x},   {"model.drag_y", &m.drag_y}, {"model.drag_z", &m.drag_z}};
+      {"model.drag_x", &m.drag_x},   {"model.drag_y", &m.drag_y}, {"model.drag_z", &m.drag_z},
+      {"model.thrust_coeff", &m.thrust_coeff}};
   for (const auto& [name, v] : model) {
     if (!*v) continue;
     h.S(name);
@@ -118,6 +122,10 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
     h.S(name);
     h.D(v);
   }
+  // With the controller slower than the integration step the hover linearisation holds half a
+  // control period of delay for the zero-order hold (stability/closed_loop.h): a scoring change for
+  // such jobs under limits on the hover, hashed so that a build without it refuses them.
+  if (s.controller.control_divider > 1) h.S("hold-in-linearisation");
   // The rotor layout likewise: spec §2's "+" is not hashed.
   if (p.frame != quadsim::Frame::kPlus) {
     h.S("plant.frame");
@@ -139,6 +147,16 @@ void HashObjective(Hasher& h, const ObjectiveSpec& o) {
   h.D(o.min_damping_ratio);
   for (const FlightTerm& t : FlightTerms()) h.D(o.*t.penalty);
   h.I(o.require_stable_hover ? 1 : 0);
+  // The margin limits, each hashed only when set, so that every earlier job keeps its fingerprint.
+  for (const auto& [name, v, off] : {std::tuple{"min_gain_margin_db", o.min_gain_margin_db, 0.0},
+                                     {"min_phase_margin_deg", o.min_phase_margin_deg, 0.0},
+                                     {"min_delay_margin_ms", o.min_delay_margin_ms, 0.0},
+                                     {"min_disk_margin", o.min_disk_margin, 0.0},
+                                     {"max_sensitivity_peak", o.max_sensitivity_peak, INFINITY}}) {
+    if (v == off) continue;
+    h.S(name);
+    h.D(v);
+  }
 }
 
 std::string ComputeBuildFingerprint() {

@@ -43,7 +43,7 @@ bool ObjectiveSpec::HasLimits() const {
   for (const FlightTerm& t : FlightTerms()) {
     if (std::isfinite(this->*t.limit)) return true;
   }
-  return require_stable_hover;
+  return require_stable_hover || HasMarginLimits();
 }
 
 void ObjectiveSpec::Validate() const {
@@ -59,6 +59,21 @@ void ObjectiveSpec::Validate() const {
     positive(t.penalty_field, this->*t.penalty);
   }
   positive("stability_margin_per_s", stability_margin_per_s);
+  for (const auto& [field, v] : {std::pair{"min_gain_margin_db", min_gain_margin_db},
+                                 {"min_phase_margin_deg", min_phase_margin_deg},
+                                 {"min_delay_margin_ms", min_delay_margin_ms},
+                                 {"min_disk_margin", min_disk_margin}}) {
+    if (!(v >= 0) || !std::isfinite(v)) {
+      std::ostringstream os;
+      os << "objective." << field << " must be a finite number >= 0 (0: no limit), got " << v;
+      throw std::invalid_argument(os.str());
+    }
+  }
+  if (!(max_sensitivity_peak >= 1)) {
+    std::ostringstream os;
+    os << "objective.max_sensitivity_peak must be >= 1 (inf: no limit), got " << max_sensitivity_peak;
+    throw std::invalid_argument(os.str());
+  }
   if (!(min_damping_ratio >= -1 && min_damping_ratio <= 1)) {
     std::ostringstream os;
     os << "objective.min_damping_ratio must lie in [-1, 1], got " << min_damping_ratio;

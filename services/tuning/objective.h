@@ -33,6 +33,18 @@ struct ObjectiveSpec {
   double settling_penalty_per_s = 0;
   double tilt_penalty_per_rad = 0;
   double saturation_penalty = 0;  // per unit of saturated fraction
+  // Classical margins at the plant input at hover (stability/margins.h), on every loop of every
+  // scenario's plant; 0 (or +infinity for the peak) is no limit. The margins are computed only
+  // when one is set.
+  double min_gain_margin_db = 0;      // both directions
+  double min_phase_margin_deg = 0;
+  double min_delay_margin_ms = 0;
+  double min_disk_margin = 0;         // symmetric alpha
+  double max_sensitivity_peak = INFINITY;
+  bool HasMarginLimits() const {
+    return min_gain_margin_db > 0 || min_phase_margin_deg > 0 || min_delay_margin_ms > 0 || min_disk_margin > 0 ||
+           std::isfinite(max_sensitivity_peak);
+  }
 
   static ObjectiveSpec Preset(const std::string& name);  // throws std::invalid_argument
   bool HasLimits() const;

@@ -24,30 +24,34 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
       q.violation += excess(m.*t.metric, o.*t.limit, t.scale(job.scenarios[s]));
     }
   }
+  // The hover linearisation depends on the plant and the controller options only: scenarios
+  // that share them (the usual case) share one analysis.
+  auto same = [](const quadsim::Scenario& a, const quadsim::Scenario& b) {
+    const quadsim::PlantParams &p = a.plant, &r = b.plant;
+    const quadsim::ControllerOptions &c = a.controller, &d = b.controller;
+    return p.mass_kg == r.mass_kg && p.arm_m == r.arm_m && p.thrust_coeff == r.thrust_coeff &&
+           p.drag_coeff == r.drag_coeff && p.ixx == r.ixx && p.iyy == r.iyy && p.izz == r.izz &&
+           p.rotor_inertia == r.rotor_inertia && p.drag_x == r.drag_x && p.drag_y == r.drag_y &&
+           p.drag_z == r.drag_z && p.gravity == r.gravity && p.rotor_speed_max == r.rotor_speed_max &&
+           c.tilt_max_rad == d.tilt_max_rad && c.integral_max == d.integral_max &&
+           c.control_divider == d.control_divider && c.anti_windup == d.anti_windup &&
+           c.feedforward == d.feedforward && c.model.mass_kg == d.model.mass_kg && c.model.ixx == d.model.ixx &&
+           c.model.iyy == d.model.iyy && c.model.izz == d.model.izz && c.model.drag_x == d.model.drag_x &&
+           c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z && p.frame == r.frame &&
+           p.rotors == r.rotors && p.rotor_speed_min == r.rotor_speed_min && p.motor_tau_up_s == r.motor_tau_up_s && p.motor_tau_down_s == r.motor_tau_down_s &&
+           a.dt_s == b.dt_s && c.delay_periods == d.delay_periods && c.estimator_cutoff_hz == d.estimator_cutoff_hz &&
+           c.rate_cutoff_hz == d.rate_cutoff_hz && c.d_cutoff_hz == d.d_cutoff_hz;
+  };
+  std::vector<size_t> plants;
+  for (size_t i = 0; i < job.scenarios.size(); ++i) {
+    bool seen = false;
+    for (size_t j : plants) seen = seen || same(job.scenarios[i], job.scenarios[j]);
+    if (!seen) plants.push_back(i);
+  }
   if (o.require_stable_hover) {
     q.spectral_abscissa = -INFINITY;
-    // The hover linearisation depends on the plant and the controller options only: scenarios
-    // that share them (the usual case) share one analysis.
-    auto same = [](const quadsim::Scenario& a, const quadsim::Scenario& b) {
-      const quadsim::PlantParams &p = a.plant, &r = b.plant;
-      const quadsim::ControllerOptions &c = a.controller, &d = b.controller;
-      return p.mass_kg == r.mass_kg && p.arm_m == r.arm_m && p.thrust_coeff == r.thrust_coeff &&
-             p.drag_coeff == r.drag_coeff && p.ixx == r.ixx && p.iyy == r.iyy && p.izz == r.izz &&
-             p.rotor_inertia == r.rotor_inertia && p.drag_x == r.drag_x && p.drag_y == r.drag_y &&
-             p.drag_z == r.drag_z && p.gravity == r.gravity && p.rotor_speed_max == r.rotor_speed_max &&
-             c.tilt_max_rad == d.tilt_max_rad && c.integral_max == d.integral_max &&
-             c.control_divider == d.control_divider && c.anti_windup == d.anti_windup &&
-             c.feedforward == d.feedforward && c.model.mass_kg == d.model.mass_kg && c.model.ixx == d.model.ixx &&
-             c.model.iyy == d.model.iyy && c.model.izz == d.model.izz && c.model.drag_x == d.model.drag_x &&
-             c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z && p.frame == r.frame &&
-             p.rotors == r.rotors;
-    };
-    for (size_t i = 0; i < job.scenarios.size(); ++i) {
-      const quadsim::Scenario& sc = job.scenarios[i];
-      bool seen = false;
-      for (size_t j = 0; j < i && !seen; ++j) seen = same(sc, job.scenarios[j]);
-      if (seen) continue;
-      const stability::LinearAnalysis lin = stability::LinearizeAtHover(sc, params);
+    for (size_t i : plants) {
+      const stability::LinearAnalysis lin = stability::LinearizeAtHover(job.scenarios[i], params);
       q.spectral_abscissa = std::max(q.spectral_abscissa, lin.spectral_abscissa);
       q.min_damping_ratio = std::min(q.min_damping_ratio, lin.min_damping_ratio);
     }
@@ -55,6 +59,34 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
     if (!std::isfinite(q.spectral_abscissa)) q.spectral_abscissa = 1e3;
     q.violation += std::max(0.0, q.spectral_abscissa + o.stability_margin_per_s);
     q.violation += std::max(0.0, o.min_damping_ratio - q.min_damping_ratio);
+  }
+  if (o.HasMarginLimits()) {
+    // The margins of every loop of every plant, on a grid coarse enough for a search (400
+    // frequencies; each crossing is refined by bisection either way). A loop that is unstable
+    // closed as it is has no margin: a violation of 1 for each limit.
+    stability::MarginOptions mo;
+    mo.grid_points = kObjectiveMarginGrid;
+    for (size_t i : plants) {
+      for (const stability::LoopMargins& m : stability::PlantInputMargins(job.scenarios[i], params, mo)) {
+        if (!m.closed_loop_stable) {
+          q.violation += 1.0;
+          q.gain_margin_db = q.phase_margin_deg = q.delay_margin_ms = q.disk_margin = 0;
+          q.sensitivity_peak = INFINITY;
+          continue;
+        }
+        q.gain_margin_db = std::min({q.gain_margin_db, m.gain_margin_up_db(), m.gain_margin_down_db()});
+        q.phase_margin_deg = std::min(q.phase_margin_deg, m.phase_margin_deg);
+        q.delay_margin_ms = std::min(q.delay_margin_ms, 1e3 * m.delay_margin_s);
+        q.disk_margin = std::min(q.disk_margin, m.disk_margin);
+        q.sensitivity_peak = std::max(q.sensitivity_peak, m.sensitivity_peak);
+      }
+    }
+    auto below = [](double v, double limit) { return limit > 0 && v < limit ? (limit - v) / limit : 0.0; };
+    q.violation += below(q.gain_margin_db, o.min_gain_margin_db) + below(q.phase_margin_deg, o.min_phase_margin_deg) +
+                   below(q.delay_margin_ms, o.min_delay_margin_ms) + below(q.disk_margin, o.min_disk_margin);
+    if (q.sensitivity_peak > o.max_sensitivity_peak) {
+      q.violation += std::min(1.0, (q.sensitivity_peak - o.max_sensitivity_peak) / o.max_sensitivity_peak);
+    }
   }
   return q;
 }

@@ -74,7 +74,13 @@ struct QualityCheck {
   double violation = 0;
   double spectral_abscissa = 0;
   double min_damping_ratio = 1;
+  // The worst margins over every loop of every plant (when the objective limits any of them).
+  double gain_margin_db = INFINITY, phase_margin_deg = INFINITY, delay_margin_ms = INFINITY;
+  double disk_margin = INFINITY, sensitivity_peak = 0;
 };
+
+// The frequencies on which the objective's margin limits are checked (MarginOptions::grid_points).
+constexpr int kObjectiveMarginGrid = 400;
 QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
                           const std::vector<quadsim::Metrics>& per_scenario);
 

@@ -360,7 +360,9 @@ namespace {
 // the job file by the names it gives, and validation names them; every field of tuner.v1.Objective
 // is a row's or one of the hover figures', so a term added to the message without a row is caught.
 TEST(JobSpec, EveryObjectiveTermIsReadAndCheckedByItsOwnFieldNames) {
-  std::set<std::string> covered = {"preset", "require_stable_hover", "stability_margin_per_s", "min_damping_ratio"};
+  std::set<std::string> covered = {"preset", "require_stable_hover", "stability_margin_per_s", "min_damping_ratio",
+                                   "min_gain_margin_db", "min_phase_margin_deg", "min_delay_margin_ms",
+                                   "min_disk_margin", "max_sensitivity_peak"};
   for (const tuning::FlightTerm& t : tuning::FlightTerms()) {
     for (auto [field, member] : {std::pair{t.limit_field, t.limit}, {t.penalty_field, t.penalty}}) {
       covered.insert(field);
@@ -373,6 +375,21 @@ TEST(JobSpec, EveryObjectiveTermIsReadAndCheckedByItsOwnFieldNames) {
     }
     EXPECT_TRUE(std::string(t.name).size() > 0);
   }
+  // The margin limits (docs/model.md "Margins"), read by name and checked.
+  const tuning::TuningJob m = FromText(
+      "scenario { } objective { min_gain_margin_db: 6 min_phase_margin_deg: 45 min_delay_margin_ms: 50 "
+      "min_disk_margin: 0.4 max_sensitivity_peak: 2 }");
+  EXPECT_EQ(m.objective.min_gain_margin_db, 6);
+  EXPECT_EQ(m.objective.min_phase_margin_deg, 45);
+  EXPECT_EQ(m.objective.min_delay_margin_ms, 50);
+  EXPECT_EQ(m.objective.min_disk_margin, 0.4);
+  EXPECT_EQ(m.objective.max_sensitivity_peak, 2);
+  EXPECT_NE(ErrorOf([] { FromText("scenario { } objective { min_phase_margin_deg: -5 }"); })
+                .find("objective.min_phase_margin_deg must be a finite number >= 0 (0: no limit), got -5"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { FromText("scenario { } objective { max_sensitivity_peak: 0.5 }"); })
+                .find("objective.max_sensitivity_peak must be >= 1 (inf: no limit), got 0.5"),
+            std::string::npos);
   const google::protobuf::Descriptor* d = tuner::v1::Objective::descriptor();
   for (int i = 0; i < d->field_count(); ++i) EXPECT_TRUE(covered.count(d->field(i)->name())) << d->field(i)->name();
   EXPECT_EQ(covered.size(), static_cast<size_t>(d->field_count()));

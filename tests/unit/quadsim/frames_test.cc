@@ -123,6 +123,47 @@ TEST(Frames, ALayoutThatCannotRollIsRefusedAtValidation) {
   }
 }
 
+TEST(Frames, ALayoutThatCannotBalanceItsWeightOrAnIdleAboveHoverIsRefused) {
+  PlantParams p;
+  // Every rotor ahead of the centre of mass: level hover would need a negative squared speed.
+  p.rotors = {{0.3, 0.2, 3e-6, 1e-7, 1}, {0.1, 0.2, 3e-6, 1e-7, -1}, {0.3, -0.2, 3e-6, 1e-7, -1}, {0.1, -0.2, 3e-6, 1e-7, 1}};
+  p.Validate();  // it can produce every wrench...
+  try {
+    p.RequireHoverAuthority();  // ...but not hover
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("a negative squared speed"), std::string::npos) << e.what();
+  }
+  PlantParams idle;
+  idle.rotor_speed_min = 700;  // hover is at 620.6 rad/s
+  try {
+    idle.RequireHoverAuthority();
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rotor 1 (at x 0, y -0.225 m) would hover at 620.6"), std::string::npos) << e.what();
+  }
+}
+
+// The flight controller's mixer inverts with the b it believes (ControllerModel::thrust_coeff):
+// rotors 25 % weaker than it thinks give 80 % of the thrust it asks for, which the z integral must
+// make up, so the flight changes; believing the true b changes no bit.
+TEST(Frames, AMixerThatBelievesAnotherThrustCoefficientGetsWhatTheRotorsGive) {
+  Scenario sc = PresetScenario("helical");
+  sc.t_final_s = 20;
+  const Params p = Documented();
+  const double nominal = EvaluateOne(*Prepare(sc), p).f;
+  Scenario same = sc;
+  same.controller.model.thrust_coeff = sc.plant.thrust_coeff;
+  EXPECT_EQ(EvaluateOne(*Prepare(same), p).f, nominal);
+  Scenario weak = sc;
+  weak.controller.model.thrust_coeff = sc.plant.thrust_coeff / 0.8;
+  const Metrics m = EvaluateOne(*Prepare(weak), p);
+  EXPECT_EQ(m.status, SimStatus::kOk);
+  EXPECT_GT(m.f, nominal * 1.01);
+  // The hover analysis sees the same authority: the z loop's gain falls by 0.8.
+  EXPECT_NEAR(ThrustCoeffRatio(weak.plant, weak.controller), 0.8, 1e-15);
+}
+
 TEST(Airframes, ThePresetsAreTheirSourcesNumbers) {
   const PlantParams x500 = AirframePreset("x500");
   EXPECT_EQ(x500.frame, Frame::kQuadX);

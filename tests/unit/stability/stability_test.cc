@@ -414,12 +414,35 @@ TEST(Stability, TheFiltersAndTheRotorLagAreStatesOfTheLinearisation) {
   const LinearAnalysis filtered = LinearizeAtHover(sc, p);
   EXPECT_EQ(filtered.num_states, ideal.num_states + 12 + 6);
   EXPECT_NE(filtered.min_damping_ratio, ideal.min_damping_ratio);
-  // Off, the linearisation is the spec's to the bit.
-  Scenario zeros = Hover();
-  zeros.controller.d_cutoff_hz = 0;
-  const LinearAnalysis again = LinearizeAtHover(zeros, p);
-  EXPECT_EQ(again.spectral_abscissa, ideal.spectral_abscissa);
-  EXPECT_EQ(again.num_states, ideal.num_states);
+  // Off, the linearisation is the spec's to the bit: the Jacobian of ClosedLoopDerivative (the
+  // plant and the integrators alone) has the same eigenvalues.
+  const Scenario spec = Hover();
+  const std::vector<int> integ = ActingIntegrators(spec, p);
+  const int n = 12 + static_cast<int>(integ.size());
+  ASSERT_EQ(ideal.num_states, n);
+  const ControlSetpoint sp{};
+  Eigen::MatrixXd jac(n, n);
+  for (int i = 0; i < n; ++i) {
+    std::array<double, 12> xp{}, xm{};
+    std::array<double, 6> ip{}, im{};
+    const double h = 1e-6;
+    if (i < 12) {
+      xp[i] += h;
+      xm[i] -= h;
+    } else {
+      ip[integ[i - 12]] += h;
+      im[integ[i - 12]] -= h;
+    }
+    const auto dp = ClosedLoopDerivative(spec, p, sp, xp, ip), dm = ClosedLoopDerivative(spec, p, sp, xm, im);
+    for (int r = 0; r < n; ++r) {
+      const int row = r < 12 ? r : 12 + integ[r - 12];
+      jac(r, i) = (dp[row] - dm[row]) / (2 * h);
+    }
+  }
+  Eigen::EigenSolver<Eigen::MatrixXd> es(jac, false);
+  double abscissa = -INFINITY;
+  for (int i = 0; i < n; ++i) abscissa = std::max(abscissa, es.eigenvalues()[i].real());
+  EXPECT_EQ(abscissa, ideal.spectral_abscissa);
 }
 
 }  // namespace

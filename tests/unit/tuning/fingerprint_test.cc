@@ -106,10 +106,19 @@ TEST(Fingerprint, EachRotorAndFirmwareDynamicChangesTheJobFingerprintOnlyWhenSet
     change(j.scenarios[0]);
     EXPECT_TRUE(seen.insert(tuning::JobFingerprint(j)).second);
   }
-  tuning::TuningJob zeros = job;
-  zeros.scenarios[0].plant.motor_tau_up_s = 0;
-  zeros.scenarios[0].controller.delay_periods = 0;
-  EXPECT_EQ(tuning::JobFingerprint(zeros), base);
+  // The layout, a controller slower than the integration step and groups of draws too.
+  const std::function<void(tuning::TuningJob&)> more[] = {
+      [](tuning::TuningJob& j) { j.scenarios[0].plant.frame = quadsim::Frame::kQuadX; },
+      [](tuning::TuningJob& j) { j.scenarios[0].plant.rotors = {{0.2, 0, 3e-6, 1e-7, 1}, {0, 0.2, 3e-6, 1e-7, -1},
+                                                                 {-0.2, 0, 3e-6, 1e-7, 1}, {0, -0.2, 3e-6, 1e-7, -1}}; },
+      [](tuning::TuningJob& j) { j.scenarios[0].controller.control_divider = 2; },
+      [](tuning::TuningJob& j) { j.scenarios[0].controller.model.thrust_coeff = 3e-6; },
+      [](tuning::TuningJob& j) { j.groups.push_back({"helical", 0, 1, tuning::DrawAggregate::kMean, 0.25}); }};
+  for (const auto& change : more) {
+    tuning::TuningJob j = job;
+    change(j);
+    EXPECT_TRUE(seen.insert(tuning::JobFingerprint(j)).second);
+  }
 }
 
 }  // namespace

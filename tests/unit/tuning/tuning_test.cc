@@ -142,6 +142,32 @@ TEST(Objective, WorstKMeanAggregates) {
   EXPECT_DOUBLE_EQ(CombineMetrics(job, DocumentedParams(), m).f, 7.0);
 }
 
+// The margin limits act on the hover's loops: the shipped engineering set has 3.0 dB of roll gain
+// margin down, 29.2 deg of phase margin and 132 ms of delay margin (docs/model.md "Margins").
+TEST(Objective, MarginLimitsMakeACandidateWithTooLittleMarginInfeasible) {
+  const quadsim::Params p = quadsim::ParseParameterVector(
+      quadsim::TuningSpace::Preset("nlpid-gains"),
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-engineering.txt"));
+  const TuningJob base = Job("");
+  const auto flown = Simulate(base, p);
+  EXPECT_EQ(CheckQuality(base, p, flown).violation, 0.0);
+  const TuningJob loose = Job("objective { min_gain_margin_db: 2 min_phase_margin_deg: 25 min_delay_margin_ms: 100 }");
+  const QualityCheck ql = CheckQuality(loose, p, flown);
+  EXPECT_EQ(ql.violation, 0.0);
+  EXPECT_NEAR(ql.gain_margin_db, 3.0, 0.05);
+  EXPECT_NEAR(ql.phase_margin_deg, 27.1, 0.1);  // pitch's
+  EXPECT_NEAR(ql.delay_margin_ms, 132.2, 0.5);
+  for (const char* limit : {"min_gain_margin_db: 6", "min_phase_margin_deg: 45", "min_delay_margin_ms: 150",
+                            "min_disk_margin: 0.5", "max_sensitivity_peak: 2"}) {
+    const TuningJob strict = Job(std::string("objective { ") + limit + " }");
+    const QualityCheck q = CheckQuality(strict, p, flown);
+    EXPECT_GT(q.violation, 0.0) << limit;
+    EXPECT_EQ(CombineMetrics(strict, p, flown).status, optim::EvalStatus::kInfeasible) << limit;
+  }
+  // Without a margin limit nothing of it is computed: the figures stay unset.
+  EXPECT_TRUE(std::isinf(CheckQuality(base, p, flown).gain_margin_db));
+}
+
 TEST(Objective, BadValuesNameTheField) {
   using testutil::ErrorOf;
   EXPECT_EQ(ErrorOf([] { Job("objective { max_overshoot_pct: -1 }"); }),

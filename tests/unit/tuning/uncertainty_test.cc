@@ -11,6 +11,7 @@
 #include "jobspec/jobspec.h"
 #include "tuning/fingerprint.h"
 #include "tuning/tuning_problem.h"
+#include "stability/stability.h"
 
 namespace tuning {
 namespace {
@@ -116,6 +117,45 @@ TEST(Uncertainty, AJobScoresEachCandidateByItsGroupsRuleAndTheJobsAggregate) {
     objective { preset: "paper-itae" }
   )");
   EXPECT_NE(JobFingerprint(job), JobFingerprint(other));
+}
+
+TEST(Uncertainty, AGroupAfterStandaloneScenariosAndTheMaxAggregate) {
+  const TuningJob job = Job(R"(
+    scenario { trajectory { preset: "square" } t_final_s: 10 }
+    scenario { trajectory { preset: "helical" } t_final_s: 10 uncertainty { mass_pct: 10 samples: 3 aggregate: "mean" } }
+    aggregate: "max"
+    objective { preset: "paper-itae" }
+  )");
+  ASSERT_EQ(job.scenarios.size(), 4u);
+  ASSERT_EQ(job.groups.size(), 1u);
+  EXPECT_EQ(job.groups[0].first, 1);
+  std::vector<quadsim::Metrics> m(4);
+  m[0].f = 10;
+  m[1].f = 3;
+  m[2].f = 30;
+  m[3].f = 6;  // the group's mean: 13
+  EXPECT_DOUBLE_EQ(CombineMetrics(job, DocumentedParams(), m).f, 13);
+  m[0].f = 20;
+  EXPECT_DOUBLE_EQ(CombineMetrics(job, DocumentedParams(), m).f, 20);
+}
+
+// Draws that differ only in what the hover analysis holds beyond the plant (the rotors' lag here)
+// are each analysed: the worst of them is the job's.
+TEST(Uncertainty, TheHoverIsCheckedOnEveryDrawEvenWhenOnlyTheRotorLagDiffers) {
+  const TuningJob job = Job(R"(
+    scenario { trajectory { preset: "helical" } t_final_s: 5 plant { motor_tau_up_s: 0.05 motor_tau_down_s: 0.05 }
+               uncertainty { motor_tau_pct: 80 samples: 4 seed: 2 } }
+  )");
+  const quadsim::Params p = DocumentedParams();
+  std::vector<quadsim::Metrics> m;
+  double worst = -INFINITY;
+  for (const auto& s : job.scenarios) {
+    m.push_back(quadsim::EvaluateOne(*quadsim::Prepare(s), p));
+    worst = std::max(worst, stability::LinearizeAtHover(s, p).spectral_abscissa);
+  }
+  EXPECT_NE(stability::LinearizeAtHover(job.scenarios[0], p).spectral_abscissa,
+            stability::LinearizeAtHover(job.scenarios[1], p).spectral_abscissa);
+  EXPECT_EQ(CheckQuality(job, p, m).spectral_abscissa, worst);
 }
 
 TEST(Uncertainty, BadTolerancesAreRefusedNamingTheField) {
