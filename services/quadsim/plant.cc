@@ -220,7 +220,6 @@ void PlantParams::Validate() const {
 }
 
 void PlantParams::RequireHoverAuthority() const {
-  RequireHoverAllocation();
   // A plant that cannot hover, or only near full thrust, leaves no authority to control with: it
   // is refused here rather than flown to a "diverged" score.
   const double weight = mass_kg * gravity, max_thrust = MaxThrust();
@@ -232,6 +231,8 @@ void PlantParams::RequireHoverAuthority() const {
        << 100.0 * kMaxHoverThrustFraction << " % leaves authority to control with";
     throw std::invalid_argument(os.str());
   }
+  // Then each rotor's share of it.
+  RequireHoverAllocation();
 }
 
 void PlantParams::RequireHoverAllocation() const {
