@@ -4,24 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "../test_util.h"
 #include "quadsim/evaluate.h"
 
 namespace quadsim {
 namespace {
 
 Params Documented() {
-  std::ifstream in(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt");
-  std::vector<double> v;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream ss(line.substr(0, line.find('#')));
-    double x;
-    while (ss >> x) v.push_back(x);
-  }
-  return TuningSpace::Preset("nlpid-gains").Expand(v);
+  return TuningSpace::Preset("nlpid-gains").Expand(
+      testutil::ReadParameterFile(TUNER_SOURCE_DIR "/deploy/params/helical-nlpid-gains.txt"));
 }
 
 PlantParams WithFrame(Frame f) {
