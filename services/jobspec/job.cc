@@ -298,6 +298,11 @@ tuning::TuningJob ToTuningJob(const tuner::v1::JobSpec& pb, const JobLimits& lim
       job.scenario_weights.push_back(w);
       continue;
     }
+    if (job.scenarios.size() + static_cast<size_t>(u->samples) > limits.max_flown_scenarios) {
+      Fail(field + ".uncertainty.samples", "would take the job's scenarios, with every draw, past the limit of " +
+                                                 std::to_string(limits.max_flown_scenarios),
+           u->samples);
+    }
     tuning::DrawGroup g;
     g.name = nominal.name;
     g.first = static_cast<int>(job.scenarios.size());

@@ -106,11 +106,11 @@ Complex ReturnRatio(const BrokenLoop& l, double w) {
 // A + k B C crosses the imaginary axis at s = j w only where 1 + k L(j w) = 0, that is where L(j w)
 // is real and negative (k = -1 / L), found on the grid where Im L changes sign and refined by
 // bisection; and at w = 0 when L(0) is finite, real and negative.
-std::vector<double> CrossingGains(const BrokenLoop& l, const MarginOptions& opt) {
+std::vector<double> CrossingGains(const BrokenLoop& l, const MarginOptions& opt, double w_max) {
   std::vector<double> ks;
   const Complex l0 = ReturnRatio(l, 0.0);
   if (std::isfinite(l0.real()) && l0.real() < 0) ks.push_back(-1.0 / l0.real());
-  const double lw0 = std::log(opt.w_min_rad_s), lw1 = std::log(opt.w_max_rad_s);
+  const double lw0 = std::log(opt.w_min_rad_s), lw1 = std::log(w_max);
   double prev_lw = lw0, prev_im = ReturnRatio(l, opt.w_min_rad_s).imag();
   for (int i = 1; i < opt.grid_points; ++i) {
     const double lw = lw0 + (lw1 - lw0) * i / (opt.grid_points - 1);
@@ -153,20 +153,49 @@ double Bisect(const std::function<double(double)>& g, double a, double b) {
   return std::exp(0.5 * (a + b));
 }
 
+// The first factor, going from 1 by `ratio` per step up to 1e6 (or down to 1e-6), at which the loop
+// is unstable, refined by bisection in log k; +infinity when there is none. 240 eigenvalue
+// problems a direction: the fallback of FirstUnstable below.
+double ScanFirstUnstable(const BrokenLoop& l, double ratio) {
+  double good = 1;
+  for (int i = 1; i <= 120; ++i) {  // 1 dB steps over six decades
+    const double k = std::pow(ratio, i);
+    if (StableAt(l, k)) {
+      good = k;
+      continue;
+    }
+    double lo = std::log(good), hi = std::log(k);
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (StableAt(l, std::exp(mid)) ? lo : hi) = mid;
+    }
+    return std::exp(0.5 * (lo + hi));
+  }
+  return INFINITY;
+}
+
 // The first factor above 1 (up) or below 1 (down), within 1e6, past which the loop closed with it
 // is unstable. Stability can change only at the crossing gains, so it is constant between two of
-// them: each interval beyond a crossing is checked at its geometric midpoint on the eigenvalues of
-// A + k B C (exact for any open loop), and the first unstable one ends the margin.
+// them: each interval is checked at its geometric midpoint on the eigenvalues of A + k B C, and the
+// first unstable one ends the margin. The checks also catch a crossing the grid missed (an
+// interval found unstable before its candidate, or no candidate but an unstable loop at 1e6): then
+// the exhaustive scan decides.
 double FirstUnstable(const BrokenLoop& l, const std::vector<double>& ks, bool up) {
   std::vector<double> beyond;
   for (double k : ks) {
     if (up ? (k > 1 && k < 1e6) : (k < 1 && k > 1e-6)) beyond.push_back(k);
   }
   if (!up) std::reverse(beyond.begin(), beyond.end());
+  const double end = up ? 1e6 : 1e-6;
+  const double scan_ratio = std::pow(10.0, up ? 0.05 : -0.05);
+  double prev = 1;
   for (size_t i = 0; i < beyond.size(); ++i) {
-    const double next = i + 1 < beyond.size() ? beyond[i + 1] : (up ? 2 * beyond[i] : 0.5 * beyond[i]);
+    if (!StableAt(l, std::sqrt(prev * beyond[i]))) return ScanFirstUnstable(l, scan_ratio);
+    const double next = i + 1 < beyond.size() ? beyond[i + 1] : end;
     if (!StableAt(l, std::sqrt(beyond[i] * next))) return beyond[i];
+    prev = beyond[i];
   }
+  if (!StableAt(l, std::sqrt(prev * end))) return ScanFirstUnstable(l, scan_ratio);
   return INFINITY;
 }
 
@@ -201,7 +230,14 @@ std::array<LoopMargins, kNumPlantInputs> PlantInputMargins(const quadsim::Scenar
     const BrokenLoop l = Linearise(sc, p, m.input, opt.jacobian_step);
     m.closed_loop_stable = StableAt(l, 1.0);
     if (m.closed_loop_stable) {
-      const std::vector<double> ks = CrossingGains(l, opt);
+      // Phase crossings of fast modes (a short delay, a high filter corner) may lie beyond the
+      // grid's end: it reaches ten times the largest eigenvalue of A as well.
+      Eigen::EigenSolver<Eigen::MatrixXd> es(l.a, false);
+      double radius = 0;
+      if (es.info() == Eigen::Success) {
+        for (int i = 0; i < es.eigenvalues().size(); ++i) radius = std::max(radius, std::abs(es.eigenvalues()[i]));
+      }
+      const std::vector<double> ks = CrossingGains(l, opt, std::max(opt.w_max_rad_s, 10 * radius));
       m.gain_margin_up = FirstUnstable(l, ks, true);
       const double down = FirstUnstable(l, ks, false);
       m.gain_margin_down = std::isinf(down) ? INFINITY : 1.0 / down;

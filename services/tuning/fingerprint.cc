@@ -122,10 +122,6 @@ void HashScenario(Hasher& h, const quadsim::Scenario& s) {
     h.S(name);
     h.D(v);
   }
-  // With the controller slower than the integration step the hover linearisation holds half a
-  // control period of delay for the zero-order hold (stability/closed_loop.h): a scoring change for
-  // such jobs under limits on the hover, hashed so that a build without it refuses them.
-  if (s.controller.control_divider > 1) h.S("hold-in-linearisation");
   // The rotor layout likewise: spec §2's "+" is not hashed.
   if (p.frame != quadsim::Frame::kPlus) {
     h.S("plant.frame");
@@ -200,6 +196,17 @@ std::string JobFingerprint(const TuningJob& job) {
   h.I(static_cast<uint64_t>(job.worst_k));
   h.S(job.objective.preset);
   HashObjective(h, job.objective);
+  // With the controller slower than the integration step the hover linearisation holds half a
+  // control period of delay for the zero-order hold (stability/closed_loop.h): a scoring change
+  // for such jobs under limits on the hover, hashed so that a build without it refuses them.
+  if (job.objective.require_stable_hover || job.objective.HasMarginLimits()) {
+    for (const auto& s : job.scenarios) {
+      if (s.controller.control_divider > 1) {
+        h.S("hold-in-linearisation");
+        break;
+      }
+    }
+  }
   h.I(job.require_certificate ? 1 : 0);
   // The tuning space through what it does: its free names and bounds, and the full vectors its
   // bounds expand to (which carries every fixed value).

@@ -37,7 +37,8 @@ QualityCheck CheckQuality(const TuningJob& job, const quadsim::Params& params,
            c.control_divider == d.control_divider && c.anti_windup == d.anti_windup &&
            c.feedforward == d.feedforward && c.model.mass_kg == d.model.mass_kg && c.model.ixx == d.model.ixx &&
            c.model.iyy == d.model.iyy && c.model.izz == d.model.izz && c.model.drag_x == d.model.drag_x &&
-           c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z && p.frame == r.frame &&
+           c.model.drag_y == d.model.drag_y && c.model.drag_z == d.model.drag_z &&
+           c.model.thrust_coeff == d.model.thrust_coeff && p.frame == r.frame &&
            p.rotors == r.rotors && p.rotor_speed_min == r.rotor_speed_min && p.motor_tau_up_s == r.motor_tau_up_s && p.motor_tau_down_s == r.motor_tau_down_s &&
            a.dt_s == b.dt_s && c.delay_periods == d.delay_periods && c.estimator_cutoff_hz == d.estimator_cutoff_hz &&
            c.rate_cutoff_hz == d.rate_cutoff_hz && c.d_cutoff_hz == d.d_cutoff_hz;

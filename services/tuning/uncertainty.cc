@@ -69,7 +69,9 @@ std::vector<quadsim::Scenario> DrawScenarios(const quadsim::Scenario& nominal, c
     m.drag_x = believed.drag[0];
     m.drag_y = believed.drag[1];
     m.drag_z = believed.drag[2];
-    m.thrust_coeff = believed.thrust_coeff;
+    // The mixer's b only when b is drawn: otherwise it is the plant's anyway, and the job keeps the
+    // fingerprint it had.
+    if (u.thrust_coeff_pct > 0) m.thrust_coeff = believed.thrust_coeff;
     // Every draw takes the same numbers from the generator, whichever tolerances are zero, so
     // that turning one tolerance on leaves the others' draws where they were.
     const double um = UniformPm1(rng), ux = UniformPm1(rng), uy = UniformPm1(rng), uz = UniformPm1(rng);

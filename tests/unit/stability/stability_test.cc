@@ -402,6 +402,29 @@ TEST(Margins, TheThrustLoopWithRotorLagAndDelayHasItsClosedFormMargins) {
   EXPECT_EQ(r.hover.num_states, 12 + 6 + 4 + 12 * kDelaySections);
 }
 
+// A short delay puts the torque loops' phase crossover (where the margin up is) far above 1e3 rad/s:
+// the margin is still found, and it is where the linearisation with that much more gain (a
+// controller believing a k times larger inertia) turns unstable.
+TEST(Margins, TheMarginUpOfAShortDelayIsFoundBeyondTheDefaultGrid) {
+  const Params p = DocumentedParams();
+  Scenario sc = Hover();
+  sc.controller.delay_periods = 1;  // 1 ms
+  const auto m = PlantInputMargins(sc, p);
+  for (int u = 1; u < kNumPlantInputs; ++u) {
+    const double k = m[u].gain_margin_up;
+    ASSERT_TRUE(std::isfinite(k)) << PlantInputName(m[u].input);
+    auto stable = [&](double factor) {
+      Scenario s = sc;
+      std::optional<double>* model[3] = {&s.controller.model.ixx, &s.controller.model.iyy, &s.controller.model.izz};
+      const double inertia[3] = {s.plant.ixx, s.plant.iyy, s.plant.izz};
+      *model[u - 1] = factor * inertia[u - 1];
+      return LinearizeAtHover(s, p).Stable();
+    };
+    EXPECT_TRUE(stable(0.99 * k)) << PlantInputName(m[u].input) << " k " << k;
+    EXPECT_FALSE(stable(1.01 * k)) << PlantInputName(m[u].input) << " k " << k;
+  }
+}
+
 // The filters are states of the linearisation too: a D-term low-pass lowers the damping the
 // D terms give, and the eigenvalues see it.
 TEST(Stability, TheFiltersAndTheRotorLagAreStatesOfTheLinearisation) {
