@@ -181,6 +181,26 @@ struct LaneMix {
   typename detmath::Lane<T>::Mask saturated;
 };
 
+// a | b on the lanes' masks; for one lane (bool) the logical or, which is the same value and
+// what compilers expect of bools.
+template <class M>
+QS_INLINE M OrMask(M a, M b) {
+  if constexpr (sizeof(M) == 1) {
+    return a || b;
+  } else {
+    return a | b;
+  }
+}
+
+template <class M>
+QS_INLINE M AndMask(M a, M b) {
+  if constexpr (sizeof(M) == 1) {
+    return a && b;
+  } else {
+    return a & b;
+  }
+}
+
 // The wrench that squared rotor speeds sq produce through the allocation's B.
 template <class T>
 QS_INLINE void AllocatedWrench(const PlantConsts& kc, const T* sq, const T* w, LaneMix<T>* out) {
@@ -209,10 +229,10 @@ QS_INLINE void MixAllocated(const PlantParams& pp, const PlantConsts& kc, T thru
   const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;
   const double sq_min = pp.rotor_speed_min * pp.rotor_speed_min;
   T sq[kMaxRotors];
-  auto sat = detmath::Lt(thrust, 0.0) & detmath::Gt(thrust, 0.0);  // all lanes false
+  auto sat = detmath::Gt(thrust, INFINITY);  // all lanes false
   for (int i = 0; i < kc.num_rotors; ++i) {
     sq[i] = kc.alloc[i][0] * thrust + kc.alloc[i][1] * tau_x + kc.alloc[i][2] * tau_y + kc.alloc[i][3] * tau_z;
-    sat = sat | detmath::Lt(sq[i], sq_min) | detmath::Gt(sq[i], sq_max);
+    sat = OrMask(sat, OrMask(detmath::Lt(sq[i], sq_min), detmath::Gt(sq[i], sq_max)));
     sq[i] = Clamp(sq[i], Splat<T>(sq_min), Splat<T>(sq_max));
     out->w[i] = detmath::Sqrt(sq[i]);
   }
@@ -237,8 +257,8 @@ QS_INLINE void MixLanes(const PlantParams& pp, const PlantConsts& kc, T thrust, 
   T sq[4] = {0.5 * (s13 - xr), 0.5 * (s24 - yr), 0.5 * (s13 + xr), 0.5 * (s24 + yr)};
   const double sq_max = pp.rotor_speed_max * pp.rotor_speed_max;
   const double sq_min = pp.rotor_speed_min * pp.rotor_speed_min;  // 0 by default: the same bits
-  auto sat = detmath::Lt(sq[0], sq_min) | detmath::Gt(sq[0], sq_max);
-  for (int i = 1; i < 4; ++i) sat = sat | detmath::Lt(sq[i], sq_min) | detmath::Gt(sq[i], sq_max);
+  auto sat = OrMask(detmath::Lt(sq[0], sq_min), detmath::Gt(sq[0], sq_max));
+  for (int i = 1; i < 4; ++i) sat = OrMask(sat, OrMask(detmath::Lt(sq[i], sq_min), detmath::Gt(sq[i], sq_max)));
   out->saturated = sat;
   for (int i = 0; i < 4; ++i) {
     sq[i] = Clamp(sq[i], Splat<T>(sq_min), Splat<T>(sq_max));

@@ -176,7 +176,7 @@ QS_INLINE void SimulateLanes(const PreparedScenario& ps, const Params* const* pa
     T zeros = x.s[0] * 0.0;
     for (int i = 1; i < 12; ++i) zeros = zeros + x.s[i] * 0.0;
     const M finite = Eq(zeros, 0.0);
-    const M upright = Le(Abs(x.s[kPhi]), kTiltLimit) & Le(Abs(x.s[kTheta]), kTiltLimit);
+    const M upright = AndMask(Le(Abs(x.s[kPhi]), kTiltLimit), Le(Abs(x.s[kTheta]), kTiltLimit));
     const M near = Le(e[0] * e[0] + e[1] * e[1] + e[2] * e[2], 1e4);
     const M ok = finite & upright & near;
     const M dying = AndNot(alive, ok);
